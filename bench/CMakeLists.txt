@@ -1,0 +1,15 @@
+find_package(benchmark REQUIRED)
+
+# build/bench/<name>: Google Benchmark executables.
+function(wardfleet_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBRARIES} benchmark::benchmark_main)
+  target_compile_definitions(${name} PRIVATE WARDFLEET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+endfunction()
+
+wardfleet_bench(bench_controller SOURCES bench_controller.cpp LIBRARIES wardfleet::sim)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_qp.cpp)  # TEMP until the QP bench lands
+  wardfleet_bench(bench_qp SOURCES bench_qp.cpp LIBRARIES wardfleet::controller)
+endif()

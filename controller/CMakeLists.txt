@@ -1,0 +1,11 @@
+wardfleet_module(controller
+  SOURCES
+    src/apf.cpp
+    src/candidates.cpp
+    src/geometry.cpp
+    src/model.cpp
+    src/mpc.cpp
+    src/obstacle.cpp
+    src/qp_solver.cpp
+    src/settings.cpp
+  LIBRARIES Eigen3::Eigen)

@@ -1,0 +1,113 @@
+#pragma once
+// A dense convex QP solver for the MPC (paper Eq. 20-26): the dual active-set method of Goldfarb
+// and Idnani (Math. Programming 27, 1983), on Eigen.
+//
+//   minimise    1/2 x' H x + g' x
+//   subject to  lb  <=   x  <= ub      (bounds on the variables)
+//               lbA <= A x  <= ubA     (two-sided general rows)
+//
+// H must be symmetric positive definite (the MPC's R makes it so). Infinite bounds mean "no bound";
+// a row with lbA == ubA is an equality. Set up once for a size, then per problem: SetHessian
+// (factorises H), SetConstraints, and any number of Solve(g) calls that share the factorisation
+// (the MPC's candidates differ only in g).
+
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace wardfleet::controller {
+
+enum class QpStatus {
+  kOptimal,         ///< KKT conditions hold to the solver's tolerance
+  kInfeasible,      ///< the constraints admit no point (detected by the dual method)
+  kIterationLimit,  ///< max_iterations active-set changes without reaching optimality
+  kNotConvex,       ///< H is not positive definite (SetHessian failed); nothing was solved
+  kInvalidInput,    ///< a NaN in the data, lb > ub, or sizes that do not match
+};
+
+const char* ToString(QpStatus status);
+
+struct QpSolverSettings {
+  int max_iterations = 500;        ///< active-set changes per Solve; range [1, inf)
+  double feasibility_tol = 1e-9;   ///< allowed constraint violation, absolute; range (0, 1e-3]
+};
+
+struct QpInfo {
+  QpStatus status = QpStatus::kInvalidInput;
+  int iterations = 0;          ///< active-set changes (additions and drops)
+  int active_constraints = 0;  ///< size of the final active set
+  double objective = 0.0;      ///< 1/2 x'Hx + g'x at the returned x
+};
+
+class DenseQpSolver {
+ public:
+  /// Sizes the workspace for n variables and up to max_rows general rows; no allocation later in
+  /// SetHessian, SetConstraints or Solve for problems within these sizes.
+  /// Throws std::invalid_argument when num_variables < 1, max_rows < 0 or a setting is out of
+  /// its range. Until SetConstraints is called the problem has no constraints.
+  DenseQpSolver(int num_variables, int max_rows, QpSolverSettings settings = {});
+
+  /// Factorises H (n x n, symmetric; only its lower triangle is read). Returns false (and
+  /// later Solve calls return kNotConvex) when H is not positive definite or has a NaN.
+  /// "Not positive definite" includes numerically singular: a Cholesky pivot L(i,i)^2 at or
+  /// below 1000 n eps H(i,i). An H of the wrong size also returns false; Solve then reports
+  /// kInvalidInput (as it does before the first SetHessian).
+  bool SetHessian(const Eigen::MatrixXd& H);
+
+  /// A: m x n with m <= max_rows; lbA, ubA: m; lb, ub: n. Sizes that do not match throw
+  /// std::invalid_argument; NaNs or crossed bounds are reported by Solve as kInvalidInput.
+  void SetConstraints(const Eigen::MatrixXd& A, const Eigen::VectorXd& lbA,
+                      const Eigen::VectorXd& ubA, const Eigen::VectorXd& lb,
+                      const Eigen::VectorXd& ub);
+
+  /// Solves for the linear term g (n). On kOptimal, x is the minimiser; otherwise x holds the
+  /// last iterate (finite) and must not be applied. y, when given, receives the multipliers:
+  /// y.head(n) for the bounds and y.tail(m) for the rows, positive for an active upper bound and
+  /// negative for an active lower bound, so that  H x + g + [I; A]' y = 0  at the optimum.
+  /// x (and y) are resized to n (and n + m) if needed; pass them presized to stay allocation-free.
+  /// A null x or a g of the wrong size returns kInvalidInput; for kInvalidInput and kNotConvex
+  /// x and y are set to zero. A lower bound of +inf or an upper bound of -inf is kInvalidInput.
+  QpInfo Solve(const Eigen::VectorXd& g, Eigen::VectorXd* x, Eigen::VectorXd* y = nullptr);
+
+  int num_variables() const;
+  int num_rows() const;
+
+ private:
+  using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  enum class HessianState { kUnset, kFactorised, kNotConvex };
+
+  // Constraint c in [0, n) is the bound on x_c, c in [n, n + m) is general row c - n. Each is one
+  // constraint whose side (sign of its normal, +1 lower, -1 upper) is chosen when it is added.
+  double ConstraintValue(int c) const;  // n_c' x without the side sign
+  // d = J' n, z = J2 d2 (primal step), r = R^-1 d1 (dual step) for normal side * n_c; returns
+  // |d2|^2 and sets *dependent when n_c is numerically in the span of the active normals.
+  double ComputeStep(int c, double side, bool* dependent);
+  void AddActive(int c, double side);  // appends c; uses d_ and z_ from ComputeStep
+  void DropActive(int position);       // removes the constraint at this active-set position
+
+  int n_;
+  int max_rows_;
+  int m_ = 0;
+  QpSolverSettings settings_;
+  HessianState hessian_state_ = HessianState::kUnset;
+  bool constraints_valid_ = true;
+
+  Eigen::MatrixXd l_;                // H = L L', L in the lower triangle
+  Eigen::MatrixXd j0_;               // L^-T, the starting J of every Solve
+  Eigen::MatrixXd j_;                // J = L^-T Q, Q orthogonal (Goldfarb-Idnani Sec. 3)
+  Eigen::MatrixXd r_fac_;            // R: J' N = [R; 0] for the active normals N
+  RowMajorMatrix a_;                 // max_rows x n, rows contiguous for n' x and J' n
+  Eigen::VectorXd lower_, upper_;    // n + max_rows: bounds, then rows
+  Eigen::VectorXd norm_, inv_norm_, abs_norm_;  // 2-norm, its inverse (1 for zero rows), 1-norm
+  std::vector<char> is_equality_;    // lower == upper
+  std::vector<int> equalities_;      // the equality constraints, in index order
+  int num_equalities_ = 0;
+
+  Eigen::VectorXd x_, ax_, d_, z_, r_dir_, u_, tmp_;
+  std::vector<int> active_;        // constraint at each active-set position
+  std::vector<double> side_;       // its side
+  std::vector<int> position_of_;   // active-set position of each constraint, -1 if inactive
+  int num_active_ = 0;
+};
+
+}  // namespace wardfleet::controller

@@ -1,0 +1,109 @@
+#pragma once
+// MpcSettings: every tuning value of the APF-MPC in one struct. The defaults are the paper's
+// Table I; the fields below "Beyond the paper" are wardfleet's and documented in docs/controller.md.
+
+#include <string>
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "wardfleet/controller/types.hpp"
+
+namespace wardfleet::controller {
+
+/// Which formulation the controller runs (docs/controller.md).
+enum class Variant {
+  /// The paper's formulation with its customisations (prediction of robot and obstacles over the
+  /// horizon, wheel-speed-difference constraint), the slip-free rigid-body model, and the
+  /// candidate-route remedy. The default.
+  kProposed,
+  /// The paper's "without customisation" (Discussion, Fig. 8): robot and obstacles held at their
+  /// current positions over the horizon, no wheel-speed-difference constraint; remedy kept.
+  kPlain,
+  /// The paper transcribed as written: customisations on, Eq. (1)-(7) as printed, no remedy.
+  kPaper,
+};
+
+const char* ToString(Variant variant);
+/// Parses "proposed", "plain" or "paper"; throws std::invalid_argument naming the text otherwise.
+Variant ParseVariant(std::string_view text);
+
+/// The robot's geometry: the drive modules' positions and the footprint rectangle (centred on the
+/// C.G.). Defaults: the paper's bed (Table I, paper-scenarios.md).
+struct VehicleGeometry {
+  double l_f = 1.2;     ///< m, C.G. to the front wheel; (0, 10]
+  double l_r = 1.2;     ///< m, C.G. to the rear wheel; (0, 10]
+  double length = 2.6;  ///< m, footprint along the body x axis; (0, 20]
+  double width = 1.0;   ///< m, footprint across; (0, 10]
+
+  /// Throws std::invalid_argument naming the field and value when a value is out of range.
+  void Validate() const;
+};
+
+struct MpcSettings {
+  // --- Table I ---------------------------------------------------------------------------------
+  int horizon_steps = 20;     ///< N_p; [1, 100]
+  int control_steps = 10;     ///< N_c, delta-u held at zero after it; [1, N_p]
+  double sample_time = 0.1;   ///< T_s, s; (0, 1]
+  /// Q of Eq. (20) on [X, Y, theta, v_f, v_r]; each >= 0.
+  Eigen::Matrix<double, 5, 1> q_diag = (Eigen::Matrix<double, 5, 1>() << 2, 2, 6, 10, 10).finished();
+  /// R of Eq. (20) on delta-u = [da_f, da_r, ddelta_f, ddelta_r]; each > 0 (keeps the QP strictly
+  /// convex).
+  Eigen::Matrix<double, 4, 1> r_diag =
+      (Eigen::Matrix<double, 4, 1>() << 300, 300, 400, 400).finished();
+  /// u_max of Eq. (24): [m/s^2, m/s^2, rad, rad]; a_max in (0, 10], delta_max in (0, pi/2].
+  Input u_max = (Input() << 1.0, 1.0, 1.5707963267948966, 1.5707963267948966).finished();
+  /// u_min of Eq. (24); each < the matching u_max, |delta_min| <= pi/2.
+  Input u_min = -u_max;
+  /// delta-u_max of Eq. (23), per step: [m/s^2, m/s^2, rad, rad]; each > 0.
+  Input du_max = (Input() << 0.8, 0.8, 0.2617993877991494, 0.2617993877991494).finished();
+  /// delta-u_min of Eq. (23); each < 0.
+  Input du_min = -du_max;
+  double wheel_speed_max = 1.4;   ///< eta_max of Eq. (25) on v_f and v_r, m/s; > wheel_speed_min
+  double wheel_speed_min = -0.1;  ///< eta_min of Eq. (25), m/s; <= 0
+  /// Bound of the linearised wheel-speed-difference constraint, Eq. (19) and (26), m/s; [0, 1].
+  double speed_difference_bound = 0.1;
+  double a_obs = 3.0;        ///< APF scale a of Eq. (15) for obstacles; >= 0
+  double b_obs = 1.8;        ///< APF exponent b of Eq. (15) for obstacles; (0, 5]
+  double a_boundary = 0.3;   ///< APF scale a of Eq. (15) for walls; >= 0
+  double b_boundary = 1.1;   ///< APF exponent b of Eq. (15) for walls; (0, 5]
+
+  // --- Beyond the paper (docs/controller.md) ---------------------------------------------------
+  Variant variant = Variant::kProposed;
+  /// m; obstacles and walls farther than this from the robot's footprint at a horizon step add no
+  /// APF term there (their Eq. 15 value is below 3/5^3.6 = 0.01 at the default); (0, 100].
+  double apf_cutoff_distance = 5.0;
+  /// m; distances are floored here in Eq. (15) so that touching or overlapping shapes give a
+  /// large but finite field; (0, 1].
+  double apf_min_distance = 0.05;
+  /// The APF's quadratic approximation in the whole pose (X, Y, theta), so that turning the
+  /// footprint into a wall or obstacle costs (true), or in (X, Y) only as in the paper (false).
+  /// The `paper` variant always uses (X, Y).
+  bool apf_heading_terms = true;
+  /// Remedy (kProposed, kPlain): steps beyond N_p over which each candidate way round is scored
+  /// along its own path; [0, 200].
+  int lookahead_steps = 20;
+  /// m; a footprint on the unshifted reference closer than this to an obstacle makes the obstacle
+  /// "blocking" and candidate ways round are generated; [0, 5].
+  double blocking_clearance = 0.3;
+  /// m; clearance the shifted reference keeps from a blocking obstacle when the gap allows it
+  /// (otherwise the reference goes through the middle of the gap); [0, 5].
+  double pass_clearance = 0.5;
+  /// m; narrowest clearance a gap must leave on both sides of the footprint to be a candidate;
+  /// [0, pass_clearance].
+  double min_gap_clearance = 0.1;
+  /// m; distance along the reference over which a candidate's lateral shift ramps in and out;
+  /// (0, 50].
+  double shift_ramp_length = 4.0;
+  /// A different candidate replaces the one in use only when its score is below
+  /// (1 - candidate_hysteresis) times the current one's; [0, 1).
+  double candidate_hysteresis = 0.2;
+  /// Score added for each lookahead or horizon step at which a candidate's footprint overlaps an
+  /// obstacle; > 0.
+  double collision_penalty = 1e4;
+
+  /// Throws std::invalid_argument naming the field and the offending value.
+  void Validate() const;
+};
+
+}  // namespace wardfleet::controller

@@ -1,0 +1,511 @@
+#include "wardfleet/controller/mpc.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+
+#include "wardfleet/controller/apf.hpp"
+#include "wardfleet/controller/candidates.hpp"
+#include "wardfleet/controller/model.hpp"
+
+namespace wardfleet::controller {
+
+const char* ToString(MpcStatus status) {
+  switch (status) {
+    case MpcStatus::kOptimal: return "optimal";
+    case MpcStatus::kFallbackInfeasible: return "fallback_infeasible";
+    case MpcStatus::kFallbackSolverLimit: return "fallback_solver_limit";
+    case MpcStatus::kFallbackNumerical: return "fallback_numerical";
+    case MpcStatus::kFallbackInvalidInput: return "fallback_invalid_input";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr int kNx = kNumStates;
+constexpr int kNu = kNumInputs;
+
+bool AllFinite(const MpcInput& in) {
+  if (!in.state.allFinite() || !in.previous_input.allFinite()) return false;
+  for (const ReferencePoint& r : in.reference) {
+    if (!std::isfinite(r.x) || !std::isfinite(r.y) || !std::isfinite(r.heading) ||
+        !std::isfinite(r.v_f) || !std::isfinite(r.v_r)) {
+      return false;
+    }
+  }
+  for (const Obstacle& o : in.obstacles) {
+    if (!std::isfinite(o.pose.x) || !std::isfinite(o.pose.y) || !std::isfinite(o.pose.heading) ||
+        !o.velocity.allFinite() || !std::isfinite(o.turn_rate) || o.shape.size() < 3) {
+      return false;
+    }
+  }
+  for (const Segment& w : in.walls) {
+    if (!w.a.allFinite() || !w.b.allFinite()) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+class MpcController::Impl {
+ public:
+  Impl(VehicleGeometry geometry, MpcSettings settings)
+      : geometry_(geometry),
+        s_(settings),
+        np_(settings.horizon_steps),
+        nc_(settings.control_steps),
+        nz_(kNu * settings.control_steps),
+        solver_(kNu * settings.control_steps, MaxRows(settings)),
+        scorer_(geometry, settings) {
+    geometry_.Validate();
+    s_.Validate();
+    form_ = s_.variant == Variant::kPaper ? ModelForm::kPaperPrinted : ModelForm::kRigidBody;
+    predict_over_horizon_ = s_.variant != Variant::kPlain;
+    speed_difference_constraint_ = s_.variant != Variant::kPlain;
+    remedy_ = s_.variant != Variant::kPaper;
+    heading_terms_ = s_.apf_heading_terms && s_.variant != Variant::kPaper;
+    x0_.resize(np_ + 1);
+    u0_.resize(np_);
+    A_.resize(np_);
+    B_.resize(np_);
+    d_.resize(np_);
+    plan_.assign(np_, Input::Zero());
+    s_pred_.resize(kNx * np_);
+    S_.resize(kNx * np_, nz_);
+    W_.resize((kNx + 3) * np_, nz_);
+    H_.resize(nz_, nz_);
+    g_apf_.resize(nz_);
+    g_.resize(nz_);
+    z_.resize(nz_);
+    best_z_.resize(nz_);
+    track_residual_.resize(kNx * np_);
+    const int m = MaxRows(s_);
+    A_rows_.resize(m, nz_);
+    lbA_.resize(m);
+    ubA_.resize(m);
+    lb_.resize(nz_);
+    ub_.resize(nz_);
+    for (int j = 0; j < nc_; ++j) {
+      lb_.segment<kNu>(kNu * j) = s_.du_min;
+      ub_.segment<kNu>(kNu * j) = s_.du_max;
+    }
+    result_.predicted_states.resize(np_);
+    result_.planned_inputs.resize(np_);
+    ref_.resize(np_);
+  }
+
+  static int MaxRows(const MpcSettings& s) {
+    // u bounds (Eq. 24) for N_c steps, v_f/v_r bounds (Eq. 25) for N_p states, and the
+    // wheel-speed difference (Eq. 26) at both ends of each of the N_p sample periods.
+    return kNu * s.control_steps + 2 * s.horizon_steps + 2 * s.horizon_steps;
+  }
+
+  const MpcResult& Step(const MpcInput& in);
+  void Reset() {
+    have_plan_ = false;
+    last_side_ = 0;
+  }
+
+  VehicleGeometry geometry_;
+  MpcSettings s_;
+  int np_, nc_, nz_;
+  ModelForm form_ = ModelForm::kRigidBody;
+  bool predict_over_horizon_ = true;
+  bool speed_difference_constraint_ = true;
+  bool remedy_ = true;
+  bool heading_terms_ = true;
+  DenseQpSolver solver_;
+  CandidateScorer scorer_;
+  QpObserver* observer_ = nullptr;
+
+ private:
+  void BuildOperatingTrajectory(const MpcInput& in);
+  void BuildPrediction(const MpcInput& in);
+  void AddApf(const MpcInput& in);
+  int BuildConstraints(const MpcInput& in);
+  void TrackingGradient(std::span<const ReferencePoint> reference, Eigen::VectorXd* g);
+  const MpcResult& Fallback(const MpcInput& in, MpcStatus status);
+  void FinishWith(const MpcInput& in, const Eigen::VectorXd& z);
+
+  // Operating trajectory zeta_0(k+i), u_0(k+i) and the linearisation of Eq. (10)-(13).
+  std::vector<State> x0_;
+  std::vector<Input> u0_;
+  std::vector<StateMatrix> A_;
+  std::vector<InputMatrix> B_;
+  std::vector<State> d_;
+  // Condensed prediction: zeta(k+i+1) = s_pred_[5i..5i+4] + S_[5i..5i+4, :] z.
+  Eigen::VectorXd s_pred_;
+  Eigen::MatrixXd S_;
+  Eigen::MatrixXd W_;  // square-root rows of the cost Hessian: tracking and APF
+  Eigen::MatrixXd H_;
+  Eigen::VectorXd g_apf_, g_, z_, best_z_, track_residual_;
+  Eigen::MatrixXd A_rows_;
+  Eigen::VectorXd lbA_, ubA_, lb_, ub_;
+  std::vector<ReferencePoint> ref_;  // the N_p reference points with headings unwrapped
+  bool have_plan_ = false;
+  std::vector<Input> plan_;
+  int last_side_ = 0;
+  int num_rows_ = 0;
+  double apf_constant_ = 0.0;
+  MpcResult result_;
+};
+
+void MpcController::Impl::BuildOperatingTrajectory(const MpcInput& in) {
+  const double ts = s_.sample_time;
+  x0_[0] = in.state;
+  for (int i = 0; i < np_; ++i) {
+    if (predict_over_horizon_ && have_plan_) {
+      // The previously generated inputs, shifted by one step (Sec. III.B), the last one held.
+      u0_[i] = plan_[std::min(i + 1, np_ - 1)];
+    } else {
+      u0_[i] = in.previous_input;
+    }
+  }
+  for (int i = 0; i < np_; ++i) {
+    State f;
+    DerivativeAndJacobians(form_, geometry_, x0_[i], u0_[i], &f, &A_[i], &B_[i]);
+    // Eq. (10)-(13): A_k = I + Ts df/dzeta, B_k = Ts df/du, zeta_hat = zeta_0 + Ts f,
+    // d_k = zeta_hat - A_k zeta_0 - B_k u_0.
+    A_[i] = StateMatrix::Identity() + ts * A_[i];
+    B_[i] *= ts;
+    const State x_hat = x0_[i] + ts * f;
+    d_[i] = x_hat - A_[i] * x0_[i] - B_[i] * u0_[i];
+    // Without prediction (kPlain), every step is linearised at the current state.
+    x0_[i + 1] = predict_over_horizon_ ? x_hat : in.state;
+  }
+}
+
+void MpcController::Impl::BuildPrediction(const MpcInput& in) {
+  // Augmented model Eq. (14) condensed: u(k+i) = u(k-1) + sum_{j <= min(i, Nc-1)} du(k+j), so
+  // zeta(k+i+1) = A_i zeta(k+i) + B_i u(k+i) + d_i is affine in z = [du(k); ...; du(k+Nc-1)].
+  S_.setZero();
+  State s = in.state;
+  for (int i = 0; i < np_; ++i) {
+    const int cols = kNu * std::min(i + 1, nc_);
+    auto Si = S_.block(kNx * i, 0, kNx, nz_);
+    if (i > 0) {
+      const int prev_cols = kNu * std::min(i, nc_);
+      Si.leftCols(prev_cols).noalias() =
+          A_[i] * S_.block(kNx * (i - 1), 0, kNx, nz_).leftCols(prev_cols);
+    }
+    for (int j = 0; j * kNu < cols; ++j) Si.block<kNx, kNu>(0, kNu * j) += B_[i];
+    s = A_[i] * s + B_[i] * in.previous_input + d_[i];
+    s_pred_.segment<kNx>(kNx * i) = s;
+  }
+}
+
+void MpcController::Impl::AddApf(const MpcInput& in) {
+  // Eq. (15)-(17) for every obstacle and wall at every horizon step, approximated as a quadratic
+  // about the operating trajectory: in (X, Y) as in the paper, or in (X, Y, theta) with
+  // apf_heading_terms. Its PSD Hessian enters W_ as square-root rows.
+  g_apf_.setZero();
+  apf_constant_ = 0.0;
+  const double ts = s_.sample_time;
+  const double cutoff = s_.apf_cutoff_distance;
+  const double robot_radius = 0.5 * std::hypot(geometry_.length, geometry_.width);
+  auto accumulate = [&](const DistanceResult& d, const Vec2& centre, double a, double b,
+                        Eigen::Vector3d* grad, Eigen::Matrix3d* hess) {
+    if (heading_terms_) {
+      const ApfPoseQuadratic q = ApfPoseTerm(d, centre, a, b, s_.apf_min_distance);
+      *grad += q.gradient;
+      *hess += q.hessian;
+      apf_constant_ += q.value;
+    } else {
+      const ApfQuadratic q = ApfTerm(d, a, b, s_.apf_min_distance);
+      grad->head<2>() += q.gradient;
+      hess->topLeftCorner<2, 2>() += q.hessian;
+      apf_constant_ += q.value;
+    }
+  };
+  for (int i = 0; i < np_; ++i) {
+    const State& xo = predict_over_horizon_ ? x0_[i + 1] : x0_[0];
+    const double t = predict_over_horizon_ ? (i + 1) * ts : 0.0;
+    const Vec2 p0(xo[kX], xo[kY]);
+    const ConvexPolygon robot =
+        ConvexPolygon::Rectangle(Pose2{xo[kX], xo[kY], xo[kTheta]}, geometry_.length,
+                                 geometry_.width);
+    Eigen::Vector3d grad = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d hess = Eigen::Matrix3d::Zero();
+    for (const Obstacle& o : in.obstacles) {
+      const Pose2 pose = PredictPose(o, t);
+      const double reach = robot_radius + o.shape.BoundingRadius() +
+                           std::hypot(o.shape.Centroid().x(), o.shape.Centroid().y()) + cutoff;
+      if ((Vec2(pose.x, pose.y) - p0).squaredNorm() > reach * reach) continue;
+      const DistanceResult d = Distance(robot, o.shape.Transformed(pose));
+      if (d.distance > cutoff) continue;
+      accumulate(d, p0, s_.a_obs, s_.b_obs, &grad, &hess);
+    }
+    for (const Segment& w : in.walls) {
+      if (PointSegmentDistance(p0, w) > robot_radius + cutoff) continue;
+      const DistanceResult d = Distance(robot, w);
+      if (d.distance > cutoff) continue;
+      accumulate(d, p0, s_.a_boundary, s_.b_boundary, &grad, &hess);
+    }
+    // Quadratic in the predicted pose q = s + S z about q0:
+    //   g'(q - q0) + 1/2 (q - q0)' H (q - q0),  q - q0 = e + S_pose z.
+    const auto Spose = S_.block(kNx * i, 0, 3, nz_);
+    Eigen::Vector3d e = s_pred_.segment<3>(kNx * i) - xo.head<3>();
+    e[2] = WrapAngle(e[2]);
+    g_apf_.noalias() += Spose.transpose() * (grad + hess * e);
+    // H = sum_k lambda_k v_k v_k' (each term is PSD, so is the sum): rows sqrt(lambda_k) v_k' S.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(hess);
+    for (int k = 0; k < 3; ++k) {
+      const double lambda = std::max(eig.eigenvalues()[k], 0.0);
+      W_.row(kNx * np_ + 3 * i + k).noalias() =
+          std::sqrt(lambda) * eig.eigenvectors().col(k).transpose() * Spose;
+    }
+  }
+}
+
+int MpcController::Impl::BuildConstraints(const MpcInput& in) {
+  int row = 0;
+  A_rows_.setZero();
+  const Input& u_prev = in.previous_input;
+  // Eq. (24): u_min <= u(k-1) + sum_{l<=j} du(k+l) <= u_max, j < N_c.
+  for (int j = 0; j < nc_; ++j) {
+    for (int k = 0; k < kNu; ++k, ++row) {
+      for (int l = 0; l <= j; ++l) A_rows_(row, kNu * l + k) = 1.0;
+      lbA_[row] = s_.u_min[k] - u_prev[k];
+      ubA_[row] = s_.u_max[k] - u_prev[k];
+    }
+  }
+  // Eq. (25): eta_min <= eta(k+i) <= eta_max on the wheel speeds (X, Y, theta are unbounded).
+  for (int i = 0; i < np_; ++i) {
+    for (int k : {kVf, kVr}) {
+      A_rows_.row(row) = S_.row(kNx * i + k);
+      lbA_[row] = s_.wheel_speed_min - s_pred_[kNx * i + k];
+      ubA_[row] = s_.wheel_speed_max - s_pred_[kNx * i + k];
+      ++row;
+    }
+  }
+  if (!speed_difference_constraint_) return row;
+  // Eq. (18)-(19), (26): |v_f cos d_f - v_r cos d_r| <= bound, linearised about the operating
+  // point. Steering is held over each period and the speeds change linearly, so the difference is
+  // linear in time within a period: bounding it at both ends bounds it throughout.
+  const double bound = s_.speed_difference_bound;
+  for (int i = 0; i < np_; ++i) {
+    const int ju = std::min(i, nc_ - 1);  // du(k+l), l <= ju, make up u(k+i)
+    const double df0 = u0_[i][kDeltaF], dr0 = u0_[i][kDeltaR];
+    for (int end = 0; end < 2; ++end) {
+      const int state_index = i + end;  // zeta(k+i) or zeta(k+i+1)
+      const State& xo = x0_[state_index];
+      const double vf0 = xo[kVf], vr0 = xo[kVr];
+      const double g0 = SpeedDifference(vf0, vr0, df0, dr0);
+      const double gvf = std::cos(df0), gvr = -std::cos(dr0);
+      const double gdf = -vf0 * std::sin(df0), gdr = vr0 * std::sin(dr0);
+      double constant = g0 + gdf * (u_prev[kDeltaF] - df0) + gdr * (u_prev[kDeltaR] - dr0);
+      if (state_index > 0) {
+        const int base = kNx * (state_index - 1);
+        A_rows_.row(row) = gvf * S_.row(base + kVf) + gvr * S_.row(base + kVr);
+        constant += gvf * (s_pred_[base + kVf] - vf0) + gvr * (s_pred_[base + kVr] - vr0);
+      }
+      for (int l = 0; l <= ju; ++l) {
+        A_rows_(row, kNu * l + kDeltaF) += gdf;
+        A_rows_(row, kNu * l + kDeltaR) += gdr;
+      }
+      double b = bound;
+      if (state_index == 0) {
+        // The current speeds are measured, not decided: where they already violate the bound
+        // with the current steering, only require no worse, so that the QP stays feasible.
+        b = std::max(bound, std::abs(SpeedDifference(in.state[kVf], in.state[kVr],
+                                                     u_prev[kDeltaF], u_prev[kDeltaR])));
+      }
+      lbA_[row] = -b - constant;
+      ubA_[row] = b - constant;
+      ++row;
+    }
+  }
+  return row;
+}
+
+void MpcController::Impl::TrackingGradient(std::span<const ReferencePoint> reference,
+                                           Eigen::VectorXd* g) {
+  // d/dz of sum_i ||zeta(k+i+1) - eta_ref||_Q^2 at z = 0: 2 S' Q (s - r).
+  for (int i = 0; i < np_; ++i) {
+    const ReferencePoint& r = reference[static_cast<std::size_t>(i)];
+    const double theta = s_pred_[kNx * i + kTheta];
+    const double e[kNx] = {s_pred_[kNx * i + kX] - r.x, s_pred_[kNx * i + kY] - r.y,
+                           WrapAngle(theta - r.heading), s_pred_[kNx * i + kVf] - r.v_f,
+                           s_pred_[kNx * i + kVr] - r.v_r};
+    for (int k = 0; k < kNx; ++k) track_residual_[kNx * i + k] = 2.0 * s_.q_diag[k] * e[k];
+  }
+  g->noalias() = S_.transpose() * track_residual_;
+  *g += g_apf_;
+}
+
+const MpcResult& MpcController::Impl::Fallback(const MpcInput& in, MpcStatus status) {
+  result_.status = status;
+  result_.chosen_candidate = -1;
+  result_.command = SafeFallback(in.state, in.previous_input, s_);
+  State x = in.state.allFinite() ? in.state : State::Zero();
+  for (int i = 0; i < np_; ++i) {
+    Input u = result_.command;
+    // Braking holds at standstill rather than reversing.
+    for (int w = 0; w < 2; ++w) {
+      if (x[kVf + w] * (x[kVf + w] + s_.sample_time * u[kAf + w]) < 0.0) {
+        u[kAf + w] = -x[kVf + w] / s_.sample_time;
+      }
+    }
+    x = x + s_.sample_time * Derivative(ModelForm::kRigidBody, geometry_, x, u);
+    result_.predicted_states[i] = x;
+    result_.planned_inputs[i] = u;
+  }
+  have_plan_ = false;
+  last_side_ = 0;
+  return result_;
+}
+
+void MpcController::Impl::FinishWith(const MpcInput& in, const Eigen::VectorXd& z) {
+  Input u = in.previous_input;
+  for (int i = 0; i < np_; ++i) {
+    if (i < nc_) u += z.segment<kNu>(kNu * i);
+    plan_[i] = u;
+    result_.planned_inputs[i] = u;
+    result_.predicted_states[i] =
+        s_pred_.segment<kNx>(kNx * i) + S_.block(kNx * i, 0, kNx, nz_) * z;
+  }
+  // The QP holds the limits to its tolerance; clamp the last 1e-9 so the command is exactly legal.
+  result_.command = plan_[0].cwiseMax(s_.u_min).cwiseMin(s_.u_max);
+  have_plan_ = true;
+  if (speed_difference_constraint_) {
+    const int row = kNu * nc_ + 2 * np_ + 1;  // zeta(k+1) with u(k)
+    // The row is E du + constant with bounds -b - constant .. b - constant.
+    const double constant = -0.5 * (lbA_[row] + ubA_[row]);
+    result_.linearised_speed_difference = A_rows_.row(row).dot(z) + constant;
+  }
+}
+
+const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
+  if (static_cast<int>(in.reference.size()) < np_) {
+    throw std::invalid_argument("MpcController::Step: the reference has " +
+                                std::to_string(in.reference.size()) +
+                                " points, the horizon needs " + std::to_string(np_));
+  }
+  result_.candidates.clear();
+  result_.qp_iterations = 0;
+  result_.linearised_speed_difference = 0.0;
+  if (!AllFinite(in)) return Fallback(in, MpcStatus::kFallbackInvalidInput);
+
+  BuildOperatingTrajectory(in);
+  BuildPrediction(in);
+  if (!s_pred_.allFinite() || !S_.allFinite()) return Fallback(in, MpcStatus::kFallbackNumerical);
+
+  // Tracking rows of W: sqrt(2 q_k) S_i,k; APF rows follow in AddApf.
+  for (int i = 0; i < np_; ++i) {
+    for (int k = 0; k < kNx; ++k) {
+      W_.row(kNx * i + k) = std::sqrt(2.0 * s_.q_diag[k]) * S_.row(kNx * i + k);
+    }
+  }
+  AddApf(in);
+  H_.setZero();
+  H_.selfadjointView<Eigen::Lower>().rankUpdate(W_.transpose());
+  for (int j = 0; j < nc_; ++j) {
+    for (int k = 0; k < kNu; ++k) H_(kNu * j + k, kNu * j + k) += 2.0 * s_.r_diag[k];
+  }
+  H_.triangularView<Eigen::StrictlyUpper>() = H_.transpose();
+  if (!H_.allFinite() || !g_apf_.allFinite()) return Fallback(in, MpcStatus::kFallbackNumerical);
+  num_rows_ = BuildConstraints(in);
+  if (!solver_.SetHessian(H_)) return Fallback(in, MpcStatus::kFallbackNumerical);
+  solver_.SetConstraints(A_rows_.topRows(num_rows_), lbA_.head(num_rows_), ubA_.head(num_rows_),
+                         lb_, ub_);
+
+  // Candidate ways round (docs/controller.md); the first is always the reference itself.
+  std::span<const ReferencePoint> full = in.reference;
+  const int available = static_cast<int>(full.size());
+  const int horizon_and_lookahead = remedy_ ? std::min(available, np_ + s_.lookahead_steps) : np_;
+  scorer_.Prepare(in.state, full.first(static_cast<std::size_t>(horizon_and_lookahead)),
+                  in.obstacles, in.walls, predict_over_horizon_, remedy_);
+  const int num_candidates = scorer_.num_candidates();
+
+  int best = -1;
+  double best_score = std::numeric_limits<double>::infinity();
+  QpStatus first_failure = QpStatus::kOptimal;
+  for (int c = 0; c < num_candidates; ++c) {
+    TrackingGradient(scorer_.reference(c).first(static_cast<std::size_t>(np_)), &g_);
+    const QpInfo info = solver_.Solve(g_, &z_);
+    result_.qp_iterations += info.iterations;
+    CandidateReport report;
+    report.lateral_shift = scorer_.shift(c);
+    report.qp_status = info.status;
+    report.qp_iterations = info.iterations;
+    if (observer_ != nullptr) {
+      char label[64];
+      std::snprintf(label, sizeof label, "candidate %d, shift %+.2f m", c, report.lateral_shift);
+      const Eigen::MatrixXd a = A_rows_.topRows(num_rows_);
+      const Eigen::VectorXd la = lbA_.head(num_rows_), ua = ubA_.head(num_rows_);
+      observer_->OnQp(QpRecord{label, &H_, &g_, &a, &la, &ua, &lb_, &ub_, &z_, info});
+    }
+    if (info.status != QpStatus::kOptimal) {
+      if (first_failure == QpStatus::kOptimal) first_failure = info.status;
+      report.score = std::numeric_limits<double>::infinity();
+      result_.candidates.push_back(report);
+      continue;
+    }
+    if (num_candidates > 1) {
+      for (int i = 0; i < np_; ++i) {
+        result_.predicted_states[i] =
+            s_pred_.segment<kNx>(kNx * i) + S_.block(kNx * i, 0, kNx, nz_) * z_;
+      }
+      report.score = scorer_.Score(c, result_.predicted_states, z_);
+    }
+    // Hysteresis: the side in use keeps its place unless another is clearly cheaper.
+    const double compared =
+        scorer_.side(c) == last_side_ ? report.score * (1.0 - s_.candidate_hysteresis)
+                                      : report.score;
+    if (best < 0 || compared < best_score) {
+      best = c;
+      best_score = compared;
+      best_z_ = z_;
+    }
+    result_.candidates.push_back(report);
+  }
+  if (best < 0) {
+    const MpcStatus status = first_failure == QpStatus::kInfeasible
+                                 ? MpcStatus::kFallbackInfeasible
+                             : first_failure == QpStatus::kIterationLimit
+                                 ? MpcStatus::kFallbackSolverLimit
+                                 : MpcStatus::kFallbackNumerical;
+    return Fallback(in, status);
+  }
+  result_.status = MpcStatus::kOptimal;
+  result_.chosen_candidate = best;
+  last_side_ = scorer_.side(best);
+  FinishWith(in, best_z_);
+  return result_;
+}
+
+MpcController::MpcController(VehicleGeometry geometry, MpcSettings settings)
+    : impl_(std::make_unique<Impl>(geometry, settings)) {}
+MpcController::~MpcController() = default;
+MpcController::MpcController(MpcController&&) noexcept = default;
+MpcController& MpcController::operator=(MpcController&&) noexcept = default;
+
+const MpcResult& MpcController::Step(const MpcInput& input) { return impl_->Step(input); }
+void MpcController::Reset() { impl_->Reset(); }
+void MpcController::set_qp_observer(QpObserver* observer) { impl_->observer_ = observer; }
+const MpcSettings& MpcController::settings() const { return impl_->s_; }
+const VehicleGeometry& MpcController::geometry() const { return impl_->geometry_; }
+
+Input MpcController::SafeFallback(const State& state, const Input& previous_input,
+                                  const MpcSettings& s) {
+  Input u;
+  const Input prev = previous_input.allFinite() ? previous_input : Input::Zero();
+  for (int w = 0; w < 2; ++w) {
+    const double v = state[kVf + w];
+    // Towards standstill in one period if the limits allow; with an unknown speed, brake as if
+    // moving forward.
+    double a = std::isfinite(v) ? -v / s.sample_time : s.u_min[kAf + w];
+    a = std::clamp(a, s.u_min[kAf + w], s.u_max[kAf + w]);
+    a = std::clamp(a, prev[kAf + w] + s.du_min[kAf + w], prev[kAf + w] + s.du_max[kAf + w]);
+    u[kAf + w] = std::clamp(a, s.u_min[kAf + w], s.u_max[kAf + w]);
+    u[kDeltaF + w] = std::clamp(prev[kDeltaF + w], s.u_min[kDeltaF + w], s.u_max[kDeltaF + w]);
+  }
+  return u;
+}
+
+}  // namespace wardfleet::controller

@@ -1,0 +1,9 @@
+wardfleet_module(server
+  SOURCES src/commands.cpp
+  MODULES controller sim
+  LIBRARIES CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(wardfleet_server PRIVATE WARDFLEET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(wardfleet src/main.cpp)
+target_link_libraries(wardfleet PRIVATE wardfleet::server)
+set_target_properties(wardfleet PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,13 @@
+#pragma once
+// The `wardfleet` command line: one function per command, each returning the process exit status.
+// This is the edge where errors from the core become messages and exit codes.
+
+#include <string>
+#include <vector>
+
+namespace wardfleet::server {
+
+/// Runs `wardfleet ARGS...`; returns the exit status (0 success, 2 bad input, 3 output failure).
+int RunCommandLine(int argc, char** argv);
+
+}  // namespace wardfleet::server

@@ -1,0 +1,193 @@
+#include "wardfleet/server/commands.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <iostream>
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
+#include "wardfleet/sim/report.hpp"
+#include "wardfleet/sim/runner.hpp"
+#include "wardfleet/sim/scenario.hpp"
+
+#ifndef WARDFLEET_SOURCE_DIR
+#define WARDFLEET_SOURCE_DIR "."
+#endif
+
+namespace wardfleet::server {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kExitBadInput = 2;
+constexpr int kExitOutputFailed = 3;
+
+// An error in writing results, as opposed to a bad input file.
+struct OutputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+sim::RunResult RunOne(const sim::Scenario& scenario, const fs::path& out_dir,
+                      const std::string& dump_qp_dir) {
+  std::unique_ptr<sim::QpDumper> dumper;
+  sim::RunOptions options;
+  if (!dump_qp_dir.empty()) {
+    try {
+      dumper = std::make_unique<sim::QpDumper>(dump_qp_dir);
+    } catch (const std::runtime_error& e) {
+      throw OutputError(e.what());
+    }
+    options.qp_observer = dumper.get();
+    options.on_step = [&dumper](int step, double t) { dumper->BeginStep(step, t); };
+  }
+  sim::RunResult run = sim::RunScenario(scenario, options);
+  try {
+    if (dumper) dumper->Flush();
+    if (!out_dir.empty()) {
+      std::error_code ec;
+      fs::create_directories(out_dir, ec);
+      if (ec) throw std::runtime_error("cannot create " + out_dir.string() + ": " + ec.message());
+      const std::string stem =
+          scenario.name + "_" + controller::ToString(scenario.controller.variant);
+      sim::WriteCsv(run, out_dir / (stem + ".csv"));
+      sim::WriteRunFigure(run, out_dir / (stem + ".png"));
+      std::ofstream(out_dir / (stem + "_summary.json")) << sim::SummaryJson(run.summary).dump(2)
+                                                        << '\n';
+    }
+  } catch (const std::runtime_error& e) {
+    throw OutputError(e.what());
+  }
+  return run;
+}
+
+void PrintTableHeader() {
+  std::printf("%-28s %-9s %-9s %8s %8s %8s %8s %8s %7s %7s %7s %9s %9s\n", "scenario", "variant",
+              "collision", "clr_obs", "clr_wall", "lat_rms", "lat_max", "max_dv", "limits",
+              "reached", "time_s", "med_us", "p99_us");
+}
+
+void PrintTableRow(const sim::RunSummary& s) {
+  char collision[32];
+  if (s.collision) {
+    std::snprintf(collision, sizeof collision, "at %.1fs", *s.collision_time);
+  } else {
+    std::snprintf(collision, sizeof collision, "no");
+  }
+  std::printf("%-28s %-9s %-9s %8.3f %8.3f %8.3f %8.3f %8.3f %7s %7s %7.1f %9.0f %9.0f\n",
+              s.scenario.c_str(), controller::ToString(s.variant), collision,
+              s.min_clearance_obstacles, s.min_clearance_walls, s.lateral_rms, s.lateral_max,
+              s.max_speed_difference, s.limits_held ? "held" : "VIOLATED",
+              s.reached_end ? "yes" : "no", s.time_to_end, s.step_time_us.median,
+              s.step_time_us.p99);
+}
+
+int ScenarioRun(const std::string& file, const std::string& out, bool json,
+                const std::string& variant, const std::string& dump_qp) {
+  sim::Scenario scenario;
+  try {
+    scenario = sim::LoadScenario(file);
+    if (!variant.empty()) {
+      scenario.controller.variant = controller::ParseVariant(variant);
+      scenario.controller.Validate();
+    }
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
+    return kExitBadInput;
+  }
+  try {
+    const sim::RunResult run = RunOne(scenario, out, dump_qp);
+    if (json) {
+      std::cout << sim::SummaryJson(run.summary).dump() << std::endl;
+    } else {
+      PrintTableHeader();
+      PrintTableRow(run.summary);
+      if (!out.empty()) std::printf("wrote %s\n", out.c_str());
+    }
+  } catch (const OutputError& e) {
+    std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
+    return kExitOutputFailed;
+  }
+  return 0;
+}
+
+// The main job until the fleet server exists: the paper's three scenarios with every variant.
+int Paper(const std::string& scenarios_dir, const std::string& out) {
+  const char* files[] = {"paper_a_straight_corridor.yaml", "paper_b_turning_corridor.yaml",
+                         "paper_c_comparison.yaml"};
+  const controller::Variant variants[] = {controller::Variant::kProposed,
+                                          controller::Variant::kPlain,
+                                          controller::Variant::kPaper};
+  nlohmann::json all = nlohmann::json::array();
+  std::printf("wardfleet: the seed paper's scenarios (paper-scenarios.md), every variant\n\n");
+  PrintTableHeader();
+  try {
+    for (const char* f : files) {
+      const fs::path path = fs::path(scenarios_dir) / f;
+      sim::Scenario base;
+      try {
+        base = sim::LoadScenario(path.string());
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
+        return kExitBadInput;
+      }
+      std::vector<sim::RunResult> runs;
+      for (controller::Variant v : variants) {
+        sim::Scenario sc = base;
+        sc.controller.variant = v;
+        runs.push_back(RunOne(sc, out, ""));
+        PrintTableRow(runs.back().summary);
+        all.push_back(sim::SummaryJson(runs.back().summary));
+      }
+      std::vector<const sim::RunResult*> ptrs;
+      for (const auto& r : runs) ptrs.push_back(&r);
+      sim::WriteComparisonFigure(ptrs, fs::path(out) / (base.name + "_comparison.png"));
+    }
+    std::ofstream(fs::path(out) / "summary.json") << all.dump(2) << '\n';
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
+    return kExitOutputFailed;
+  }
+  std::printf("\nfigures, per-step CSVs and summaries in %s/\n", out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int RunCommandLine(int argc, char** argv) {
+  CLI::App app{"wardfleet: fleet coordination for hospital beds and material carts"};
+  app.require_subcommand(1);
+
+  auto* scenario = app.add_subcommand("scenario", "closed-loop scenarios of the controller");
+  scenario->require_subcommand(1);
+  auto* run = scenario->add_subcommand("run", "run one scenario file (docs/scenario-format.md)");
+  std::string file, out = "results", variant, dump_qp;
+  bool json = false;
+  run->add_option("FILE", file, "scenario file")->required();
+  run->add_option("--out", out, "directory for the CSV, figure and summary")->capture_default_str();
+  run->add_flag("--json", json, "print the summary as one JSON object");
+  run->add_option("--variant", variant, "controller variant: proposed, plain or paper");
+  run->add_option("--dump-qp", dump_qp, "write every QP solved to this directory (JSON)");
+
+  auto* paper = app.add_subcommand("paper", "run the paper's three scenarios with every variant");
+  std::string scenarios_dir = std::string(WARDFLEET_SOURCE_DIR) + "/scenarios";
+  std::string paper_out = "results";
+  paper->add_option("--scenarios", scenarios_dir, "directory of the scenario files")
+      ->capture_default_str();
+  paper->add_option("--out", paper_out, "directory for figures, CSVs and summaries")
+      ->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : kExitBadInput;
+  }
+  if (run->parsed()) return ScenarioRun(file, out, json, variant, dump_qp);
+  if (paper->parsed()) return Paper(scenarios_dir, paper_out);
+  return kExitBadInput;
+}
+
+}  // namespace wardfleet::server

@@ -1,0 +1,3 @@
+#include "wardfleet/server/commands.hpp"
+
+int main(int argc, char** argv) { return wardfleet::server::RunCommandLine(argc, argv); }

@@ -1,0 +1,746 @@
+#include "wardfleet/sim/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+// The format is docs/scenario-format.md; keep the two in step. The parser is strict on purpose:
+// scenario files are written by hand, and a typo that silently falls back to a default produces a
+// run that looks plausible and measures the wrong thing.
+
+namespace wardfleet::sim {
+
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+std::string Fmt(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.10g", value);
+  return buffer;
+}
+
+std::string FmtPoint(const Vec2& p) { return "(" + Fmt(p.x()) + ", " + Fmt(p.y()) + ")"; }
+
+// Edit distance, for "did you mean" hints on unknown keys.
+std::size_t EditDistance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// A YAML node with what error messages need: its 1-based line and a human-readable label such as
+// "reference.fillet_radius" or "obstacle 'O1': box.length".
+struct Item {
+  YAML::Node node;
+  int line = 0;
+  std::string label;
+};
+
+int LineOf(const YAML::Node& node, int fallback) {
+  // An empty value ("key:" with nothing after it) carries the mark of the following token, which
+  // may be lines further down; the key's line is where the reader should look.
+  if (!node.IsDefined() || node.IsNull()) return fallback;
+  const YAML::Mark mark = node.Mark();
+  return mark.is_null() ? fallback : mark.line + 1;
+}
+
+class Parser;
+
+// The entries of one YAML mapping, checked on construction against the keys the format allows:
+// an unknown or repeated key is an error, never silently ignored.
+class MapReader {
+ public:
+  /// `where` describes the mapping in messages ("at top level", "in reference"); `prefix` is
+  /// prepended to each key to form the entries' labels ("" at top level, "reference.").
+  MapReader(const Parser& parser, const Item& item, std::string where, std::string prefix,
+            std::initializer_list<std::string_view> allowed);
+
+  std::optional<Item> Get(std::string_view key) const;
+  Item Require(std::string_view key) const;
+  bool Has(std::string_view key) const { return Get(key).has_value(); }
+  int line() const { return line_; }
+
+ private:
+  struct Entry {
+    std::string key;
+    int key_line;
+    Item value;
+  };
+  const Parser& parser_;
+  std::string where_;
+  int line_;
+  std::vector<Entry> entries_;
+};
+
+class Parser {
+ public:
+  explicit Parser(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void Fail(int line, const std::string& what) const {
+    if (line > 0) throw std::invalid_argument(file_ + ":" + std::to_string(line) + ": " + what);
+    throw std::invalid_argument(file_ + ": " + what);
+  }
+
+  Scenario Parse(const YAML::Node& root) const;
+
+  // --- Values -----------------------------------------------------------------------------------
+
+  static std::string Describe(const YAML::Node& node) {
+    if (!node.IsDefined() || node.IsNull()) return "an empty value";
+    if (node.IsSequence()) return "a list of " + std::to_string(node.size()) + " items";
+    if (node.IsMap()) return "a mapping";
+    if (node.Tag() == "!") return "the quoted string \"" + node.Scalar() + "\"";
+    return "'" + node.Scalar() + "'";
+  }
+
+  // Plain scalars only: a quoted "1.5" is a string in YAML, and accepting it would make the
+  // format's types depend on who reads it.
+  double Number(const Item& item) const {
+    const YAML::Node& n = item.node;
+    if (!n.IsDefined() || !n.IsScalar() || n.Tag() == "!") {
+      Fail(item.line, item.label + ": expected a number, got " + Describe(n));
+    }
+    const std::string& s = n.Scalar();
+    static constexpr std::string_view kYamlSpecials[] = {".nan",  ".NaN",  ".NAN",  ".inf",
+                                                         ".Inf",  ".INF",  "+.inf", "+.Inf",
+                                                         "+.INF", "-.inf", "-.Inf", "-.INF"};
+    for (std::string_view special : kYamlSpecials) {
+      if (s == special) Fail(item.line, item.label + " must be a finite number, got " + s);
+    }
+    std::string_view text = s;
+    if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+    double value = 0.0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (text.empty() || ec != std::errc() || end != text.data() + text.size()) {
+      Fail(item.line, item.label + ": expected a number, got " + Describe(n));
+    }
+    if (!std::isfinite(value)) Fail(item.line, item.label + " must be a finite number, got " + s);
+    return value;
+  }
+
+  int Integer(const Item& item) const {
+    const YAML::Node& n = item.node;
+    if (!n.IsDefined() || !n.IsScalar() || n.Tag() == "!") {
+      Fail(item.line, item.label + ": expected an integer, got " + Describe(n));
+    }
+    std::string_view text = n.Scalar();
+    if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+    long long value = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (text.empty() || ec == std::errc::invalid_argument || end != text.data() + text.size()) {
+      Fail(item.line, item.label + ": expected an integer, got " + Describe(n));
+    }
+    if (ec == std::errc::result_out_of_range || value < std::numeric_limits<int>::min() ||
+        value > std::numeric_limits<int>::max()) {
+      Fail(item.line, item.label + ": integer " + n.Scalar() + " is too large");
+    }
+    return static_cast<int>(value);
+  }
+
+  bool Bool(const Item& item) const {
+    const YAML::Node& n = item.node;
+    if (n.IsDefined() && n.IsScalar() && n.Tag() != "!") {
+      const std::string& s = n.Scalar();
+      if (s == "true" || s == "True" || s == "TRUE") return true;
+      if (s == "false" || s == "False" || s == "FALSE") return false;
+    }
+    Fail(item.line, item.label + ": expected true or false, got " + Describe(n));
+  }
+
+  std::string String(const Item& item) const {
+    const YAML::Node& n = item.node;
+    if (!n.IsDefined() || !n.IsScalar()) {
+      Fail(item.line, item.label + ": expected a string, got " + Describe(n));
+    }
+    return n.Scalar();
+  }
+
+  std::vector<Item> Elements(const Item& item) const {
+    if (!item.node.IsDefined() || !item.node.IsSequence()) {
+      Fail(item.line, item.label + ": expected a list, got " + Describe(item.node));
+    }
+    std::vector<Item> out;
+    out.reserve(item.node.size());
+    for (std::size_t i = 0; i < item.node.size(); ++i) {
+      const YAML::Node element = item.node[i];
+      out.push_back(
+          {element, LineOf(element, item.line), item.label + "[" + std::to_string(i) + "]"});
+    }
+    return out;
+  }
+
+  template <int N>
+  Eigen::Matrix<double, N, 1> Vector(const Item& item) const {
+    const std::vector<Item> elements = Elements(item);
+    if (static_cast<int>(elements.size()) != N) {
+      Fail(item.line, item.label + ": expected a list of " + std::to_string(N) + " numbers, got " +
+                          std::to_string(elements.size()));
+    }
+    Eigen::Matrix<double, N, 1> v;
+    for (int i = 0; i < N; ++i) v[i] = Number(elements[static_cast<std::size_t>(i)]);
+    return v;
+  }
+
+  Vec2 Point(const Item& item) const {
+    if (!item.node.IsDefined() || !item.node.IsSequence() || item.node.size() != 2) {
+      Fail(item.line, item.label + ": expected a point [x, y], got " + Describe(item.node));
+    }
+    return Vector<2>(item);
+  }
+
+  // A polyline: at least `min_points` points, no two consecutive ones equal (a zero-length piece
+  // has no direction, which the reference's heading and fillets and the walls' normals need).
+  std::vector<Vec2> Polyline(const Item& item, std::size_t min_points) const {
+    const std::vector<Item> elements = Elements(item);
+    std::vector<Vec2> points;
+    points.reserve(elements.size());
+    for (const Item& e : elements) points.push_back(Point(e));
+    if (points.size() < min_points) {
+      Fail(item.line, item.label + " needs at least " + std::to_string(min_points) +
+                          " points, got " + std::to_string(points.size()));
+    }
+    for (std::size_t i = 1; i < points.size(); ++i) {
+      if (points[i] == points[i - 1]) {
+        Fail(elements[i].line, item.label + ": point " + std::to_string(i) + " " +
+                                   FmtPoint(points[i]) + " repeats point " + std::to_string(i - 1) +
+                                   "; consecutive points must differ");
+      }
+    }
+    return points;
+  }
+
+  // Range checks in the messages' common shape: "<label> must be <rule>, got <value>".
+  void Require(bool ok, const Item& item, double value, const std::string& rule) const {
+    if (!ok) Fail(item.line, item.label + " must be " + rule + ", got " + Fmt(value));
+  }
+  double Positive(const Item& item) const {
+    const double v = Number(item);
+    Require(v > 0.0, item, v, "> 0");
+    return v;
+  }
+  double NonNegative(const Item& item) const {
+    const double v = Number(item);
+    Require(v >= 0.0, item, v, ">= 0");
+    return v;
+  }
+
+ private:
+  void ParseRobot(const MapReader& top, Scenario* s) const;
+  void ParseController(const MapReader& top, Scenario* s) const;
+  void ParseReference(const MapReader& top, Scenario* s) const;
+  void ParseStart(const MapReader& top, Scenario* s) const;
+  void ParseObstacles(const MapReader& top, Scenario* s) const;
+  void CheckFillets(const Item& fillet_item, const ReferenceSpec& ref) const;
+
+  // An optional section given as "key:" with nothing after it reads as absent, so that commenting
+  // out a section's whole contents leaves a valid file.
+  std::optional<Item> Section(const MapReader& parent, std::string_view key) const {
+    std::optional<Item> item = parent.Get(key);
+    if (item && item->node.IsNull()) return std::nullopt;
+    return item;
+  }
+
+  std::string file_;
+};
+
+MapReader::MapReader(const Parser& parser, const Item& item, std::string where, std::string prefix,
+                     std::initializer_list<std::string_view> allowed)
+    : parser_(parser), where_(std::move(where)), line_(item.line) {
+  if (!item.node.IsDefined() || !item.node.IsMap()) {
+    const std::string what = item.label.empty() ? "the scenario" : item.label;
+    parser_.Fail(item.line,
+                 what + ": expected a mapping of keys, got " + Parser::Describe(item.node));
+  }
+  for (auto it = item.node.begin(); it != item.node.end(); ++it) {
+    // Copies: the iterator hands out a proxy whose members die with it.
+    const YAML::Node key_node = it->first;
+    const YAML::Node value_node = it->second;
+    const int key_line = LineOf(key_node, line_);
+    if (!key_node.IsScalar()) parser_.Fail(key_line, "keys must be plain names " + where_);
+    const std::string key = key_node.Scalar();
+    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
+      std::string what = "unknown key '" + key + "' " + where_;
+      std::string_view best;
+      std::size_t best_distance = 3;  // suggest only close matches: typos, not other words
+      for (std::string_view candidate : allowed) {
+        const std::size_t d = EditDistance(key, candidate);
+        if (d < best_distance) {
+          best_distance = d;
+          best = candidate;
+        }
+      }
+      if (!best.empty()) what += " (did you mean '" + std::string(best) + "'?)";
+      what += "; allowed keys:";
+      for (std::string_view candidate : allowed) what += " " + std::string(candidate);
+      parser_.Fail(key_line, what);
+    }
+    for (const Entry& e : entries_) {
+      if (e.key == key) {
+        parser_.Fail(key_line, "duplicate key '" + key + "' " + where_ + " (first given on line " +
+                                   std::to_string(e.key_line) + ")");
+      }
+    }
+    entries_.push_back(
+        {key, key_line, Item{value_node, LineOf(value_node, key_line), prefix + key}});
+  }
+}
+
+std::optional<Item> MapReader::Get(std::string_view key) const {
+  for (const Entry& e : entries_) {
+    if (e.key == key) return e.value;
+  }
+  return std::nullopt;
+}
+
+Item MapReader::Require(std::string_view key) const {
+  std::optional<Item> item = Get(key);
+  if (!item) parser_.Fail(line_, "missing required key '" + std::string(key) + "' " + where_);
+  return *item;
+}
+
+// --- Sections -----------------------------------------------------------------------------------
+
+void Parser::ParseRobot(const MapReader& top, Scenario* s) const {
+  const std::optional<Item> section = Section(top, "robot");
+  if (!section) {
+    s->robot.Validate();  // the defaults; cannot fail unless the defaults are broken
+    return;
+  }
+  const MapReader robot(*this, *section, "in robot", "robot.", {"l_f", "l_r", "length", "width"});
+  if (auto v = robot.Get("l_f")) s->robot.l_f = Number(*v);
+  if (auto v = robot.Get("l_r")) s->robot.l_r = Number(*v);
+  if (auto v = robot.Get("length")) s->robot.length = Number(*v);
+  if (auto v = robot.Get("width")) s->robot.width = Number(*v);
+  try {
+    s->robot.Validate();
+  } catch (const std::invalid_argument& e) {
+    // Point at the offending key when the message names one ("VehicleGeometry.l_f = ...").
+    const std::string what = e.what();
+    int line = robot.line();
+    for (const char* key : {"l_f", "l_r", "length", "width"}) {
+      if (what.rfind(std::string("VehicleGeometry.") + key + " ", 0) == 0) {
+        if (auto v = robot.Get(key)) line = v->line;
+      }
+    }
+    Fail(line, "robot: " + what);
+  }
+}
+
+void Parser::ParseController(const MapReader& top, Scenario* s) const {
+  controller::MpcSettings& c = s->controller;
+  const std::optional<Item> section = Section(top, "controller");
+  if (!section) {
+    c.Validate();
+    return;
+  }
+  const MapReader m(*this, *section, "in controller", "controller.",
+                    {"variant",
+                     "horizon_steps",
+                     "control_steps",
+                     "sample_time",
+                     "q_diag",
+                     "r_diag",
+                     "u_max",
+                     "u_min",
+                     "du_max",
+                     "du_min",
+                     "wheel_speed_max",
+                     "wheel_speed_min",
+                     "speed_difference_bound",
+                     "a_obs",
+                     "b_obs",
+                     "a_boundary",
+                     "b_boundary",
+                     "apf_cutoff_distance",
+                     "apf_min_distance",
+                     "lookahead_steps",
+                     "blocking_clearance",
+                     "pass_clearance",
+                     "min_gap_clearance",
+                     "shift_ramp_length",
+                     "candidate_hysteresis",
+                     "collision_penalty"});
+  if (auto v = m.Get("variant")) {
+    try {
+      c.variant = controller::ParseVariant(String(*v));
+    } catch (const std::invalid_argument& e) {
+      Fail(v->line, v->label + ": " + e.what());
+    }
+  }
+  if (auto v = m.Get("horizon_steps")) c.horizon_steps = Integer(*v);
+  if (auto v = m.Get("control_steps")) c.control_steps = Integer(*v);
+  if (auto v = m.Get("sample_time")) c.sample_time = Number(*v);
+  if (auto v = m.Get("q_diag")) c.q_diag = Vector<5>(*v);
+  if (auto v = m.Get("r_diag")) c.r_diag = Vector<4>(*v);
+  // The lower limits default to the negated upper ones *of this file*: overriding only u_max keeps
+  // the limits symmetric, as Table I's are.
+  if (auto v = m.Get("u_max")) c.u_max = Vector<4>(*v);
+  c.u_min = -c.u_max;
+  if (auto v = m.Get("u_min")) c.u_min = Vector<4>(*v);
+  if (auto v = m.Get("du_max")) c.du_max = Vector<4>(*v);
+  c.du_min = -c.du_max;
+  if (auto v = m.Get("du_min")) c.du_min = Vector<4>(*v);
+  if (auto v = m.Get("wheel_speed_max")) c.wheel_speed_max = Number(*v);
+  if (auto v = m.Get("wheel_speed_min")) c.wheel_speed_min = Number(*v);
+  if (auto v = m.Get("speed_difference_bound")) c.speed_difference_bound = Number(*v);
+  if (auto v = m.Get("a_obs")) c.a_obs = Number(*v);
+  if (auto v = m.Get("b_obs")) c.b_obs = Number(*v);
+  if (auto v = m.Get("a_boundary")) c.a_boundary = Number(*v);
+  if (auto v = m.Get("b_boundary")) c.b_boundary = Number(*v);
+  if (auto v = m.Get("apf_cutoff_distance")) c.apf_cutoff_distance = Number(*v);
+  if (auto v = m.Get("apf_min_distance")) c.apf_min_distance = Number(*v);
+  if (auto v = m.Get("lookahead_steps")) c.lookahead_steps = Integer(*v);
+  if (auto v = m.Get("blocking_clearance")) c.blocking_clearance = Number(*v);
+  if (auto v = m.Get("pass_clearance")) c.pass_clearance = Number(*v);
+  if (auto v = m.Get("min_gap_clearance")) c.min_gap_clearance = Number(*v);
+  if (auto v = m.Get("shift_ramp_length")) c.shift_ramp_length = Number(*v);
+  if (auto v = m.Get("candidate_hysteresis")) c.candidate_hysteresis = Number(*v);
+  if (auto v = m.Get("collision_penalty")) c.collision_penalty = Number(*v);
+  try {
+    c.Validate();
+  } catch (const std::invalid_argument& e) {
+    // MpcSettings::Validate names the field ("MpcSettings.u_max[2] = ..."); the YAML key is the
+    // same name, so the message can point at its line (or at the section when it was defaulted).
+    const std::string what = e.what();
+    int line = m.line();
+    constexpr std::string_view kOwner = "MpcSettings.";
+    if (what.rfind(kOwner, 0) == 0) {
+      std::size_t end = kOwner.size();
+      while (end < what.size() &&
+             (std::isalnum(static_cast<unsigned char>(what[end])) != 0 || what[end] == '_')) {
+        ++end;
+      }
+      if (auto v = m.Get(std::string_view(what).substr(kOwner.size(), end - kOwner.size()))) {
+        line = v->line;
+      }
+    }
+    Fail(line, "controller: " + what);
+  }
+}
+
+void Parser::CheckFillets(const Item& fillet_item, const ReferenceSpec& ref) const {
+  const std::vector<Vec2>& p = ref.polyline;
+  const std::size_t n = p.size();
+  // Tangent length of each corner: the distance from the corner to where its arc meets a leg.
+  std::vector<double> tangent(n, 0.0);
+  std::vector<double> turn(n, 0.0);
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    const Vec2 d0 = (p[i] - p[i - 1]).normalized();
+    const Vec2 d1 = (p[i + 1] - p[i]).normalized();
+    turn[i] = std::atan2(std::abs(d0.x() * d1.y() - d0.y() * d1.x()), d0.dot(d1));
+    tangent[i] = ref.fillet_radius * std::tan(0.5 * turn[i]);
+  }
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const double leg = (p[k + 1] - p[k]).norm();
+    const double needed = tangent[k] + tangent[k + 1];
+    if (needed <= leg * (1.0 + 1e-9)) continue;
+    std::string what = "reference.fillet_radius = " + Fmt(ref.fillet_radius) + " does not fit: ";
+    auto corner = [&](std::size_t i) {
+      return "the fillet at point " + std::to_string(i) + " " + FmtPoint(p[i]) + " (turn " +
+             Fmt(turn[i] / kDegToRad) + " deg) needs " + Fmt(tangent[i]) + " m";
+    };
+    if (tangent[k] > 0.0 && tangent[k + 1] > 0.0) {
+      what += corner(k) + " and " + corner(k + 1) + " of the leg between them";
+    } else {
+      what += corner(tangent[k] > 0.0 ? k : k + 1) + " of the leg from point " + std::to_string(k) +
+              " to point " + std::to_string(k + 1);
+    }
+    what += ", which is only " + Fmt(leg) + " m long";
+    Fail(fillet_item.line, what);
+  }
+}
+
+void Parser::ParseReference(const MapReader& top, Scenario* s) const {
+  const MapReader r(*this, top.Require("reference"), "in reference", "reference.",
+                    {"polyline", "fillet_radius", "speed", "heading"});
+  ReferenceSpec& ref = s->reference;
+  const Item polyline = r.Require("polyline");
+  {
+    // Count distinct points first, so that [[1, 1], [1, 1]] is reported as what it is.
+    std::vector<Vec2> distinct;
+    for (const Item& e : Elements(polyline)) {
+      const Vec2 p = Point(e);
+      if (std::find(distinct.begin(), distinct.end(), p) == distinct.end()) distinct.push_back(p);
+    }
+    if (distinct.size() < 2) {
+      Fail(polyline.line, "reference.polyline needs at least 2 distinct points, got " +
+                              std::to_string(distinct.size()));
+    }
+  }
+  ref.polyline = Polyline(polyline, 2);
+  for (std::size_t i = 1; i + 1 < ref.polyline.size(); ++i) {
+    const Vec2 d0 = (ref.polyline[i] - ref.polyline[i - 1]).normalized();
+    const Vec2 d1 = (ref.polyline[i + 1] - ref.polyline[i]).normalized();
+    // A reversal has no defined tangent heading and no fillet; progress along it is ambiguous.
+    if (d0.dot(d1) < -1.0 + 1e-12) {
+      Fail(polyline.line, "reference.polyline turns back on itself at point " + std::to_string(i) +
+                              " " + FmtPoint(ref.polyline[i]));
+    }
+  }
+  if (auto v = r.Get("fillet_radius")) {
+    ref.fillet_radius = NonNegative(*v);
+    CheckFillets(*v, ref);
+  }
+  if (auto v = r.Get("speed")) {
+    ref.speed = Number(*v);
+    Require(ref.speed > 0.0 && ref.speed <= 10.0, *v, ref.speed, "in (0, 10] m/s");
+  }
+  ref.heading_mode = ReferenceSpec::HeadingMode::kTangent;
+  ref.fixed_heading = 0.0;
+  if (auto v = r.Get("heading")) {
+    if (v->node.IsScalar()) {
+      if (v->node.Scalar() != "tangent") {
+        Fail(v->line, "reference.heading: unknown heading mode '" + v->node.Scalar() +
+                          "' (expected tangent or {fixed_deg: <degrees>})");
+      }
+    } else if (v->node.IsMap()) {
+      const MapReader h(*this, *v, "in reference.heading", "reference.heading.", {"fixed_deg"});
+      ref.heading_mode = ReferenceSpec::HeadingMode::kFixed;
+      ref.fixed_heading = Number(h.Require("fixed_deg")) * kDegToRad;
+    } else {
+      Fail(v->line, "reference.heading: expected tangent or {fixed_deg: <degrees>}, got " +
+                        Describe(v->node));
+    }
+  }
+}
+
+void Parser::ParseStart(const MapReader& top, Scenario* s) const {
+  // Defaults: at rest on the reference's first point, facing the reference heading there.
+  const ReferenceSpec& ref = s->reference;
+  const Vec2 first_leg = ref.polyline[1] - ref.polyline[0];
+  double x = ref.polyline[0].x();
+  double y = ref.polyline[0].y();
+  double heading = ref.heading_mode == ReferenceSpec::HeadingMode::kFixed
+                       ? ref.fixed_heading
+                       : std::atan2(first_leg.y(), first_leg.x());
+  double v_f = 0.0, v_r = 0.0, delta_f = 0.0, delta_r = 0.0;
+  if (const std::optional<Item> section = Section(top, "start")) {
+    const MapReader m(*this, *section, "in start", "start.",
+                      {"x", "y", "heading_deg", "v_f", "v_r", "delta_f_deg", "delta_r_deg"});
+    if (auto v = m.Get("x")) x = Number(*v);
+    if (auto v = m.Get("y")) y = Number(*v);
+    if (auto v = m.Get("heading_deg")) heading = Number(*v) * kDegToRad;
+    for (auto [key, speed] : {std::pair{"v_f", &v_f}, std::pair{"v_r", &v_r}}) {
+      if (auto v = m.Get(key)) {
+        *speed = Number(*v);
+        Require(std::abs(*speed) <= 10.0, *v, *speed, "in [-10, 10] m/s");
+      }
+    }
+    // The first step's input-rate constraint starts from these angles, so they must already lie
+    // within the controller's steering limits or the first QP has no solution.
+    const controller::MpcSettings& c = s->controller;
+    for (auto [key, angle, index] : {std::tuple{"delta_f_deg", &delta_f, controller::kDeltaF},
+                                     std::tuple{"delta_r_deg", &delta_r, controller::kDeltaR}}) {
+      if (auto v = m.Get(key)) {
+        const double deg = Number(*v);
+        *angle = deg * kDegToRad;
+        const double lo = c.u_min[index], hi = c.u_max[index];
+        if (*angle < lo - 1e-12 || *angle > hi + 1e-12) {
+          Fail(v->line, v->label + " = " + Fmt(deg) +
+                            " is outside the controller's steering limits [" + Fmt(lo / kDegToRad) +
+                            ", " + Fmt(hi / kDegToRad) + "] deg (controller.u_min/u_max, radians)");
+        }
+      }
+    }
+  }
+  s->start_state << x, y, heading, v_f, v_r;
+  s->start_input << 0.0, 0.0, delta_f, delta_r;
+}
+
+void Parser::ParseObstacles(const MapReader& top, Scenario* s) const {
+  const std::optional<Item> section = Section(top, "obstacles");
+  if (!section) return;
+  const std::vector<Item> elements = Elements(*section);
+  for (std::size_t i = 0; i < elements.size(); ++i) {
+    const Item& element = elements[i];
+    // The name labels every later message about this obstacle, so it is read before the rest.
+    std::string name = "O" + std::to_string(i + 1);
+    if (element.node.IsMap()) {
+      for (auto it = element.node.begin(); it != element.node.end(); ++it) {
+        const YAML::Node key = it->first;
+        const YAML::Node value = it->second;
+        if (key.IsScalar() && key.Scalar() == "name") {
+          const int key_line = LineOf(key, element.line);
+          name = String({value, LineOf(value, key_line), element.label + ".name"});
+          if (name.empty()) Fail(key_line, element.label + ".name is empty");
+        }
+      }
+    }
+    for (const ObstacleSpec& other : s->obstacles) {
+      if (other.name == name) Fail(element.line, "obstacle name '" + name + "' is used twice");
+    }
+    const std::string where = "obstacle '" + name + "'";
+    const MapReader m(
+        *this, element, "in " + where, where + ": ",
+        {"name", "box", "polygon", "pose", "velocity", "turn_rate_deg", "appear", "disappear"});
+    ObstacleSpec spec;
+    spec.name = name;
+    controller::Obstacle& o = spec.obstacle;
+    o.id = static_cast<int>(i) + 1;
+
+    const std::optional<Item> box = m.Get("box");
+    const std::optional<Item> polygon = m.Get("polygon");
+    if (box && polygon) Fail(polygon->line, where + " has both box and polygon; give one");
+    if (!box && !polygon) Fail(m.line(), where + " needs a shape: box or polygon");
+    if (box) {
+      const MapReader b(*this, *box, "in " + where + ": box", box->label + ".",
+                        {"length", "width"});
+      const double length = Positive(b.Require("length"));
+      const double width = Positive(b.Require("width"));
+      o.shape = controller::ConvexPolygon::Rectangle(controller::Pose2{}, length, width);
+    } else {
+      std::vector<Vec2> vertices;
+      for (const Item& e : Elements(*polygon)) vertices.push_back(Point(e));
+      try {
+        o.shape = controller::ConvexPolygon::FromVertices(vertices);
+      } catch (const std::invalid_argument& e) {
+        Fail(polygon->line, polygon->label + ": " + e.what());
+      }
+    }
+
+    const Item pose_item = m.Require("pose");
+    const MapReader pose(*this, pose_item, "in " + where + ": pose", pose_item.label + ".",
+                         {"x", "y", "heading_deg"});
+    o.pose.x = Number(pose.Require("x"));
+    o.pose.y = Number(pose.Require("y"));
+    if (auto v = pose.Get("heading_deg")) o.pose.heading = Number(*v) * kDegToRad;
+    if (auto v = m.Get("velocity")) o.velocity = Point(*v);
+    if (auto v = m.Get("turn_rate_deg")) o.turn_rate = Number(*v) * kDegToRad;
+    if (auto v = m.Get("appear")) spec.appear_time = NonNegative(*v);
+    if (auto v = m.Get("disappear")) {
+      spec.disappear_time = Number(*v);
+      if (!(spec.disappear_time > spec.appear_time)) {
+        Fail(v->line, where + ": disappear (" + Fmt(spec.disappear_time) +
+                          " s) must be after appear (" + Fmt(spec.appear_time) + " s)");
+      }
+    }
+    s->obstacles.push_back(std::move(spec));
+  }
+}
+
+Scenario Parser::Parse(const YAML::Node& root) const {
+  const MapReader top(*this, Item{root, LineOf(root, 1), ""}, "at top level", "",
+                      {"name", "description", "robot", "walls", "reference", "start", "obstacles",
+                       "end", "plant", "controller"});
+  Scenario s;
+  if (auto v = top.Get("name")) {
+    s.name = String(*v);
+  } else {
+    s.name = std::filesystem::path(file_).stem().string();
+  }
+  if (auto v = top.Get("description")) s.description = String(*v);
+
+  ParseRobot(top, &s);
+  ParseController(top, &s);  // before start: the start steering is checked against its limits
+
+  if (const std::optional<Item> walls = Section(top, "walls")) {
+    for (const Item& polyline : Elements(*walls)) s.walls.push_back(Polyline(polyline, 2));
+  }
+  ParseReference(top, &s);
+  ParseStart(top, &s);
+  ParseObstacles(top, &s);
+
+  if (const std::optional<Item> section = Section(top, "end")) {
+    const MapReader end(*this, *section, "in end", "end.", {"max_time", "reach_reference_end"});
+    if (auto v = end.Get("max_time")) {
+      s.end.max_time = Number(*v);
+      Require(s.end.max_time > 0.0 && s.end.max_time <= 86400.0, *v, s.end.max_time,
+              "in (0, 86400] s");
+    }
+    if (auto v = end.Get("reach_reference_end")) s.end.reach_reference_end = Bool(*v);
+  }
+  if (const std::optional<Item> section = Section(top, "plant")) {
+    const MapReader plant(*this, *section, "in plant", "plant.", {"substeps"});
+    if (auto v = plant.Get("substeps")) {
+      s.plant.substeps = Integer(*v);
+      Require(s.plant.substeps >= 1 && s.plant.substeps <= 100000, *v, s.plant.substeps,
+              "in [1, 100000]");
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+std::vector<controller::Segment> Scenario::WallSegments() const {
+  std::vector<controller::Segment> segments;
+  for (const std::vector<Vec2>& polyline : walls) {
+    for (std::size_t i = 1; i < polyline.size(); ++i) {
+      segments.push_back(controller::Segment{polyline[i - 1], polyline[i]});
+    }
+  }
+  return segments;
+}
+
+Scenario ParseScenario(const std::string& yaml_text, const std::string& name_for_errors) {
+  const Parser parser(name_for_errors);
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(yaml_text);
+  } catch (const YAML::Exception& e) {
+    parser.Fail(e.mark.is_null() ? 0 : e.mark.line + 1, "YAML syntax error: " + e.msg);
+  }
+  if (documents.empty() || (documents.size() == 1 && documents[0].IsNull())) {
+    parser.Fail(1, "the file is empty; a scenario is a YAML mapping (docs/scenario-format.md)");
+  }
+  if (documents.size() > 1) {
+    parser.Fail(LineOf(documents[1], 0), "a scenario file holds one YAML document, found " +
+                                             std::to_string(documents.size()));
+  }
+  try {
+    return parser.Parse(documents[0]);
+  } catch (const YAML::Exception& e) {
+    // Not expected (the parser never converts with as<>), but a library error must still come out
+    // in the documented shape.
+    parser.Fail(e.mark.is_null() ? 0 : e.mark.line + 1, e.msg);
+  }
+}
+
+Scenario LoadScenario(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw std::invalid_argument(path + ": cannot read scenario file: it is a directory");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw std::invalid_argument(path + ": cannot open scenario file: " + std::strerror(errno));
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw std::invalid_argument(path + ": cannot read scenario file");
+  Scenario scenario = ParseScenario(text.str(), path);
+  scenario.source_path = path;
+  return scenario;
+}
+
+}  // namespace wardfleet::sim

@@ -1,0 +1,38 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+# Ipopt is the independent reference the QP solver is tested against (test-only dependency).
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+# One test executable per module folder: tests/<folder>/<unit>_test.cpp.
+function(wardfleet_tests folder)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  add_executable(tests_${folder} ${ARG_SOURCES})
+  target_link_libraries(tests_${folder} PRIVATE ${ARG_LIBRARIES} GTest::gtest_main)
+  target_compile_definitions(tests_${folder} PRIVATE
+    WARDFLEET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    WARDFLEET_BINARY="$<TARGET_FILE:wardfleet>")
+  gtest_discover_tests(tests_${folder} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+wardfleet_tests(controller
+  SOURCES
+    controller/apf_test.cpp
+    controller/geometry_test.cpp
+    controller/model_test.cpp
+    controller/mpc_test.cpp
+    controller/qp_solver_test.cpp
+    controller/settings_test.cpp
+  LIBRARIES wardfleet::controller PkgConfig::IPOPT)
+
+wardfleet_tests(sim
+  SOURCES
+    sim/closed_loop_test.cpp
+    sim/plot_test.cpp
+    sim/reference_path_test.cpp
+    sim/scenario_test.cpp
+  LIBRARIES wardfleet::sim PkgConfig::CAIRO)
+
+wardfleet_tests(server
+  SOURCES server/cli_test.cpp
+  LIBRARIES wardfleet::server nlohmann_json::nlohmann_json)
+add_dependencies(tests_server wardfleet)
