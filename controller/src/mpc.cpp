@@ -1,6 +1,7 @@
 #include "wardfleet/controller/mpc.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -29,6 +30,8 @@ namespace {
 
 constexpr int kNx = kNumStates;
 constexpr int kNu = kNumInputs;
+// Wall constraints: the two footprint corners nearest each of the two nearest walls.
+constexpr int kWallRowsPerStep = 4;
 
 bool AllFinite(const MpcInput& in) {
   if (!in.state.allFinite() || !in.previous_input.allFinite()) return false;
@@ -69,6 +72,7 @@ class MpcController::Impl {
     speed_difference_constraint_ = s_.variant != Variant::kPlain;
     remedy_ = s_.variant != Variant::kPaper;
     heading_terms_ = s_.apf_heading_terms && s_.variant != Variant::kPaper;
+    wall_constraints_ = s_.wall_constraints && s_.variant != Variant::kPaper;
     x0_.resize(np_ + 1);
     u0_.resize(np_);
     A_.resize(np_);
@@ -100,9 +104,12 @@ class MpcController::Impl {
   }
 
   static int MaxRows(const MpcSettings& s) {
-    // u bounds (Eq. 24) for N_c steps, v_f/v_r bounds (Eq. 25) for N_p states, and the
+    // u bounds (Eq. 24) for N_c steps, v_f/v_r bounds (Eq. 25) for N_p states, the
     // wheel-speed difference (Eq. 26) at both ends of each of the N_p sample periods.
-    return kNu * s.control_steps + 2 * s.horizon_steps + 2 * s.horizon_steps;
+    // wheel-speed difference (Eq. 26) at both ends of each of the N_p sample periods; and up to
+    // kWallRowsPerStep wall constraints per horizon step.
+    return kNu * s.control_steps + 2 * s.horizon_steps + 2 * s.horizon_steps +
+           kWallRowsPerStep * s.horizon_steps;
   }
 
   const MpcResult& Step(const MpcInput& in);
@@ -119,6 +126,7 @@ class MpcController::Impl {
   bool speed_difference_constraint_ = true;
   bool remedy_ = true;
   bool heading_terms_ = true;
+  bool wall_constraints_ = true;
   DenseQpSolver solver_;
   CandidateScorer scorer_;
   QpObserver* observer_ = nullptr;
@@ -128,6 +136,7 @@ class MpcController::Impl {
   void BuildPrediction(const MpcInput& in);
   void AddApf(const MpcInput& in);
   int BuildConstraints(const MpcInput& in);
+  int AddWallConstraints(const MpcInput& in, int row);
   void TrackingGradient(std::span<const ReferencePoint> reference, Eigen::VectorXd* g);
   const MpcResult& Fallback(const MpcInput& in, MpcStatus status);
   void FinishWith(const MpcInput& in, const Eigen::VectorXd& z);
@@ -283,7 +292,7 @@ int MpcController::Impl::BuildConstraints(const MpcInput& in) {
       ++row;
     }
   }
-  if (!speed_difference_constraint_) return row;
+  if (!speed_difference_constraint_) return AddWallConstraints(in, row);
   // Eq. (18)-(19), (26): |v_f cos d_f - v_r cos d_r| <= bound, linearised about the operating
   // point. Steering is held over each period and the speeds change linearly, so the difference is
   // linear in time within a period: bounding it at both ends bounds it throughout.
@@ -318,6 +327,80 @@ int MpcController::Impl::BuildConstraints(const MpcInput& in) {
       lbA_[row] = -b - constant;
       ubA_[row] = b - constant;
       ++row;
+    }
+  }
+  return AddWallConstraints(in, row);
+}
+
+int MpcController::Impl::AddWallConstraints(const MpcInput& in, int row) {
+  if (!wall_constraints_) return row;
+  // For each horizon step, the nearest walls within range: the wall's closest point p_w and the
+  // normal n towards the robot at the operating pose; for the two footprint corners nearest the
+  // wall, n'(c(X, Y, theta) - p_w) >= r, linearised: c = c0 + [I, perp(c0 - cg0)] (q - q0).
+  constexpr int kWallsPerStep = kWallRowsPerStep / 2;
+  for (int i = 0; i < np_; ++i) {
+    const State& xo = predict_over_horizon_ ? x0_[i + 1] : x0_[0];
+    const Vec2 cg(xo[kX], xo[kY]);
+    const ConvexPolygon robot =
+        ConvexPolygon::Rectangle(Pose2{xo[kX], xo[kY], xo[kTheta]}, geometry_.length,
+                                 geometry_.width);
+    std::array<std::pair<double, int>, kWallsPerStep> nearest;
+    nearest.fill({std::numeric_limits<double>::infinity(), -1});
+    std::array<DistanceResult, kWallsPerStep> nearest_d;
+    for (int w = 0; w < static_cast<int>(in.walls.size()); ++w) {
+      const Segment& seg = in.walls[static_cast<std::size_t>(w)];
+      if (PointSegmentDistance(cg, seg) > s_.wall_constraint_range + robot.BoundingRadius()) continue;
+      const DistanceResult d = Distance(robot, seg);
+      const double dist = d.overlap ? -d.penetration : d.distance;
+      if (dist > s_.wall_constraint_range) continue;
+      for (int k = 0; k < kWallsPerStep; ++k) {
+        if (dist < nearest[k].first) {
+          for (int m = kWallsPerStep - 1; m > k; --m) {
+            nearest[m] = nearest[m - 1];
+            nearest_d[m] = nearest_d[m - 1];
+          }
+          nearest[k] = {dist, w};
+          nearest_d[k] = d;
+          break;
+        }
+      }
+    }
+    const auto Spose = S_.block(kNx * i, 0, 3, nz_);
+    Eigen::Vector3d e = s_pred_.segment<3>(kNx * i) - xo.head<3>();
+    e[2] = WrapAngle(e[2]);
+    for (int k = 0; k < kWallsPerStep; ++k) {
+      if (nearest[k].second < 0) continue;
+      const DistanceResult& d = nearest_d[k];
+      const Segment& seg = in.walls[static_cast<std::size_t>(nearest[k].second)];
+      // The free side is the side the robot is on now: an operating trajectory that crosses the
+      // wall (a previous plan, or the linearisation's error) must not turn the constraint round.
+      Vec2 on_wall_now;
+      PointSegmentDistance(in.state.head<2>(), seg, &on_wall_now);
+      const Vec2 away_now = in.state.head<2>() - on_wall_now;
+      if (away_now.norm() < 1e-9) continue;
+      const Vec2 side = away_now.normalized();
+      Vec2 n = d.normal, p_w = d.point_b;
+      if (d.overlap || n.dot(side) <= 0.0) {
+        PointSegmentDistance(cg, seg, &p_w);
+        n = side;
+      }
+      // The two corners with the smallest signed distance along n.
+      std::array<std::pair<double, int>, 4> corners;
+      for (int c = 0; c < 4; ++c) corners[c] = {n.dot(robot.vertex(c) - p_w), c};
+      std::sort(corners.begin(), corners.end());
+      for (int c = 0; c < 2; ++c) {
+        const double h = corners[c].first;
+        const Vec2 arm = robot.vertex(corners[c].second) - cg;
+        const Eigen::RowVector3d jn(n.x(), n.y(), n.x() * -arm.y() + n.y() * arm.x());
+        // Where the operating trajectory is already closer than the margin, no closer than that
+        // (the QP stays feasible: the shifted previous plan is one of its points), and never
+        // beyond the wall.
+        const double required = std::min(s_.wall_margin, std::max(h, 0.0));
+        A_rows_.row(row).noalias() = jn * Spose;
+        lbA_[row] = required - h - jn.dot(e);
+        ubA_[row] = std::numeric_limits<double>::infinity();
+        ++row;
+      }
     }
   }
   return row;

@@ -114,12 +114,13 @@ DenseQpSolver::DenseQpSolver(int num_variables, int max_rows, QpSolverSettings s
   is_equality_.assign(total, 0);
   equalities_.assign(total, 0);
   x_.setZero(n);
-  ax_.setZero(max_rows_);
+  values_.setZero(total);
   d_.setZero(n);
   z_.setZero(n);
   r_dir_.setZero(n);
   u_.setZero(n + 1);  // the q <= n active multipliers plus the one being added
   tmp_.setZero(n);
+  row_.setZero(n);
   active_.assign(n + 1, 0);
   side_.assign(n + 1, 0.0);
   position_of_.assign(total, -1);
@@ -185,27 +186,37 @@ void DenseQpSolver::SetConstraints(const Eigen::MatrixXd& A, const Eigen::Vector
   }
   m_ = static_cast<int>(m);
   const int total = n_ + m_;
-  if (m_ > 0) a_.topRows(m_) = A;
   lower_.head(n_) = lb;
   upper_.head(n_) = ub;
   lower_.segment(n_, m_) = lbA;
   upper_.segment(n_, m_) = ubA;
-
-  bool valid = m_ == 0 || a_.topRows(m_).allFinite();
+  bool valid = true;
+  if (m_ > 0) {
+    a_.topRows(m_) = A;
+    // Row norms accumulated column by column (contiguous, vectorised). A finite 1-norm also
+    // proves every entry of the row finite: a NaN or inf makes the sum NaN or inf.
+    auto squared = norm_.segment(n_, m_);
+    auto abs_sum = abs_norm_.segment(n_, m_);
+    squared.setZero();
+    abs_sum.setZero();
+    for (int j = 0; j < n_; ++j) {
+      squared += A.col(j).cwiseAbs2();
+      abs_sum += A.col(j).cwiseAbs();
+    }
+    for (int i = n_; i < total; ++i) {
+      if (!std::isfinite(abs_norm_[i])) valid = false;
+      norm_[i] = std::sqrt(norm_[i]);
+      // A zero row gets weight 1 so that an infeasible one is still picked (and then found
+      // infeasible) instead of dividing by zero.
+      inv_norm_[i] = norm_[i] > 0.0 ? 1.0 / norm_[i] : 1.0;
+    }
+  }
   num_equalities_ = 0;
   for (int c = 0; c < total; ++c) {
     const double lo = lower_[c];
     const double hi = upper_[c];
     // NaN fails every comparison, so it is caught here too.
     if (!(lo <= hi) || !(lo < kInf) || !(hi > -kInf)) valid = false;
-    if (c >= n_) {
-      const auto row = a_.row(c - n_);
-      norm_[c] = row.norm();
-      abs_norm_[c] = row.lpNorm<1>();
-      // A zero row gets weight 1 so that an infeasible one is still picked (and then found
-      // infeasible) instead of dividing by zero.
-      inv_norm_[c] = norm_[c] > 0.0 ? 1.0 / norm_[c] : 1.0;
-    }
     is_equality_[c] = lo == hi ? 1 : 0;
     if (lo == hi) equalities_[num_equalities_++] = c;
   }
@@ -220,7 +231,8 @@ double DenseQpSolver::ComputeStep(int c, double side, bool* dependent) {
   if (c < n_) {
     d_ = j_.row(c).transpose();  // J' e_c: bounds need no product
   } else {
-    d_.noalias() = j_.transpose() * a_.row(c - n_).transpose();
+    row_ = a_.row(c - n_).transpose();  // contiguous copy for the gemv
+    d_.noalias() = j_.transpose() * row_;
   }
   if (side < 0.0) d_ = -d_;
   const int q = num_active_;
@@ -349,20 +361,27 @@ QpInfo DenseQpSolver::Solve(const Eigen::VectorXd& g, Eigen::VectorXd* x, Eigen:
   while (status == QpStatus::kOptimal) {
     // GI step 1: pick the most violated inactive constraint, violation scaled by |n| so that the
     // choice does not depend on how a row is scaled.
-    if (m_ > 0) ax_.head(m_).noalias() = a_.topRows(m_) * x_;
+    values_.head(n_) = x_;
+    if (m_ > 0) values_.segment(n_, m_).noalias() = a_.topRows(m_) * x_;
     const double rounding = kRoundingFactor * kEps * x_.lpNorm<Eigen::Infinity>();
     int ip = -1;
     double side = 0.0;
     double violation = 0.0;
     double best = 0.0;
+    // The scan runs over every constraint at every addition; raw pointers keep it free of
+    // Eigen's index checks in builds without NDEBUG.
+    const double* value = values_.data();
+    const double* lower = lower_.data();
+    const double* upper = upper_.data();
+    const double* abs_norm = abs_norm_.data();
+    const double* inv_norm = inv_norm_.data();
+    const int* position = position_of_.data();
     for (int c = 0; c < total; ++c) {
-      if (position_of_[c] >= 0) continue;
-      const double v = c < n_ ? x_[c] : ax_[c - n_];
-      const double below = lower_[c] - v;
-      const double above = v - upper_[c];
+      const double below = lower[c] - value[c];
+      const double above = value[c] - upper[c];
       const double viol = std::max(below, above);
-      if (!(viol > feas_tol + rounding * abs_norm_[c])) continue;
-      const double scaled = viol * inv_norm_[c];
+      if (!(viol > feas_tol + rounding * abs_norm[c]) || position[c] >= 0) continue;
+      const double scaled = viol * inv_norm[c];
       if (scaled > best) {
         best = scaled;
         ip = c;

@@ -383,6 +383,10 @@ void Parser::ParseController(const MapReader& top, Scenario* s) const {
                      "b_boundary",
                      "apf_cutoff_distance",
                      "apf_min_distance",
+                     "apf_heading_terms",
+                     "wall_constraints",
+                     "wall_margin",
+                     "wall_constraint_range",
                      "lookahead_steps",
                      "blocking_clearance",
                      "pass_clearance",
@@ -419,6 +423,10 @@ void Parser::ParseController(const MapReader& top, Scenario* s) const {
   if (auto v = m.Get("b_boundary")) c.b_boundary = Number(*v);
   if (auto v = m.Get("apf_cutoff_distance")) c.apf_cutoff_distance = Number(*v);
   if (auto v = m.Get("apf_min_distance")) c.apf_min_distance = Number(*v);
+  if (auto v = m.Get("apf_heading_terms")) c.apf_heading_terms = Bool(*v);
+  if (auto v = m.Get("wall_constraints")) c.wall_constraints = Bool(*v);
+  if (auto v = m.Get("wall_margin")) c.wall_margin = Number(*v);
+  if (auto v = m.Get("wall_constraint_range")) c.wall_constraint_range = Number(*v);
   if (auto v = m.Get("lookahead_steps")) c.lookahead_steps = Integer(*v);
   if (auto v = m.Get("blocking_clearance")) c.blocking_clearance = Number(*v);
   if (auto v = m.Get("pass_clearance")) c.pass_clearance = Number(*v);

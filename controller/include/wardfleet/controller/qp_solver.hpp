@@ -73,7 +73,6 @@ class DenseQpSolver {
   int num_rows() const;
 
  private:
-  using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   enum class HessianState { kUnset, kFactorised, kNotConvex };
 
   // Constraint c in [0, n) is the bound on x_c, c in [n, n + m) is general row c - n. Each is one
@@ -96,14 +95,16 @@ class DenseQpSolver {
   Eigen::MatrixXd j0_;               // L^-T, the starting J of every Solve
   Eigen::MatrixXd j_;                // J = L^-T Q, Q orthogonal (Goldfarb-Idnani Sec. 3)
   Eigen::MatrixXd r_fac_;            // R: J' N = [R; 0] for the active normals N
-  RowMajorMatrix a_;                 // max_rows x n, rows contiguous for n' x and J' n
+  Eigen::MatrixXd a_;                // max_rows x n, the general rows
   Eigen::VectorXd lower_, upper_;    // n + max_rows: bounds, then rows
   Eigen::VectorXd norm_, inv_norm_, abs_norm_;  // 2-norm, its inverse (1 for zero rows), 1-norm
   std::vector<char> is_equality_;    // lower == upper
   std::vector<int> equalities_;      // the equality constraints, in index order
   int num_equalities_ = 0;
 
-  Eigen::VectorXd x_, ax_, d_, z_, r_dir_, u_, tmp_;
+  Eigen::VectorXd x_, d_, z_, r_dir_, u_, tmp_;
+  Eigen::VectorXd values_;  // n + max_rows: x, then A x (the constraint values)
+  Eigen::VectorXd row_;     // one row of A, contiguous
   std::vector<int> active_;        // constraint at each active-set position
   std::vector<double> side_;       // its side
   std::vector<int> position_of_;   // active-set position of each constraint, -1 if inactive

@@ -80,6 +80,16 @@ struct MpcSettings {
   /// footprint into a wall or obstacle costs (true), or in (X, Y) only as in the paper (false).
   /// The `paper` variant always uses (X, Y).
   bool apf_heading_terms = true;
+  /// Keep the footprint on the free side of every wall near it with linearised hard constraints
+  /// at every horizon step (true), so that the obstacles' far stronger APF cannot push the robot
+  /// through a wall; the paper has none (false). The `paper` variant never has them.
+  bool wall_constraints = true;
+  /// m; clearance to walls the constraints demand (less where the operating trajectory is
+  /// already closer: then half of what it has); [0, 1].
+  double wall_margin = 0.1;
+  /// m; walls farther than this from the footprint at a horizon step get no constraint there;
+  /// (0, 10].
+  double wall_constraint_range = 1.5;
   /// Remedy (kProposed, kPlain): steps beyond N_p over which each candidate way round is scored
   /// along its own path; [0, 200].
   int lookahead_steps = 20;
