@@ -10,6 +10,4 @@ function(wardfleet_bench name)
 endfunction()
 
 wardfleet_bench(bench_controller SOURCES bench_controller.cpp LIBRARIES wardfleet::sim)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_qp.cpp)  # TEMP until the QP bench lands
-  wardfleet_bench(bench_qp SOURCES bench_qp.cpp LIBRARIES wardfleet::controller)
-endif()
+wardfleet_bench(bench_qp SOURCES bench_qp.cpp LIBRARIES wardfleet::controller)

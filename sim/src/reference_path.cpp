@@ -103,17 +103,19 @@ double ReferencePath::Project(const Vec2& p, double s_from, double search_window
   // Walk the segments overlapping [s_from, s_from + window], plus the straight extension.
   double best_s = s_from, best_d2 = (PointAt(s_from) - p).squaredNorm();
   const double s_to = s_from + search_window;
+  // The nearest point of each segment within the window (the segment clipped to it).
   auto consider = [&](const Vec2& a, const Vec2& b, double sa) {
     const Vec2 ab = b - a;
-    const double len2 = ab.squaredNorm();
-    if (len2 <= 0.0) return;
-    const double t = std::clamp((p - a).dot(ab) / len2, 0.0, 1.0);
-    const double s = sa + t * std::sqrt(len2);
-    if (s < s_from || s > s_to) return;
+    const double len = ab.norm();
+    if (len <= 0.0) return;
+    const double t_lo = std::clamp((s_from - sa) / len, 0.0, 1.0);
+    const double t_hi = std::clamp((s_to - sa) / len, 0.0, 1.0);
+    if (t_lo > t_hi) return;
+    const double t = std::clamp((p - a).dot(ab) / (len * len), t_lo, t_hi);
     const double d2 = (a + t * ab - p).squaredNorm();
     if (d2 < best_d2) {
       best_d2 = d2;
-      best_s = s;
+      best_s = sa + t * len;
     }
   };
   std::size_t i = static_cast<std::size_t>(

@@ -106,9 +106,16 @@ TEST(Model, RigidBodyStaysDefinedAtNinetyDegreesWhereThePaperIsSingular) {
   EXPECT_NEAR(a[kX], 0.0, 1e-12);
   EXPECT_NEAR(a[kY], 1.0, 1e-12);  // pure sideways motion at the wheel speed
   EXPECT_NEAR(a[kTheta], 0.0, 1e-12);
-  const State b = Derivative(ModelForm::kPaperPrinted, kBed, x, u);
-  // tan(pi/2) in floating point is 1.6e16: the printed model's lateral speed is meaningless.
-  EXPECT_GT(std::abs(b[kY]) + std::abs(b[kX]), 1e3);
+  // Eq. (3), (6), (7) divide by cos(delta): the printed model's Jacobians blow up there (the
+  // sec^2 of tan), which makes its linearisation meaningless; the rigid-body one stays moderate.
+  State f;
+  StateMatrix A;
+  InputMatrix B;
+  DerivativeAndJacobians(ModelForm::kPaperPrinted, kBed, x, u, &f, &A, &B);
+  EXPECT_GT(B.norm(), 1e10);
+  DerivativeAndJacobians(ModelForm::kRigidBody, kBed, x, u, &f, &A, &B);
+  EXPECT_TRUE(B.allFinite());
+  EXPECT_LT(B.norm(), 10.0);
 }
 
 TEST(Model, LinearisationErrorIsSecondOrder) {

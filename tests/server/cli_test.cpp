@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -130,11 +131,16 @@ TEST(Cli, DumpQpWritesEveryQpSelfConsistently) {
         EXPECT_LE(q["x"][i].get<double>(), q["ub"][i].get<double>() + 1e-7);
       }
       EXPECT_NEAR(obj, q["objective"].get<double>(), 1e-6 * (1 + std::abs(obj)));
+      // Infinite bounds are written as null (docs/qp-dump-format.md).
+      auto bound = [](const nlohmann::json& v, double missing) {
+        return v.is_null() ? missing : v.get<double>();
+      };
+      const double inf = std::numeric_limits<double>::infinity();
       for (int r = 0; r < m; ++r) {
         double ax = 0.0;
         for (int k = 0; k < n; ++k) ax += q["A"][r][k].get<double>() * q["x"][k].get<double>();
-        EXPECT_GE(ax, q["lbA"][r].get<double>() - 1e-6);
-        EXPECT_LE(ax, q["ubA"][r].get<double>() + 1e-6);
+        EXPECT_GE(ax, bound(q["lbA"][r], -inf) - 1e-6);
+        EXPECT_LE(ax, bound(q["ubA"][r], inf) + 1e-6);
       }
     }
   }

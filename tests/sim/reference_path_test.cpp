@@ -32,7 +32,9 @@ TEST(ReferencePath, FilletReplacesTheCornerWithAQuarterCircle) {
 
 TEST(ReferencePath, ProjectionNeverJumpsBackAndExtendsPastTheEnd) {
   const ReferencePath path(Corner(2.0));
-  EXPECT_NEAR(path.Project(Vec2(10, 0.5), 0.0), 10.0, 1e-9);
+  EXPECT_NEAR(path.Project(Vec2(10, 0.5), 8.0), 10.0, 1e-9);
+  // Beyond the search window ahead, progress goes only as far as the window.
+  EXPECT_NEAR(path.Project(Vec2(10, 0.5), 0.0, 5.0), 5.0, 1e-9);
   EXPECT_NEAR(path.Project(Vec2(5, 0.5), 10.0), 10.0, 1e-12);  // behind: stays
   const double end = path.length();
   EXPECT_NEAR(path.Project(Vec2(30, 26), end - 1.0), end + 1.0, 1e-9);
