@@ -97,6 +97,6 @@ void BM_ControllerStep(benchmark::State& state) {
   state.counters["states"] = static_cast<double>(inputs.size());
 }
 
-BENCHMARK(BM_ControllerStep)->Arg(0)->Arg(5)->Arg(20)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK(BM_ControllerStep)->Arg(0)->Arg(5)->Arg(20)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

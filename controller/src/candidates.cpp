@@ -30,6 +30,7 @@ CandidateScorer::CandidateScorer(const VehicleGeometry& geometry, const MpcSetti
   normal_.reserve(n);
   station_.reserve(n);
   forbidden_.reserve(64);
+  extent_.reserve(64);
   work_.reserve(64);
   free_min_.reserve(64);
   free_pass_.reserve(64);
@@ -44,6 +45,8 @@ void CandidateScorer::Prepare(const State& state, std::span<const ReferencePoint
   references_[0].assign(reference.begin(), reference.end());
   shifts_[0] = 0.0;
   count_ = 1;
+  extent_.clear();
+  for (const Obstacle& o : obstacles) extent_.push_back(o.shape.BoundingRadius() + o.shape.Centroid().norm());
   if (!generate || obstacles.empty()) return;
 
   // Path frame at every reference point: tangent from the neighbours (the heading where the
@@ -70,10 +73,10 @@ void CandidateScorer::Prepare(const State& state, std::span<const ReferencePoint
     const ReferencePoint& r = reference[j];
     const ConvexPolygon footprint = FootprintAt(geometry_, r.x, r.y, r.heading);
     bool blocked = false;
-    for (const Obstacle& o : obstacles) {
+    for (std::size_t k = 0; k < obstacles.size(); ++k) {
+      const Obstacle& o = obstacles[k];
       const Pose2 pose = PredictPose(o, TimeAt(j));
-      const double reach = robot_radius_ + o.shape.BoundingRadius() + o.shape.Centroid().norm() +
-                           settings_.blocking_clearance;
+      const double reach = robot_radius_ + extent_[k] + settings_.blocking_clearance;
       if (std::hypot(pose.x - r.x, pose.y - r.y) > reach) continue;
       if (Distance(footprint, o.shape.Transformed(pose)).distance < settings_.blocking_clearance) {
         blocked = true;
@@ -222,9 +225,10 @@ double CandidateScorer::TrueApf(const ConvexPolygon& footprint, double t) const 
   const Vec2 centre = footprint.Centroid();
   const double cutoff = settings_.apf_cutoff_distance;
   double value = 0.0;
-  for (const Obstacle& o : obstacles_) {
+  for (std::size_t k = 0; k < obstacles_.size(); ++k) {
+    const Obstacle& o = obstacles_[k];
     const Pose2 pose = PredictPose(o, t);
-    const double reach = robot_radius_ + o.shape.BoundingRadius() + o.shape.Centroid().norm() + cutoff;
+    const double reach = robot_radius_ + extent_[k] + cutoff;
     if ((Vec2(pose.x, pose.y) - centre).squaredNorm() > reach * reach) continue;
     const DistanceResult d = Distance(footprint, o.shape.Transformed(pose));
     if (d.distance > cutoff) continue;

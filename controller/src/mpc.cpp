@@ -30,8 +30,9 @@ namespace {
 
 constexpr int kNx = kNumStates;
 constexpr int kNu = kNumInputs;
-// Wall constraints: the two footprint corners nearest each of the two nearest walls.
-constexpr int kWallRowsPerStep = 4;
+// Separation constraints per horizon step: the two footprint corners nearest each of the two
+// nearest walls and each of the two nearest obstacles.
+constexpr int kSeparationRowsPerStep = 8;
 
 bool AllFinite(const MpcInput& in) {
   if (!in.state.allFinite() || !in.previous_input.allFinite()) return false;
@@ -73,6 +74,7 @@ class MpcController::Impl {
     remedy_ = s_.variant != Variant::kPaper;
     heading_terms_ = s_.apf_heading_terms && s_.variant != Variant::kPaper;
     wall_constraints_ = s_.wall_constraints && s_.variant != Variant::kPaper;
+    obstacle_constraints_ = s_.obstacle_constraints && s_.variant != Variant::kPaper;
     x0_.resize(np_ + 1);
     u0_.resize(np_);
     A_.resize(np_);
@@ -100,16 +102,16 @@ class MpcController::Impl {
     }
     result_.predicted_states.resize(np_);
     result_.planned_inputs.resize(np_);
-    ref_.resize(np_);
+    obstacle_extent_.reserve(64);
   }
 
   static int MaxRows(const MpcSettings& s) {
     // u bounds (Eq. 24) for N_c steps, v_f/v_r bounds (Eq. 25) for N_p states, the
     // wheel-speed difference (Eq. 26) at both ends of each of the N_p sample periods.
     // wheel-speed difference (Eq. 26) at both ends of each of the N_p sample periods; and up to
-    // kWallRowsPerStep wall constraints per horizon step.
+    // kSeparationRowsPerStep separation constraints per horizon step.
     return kNu * s.control_steps + 2 * s.horizon_steps + 2 * s.horizon_steps +
-           kWallRowsPerStep * s.horizon_steps;
+           kSeparationRowsPerStep * s.horizon_steps;
   }
 
   const MpcResult& Step(const MpcInput& in);
@@ -127,6 +129,7 @@ class MpcController::Impl {
   bool remedy_ = true;
   bool heading_terms_ = true;
   bool wall_constraints_ = true;
+  bool obstacle_constraints_ = true;
   DenseQpSolver solver_;
   CandidateScorer scorer_;
   QpObserver* observer_ = nullptr;
@@ -136,7 +139,7 @@ class MpcController::Impl {
   void BuildPrediction(const MpcInput& in);
   void AddApf(const MpcInput& in);
   int BuildConstraints(const MpcInput& in);
-  int AddWallConstraints(const MpcInput& in, int row);
+  int AddSeparationConstraints(const MpcInput& in, int row);
   void TrackingGradient(std::span<const ReferencePoint> reference, Eigen::VectorXd* g);
   const MpcResult& Fallback(const MpcInput& in, MpcStatus status);
   void FinishWith(const MpcInput& in, const Eigen::VectorXd& z);
@@ -155,7 +158,7 @@ class MpcController::Impl {
   Eigen::VectorXd g_apf_, g_, z_, best_z_, track_residual_;
   Eigen::MatrixXd A_rows_;
   Eigen::VectorXd lbA_, ubA_, lb_, ub_;
-  std::vector<ReferencePoint> ref_;  // the N_p reference points with headings unwrapped
+  std::vector<double> obstacle_extent_;
   bool have_plan_ = false;
   std::vector<Input> plan_;
   int last_side_ = 0;
@@ -240,10 +243,10 @@ void MpcController::Impl::AddApf(const MpcInput& in) {
                                  geometry_.width);
     Eigen::Vector3d grad = Eigen::Vector3d::Zero();
     Eigen::Matrix3d hess = Eigen::Matrix3d::Zero();
-    for (const Obstacle& o : in.obstacles) {
+    for (std::size_t k = 0; k < in.obstacles.size(); ++k) {
+      const Obstacle& o = in.obstacles[k];
       const Pose2 pose = PredictPose(o, t);
-      const double reach = robot_radius + o.shape.BoundingRadius() +
-                           std::hypot(o.shape.Centroid().x(), o.shape.Centroid().y()) + cutoff;
+      const double reach = robot_radius + obstacle_extent_[k] + cutoff;
       if ((Vec2(pose.x, pose.y) - p0).squaredNorm() > reach * reach) continue;
       const DistanceResult d = Distance(robot, o.shape.Transformed(pose));
       if (d.distance > cutoff) continue;
@@ -262,7 +265,8 @@ void MpcController::Impl::AddApf(const MpcInput& in) {
     e[2] = WrapAngle(e[2]);
     g_apf_.noalias() += Spose.transpose() * (grad + hess * e);
     // H = sum_k lambda_k v_k v_k' (each term is PSD, so is the sum): rows sqrt(lambda_k) v_k' S.
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(hess);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(hess);
     for (int k = 0; k < 3; ++k) {
       const double lambda = std::max(eig.eigenvalues()[k], 0.0);
       W_.row(kNx * np_ + 3 * i + k).noalias() =
@@ -292,7 +296,7 @@ int MpcController::Impl::BuildConstraints(const MpcInput& in) {
       ++row;
     }
   }
-  if (!speed_difference_constraint_) return AddWallConstraints(in, row);
+  if (!speed_difference_constraint_) return AddSeparationConstraints(in, row);
   // Eq. (18)-(19), (26): |v_f cos d_f - v_r cos d_r| <= bound, linearised about the operating
   // point. Steering is held over each period and the speeds change linearly, so the difference is
   // linear in time within a period: bounding it at both ends bounds it throughout.
@@ -329,77 +333,115 @@ int MpcController::Impl::BuildConstraints(const MpcInput& in) {
       ++row;
     }
   }
-  return AddWallConstraints(in, row);
+  return AddSeparationConstraints(in, row);
 }
 
-int MpcController::Impl::AddWallConstraints(const MpcInput& in, int row) {
-  if (!wall_constraints_) return row;
-  // For each horizon step, the nearest walls within range: the wall's closest point p_w and the
-  // normal n towards the robot at the operating pose; for the two footprint corners nearest the
-  // wall, n'(c(X, Y, theta) - p_w) >= r, linearised: c = c0 + [I, perp(c0 - cg0)] (q - q0).
-  constexpr int kWallsPerStep = kWallRowsPerStep / 2;
+int MpcController::Impl::AddSeparationConstraints(const MpcInput& in, int row) {
+  if (!wall_constraints_ && !obstacle_constraints_) return row;
+  // For each horizon step, the nearest walls and obstacles within range, each as a separating
+  // line at the operating pose: its point p on the wall or obstacle and its unit normal n towards
+  // the robot. The two footprint corners nearest the line must stay on the robot's side,
+  // n'(c(X, Y, theta) - p) >= r, linearised: c = c0 + [I, perp(c0 - cg0)] (q - q0).
+  struct Separation {
+    double distance = std::numeric_limits<double>::infinity();
+    Vec2 n = Vec2::UnitX(), p = Vec2::Zero();
+    double margin = 0.0;
+  };
+  constexpr int kPerKind = kSeparationRowsPerStep / 4;  // lines per kind; two corners each
+  auto keep_nearest = [](std::array<Separation, kPerKind>* list, const Separation& s) {
+    for (int k = 0; k < kPerKind; ++k) {
+      if (s.distance < (*list)[k].distance) {
+        for (int m = kPerKind - 1; m > k; --m) (*list)[m] = (*list)[m - 1];
+        (*list)[k] = s;
+        return;
+      }
+    }
+  };
+  const Vec2 cg_now = in.state.head<2>();
+  const double range = s_.separation_range;
+  const double ts = s_.sample_time;
   for (int i = 0; i < np_; ++i) {
     const State& xo = predict_over_horizon_ ? x0_[i + 1] : x0_[0];
+    const double t = predict_over_horizon_ ? (i + 1) * ts : 0.0;
     const Vec2 cg(xo[kX], xo[kY]);
     const ConvexPolygon robot =
         ConvexPolygon::Rectangle(Pose2{xo[kX], xo[kY], xo[kTheta]}, geometry_.length,
                                  geometry_.width);
-    std::array<std::pair<double, int>, kWallsPerStep> nearest;
-    nearest.fill({std::numeric_limits<double>::infinity(), -1});
-    std::array<DistanceResult, kWallsPerStep> nearest_d;
-    for (int w = 0; w < static_cast<int>(in.walls.size()); ++w) {
-      const Segment& seg = in.walls[static_cast<std::size_t>(w)];
-      if (PointSegmentDistance(cg, seg) > s_.wall_constraint_range + robot.BoundingRadius()) continue;
-      const DistanceResult d = Distance(robot, seg);
-      const double dist = d.overlap ? -d.penetration : d.distance;
-      if (dist > s_.wall_constraint_range) continue;
-      for (int k = 0; k < kWallsPerStep; ++k) {
-        if (dist < nearest[k].first) {
-          for (int m = kWallsPerStep - 1; m > k; --m) {
-            nearest[m] = nearest[m - 1];
-            nearest_d[m] = nearest_d[m - 1];
-          }
-          nearest[k] = {dist, w};
-          nearest_d[k] = d;
-          break;
+    const double robot_radius = robot.BoundingRadius();
+    std::array<Separation, kPerKind> walls, obstacles;
+    if (wall_constraints_) {
+      for (const Segment& seg : in.walls) {
+        if (PointSegmentDistance(cg, seg) > range + robot_radius) continue;
+        const DistanceResult d = Distance(robot, seg);
+        Separation sep{d.overlap ? -d.penetration : d.distance, d.normal, d.point_b,
+                       s_.wall_margin};
+        if (sep.distance > range) continue;
+        // The free side is the side the robot is on now: an operating trajectory that crosses
+        // the wall (a previous plan, or the linearisation's error) must not turn the line round.
+        Vec2 on_wall_now;
+        PointSegmentDistance(cg_now, seg, &on_wall_now);
+        const Vec2 away_now = cg_now - on_wall_now;
+        if (away_now.norm() < 1e-9) continue;
+        if (d.overlap || sep.n.dot(away_now) <= 0.0) {
+          PointSegmentDistance(cg, seg, &sep.p);
+          sep.n = away_now.normalized();
         }
+        keep_nearest(&walls, sep);
+      }
+    }
+    if (obstacle_constraints_) {
+      for (std::size_t k = 0; k < in.obstacles.size(); ++k) {
+        const Obstacle& o = in.obstacles[k];
+        const Pose2 pose = PredictPose(o, t);
+        if ((Vec2(pose.x, pose.y) - cg).norm() > range + robot_radius + obstacle_extent_[k]) {
+          continue;
+        }
+        const ConvexPolygon shape = o.shape.Transformed(pose);
+        const DistanceResult d = Distance(robot, shape);
+        Separation sep{d.overlap ? -d.penetration : d.distance, d.normal, d.point_b,
+                       s_.obstacle_margin};
+        if (sep.distance > range) continue;
+        if (d.overlap) {
+          // The operating pose is inside the obstacle: separate along the line from the
+          // obstacle to where the robot is now, through the obstacle's extreme point.
+          const Vec2 away = cg_now - shape.Centroid();
+          if (away.norm() < 1e-9) continue;
+          sep.n = away.normalized();
+          double best = -std::numeric_limits<double>::infinity();
+          for (const Vec2& v : shape.vertices()) {
+            if (sep.n.dot(v) > best) {
+              best = sep.n.dot(v);
+              sep.p = v;
+            }
+          }
+        }
+        keep_nearest(&obstacles, sep);
       }
     }
     const auto Spose = S_.block(kNx * i, 0, 3, nz_);
     Eigen::Vector3d e = s_pred_.segment<3>(kNx * i) - xo.head<3>();
     e[2] = WrapAngle(e[2]);
-    for (int k = 0; k < kWallsPerStep; ++k) {
-      if (nearest[k].second < 0) continue;
-      const DistanceResult& d = nearest_d[k];
-      const Segment& seg = in.walls[static_cast<std::size_t>(nearest[k].second)];
-      // The free side is the side the robot is on now: an operating trajectory that crosses the
-      // wall (a previous plan, or the linearisation's error) must not turn the constraint round.
-      Vec2 on_wall_now;
-      PointSegmentDistance(in.state.head<2>(), seg, &on_wall_now);
-      const Vec2 away_now = in.state.head<2>() - on_wall_now;
-      if (away_now.norm() < 1e-9) continue;
-      const Vec2 side = away_now.normalized();
-      Vec2 n = d.normal, p_w = d.point_b;
-      if (d.overlap || n.dot(side) <= 0.0) {
-        PointSegmentDistance(cg, seg, &p_w);
-        n = side;
-      }
-      // The two corners with the smallest signed distance along n.
-      std::array<std::pair<double, int>, 4> corners;
-      for (int c = 0; c < 4; ++c) corners[c] = {n.dot(robot.vertex(c) - p_w), c};
-      std::sort(corners.begin(), corners.end());
-      for (int c = 0; c < 2; ++c) {
-        const double h = corners[c].first;
-        const Vec2 arm = robot.vertex(corners[c].second) - cg;
-        const Eigen::RowVector3d jn(n.x(), n.y(), n.x() * -arm.y() + n.y() * arm.x());
-        // Where the operating trajectory is already closer than the margin, no closer than that
-        // (the QP stays feasible: the shifted previous plan is one of its points), and never
-        // beyond the wall.
-        const double required = std::min(s_.wall_margin, std::max(h, 0.0));
-        A_rows_.row(row).noalias() = jn * Spose;
-        lbA_[row] = required - h - jn.dot(e);
-        ubA_[row] = std::numeric_limits<double>::infinity();
-        ++row;
+    for (const auto* list : {&walls, &obstacles}) {
+      for (const Separation& sep : *list) {
+        if (!std::isfinite(sep.distance)) continue;
+        // The two corners with the smallest signed distance along n.
+        std::array<std::pair<double, int>, 4> corners;
+        for (int c = 0; c < 4; ++c) corners[c] = {sep.n.dot(robot.vertex(c) - sep.p), c};
+        std::sort(corners.begin(), corners.end());
+        for (int c = 0; c < 2; ++c) {
+          const double h = corners[c].first;
+          const Vec2 arm = robot.vertex(corners[c].second) - cg;
+          const Eigen::RowVector3d jn(sep.n.x(), sep.n.y(),
+                                      sep.n.x() * -arm.y() + sep.n.y() * arm.x());
+          // Where the operating trajectory is already closer than the margin, no closer than
+          // that (the QP stays feasible: the shifted previous plan is one of its points), and
+          // never on the far side.
+          const double required = std::min(sep.margin, std::max(h, 0.0));
+          A_rows_.row(row).noalias() = jn * Spose;
+          lbA_[row] = required - h - jn.dot(e);
+          ubA_[row] = std::numeric_limits<double>::infinity();
+          ++row;
+        }
       }
     }
   }
@@ -474,6 +516,11 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
   result_.linearised_speed_difference = 0.0;
   if (!AllFinite(in)) return Fallback(in, MpcStatus::kFallbackInvalidInput);
 
+  // Each obstacle's reach from its reference point, for the cheap distance pre-checks.
+  obstacle_extent_.clear();
+  for (const Obstacle& o : in.obstacles) {
+    obstacle_extent_.push_back(o.shape.BoundingRadius() + o.shape.Centroid().norm());
+  }
   BuildOperatingTrajectory(in);
   BuildPrediction(in);
   if (!s_pred_.allFinite() || !S_.allFinite()) return Fallback(in, MpcStatus::kFallbackNumerical);

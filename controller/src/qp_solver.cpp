@@ -56,7 +56,8 @@ constexpr double kDependenceTol = 1e-10;
 constexpr double kRatioTol = 1e-12;
 
 // Rounding floor of the feasibility test, as a multiple of eps |n|_1 |x|_inf (the error bound of
-// the computed n' x): below that a "violation" is noise, and chasing it could cycle.
+// the computed n' x; |n|_1 is bounded by sqrt(n) |n|_2): below that a "violation" is noise, and
+// chasing it could cycle. For the MPC's data (|n| ~ 1, |x| ~ 1) it is far below feasibility_tol.
 constexpr double kRoundingFactor = 64.0;
 
 // Numerically singular H: a Cholesky pivot L(i,i)^2 at or below this times n eps H(i,i) means H(i,i)
@@ -124,9 +125,13 @@ DenseQpSolver::DenseQpSolver(int num_variables, int max_rows, QpSolverSettings s
   active_.assign(n + 1, 0);
   side_.assign(n + 1, 0.0);
   position_of_.assign(total, -1);
+  last_active_.assign(n, 0);
 }
 
 int DenseQpSolver::num_variables() const { return n_; }
+std::span<const int> DenseQpSolver::active_set() const {
+  return std::span<const int>(last_active_.data(), static_cast<std::size_t>(num_last_active_));
+}
 int DenseQpSolver::num_rows() const { return m_; }
 
 bool DenseQpSolver::SetHessian(const Eigen::MatrixXd& H) {
@@ -135,9 +140,8 @@ bool DenseQpSolver::SetHessian(const Eigen::MatrixXd& H) {
     return false;
   }
   hessian_state_ = HessianState::kNotConvex;
-  for (int j = 0; j < n_; ++j) {
-    if (!H.col(j).tail(n_ - j).allFinite()) return false;  // the lower triangle only
-  }
+  // No separate NaN scan: a NaN or inf in the lower triangle reaches the pivot of its row (through
+  // L(i, j)^2 or directly) as NaN or -inf, and the pivot test below rejects both.
   // Left-looking Cholesky, one column per gemv: L(j:n, j) = H(j:n, j) - L(j:n, 0:j) L(j, 0:j)'.
   // Hand-written rather than Eigen::LLT because at n = 40 the blocked LLT spends more time in
   // its level-3 machinery than in arithmetic (measured 3.4 us against 7.5 us). Only the lower
@@ -170,7 +174,6 @@ bool DenseQpSolver::SetHessian(const Eigen::MatrixXd& H) {
     }
     j0_(i, i) = inv_diagonal;
   }
-  if (!j0_.allFinite()) return false;
   hessian_state_ = HessianState::kFactorised;
   return true;
 }
@@ -192,20 +195,21 @@ void DenseQpSolver::SetConstraints(const Eigen::MatrixXd& A, const Eigen::Vector
   upper_.segment(n_, m_) = ubA;
   bool valid = true;
   if (m_ > 0) {
-    a_.topRows(m_) = A;
-    // Row norms accumulated column by column (contiguous, vectorised). A finite 1-norm also
-    // proves every entry of the row finite: a NaN or inf makes the sum NaN or inf.
+    // One pass per column (contiguous, vectorised): copy it and accumulate the squared row norms.
+    // A finite sum of squares also proves every entry of the row finite (a NaN or inf makes it NaN
+    // or inf; so does an entry above 1e154, which is no sensible constraint either).
     auto squared = norm_.segment(n_, m_);
-    auto abs_sum = abs_norm_.segment(n_, m_);
     squared.setZero();
-    abs_sum.setZero();
     for (int j = 0; j < n_; ++j) {
-      squared += A.col(j).cwiseAbs2();
-      abs_sum += A.col(j).cwiseAbs();
+      const auto column = A.col(j);
+      a_.col(j).head(m_) = column;
+      squared += column.cwiseAbs2();
     }
+    const double sqrt_n = std::sqrt(static_cast<double>(n_));
     for (int i = n_; i < total; ++i) {
-      if (!std::isfinite(abs_norm_[i])) valid = false;
+      if (!std::isfinite(norm_[i])) valid = false;
       norm_[i] = std::sqrt(norm_[i]);
+      abs_norm_[i] = sqrt_n * norm_[i];  // bounds the 1-norm, for the rounding floor
       // A zero row gets weight 1 so that an infeasible one is still picked (and then found
       // infeasible) instead of dividing by zero.
       inv_norm_[i] = norm_[i] > 0.0 ? 1.0 / norm_[i] : 1.0;
@@ -310,9 +314,20 @@ void DenseQpSolver::DropActive(int position) {
 }
 
 QpInfo DenseQpSolver::Solve(const Eigen::VectorXd& g, Eigen::VectorXd* x, Eigen::VectorXd* y) {
+  return SolveImpl(g, {}, x, y);
+}
+
+QpInfo DenseQpSolver::SolveWithHotStart(const Eigen::VectorXd& g, std::span<const int> guess,
+                                        Eigen::VectorXd* x, Eigen::VectorXd* y) {
+  return SolveImpl(g, guess, x, y);
+}
+
+QpInfo DenseQpSolver::SolveImpl(const Eigen::VectorXd& g, std::span<const int> guess,
+                                Eigen::VectorXd* x, Eigen::VectorXd* y) {
   QpInfo info;
   const auto fail = [&](QpStatus status) {
     info.status = status;
+    num_last_active_ = 0;
     if (x != nullptr) x->setZero(n_);
     if (y != nullptr) y->setZero(n_ + m_);
     return info;
@@ -355,6 +370,64 @@ QpInfo DenseQpSolver::Solve(const Eigen::VectorXd& g, Eigen::VectorXd* x, Eigen:
     u_.head(q) -= t * r_dir_.head(q);
     u_[q] = t;
     AddActive(c, 1.0);
+    ++iterations;
+  }
+
+  // Hot start: make the guessed constraints active with full steps, as for the equalities (the
+  // step length may be negative: a guessed constraint that holds strictly is pulled onto its
+  // bound). x is then the minimiser on their intersection, but some multipliers may be negative.
+  for (std::size_t e = 0; e < guess.size() && status == QpStatus::kOptimal; ++e) {
+    const int entry = guess[e];
+    if (entry == 0) continue;
+    const int c = (entry > 0 ? entry : -entry) - 1;
+    const double side = entry > 0 ? 1.0 : -1.0;
+    if (c >= total || position_of_[c] >= 0 || is_equality_[c]) continue;
+    const double bound = side > 0.0 ? lower_[c] : upper_[c];
+    if (std::isinf(bound)) continue;
+    bool dependent;
+    const double zn = ComputeStep(c, side, &dependent);
+    if (dependent) continue;
+    if (iterations >= max_iterations) {
+      status = QpStatus::kIterationLimit;
+      break;
+    }
+    const double t = side * (bound - ConstraintValue(c)) / zn;
+    const int q = num_active_;
+    x_ += t * z_;
+    u_.head(q) -= t * r_dir_.head(q);
+    u_[q] = t;
+    AddActive(c, side);
+    ++iterations;
+  }
+  // Restore dual feasibility: drop the inequality with the most negative multiplier (scaled by
+  // its normal) and move to the minimiser without it. With u_k n_k left over in
+  // H x + g = N u + u_k n_k after the drop, the GI step along z, -r for n_k with length -u_k
+  // removes it: x -= u_k z, u += u_k r. Each pass shrinks the active set, so this ends.
+  while (status == QpStatus::kOptimal && !guess.empty()) {
+    int worst = -1;
+    double most_negative = 0.0;
+    for (int k = 0; k < num_active_; ++k) {
+      if (is_equality_[active_[k]]) continue;
+      const double scaled = u_[k] * norm_[active_[k]];
+      if (scaled < most_negative) {
+        most_negative = scaled;
+        worst = k;
+      }
+    }
+    if (worst < 0) break;
+    if (iterations >= max_iterations) {
+      status = QpStatus::kIterationLimit;
+      break;
+    }
+    const int c = active_[worst];
+    const double side = side_[worst];
+    const double uk = u_[worst];
+    u_[num_active_] = 0.0;  // no constraint is being added
+    DropActive(worst);
+    bool dependent;
+    ComputeStep(c, side, &dependent);
+    if (!dependent) x_ -= uk * z_;
+    u_.head(num_active_) += uk * r_dir_.head(num_active_);
     ++iterations;
   }
 
@@ -456,6 +529,10 @@ QpInfo DenseQpSolver::Solve(const Eigen::VectorXd& g, Eigen::VectorXd* x, Eigen:
     if (status == QpStatus::kOptimal) status = QpStatus::kIterationLimit;
   }
 
+  num_last_active_ = num_active_;
+  for (int k = 0; k < num_active_; ++k) {
+    last_active_[k] = side_[k] > 0.0 ? active_[k] + 1 : -(active_[k] + 1);
+  }
   *x = x_;
   if (y != nullptr) {
     y->setZero(total);

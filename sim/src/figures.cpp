@@ -134,10 +134,10 @@ std::string Title(const RunResult& run) {
   const RunSummary& s = run.summary;
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "%s, variant %s: %s, %s at %.1f s; clearance obstacles %.2f m, walls %.2f m; "
-                "max |speed difference| %.3f m/s",
+                "%s (%s): %s, %s %.1f s, clearance %.2f m obstacles / %.2f m walls, "
+                "max |dv| %.3f m/s",
                 s.scenario.c_str(), controller::ToString(s.variant),
-                s.collision ? "COLLISION" : "no collision", s.reached_end ? "end reached" : "stopped",
+                s.collision ? "COLLISION" : "no collision", s.reached_end ? "end at" : "stopped at",
                 s.time_to_end, s.min_clearance_obstacles, s.min_clearance_walls,
                 s.max_speed_difference);
   return buf;
@@ -254,9 +254,9 @@ void WriteComparisonFigure(const std::vector<const RunResult*>& runs,
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const RunResult& run = *runs[i];
     const Color c = colors[i % 4];
-    const std::string label = controller::ToString(run.summary.variant) +
-                              std::string(run.summary.collision ? " (collision)" : "") +
-                              std::string(run.summary.reached_end ? "" : " (stopped)");
+    std::string label = controller::ToString(run.summary.variant);
+    if (run.summary.collision) label += ", collision";
+    if (!run.summary.reached_end) label += ", stopped";
     DrawRobot(world, run, c, label, i == 0);
     const auto t = Column(run, [](const StepLog& s) { return s.t; });
     diff.Line(t, Column(run, [](const StepLog& s) { return s.speed_difference; }),

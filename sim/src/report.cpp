@@ -30,7 +30,8 @@ nlohmann::json SummaryJson(const RunSummary& s) {
   j["scenario"] = s.scenario;
   j["variant"] = controller::ToString(s.variant);
   j["collision"] = s.collision;
-  j["collision_time"] = s.collision_time ? nlohmann::json(*s.collision_time) : nlohmann::json();
+  j["collision_time"] =
+      s.collision_time ? nlohmann::json(std::round(*s.collision_time * 1e3) / 1e3) : nlohmann::json();
   j["min_clearance_obstacles"] = Finite(s.min_clearance_obstacles);
   j["min_clearance_walls"] = Finite(s.min_clearance_walls);
   j["lateral_rms"] = s.lateral_rms;
@@ -40,7 +41,7 @@ nlohmann::json SummaryJson(const RunSummary& s) {
   j["limits_held"] = s.limits_held;
   j["limit_violations"] = s.limit_violations;
   j["reached_end"] = s.reached_end;
-  j["time_to_end"] = s.time_to_end;
+  j["time_to_end"] = std::round(s.time_to_end * 1e3) / 1e3;  // whole steps: no float noise
   j["steps"] = s.steps;
   j["fallback_steps"] = s.fallback_steps;
   j["step_time_us"] = {{"median", s.step_time_us.median},

@@ -386,7 +386,9 @@ void Parser::ParseController(const MapReader& top, Scenario* s) const {
                      "apf_heading_terms",
                      "wall_constraints",
                      "wall_margin",
-                     "wall_constraint_range",
+                     "obstacle_constraints",
+                     "obstacle_margin",
+                     "separation_range",
                      "lookahead_steps",
                      "blocking_clearance",
                      "pass_clearance",
@@ -426,7 +428,9 @@ void Parser::ParseController(const MapReader& top, Scenario* s) const {
   if (auto v = m.Get("apf_heading_terms")) c.apf_heading_terms = Bool(*v);
   if (auto v = m.Get("wall_constraints")) c.wall_constraints = Bool(*v);
   if (auto v = m.Get("wall_margin")) c.wall_margin = Number(*v);
-  if (auto v = m.Get("wall_constraint_range")) c.wall_constraint_range = Number(*v);
+  if (auto v = m.Get("obstacle_constraints")) c.obstacle_constraints = Bool(*v);
+  if (auto v = m.Get("obstacle_margin")) c.obstacle_margin = Number(*v);
+  if (auto v = m.Get("separation_range")) c.separation_range = Number(*v);
   if (auto v = m.Get("lookahead_steps")) c.lookahead_steps = Integer(*v);
   if (auto v = m.Get("blocking_clearance")) c.blocking_clearance = Number(*v);
   if (auto v = m.Get("pass_clearance")) c.pass_clearance = Number(*v);

@@ -91,6 +91,38 @@ TEST(ApfTerm, GradientAndHessianMatchFiniteDifferencesOfEquation15) {
   }
 }
 
+TEST(ApfPoseTerm, GradientMatchesFiniteDifferencesInThePose) {
+  // The robot's closest point turns with the heading: p_a = c + R(theta) b.
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Vec2 c(u(rng), u(rng)), arm(u(rng), u(rng) * 0.4);
+    const Vec2 obstacle = c + arm + Vec2(u(rng), u(rng)).normalized() * (0.4 + std::abs(u(rng)));
+    const double a = 3.0, b = 1.8;
+    auto field = [&](double x, double y, double dtheta) {
+      const double cs = std::cos(dtheta), sn = std::sin(dtheta);
+      const Vec2 pa = Vec2(x, y) + Vec2(cs * arm.x() - sn * arm.y(), sn * arm.x() + cs * arm.y());
+      return a / std::pow((pa - obstacle).squaredNorm(), b);
+    };
+    DistanceResult d;
+    d.point_a = c + arm;
+    d.point_b = obstacle;
+    d.distance = (d.point_a - d.point_b).norm();
+    d.normal = (d.point_a - d.point_b) / d.distance;
+    const ApfPoseQuadratic q = ApfPoseTerm(d, c, a, b, 0.05);
+    const double h = 1e-6;
+    const double fd[3] = {
+        (field(c.x() + h, c.y(), 0) - field(c.x() - h, c.y(), 0)) / (2 * h),
+        (field(c.x(), c.y() + h, 0) - field(c.x(), c.y() - h, 0)) / (2 * h),
+        (field(c.x(), c.y(), h) - field(c.x(), c.y(), -h)) / (2 * h)};
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(q.gradient[i], fd[i], 1e-5 * (1 + std::abs(fd[i]))) << "trial " << trial;
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(q.hessian);
+    EXPECT_GE(eig.eigenvalues().minCoeff(), -1e-9 * (1 + q.hessian.norm()));
+  }
+}
+
 TEST(ApfTerm, OverlapGivesAFiniteFieldPushingOut) {
   DistanceResult d;
   d.overlap = true;

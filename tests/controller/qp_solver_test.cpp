@@ -1097,6 +1097,155 @@ TEST(DenseQpSolverTest, CandidatesShareOneFactorisation) {
 }
 
 // =============================================================================================
+// Hot start (SolveWithHotStart, active_set()).
+
+TEST(DenseQpSolverTest, ActiveSetEncoding) {
+  // x1 + x2 <= 1 active at its upper side (row 0 -> constraint index n + 0 = 2), x1 >= 0.6 active
+  // at its lower side (bound 0).
+  DenseQpSolver solver(2, 1);
+  ASSERT_TRUE(solver.SetHessian(MatrixXd::Identity(2, 2)));
+  MatrixXd A(1, 2);
+  A << 1.0, 1.0;
+  VectorXd lb(2), ub(2);
+  lb << 0.6, -kInf;
+  ub << kInf, kInf;
+  solver.SetConstraints(A, VectorXd::Constant(1, -kInf), VectorXd::Constant(1, 1.0), lb, ub);
+  EXPECT_TRUE(solver.active_set().empty());
+  VectorXd x;
+  ASSERT_EQ(solver.Solve(VectorXd::Constant(2, -1.0), &x).status, QpStatus::kOptimal);
+  std::vector<int> active(solver.active_set().begin(), solver.active_set().end());
+  std::sort(active.begin(), active.end());
+  EXPECT_EQ(active, (std::vector<int>{-3, 1}));
+  EXPECT_NEAR(x[0], 0.6, 1e-14);
+  EXPECT_NEAR(x[1], 0.4, 1e-14);
+  // A failed solve leaves it empty.
+  EXPECT_EQ(solver.Solve(VectorXd::Constant(3, 0.0), &x).status, QpStatus::kInvalidInput);
+  EXPECT_TRUE(solver.active_set().empty());
+}
+
+TEST(DenseQpSolverTest, HotStartGivesTheColdMinimiser) {
+  std::mt19937 rng(71);
+  int total_cold = 0, total_hot = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    Qp p;
+    if (trial % 3 == 0) {
+      p = MpcQp(rng, 2 + trial % 7);
+    } else {
+      RandomOptions options;
+      options.push = 10.0;
+      options.equality_fraction = trial % 3 == 2 ? 0.1 : 0.0;
+      p = RandomQp(rng, 5 + trial % 20, 2 * (5 + trial % 20), options);
+    }
+    const int total = p.n() + p.m();
+    DenseQpSolver solver(p.n(), p.m());
+    ASSERT_TRUE(solver.SetHessian(p.H));
+    solver.SetConstraints(p.A, p.lbA, p.ubA, p.lb, p.ub);
+    Result cold;
+    cold.info = solver.Solve(p.g, &cold.x, &cold.y);
+    ASSERT_TRUE(CheckKkt(p, cold)) << "trial " << trial;
+    const std::vector<int> exact(solver.active_set().begin(), solver.active_set().end());
+    ASSERT_EQ(static_cast<int>(exact.size()), cold.info.active_constraints);
+
+    // Guesses: the exact active set, the same reversed, a random one, and one with garbage.
+    std::vector<std::vector<int>> guesses;
+    guesses.push_back(exact);
+    guesses.emplace_back(exact.rbegin(), exact.rend());
+    std::vector<int> random_guess;
+    for (int c = 0; c < total; ++c) {
+      if (Uniform(rng, 0.0, 1.0) < 0.15) random_guess.push_back(Uniform(rng, 0.0, 1.0) < 0.5
+                                                                    ? c + 1
+                                                                    : -(c + 1));
+    }
+    guesses.push_back(random_guess);
+    std::vector<int> garbage = exact;
+    garbage.insert(garbage.end(), {0, total + 5, -(total + 1), 1, 1, -1});
+    guesses.push_back(garbage);
+    for (std::size_t k = 0; k < guesses.size(); ++k) {
+      Result hot;
+      hot.info = solver.SolveWithHotStart(p.g, guesses[k], &hot.x, &hot.y);
+      ASSERT_TRUE(CheckKkt(p, hot)) << "trial " << trial << " guess " << k;
+      EXPECT_LE((hot.x - cold.x).lpNorm<Eigen::Infinity>(),
+                1e-8 * (1.0 + cold.x.lpNorm<Eigen::Infinity>()))
+          << "trial " << trial << " guess " << k;
+      if (k == 0) {
+        // The exact active set needs no search: one change per constraint, equalities included.
+        EXPECT_EQ(hot.info.iterations, cold.info.active_constraints) << "trial " << trial;
+        total_cold += cold.info.iterations;
+        total_hot += hot.info.iterations;
+      }
+    }
+    // Its own active_set() as the guess (the span aliases the solver's storage).
+    Result self;
+    self.info = solver.SolveWithHotStart(p.g, solver.active_set(), &self.x, &self.y);
+    ASSERT_TRUE(CheckKkt(p, self)) << "trial " << trial;
+    EXPECT_LE((self.x - cold.x).lpNorm<Eigen::Infinity>(),
+              1e-8 * (1.0 + cold.x.lpNorm<Eigen::Infinity>()));
+  }
+  EXPECT_LT(total_hot, total_cold);
+}
+
+TEST(DenseQpSolverTest, HotStartFromThePreviousProblem) {
+  // As the MPC would: the next step's problem, started from the last step's active set, and
+  // the candidates of one step started from the first candidate's.
+  std::mt19937 rng(72);
+  DenseQpSolver solver(40, 160);
+  std::vector<int> previous;
+  for (int step = 0; step < 30; ++step) {
+    const Qp p = MpcQp(rng, 2 + step % 7);
+    ASSERT_TRUE(solver.SetHessian(p.H));
+    solver.SetConstraints(p.A, p.lbA, p.ubA, p.lb, p.ub);
+    for (int candidate = 0; candidate < 3; ++candidate) {
+      Qp q = p;
+      q.g = p.g + RandomVector(rng, p.n(), -1.0, 1.0);
+      Result hot;
+      hot.info = solver.SolveWithHotStart(q.g, previous, &hot.x, &hot.y);
+      previous.assign(solver.active_set().begin(), solver.active_set().end());
+      ASSERT_TRUE(CheckKkt(q, hot)) << "step " << step << " candidate " << candidate;
+      const Result cold = SolveFresh(q);
+      EXPECT_LE((hot.x - cold.x).lpNorm<Eigen::Infinity>(), 1e-8) << "step " << step;
+    }
+  }
+}
+
+TEST(DenseQpSolverTest, HotStartOnInfeasibleAndDegenerateProblems) {
+  std::mt19937 rng(73);
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 3 + trial % 10;
+    Qp p = RandomQp(rng, n, n, RandomOptions{});
+    const VectorXd a = RandomMatrix(rng, n, 1);
+    AppendRow(&p, a, 1.0, kInf);
+    AppendRow(&p, a, -kInf, 0.5);
+    DenseQpSolver solver(p.n(), p.m());
+    ASSERT_TRUE(solver.SetHessian(p.H));
+    solver.SetConstraints(p.A, p.lbA, p.ubA, p.lb, p.ub);
+    // Both crossed rows guessed active, each at its own side.
+    const std::vector<int> guess = {p.n() + p.m() - 1, -(p.n() + p.m())};
+    VectorXd x, y;
+    EXPECT_EQ(solver.SolveWithHotStart(p.g, guess, &x, &y).status, QpStatus::kInfeasible);
+    EXPECT_TRUE(x.allFinite());
+    EXPECT_TRUE(y.allFinite());
+  }
+  for (int trial = 0; trial < 10; ++trial) {
+    const Qp base = MpcQp(rng, 4);
+    const Result base_result = SolveFresh(base);
+    const Qp p = MakeDegenerate(base, base_result.x, Degeneracy::kDuplicateRows, rng);
+    DenseQpSolver solver(p.n(), p.m());
+    ASSERT_TRUE(solver.SetHessian(p.H));
+    solver.SetConstraints(p.A, p.lbA, p.ubA, p.lb, p.ub);
+    // Guess every row at both of its sides and every bound: most are dependent or wrong.
+    std::vector<int> guess;
+    for (int c = 0; c < p.n() + p.m(); ++c) {
+      guess.push_back(c + 1);
+      guess.push_back(-(c + 1));
+    }
+    Result hot;
+    hot.info = solver.SolveWithHotStart(p.g, guess, &hot.x, &hot.y);
+    ASSERT_TRUE(CheckKkt(p, hot)) << "trial " << trial;
+    EXPECT_LE((hot.x - base_result.x).lpNorm<Eigen::Infinity>(), 1e-8) << "trial " << trial;
+  }
+}
+
+// =============================================================================================
 // No heap allocation after construction.
 
 TEST(DenseQpSolverTest, NoAllocationInSetHessianSetConstraintsSolve) {
@@ -1123,7 +1272,7 @@ TEST(DenseQpSolverTest, NoAllocationInSetHessianSetConstraintsSolve) {
     const bool ok = solver.SetHessian(p.H);
     solver.SetConstraints(p.A, p.lbA, p.ubA, p.lb, p.ub);
     const QpInfo info = solver.Solve(p.g, &x, &y);
-    const QpInfo again = solver.Solve(p.g, &x, &y);
+    const QpInfo again = solver.SolveWithHotStart(p.g, solver.active_set(), &x, &y);
     g_count_mallocs = false;
     EXPECT_TRUE(ok);
     EXPECT_EQ(g_mallocs.load(), 0) << "problem with " << p.m() << " rows";

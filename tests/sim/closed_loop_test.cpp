@@ -1,6 +1,7 @@
 // The "must show" for the paper's scenarios, as tests: the proposed MPC passes A, B and C
 // without collision, within every limit and the speed-difference bounds, and reaches the end.
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -62,8 +63,14 @@ TEST(PaperScenarios, CPlainIsMoreAggressiveThanProposed) {
   // constraint the wheel speed difference grows. Collisions and stalls are reported, not asserted.
   const RunResult plain = RunScenario(Load("paper_c_comparison.yaml", controller::Variant::kPlain));
   const RunResult proposed = RunScenario(Load("paper_c_comparison.yaml", controller::Variant::kProposed));
-  EXPECT_GT(plain.summary.max_speed_difference, proposed.summary.max_speed_difference);
+  EXPECT_GT(plain.summary.max_speed_difference, 2.0 * proposed.summary.max_speed_difference);
   EXPECT_TRUE(plain.summary.limits_held);
+  auto max_heading = [](const RunResult& r) {
+    double m = 0.0;
+    for (const StepLog& s : r.steps) m = std::max(m, std::abs(s.state[2]));
+    return m;
+  };
+  EXPECT_GT(max_heading(plain), 2.0 * max_heading(proposed));
 }
 
 TEST(PaperScenarios, ThePaperVariantRunsToItsEndConditionWithoutGarbage) {

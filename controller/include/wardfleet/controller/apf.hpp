@@ -26,7 +26,8 @@ ApfQuadratic ApfTerm(const DistanceResult& d, double a, double b, double min_dis
 /// point moves with the C.G. and turns with the heading, p_a = (X, Y) + R(theta) b, so turning the
 /// footprint towards a wall raises the field (wardfleet's `proposed` customisation; the paper's
 /// quadratic is in (X, Y) only, docs/controller.md). `centre` is the C.G. at the operating point.
-/// Gradient and Hessian are with respect to (X, Y, theta); the Hessian is projected to PSD.
+/// Gradient and Hessian are with respect to (X, Y, theta); the Hessian (J' H J plus the rotation's
+/// own curvature) is projected to the nearest PSD matrix, as the paper does in (X, Y).
 struct ApfPoseQuadratic {
   double value = 0.0;
   Eigen::Vector3d gradient = Eigen::Vector3d::Zero();

@@ -76,6 +76,7 @@ class CandidateScorer {
   int count_ = 1;
   std::vector<Vec2> tangent_, normal_;
   std::vector<double> station_;
+  std::vector<double> extent_;  // each obstacle's reach from its reference point
   std::vector<std::pair<double, double>> forbidden_, work_, free_min_, free_pass_;
 };
 

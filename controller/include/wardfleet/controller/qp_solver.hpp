@@ -11,6 +11,7 @@
 // (factorises H), SetConstraints, and any number of Solve(g) calls that share the factorisation
 // (the MPC's candidates differ only in g).
 
+#include <span>
 #include <vector>
 
 #include <Eigen/Core>
@@ -69,6 +70,24 @@ class DenseQpSolver {
   /// x and y are set to zero. A lower bound of +inf or an upper bound of -inf is kInvalidInput.
   QpInfo Solve(const Eigen::VectorXd& g, Eigen::VectorXd* x, Eigen::VectorXd* y = nullptr);
 
+  /// Addition: Solve with a hot start from a guess of the active set, e.g. the previous
+  /// candidate's or the previous step's active_set(). The guessed constraints are made active
+  /// first, those whose multiplier then has the wrong sign are dropped again, and the dual
+  /// iterations go on from there. The minimiser is the one Solve(g, x, y) finds (to rounding);
+  /// the guess changes only the path, so a poor guess costs iterations, never correctness.
+  /// Entries that are out of range, repeated, for a side whose bound is infinite, equalities
+  /// (always active anyway) or linearly dependent on those before are skipped. Adding and dropping
+  /// guessed constraints counts in QpInfo::iterations and against max_iterations. `guess` may be
+  /// active_set() of this solver.
+  QpInfo SolveWithHotStart(const Eigen::VectorXd& g, std::span<const int> guess,
+                           Eigen::VectorXd* x, Eigen::VectorXd* y = nullptr);
+
+  /// Addition: the active set at the end of the last Solve or SolveWithHotStart (whatever its
+  /// status, except kInvalidInput and kNotConvex, which leave it empty): one entry per active
+  /// constraint, c + 1 for its lower side and -(c + 1) for its upper side, where c < n is the
+  /// bound on x_c and c >= n is row c - n. Valid until the next Solve.
+  std::span<const int> active_set() const;
+
   int num_variables() const;
   int num_rows() const;
 
@@ -83,6 +102,8 @@ class DenseQpSolver {
   double ComputeStep(int c, double side, bool* dependent);
   void AddActive(int c, double side);  // appends c; uses d_ and z_ from ComputeStep
   void DropActive(int position);       // removes the constraint at this active-set position
+  QpInfo SolveImpl(const Eigen::VectorXd& g, std::span<const int> guess, Eigen::VectorXd* x,
+                   Eigen::VectorXd* y);
 
   int n_;
   int max_rows_;
@@ -97,7 +118,9 @@ class DenseQpSolver {
   Eigen::MatrixXd r_fac_;            // R: J' N = [R; 0] for the active normals N
   Eigen::MatrixXd a_;                // max_rows x n, the general rows
   Eigen::VectorXd lower_, upper_;    // n + max_rows: bounds, then rows
-  Eigen::VectorXd norm_, inv_norm_, abs_norm_;  // 2-norm, its inverse (1 for zero rows), 1-norm
+  // 2-norm of each constraint normal, its inverse (1 for zero rows), and sqrt(n) times the 2-norm
+  // (a bound on the 1-norm, for the rounding floor of the feasibility test).
+  Eigen::VectorXd norm_, inv_norm_, abs_norm_;
   std::vector<char> is_equality_;    // lower == upper
   std::vector<int> equalities_;      // the equality constraints, in index order
   int num_equalities_ = 0;
@@ -109,6 +132,8 @@ class DenseQpSolver {
   std::vector<double> side_;       // its side
   std::vector<int> position_of_;   // active-set position of each constraint, -1 if inactive
   int num_active_ = 0;
+  std::vector<int> last_active_;   // active_set() storage, n entries
+  int num_last_active_ = 0;
 };
 
 }  // namespace wardfleet::controller

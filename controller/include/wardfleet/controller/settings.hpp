@@ -85,11 +85,17 @@ struct MpcSettings {
   /// through a wall; the paper has none (false). The `paper` variant never has them.
   bool wall_constraints = true;
   /// m; clearance to walls the constraints demand (less where the operating trajectory is
-  /// already closer: then half of what it has); [0, 1].
+  /// already closer: then no closer than it is); [0, 1].
   double wall_margin = 0.1;
-  /// m; walls farther than this from the footprint at a horizon step get no constraint there;
-  /// (0, 10].
-  double wall_constraint_range = 1.5;
+  /// The same for obstacles (predicted with CVTR): a separating line per obstacle near the robot
+  /// at every horizon step, as a hard constraint beside the APF cost (true); the paper has only
+  /// the APF (false). Never in the `paper` variant.
+  bool obstacle_constraints = true;
+  /// m; clearance to obstacles the constraints demand (as wall_margin); [0, 1].
+  double obstacle_margin = 0.1;
+  /// m; walls and obstacles farther than this from the footprint at a horizon step get no
+  /// separation constraint there; (0, 10].
+  double separation_range = 1.5;
   /// Remedy (kProposed, kPlain): steps beyond N_p over which each candidate way round is scored
   /// along its own path; [0, 200].
   int lookahead_steps = 20;
