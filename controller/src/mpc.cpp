@@ -33,6 +33,9 @@ constexpr int kNu = kNumInputs;
 // Separation constraints per horizon step: the two footprint corners nearest each of the two
 // nearest walls and each of the two nearest obstacles.
 constexpr int kSeparationRowsPerStep = 8;
+// m/s; the nonlinear speed difference of a plan may exceed the bound by this before Step()
+// re-linearises the constraint about the plan.
+constexpr double kSpeedDifferenceSlack = 0.005;
 
 bool AllFinite(const MpcInput& in) {
   if (!in.state.allFinite() || !in.previous_input.allFinite()) return false;
@@ -103,6 +106,8 @@ class MpcController::Impl {
     result_.predicted_states.resize(np_);
     result_.planned_inputs.resize(np_);
     obstacle_extent_.reserve(64);
+    refine_x_.resize(np_ + 1);
+    refine_u_.resize(np_);
   }
 
   static int MaxRows(const MpcSettings& s) {
@@ -140,6 +145,9 @@ class MpcController::Impl {
   void AddApf(const MpcInput& in);
   int BuildConstraints(const MpcInput& in);
   int AddSeparationConstraints(const MpcInput& in, int row);
+  int SpeedDifferenceRows(const MpcInput& in, int row, std::span<const State> lin_x,
+                          std::span<const Input> lin_u);
+  double PlanSpeedDifference(const MpcInput& in) const;
   void TrackingGradient(std::span<const ReferencePoint> reference, Eigen::VectorXd* g);
   const MpcResult& Fallback(const MpcInput& in, MpcStatus status);
   void FinishWith(const MpcInput& in, const Eigen::VectorXd& z);
@@ -159,6 +167,8 @@ class MpcController::Impl {
   Eigen::MatrixXd A_rows_;
   Eigen::VectorXd lbA_, ubA_, lb_, ub_;
   std::vector<double> obstacle_extent_;
+  std::vector<State> refine_x_;
+  std::vector<Input> refine_u_;
   bool have_plan_ = false;
   std::vector<Input> plan_;
   int last_side_ = 0;
@@ -296,22 +306,31 @@ int MpcController::Impl::BuildConstraints(const MpcInput& in) {
       ++row;
     }
   }
-  if (!speed_difference_constraint_) return AddSeparationConstraints(in, row);
-  // Eq. (18)-(19), (26): |v_f cos d_f - v_r cos d_r| <= bound, linearised about the operating
-  // point. Steering is held over each period and the speeds change linearly, so the difference is
-  // linear in time within a period: bounding it at both ends bounds it throughout.
+  if (speed_difference_constraint_) row = SpeedDifferenceRows(in, row, x0_, u0_);
+  return AddSeparationConstraints(in, row);
+}
+
+int MpcController::Impl::SpeedDifferenceRows(const MpcInput& in, int row,
+                                             std::span<const State> lin_x,
+                                             std::span<const Input> lin_u) {
+  // Eq. (18)-(19), (26): |v_f cos d_f - v_r cos d_r| <= bound, linearised about (lin_x, lin_u):
+  // the operating trajectory, or the first solution when Step() refines. Steering is held over
+  // each period and the speeds change linearly, so the difference is linear in time within a
+  // period: bounding it at both ends bounds it throughout.
+  const Input& u_prev = in.previous_input;
   const double bound = s_.speed_difference_bound;
   for (int i = 0; i < np_; ++i) {
     const int ju = std::min(i, nc_ - 1);  // du(k+l), l <= ju, make up u(k+i)
-    const double df0 = u0_[i][kDeltaF], dr0 = u0_[i][kDeltaR];
+    const double df0 = lin_u[i][kDeltaF], dr0 = lin_u[i][kDeltaR];
     for (int end = 0; end < 2; ++end) {
       const int state_index = i + end;  // zeta(k+i) or zeta(k+i+1)
-      const State& xo = x0_[state_index];
+      const State& xo = lin_x[state_index];
       const double vf0 = xo[kVf], vr0 = xo[kVr];
       const double g0 = SpeedDifference(vf0, vr0, df0, dr0);
       const double gvf = std::cos(df0), gvr = -std::cos(dr0);
       const double gdf = -vf0 * std::sin(df0), gdr = vr0 * std::sin(dr0);
       double constant = g0 + gdf * (u_prev[kDeltaF] - df0) + gdr * (u_prev[kDeltaR] - dr0);
+      A_rows_.row(row).setZero();
       if (state_index > 0) {
         const int base = kNx * (state_index - 1);
         A_rows_.row(row) = gvf * S_.row(base + kVf) + gvr * S_.row(base + kVr);
@@ -333,7 +352,21 @@ int MpcController::Impl::BuildConstraints(const MpcInput& in) {
       ++row;
     }
   }
-  return AddSeparationConstraints(in, row);
+  return row;
+}
+
+double MpcController::Impl::PlanSpeedDifference(const MpcInput& in) const {
+  // The nonlinear Eq. (18) along the applied plan, at both ends of every period.
+  double worst = 0.0;
+  for (int i = 0; i < np_; ++i) {
+    const Input& u = plan_[i];
+    const State& a = i == 0 ? in.state : result_.predicted_states[i - 1];
+    const State& b = result_.predicted_states[i];
+    worst = std::max({worst,
+                      std::abs(SpeedDifference(a[kVf], a[kVr], u[kDeltaF], u[kDeltaR])),
+                      std::abs(SpeedDifference(b[kVf], b[kVr], u[kDeltaF], u[kDeltaR]))});
+  }
+  return worst;
 }
 
 int MpcController::Impl::AddSeparationConstraints(const MpcInput& in, int row) {
@@ -606,6 +639,30 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
   result_.chosen_candidate = best;
   last_side_ = scorer_.side(best);
   FinishWith(in, best_z_);
+  if (speed_difference_constraint_ &&
+      PlanSpeedDifference(in) > s_.speed_difference_bound + kSpeedDifferenceSlack) {
+    // The constraint was linearised about the previous plan; where the new plan moved far from
+    // it, the nonlinear Eq. (18) exceeds the bound. Linearise again about the new plan and solve
+    // once more (same H: only the rows change), keeping the first solution if that fails.
+    refine_x_[0] = in.state;
+    for (int i = 0; i < np_; ++i) {
+      refine_x_[i + 1] = result_.predicted_states[i];
+      refine_u_[i] = plan_[i];
+    }
+    SpeedDifferenceRows(in, kNu * nc_ + 2 * np_, refine_x_, refine_u_);
+    solver_.SetConstraints(A_rows_.topRows(num_rows_), lbA_.head(num_rows_),
+                           ubA_.head(num_rows_), lb_, ub_);
+    TrackingGradient(scorer_.reference(best).first(static_cast<std::size_t>(np_)), &g_);
+    const QpInfo info = solver_.Solve(g_, &z_);
+    result_.qp_iterations += info.iterations;
+    if (observer_ != nullptr) {
+      const Eigen::MatrixXd a = A_rows_.topRows(num_rows_);
+      const Eigen::VectorXd la = lbA_.head(num_rows_), ua = ubA_.head(num_rows_);
+      observer_->OnQp(QpRecord{"candidate " + std::to_string(best) + " refined", &H_, &g_, &a,
+                               &la, &ua, &lb_, &ub_, &z_, info});
+    }
+    if (info.status == QpStatus::kOptimal) FinishWith(in, z_);
+  }
   return result_;
 }
 
