@@ -85,6 +85,37 @@ TEST(PaperScenarios, ThePaperVariantRunsToItsEndConditionWithoutGarbage) {
   }
 }
 
+// The remedy is not tuned to the three scenarios: with every static obstacle moved by -1, 0, +1 m
+// along x and -0.2, 0, +0.2 m along y (27 runs), the proposed MPC never collides, holds every
+// limit and the speed-difference bounds, and reaches the end in all but a few runs (a gap of
+// 0.35 m either side of the bed can leave it crawling: counted, not hidden).
+TEST(PaperScenarios, PerturbedObstaclesNeverCollide) {
+  int runs = 0, reached = 0;
+  for (const char* f : {"paper_a_straight_corridor.yaml", "paper_b_turning_corridor.yaml",
+                        "paper_c_comparison.yaml"}) {
+    for (double dx : {-1.0, 0.0, 1.0}) {
+      for (double dy : {-0.2, 0.0, 0.2}) {
+        Scenario sc = Load(f, controller::Variant::kProposed);
+        for (ObstacleSpec& o : sc.obstacles) {
+          if (o.obstacle.velocity.norm() > 0.0) continue;
+          o.obstacle.pose.x += dx;
+          o.obstacle.pose.y += dy;
+        }
+        const RunSummary s = RunScenario(sc).summary;
+        const std::string where = std::string(f) + " dx=" + std::to_string(dx) +
+                                  " dy=" + std::to_string(dy);
+        EXPECT_FALSE(s.collision) << where << " at " << s.collision_time.value_or(-1);
+        EXPECT_TRUE(s.limits_held) << where;
+        EXPECT_LE(s.max_speed_difference, 0.12) << where;
+        EXPECT_LE(s.max_linearised_speed_difference, 0.1 + 1e-6) << where;
+        ++runs;
+        reached += s.reached_end ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GE(reached, runs - 2) << reached << " of " << runs << " reached the end";
+}
+
 TEST(PaperScenarios, RunsAreDeterministic) {
   const Scenario sc = Load("paper_c_comparison.yaml", controller::Variant::kProposed);
   const RunResult a = RunScenario(sc), b = RunScenario(sc);
