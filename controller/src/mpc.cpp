@@ -78,6 +78,7 @@ class MpcController::Impl {
     heading_terms_ = s_.apf_heading_terms && s_.variant != Variant::kPaper;
     wall_constraints_ = s_.wall_constraints && s_.variant != Variant::kPaper;
     obstacle_constraints_ = s_.obstacle_constraints && s_.variant != Variant::kPaper;
+    heading_error_bound_ = s_.variant != Variant::kPaper ? s_.max_heading_error : 0.0;
     x0_.resize(np_ + 1);
     u0_.resize(np_);
     A_.resize(np_);
@@ -111,11 +112,12 @@ class MpcController::Impl {
   }
 
   static int MaxRows(const MpcSettings& s) {
-    // u bounds (Eq. 24) for N_c steps, v_f/v_r bounds (Eq. 25) for N_p states, the
+    // u bounds (Eq. 24) for N_c steps, v_f/v_r bounds (Eq. 25) and the heading bound for N_p
+    // states, the
     // wheel-speed difference (Eq. 26) at both ends of each of the N_p sample periods.
     // wheel-speed difference (Eq. 26) at both ends of each of the N_p sample periods; and up to
     // kSeparationRowsPerStep separation constraints per horizon step.
-    return kNu * s.control_steps + 2 * s.horizon_steps + 2 * s.horizon_steps +
+    return kNu * s.control_steps + 2 * s.horizon_steps + s.horizon_steps + 2 * s.horizon_steps +
            kSeparationRowsPerStep * s.horizon_steps;
   }
 
@@ -135,6 +137,7 @@ class MpcController::Impl {
   bool heading_terms_ = true;
   bool wall_constraints_ = true;
   bool obstacle_constraints_ = true;
+  double heading_error_bound_ = 0.0;  // rad; 0: none
   DenseQpSolver solver_;
   CandidateScorer scorer_;
   QpObserver* observer_ = nullptr;
@@ -173,6 +176,7 @@ class MpcController::Impl {
   std::vector<Input> plan_;
   int last_side_ = 0;
   int num_rows_ = 0;
+  int speed_difference_row_ = 0;  // first row of Eq. (26)
   double apf_constant_ = 0.0;
   MpcResult result_;
 };
@@ -306,6 +310,21 @@ int MpcController::Impl::BuildConstraints(const MpcInput& in) {
       ++row;
     }
   }
+  if (heading_error_bound_ > 0.0) {
+    // |theta(k+i) - theta_ref(k+i)| <= max_heading_error: a bed does not turn across its
+    // corridor. Where the robot is already farther off, no farther than it is now.
+    const double now = std::abs(WrapAngle(in.state[kTheta] - in.reference[0].heading));
+    const double b = std::max(heading_error_bound_, now + 1e-3);
+    for (int i = 0; i < np_; ++i) {
+      const double theta = s_pred_[kNx * i + kTheta];
+      const double ref = theta + WrapAngle(in.reference[static_cast<std::size_t>(i)].heading - theta);
+      A_rows_.row(row) = S_.row(kNx * i + kTheta);
+      lbA_[row] = ref - b - theta;
+      ubA_[row] = ref + b - theta;
+      ++row;
+    }
+  }
+  speed_difference_row_ = row;
   if (speed_difference_constraint_) row = SpeedDifferenceRows(in, row, x0_, u0_);
   return AddSeparationConstraints(in, row);
 }
@@ -531,7 +550,7 @@ void MpcController::Impl::FinishWith(const MpcInput& in, const Eigen::VectorXd& 
   result_.command = plan_[0].cwiseMax(s_.u_min).cwiseMin(s_.u_max);
   have_plan_ = true;
   if (speed_difference_constraint_) {
-    const int row = kNu * nc_ + 2 * np_ + 1;  // zeta(k+1) with u(k)
+    const int row = speed_difference_row_ + 1;  // zeta(k+1) with u(k)
     // The row is E du + constant with bounds -b - constant .. b - constant.
     const double constant = -0.5 * (lbA_[row] + ubA_[row]);
     result_.linearised_speed_difference = A_rows_.row(row).dot(z) + constant;
@@ -649,7 +668,7 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
       refine_x_[i + 1] = result_.predicted_states[i];
       refine_u_[i] = plan_[i];
     }
-    SpeedDifferenceRows(in, kNu * nc_ + 2 * np_, refine_x_, refine_u_);
+    SpeedDifferenceRows(in, speed_difference_row_, refine_x_, refine_u_);
     solver_.SetConstraints(A_rows_.topRows(num_rows_), lbA_.head(num_rows_),
                            ubA_.head(num_rows_), lb_, ub_);
     TrackingGradient(scorer_.reference(best).first(static_cast<std::size_t>(np_)), &g_);

@@ -389,6 +389,7 @@ void Parser::ParseController(const MapReader& top, Scenario* s) const {
                      "obstacle_constraints",
                      "obstacle_margin",
                      "separation_range",
+                     "max_heading_error",
                      "lookahead_steps",
                      "blocking_clearance",
                      "pass_clearance",
@@ -431,6 +432,7 @@ void Parser::ParseController(const MapReader& top, Scenario* s) const {
   if (auto v = m.Get("obstacle_constraints")) c.obstacle_constraints = Bool(*v);
   if (auto v = m.Get("obstacle_margin")) c.obstacle_margin = Number(*v);
   if (auto v = m.Get("separation_range")) c.separation_range = Number(*v);
+  if (auto v = m.Get("max_heading_error")) c.max_heading_error = Number(*v);
   if (auto v = m.Get("lookahead_steps")) c.lookahead_steps = Integer(*v);
   if (auto v = m.Get("blocking_clearance")) c.blocking_clearance = Number(*v);
   if (auto v = m.Get("pass_clearance")) c.pass_clearance = Number(*v);

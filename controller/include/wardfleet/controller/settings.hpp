@@ -93,9 +93,13 @@ struct MpcSettings {
   bool obstacle_constraints = true;
   /// m; clearance to obstacles the constraints demand (as wall_margin); [0, 1].
   double obstacle_margin = 0.1;
+  /// rad; the heading stays within this of the reference heading over the horizon (a hard
+  /// constraint, relaxed to the current error where that is larger); 0: no bound, as in the
+  /// paper (the `paper` variant never has one); [0, pi].
+  double max_heading_error = 0.6;
   /// m; walls and obstacles farther than this from the footprint at a horizon step get no
   /// separation constraint there; (0, 10].
-  double separation_range = 1.5;
+  double separation_range = 0.6;
   /// Remedy (kProposed, kPlain): steps beyond N_p over which each candidate way round is scored
   /// along its own path; [0, 200].
   int lookahead_steps = 20;
