@@ -145,6 +145,23 @@ class MpcController::Impl {
  private:
   void BuildOperatingTrajectory(const MpcInput& in);
   void BuildPrediction(const MpcInput& in);
+  // The operating state and the obstacles' prediction time of horizon step i (state k+i+1);
+  // without prediction (kPlain) both stay at the present.
+  const State& OperatingState(int i) const { return predict_over_horizon_ ? x0_[i + 1] : x0_[0]; }
+  double PredictionTime(int i) const {
+    return predict_over_horizon_ ? (i + 1) * s_.sample_time : 0.0;
+  }
+  ConvexPolygon Footprint(const State& x) const {
+    return ConvexPolygon::Rectangle(Pose2{x[kX], x[kY], x[kTheta]}, geometry_.length,
+                                    geometry_.width);
+  }
+  // The z = 0 prediction's pose at step i minus the operating pose xo (heading wrapped): where
+  // the linearisations of the APF and of the separation constraints start from.
+  Eigen::Vector3d PoseOffset(int i, const State& xo) const {
+    Eigen::Vector3d e = s_pred_.segment<3>(kNx * i) - xo.head<3>();
+    e[2] = WrapAngle(e[2]);
+    return e;
+  }
   void AddApf(const MpcInput& in);
   int BuildConstraints(const MpcInput& in);
   int AddSeparationConstraints(const MpcInput& in, int row);
@@ -177,7 +194,6 @@ class MpcController::Impl {
   int last_side_ = 0;
   int num_rows_ = 0;
   int speed_difference_row_ = 0;  // first row of Eq. (26)
-  double apf_constant_ = 0.0;
   MpcResult result_;
 };
 
@@ -230,8 +246,6 @@ void MpcController::Impl::AddApf(const MpcInput& in) {
   // about the operating trajectory: in (X, Y) as in the paper, or in (X, Y, theta) with
   // apf_heading_terms. Its PSD Hessian enters W_ as square-root rows.
   g_apf_.setZero();
-  apf_constant_ = 0.0;
-  const double ts = s_.sample_time;
   const double cutoff = s_.apf_cutoff_distance;
   const double robot_radius = 0.5 * std::hypot(geometry_.length, geometry_.width);
   auto accumulate = [&](const DistanceResult& d, const Vec2& centre, double a, double b,
@@ -240,21 +254,17 @@ void MpcController::Impl::AddApf(const MpcInput& in) {
       const ApfPoseQuadratic q = ApfPoseTerm(d, centre, a, b, s_.apf_min_distance);
       *grad += q.gradient;
       *hess += q.hessian;
-      apf_constant_ += q.value;
     } else {
       const ApfQuadratic q = ApfTerm(d, a, b, s_.apf_min_distance);
       grad->head<2>() += q.gradient;
       hess->topLeftCorner<2, 2>() += q.hessian;
-      apf_constant_ += q.value;
     }
   };
   for (int i = 0; i < np_; ++i) {
-    const State& xo = predict_over_horizon_ ? x0_[i + 1] : x0_[0];
-    const double t = predict_over_horizon_ ? (i + 1) * ts : 0.0;
+    const State& xo = OperatingState(i);
+    const double t = PredictionTime(i);
     const Vec2 p0(xo[kX], xo[kY]);
-    const ConvexPolygon robot =
-        ConvexPolygon::Rectangle(Pose2{xo[kX], xo[kY], xo[kTheta]}, geometry_.length,
-                                 geometry_.width);
+    const ConvexPolygon robot = Footprint(xo);
     Eigen::Vector3d grad = Eigen::Vector3d::Zero();
     Eigen::Matrix3d hess = Eigen::Matrix3d::Zero();
     for (std::size_t k = 0; k < in.obstacles.size(); ++k) {
@@ -275,8 +285,7 @@ void MpcController::Impl::AddApf(const MpcInput& in) {
     // Quadratic in the predicted pose q = s + S z about q0:
     //   g'(q - q0) + 1/2 (q - q0)' H (q - q0),  q - q0 = e + S_pose z.
     const auto Spose = S_.block(kNx * i, 0, 3, nz_);
-    Eigen::Vector3d e = s_pred_.segment<3>(kNx * i) - xo.head<3>();
-    e[2] = WrapAngle(e[2]);
+    const Eigen::Vector3d e = PoseOffset(i, xo);
     g_apf_.noalias() += Spose.transpose() * (grad + hess * e);
     // H = sum_k lambda_k v_k v_k' (each term is PSD, so is the sum): rows sqrt(lambda_k) v_k' S.
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
@@ -411,14 +420,11 @@ int MpcController::Impl::AddSeparationConstraints(const MpcInput& in, int row) {
   };
   const Vec2 cg_now = in.state.head<2>();
   const double range = s_.separation_range;
-  const double ts = s_.sample_time;
   for (int i = 0; i < np_; ++i) {
-    const State& xo = predict_over_horizon_ ? x0_[i + 1] : x0_[0];
-    const double t = predict_over_horizon_ ? (i + 1) * ts : 0.0;
+    const State& xo = OperatingState(i);
+    const double t = PredictionTime(i);
     const Vec2 cg(xo[kX], xo[kY]);
-    const ConvexPolygon robot =
-        ConvexPolygon::Rectangle(Pose2{xo[kX], xo[kY], xo[kTheta]}, geometry_.length,
-                                 geometry_.width);
+    const ConvexPolygon robot = Footprint(xo);
     const double robot_radius = robot.BoundingRadius();
     std::array<Separation, kPerKind> walls, obstacles;
     if (wall_constraints_) {
@@ -471,8 +477,7 @@ int MpcController::Impl::AddSeparationConstraints(const MpcInput& in, int row) {
       }
     }
     const auto Spose = S_.block(kNx * i, 0, 3, nz_);
-    Eigen::Vector3d e = s_pred_.segment<3>(kNx * i) - xo.head<3>();
-    e[2] = WrapAngle(e[2]);
+    const Eigen::Vector3d e = PoseOffset(i, xo);
     for (const auto* list : {&walls, &obstacles}) {
       for (const Separation& sep : *list) {
         if (!std::isfinite(sep.distance)) continue;
