@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace {
 
@@ -18,11 +19,16 @@ namespace fs = std::filesystem;
 
 struct Output {
   int status = -1;
-  std::string out;  // stdout and stderr together
+  std::string out;  // standard output
+  std::string err;  // standard error
+  std::string all() const { return out + err; }
 };
 
 Output RunWardfleet(const std::string& args) {
-  const std::string cmd = std::string(WARDFLEET_BINARY) + " " + args + " 2>&1";
+  // ctest runs tests in parallel processes: one standard-error file per process.
+  const fs::path err_file =
+      fs::temp_directory_path() / ("wardfleet_cli_test_stderr_" + std::to_string(getpid()));
+  const std::string cmd = std::string(WARDFLEET_BINARY) + " " + args + " 2>" + err_file.string();
   Output o;
   FILE* p = popen(cmd.c_str(), "r");
   if (p == nullptr) return o;
@@ -30,6 +36,8 @@ Output RunWardfleet(const std::string& args) {
   while (std::fgets(buf.data(), buf.size(), p) != nullptr) o.out += buf.data();
   const int raw = pclose(p);
   o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  std::ifstream err(err_file);
+  o.err.assign(std::istreambuf_iterator<char>(err), std::istreambuf_iterator<char>());
   return o;
 }
 
@@ -59,7 +67,7 @@ TEST(Cli, ScenarioRunJsonHasTheInterfaceFields) {
   const fs::path out = TempDir("json");
   const Output o = RunWardfleet("scenario run " + Scenario("paper_a_straight_corridor.yaml") +
                        " --json --out " + out.string());
-  ASSERT_EQ(o.status, 0) << o.out;
+  ASSERT_EQ(o.status, 0) << o.all();
   const nlohmann::json j = nlohmann::json::parse(o.out);
   for (const char* key : {"collision", "collision_time", "min_clearance_obstacles",
                           "min_clearance_walls", "lateral_rms", "lateral_max",
@@ -81,17 +89,17 @@ TEST(Cli, TheVariantIsChosenOnTheCommandLine) {
   const fs::path dir = TempDir("variant");
   const Output o = RunWardfleet("scenario run " + ShortScenario(dir, 3.0).string() +
                        " --json --variant paper --out " + dir.string());
-  ASSERT_EQ(o.status, 0) << o.out;
+  ASSERT_EQ(o.status, 0) << o.all();
   EXPECT_EQ(nlohmann::json::parse(o.out)["variant"], "paper");
   const Output bad = RunWardfleet("scenario run " + ShortScenario(dir, 3.0).string() + " --variant fast");
   EXPECT_EQ(bad.status, 2);
-  EXPECT_NE(bad.out.find("unknown controller variant 'fast'"), std::string::npos) << bad.out;
+  EXPECT_NE(bad.err.find("unknown controller variant 'fast'"), std::string::npos) << bad.all();
 }
 
 TEST(Cli, AMissingFileIsNamed) {
   const Output o = RunWardfleet("scenario run /nonexistent/dir/x.yaml --json");
   EXPECT_EQ(o.status, 2);
-  EXPECT_NE(o.out.find("/nonexistent/dir/x.yaml"), std::string::npos) << o.out;
+  EXPECT_NE(o.err.find("/nonexistent/dir/x.yaml"), std::string::npos) << o.all();
 }
 
 TEST(Cli, AMalformedFileGetsFileAndLine) {
@@ -100,15 +108,15 @@ TEST(Cli, AMalformedFileGetsFileAndLine) {
   std::ofstream(p) << "name: bad\nreference:\n  polyline: [[0, 0], [10, 0]]\nobstacels: []\n";
   const Output o = RunWardfleet("scenario run " + p.string() + " --json");
   EXPECT_EQ(o.status, 2);
-  EXPECT_NE(o.out.find(p.string() + ":4"), std::string::npos) << o.out;
-  EXPECT_NE(o.out.find("obstacels"), std::string::npos) << o.out;
+  EXPECT_NE(o.err.find(p.string() + ":4"), std::string::npos) << o.all();
+  EXPECT_NE(o.err.find("obstacels"), std::string::npos) << o.all();
 }
 
 TEST(Cli, DumpQpWritesEveryQpSelfConsistently) {
   const fs::path dir = TempDir("dump");
   const Output o = RunWardfleet("scenario run " + ShortScenario(dir, 1.0).string() + " --json --out " +
                        dir.string() + " --dump-qp " + (dir / "qp").string());
-  ASSERT_EQ(o.status, 0) << o.out;
+  ASSERT_EQ(o.status, 0) << o.all();
   int files = 0;
   for (const auto& entry : fs::directory_iterator(dir / "qp")) {
     ++files;
