@@ -1,19 +1,31 @@
-// Benchmarks of the dense QP solver on MPC-shaped problems: 40 variables (4 inputs x horizon 10)
-// with bounds and 100-160 two-sided rows, as the controller solves per robot every 100 ms.
+// Benchmarks of the dense QP solver on MPC-shaped problems: 40 variables (4 inputs x 10 control
+// steps) with bounds and 120-160 two-sided rows, as the controller solves per robot every 100 ms.
 //
-//   BM_QpSolve/<rows>            SetHessian + SetConstraints + Solve: one MPC step, first candidate
-//   BM_QpSolveCandidate/<rows>   one more Solve(g) on the same factorisation (the other candidates)
-//   BM_QpSetHessian              the Cholesky factor and J = L^-T alone
-//   BM_QpSolveHard/<rows>        as BM_QpSolve with a reference that drives 20-40 constraints active
+//   BM_QpSolve              SetHessian + SetConstraints + Solve: one MPC step, first candidate
+//   BM_QpSolveHot           the same with SolveWithHotStart from the last step's active set
+//   BM_QpSolveCandidate     one more Solve(g') right after the first (the other candidates)
+//   BM_QpSolveCandidateHot  the same, hot-started from the first candidate's active_set()
+//   BM_QpSetHessian, BM_QpSetConstraints   the set-up calls alone
 //
-// Each benchmark cycles through a pool of generated problems (fixed seeds) so that the figure is
-// an average over active sets, not one lucky case; the counters report the mean active-set size
-// and the mean number of active-set changes per solve.
+// Two problem families (argument "hard"): 0 is the QP of controller/src/mpc.cpp with its default
+// settings (du variables, horizon 20, heavy input weights; 0-3 constraints active), 1 a stiffer
+// tuning and tighter walls that keep about 20 constraints active, the top of the expected range.
+// Each benchmark cycles through 32 generated problems (fixed seeds), so a figure is an average
+// over active sets; the counters give the mean active-set size and active-set changes per solve.
+// As in the controller, H and A have just been written when the solver reads them (in cache), and
+// the candidate follows the first solve on the same solver.
+//
+// Build (standalone): g++ -std=c++20 -O2 -I controller/include -I /usr/include/eigen3
+//   bench/bench_qp.cpp controller/src/qp_solver.cpp -lbenchmark_main -lbenchmark -pthread
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <numbers>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -41,10 +53,10 @@ double Uniform(std::mt19937& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);
 }
 
-// The condensed MPC QP (same construction as the tests' MpcQp): linearised robot model with 5 states
-// and 4 inputs, horizon 10, tracking cost plus input and input-rate weights. Rows: wheel speed
-// limits (20), input rate limits (40), a position box (20) and (rows - 80) / 10 half-planes per
-// step. `hard` asks for more speed and puts the walls closer, so that many rows become active.
+// The condensed MPC QP (same construction as the tests' MpcQp): linearised robot model with 5
+// states and 4 inputs, horizon 10, tracking cost plus input and input-rate weights. Rows: wheel
+// speed limits (20), input rate limits (40), a position box (20) and (rows - 80) / 10 half-planes
+// per step. `hard` asks for more speed and puts the walls closer, so that many rows become active.
 Qp MpcQp(std::mt19937& rng, int rows, bool hard) {
   constexpr int nx = 5, nu = 4, N = 10, n = nu * N;
   constexpr double Ts = 0.1, wheelbase = 0.6;
@@ -262,7 +274,7 @@ Qp ControllerQp(std::mt19937& rng, int rows) {
   const double side = turn >= 0.0 ? 1.0 : -1.0;
   for (int i = 0; i < Np; ++i) {
     const double h = theta0 + side * 0.5 * std::numbers::pi;  // wall normal points away from it
-    for (int k = 0; k < wall_rows_per_step; ++k, ++row) {  // two corner rows per wall
+    for (int k = 0; k < wall_rows_per_step; ++k, ++row) {     // two corner rows per wall
       const int w = k / 2;
       const double normal_angle = (w % 2 == 0 ? h + std::numbers::pi : h) + Uniform(rng, -0.2, 0.2);
       const double lever = Uniform(rng, -0.4, 0.4);
@@ -289,20 +301,74 @@ void SetCounters(benchmark::State& state, double active, double iterations, doub
   state.counters["changes"] = benchmark::Counter(iterations / solves);
 }
 
-// One MPC step: new H, new constraints, first candidate.
-void RunFullSolve(benchmark::State& state, bool hard) {
+// A pool entry with what the hot starts need: the candidate g' (g scaled entrywise by 0.8-1.2,
+// another lateral shift of the reference) and the active set of the same problem for another g
+// scaled that way, standing in for the last MPC step's.
+struct Case {
+  Qp qp;
+  VectorXd candidate_g;
+  std::vector<int> previous_active;
+};
+
+std::vector<Case> MakeCases(int rows, bool hard) {
+  std::mt19937 rng(77);
+  std::vector<Case> cases;
+  for (Qp& p : MakePool(rows, hard)) {
+    Case c;
+    c.qp = std::move(p);
+    VectorXd g_previous = c.qp.g;
+    c.candidate_g = c.qp.g;
+    for (int j = 0; j < g_previous.size(); ++j) {
+      g_previous[j] *= Uniform(rng, 0.8, 1.2);
+      c.candidate_g[j] *= Uniform(rng, 0.8, 1.2);
+    }
+    DenseQpSolver solver(40, rows);
+    solver.SetHessian(c.qp.H);
+    solver.SetConstraints(c.qp.A, c.qp.lbA, c.qp.ubA, c.qp.lb, c.qp.ub);
+    VectorXd x;
+    solver.Solve(g_previous, &x);
+    c.previous_active.assign(solver.active_set().begin(), solver.active_set().end());
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
+// The MPC builds H, A and the bounds just before it calls the solver, so they are in cache: each
+// iteration first refreshes a working copy (untimed), as the controller would.
+void Refresh(const Qp& from, Qp* to) {
+  to->H = from.H;
+  to->g = from.g;
+  to->A = from.A;
+  to->lbA = from.lbA;
+  to->ubA = from.ubA;
+  to->lb = from.lb;
+  to->ub = from.ub;
+}
+
+double Seconds(std::chrono::steady_clock::time_point from) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - from).count();
+}
+
+// One MPC step: new H, new constraints, the first candidate; cold, or hot-started from the last
+// step's active set.
+void RunStep(benchmark::State& state, bool hot) {
   const int rows = static_cast<int>(state.range(0));
-  const std::vector<Qp> pool = MakePool(rows, hard);
+  const std::vector<Case> cases = MakeCases(rows, state.range(1) != 0);
   DenseQpSolver solver(40, rows);
+  Qp work = cases[0].qp;
   VectorXd x = VectorXd::Zero(40), y = VectorXd::Zero(40 + rows);
   double active = 0.0, iterations = 0.0, solves = 0.0;
   std::size_t i = 0;
   for (auto _ : state) {
-    const Qp& p = pool[i++ % pool.size()];
-    solver.SetHessian(p.H);
-    solver.SetConstraints(p.A, p.lbA, p.ubA, p.lb, p.ub);
-    const QpInfo info = solver.Solve(p.g, &x, &y);
+    const Case& c = cases[i++ % cases.size()];
+    Refresh(c.qp, &work);
+    const auto start = std::chrono::steady_clock::now();
+    solver.SetHessian(work.H);
+    solver.SetConstraints(work.A, work.lbA, work.ubA, work.lb, work.ub);
+    const QpInfo info = hot ? solver.SolveWithHotStart(work.g, c.previous_active, &x, &y)
+                            : solver.Solve(work.g, &x, &y);
     benchmark::DoNotOptimize(x.data());
+    state.SetIterationTime(Seconds(start));
     if (info.status != QpStatus::kOptimal) state.SkipWithError("solve failed");
     active += info.active_constraints;
     iterations += info.iterations;
@@ -311,31 +377,27 @@ void RunFullSolve(benchmark::State& state, bool hard) {
   SetCounters(state, active, iterations, solves);
 }
 
-void BM_QpSolve(benchmark::State& state) { RunFullSolve(state, false); }
-void BM_QpSolveHard(benchmark::State& state) { RunFullSolve(state, true); }
-
-// A further candidate: g changes (another warm-start guess of the MPC), the factorisation stays.
-void BM_QpSolveCandidate(benchmark::State& state) {
+// A further candidate right after the first (same factorisation, only g changes); cold, or
+// hot-started from the first candidate's active set. Only the candidate's Solve is timed.
+void RunCandidate(benchmark::State& state, bool hot) {
   const int rows = static_cast<int>(state.range(0));
-  const std::vector<Qp> pool = MakePool(rows, false);
-  std::vector<DenseQpSolver> solvers;
-  std::vector<VectorXd> candidates;
-  std::mt19937 rng(99);
-  for (const Qp& p : pool) {
-    solvers.emplace_back(40, rows);
-    solvers.back().SetHessian(p.H);
-    solvers.back().SetConstraints(p.A, p.lbA, p.ubA, p.lb, p.ub);
-    VectorXd g = p.g;
-    for (int j = 0; j < g.size(); ++j) g[j] *= Uniform(rng, 0.8, 1.2);
-    candidates.push_back(g);
-  }
+  const std::vector<Case> cases = MakeCases(rows, state.range(1) != 0);
+  DenseQpSolver solver(40, rows);
+  Qp work = cases[0].qp;
   VectorXd x = VectorXd::Zero(40), y = VectorXd::Zero(40 + rows);
   double active = 0.0, iterations = 0.0, solves = 0.0;
   std::size_t i = 0;
   for (auto _ : state) {
-    const std::size_t k = i++ % pool.size();
-    const QpInfo info = solvers[k].Solve(candidates[k], &x, &y);
+    const Case& c = cases[i++ % cases.size()];
+    Refresh(c.qp, &work);
+    solver.SetHessian(work.H);
+    solver.SetConstraints(work.A, work.lbA, work.ubA, work.lb, work.ub);
+    solver.Solve(work.g, &x, &y);  // the first candidate
+    const auto start = std::chrono::steady_clock::now();
+    const QpInfo info = hot ? solver.SolveWithHotStart(c.candidate_g, solver.active_set(), &x, &y)
+                            : solver.Solve(c.candidate_g, &x, &y);
     benchmark::DoNotOptimize(x.data());
+    state.SetIterationTime(Seconds(start));
     if (info.status != QpStatus::kOptimal) state.SkipWithError("solve failed");
     active += info.active_constraints;
     iterations += info.iterations;
@@ -343,6 +405,11 @@ void BM_QpSolveCandidate(benchmark::State& state) {
   }
   SetCounters(state, active, iterations, solves);
 }
+
+void BM_QpSolve(benchmark::State& state) { RunStep(state, false); }
+void BM_QpSolveHot(benchmark::State& state) { RunStep(state, true); }
+void BM_QpSolveCandidate(benchmark::State& state) { RunCandidate(state, false); }
+void BM_QpSolveCandidateHot(benchmark::State& state) { RunCandidate(state, true); }
 
 void BM_QpSetHessian(benchmark::State& state) {
   const std::vector<Qp> pool = MakePool(120, false);
@@ -353,10 +420,33 @@ void BM_QpSetHessian(benchmark::State& state) {
   }
 }
 
-BENCHMARK(BM_QpSolve)->Arg(120)->Arg(140)->Arg(160);
-BENCHMARK(BM_QpSolveCandidate)->Arg(120)->Arg(140)->Arg(160);
-BENCHMARK(BM_QpSolveHard)->Arg(120)->Arg(160);
+void BM_QpSetConstraints(benchmark::State& state) {
+  const int rows = static_cast<int>(state.range(0));
+  const std::vector<Qp> pool = MakePool(rows, false);
+  DenseQpSolver solver(40, rows);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Qp& p = pool[i++ % pool.size()];
+    solver.SetConstraints(p.A, p.lbA, p.ubA, p.lb, p.ub);
+    benchmark::ClobberMemory();
+  }
+}
+
+// Args: rows, family (0: controller defaults, 0-3 active; 1: hard, about 20 active).
+void MpcArgs(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"rows", "hard"});
+  for (int rows : {120, 140, 160}) b->Args({rows, 0});
+  for (int rows : {120, 160}) b->Args({rows, 1});
+}
+
+// The solve benchmarks time only the solver calls (manual timing), not the untimed preparation
+// of each iteration; their figure is wall time, so compare medians over repetitions.
+BENCHMARK(BM_QpSolve)->Apply(MpcArgs)->UseManualTime();
+BENCHMARK(BM_QpSolveHot)->Apply(MpcArgs)->UseManualTime();
+BENCHMARK(BM_QpSolveCandidate)->Apply(MpcArgs)->UseManualTime();
+BENCHMARK(BM_QpSolveCandidateHot)->Apply(MpcArgs)->UseManualTime();
 BENCHMARK(BM_QpSetHessian);
+BENCHMARK(BM_QpSetConstraints)->Arg(120)->Arg(160);
 
 }  // namespace
 }  // namespace wardfleet::controller

@@ -13,6 +13,8 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Shifts closer together than this are the same candidate.
 constexpr double kSameShift = 0.05;
+// m; the farthest an obstacle or wall counts in a candidate's score.
+constexpr double kScoreCutoff = 2.5;
 
 ConvexPolygon FootprintAt(const VehicleGeometry& g, double x, double y, double heading) {
   return ConvexPolygon::Rectangle(Pose2{x, y, heading}, g.length, g.width);
@@ -223,7 +225,10 @@ void CandidateScorer::BuildShifted(int c, double shift, double lateral_now, int 
 
 double CandidateScorer::TrueApf(const ConvexPolygon& footprint, double t) const {
   const Vec2 centre = footprint.Centroid();
-  const double cutoff = settings_.apf_cutoff_distance;
+  // Scoring compares candidates whose costs differ by tens to thousands; terms beyond
+  // kScoreCutoff (Eq. 15 below 0.12 at the defaults) do not change the ranking, and skipping them
+  // halves the scoring's distance queries.
+  const double cutoff = std::min(settings_.apf_cutoff_distance, kScoreCutoff);
   double value = 0.0;
   for (std::size_t k = 0; k < obstacles_.size(); ++k) {
     const Obstacle& o = obstacles_[k];

@@ -107,6 +107,8 @@ class MpcController::Impl {
     result_.predicted_states.resize(np_);
     result_.planned_inputs.resize(np_);
     obstacle_extent_.reserve(64);
+    warm_active_.reserve(nz_ + MaxRows(s_));
+    for (auto& a : candidate_active_) a.reserve(nz_ + MaxRows(s_));
     refine_x_.resize(np_ + 1);
     refine_u_.resize(np_);
   }
@@ -125,6 +127,7 @@ class MpcController::Impl {
   void Reset() {
     have_plan_ = false;
     last_side_ = 0;
+    warm_active_.clear();
   }
 
   VehicleGeometry geometry_;
@@ -192,6 +195,9 @@ class MpcController::Impl {
   bool have_plan_ = false;
   std::vector<Input> plan_;
   int last_side_ = 0;
+  // Active sets (DenseQpSolver::active_set) of the last applied solution and of each candidate.
+  std::vector<int> warm_active_;
+  std::vector<int> candidate_active_[CandidateScorer::kMaxCandidates];
   int num_rows_ = 0;
   int speed_difference_row_ = 0;  // first row of Eq. (26)
   MpcResult result_;
@@ -351,6 +357,9 @@ int MpcController::Impl::SpeedDifferenceRows(const MpcInput& in, int row,
     const int ju = std::min(i, nc_ - 1);  // du(k+l), l <= ju, make up u(k+i)
     const double df0 = lin_u[i][kDeltaF], dr0 = lin_u[i][kDeltaR];
     for (int end = 0; end < 2; ++end) {
+      // From N_c on the steering is held, so the start of period i is the end of period i - 1
+      // in the decision variables: a second, nearly parallel row only slows the dual method.
+      if (end == 0 && i >= nc_) continue;
       const int state_index = i + end;  // zeta(k+i) or zeta(k+i+1)
       const State& xo = lin_x[state_index];
       const double vf0 = xo[kVf], vr0 = xo[kVr];
@@ -539,6 +548,7 @@ const MpcResult& MpcController::Impl::Fallback(const MpcInput& in, MpcStatus sta
   }
   have_plan_ = false;
   last_side_ = 0;
+  warm_active_.clear();
   return result_;
 }
 
@@ -614,7 +624,13 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
   QpStatus first_failure = QpStatus::kOptimal;
   for (int c = 0; c < num_candidates; ++c) {
     TrackingGradient(scorer_.reference(c).first(static_cast<std::size_t>(np_)), &g_);
-    const QpInfo info = solver_.Solve(g_, &z_);
+    // Hot start: the first candidate from the active set applied in the last step, the others
+    // from the first candidate's (their QPs differ only in g).
+    const std::vector<int>& guess = c == 0 ? warm_active_ : candidate_active_[0];
+    const QpInfo info = guess.empty() ? solver_.Solve(g_, &z_)
+                                      : solver_.SolveWithHotStart(g_, guess, &z_);
+    const std::span<const int> active = solver_.active_set();
+    candidate_active_[c].assign(active.begin(), active.end());
     result_.qp_iterations += info.iterations;
     CandidateReport report;
     report.lateral_shift = scorer_.shift(c);
@@ -662,6 +678,7 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
   result_.status = MpcStatus::kOptimal;
   result_.chosen_candidate = best;
   last_side_ = scorer_.side(best);
+  warm_active_ = candidate_active_[best];
   FinishWith(in, best_z_);
   if (speed_difference_constraint_ &&
       PlanSpeedDifference(in) > s_.speed_difference_bound + kSpeedDifferenceSlack) {
@@ -677,7 +694,7 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
     solver_.SetConstraints(A_rows_.topRows(num_rows_), lbA_.head(num_rows_),
                            ubA_.head(num_rows_), lb_, ub_);
     TrackingGradient(scorer_.reference(best).first(static_cast<std::size_t>(np_)), &g_);
-    const QpInfo info = solver_.Solve(g_, &z_);
+    const QpInfo info = solver_.SolveWithHotStart(g_, warm_active_, &z_);
     result_.qp_iterations += info.iterations;
     if (observer_ != nullptr) {
       const Eigen::MatrixXd a = A_rows_.topRows(num_rows_);
@@ -685,7 +702,11 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
       observer_->OnQp(QpRecord{"candidate " + std::to_string(best) + " refined", &H_, &g_, &a,
                                &la, &ua, &lb_, &ub_, &z_, info});
     }
-    if (info.status == QpStatus::kOptimal) FinishWith(in, z_);
+    if (info.status == QpStatus::kOptimal) {
+      FinishWith(in, z_);
+      const std::span<const int> active = solver_.active_set();
+      warm_active_.assign(active.begin(), active.end());
+    }
   }
   return result_;
 }

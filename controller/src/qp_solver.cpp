@@ -8,10 +8,10 @@
 // with the number of rows. No phase-1 feasibility problem is needed, and infeasibility shows up
 // as a violated constraint that cannot be added.
 //
-// Notation (GI Sec. 3, and the quadprog / eiquadprog codes that follow it): H = L L', J = L^-T Q with
-// Q orthogonal, and for the q active normals N (columns, already multiplied by their side),
-// J' N = [R; 0] with R upper triangular. J1 = first q columns of J, J2 = the rest. For a new normal
-// n, d = J' n; the primal step direction is z = J2 d2 and the change of the active multipliers per
+// Notation (GI Sec. 3, and the quadprog / eiquadprog codes that follow it): H = L L', J = L^-T Q
+// with Q orthogonal, and for the q active normals N (columns, already multiplied by their side), J'
+// N = [R; 0] with R upper triangular. J1 = first q columns of J, J2 = the rest. For a new normal n,
+// d = J' n; the primal step direction is z = J2 d2 and the change of the active multipliers per
 // unit step is -r with r = R^-1 d1. Adding a constraint maps d2 onto its first entry by an
 // orthogonal transformation of the columns of J2; dropping one re-triangularises R with Givens
 // rotations on its rows and on the columns of J.
@@ -60,9 +60,9 @@ constexpr double kRatioTol = 1e-12;
 // chasing it could cycle. For the MPC's data (|n| ~ 1, |x| ~ 1) it is far below feasibility_tol.
 constexpr double kRoundingFactor = 64.0;
 
-// Numerically singular H: a Cholesky pivot L(i,i)^2 at or below this times n eps H(i,i) means H(i,i)
-// was cancelled to rounding level by the rows above it. Rank-deficient H = M M' leave pivots of up
-// to about 20 n eps H(i,i); 1000 n eps (1e-11 for n = 40) leaves margin above that and still
+// Numerically singular H: a Cholesky pivot L(i,i)^2 at or below this times n eps H(i,i) means
+// H(i,i) was cancelled to rounding level by the rows above it. Rank-deficient H = M M' leave pivots
+// of up to about 20 n eps H(i,i); 1000 n eps (1e-11 for n = 40) leaves margin above that and still
 // accepts any H whose conditioning, after diagonal scaling, is better than about 1e10.
 constexpr double kPivotFactor = 1000.0;
 
@@ -161,19 +161,9 @@ bool DenseQpSolver::SetHessian(const Eigen::MatrixXd& H) {
     l_(j, j) = diagonal;
     if (below > 1) l_.col(j).tail(below - 1) /= diagonal;
   }
-  // J0 = L^-T, upper triangular, column by column: from L' J0 = I,
-  // J0(0:i, i) = -J0(0:i, 0:i) L(i, 0:i)' / L(i, i) and J0(i, i) = 1 / L(i, i). The dense gemv
-  // over the triangular block (zeros below) is faster at this size than a triangular product.
-  j0_.setZero();
-  for (int i = 0; i < n_; ++i) {
-    const double inv_diagonal = 1.0 / l_(i, i);
-    if (i > 0) {
-      tmp_.head(i) = l_.row(i).head(i).transpose();
-      j0_.col(i).head(i).noalias() = j0_.topLeftCorner(i, i) * tmp_.head(i);
-      j0_.col(i).head(i) *= -inv_diagonal;
-    }
-    j0_(i, i) = inv_diagonal;
-  }
+  // J0 = L^-T is formed only when a Solve first adds a constraint (PrepareJ): at the MPC's usual
+  // optimum nothing is active, and then L alone gives the answer.
+  j0_valid_ = false;
   hessian_state_ = HessianState::kFactorised;
   return true;
 }
@@ -231,7 +221,30 @@ double DenseQpSolver::ConstraintValue(int c) const {
   return c < n_ ? x_[c] : a_.row(c - n_).dot(x_);
 }
 
+void DenseQpSolver::PrepareJ() {
+  if (!j0_valid_) {
+    // J0 = L^-T, upper triangular, column by column: from L' J0 = I,
+    // J0(0:i, i) = -J0(0:i, 0:i) L(i, 0:i)' / L(i, i) and J0(i, i) = 1 / L(i, i). The dense gemv
+    // over the triangular block (zeros below) is faster at this size than a triangular product
+    // (measured 3.2 us against 5.6 us, and 11 us for Eigen's triangular solve against I).
+    j0_.setZero();
+    for (int i = 0; i < n_; ++i) {
+      const double inv_diagonal = 1.0 / l_(i, i);
+      if (i > 0) {
+        tmp_.head(i) = l_.row(i).head(i).transpose();
+        j0_.col(i).head(i).noalias() = j0_.topLeftCorner(i, i) * tmp_.head(i);
+        j0_.col(i).head(i) *= -inv_diagonal;
+      }
+      j0_(i, i) = inv_diagonal;
+    }
+    j0_valid_ = true;
+  }
+  j_ = j0_;
+  j_ready_ = true;
+}
+
 double DenseQpSolver::ComputeStep(int c, double side, bool* dependent) {
+  if (!j_ready_) PrepareJ();
   if (c < n_) {
     d_ = j_.row(c).transpose();  // J' e_c: bounds need no product
   } else {
@@ -313,6 +326,24 @@ void DenseQpSolver::DropActive(int position) {
   }
 }
 
+void DenseQpSolver::RecomputeFromActiveSet(const Eigen::VectorXd& g) {
+  // With x = J w, the active constraints N' x = b read R' w1 = b (from J' N = [R; 0]), and since
+  // J' H J = I the objective is 1/2 |w|^2 + (J' g)' w, minimised over w2 by w2 = -(J' g)2. The
+  // multipliers solve [R; 0] u = J' (H x + g) = w + J' g (J' H = J^-1), so R u = w1 + (J' g)1.
+  const int q = num_active_;
+  const auto upper_r = r_fac_.topLeftCorner(q, q).triangularView<Eigen::Upper>();
+  tmp_.noalias() = j_.transpose() * g;
+  for (int k = 0; k < q; ++k) {
+    const int c = active_[k];
+    d_[k] = side_[k] * (side_[k] > 0.0 ? lower_[c] : upper_[c]);
+  }
+  upper_r.transpose().solveInPlace(d_.head(q));
+  d_.tail(n_ - q) = -tmp_.tail(n_ - q);
+  x_.noalias() = j_ * d_;
+  u_.head(q) = d_.head(q) + tmp_.head(q);
+  upper_r.solveInPlace(u_.head(q));
+}
+
 QpInfo DenseQpSolver::Solve(const Eigen::VectorXd& g, Eigen::VectorXd* x, Eigen::VectorXd* y) {
   return SolveImpl(g, {}, x, y);
 }
@@ -345,9 +376,10 @@ QpInfo DenseQpSolver::SolveImpl(const Eigen::VectorXd& g, std::span<const int> g
   QpStatus status = QpStatus::kOptimal;
 
   // Unconstrained minimum x = -H^-1 g, J = L^-T, empty active set (GI step 0).
-  tmp_.noalias() = j0_.transpose() * g;  // H^-1 = J0 J0'
-  x_.noalias() = -j0_ * tmp_;
-  j_ = j0_;
+  x_ = -g;  // x = -L^-T L^-1 g
+  l_.triangularView<Eigen::Lower>().solveInPlace(x_);
+  l_.triangularView<Eigen::Lower>().transpose().solveInPlace(x_);
+  j_ready_ = false;  // J = J0 is set up when the first constraint is added
   num_active_ = 0;
   u_.setZero();
   std::fill(position_of_.begin(), position_of_.begin() + total, -1);
@@ -431,6 +463,8 @@ QpInfo DenseQpSolver::SolveImpl(const Eigen::VectorXd& g, std::span<const int> g
     ++iterations;
   }
 
+  int recomputations = 0;
+  bool recomputed = false;  // x_ and u_ are fresh from RecomputeFromActiveSet
   while (status == QpStatus::kOptimal) {
     // GI step 1: pick the most violated inactive constraint, violation scaled by |n| so that the
     // choice does not depend on how a row is scaled.
@@ -462,7 +496,18 @@ QpInfo DenseQpSolver::SolveImpl(const Eigen::VectorXd& g, std::span<const int> g
         violation = viol;
       }
     }
-    if (ip < 0) break;  // primal feasible: optimal
+    if (ip < 0) {
+      // Primal feasible: optimal. The path's x carries rounding in proportion to the points it
+      // passed through (a hot start from a poor guess can pass far away), so x and u are
+      // recomputed from the final factorisation and checked once more. Twice at most: after
+      // that, what the scan finds is rounding.
+      if (recomputed || iterations == 0 || num_active_ == 0 || recomputations == 2) break;
+      RecomputeFromActiveSet(g);
+      ++recomputations;
+      recomputed = true;
+      continue;
+    }
+    recomputed = false;
 
     // GI step 2: add ip, possibly after dropping constraints that block the dual step.
     u_[num_active_] = 0.0;

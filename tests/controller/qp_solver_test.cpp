@@ -12,7 +12,6 @@
 #include <limits>
 #include <numbers>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -176,11 +175,12 @@ Qp RandomQp(std::mt19937& rng, int n, int m, const RandomOptions& options) {
   return p;
 }
 
-// The condensed QP of a linear MPC like the controller's: 5 states (X, Y, theta, v_f, v_r), 4 inputs
-// (wheel accelerations, steering angles), horizon 10, so 40 variables. Rows: wheel speed limits
-// (20), input rate limits (40), a position box (20) and planes_per_step half-planes per step (walls
-// and obstacles), 80 + 10 * planes_per_step rows in all. Zero input is feasible by construction, and
-// the reference asks for more speed and a turn, so speed limits and walls become active.
+// The condensed QP of a linear MPC like the controller's: 5 states (X, Y, theta, v_f, v_r), 4
+// inputs (wheel accelerations, steering angles), horizon 10, so 40 variables. Rows: wheel speed
+// limits (20), input rate limits (40), a position box (20) and planes_per_step half-planes per step
+// (walls and obstacles), 80 + 10 * planes_per_step rows in all. Zero input is feasible by
+// construction, and the reference asks for more speed and a turn, so speed limits and walls become
+// active.
 Qp MpcQp(std::mt19937& rng, int planes_per_step) {
   constexpr int nx = 5, nu = 4, N = 10, n = nu * N;
   constexpr double Ts = 0.1, wheelbase = 0.6;
@@ -304,13 +304,13 @@ Qp MpcQp(std::mt19937& rng, int planes_per_step) {
   const VectorXd Hx = p.H * r.x;
   const VectorXd Aty = m > 0 ? VectorXd(p.A.transpose() * r.y.tail(m)) : VectorXd::Zero(n);
   const VectorXd residual = Hx + p.g + r.y.head(n) + Aty;
-  const double scale = 1.0 + std::max({Hx.lpNorm<Eigen::Infinity>(), p.g.lpNorm<Eigen::Infinity>(),
-                                       r.y.head(n).lpNorm<Eigen::Infinity>(),
-                                       Aty.lpNorm<Eigen::Infinity>()});
+  const double scale =
+      1.0 + std::max({Hx.lpNorm<Eigen::Infinity>(), p.g.lpNorm<Eigen::Infinity>(),
+                      r.y.head(n).lpNorm<Eigen::Infinity>(), Aty.lpNorm<Eigen::Infinity>()});
   if (residual.lpNorm<Eigen::Infinity>() > tol * scale) {
     return ::testing::AssertionFailure()
-           << "stationarity residual " << residual.lpNorm<Eigen::Infinity>() << " (scale "
-           << scale << ")";
+           << "stationarity residual " << residual.lpNorm<Eigen::Infinity>() << " (scale " << scale
+           << ")";
   }
   const double y_scale = 1.0 + r.y.lpNorm<Eigen::Infinity>();
   for (int c = 0; c < n + m; ++c) {
@@ -321,8 +321,8 @@ Qp MpcQp(std::mt19937& rng, int planes_per_step) {
         c < n ? 1.0 : p.A.row(c - n).lpNorm<1>() * std::max(1.0, r.x.lpNorm<Eigen::Infinity>());
     const double feas_tol = tol * (1.0 + row_scale);
     if (v < lo - feas_tol || v > hi + feas_tol) {
-      return ::testing::AssertionFailure() << "constraint " << c << " violated: " << lo
-                                           << " <= " << v << " <= " << hi;
+      return ::testing::AssertionFailure()
+             << "constraint " << c << " violated: " << lo << " <= " << v << " <= " << hi;
     }
     const double yc = r.y[c];
     // Sign: y > 0 only at the upper side, y < 0 only at the lower side.
@@ -339,8 +339,9 @@ Qp MpcQp(std::mt19937& rng, int planes_per_step) {
     // Complementarity as a product, so that a small multiplier far from its bound also fails.
     const double gap = yc > 0.0 ? hi - v : (yc < 0.0 ? v - lo : 0.0);
     if (std::abs(yc) * std::abs(gap) > tol * scale * (1.0 + row_scale)) {
-      return ::testing::AssertionFailure() << "constraint " << c << ": complementarity y * gap = "
-                                           << std::abs(yc) * std::abs(gap);
+      return ::testing::AssertionFailure()
+             << "constraint " << c
+             << ": complementarity y * gap = " << std::abs(yc) * std::abs(gap);
     }
   }
   const double objective = 0.5 * r.x.dot(Hx) + p.g.dot(r.x);
@@ -431,10 +432,9 @@ IpoptResult SolveWithIpopt(const Qp& p) {
     g_l[i] = finite_or_big(p.lbA[i]);
     g_u[i] = finite_or_big(p.ubA[i]);
   }
-  IpoptProblem problem =
-      CreateIpoptProblem(n, x_l.data(), x_u.data(), m, g_l.data(), g_u.data(), m * n,
-                         n * (n + 1) / 2, 0, &IpEvalF, &IpEvalG, &IpEvalGradF, &IpEvalJacG,
-                         &IpEvalH);
+  IpoptProblem problem = CreateIpoptProblem(n, x_l.data(), x_u.data(), m, g_l.data(), g_u.data(),
+                                            m * n, n * (n + 1) / 2, 0, &IpEvalF, &IpEvalG,
+                                            &IpEvalGradF, &IpEvalJacG, &IpEvalH);
   IpoptResult result;
   if (problem == nullptr) return result;
   AddIpoptNumOption(problem, const_cast<char*>("tol"), 1e-10);
@@ -444,6 +444,9 @@ IpoptResult SolveWithIpopt(const Qp& p) {
   AddIpoptStrOption(problem, const_cast<char*>("jac_c_constant"), const_cast<char*>("yes"));
   AddIpoptStrOption(problem, const_cast<char*>("jac_d_constant"), const_cast<char*>("yes"));
   AddIpoptIntOption(problem, const_cast<char*>("max_iter"), 3000);
+  // By default Ipopt relaxes every bound by 1e-8 (relative), which moves its objective by about
+  // 1e-7 on these problems: solve the constraints as given so that the reference is sharp.
+  AddIpoptNumOption(problem, const_cast<char*>("bound_relax_factor"), 0.0);
   // Start from the box centre (or 0), clipped into the bounds.
   std::vector<Number> x(n);
   for (int j = 0; j < n; ++j) {
@@ -452,9 +455,8 @@ IpoptResult SolveWithIpopt(const Qp& p) {
     x[j] = std::clamp(start, p.lb[j], p.ub[j]);
   }
   Number objective = 0.0;
-  const enum ApplicationReturnStatus status =
-      IpoptSolve(problem, x.data(), nullptr, &objective, nullptr, nullptr, nullptr,
-                 const_cast<Qp*>(&p));
+  const enum ApplicationReturnStatus status = IpoptSolve(
+      problem, x.data(), nullptr, &objective, nullptr, nullptr, nullptr, const_cast<Qp*>(&p));
   FreeIpoptProblem(problem);
   result.status = static_cast<int>(status);
   result.x = Eigen::Map<VectorXd>(x.data(), n);
@@ -476,8 +478,8 @@ bool IpoptConverged(const IpoptResult& r) {
   }
   const double f_tol = 1e-6 * std::max(1.0, std::abs(ip.objective));
   if (std::abs(ours.info.objective - ip.objective) > f_tol) {
-    return ::testing::AssertionFailure() << "objective " << ours.info.objective << " vs Ipopt "
-                                         << ip.objective;
+    return ::testing::AssertionFailure()
+           << "objective " << ours.info.objective << " vs Ipopt " << ip.objective;
   }
   const double x_err = (ours.x - ip.x).lpNorm<Eigen::Infinity>();
   if (x_err > 1e-4 * std::max(1.0, ip.x.lpNorm<Eigen::Infinity>())) {
@@ -766,7 +768,7 @@ TEST(DenseQpSolverTest, ZeroRowEqualityAndDuplicateEqualities) {
   VectorXd lbA(6), ubA(6);
   lbA << 0, 1, 2, -kInf, 1, -kInf;
   ubA << 0, 1, 2, 1, kInf, -0.5;
-  Qp p{MatrixXd::Identity(3, 3), VectorXd::Constant(3, -3.0), A, lbA, ubA,
+  Qp p{MatrixXd::Identity(3, 3),     VectorXd::Constant(3, -3.0), A, lbA, ubA,
        VectorXd::Constant(3, -kInf), VectorXd::Constant(3, kInf)};
   const Result r = SolveWith(solver, p);
   ASSERT_TRUE(CheckKkt(p, r));
@@ -781,9 +783,13 @@ TEST(DenseQpSolverTest, ManyCopiesOfOneActiveRow) {
   DenseQpSolver solver(n, n + 5);
   ASSERT_TRUE(solver.SetHessian(MatrixXd::Identity(n, n)));
   const MatrixXd A = MatrixXd::Ones(n + 5, n);
-  Qp p{MatrixXd::Identity(n, n), VectorXd::Constant(n, -1.0), A,
-       VectorXd::Constant(n + 5, -kInf), VectorXd::Constant(n + 5, 1.0),
-       VectorXd::Constant(n, -kInf), VectorXd::Constant(n, kInf)};
+  Qp p{MatrixXd::Identity(n, n),
+       VectorXd::Constant(n, -1.0),
+       A,
+       VectorXd::Constant(n + 5, -kInf),
+       VectorXd::Constant(n + 5, 1.0),
+       VectorXd::Constant(n, -kInf),
+       VectorXd::Constant(n, kInf)};
   const Result r = SolveWith(solver, p);
   ASSERT_TRUE(CheckKkt(p, r));
   for (int j = 0; j < n; ++j) EXPECT_NEAR(r.x[j], 0.25, 1e-12);
@@ -794,7 +800,7 @@ TEST(DenseQpSolverTest, ManyCopiesOfOneActiveRow) {
 // Infeasible problems.
 
 Qp TwoVariableProblem(const MatrixXd& A, const VectorXd& lbA, const VectorXd& ubA) {
-  return Qp{MatrixXd::Identity(2, 2), VectorXd::Constant(2, 0.3), A, lbA, ubA,
+  return Qp{MatrixXd::Identity(2, 2),     VectorXd::Constant(2, 0.3), A, lbA, ubA,
             VectorXd::Constant(2, -kInf), VectorXd::Constant(2, kInf)};
 }
 
@@ -977,9 +983,9 @@ TEST(DenseQpSolverTest, InvalidInput) {
   EXPECT_EQ(solver.Solve(g, &x).status, QpStatus::kOptimal);
 
   // Sizes that do not match throw.
-  EXPECT_THROW(solver.SetConstraints(MatrixXd::Ones(3, 2), VectorXd::Zero(3), VectorXd::Zero(3),
-                                     lo, hi),
-               std::invalid_argument);  // more rows than max_rows
+  EXPECT_THROW(
+      solver.SetConstraints(MatrixXd::Ones(3, 2), VectorXd::Zero(3), VectorXd::Zero(3), lo, hi),
+      std::invalid_argument);  // more rows than max_rows
   EXPECT_THROW(solver.SetConstraints(MatrixXd::Ones(2, 3), lo, hi, lo, hi), std::invalid_argument);
   EXPECT_THROW(solver.SetConstraints(A, VectorXd::Zero(1), hi, lo, hi), std::invalid_argument);
   EXPECT_THROW(solver.SetConstraints(A, lo, hi, VectorXd::Zero(3), hi), std::invalid_argument);
@@ -993,8 +999,13 @@ TEST(DenseQpSolverTest, InvalidInput) {
 
 TEST(DenseQpSolverTest, IterationLimit) {
   // Two bounds must become active: one active-set change is not enough.
-  const Qp p{MatrixXd::Identity(2, 2), VectorXd::Constant(2, -10.0), MatrixXd(0, 2), VectorXd(0),
-             VectorXd(0), VectorXd::Constant(2, -1.0), VectorXd::Constant(2, 1.0)};
+  const Qp p{MatrixXd::Identity(2, 2),
+             VectorXd::Constant(2, -10.0),
+             MatrixXd(0, 2),
+             VectorXd(0),
+             VectorXd(0),
+             VectorXd::Constant(2, -1.0),
+             VectorXd::Constant(2, 1.0)};
   const Result limited = SolveFresh(p, QpSolverSettings{1, 1e-9});
   EXPECT_EQ(limited.info.status, QpStatus::kIterationLimit);
   EXPECT_EQ(limited.info.iterations, 1);
@@ -1152,9 +1163,8 @@ TEST(DenseQpSolverTest, HotStartGivesTheColdMinimiser) {
     guesses.emplace_back(exact.rbegin(), exact.rend());
     std::vector<int> random_guess;
     for (int c = 0; c < total; ++c) {
-      if (Uniform(rng, 0.0, 1.0) < 0.15) random_guess.push_back(Uniform(rng, 0.0, 1.0) < 0.5
-                                                                    ? c + 1
-                                                                    : -(c + 1));
+      if (Uniform(rng, 0.0, 1.0) < 0.15)
+        random_guess.push_back(Uniform(rng, 0.0, 1.0) < 0.5 ? c + 1 : -(c + 1));
     }
     guesses.push_back(random_guess);
     std::vector<int> garbage = exact;
@@ -1257,8 +1267,8 @@ TEST(DenseQpSolverTest, NoAllocationInSetHessianSetConstraintsSolve) {
     Qp p = MpcQp(rng, 4);
     AppendRow(&p, p.A.row(0).transpose(), -kInf, p.lbA[0] - 1.0);
     problems.push_back(p);
-    problems.push_back(MakeDegenerate(problems[0], SolveFresh(problems[0]).x,
-                                      Degeneracy::kDuplicateRows, rng));
+    problems.push_back(
+        MakeDegenerate(problems[0], SolveFresh(problems[0]).x, Degeneracy::kDuplicateRows, rng));
   }
   int max_rows = 0;
   for (const Qp& p : problems) max_rows = std::max(max_rows, p.m());

@@ -66,8 +66,10 @@ class DenseQpSolver {
   /// y.head(n) for the bounds and y.tail(m) for the rows, positive for an active upper bound and
   /// negative for an active lower bound, so that  H x + g + [I; A]' y = 0  at the optimum.
   /// x (and y) are resized to n (and n + m) if needed; pass them presized to stay allocation-free.
-  /// A null x or a g of the wrong size returns kInvalidInput; for kInvalidInput and kNotConvex
-  /// x and y are set to zero. A lower bound of +inf or an upper bound of -inf is kInvalidInput.
+  /// A null x or a g of the wrong size returns kInvalidInput, as do an inf (not only a NaN) in g
+  /// or A and a lower bound of +inf or upper bound of -inf; for kInvalidInput and kNotConvex x and
+  /// y are set to zero. Should the iterates ever overflow (only on absurdly scaled data), x is set
+  /// to zero and the status is kIterationLimit rather than a non-finite answer.
   QpInfo Solve(const Eigen::VectorXd& g, Eigen::VectorXd* x, Eigen::VectorXd* y = nullptr);
 
   /// Addition: Solve with a hot start from a guess of the active set, e.g. the previous
@@ -79,8 +81,8 @@ class DenseQpSolver {
   /// (always active anyway) or linearly dependent on those before are skipped. Adding and dropping
   /// guessed constraints counts in QpInfo::iterations and against max_iterations. `guess` may be
   /// active_set() of this solver.
-  QpInfo SolveWithHotStart(const Eigen::VectorXd& g, std::span<const int> guess,
-                           Eigen::VectorXd* x, Eigen::VectorXd* y = nullptr);
+  QpInfo SolveWithHotStart(const Eigen::VectorXd& g, std::span<const int> guess, Eigen::VectorXd* x,
+                           Eigen::VectorXd* y = nullptr);
 
   /// Addition: the active set at the end of the last Solve or SolveWithHotStart (whatever its
   /// status, except kInvalidInput and kNotConvex, which leave it empty): one entry per active
@@ -100,8 +102,12 @@ class DenseQpSolver {
   // d = J' n, z = J2 d2 (primal step), r = R^-1 d1 (dual step) for normal side * n_c; returns
   // |d2|^2 and sets *dependent when n_c is numerically in the span of the active normals.
   double ComputeStep(int c, double side, bool* dependent);
+  void PrepareJ();  // J = J0 for this Solve, computing J0 = L^-T first if this H needs it
   void AddActive(int c, double side);  // appends c; uses d_ and z_ from ComputeStep
   void DropActive(int position);       // removes the constraint at this active-set position
+  // Recomputes x and the multipliers from the factorisation of the final active set, free of the
+  // rounding the path accumulated.
+  void RecomputeFromActiveSet(const Eigen::VectorXd& g);
   QpInfo SolveImpl(const Eigen::VectorXd& g, std::span<const int> guess, Eigen::VectorXd* x,
                    Eigen::VectorXd* y);
 
@@ -112,27 +118,29 @@ class DenseQpSolver {
   HessianState hessian_state_ = HessianState::kUnset;
   bool constraints_valid_ = true;
 
-  Eigen::MatrixXd l_;                // H = L L', L in the lower triangle
-  Eigen::MatrixXd j0_;               // L^-T, the starting J of every Solve
-  Eigen::MatrixXd j_;                // J = L^-T Q, Q orthogonal (Goldfarb-Idnani Sec. 3)
-  Eigen::MatrixXd r_fac_;            // R: J' N = [R; 0] for the active normals N
-  Eigen::MatrixXd a_;                // max_rows x n, the general rows
-  Eigen::VectorXd lower_, upper_;    // n + max_rows: bounds, then rows
+  Eigen::MatrixXd l_;              // H = L L', L in the lower triangle
+  Eigen::MatrixXd j0_;             // L^-T, the starting J of every Solve, computed on first use
+  bool j0_valid_ = false;          // j0_ belongs to the current H
+  bool j_ready_ = false;           // j_ has been set up for the current Solve
+  Eigen::MatrixXd j_;              // J = L^-T Q, Q orthogonal (Goldfarb-Idnani Sec. 3)
+  Eigen::MatrixXd r_fac_;          // R: J' N = [R; 0] for the active normals N
+  Eigen::MatrixXd a_;              // max_rows x n, the general rows
+  Eigen::VectorXd lower_, upper_;  // n + max_rows: bounds, then rows
   // 2-norm of each constraint normal, its inverse (1 for zero rows), and sqrt(n) times the 2-norm
   // (a bound on the 1-norm, for the rounding floor of the feasibility test).
   Eigen::VectorXd norm_, inv_norm_, abs_norm_;
-  std::vector<char> is_equality_;    // lower == upper
-  std::vector<int> equalities_;      // the equality constraints, in index order
+  std::vector<char> is_equality_;  // lower == upper
+  std::vector<int> equalities_;    // the equality constraints, in index order
   int num_equalities_ = 0;
 
   Eigen::VectorXd x_, d_, z_, r_dir_, u_, tmp_;
-  Eigen::VectorXd values_;  // n + max_rows: x, then A x (the constraint values)
-  Eigen::VectorXd row_;     // one row of A, contiguous
-  std::vector<int> active_;        // constraint at each active-set position
-  std::vector<double> side_;       // its side
-  std::vector<int> position_of_;   // active-set position of each constraint, -1 if inactive
+  Eigen::VectorXd values_;        // n + max_rows: x, then A x (the constraint values)
+  Eigen::VectorXd row_;           // one row of A, contiguous
+  std::vector<int> active_;       // constraint at each active-set position
+  std::vector<double> side_;      // its side
+  std::vector<int> position_of_;  // active-set position of each constraint, -1 if inactive
   int num_active_ = 0;
-  std::vector<int> last_active_;   // active_set() storage, n entries
+  std::vector<int> last_active_;  // active_set() storage, n entries
   int num_last_active_ = 0;
 };
 
