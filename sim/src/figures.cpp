@@ -234,7 +234,8 @@ void WriteComparisonFigure(const std::vector<const RunResult*>& runs,
                            const std::filesystem::path& path) {
   if (runs.empty()) return;
   plot::Figure fig(1800, 1400, 3, 1);
-  fig.SetTitle(runs.front()->summary.scenario + ": the variants compared (paper Fig. 8)");
+  fig.SetTitle(runs.front()->summary.scenario + ": the controller variants compared (the panels of "
+               "the paper's Fig. 8)");
   fig.SetRowWeights({1.6, 1.0, 1.0});
   plot::Axes& world = fig.AddAxes(0, 0);
   world.SetTitle("(a) motion, footprints every 2 s");
