@@ -168,9 +168,11 @@ bool DenseQpSolver::SetHessian(const Eigen::MatrixXd& H) {
   return true;
 }
 
-void DenseQpSolver::SetConstraints(const Eigen::MatrixXd& A, const Eigen::VectorXd& lbA,
-                                   const Eigen::VectorXd& ubA, const Eigen::VectorXd& lb,
-                                   const Eigen::VectorXd& ub) {
+void DenseQpSolver::SetConstraints(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                      const Eigen::Ref<const Eigen::VectorXd>& lbA,
+                      const Eigen::Ref<const Eigen::VectorXd>& ubA,
+                      const Eigen::Ref<const Eigen::VectorXd>& lb,
+                      const Eigen::Ref<const Eigen::VectorXd>& ub) {
   const Eigen::Index m = A.rows();
   // An empty A may come as 0 x 0 or 0 x n.
   if (m > max_rows_ || (m > 0 && A.cols() != n_) || lbA.size() != m || ubA.size() != m ||

@@ -57,9 +57,11 @@ class DenseQpSolver {
 
   /// A: m x n with m <= max_rows; lbA, ubA: m; lb, ub: n. Sizes that do not match throw
   /// std::invalid_argument; NaNs or crossed bounds are reported by Solve as kInvalidInput.
-  void SetConstraints(const Eigen::MatrixXd& A, const Eigen::VectorXd& lbA,
-                      const Eigen::VectorXd& ubA, const Eigen::VectorXd& lb,
-                      const Eigen::VectorXd& ub);
+  void SetConstraints(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                      const Eigen::Ref<const Eigen::VectorXd>& lbA,
+                      const Eigen::Ref<const Eigen::VectorXd>& ubA,
+                      const Eigen::Ref<const Eigen::VectorXd>& lb,
+                      const Eigen::Ref<const Eigen::VectorXd>& ub);
 
   /// Solves for the linear term g (n). On kOptimal, x is the minimiser; otherwise x holds the
   /// last iterate (finite) and must not be applied. y, when given, receives the multipliers:
