@@ -7,13 +7,13 @@
 // steps (counters median_us, p99_us) since the target is on those: median <= 200 us and
 // p99 <= 1 ms with 5 obstacles on this 2-core machine.
 
+#include <benchmark/benchmark.h>
+
 #include <algorithm>
 #include <chrono>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <benchmark/benchmark.h>
 
 #include "wardfleet/controller/mpc.hpp"
 #include "wardfleet/sim/runner.hpp"
@@ -33,12 +33,16 @@ struct RecordedInput {
 
 // Every controller input of a closed-loop run of the scenario (proposed variant).
 std::vector<RecordedInput> Record(const std::string& file) {
-  const sim::Scenario sc = sim::LoadScenario(std::string(WARDFLEET_SOURCE_DIR) + "/scenarios/" + file);
+  const sim::Scenario sc =
+      sim::LoadScenario(std::string(WARDFLEET_SOURCE_DIR) + "/scenarios/" + file);
   std::vector<RecordedInput> out;
   sim::RunOptions options;
   options.on_controller_input = [&out](const controller::MpcInput& in) {
-    out.push_back({in.state, in.previous_input, {in.reference.begin(), in.reference.end()},
-                   {in.obstacles.begin(), in.obstacles.end()}, {in.walls.begin(), in.walls.end()}});
+    out.push_back({in.state,
+                   in.previous_input,
+                   {in.reference.begin(), in.reference.end()},
+                   {in.obstacles.begin(), in.obstacles.end()},
+                   {in.walls.begin(), in.walls.end()}});
   };
   sim::RunScenario(sc, options);
   return out;

@@ -18,6 +18,9 @@
 // Build (standalone): g++ -std=c++20 -O2 -I controller/include -I /usr/include/eigen3
 //   bench/bench_qp.cpp controller/src/qp_solver.cpp -lbenchmark_main -lbenchmark -pthread
 
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -27,9 +30,6 @@
 #include <random>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
-#include <benchmark/benchmark.h>
 
 #include "wardfleet/controller/qp_solver.hpp"
 

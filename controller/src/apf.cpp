@@ -1,9 +1,8 @@
 #include "wardfleet/controller/apf.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
 
 namespace wardfleet::controller {
 

@@ -48,7 +48,8 @@ void CandidateScorer::Prepare(const State& state, std::span<const ReferencePoint
   shifts_[0] = 0.0;
   count_ = 1;
   extent_.clear();
-  for (const Obstacle& o : obstacles) extent_.push_back(o.shape.BoundingRadius() + o.shape.Centroid().norm());
+  for (const Obstacle& o : obstacles)
+    extent_.push_back(o.shape.BoundingRadius() + o.shape.Centroid().norm());
   if (!generate || obstacles.empty()) return;
 
   // Path frame at every reference point: tangent from the neighbours (the heading where the
@@ -103,8 +104,10 @@ void CandidateScorer::Prepare(const State& state, std::span<const ReferencePoint
     const Vec2 origin(r.x, r.y), heading(std::cos(r.heading), std::sin(r.heading));
     const Vec2 across(-heading.y(), heading.x());
     const double hl = 0.5 * geometry_.length, hw = 0.5 * geometry_.width;
-    const double half_lat = std::abs(hl * heading.dot(normal_[j])) + std::abs(hw * across.dot(normal_[j]));
-    const double half_lon = std::abs(hl * heading.dot(tangent_[j])) + std::abs(hw * across.dot(tangent_[j]));
+    const double half_lat =
+        std::abs(hl * heading.dot(normal_[j])) + std::abs(hw * across.dot(normal_[j]));
+    const double half_lon =
+        std::abs(hl * heading.dot(tangent_[j])) + std::abs(hw * across.dot(tangent_[j]));
     for (const Obstacle& o : obstacles) {
       const ConvexPolygon shape = PredictShape(o, TimeAt(j));
       double lon_lo = kInf, lon_hi = -kInf, lat_lo = kInf, lat_hi = -kInf;
@@ -116,7 +119,8 @@ void CandidateScorer::Prepare(const State& state, std::span<const ReferencePoint
         lat_hi = std::max(lat_hi, rel.dot(normal_[j]));
       }
       if (lon_hi < -half_lon - window || lon_lo > half_lon + window) continue;
-      if (lat_hi + half_lat < -kMaxShift - window || lat_lo - half_lat > kMaxShift + window) continue;
+      if (lat_hi + half_lat < -kMaxShift - window || lat_lo - half_lat > kMaxShift + window)
+        continue;
       forbidden_.emplace_back(lat_lo - half_lat, lat_hi + half_lat);
     }
     for (const Segment& w : walls) {
@@ -176,8 +180,7 @@ void CandidateScorer::Prepare(const State& state, std::span<const ReferencePoint
   }
 }
 
-void CandidateScorer::FreeIntervals(double clearance,
-                                    std::vector<std::pair<double, double>>* out) {
+void CandidateScorer::FreeIntervals(double clearance, std::vector<std::pair<double, double>>* out) {
   std::vector<std::pair<double, double>>& merged = work_;
   merged.clear();
   for (const auto& [lo, hi] : forbidden_) merged.emplace_back(lo - clearance, hi + clearance);

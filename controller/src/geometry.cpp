@@ -69,8 +69,8 @@ DistanceResult ShapeDistance(const Shape& a, const Shape& b) {
   DistanceResult r;
   double depth = std::numeric_limits<double>::infinity();
   Vec2 normal = Vec2::UnitX();
-  const bool overlap = OverlapOnAxesOf(a, a, b, &depth, &normal) &&
-                       OverlapOnAxesOf(b, a, b, &depth, &normal);
+  const bool overlap =
+      OverlapOnAxesOf(a, a, b, &depth, &normal) && OverlapOnAxesOf(b, a, b, &depth, &normal);
   // A segment has a single axis of its own; with a closed polygon that is enough for SAT in 2D
   // because the separating axis is always normal to an edge of one of the two shapes.
   if (overlap) {

@@ -104,8 +104,8 @@ void DerivativeAndJacobians(ModelForm form, const VehicleGeometry& geometry, con
   (*dfdu)(kVr, kAr) = 1.0;
 }
 
-State IntegrateRk4(const VehicleGeometry& geometry, const State& x, const Input& u,
-                   double duration, int substeps) {
+State IntegrateRk4(const VehicleGeometry& geometry, const State& x, const Input& u, double duration,
+                   int substeps) {
   const double h = duration / substeps;
   State s = x;
   for (int i = 0; i < substeps; ++i) {

@@ -1,13 +1,12 @@
 #include "wardfleet/controller/mpc.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
-
-#include <Eigen/Eigenvalues>
 
 #include "wardfleet/controller/apf.hpp"
 #include "wardfleet/controller/candidates.hpp"
@@ -17,11 +16,16 @@ namespace wardfleet::controller {
 
 const char* ToString(MpcStatus status) {
   switch (status) {
-    case MpcStatus::kOptimal: return "optimal";
-    case MpcStatus::kFallbackInfeasible: return "fallback_infeasible";
-    case MpcStatus::kFallbackSolverLimit: return "fallback_solver_limit";
-    case MpcStatus::kFallbackNumerical: return "fallback_numerical";
-    case MpcStatus::kFallbackInvalidInput: return "fallback_invalid_input";
+    case MpcStatus::kOptimal:
+      return "optimal";
+    case MpcStatus::kFallbackInfeasible:
+      return "fallback_infeasible";
+    case MpcStatus::kFallbackSolverLimit:
+      return "fallback_solver_limit";
+    case MpcStatus::kFallbackNumerical:
+      return "fallback_numerical";
+    case MpcStatus::kFallbackInvalidInput:
+      return "fallback_invalid_input";
   }
   return "unknown";
 }
@@ -332,7 +336,8 @@ int MpcController::Impl::BuildConstraints(const MpcInput& in) {
     const double b = std::max(heading_error_bound_, now + 1e-3);
     for (int i = 0; i < np_; ++i) {
       const double theta = s_pred_[kNx * i + kTheta];
-      const double ref = theta + WrapAngle(in.reference[static_cast<std::size_t>(i)].heading - theta);
+      const double ref =
+          theta + WrapAngle(in.reference[static_cast<std::size_t>(i)].heading - theta);
       A_rows_.row(row) = S_.row(kNx * i + kTheta);
       lbA_[row] = ref - b - theta;
       ubA_[row] = ref + b - theta;
@@ -381,8 +386,8 @@ int MpcController::Impl::SpeedDifferenceRows(const MpcInput& in, int row,
       if (state_index == 0) {
         // The current speeds are measured, not decided: where they already violate the bound
         // with the current steering, only require no worse, so that the QP stays feasible.
-        b = std::max(bound, std::abs(SpeedDifference(in.state[kVf], in.state[kVr],
-                                                     u_prev[kDeltaF], u_prev[kDeltaR])));
+        b = std::max(bound, std::abs(SpeedDifference(in.state[kVf], in.state[kVr], u_prev[kDeltaF],
+                                                     u_prev[kDeltaR])));
       }
       lbA_[row] = -b - constant;
       ubA_[row] = b - constant;
@@ -399,8 +404,7 @@ double MpcController::Impl::PlanSpeedDifference(const MpcInput& in) const {
     const Input& u = plan_[i];
     const State& a = i == 0 ? in.state : result_.predicted_states[i - 1];
     const State& b = result_.predicted_states[i];
-    worst = std::max({worst,
-                      std::abs(SpeedDifference(a[kVf], a[kVr], u[kDeltaF], u[kDeltaR])),
+    worst = std::max({worst, std::abs(SpeedDifference(a[kVf], a[kVr], u[kDeltaF], u[kDeltaR])),
                       std::abs(SpeedDifference(b[kVf], b[kVr], u[kDeltaF], u[kDeltaR]))});
   }
   return worst;
@@ -627,8 +631,8 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
     // Hot start: the first candidate from the active set applied in the last step, the others
     // from the first candidate's (their QPs differ only in g).
     const std::vector<int>& guess = c == 0 ? warm_active_ : candidate_active_[0];
-    const QpInfo info = guess.empty() ? solver_.Solve(g_, &z_)
-                                      : solver_.SolveWithHotStart(g_, guess, &z_);
+    const QpInfo info =
+        guess.empty() ? solver_.Solve(g_, &z_) : solver_.SolveWithHotStart(g_, guess, &z_);
     const std::span<const int> active = solver_.active_set();
     candidate_active_[c].assign(active.begin(), active.end());
     result_.qp_iterations += info.iterations;
@@ -657,9 +661,9 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
       report.score = scorer_.Score(c, result_.predicted_states, z_);
     }
     // Hysteresis: the side in use keeps its place unless another is clearly cheaper.
-    const double compared =
-        scorer_.side(c) == last_side_ ? report.score * (1.0 - s_.candidate_hysteresis)
-                                      : report.score;
+    const double compared = scorer_.side(c) == last_side_
+                                ? report.score * (1.0 - s_.candidate_hysteresis)
+                                : report.score;
     if (best < 0 || compared < best_score) {
       best = c;
       best_score = compared;
@@ -668,8 +672,7 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
     result_.candidates.push_back(report);
   }
   if (best < 0) {
-    const MpcStatus status = first_failure == QpStatus::kInfeasible
-                                 ? MpcStatus::kFallbackInfeasible
+    const MpcStatus status = first_failure == QpStatus::kInfeasible ? MpcStatus::kFallbackInfeasible
                              : first_failure == QpStatus::kIterationLimit
                                  ? MpcStatus::kFallbackSolverLimit
                                  : MpcStatus::kFallbackNumerical;
@@ -691,16 +694,16 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
       refine_u_[i] = plan_[i];
     }
     SpeedDifferenceRows(in, speed_difference_row_, refine_x_, refine_u_);
-    solver_.SetConstraints(A_rows_.topRows(num_rows_), lbA_.head(num_rows_),
-                           ubA_.head(num_rows_), lb_, ub_);
+    solver_.SetConstraints(A_rows_.topRows(num_rows_), lbA_.head(num_rows_), ubA_.head(num_rows_),
+                           lb_, ub_);
     TrackingGradient(scorer_.reference(best).first(static_cast<std::size_t>(np_)), &g_);
     const QpInfo info = solver_.SolveWithHotStart(g_, warm_active_, &z_);
     result_.qp_iterations += info.iterations;
     if (observer_ != nullptr) {
       const Eigen::MatrixXd a = A_rows_.topRows(num_rows_);
       const Eigen::VectorXd la = lbA_.head(num_rows_), ua = ubA_.head(num_rows_);
-      observer_->OnQp(QpRecord{"candidate " + std::to_string(best) + " refined", &H_, &g_, &a,
-                               &la, &ua, &lb_, &ub_, &z_, info});
+      observer_->OnQp(QpRecord{"candidate " + std::to_string(best) + " refined", &H_, &g_, &a, &la,
+                               &ua, &lb_, &ub_, &z_, info});
     }
     if (info.status == QpStatus::kOptimal) {
       FinishWith(in, z_);

@@ -4,8 +4,8 @@
 
 namespace wardfleet::controller {
 
-Obstacle Obstacle::Box(int id, const Pose2& pose, double length, double width,
-                       const Vec2& velocity, double turn_rate) {
+Obstacle Obstacle::Box(int id, const Pose2& pose, double length, double width, const Vec2& velocity,
+                       double turn_rate) {
   Obstacle o;
   o.id = id;
   o.shape = ConvexPolygon::Rectangle(Pose2{}, length, width);
@@ -23,8 +23,8 @@ Pose2 PredictPose(const Obstacle& o, double dt) {
   } else {
     // Integral of R(w t) v over [0, dt].
     const double s = std::sin(w * dt) / w, c = (1.0 - std::cos(w * dt)) / w;
-    displacement = Vec2(s * o.velocity.x() - c * o.velocity.y(),
-                        c * o.velocity.x() + s * o.velocity.y());
+    displacement =
+        Vec2(s * o.velocity.x() - c * o.velocity.y(), c * o.velocity.x() + s * o.velocity.y());
   }
   return Pose2{o.pose.x + displacement.x(), o.pose.y + displacement.y(), o.pose.heading + w * dt};
 }

@@ -29,13 +29,12 @@
 
 #include "wardfleet/controller/qp_solver.hpp"
 
+#include <Eigen/Core>
+#include <Eigen/Jacobi>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-
-#include <Eigen/Core>
-#include <Eigen/Jacobi>
 
 namespace wardfleet::controller {
 namespace {
@@ -169,10 +168,10 @@ bool DenseQpSolver::SetHessian(const Eigen::MatrixXd& H) {
 }
 
 void DenseQpSolver::SetConstraints(const Eigen::Ref<const Eigen::MatrixXd>& A,
-                      const Eigen::Ref<const Eigen::VectorXd>& lbA,
-                      const Eigen::Ref<const Eigen::VectorXd>& ubA,
-                      const Eigen::Ref<const Eigen::VectorXd>& lb,
-                      const Eigen::Ref<const Eigen::VectorXd>& ub) {
+                                   const Eigen::Ref<const Eigen::VectorXd>& lbA,
+                                   const Eigen::Ref<const Eigen::VectorXd>& ubA,
+                                   const Eigen::Ref<const Eigen::VectorXd>& lb,
+                                   const Eigen::Ref<const Eigen::VectorXd>& ub) {
   const Eigen::Index m = A.rows();
   // An empty A may come as 0 x 0 or 0 x n.
   if (m > max_rows_ || (m > 0 && A.cols() != n_) || lbA.size() != m || ubA.size() != m ||

@@ -8,9 +8,12 @@ namespace wardfleet::controller {
 
 const char* ToString(Variant variant) {
   switch (variant) {
-    case Variant::kProposed: return "proposed";
-    case Variant::kPlain: return "plain";
-    case Variant::kPaper: return "paper";
+    case Variant::kProposed:
+      return "proposed";
+    case Variant::kPlain:
+      return "plain";
+    case Variant::kPaper:
+      return "paper";
   }
   return "unknown";
 }
@@ -101,8 +104,7 @@ void MpcSettings::Validate() const {
   RequireIn(kOwner, "shift_ramp_length", shift_ramp_length, 0.0, 50.0, true, false);
   RequireIn(kOwner, "candidate_hysteresis", candidate_hysteresis, 0.0, 1.0, false, true);
   RequireIn(kOwner, "collision_penalty", collision_penalty, 0.0, 1e12, true, false);
-  Require(variant == Variant::kProposed || variant == Variant::kPlain ||
-              variant == Variant::kPaper,
+  Require(variant == Variant::kProposed || variant == Variant::kPlain || variant == Variant::kPaper,
           kOwner, "variant", static_cast<double>(variant), "unknown variant");
 }
 

@@ -1,13 +1,12 @@
 #include "wardfleet/server/commands.hpp"
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <memory>
 #include <iostream>
+#include <memory>
 #include <stdexcept>
-
-#include <CLI/CLI.hpp>
 
 #include "wardfleet/sim/report.hpp"
 #include "wardfleet/sim/runner.hpp"
@@ -55,8 +54,8 @@ sim::RunResult RunOne(const sim::Scenario& scenario, const fs::path& out_dir,
           scenario.name + "_" + controller::ToString(scenario.controller.variant);
       sim::WriteCsv(run, out_dir / (stem + ".csv"));
       sim::WriteRunFigure(run, out_dir / (stem + ".png"));
-      std::ofstream(out_dir / (stem + "_summary.json")) << sim::SummaryJson(run.summary).dump(2)
-                                                        << '\n';
+      std::ofstream(out_dir / (stem + "_summary.json"))
+          << sim::SummaryJson(run.summary).dump(2) << '\n';
     }
   } catch (const std::runtime_error& e) {
     throw OutputError(e.what());
@@ -119,8 +118,7 @@ int Paper(const std::string& scenarios_dir, const std::string& out) {
   const char* files[] = {"paper_a_straight_corridor.yaml", "paper_b_turning_corridor.yaml",
                          "paper_c_comparison.yaml"};
   const controller::Variant variants[] = {controller::Variant::kProposed,
-                                          controller::Variant::kPlain,
-                                          controller::Variant::kPaper};
+                                          controller::Variant::kPlain, controller::Variant::kPaper};
   nlohmann::json all = nlohmann::json::array();
   std::printf("wardfleet: the seed paper's scenarios (paper-scenarios.md), every variant\n\n");
   PrintTableHeader();

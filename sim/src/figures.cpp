@@ -49,8 +49,10 @@ void DrawWorld(plot::Axes& ax, const RunResult& run) {
     rx.push_back(p.x());
     ry.push_back(p.y());
   }
-  ax.Line(rx, ry, LineStyle{.color = Color::Grey(), .width = 1.0, .dash = plot::Dash::kDashed,
-                            .label = "reference"});
+  ax.Line(
+      rx, ry,
+      LineStyle{
+          .color = Color::Grey(), .width = 1.0, .dash = plot::Dash::kDashed, .label = "reference"});
   const double t_end = run.steps.empty() ? 0.0 : run.steps.back().t;
   bool labelled = false;
   for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
@@ -110,8 +112,8 @@ void DrawRobot(plot::Axes& ax, const RunResult& run, Color color, const std::str
     next += kFootprintEvery;
     const auto pts = plot::OrientedRectangle(s.state[0], s.state[1], s.state[2],
                                              run.scenario.robot.length, run.scenario.robot.width);
-    ax.Polygon(pts, PolygonStyle{.fill = color.WithAlpha(0.08), .stroke = color,
-                                 .stroke_width = 1.0});
+    ax.Polygon(pts,
+               PolygonStyle{.fill = color.WithAlpha(0.08), .stroke = color, .stroke_width = 1.0});
     if (time_labels) {
       ax.Text(s.state[0], s.state[1], Seconds(s.t),
               plot::TextStyle{.color = color, .size = 0.0, .offset_y = -4.0});
@@ -122,8 +124,10 @@ void DrawRobot(plot::Axes& ax, const RunResult& run, Color color, const std::str
     for (const StepLog& s : run.steps) {
       if (s.t + 0.1 >= tc) {
         ax.Scatter(std::vector<double>{s.state[0]}, std::vector<double>{s.state[1]},
-                   plot::MarkerStyle{.color = Color::Red(), .radius = 8.0,
-                                     .shape = plot::Marker::kCross, .label = "collision"});
+                   plot::MarkerStyle{.color = Color::Red(),
+                                     .radius = 8.0,
+                                     .shape = plot::Marker::kCross,
+                                     .label = "collision"});
         break;
       }
     }
@@ -176,9 +180,10 @@ void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
               LineStyle{.color = Color::Blue(), .label = "v_f"});
   speeds.Line(t, Column(run, [](const StepLog& s) { return s.state[4]; }),
               LineStyle{.color = Color::Orange(), .dash = plot::Dash::kDashed, .label = "v_r"});
-  speeds.HorizontalLine(limits.wheel_speed_max,
-                        LineStyle{.color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted,
-                                  .label = "limit"});
+  speeds.HorizontalLine(
+      limits.wheel_speed_max,
+      LineStyle{
+          .color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted, .label = "limit"});
   speeds.SetLegend(true);
 
   plot::Axes& accel = fig.AddAxes(2, 0);
@@ -208,13 +213,17 @@ void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
   diff.Line(t, Column(run, [](const StepLog& s) { return s.speed_difference; }),
             LineStyle{.color = Color::Blue(), .label = "plant"});
   diff.Line(t, Column(run, [](const StepLog& s) { return s.linearised_speed_difference; }),
-            LineStyle{.color = Color::Purple(), .width = 1.0, .dash = plot::Dash::kDashed,
+            LineStyle{.color = Color::Purple(),
+                      .width = 1.0,
+                      .dash = plot::Dash::kDashed,
                       .label = "linearised, Eq. (19)"});
   const double bound = limits.speed_difference_bound;
-  diff.HorizontalLine(bound, LineStyle{.color = Color::Red(), .width = 1.0,
-                                       .dash = plot::Dash::kDotted, .label = "bound"});
-  diff.HorizontalLine(-bound, LineStyle{.color = Color::Red(), .width = 1.0,
-                                        .dash = plot::Dash::kDotted});
+  diff.HorizontalLine(
+      bound,
+      LineStyle{
+          .color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted, .label = "bound"});
+  diff.HorizontalLine(-bound,
+                      LineStyle{.color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted});
   diff.SetLegend(true);
 
   plot::Axes& lateral = fig.AddAxes(3, 1);
@@ -224,7 +233,9 @@ void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
   lateral.Line(t, Column(run, [](const StepLog& s) { return s.lateral_error; }),
                LineStyle{.color = Color::Blue(), .label = "from the reference"});
   lateral.Line(t, Column(run, [](const StepLog& s) { return s.chosen_shift; }),
-               LineStyle{.color = Color::Green(), .width = 1.0, .dash = plot::Dash::kDashed,
+               LineStyle{.color = Color::Green(),
+                         .width = 1.0,
+                         .dash = plot::Dash::kDashed,
                          .label = "candidate shift"});
   lateral.SetLegend(true);
   fig.SavePng(path.string());
@@ -234,7 +245,8 @@ void WriteComparisonFigure(const std::vector<const RunResult*>& runs,
                            const std::filesystem::path& path) {
   if (runs.empty()) return;
   plot::Figure fig(1800, 1400, 3, 1);
-  fig.SetTitle(runs.front()->summary.scenario + ": the controller variants compared (the panels of "
+  fig.SetTitle(runs.front()->summary.scenario +
+               ": the controller variants compared (the panels of "
                "the paper's Fig. 8)");
   fig.SetRowWeights({1.6, 1.0, 1.0});
   plot::Axes& world = fig.AddAxes(0, 0);
@@ -266,10 +278,12 @@ void WriteComparisonFigure(const std::vector<const RunResult*>& runs,
                  LineStyle{.color = c, .label = label});
   }
   const double bound = runs.front()->scenario.controller.speed_difference_bound;
-  diff.HorizontalLine(bound, LineStyle{.color = Color::Red(), .width = 1.0,
-                                       .dash = plot::Dash::kDotted, .label = "bound"});
-  diff.HorizontalLine(-bound, LineStyle{.color = Color::Red(), .width = 1.0,
-                                        .dash = plot::Dash::kDotted});
+  diff.HorizontalLine(
+      bound,
+      LineStyle{
+          .color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted, .label = "bound"});
+  diff.HorizontalLine(-bound,
+                      LineStyle{.color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted});
   world.SetLegend(true, plot::LegendPosition::kOutsideRight);
   diff.SetLegend(true);
   heading.SetLegend(true);

@@ -31,7 +31,8 @@ std::vector<Vec2> FilletPolyline(const std::vector<Vec2>& polyline, double radiu
   }
   for (std::size_t i = 1; i + 1 < n; ++i) {
     const double leg_in = (pts[i] - pts[i - 1]).norm(), leg_out = (pts[i + 1] - pts[i]).norm();
-    if (tangent[i] + tangent[i - 1] > leg_in + 1e-9 || tangent[i] + tangent[i + 1] > leg_out + 1e-9) {
+    if (tangent[i] + tangent[i - 1] > leg_in + 1e-9 ||
+        tangent[i] + tangent[i + 1] > leg_out + 1e-9) {
       std::ostringstream os;
       os << "fillet radius " << radius << " m does not fit the corner at (" << pts[i].x() << ", "
          << pts[i].y() << "): it needs " << tangent[i] << " m of each leg";
@@ -49,7 +50,8 @@ std::vector<Vec2> FilletPolyline(const std::vector<Vec2>& polyline, double radiu
     const Vec2 left(-d0.y(), d0.x());
     const Vec2 centre = a + (turn[i] > 0.0 ? 1.0 : -1.0) * radius * left;
     const double start = std::atan2(a.y() - centre.y(), a.x() - centre.x());
-    const int steps = std::max(2, static_cast<int>(std::ceil(radius * std::abs(turn[i]) / kArcStep)));
+    const int steps =
+        std::max(2, static_cast<int>(std::ceil(radius * std::abs(turn[i]) / kArcStep)));
     for (int k = 0; k <= steps; ++k) {
       const double ang = start + turn[i] * k / steps;
       out.emplace_back(centre.x() + radius * std::cos(ang), centre.y() + radius * std::sin(ang));
@@ -141,7 +143,7 @@ void ReferencePath::Window(double s, double dt, std::span<controller::ReferenceP
     out[j].x = p.x();
     out[j].y = p.y();
     out[j].heading = spec_.heading_mode == ReferenceSpec::HeadingMode::kFixed ? spec_.fixed_heading
-                                                                               : TangentAt(sj);
+                                                                              : TangentAt(sj);
     out[j].v_f = spec_.speed;
     out[j].v_r = spec_.speed;
   }

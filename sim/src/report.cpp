@@ -30,8 +30,8 @@ nlohmann::json SummaryJson(const RunSummary& s) {
   j["scenario"] = s.scenario;
   j["variant"] = controller::ToString(s.variant);
   j["collision"] = s.collision;
-  j["collision_time"] =
-      s.collision_time ? nlohmann::json(std::round(*s.collision_time * 1e3) / 1e3) : nlohmann::json();
+  j["collision_time"] = s.collision_time ? nlohmann::json(std::round(*s.collision_time * 1e3) / 1e3)
+                                         : nlohmann::json();
   j["min_clearance_obstacles"] = Finite(s.min_clearance_obstacles);
   j["min_clearance_walls"] = Finite(s.min_clearance_walls);
   j["lateral_rms"] = s.lateral_rms;
@@ -44,9 +44,8 @@ nlohmann::json SummaryJson(const RunSummary& s) {
   j["time_to_end"] = std::round(s.time_to_end * 1e3) / 1e3;  // whole steps: no float noise
   j["steps"] = s.steps;
   j["fallback_steps"] = s.fallback_steps;
-  j["step_time_us"] = {{"median", s.step_time_us.median},
-                       {"p99", s.step_time_us.p99},
-                       {"max", s.step_time_us.max}};
+  j["step_time_us"] = {
+      {"median", s.step_time_us.median}, {"p99", s.step_time_us.p99}, {"max", s.step_time_us.max}};
   return j;
 }
 
@@ -71,9 +70,9 @@ void WriteCsv(const RunResult& run, const std::filesystem::path& path) {
     out << ',' << num(s.speed_difference) << ',' << num(s.linearised_speed_difference);
     for (double d : s.obstacle_distances) out << ',' << num(d);
     for (double d : s.wall_distances) out << ',' << num(d);
-    out << ',' << num(s.lateral_error) << ',' << num(s.progress) << ','
-        << num(s.compute_time_us) << ',' << controller::ToString(s.status) << ','
-        << s.num_candidates << ',' << num(s.chosen_shift) << ',' << s.qp_iterations << '\n';
+    out << ',' << num(s.lateral_error) << ',' << num(s.progress) << ',' << num(s.compute_time_us)
+        << ',' << controller::ToString(s.status) << ',' << s.num_candidates << ','
+        << num(s.chosen_shift) << ',' << s.qp_iterations << '\n';
   }
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }

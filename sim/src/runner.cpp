@@ -48,9 +48,9 @@ struct Clearances {
 Clearances Measure(const Scenario& sc, const std::vector<std::vector<controller::Segment>>& walls,
                    const State& x, double t) {
   Clearances c;
-  const ConvexPolygon footprint = ConvexPolygon::Rectangle(
-      Pose2{x[controller::kX], x[controller::kY], x[controller::kTheta]}, sc.robot.length,
-      sc.robot.width);
+  const ConvexPolygon footprint =
+      ConvexPolygon::Rectangle(Pose2{x[controller::kX], x[controller::kY], x[controller::kTheta]},
+                               sc.robot.length, sc.robot.width);
   c.obstacles.assign(sc.obstacles.size(), kNaN);
   std::vector<int> index;
   const std::vector<Obstacle> active = ObstaclesAt(sc, t, &index);
@@ -104,7 +104,8 @@ RunResult RunScenario(const Scenario& scenario, const RunOptions& options) {
   std::vector<std::vector<controller::Segment>> wall_polylines;
   for (const auto& polyline : scenario.walls) {
     std::vector<controller::Segment> segs;
-    for (std::size_t i = 0; i + 1 < polyline.size(); ++i) segs.push_back({polyline[i], polyline[i + 1]});
+    for (std::size_t i = 0; i + 1 < polyline.size(); ++i)
+      segs.push_back({polyline[i], polyline[i + 1]});
     wall_polylines.push_back(std::move(segs));
   }
 
@@ -147,8 +148,8 @@ RunResult RunScenario(const Scenario& scenario, const RunOptions& options) {
     log.t = t;
     log.state = x;
     log.input = u;
-    log.speed_difference = controller::SpeedDifference(x[controller::kVf], x[controller::kVr],
-                                                       u[controller::kDeltaF], u[controller::kDeltaR]);
+    log.speed_difference = controller::SpeedDifference(
+        x[controller::kVf], x[controller::kVr], u[controller::kDeltaF], u[controller::kDeltaR]);
     log.linearised_speed_difference = r.linearised_speed_difference;
     const Clearances c = Measure(scenario, wall_polylines, x, t);
     log.obstacle_distances = c.obstacles;
@@ -158,7 +159,8 @@ RunResult RunScenario(const Scenario& scenario, const RunOptions& options) {
     log.compute_time_us = std::chrono::duration<double, std::micro>(stop - start).count();
     log.status = r.status;
     log.num_candidates = static_cast<int>(r.candidates.size());
-    log.chosen_shift = r.chosen_candidate >= 0 ? r.candidates[r.chosen_candidate].lateral_shift : 0.0;
+    log.chosen_shift =
+        r.chosen_candidate >= 0 ? r.candidates[r.chosen_candidate].lateral_shift : 0.0;
     log.qp_iterations = r.qp_iterations;
     run.steps.push_back(log);
     times.push_back(log.compute_time_us);
@@ -208,9 +210,9 @@ RunResult RunScenario(const Scenario& scenario, const RunOptions& options) {
       for (int w : {controller::kVf, controller::kVr}) {
         if (!(x[w] >= settings.wheel_speed_min - kTol && x[w] <= settings.wheel_speed_max + kTol)) {
           std::ostringstream os;
-          os << "t=" << tc << " s: wheel speed " << (w == controller::kVf ? "v_f" : "v_r")
-             << " = " << x[w] << " outside [" << settings.wheel_speed_min << ", "
-             << settings.wheel_speed_max << "]";
+          os << "t=" << tc << " s: wheel speed " << (w == controller::kVf ? "v_f" : "v_r") << " = "
+             << x[w] << " outside [" << settings.wheel_speed_min << ", " << settings.wheel_speed_max
+             << "]";
           violation(os.str());
         }
       }

@@ -1,10 +1,10 @@
 #include "wardfleet/controller/apf.hpp"
 
-#include <cmath>
-#include <random>
+#include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
-#include <gtest/gtest.h>
+#include <cmath>
+#include <random>
 
 namespace wardfleet::controller {
 namespace {
@@ -71,16 +71,17 @@ TEST(ApfTerm, GradientAndHessianMatchFiniteDifferencesOfEquation15) {
     for (int i = 0; i < 2; ++i) {
       Vec2 e = Vec2::Zero();
       e[i] = h;
-      const double g_fd = (Field(cg + e, offset, obstacle, a, b) -
-                           Field(cg - e, offset, obstacle, a, b)) / (2 * h);
+      const double g_fd =
+          (Field(cg + e, offset, obstacle, a, b) - Field(cg - e, offset, obstacle, a, b)) / (2 * h);
       EXPECT_NEAR(q.gradient[i], g_fd, 1e-5 * (1 + std::abs(g_fd)));
       for (int j = 0; j < 2; ++j) {
         Vec2 f = Vec2::Zero();
         f[j] = h;
-        fd_hess(i, j) = (Field(cg + e + f, offset, obstacle, a, b) -
-                         Field(cg + e - f, offset, obstacle, a, b) -
-                         Field(cg - e + f, offset, obstacle, a, b) +
-                         Field(cg - e - f, offset, obstacle, a, b)) / (4 * h * h);
+        fd_hess(i, j) =
+            (Field(cg + e + f, offset, obstacle, a, b) - Field(cg + e - f, offset, obstacle, a, b) -
+             Field(cg - e + f, offset, obstacle, a, b) +
+             Field(cg - e - f, offset, obstacle, a, b)) /
+            (4 * h * h);
       }
     }
     const Eigen::Matrix2d expected = NearestPsd(fd_hess);
@@ -111,10 +112,9 @@ TEST(ApfPoseTerm, GradientMatchesFiniteDifferencesInThePose) {
     d.normal = (d.point_a - d.point_b) / d.distance;
     const ApfPoseQuadratic q = ApfPoseTerm(d, c, a, b, 0.05);
     const double h = 1e-6;
-    const double fd[3] = {
-        (field(c.x() + h, c.y(), 0) - field(c.x() - h, c.y(), 0)) / (2 * h),
-        (field(c.x(), c.y() + h, 0) - field(c.x(), c.y() - h, 0)) / (2 * h),
-        (field(c.x(), c.y(), h) - field(c.x(), c.y(), -h)) / (2 * h)};
+    const double fd[3] = {(field(c.x() + h, c.y(), 0) - field(c.x() - h, c.y(), 0)) / (2 * h),
+                          (field(c.x(), c.y() + h, 0) - field(c.x(), c.y() - h, 0)) / (2 * h),
+                          (field(c.x(), c.y(), h) - field(c.x(), c.y(), -h)) / (2 * h)};
     for (int i = 0; i < 3; ++i) {
       EXPECT_NEAR(q.gradient[i], fd[i], 1e-5 * (1 + std::abs(fd[i]))) << "trial " << trial;
     }

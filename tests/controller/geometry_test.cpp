@@ -1,11 +1,11 @@
 #include "wardfleet/controller/geometry.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 #include <stdexcept>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace wardfleet::controller {
 namespace {
@@ -21,8 +21,8 @@ double PointToEdges(const Vec2& p, std::span<const Vec2> v, bool closed) {
   return best;
 }
 
-double BruteDistance(std::span<const Vec2> a, bool a_closed, std::span<const Vec2> b,
-                     bool b_closed, int samples_per_edge) {
+double BruteDistance(std::span<const Vec2> a, bool a_closed, std::span<const Vec2> b, bool b_closed,
+                     int samples_per_edge) {
   double best = 1e300;
   auto sweep = [&](std::span<const Vec2> from, bool closed, std::span<const Vec2> to,
                    bool to_closed) {
@@ -50,8 +50,10 @@ bool SegmentsIntersect(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec
 }
 
 bool BruteOverlap(const ConvexPolygon& a, const ConvexPolygon& b) {
-  for (const Vec2& p : a.vertices()) if (b.Contains(p)) return true;
-  for (const Vec2& p : b.vertices()) if (a.Contains(p)) return true;
+  for (const Vec2& p : a.vertices())
+    if (b.Contains(p)) return true;
+  for (const Vec2& p : b.vertices())
+    if (a.Contains(p)) return true;
   for (int i = 0; i < a.size(); ++i) {
     for (int j = 0; j < b.size(); ++j) {
       if (SegmentsIntersect(a.vertex(i), a.vertex((i + 1) % a.size()), b.vertex(j),

@@ -1,9 +1,9 @@
 #include "wardfleet/controller/model.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace wardfleet::controller {
 namespace {
@@ -67,12 +67,15 @@ TEST(Model, PaperFormIsEquation1To7AsPrinted) {
     const State x = RandomState(rng);
     const Input u = RandomInput(rng, 1.3);
     const double L = kBed.l_f + kBed.l_r;
-    const double beta = std::atan((kBed.l_r * std::tan(u[kDeltaF]) + kBed.l_f * std::tan(u[kDeltaR])) / L);
-    const double vc = (x[kVf] * std::cos(u[kDeltaF]) + x[kVr] * std::cos(u[kDeltaR])) / (2 * std::cos(beta));
+    const double beta =
+        std::atan((kBed.l_r * std::tan(u[kDeltaF]) + kBed.l_f * std::tan(u[kDeltaR])) / L);
+    const double vc =
+        (x[kVf] * std::cos(u[kDeltaF]) + x[kVr] * std::cos(u[kDeltaR])) / (2 * std::cos(beta));
     const State f = Derivative(ModelForm::kPaperPrinted, kBed, x, u);
     EXPECT_NEAR(f[kX], vc * std::cos(x[kTheta] + beta), 1e-10);
     EXPECT_NEAR(f[kY], vc * std::sin(x[kTheta] + beta), 1e-10);
-    EXPECT_NEAR(f[kTheta], vc * std::cos(beta) * (std::tan(u[kDeltaF]) - std::tan(u[kDeltaR])) / L, 1e-10);
+    EXPECT_NEAR(f[kTheta], vc * std::cos(beta) * (std::tan(u[kDeltaF]) - std::tan(u[kDeltaR])) / L,
+                1e-10);
     EXPECT_EQ(f[kVf], u[kAf]);
     EXPECT_EQ(f[kVr], u[kAr]);
   }

@@ -1,11 +1,11 @@
 #include "wardfleet/controller/mpc.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "wardfleet/controller/model.hpp"
 
@@ -83,7 +83,8 @@ TEST(Mpc, ThePredictionMatchesTheNonlinearModelClosely) {
 TEST(Mpc, ABlockingObstacleGetsCandidateWaysRoundAndTheOpenSideIsChosen) {
   // A box across the lower two thirds of a 5 m corridor: only the left (+y) gap fits the robot.
   MpcController mpc({}, {});
-  const std::vector<Segment> walls{{Vec2(-5, -2.5), Vec2(45, -2.5)}, {Vec2(-5, 2.5), Vec2(45, 2.5)}};
+  const std::vector<Segment> walls{{Vec2(-5, -2.5), Vec2(45, -2.5)},
+                                   {Vec2(-5, 2.5), Vec2(45, 2.5)}};
   const std::vector<Obstacle> obstacles{Obstacle::Box(1, Pose2{5.0, -0.9, M_PI / 2}, 2.0, 0.8)};
   const auto ref = Straight(0.0, 0.0, 40);
   const MpcResult& r = mpc.Step({Cruising(0, 0), Input::Zero(), ref, obstacles, walls});

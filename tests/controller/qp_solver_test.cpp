@@ -4,6 +4,9 @@
 
 #include "wardfleet/controller/qp_solver.hpp"
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -15,9 +18,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Dense>
-#include <gtest/gtest.h>
 
 // Ipopt is only the reference solver of these tests; its C header is kept out of our warnings.
 #pragma GCC diagnostic push

@@ -1,10 +1,10 @@
 #include "wardfleet/controller/settings.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace wardfleet::controller {
 namespace {
@@ -40,7 +40,8 @@ TEST(MpcSettings, DefaultsAreTableI) {
 TEST(MpcSettings, ABadValueIsNamedWithItsValue) {
   MpcSettings s;
   s.horizon_steps = 0;
-  EXPECT_EQ(ValidationMessage(s), "MpcSettings.horizon_steps = 0 is out of range: expected [1, 100]");
+  EXPECT_EQ(ValidationMessage(s),
+            "MpcSettings.horizon_steps = 0 is out of range: expected [1, 100]");
   s = MpcSettings{};
   s.control_steps = 30;
   EXPECT_NE(ValidationMessage(s).find("MpcSettings.control_steps = 30"), std::string::npos);

@@ -1,17 +1,17 @@
 // The command line as a user meets it: exit statuses, the JSON summary, error messages for bad
 // files, and the QP dump. Runs the built binary (build/wardfleet) as a separate process.
 
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
-#include <unistd.h>
+#include <string>
 
 namespace {
 
@@ -66,13 +66,13 @@ fs::path ShortScenario(const fs::path& dir, double seconds) {
 TEST(Cli, ScenarioRunJsonHasTheInterfaceFields) {
   const fs::path out = TempDir("json");
   const Output o = RunWardfleet("scenario run " + Scenario("paper_a_straight_corridor.yaml") +
-                       " --json --out " + out.string());
+                                " --json --out " + out.string());
   ASSERT_EQ(o.status, 0) << o.all();
   const nlohmann::json j = nlohmann::json::parse(o.out);
-  for (const char* key : {"collision", "collision_time", "min_clearance_obstacles",
-                          "min_clearance_walls", "lateral_rms", "lateral_max",
-                          "max_speed_difference", "limits_held", "reached_end", "time_to_end",
-                          "step_time_us"}) {
+  for (const char* key :
+       {"collision", "collision_time", "min_clearance_obstacles", "min_clearance_walls",
+        "lateral_rms", "lateral_max", "max_speed_difference", "limits_held", "reached_end",
+        "time_to_end", "step_time_us"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_TRUE(j["step_time_us"].contains("median"));
@@ -88,10 +88,11 @@ TEST(Cli, ScenarioRunJsonHasTheInterfaceFields) {
 TEST(Cli, TheVariantIsChosenOnTheCommandLine) {
   const fs::path dir = TempDir("variant");
   const Output o = RunWardfleet("scenario run " + ShortScenario(dir, 3.0).string() +
-                       " --json --variant paper --out " + dir.string());
+                                " --json --variant paper --out " + dir.string());
   ASSERT_EQ(o.status, 0) << o.all();
   EXPECT_EQ(nlohmann::json::parse(o.out)["variant"], "paper");
-  const Output bad = RunWardfleet("scenario run " + ShortScenario(dir, 3.0).string() + " --variant fast");
+  const Output bad =
+      RunWardfleet("scenario run " + ShortScenario(dir, 3.0).string() + " --variant fast");
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.err.find("unknown controller variant 'fast'"), std::string::npos) << bad.all();
 }
@@ -114,8 +115,9 @@ TEST(Cli, AMalformedFileGetsFileAndLine) {
 
 TEST(Cli, DumpQpWritesEveryQpSelfConsistently) {
   const fs::path dir = TempDir("dump");
-  const Output o = RunWardfleet("scenario run " + ShortScenario(dir, 1.0).string() + " --json --out " +
-                       dir.string() + " --dump-qp " + (dir / "qp").string());
+  const Output o =
+      RunWardfleet("scenario run " + ShortScenario(dir, 1.0).string() + " --json --out " +
+                   dir.string() + " --dump-qp " + (dir / "qp").string());
   ASSERT_EQ(o.status, 0) << o.all();
   int files = 0;
   for (const auto& entry : fs::directory_iterator(dir / "qp")) {

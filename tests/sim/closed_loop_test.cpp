@@ -1,11 +1,11 @@
 // The "must show" for the paper's scenarios, as tests: the proposed MPC passes A, B and C
 // without collision, within every limit and the speed-difference bounds, and reaches the end.
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "wardfleet/sim/runner.hpp"
 #include "wardfleet/sim/scenario.hpp"
@@ -35,7 +35,8 @@ void ExpectPasses(const RunSummary& s) {
 }
 
 TEST(PaperScenarios, AStraightCorridorProposedPasses) {
-  const RunResult run = RunScenario(Load("paper_a_straight_corridor.yaml", controller::Variant::kProposed));
+  const RunResult run =
+      RunScenario(Load("paper_a_straight_corridor.yaml", controller::Variant::kProposed));
   ExpectPasses(run.summary);
   // It passes below O1 (y < 0 at x = 12) and above O2 (y > 0 at x = 24).
   for (const StepLog& s : run.steps) {
@@ -49,12 +50,14 @@ TEST(PaperScenarios, AStraightCorridorProposedPasses) {
 }
 
 TEST(PaperScenarios, BTurningCorridorProposedPasses) {
-  const RunResult run = RunScenario(Load("paper_b_turning_corridor.yaml", controller::Variant::kProposed));
+  const RunResult run =
+      RunScenario(Load("paper_b_turning_corridor.yaml", controller::Variant::kProposed));
   ExpectPasses(run.summary);
 }
 
 TEST(PaperScenarios, CComparisonProposedPasses) {
-  const RunResult run = RunScenario(Load("paper_c_comparison.yaml", controller::Variant::kProposed));
+  const RunResult run =
+      RunScenario(Load("paper_c_comparison.yaml", controller::Variant::kProposed));
   ExpectPasses(run.summary);
 }
 
@@ -62,7 +65,8 @@ TEST(PaperScenarios, CPlainIsMoreAggressiveThanProposed) {
   // The paper's qualitative result (Fig. 8): without prediction and the speed-difference
   // constraint the wheel speed difference grows. Collisions and stalls are reported, not asserted.
   const RunResult plain = RunScenario(Load("paper_c_comparison.yaml", controller::Variant::kPlain));
-  const RunResult proposed = RunScenario(Load("paper_c_comparison.yaml", controller::Variant::kProposed));
+  const RunResult proposed =
+      RunScenario(Load("paper_c_comparison.yaml", controller::Variant::kProposed));
   EXPECT_GT(plain.summary.max_speed_difference, 2.0 * proposed.summary.max_speed_difference);
   EXPECT_TRUE(plain.summary.limits_held);
   auto max_heading = [](const RunResult& r) {
@@ -102,8 +106,8 @@ TEST(PaperScenarios, PerturbedObstaclesNeverCollide) {
           o.obstacle.pose.y += dy;
         }
         const RunSummary s = RunScenario(sc).summary;
-        const std::string where = std::string(f) + " dx=" + std::to_string(dx) +
-                                  " dy=" + std::to_string(dy);
+        const std::string where =
+            std::string(f) + " dx=" + std::to_string(dx) + " dy=" + std::to_string(dy);
         EXPECT_FALSE(s.collision) << where << " at " << s.collision_time.value_or(-1);
         EXPECT_TRUE(s.limits_held) << where;
         EXPECT_LE(s.max_speed_difference, 0.12) << where;

@@ -1,10 +1,10 @@
 #include "wardfleet/sim/reference_path.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace wardfleet::sim {
 namespace {

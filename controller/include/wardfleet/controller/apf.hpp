@@ -12,8 +12,8 @@ namespace wardfleet::controller {
 /// obstacle, with (xx, yy) = (X + p, Y + q), Eq. (16)-(17): the offsets p, q are held fixed, so the
 /// field is a function of the C.G. position. The squared distance is floored at min_distance^2.
 struct ApfQuadratic {
-  double value = 0.0;                               ///< Eq. (15) at the operating point
-  Vec2 gradient = Vec2::Zero();                     ///< d APF / d(X, Y)
+  double value = 0.0;                                 ///< Eq. (15) at the operating point
+  Vec2 gradient = Vec2::Zero();                       ///< d APF / d(X, Y)
   Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();  ///< projected to positive semi-definite
 };
 

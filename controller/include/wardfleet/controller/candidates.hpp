@@ -13,11 +13,10 @@
 // the nonlinear Eq. (15) and tracking cost along the predicted horizon and then along the
 // candidate's own path for the lookahead, is lowest, with hysteresis.
 
+#include <Eigen/Core>
 #include <span>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "wardfleet/controller/geometry.hpp"
 #include "wardfleet/controller/obstacle.hpp"

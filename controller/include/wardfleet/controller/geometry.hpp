@@ -2,10 +2,9 @@
 // Planar geometry for the APF (paper Sec. III.C, Fig. 5): convex polygons, segments and the minimum
 // distance between them with the two closest points.
 
+#include <Eigen/Core>
 #include <array>
 #include <span>
-
-#include <Eigen/Core>
 
 namespace wardfleet::controller {
 

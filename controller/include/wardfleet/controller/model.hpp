@@ -42,7 +42,7 @@ double SpeedDifference(double v_f, double v_r, double delta_f, double delta_r);
 
 /// Integrates the rigid-body model with classic RK4 over `duration` in `substeps` equal steps,
 /// inputs held (zero-order hold). The simulation plant of paper-scenarios.md.
-State IntegrateRk4(const VehicleGeometry& geometry, const State& x, const Input& u,
-                   double duration, int substeps);
+State IntegrateRk4(const VehicleGeometry& geometry, const State& x, const Input& u, double duration,
+                   int substeps);
 
 }  // namespace wardfleet::controller

@@ -5,12 +5,11 @@
 // cost of Eq. (20) and the constraints of Eq. (23)-(26). wardfleet's remedy for the paper's stall
 // in front of blocking obstacles (candidate ways round, docs/controller.md) is part of Step().
 
+#include <Eigen/Core>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "wardfleet/controller/geometry.hpp"
 #include "wardfleet/controller/obstacle.hpp"
@@ -28,14 +27,14 @@ struct MpcInput {
   /// reads up to N_p + lookahead_steps points when they are given.
   std::span<const ReferencePoint> reference;
   std::span<const Obstacle> obstacles;  ///< current state of every obstacle (CVTR over the horizon)
-  std::span<const Segment> walls;       ///< boundaries, each an APF term with the boundary constants
+  std::span<const Segment> walls;  ///< boundaries, each an APF term with the boundary constants
 };
 
 enum class MpcStatus {
-  kOptimal,           ///< the QP was solved; command is its first input
-  kFallbackInfeasible,  ///< QP infeasible: safe fallback applied
-  kFallbackSolverLimit, ///< QP hit its iteration limit: safe fallback applied
-  kFallbackNumerical,   ///< non-finite model/QP data (e.g. Eq. 3 at delta = +-pi/2): fallback
+  kOptimal,               ///< the QP was solved; command is its first input
+  kFallbackInfeasible,    ///< QP infeasible: safe fallback applied
+  kFallbackSolverLimit,   ///< QP hit its iteration limit: safe fallback applied
+  kFallbackNumerical,     ///< non-finite model/QP data (e.g. Eq. 3 at delta = +-pi/2): fallback
   kFallbackInvalidInput,  ///< non-finite state, input, obstacle or wall: fallback
 };
 const char* ToString(MpcStatus status);

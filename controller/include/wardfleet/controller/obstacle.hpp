@@ -13,9 +13,9 @@ struct Obstacle {
   int id = 0;
   /// The outline in the obstacle's own frame: origin at `pose`, x axis along `pose.heading`.
   ConvexPolygon shape;
-  Pose2 pose;                   ///< current reference point (m) and heading (rad), world frame
-  Vec2 velocity = Vec2::Zero(); ///< m/s, world frame
-  double turn_rate = 0.0;       ///< rad/s, counter-clockwise
+  Pose2 pose;                    ///< current reference point (m) and heading (rad), world frame
+  Vec2 velocity = Vec2::Zero();  ///< m/s, world frame
+  double turn_rate = 0.0;        ///< rad/s, counter-clockwise
 
   /// Convenience: an oriented box of `length` x `width` centred on `pose`.
   static Obstacle Box(int id, const Pose2& pose, double length, double width,

@@ -11,10 +11,9 @@
 // (factorises H), SetConstraints, and any number of Solve(g) calls that share the factorisation
 // (the MPC's candidates differ only in g).
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace wardfleet::controller {
 
@@ -29,8 +28,8 @@ enum class QpStatus {
 const char* ToString(QpStatus status);
 
 struct QpSolverSettings {
-  int max_iterations = 500;        ///< active-set changes per Solve; range [1, inf)
-  double feasibility_tol = 1e-9;   ///< allowed constraint violation, absolute; range (0, 1e-3]
+  int max_iterations = 500;       ///< active-set changes per Solve; range [1, inf)
+  double feasibility_tol = 1e-9;  ///< allowed constraint violation, absolute; range (0, 1e-3]
 };
 
 struct QpInfo {

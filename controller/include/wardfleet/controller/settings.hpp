@@ -1,11 +1,11 @@
 #pragma once
 // MpcSettings: every tuning value of the APF-MPC in one struct. The defaults are the paper's
-// Table I; the fields below "Beyond the paper" are wardfleet's and documented in docs/controller.md.
-
-#include <string>
-#include <string_view>
+// Table I; the fields below "Beyond the paper" are wardfleet's and documented in
+// docs/controller.md.
 
 #include <Eigen/Core>
+#include <string>
+#include <string_view>
 
 #include "wardfleet/controller/types.hpp"
 
@@ -42,11 +42,12 @@ struct VehicleGeometry {
 
 struct MpcSettings {
   // --- Table I ---------------------------------------------------------------------------------
-  int horizon_steps = 20;     ///< N_p; [1, 100]
-  int control_steps = 10;     ///< N_c, delta-u held at zero after it; [1, N_p]
-  double sample_time = 0.1;   ///< T_s, s; (0, 1]
+  int horizon_steps = 20;    ///< N_p; [1, 100]
+  int control_steps = 10;    ///< N_c, delta-u held at zero after it; [1, N_p]
+  double sample_time = 0.1;  ///< T_s, s; (0, 1]
   /// Q of Eq. (20) on [X, Y, theta, v_f, v_r]; each >= 0.
-  Eigen::Matrix<double, 5, 1> q_diag = (Eigen::Matrix<double, 5, 1>() << 2, 2, 6, 10, 10).finished();
+  Eigen::Matrix<double, 5, 1> q_diag =
+      (Eigen::Matrix<double, 5, 1>() << 2, 2, 6, 10, 10).finished();
   /// R of Eq. (20) on delta-u = [da_f, da_r, ddelta_f, ddelta_r]; each > 0 (keeps the QP strictly
   /// convex).
   Eigen::Matrix<double, 4, 1> r_diag =
@@ -63,10 +64,10 @@ struct MpcSettings {
   double wheel_speed_min = -0.1;  ///< eta_min of Eq. (25), m/s; <= 0
   /// Bound of the linearised wheel-speed-difference constraint, Eq. (19) and (26), m/s; [0, 1].
   double speed_difference_bound = 0.1;
-  double a_obs = 3.0;        ///< APF scale a of Eq. (15) for obstacles; >= 0
-  double b_obs = 1.8;        ///< APF exponent b of Eq. (15) for obstacles; (0, 5]
-  double a_boundary = 0.3;   ///< APF scale a of Eq. (15) for walls; >= 0
-  double b_boundary = 1.1;   ///< APF exponent b of Eq. (15) for walls; (0, 5]
+  double a_obs = 3.0;       ///< APF scale a of Eq. (15) for obstacles; >= 0
+  double b_obs = 1.8;       ///< APF exponent b of Eq. (15) for obstacles; (0, 5]
+  double a_boundary = 0.3;  ///< APF scale a of Eq. (15) for walls; >= 0
+  double b_boundary = 1.1;  ///< APF exponent b of Eq. (15) for walls; (0, 5]
 
   // --- Beyond the paper (docs/controller.md) ---------------------------------------------------
   Variant variant = Variant::kProposed;

@@ -3,10 +3,9 @@
 // paper's Fig. 6-8 panels, and the QP dump of `scenario run --dump-qp` (docs/qp-dump-format.md).
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "wardfleet/controller/mpc.hpp"
 #include "wardfleet/sim/runner.hpp"

@@ -15,16 +15,16 @@ namespace wardfleet::sim {
 
 /// One controller step of a run, as the CSV of paper-scenarios.md lists it.
 struct StepLog {
-  double t = 0.0;                           ///< s, at the start of the step
-  controller::State state;                  ///< zeta(k), true (plant)
-  controller::Input input;                  ///< u(k) applied over [t, t + T_s]
-  double speed_difference = 0.0;            ///< m/s, Eq. (18) on the plant at t
-  double linearised_speed_difference = 0.0; ///< m/s, Eq. (19) at the solution (0 on fallback)
-  std::vector<double> obstacle_distances;   ///< m, footprint to each obstacle (NaN: not present)
-  std::vector<double> wall_distances;       ///< m, footprint to each wall polyline
-  double lateral_error = 0.0;               ///< m, C.G. from the reference, positive left
-  double progress = 0.0;                    ///< m, arc length along the reference
-  double compute_time_us = 0.0;             ///< wall time of the controller step
+  double t = 0.0;                            ///< s, at the start of the step
+  controller::State state;                   ///< zeta(k), true (plant)
+  controller::Input input;                   ///< u(k) applied over [t, t + T_s]
+  double speed_difference = 0.0;             ///< m/s, Eq. (18) on the plant at t
+  double linearised_speed_difference = 0.0;  ///< m/s, Eq. (19) at the solution (0 on fallback)
+  std::vector<double> obstacle_distances;    ///< m, footprint to each obstacle (NaN: not present)
+  std::vector<double> wall_distances;        ///< m, footprint to each wall polyline
+  double lateral_error = 0.0;                ///< m, C.G. from the reference, positive left
+  double progress = 0.0;                     ///< m, arc length along the reference
+  double compute_time_us = 0.0;              ///< wall time of the controller step
   controller::MpcStatus status = controller::MpcStatus::kOptimal;
   int num_candidates = 0;
   double chosen_shift = 0.0;  ///< m, lateral shift of the applied candidate
@@ -46,8 +46,8 @@ struct RunSummary {
   double lateral_max = 0.0;              ///< m
   double max_speed_difference = 0.0;     ///< m/s, |Eq. (18)| on the nonlinear plant, every 10 ms
   double max_linearised_speed_difference = 0.0;  ///< m/s, |Eq. (19)| at the solutions
-  bool limits_held = true;               ///< every input, rate and wheel-speed limit held
-  std::vector<std::string> limit_violations;  ///< the first few, when not
+  bool limits_held = true;                       ///< every input, rate and wheel-speed limit held
+  std::vector<std::string> limit_violations;     ///< the first few, when not
   bool reached_end = false;
   double time_to_end = 0.0;  ///< s; the time the run stopped when the end was not reached
   int steps = 0;

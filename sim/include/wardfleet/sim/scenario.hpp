@@ -33,7 +33,7 @@ struct ObstacleSpec {
   /// Shape, pose, world-frame velocity and turn rate at appear_time (CVTR motion from then on:
   /// the velocity vector rotates at the turn rate; the heading rotates at the same rate).
   controller::Obstacle obstacle;
-  double appear_time = 0.0;                                       ///< s
+  double appear_time = 0.0;                                         ///< s
   double disappear_time = std::numeric_limits<double>::infinity();  ///< s
 };
 
@@ -52,7 +52,7 @@ struct PlantSpec {
 struct Scenario {
   std::string name;
   std::string description;
-  std::string source_path;  ///< the file it was read from ("" for built-in)
+  std::string source_path;               ///< the file it was read from ("" for built-in)
   std::vector<std::vector<Vec2>> walls;  ///< polylines, m
   ReferenceSpec reference;
   controller::State start_state = controller::State::Zero();
