@@ -134,16 +134,31 @@ void DrawRobot(plot::Axes& ax, const RunResult& run, Color color, const std::str
   }
 }
 
+// The +-bound of Eq. (19) as dotted red lines.
+void DrawSpeedDifferenceBound(plot::Axes& ax, double bound) {
+  const LineStyle style{.color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted};
+  LineStyle labelled = style;
+  labelled.label = "bound";
+  ax.HorizontalLine(bound, labelled);
+  ax.HorizontalLine(-bound, style);
+}
+
 std::string Title(const RunResult& run) {
   const RunSummary& s = run.summary;
-  char buf[256];
+  char buf[192];
+  std::snprintf(buf, sizeof buf, "%s (%s): %s, %s %.1f s", s.scenario.c_str(),
+                controller::ToString(s.variant), s.collision ? "COLLISION" : "no collision",
+                s.reached_end ? "end at" : "stopped at", s.time_to_end);
+  return buf;
+}
+
+std::string MotionTitle(const RunResult& run) {
+  const RunSummary& s = run.summary;
+  char buf[192];
   std::snprintf(buf, sizeof buf,
-                "%s (%s): %s, %s %.1f s, clearance %.2f m obstacles / %.2f m walls, "
-                "max |dv| %.3f m/s",
-                s.scenario.c_str(), controller::ToString(s.variant),
-                s.collision ? "COLLISION" : "no collision", s.reached_end ? "end at" : "stopped at",
-                s.time_to_end, s.min_clearance_obstacles, s.min_clearance_walls,
-                s.max_speed_difference);
+                "(a) motion, footprint every 2 s: clearance %.2f m to obstacles (green), %.2f m "
+                "to walls; max |speed difference| %.3f m/s",
+                s.min_clearance_obstacles, s.min_clearance_walls, s.max_speed_difference);
   return buf;
 }
 
@@ -157,7 +172,7 @@ void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
   const controller::MpcSettings& limits = run.scenario.controller;
 
   plot::Axes& world = fig.AddAxes(0, 0, 1, 2);
-  world.SetTitle("(a) motion: robot (blue) with its footprint every 2 s, obstacles (green)");
+  world.SetTitle(MotionTitle(run));
   world.SetXLabel("X [m]");
   world.SetYLabel("Y [m]");
   world.SetEqualAspect(true);
@@ -217,13 +232,7 @@ void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
                       .width = 1.0,
                       .dash = plot::Dash::kDashed,
                       .label = "linearised, Eq. (19)"});
-  const double bound = limits.speed_difference_bound;
-  diff.HorizontalLine(
-      bound,
-      LineStyle{
-          .color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted, .label = "bound"});
-  diff.HorizontalLine(-bound,
-                      LineStyle{.color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted});
+  DrawSpeedDifferenceBound(diff, limits.speed_difference_bound);
   diff.SetLegend(true);
 
   plot::Axes& lateral = fig.AddAxes(3, 1);
@@ -277,13 +286,7 @@ void WriteComparisonFigure(const std::vector<const RunResult*>& runs,
     heading.Line(t, Column(run, [](const StepLog& s) { return s.state[2] * kDeg; }),
                  LineStyle{.color = c, .label = label});
   }
-  const double bound = runs.front()->scenario.controller.speed_difference_bound;
-  diff.HorizontalLine(
-      bound,
-      LineStyle{
-          .color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted, .label = "bound"});
-  diff.HorizontalLine(-bound,
-                      LineStyle{.color = Color::Red(), .width = 1.0, .dash = plot::Dash::kDotted});
+  DrawSpeedDifferenceBound(diff, runs.front()->scenario.controller.speed_difference_bound);
   world.SetLegend(true, plot::LegendPosition::kOutsideRight);
   diff.SetLegend(true);
   heading.SetLegend(true);
