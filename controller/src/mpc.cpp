@@ -61,20 +61,26 @@ bool AllFinite(const MpcInput& in) {
   return true;
 }
 
+// Validate() before any member is sized from the values, so that a bad value is reported by
+// name rather than as a bad size further down.
+template <typename T>
+T Validated(T value) {
+  value.Validate();
+  return value;
+}
+
 }  // namespace
 
 class MpcController::Impl {
  public:
   Impl(VehicleGeometry geometry, MpcSettings settings)
-      : geometry_(geometry),
-        s_(settings),
+      : geometry_(Validated(geometry)),
+        s_(Validated(settings)),
         np_(settings.horizon_steps),
         nc_(settings.control_steps),
         nz_(kNu * settings.control_steps),
         solver_(kNu * settings.control_steps, MaxRows(settings)),
         scorer_(geometry, settings) {
-    geometry_.Validate();
-    s_.Validate();
     form_ = s_.variant == Variant::kPaper ? ModelForm::kPaperPrinted : ModelForm::kRigidBody;
     predict_over_horizon_ = s_.variant != Variant::kPlain;
     speed_difference_constraint_ = s_.variant != Variant::kPlain;
@@ -118,11 +124,9 @@ class MpcController::Impl {
   }
 
   static int MaxRows(const MpcSettings& s) {
-    // u bounds (Eq. 24) for N_c steps, v_f/v_r bounds (Eq. 25) and the heading bound for N_p
-    // states, the
-    // wheel-speed difference (Eq. 26) at both ends of each of the N_p sample periods.
-    // wheel-speed difference (Eq. 26) at both ends of each of the N_p sample periods; and up to
-    // kSeparationRowsPerStep separation constraints per horizon step.
+    // u bounds (Eq. 24) for N_c steps; v_f/v_r bounds (Eq. 25) and the heading bound for N_p
+    // states; the wheel-speed difference (Eq. 26) at both ends of the N_p sample periods (at
+    // most); and up to kSeparationRowsPerStep separation constraints per horizon step.
     return kNu * s.control_steps + 2 * s.horizon_steps + s.horizon_steps + 2 * s.horizon_steps +
            kSeparationRowsPerStep * s.horizon_steps;
   }

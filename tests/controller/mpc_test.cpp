@@ -164,10 +164,19 @@ TEST(Mpc, TooShortAReferenceIsAContractError) {
   EXPECT_THROW(mpc.Step({Cruising(0, 0), Input::Zero(), ref, {}, {}}), std::invalid_argument);
 }
 
-TEST(Mpc, BadSettingsThrowAtConstruction) {
+TEST(Mpc, BadSettingsThrowAtConstructionNamingTheField) {
   MpcSettings s;
   s.control_steps = 0;
-  EXPECT_THROW(MpcController({}, s), std::invalid_argument);
+  try {
+    MpcController mpc({}, s);
+    FAIL() << "accepted control_steps = 0";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("MpcSettings.control_steps = 0"), std::string::npos)
+        << e.what();
+  }
+  VehicleGeometry g;
+  g.length = 0.0;
+  EXPECT_THROW(MpcController(g, {}), std::invalid_argument);
 }
 
 class CountingObserver : public QpObserver {
