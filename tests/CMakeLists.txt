@@ -17,6 +17,7 @@ endfunction()
 wardfleet_tests(controller
   SOURCES
     controller/apf_test.cpp
+    controller/candidates_test.cpp
     controller/geometry_test.cpp
     controller/model_test.cpp
     controller/mpc_test.cpp
