@@ -53,6 +53,25 @@ double Uniform(std::mt19937& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);
 }
 
+// The bed's kinematics linearised at heading theta0 and speed v0 with the wheels straight:
+// x_{k+1} = Ad x_k + Bd u_k for x = [X, Y, theta, v_f, v_r], u = [a_f, a_r, d_f, d_r].
+void LinearisedBed(double theta0, double v0, double Ts, double wheelbase, MatrixXd* Ad,
+                   MatrixXd* Bd) {
+  const double c = std::cos(theta0), s = std::sin(theta0);
+  *Ad = MatrixXd::Identity(5, 5);
+  (*Ad)(0, 2) = -Ts * v0 * s;
+  (*Ad)(1, 2) = Ts * v0 * c;
+  (*Ad)(0, 3) = (*Ad)(0, 4) = 0.5 * Ts * c;
+  (*Ad)(1, 3) = (*Ad)(1, 4) = 0.5 * Ts * s;
+  *Bd = MatrixXd::Zero(5, 4);
+  (*Bd)(3, 0) = Ts;
+  (*Bd)(4, 1) = Ts;
+  (*Bd)(2, 2) = Ts * v0 / wheelbase;
+  (*Bd)(2, 3) = -Ts * v0 / wheelbase;
+  (*Bd)(0, 2) = (*Bd)(0, 3) = -0.25 * Ts * v0 * s;
+  (*Bd)(1, 2) = (*Bd)(1, 3) = 0.25 * Ts * v0 * c;
+}
+
 // The condensed MPC QP (same construction as the tests' MpcQp): linearised robot model with 5
 // states and 4 inputs, horizon 10, tracking cost plus input and input-rate weights. Rows: wheel
 // speed limits (20), input rate limits (40), a position box (20) and (rows - 80) / 10 half-planes
@@ -63,19 +82,8 @@ Qp MpcQp(std::mt19937& rng, int rows, bool hard) {
   const int planes_per_step = (rows - 80) / 10;
   const double theta0 = Uniform(rng, -std::numbers::pi, std::numbers::pi);
   const double v0 = Uniform(rng, 0.3, 1.1);
-  const double c = std::cos(theta0), s = std::sin(theta0);
-  MatrixXd Ad = MatrixXd::Identity(nx, nx);
-  Ad(0, 2) = -Ts * v0 * s;
-  Ad(1, 2) = Ts * v0 * c;
-  Ad(0, 3) = Ad(0, 4) = 0.5 * Ts * c;
-  Ad(1, 3) = Ad(1, 4) = 0.5 * Ts * s;
-  MatrixXd Bd = MatrixXd::Zero(nx, nu);
-  Bd(3, 0) = Ts;
-  Bd(4, 1) = Ts;
-  Bd(2, 2) = Ts * v0 / wheelbase;
-  Bd(2, 3) = -Ts * v0 / wheelbase;
-  Bd(0, 2) = Bd(0, 3) = -0.25 * Ts * v0 * s;
-  Bd(1, 2) = Bd(1, 3) = 0.25 * Ts * v0 * c;
+  MatrixXd Ad, Bd;
+  LinearisedBed(theta0, v0, Ts, wheelbase, &Ad, &Bd);
   VectorXd x0(nx);
   x0 << 0.0, 0.0, theta0, v0 + Uniform(rng, -0.05, 0.05), v0 + Uniform(rng, -0.05, 0.05);
 
@@ -175,19 +183,8 @@ Qp ControllerQp(std::mt19937& rng, int rows) {
   const int wall_rows_per_step = (rows - 120) / 20;
   const double theta0 = Uniform(rng, -std::numbers::pi, std::numbers::pi);
   const double v0 = Uniform(rng, 0.3, 1.0);
-  const double c = std::cos(theta0), s = std::sin(theta0);
-  MatrixXd Ad = MatrixXd::Identity(nx, nx);
-  Ad(0, 2) = -Ts * v0 * s;
-  Ad(1, 2) = Ts * v0 * c;
-  Ad(0, 3) = Ad(0, 4) = 0.5 * Ts * c;
-  Ad(1, 3) = Ad(1, 4) = 0.5 * Ts * s;
-  MatrixXd Bd = MatrixXd::Zero(nx, nu);
-  Bd(3, 0) = Ts;
-  Bd(4, 1) = Ts;
-  Bd(2, 2) = Ts * v0 / wheelbase;
-  Bd(2, 3) = -Ts * v0 / wheelbase;
-  Bd(0, 2) = Bd(0, 3) = -0.25 * Ts * v0 * s;
-  Bd(1, 2) = Bd(1, 3) = 0.25 * Ts * v0 * c;
+  MatrixXd Ad, Bd;
+  LinearisedBed(theta0, v0, Ts, wheelbase, &Ad, &Bd);
   VectorXd u_prev(nu);
   u_prev << Uniform(rng, -0.2, 0.2), Uniform(rng, -0.2, 0.2), Uniform(rng, -0.1, 0.1),
       Uniform(rng, -0.1, 0.1);
