@@ -43,9 +43,13 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+find_package(octomap 1.9 REQUIRED)
+find_package(ompl 1.5 REQUIRED)
 
 # The modules, in dependency order (architecture.md). Each folder is one library target.
 add_subdirectory(controller)
+add_subdirectory(map)
+add_subdirectory(planner)
 add_subdirectory(sim)
 add_subdirectory(server)
 

@@ -10,4 +10,5 @@ function(wardfleet_bench name)
 endfunction()
 
 wardfleet_bench(bench_controller SOURCES bench_controller.cpp LIBRARIES wardfleet::sim)
+wardfleet_bench(bench_map SOURCES bench_map.cpp LIBRARIES wardfleet::sim)
 wardfleet_bench(bench_qp SOURCES bench_qp.cpp LIBRARIES wardfleet::controller)

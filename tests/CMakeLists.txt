@@ -25,6 +25,20 @@ wardfleet_tests(controller
     controller/settings_test.cpp
   LIBRARIES wardfleet::controller PkgConfig::IPOPT)
 
+wardfleet_tests(map
+  SOURCES
+    map/assignment_test.cpp
+    map/facility_test.cpp
+    map/grid_test.cpp
+    map/tracker_test.cpp
+    map/world_map_test.cpp
+  LIBRARIES wardfleet::map wardfleet::sim)
+
+wardfleet_tests(planner
+  SOURCES
+    planner/route_test.cpp
+  LIBRARIES wardfleet::planner wardfleet::sim)
+
 wardfleet_tests(sim
   SOURCES
     sim/closed_loop_test.cpp

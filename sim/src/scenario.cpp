@@ -4,25 +4,18 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
-#include <charconv>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <initializer_list>
-#include <limits>
 #include <numbers>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <system_error>
 #include <tuple>
 #include <utility>
 #include <vector>
+
+#include "wardfleet/map/yaml_reader.hpp"
 
 // The format is docs/scenario-format.md; keep the two in step. The parser is strict on purpose:
 // scenario files are written by hand, and a typo that silently falls back to a default produces a
@@ -34,225 +27,18 @@ namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 
-std::string Fmt(double value) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.10g", value);
-  return buffer;
-}
+using map::yaml::Fmt;
+using map::yaml::FmtPoint;
+using map::yaml::Item;
+using map::yaml::LineOf;
+using map::yaml::MapReader;
 
-std::string FmtPoint(const Vec2& p) { return "(" + Fmt(p.x()) + ", " + Fmt(p.y()) + ")"; }
-
-// Edit distance, for "did you mean" hints on unknown keys.
-std::size_t EditDistance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
-// A YAML node with what error messages need: its 1-based line and a human-readable label such as
-// "reference.fillet_radius" or "obstacle 'O1': box.length".
-struct Item {
-  YAML::Node node;
-  int line = 0;
-  std::string label;
-};
-
-int LineOf(const YAML::Node& node, int fallback) {
-  // An empty value ("key:" with nothing after it) carries the mark of the following token, which
-  // may be lines further down; the key's line is where the reader should look.
-  if (!node.IsDefined() || node.IsNull()) return fallback;
-  const YAML::Mark mark = node.Mark();
-  return mark.is_null() ? fallback : mark.line + 1;
-}
-
-class Parser;
-
-// The entries of one YAML mapping, checked on construction against the keys the format allows:
-// an unknown or repeated key is an error, never silently ignored.
-class MapReader {
+// The scenario's sections on top of the strict value readers (map/yaml_reader.hpp).
+class Parser : public map::yaml::Reader {
  public:
-  /// `where` describes the mapping in messages ("at top level", "in reference"); `prefix` is
-  /// prepended to each key to form the entries' labels ("" at top level, "reference.").
-  MapReader(const Parser& parser, const Item& item, std::string where, std::string prefix,
-            std::initializer_list<std::string_view> allowed);
-
-  std::optional<Item> Get(std::string_view key) const;
-  Item Require(std::string_view key) const;
-  bool Has(std::string_view key) const { return Get(key).has_value(); }
-  int line() const { return line_; }
-
- private:
-  struct Entry {
-    std::string key;
-    int key_line;
-    Item value;
-  };
-  const Parser& parser_;
-  std::string where_;
-  int line_;
-  std::vector<Entry> entries_;
-};
-
-class Parser {
- public:
-  explicit Parser(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void Fail(int line, const std::string& what) const {
-    if (line > 0) throw std::invalid_argument(file_ + ":" + std::to_string(line) + ": " + what);
-    throw std::invalid_argument(file_ + ": " + what);
-  }
+  explicit Parser(std::string file) : Reader(std::move(file), "the scenario") {}
 
   Scenario Parse(const YAML::Node& root) const;
-
-  // --- Values -----------------------------------------------------------------------------------
-
-  static std::string Describe(const YAML::Node& node) {
-    if (!node.IsDefined() || node.IsNull()) return "an empty value";
-    if (node.IsSequence()) return "a list of " + std::to_string(node.size()) + " items";
-    if (node.IsMap()) return "a mapping";
-    if (node.Tag() == "!") return "the quoted string \"" + node.Scalar() + "\"";
-    return "'" + node.Scalar() + "'";
-  }
-
-  // Plain scalars only: a quoted "1.5" is a string in YAML, and accepting it would make the
-  // format's types depend on who reads it.
-  double Number(const Item& item) const {
-    const YAML::Node& n = item.node;
-    if (!n.IsDefined() || !n.IsScalar() || n.Tag() == "!") {
-      Fail(item.line, item.label + ": expected a number, got " + Describe(n));
-    }
-    const std::string& s = n.Scalar();
-    static constexpr std::string_view kYamlSpecials[] = {".nan",  ".NaN",  ".NAN",  ".inf",
-                                                         ".Inf",  ".INF",  "+.inf", "+.Inf",
-                                                         "+.INF", "-.inf", "-.Inf", "-.INF"};
-    for (std::string_view special : kYamlSpecials) {
-      if (s == special) Fail(item.line, item.label + " must be a finite number, got " + s);
-    }
-    std::string_view text = s;
-    if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-    double value = 0.0;
-    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (text.empty() || ec != std::errc() || end != text.data() + text.size()) {
-      Fail(item.line, item.label + ": expected a number, got " + Describe(n));
-    }
-    if (!std::isfinite(value)) Fail(item.line, item.label + " must be a finite number, got " + s);
-    return value;
-  }
-
-  int Integer(const Item& item) const {
-    const YAML::Node& n = item.node;
-    if (!n.IsDefined() || !n.IsScalar() || n.Tag() == "!") {
-      Fail(item.line, item.label + ": expected an integer, got " + Describe(n));
-    }
-    std::string_view text = n.Scalar();
-    if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-    long long value = 0;
-    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (text.empty() || ec == std::errc::invalid_argument || end != text.data() + text.size()) {
-      Fail(item.line, item.label + ": expected an integer, got " + Describe(n));
-    }
-    if (ec == std::errc::result_out_of_range || value < std::numeric_limits<int>::min() ||
-        value > std::numeric_limits<int>::max()) {
-      Fail(item.line, item.label + ": integer " + n.Scalar() + " is too large");
-    }
-    return static_cast<int>(value);
-  }
-
-  bool Bool(const Item& item) const {
-    const YAML::Node& n = item.node;
-    if (n.IsDefined() && n.IsScalar() && n.Tag() != "!") {
-      const std::string& s = n.Scalar();
-      if (s == "true" || s == "True" || s == "TRUE") return true;
-      if (s == "false" || s == "False" || s == "FALSE") return false;
-    }
-    Fail(item.line, item.label + ": expected true or false, got " + Describe(n));
-  }
-
-  std::string String(const Item& item) const {
-    const YAML::Node& n = item.node;
-    if (!n.IsDefined() || !n.IsScalar()) {
-      Fail(item.line, item.label + ": expected a string, got " + Describe(n));
-    }
-    return n.Scalar();
-  }
-
-  std::vector<Item> Elements(const Item& item) const {
-    if (!item.node.IsDefined() || !item.node.IsSequence()) {
-      Fail(item.line, item.label + ": expected a list, got " + Describe(item.node));
-    }
-    std::vector<Item> out;
-    out.reserve(item.node.size());
-    for (std::size_t i = 0; i < item.node.size(); ++i) {
-      const YAML::Node element = item.node[i];
-      out.push_back(
-          {element, LineOf(element, item.line), item.label + "[" + std::to_string(i) + "]"});
-    }
-    return out;
-  }
-
-  template <int N>
-  Eigen::Matrix<double, N, 1> Vector(const Item& item) const {
-    const std::vector<Item> elements = Elements(item);
-    if (static_cast<int>(elements.size()) != N) {
-      Fail(item.line, item.label + ": expected a list of " + std::to_string(N) + " numbers, got " +
-                          std::to_string(elements.size()));
-    }
-    Eigen::Matrix<double, N, 1> v;
-    for (int i = 0; i < N; ++i) v[i] = Number(elements[static_cast<std::size_t>(i)]);
-    return v;
-  }
-
-  Vec2 Point(const Item& item) const {
-    if (!item.node.IsDefined() || !item.node.IsSequence() || item.node.size() != 2) {
-      Fail(item.line, item.label + ": expected a point [x, y], got " + Describe(item.node));
-    }
-    return Vector<2>(item);
-  }
-
-  // A polyline: at least `min_points` points, no two consecutive ones equal (a zero-length piece
-  // has no direction, which the reference's heading and fillets and the walls' normals need).
-  std::vector<Vec2> Polyline(const Item& item, std::size_t min_points) const {
-    const std::vector<Item> elements = Elements(item);
-    std::vector<Vec2> points;
-    points.reserve(elements.size());
-    for (const Item& e : elements) points.push_back(Point(e));
-    if (points.size() < min_points) {
-      Fail(item.line, item.label + " needs at least " + std::to_string(min_points) +
-                          " points, got " + std::to_string(points.size()));
-    }
-    for (std::size_t i = 1; i < points.size(); ++i) {
-      if (points[i] == points[i - 1]) {
-        Fail(elements[i].line, item.label + ": point " + std::to_string(i) + " " +
-                                   FmtPoint(points[i]) + " repeats point " + std::to_string(i - 1) +
-                                   "; consecutive points must differ");
-      }
-    }
-    return points;
-  }
-
-  // Range checks in the messages' common shape: "<label> must be <rule>, got <value>".
-  void Require(bool ok, const Item& item, double value, const std::string& rule) const {
-    if (!ok) Fail(item.line, item.label + " must be " + rule + ", got " + Fmt(value));
-  }
-  double Positive(const Item& item) const {
-    const double v = Number(item);
-    Require(v > 0.0, item, v, "> 0");
-    return v;
-  }
-  double NonNegative(const Item& item) const {
-    const double v = Number(item);
-    Require(v >= 0.0, item, v, ">= 0");
-    return v;
-  }
 
  private:
   void ParseRobot(const MapReader& top, Scenario* s) const;
@@ -261,72 +47,7 @@ class Parser {
   void ParseStart(const MapReader& top, Scenario* s) const;
   void ParseObstacles(const MapReader& top, Scenario* s) const;
   void CheckFillets(const Item& fillet_item, const ReferenceSpec& ref) const;
-
-  // An optional section given as "key:" with nothing after it reads as absent, so that commenting
-  // out a section's whole contents leaves a valid file.
-  std::optional<Item> Section(const MapReader& parent, std::string_view key) const {
-    std::optional<Item> item = parent.Get(key);
-    if (item && item->node.IsNull()) return std::nullopt;
-    return item;
-  }
-
-  std::string file_;
 };
-
-MapReader::MapReader(const Parser& parser, const Item& item, std::string where, std::string prefix,
-                     std::initializer_list<std::string_view> allowed)
-    : parser_(parser), where_(std::move(where)), line_(item.line) {
-  if (!item.node.IsDefined() || !item.node.IsMap()) {
-    const std::string what = item.label.empty() ? "the scenario" : item.label;
-    parser_.Fail(item.line,
-                 what + ": expected a mapping of keys, got " + Parser::Describe(item.node));
-  }
-  for (auto it = item.node.begin(); it != item.node.end(); ++it) {
-    // Copies: the iterator hands out a proxy whose members die with it.
-    const YAML::Node key_node = it->first;
-    const YAML::Node value_node = it->second;
-    const int key_line = LineOf(key_node, line_);
-    if (!key_node.IsScalar()) parser_.Fail(key_line, "keys must be plain names " + where_);
-    const std::string key = key_node.Scalar();
-    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
-      std::string what = "unknown key '" + key + "' " + where_;
-      std::string_view best;
-      std::size_t best_distance = 3;  // suggest only close matches: typos, not other words
-      for (std::string_view candidate : allowed) {
-        const std::size_t d = EditDistance(key, candidate);
-        if (d < best_distance) {
-          best_distance = d;
-          best = candidate;
-        }
-      }
-      if (!best.empty()) what += " (did you mean '" + std::string(best) + "'?)";
-      what += "; allowed keys:";
-      for (std::string_view candidate : allowed) what += " " + std::string(candidate);
-      parser_.Fail(key_line, what);
-    }
-    for (const Entry& e : entries_) {
-      if (e.key == key) {
-        parser_.Fail(key_line, "duplicate key '" + key + "' " + where_ + " (first given on line " +
-                                   std::to_string(e.key_line) + ")");
-      }
-    }
-    entries_.push_back(
-        {key, key_line, Item{value_node, LineOf(value_node, key_line), prefix + key}});
-  }
-}
-
-std::optional<Item> MapReader::Get(std::string_view key) const {
-  for (const Entry& e : entries_) {
-    if (e.key == key) return e.value;
-  }
-  return std::nullopt;
-}
-
-Item MapReader::Require(std::string_view key) const {
-  std::optional<Item> item = Get(key);
-  if (!item) parser_.Fail(line_, "missing required key '" + std::string(key) + "' " + where_);
-  return *item;
-}
 
 // --- Sections -----------------------------------------------------------------------------------
 
@@ -670,7 +391,7 @@ Scenario Parser::Parse(const YAML::Node& root) const {
   if (auto v = top.Get("name")) {
     s.name = String(*v);
   } else {
-    s.name = std::filesystem::path(file_).stem().string();
+    s.name = std::filesystem::path(file()).stem().string();
   }
   if (auto v = top.Get("description")) s.description = String(*v);
 
@@ -718,21 +439,10 @@ std::vector<controller::Segment> Scenario::WallSegments() const {
 
 Scenario ParseScenario(const std::string& yaml_text, const std::string& name_for_errors) {
   const Parser parser(name_for_errors);
-  std::vector<YAML::Node> documents;
+  const YAML::Node root =
+      map::yaml::LoadDocument(parser, yaml_text, "a scenario", "docs/scenario-format.md");
   try {
-    documents = YAML::LoadAll(yaml_text);
-  } catch (const YAML::Exception& e) {
-    parser.Fail(e.mark.is_null() ? 0 : e.mark.line + 1, "YAML syntax error: " + e.msg);
-  }
-  if (documents.empty() || (documents.size() == 1 && documents[0].IsNull())) {
-    parser.Fail(1, "the file is empty; a scenario is a YAML mapping (docs/scenario-format.md)");
-  }
-  if (documents.size() > 1) {
-    parser.Fail(LineOf(documents[1], 0), "a scenario file holds one YAML document, found " +
-                                             std::to_string(documents.size()));
-  }
-  try {
-    return parser.Parse(documents[0]);
+    return parser.Parse(root);
   } catch (const YAML::Exception& e) {
     // Not expected (the parser never converts with as<>), but a library error must still come out
     // in the documented shape.
@@ -741,18 +451,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& name_for
 }
 
 Scenario LoadScenario(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw std::invalid_argument(path + ": cannot read scenario file: it is a directory");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw std::invalid_argument(path + ": cannot open scenario file: " + std::strerror(errno));
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw std::invalid_argument(path + ": cannot read scenario file");
-  Scenario scenario = ParseScenario(text.str(), path);
+  Scenario scenario = ParseScenario(map::yaml::ReadTextFile(path, "scenario file"), path);
   scenario.source_path = path;
   return scenario;
 }

@@ -1,0 +1,109 @@
+#pragma once
+// The world model: an OctoMap of the facility (the static structure from the facility file, and
+// what the ceiling ISNs observe, integrated by ray casting from each sensor's origin) and the 2D
+// view of the robots' height band that planning and control query (DistanceGrid), kept up to date
+// from the octree cells that changed.
+//
+// Deterministic, no threads, no clock: time comes in with the data. OctoMap stays behind a pimpl so
+// that its headers do not reach every file that includes this one.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "wardfleet/map/facility.hpp"
+#include "wardfleet/map/grid.hpp"
+
+namespace wardfleet::map {
+
+/// One point cloud as an ISN sends it (see docs/map.md for what an ISN reduces locally and why).
+struct PointCloud {
+  std::string isn_id;
+  double stamp = 0.0;                                ///< s, the facility's time
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  ///< the sensor's position, world frame (m)
+  std::vector<Eigen::Vector3f> points;               ///< returns, world frame (m)
+};
+
+/// Settings of the world map. Validate() (called by WorldMap's constructor) throws
+/// std::invalid_argument naming the field and its value.
+struct MapSettings {
+  /// m, (0, 1]; an integer multiple of grid_resolution. 0.10 is what docs/map.md measured to
+  /// meet the targets (0.05 costs about 8x the memory and 4-8x the time).
+  double octree_resolution = 0.10;
+  double grid_resolution = 0.05;     ///< m, (0, octree_resolution]: the 2D view's cell size
+  double max_distance = 2.0;         ///< m, > 0: truncation of the distance field
+  double prob_hit = 0.7;             ///< (0.5, 1): occupancy update of a voxel holding a return
+  double prob_miss = 0.4;            ///< (0, 0.5): occupancy update of a voxel a ray passes through
+  double clamp_min = 0.12;           ///< (0, occupancy_threshold): lower clamp (OctoMap's default)
+  double clamp_max = 0.97;           ///< (occupancy_threshold, 1): upper clamp (OctoMap's default)
+  double occupancy_threshold = 0.5;  ///< (0, 1): a voxel above it is occupied
+  /// m, > 0: the facility's solid pieces are inserted into the octree from the floor to this
+  /// height (occupied, held: rays do not change them).
+  double wall_height = 2.4;
+  /// m, [0, octree_resolution]: a return whose horizontal distance to a static voxel (same
+  /// height) is at most this is a return from the static structure (range noise pushes returns
+  /// off a wall's face into the free voxel in front of it; without this every wall in view would
+  /// grow a thin "observed" sliver). Returns from anything else farther from the wall still count.
+  double static_tolerance = 0.05;
+  /// m, >= octree_resolution: NearbyGeometry splits an observed region whose bounding box is
+  /// larger than this (in x or y) so that each polygon hugs its part (a convex hull of a long or
+  /// bent region would cover free space).
+  double obstacle_max_extent = 1.5;
+
+  void Validate() const;
+};
+
+/// What one Integrate() call did (for the benchmarks and the logs).
+struct IntegrationStats {
+  std::size_t points_in = 0;        ///< points the cloud carried
+  std::size_t rays_cast = 0;        ///< rays actually cast (after the change test)
+  std::size_t voxels_updated = 0;   ///< octree leaf updates
+  std::size_t columns_changed = 0;  ///< 2D columns whose band occupancy flipped
+  CellBox grid_region;              ///< grid region whose distances were recomputed
+};
+
+class WorldMap {
+ public:
+  explicit WorldMap(const Facility& facility, MapSettings settings = {});
+  ~WorldMap();
+  WorldMap(WorldMap&&) noexcept;
+  WorldMap& operator=(WorldMap&&) noexcept;
+
+  const Facility& facility() const { return facility_; }
+  const MapSettings& settings() const { return settings_; }
+
+  /// Integrates one cloud. Throws std::invalid_argument naming the ISN for an unknown isn_id or a
+  /// non-finite origin or point (the cloud is then not integrated at all).
+  IntegrationStats Integrate(const PointCloud& cloud);
+
+  /// The 2D view (static layer from the facility, observed layer from the octree).
+  const DistanceGrid& grid() const { return grid_; }
+
+  /// Occupancy of the octree at a point: +1 occupied, 0 free, -1 unknown.
+  int OccupancyAt(const Eigen::Vector3d& p) const;
+
+  /// What the controller's APF needs near a pose: the facility's solid faces within `radius`, and
+  /// the observed (non-static) occupied regions within `radius` as convex polygons.
+  struct Nearby {
+    std::vector<Segment> walls;
+    std::vector<ConvexPolygon> obstacles;
+  };
+  Nearby NearbyGeometry(const Vec2& centre, double radius) const;
+
+  /// Bytes held by the octree and the grid.
+  std::size_t MemoryBytes() const;
+  std::size_t OctreeLeafCount() const;
+  /// Writes the octree as an OctoMap .bt file (viewable with octovis).
+  void WriteOctree(const std::string& path) const;
+
+ private:
+  struct Impl;
+  Facility facility_;
+  MapSettings settings_;
+  DistanceGrid grid_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wardfleet::map

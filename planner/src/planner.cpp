@@ -1,0 +1,694 @@
+#include "wardfleet/planner/planner.hpp"
+
+#include <ompl/base/DiscreteMotionValidator.h>
+#include <ompl/base/OptimizationObjective.h>
+#include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/StateSampler.h>
+#include <ompl/base/spaces/SE2StateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/planners/prm/ConnectionStrategy.h>
+#include <ompl/geometric/planners/prm/LazyPRM.h>
+#include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <queue>
+#include <stdexcept>
+#include <string>
+
+namespace wardfleet::planner {
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// To [-pi, pi), OMPL's SO2 interval (std::remainder may give pi, or an ulp outside).
+double Wrap(double a) {
+  const double r = std::clamp(std::remainder(a, 2.0 * kPi), -kPi, kPi);
+  return r >= kPi ? -kPi : r;
+}
+
+std::string Fmt(double v, int digits = 2) {
+  char buffer[48];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, v);
+  return buffer;
+}
+
+std::string FmtPose(const Pose2& p) {
+  return "(" + Fmt(p.x) + ", " + Fmt(p.y) + ", " + Fmt(p.heading * 180.0 / kPi, 1) + " deg)";
+}
+
+Pose2 ToPose(const ob::State* s) {
+  const auto* se2 = s->as<ob::SE2StateSpace::StateType>();
+  return {se2->getX(), se2->getY(), se2->getYaw()};
+}
+
+void FromPose(const Pose2& p, ob::State* s) {
+  auto* se2 = s->as<ob::SE2StateSpace::StateType>();
+  se2->setXY(p.x, p.y);
+  se2->setYaw(Wrap(p.heading));
+}
+
+Pose2 Interpolate(const Pose2& a, const Pose2& b, double t) {
+  return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y),
+          Wrap(a.heading + t * Wrap(b.heading - a.heading))};
+}
+
+}  // namespace
+
+void SeedOmpl(std::uint32_t seed) { ompl::RNG::setSeed(seed); }
+
+const char* ToString(RouteStatus status) {
+  switch (status) {
+    case RouteStatus::kOk:
+      return "ok";
+    case RouteStatus::kInvalidStart:
+      return "invalid_start";
+    case RouteStatus::kInvalidGoal:
+      return "invalid_goal";
+    case RouteStatus::kNoRoute:
+      return "no_route";
+    case RouteStatus::kTimeout:
+      return "timeout";
+  }
+  return "unknown";
+}
+
+void PlannerSettings::Validate() const {
+  const auto positive = [](const char* name, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("PlannerSettings.") + name +
+                                  " must be positive and finite, got " + std::to_string(v));
+    }
+  };
+  const auto non_negative = [](const char* name, double v) {
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("PlannerSettings.") + name +
+                                  " must be non-negative and finite, got " + std::to_string(v));
+    }
+  };
+  non_negative("margin", margin);
+  positive("check_spacing", check_spacing);
+  positive("preferred_clearance", preferred_clearance);
+  non_negative("clearance_weight", clearance_weight);
+  non_negative("heading_weight", heading_weight);
+  non_negative("rotation_weight", rotation_weight);
+  positive("lattice_spacing", lattice_spacing);
+  positive("max_edge", max_edge);
+  if (lattice_headings < 1 || lattice_headings > 64) {
+    throw std::invalid_argument("PlannerSettings.lattice_headings must be in [1, 64], got " +
+                                std::to_string(lattice_headings));
+  }
+  if (neighbours < 1) {
+    throw std::invalid_argument("PlannerSettings.neighbours must be at least 1, got " +
+                                std::to_string(neighbours));
+  }
+  if (max_iterations < 1) {
+    throw std::invalid_argument("PlannerSettings.max_iterations must be at least 1, got " +
+                                std::to_string(max_iterations));
+  }
+  if (simplify_passes < 0) {
+    throw std::invalid_argument("PlannerSettings.simplify_passes must be non-negative, got " +
+                                std::to_string(simplify_passes));
+  }
+}
+
+std::vector<Pose2> Densify(const std::vector<Pose2>& poses, double spacing, double turn_radius) {
+  std::vector<Pose2> out;
+  if (poses.empty()) return out;
+  out.push_back(poses.front());
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    const Pose2& a = poses[i - 1];
+    const Pose2& b = poses[i];
+    const double move =
+        std::hypot(b.x - a.x, b.y - a.y) + turn_radius * std::abs(Wrap(b.heading - a.heading));
+    const int steps = std::max(1, static_cast<int>(std::ceil(move / spacing)));
+    for (int k = 1; k <= steps; ++k)
+      out.push_back(Interpolate(a, b, static_cast<double>(k) / steps));
+  }
+  return out;
+}
+
+double PathLength(const std::vector<Pose2>& poses) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    length += std::hypot(poses[i].x - poses[i - 1].x, poses[i].y - poses[i - 1].y);
+  }
+  return length;
+}
+
+// ------------------------------------------------------------------------------------------------
+
+namespace {
+
+// Length, plus the price of clearance below the preferred, of travelling other than head first,
+// and of turning (docs/planner.md). The heuristic (length and turning only) is admissible, so the
+// roadmap search (A*) finds the cheapest roadmap path.
+class RouteObjective : public ob::OptimizationObjective {
+ public:
+  RouteObjective(const ob::SpaceInformationPtr& si, const map::DistanceGrid& grid,
+                 const Footprint& footprint, const PlannerSettings& settings)
+      : ob::OptimizationObjective(si),
+        grid_(grid),
+        footprint_(footprint),
+        settings_(settings),
+        turn_radius_(0.5 * std::hypot(footprint.length, footprint.width)) {
+    description_ = "wardfleet route cost";
+    setCostThreshold(infiniteCost());  // the first route found in the roadmap is taken
+  }
+
+  ob::Cost stateCost(const ob::State*) const override { return identityCost(); }
+
+  ob::Cost motionCost(const ob::State* s1, const ob::State* s2) const override {
+    return ob::Cost(MotionCost(ToPose(s1), ToPose(s2)));
+  }
+
+  double MotionCost(const Pose2& a, const Pose2& b) const {
+    const double dx = b.x - a.x, dy = b.y - a.y;
+    const double length = std::hypot(dx, dy);
+    const double turn = std::abs(Wrap(b.heading - a.heading));
+    double factor = 1.0;
+    if (length > 1e-9) {
+      const double mid_heading = Wrap(a.heading + 0.5 * Wrap(b.heading - a.heading));
+      const double off = Wrap(mid_heading - std::atan2(dy, dx));
+      // 0 head first, 1 sideways (only when head first is preferred); going backwards costs far
+      // more, since the drive rolls backwards only at a creep (eta_min of Eq. 25), carts too.
+      const double c = std::cos(off);
+      const double sideways = footprint_.head_first ? 1.0 - std::max(c, 0.0) : 0.0;
+      const double misalignment = sideways + (c < 0.0 ? -5.0 * c : 0.0);
+      factor += settings_.heading_weight * misalignment;
+      // The clearance of the footprint's sides, sampled about every metre.
+      const int samples = std::max(3, static_cast<int>(std::ceil(length)) + 1);
+      double shortfall = 0.0;
+      for (int k = 0; k < samples; ++k) {
+        const double t = static_cast<double>(k) / (samples - 1);
+        const double side = grid_.Distance({a.x + t * dx, a.y + t * dy}) - 0.5 * footprint_.width;
+        shortfall += std::clamp(
+            (settings_.preferred_clearance - side) / settings_.preferred_clearance, 0.0, 1.0);
+      }
+      factor += settings_.clearance_weight * shortfall / samples;
+    }
+    return length * factor + settings_.rotation_weight * turn_radius_ * turn;
+  }
+
+  ob::Cost motionCostHeuristic(const ob::State* s1, const ob::State* s2) const override {
+    const Pose2 a = ToPose(s1);
+    const Pose2 b = ToPose(s2);
+    return ob::Cost(std::hypot(b.x - a.x, b.y - a.y) + settings_.rotation_weight * turn_radius_ *
+                                                           std::abs(Wrap(b.heading - a.heading)));
+  }
+
+ private:
+  const map::DistanceGrid& grid_;
+  Footprint footprint_;
+  PlannerSettings settings_;
+  double turn_radius_;
+};
+
+// LazyPRM with its milestone insertion opened up, so that the roadmap can be seeded with a lattice
+// and the facility's key poses rather than only with uniform samples.
+class Roadmap : public og::LazyPRM {
+ public:
+  using og::LazyPRM::LazyPRM;
+  void AddMilestone(ob::State* state) { addMilestone(state); }
+  void UseBoundedNeighbours(unsigned k, double range) {
+    setConnectionStrategy(og::KBoundedStrategy<Vertex>(k, range, nn_));
+    // An edge whose middle or quarters are not valid is not worth adding: it would only be found
+    // invalid by the first query that tries it, at the price of a search and a component update.
+    setConnectionFilter([this](const Vertex& a, const Vertex& b) {
+      ob::State* mid = si_->allocState();
+      bool valid = true;
+      for (double t : {0.5, 0.25, 0.75}) {
+        si_->getStateSpace()->interpolate(stateProperty_[a], stateProperty_[b], t, mid);
+        if (!(valid = si_->isValid(mid))) break;
+      }
+      si_->freeState(mid);
+      return valid;
+    });
+  }
+};
+
+// A coarse 2D grid of where the footprint's reference point may possibly be (a necessary
+// condition: the inscribed disc of radius width/2 keeps the margin), used to tell "no route" from
+// "not found" and to guide the roadmap search along the shortest corridor path.
+class CoarseReach {
+ public:
+  static constexpr double kCell = 0.2;  // m
+
+  void Build(const map::DistanceGrid& grid, double needed) {
+    origin_ = grid.origin();
+    nx_ = static_cast<int>(std::ceil(grid.size_x() * grid.resolution() / kCell));
+    ny_ = static_cast<int>(std::ceil(grid.size_y() * grid.resolution() / kCell));
+    free_.assign(static_cast<std::size_t>(nx_) * ny_, 0);
+    const double half_diagonal = kCell / std::numbers::sqrt2;
+    for (int iy = 0; iy < ny_; ++iy) {
+      for (int ix = 0; ix < nx_; ++ix) {
+        // The distance field is 1-Lipschitz: no point of the cell can do better than this.
+        free_[Index(ix, iy)] = grid.Distance(Centre(ix, iy)) + half_diagonal >= needed ? 1 : 0;
+      }
+    }
+  }
+
+  // The shortest 8-connected path of cell centres from a to b, or empty when there is none.
+  std::vector<Vec2> Path(const Vec2& a, const Vec2& b) const {
+    const int start = CellIndex(a), goal = CellIndex(b);
+    if (start < 0 || goal < 0) return {};
+    std::vector<float> cost(free_.size(), std::numeric_limits<float>::infinity());
+    std::vector<int> parent(free_.size(), -1);
+    using Entry = std::pair<float, int>;
+    std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+    const Vec2 goal_centre = Centre(goal % nx_, goal / nx_);
+    const auto h = [&](int i) {
+      return static_cast<float>((Centre(i % nx_, i / nx_) - goal_centre).norm());
+    };
+    cost[start] = 0.0f;
+    open.push({h(start), start});
+    while (!open.empty()) {
+      const auto [f, i] = open.top();
+      open.pop();
+      if (i == goal) break;
+      if (f - h(i) > cost[i] + 1e-4f) continue;
+      const int ix = i % nx_, iy = i / nx_;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (dx == 0 && dy == 0) continue;
+          const int jx = ix + dx, jy = iy + dy;
+          if (jx < 0 || jy < 0 || jx >= nx_ || jy >= ny_) continue;
+          const int j = Index(jx, jy);
+          // The start and goal cells count as free: the poses there were checked exactly.
+          if (!free_[j] && j != goal) continue;
+          const float step =
+              static_cast<float>(kCell * ((dx != 0 && dy != 0) ? std::numbers::sqrt2 : 1.0));
+          if (cost[i] + step < cost[j]) {
+            cost[j] = cost[i] + step;
+            parent[j] = i;
+            open.push({cost[j] + h(j), j});
+          }
+        }
+      }
+    }
+    if (parent[goal] < 0 && goal != start) return {};
+    std::vector<Vec2> path;
+    for (int i = goal; i >= 0; i = parent[i]) path.push_back(Centre(i % nx_, i / nx_));
+    std::reverse(path.begin(), path.end());
+    path.front() = a;
+    path.back() = b;
+    return path;
+  }
+
+ private:
+  int Index(int ix, int iy) const { return iy * nx_ + ix; }
+  Vec2 Centre(int ix, int iy) const { return origin_ + kCell * Vec2(ix + 0.5, iy + 0.5); }
+  int CellIndex(const Vec2& p) const {
+    const int ix = static_cast<int>(std::floor((p.x() - origin_.x()) / kCell));
+    const int iy = static_cast<int>(std::floor((p.y() - origin_.y()) / kCell));
+    if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) return -1;
+    return Index(ix, iy);
+  }
+
+  Vec2 origin_ = Vec2::Zero();
+  int nx_ = 0, ny_ = 0;
+  std::vector<std::uint8_t> free_;
+};
+
+class GridValidityChecker : public ob::StateValidityChecker {
+ public:
+  GridValidityChecker(const ob::SpaceInformationPtr& si, const map::DistanceGrid& grid,
+                      const Footprint& footprint, double margin)
+      : ob::StateValidityChecker(si), grid_(grid), footprint_(footprint), margin_(margin) {}
+
+  bool isValid(const ob::State* state) const override {
+    return si_->satisfiesBounds(state) &&
+           grid_.FootprintFree(ToPose(state), footprint_.length, footprint_.width, margin_);
+  }
+
+  double clearance(const ob::State* state) const override {
+    return grid_.FootprintClearance(ToPose(state), footprint_.length, footprint_.width);
+  }
+
+ private:
+  const map::DistanceGrid& grid_;
+  Footprint footprint_;
+  double margin_;
+};
+
+// Uniform samples, and (half of them) samples near the current query's guide path with the heading
+// of travel along it: the roadmap grows where the query needs it.
+class GuidedSampler : public ob::StateSampler {
+ public:
+  GuidedSampler(const ob::StateSpace* space, const std::vector<Pose2>* guide)
+      : ob::StateSampler(space), uniform_(space->allocDefaultStateSampler()), guide_(guide) {}
+
+  void sampleUniform(ob::State* state) override {
+    if (guide_->empty() || rng_.uniform01() < 0.5) {
+      uniform_->sampleUniform(state);
+      return;
+    }
+    const auto i =
+        static_cast<std::size_t>(rng_.uniformInt(0, static_cast<int>(guide_->size()) - 1));
+    const Pose2& g = (*guide_)[i];
+    FromPose({g.x + rng_.gaussian(0.0, 0.25), g.y + rng_.gaussian(0.0, 0.25),
+              g.heading + rng_.gaussian(0.0, 0.3)},
+             state);
+    space_->enforceBounds(state);
+  }
+  void sampleUniformNear(ob::State* state, const ob::State* near, double distance) override {
+    uniform_->sampleUniformNear(state, near, distance);
+  }
+  void sampleGaussian(ob::State* state, const ob::State* mean, double stddev) override {
+    uniform_->sampleGaussian(state, mean, stddev);
+  }
+
+ private:
+  ob::StateSamplerPtr uniform_;
+  const std::vector<Pose2>* guide_;
+};
+
+}  // namespace
+
+std::vector<Pose2> KeyPoses(const map::Facility& facility, const Footprint& footprint) {
+  (void)footprint;
+  std::vector<Pose2> poses;
+  for (const map::Door& door : facility.doors) {
+    if (!door.open) continue;
+    const Vec2 axis = facility.DoorAxis(door);
+    const Vec2 normal(-axis.y(), axis.x());
+    const double heading = std::atan2(normal.y(), normal.x());
+    for (int k = -10; k <= 10; ++k) {
+      const Vec2 p = door.position + 0.25 * k * normal;
+      poses.push_back({p.x(), p.y(), heading});
+      poses.push_back({p.x(), p.y(), Wrap(heading + kPi)});
+    }
+    // Turning through the door: the footprint's axis passes through (or near) the door's centre
+    // at an angle to the wall, the footprint anywhere along that axis. A long bed crosses the
+    // wall line steeply and turns while its far end is still in the opening.
+    for (double offset : {-0.1, 0.0, 0.1}) {
+      for (int k = -6; k <= 6; ++k) {
+        const double tilt = heading + k * kPi / 24.0;  // 7.5 degree steps, up to 45 from normal
+        const Vec2 dir(std::cos(tilt), std::sin(tilt));
+        for (int j = -8; j <= 8; ++j) {
+          const Vec2 c = door.position + offset * axis + 0.25 * j * dir;
+          poses.push_back({c.x(), c.y(), Wrap(tilt)});
+          poses.push_back({c.x(), c.y(), Wrap(tilt + kPi)});
+        }
+      }
+    }
+  }
+  for (const map::Place& place : facility.places) poses.push_back(place.pose);
+  return poses;
+}
+
+class RoutePlanner::Impl {
+ public:
+  Impl(const map::DistanceGrid& grid, const Footprint& footprint, const PlannerSettings& settings,
+       const std::vector<Pose2>& key_poses)
+      : grid_(grid), footprint_(footprint), settings_(settings) {
+    turn_radius_ = 0.5 * std::hypot(footprint.length, footprint.width);
+    auto space = std::make_shared<ob::SE2StateSpace>();
+    ob::RealVectorBounds bounds(2);
+    bounds.setLow(0, grid.origin().x());
+    bounds.setLow(1, grid.origin().y());
+    bounds.setHigh(0, grid.origin().x() + grid.size_x() * grid.resolution());
+    bounds.setHigh(1, grid.origin().y() + grid.size_y() * grid.resolution());
+    space->setBounds(bounds);
+    // A radian of turning moves the footprint's corners by its circumradius: weigh it so, and the
+    // metric measures how far the footprint moves (what the check spacing is about).
+    space->setSubspaceWeight(1, turn_radius_);
+    space->setStateSamplerAllocator(
+        [this](const ob::StateSpace* s) { return std::make_shared<GuidedSampler>(s, &guide_); });
+    si_ = std::make_shared<ob::SpaceInformation>(space);
+    si_->setStateValidityChecker(
+        std::make_shared<GridValidityChecker>(si_, grid, footprint, settings.margin));
+    si_->setStateValidityCheckingResolution(settings.check_spacing / space->getMaximumExtent());
+    si_->setup();
+    objective_ = std::make_shared<RouteObjective>(si_, grid, footprint, settings);
+    roadmap_ = std::make_shared<Roadmap>(si_, false);
+    roadmap_->setProblemDefinition(NewProblem());
+    roadmap_->setup();  // creates the nearest-neighbour structure the strategy below uses
+    roadmap_->UseBoundedNeighbours(static_cast<unsigned>(settings.neighbours), settings.max_edge);
+    BuildRoadmap(key_poses);
+    revision_ = grid.revision();
+    reach_.Build(grid, 0.5 * footprint.width + settings.margin);
+  }
+
+  bool Valid(const Pose2& pose) const {
+    return pose.x >= grid_.origin().x() && pose.y >= grid_.origin().y() &&
+           grid_.FootprintFree(pose, footprint_.length, footprint_.width, settings_.margin);
+  }
+
+  double Clearance(const std::vector<Pose2>& poses) const {
+    double least = std::numeric_limits<double>::infinity();
+    for (const Pose2& p : Densify(poses, settings_.check_spacing, turn_radius_)) {
+      least = std::min(least, grid_.FootprintClearance(p, footprint_.length, footprint_.width));
+    }
+    return least;
+  }
+
+  Route Plan(const Pose2& start, const Pose2& goal) {
+    Route route;
+    for (const Pose2* p : {&start, &goal}) {
+      if (!std::isfinite(p->x) || !std::isfinite(p->y) || !std::isfinite(p->heading)) {
+        throw std::invalid_argument("route " + std::string(p == &start ? "start" : "goal") +
+                                    " pose is not finite");
+      }
+    }
+    if (grid_.revision() != revision_) {
+      // The map changed: every roadmap edge and milestone is checked again when a route uses it.
+      roadmap_->clearValidity();
+      reach_.Build(grid_, 0.5 * footprint_.width + settings_.margin);
+      revision_ = grid_.revision();
+    }
+    if (!Valid(start)) {
+      route.status = RouteStatus::kInvalidStart;
+      route.reason = Describe("start", start);
+      return route;
+    }
+    if (!Valid(goal)) {
+      route.status = RouteStatus::kInvalidGoal;
+      route.reason = Describe("goal", goal);
+      return route;
+    }
+    const std::vector<Vec2> corridor = reach_.Path({start.x, start.y}, {goal.x, goal.y});
+    if (corridor.empty()) {
+      route.status = RouteStatus::kNoRoute;
+      route.reason = "no passage at least " + Fmt(footprint_.width + 2.0 * settings_.margin) +
+                     " m wide (the footprint's width and the margin both sides) connects " +
+                     FmtPose(start) + " and " + FmtPose(goal);
+      return route;
+    }
+    SeedGuide(corridor);
+    // Turning on the spot at either end (a bed leaves its bay head first after turning there).
+    for (const Pose2* end : {&start, &goal}) {
+      for (int k = 0; k < 16; ++k) AddIfValid({end->x, end->y, Wrap(end->heading + k * kPi / 8.0)});
+    }
+
+    auto pdef = NewProblem();
+    ob::ScopedState<> s(si_), g(si_);
+    FromPose(start, s.get());
+    FromPose(goal, g.get());
+    pdef->setStartAndGoalStates(s, g);
+    roadmap_->setProblemDefinition(pdef);
+    int calls = 0;
+    const int limit = settings_.max_iterations;
+    const ob::PlannerTerminationCondition ptc([&calls, limit] { return ++calls > limit; });
+    const ob::PlannerStatus status = roadmap_->solve(ptc);
+    route.iterations = std::min(calls, limit);
+    guide_.clear();
+    if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
+      route.status = RouteStatus::kTimeout;
+      route.reason = "no route found in " + std::to_string(limit) +
+                     " planner iterations, although a passage wide enough for the footprint's "
+                     "width exists: a turn or a door on the way may be too tight for its length";
+      return route;
+    }
+    const auto& path = *pdef->getSolutionPath()->as<og::PathGeometric>();
+    std::vector<Pose2> raw;
+    raw.reserve(path.getStateCount());
+    for (std::size_t i = 0; i < path.getStateCount(); ++i) raw.push_back(ToPose(path.getState(i)));
+    route.poses = RoundCorners(Shortcut(raw));
+    // The planner's goal is met exactly, but keep the caller's pose bit for bit at both ends.
+    route.poses.front() = start;
+    route.poses.back() = goal;
+    route.length = PathLength(route.poses);
+    route.min_clearance = Clearance(route.poses);
+    route.status = RouteStatus::kOk;
+    return route;
+  }
+
+  std::size_t Milestones() const { return roadmap_->milestoneCount(); }
+
+ private:
+  ob::ProblemDefinitionPtr NewProblem() const {
+    auto pdef = std::make_shared<ob::ProblemDefinition>(si_);
+    pdef->setOptimizationObjective(objective_);
+    return pdef;
+  }
+
+  std::string Describe(const char* which, const Pose2& pose) const {
+    const Vec2 lo = grid_.origin();
+    const Vec2 hi = lo + grid_.resolution() * Vec2(grid_.size_x(), grid_.size_y());
+    if (pose.x < lo.x() || pose.y < lo.y() || pose.x > hi.x() || pose.y > hi.y()) {
+      return std::string(which) + " " + FmtPose(pose) + " is outside the map";
+    }
+    const double c = grid_.FootprintClearance(pose, footprint_.length, footprint_.width);
+    return std::string(which) + " " + FmtPose(pose) + ": the " + Fmt(footprint_.length, 1) + " x " +
+           Fmt(footprint_.width, 1) + " m footprint " +
+           (c <= 0.0 ? std::string("overlaps an obstacle")
+                     : "is " + Fmt(c) + " m from an obstacle, less than the margin " +
+                           Fmt(settings_.margin) + " m");
+  }
+
+  void AddIfValid(const Pose2& pose) {
+    if (!Valid(pose)) return;
+    ob::State* state = si_->allocState();
+    FromPose(pose, state);
+    roadmap_->AddMilestone(state);
+  }
+
+  void BuildRoadmap(const std::vector<Pose2>& key_poses) {
+    const double step = settings_.lattice_spacing;
+    const double needed = 0.5 * footprint_.width + settings_.margin;
+    const int nx = static_cast<int>(grid_.size_x() * grid_.resolution() / step);
+    const int ny = static_cast<int>(grid_.size_y() * grid_.resolution() / step);
+    for (const Pose2& p : key_poses) AddIfValid(p);
+    for (int iy = 0; iy < ny; ++iy) {
+      for (int ix = 0; ix < nx; ++ix) {
+        const Vec2 c = grid_.origin() + step * Vec2(ix + 0.5, iy + 0.5);
+        if (grid_.Distance(c) < needed) continue;
+        for (int k = 0; k < settings_.lattice_headings; ++k) {
+          AddIfValid({c.x(), c.y(), Wrap(2.0 * kPi * k / settings_.lattice_headings)});
+        }
+      }
+    }
+  }
+
+  // Milestones along the coarse corridor path, headed the way of travel, every lattice spacing;
+  // the sampler also draws near them while this query runs.
+  void SeedGuide(const std::vector<Vec2>& corridor) {
+    guide_.clear();
+    double since = 0.0;
+    for (std::size_t i = 1; i < corridor.size(); ++i) {
+      const Vec2 d = corridor[i] - corridor[i - 1];
+      const double heading = std::atan2(d.y(), d.x());
+      since += d.norm();
+      if (since < settings_.lattice_spacing && i + 1 < corridor.size()) continue;
+      since = 0.0;
+      // The direction of travel, smoothed over the neighbouring cells so that a staircase of
+      // diagonal and straight steps reads as one direction.
+      const std::size_t lo = i >= 3 ? i - 3 : 0;
+      const std::size_t hi = std::min(corridor.size() - 1, i + 3);
+      const Vec2 ahead = corridor[hi] - corridor[lo];
+      const double along = ahead.norm() > 1e-9 ? std::atan2(ahead.y(), ahead.x()) : heading;
+      guide_.push_back({corridor[i].x(), corridor[i].y(), along});
+    }
+    for (const Pose2& g : guide_) AddIfValid(g);
+  }
+
+  bool MotionValid(const Pose2& a, const Pose2& b) const {
+    const double move =
+        std::hypot(b.x - a.x, b.y - a.y) + turn_radius_ * std::abs(Wrap(b.heading - a.heading));
+    const int steps = std::max(1, static_cast<int>(std::ceil(move / settings_.check_spacing)));
+    for (int k = 1; k <= steps; ++k) {
+      if (!Valid(Interpolate(a, b, static_cast<double>(k) / steps))) return false;
+    }
+    return true;
+  }
+
+  // Deterministic shortcutting: from each kept waypoint, the farthest later waypoint that a direct,
+  // valid motion reaches at no more cost (by the route objective) than the way round; the scan
+  // gives up after a few misses in a row, since past a corner nothing further is in sight.
+  std::vector<Pose2> Shortcut(const std::vector<Pose2>& p) const {
+    std::vector<Pose2> out{p.front()};
+    std::size_t i = 0;
+    while (i + 1 < p.size()) {
+      std::size_t best = i + 1;
+      double along = objective_->MotionCost(p[i], p[i + 1]);
+      int misses = 0;
+      for (std::size_t j = i + 2; j < p.size() && misses < 4; ++j) {
+        along += objective_->MotionCost(p[j - 1], p[j]);
+        if (objective_->MotionCost(p[i], p[j]) <= along + 1e-9 && MotionValid(p[i], p[j])) {
+          best = j;
+          misses = 0;
+        } else {
+          ++misses;
+        }
+      }
+      out.push_back(p[best]);
+      i = best;
+    }
+    return out;
+  }
+
+  // Corner cutting (Chaikin): each corner is replaced by two points a quarter of the way along its
+  // two legs (at most 1.5 m from it), where the straight motion between them is valid. Three
+  // rounds round a corner into a curve the time parameterisation can take at speed.
+  std::vector<Pose2> RoundCorners(std::vector<Pose2> p) const {
+    for (int round = 0; round < 3 && p.size() > 2; ++round) {
+      std::vector<Pose2> out{p.front()};
+      for (std::size_t i = 1; i + 1 < p.size(); ++i) {
+        const Pose2& a = p[i - 1];
+        const Pose2& v = p[i];
+        const Pose2& b = p[i + 1];
+        const double la = std::hypot(v.x - a.x, v.y - a.y);
+        const double lb = std::hypot(b.x - v.x, b.y - v.y);
+        if (la < 1e-6 || lb < 1e-6) {
+          out.push_back(v);
+          continue;
+        }
+        const Pose2 c1 = Interpolate(v, a, std::min(0.25, 1.5 / la));
+        const Pose2 c2 = Interpolate(v, b, std::min(0.25, 1.5 / lb));
+        if (MotionValid(c1, c2)) {
+          out.push_back(c1);
+          out.push_back(c2);
+        } else {
+          out.push_back(v);
+        }
+      }
+      out.push_back(p.back());
+      p = std::move(out);
+    }
+    return p;
+  }
+
+  const map::DistanceGrid& grid_;
+  Footprint footprint_;
+  PlannerSettings settings_;
+  double turn_radius_ = 0.0;
+  ob::SpaceInformationPtr si_;
+  std::shared_ptr<RouteObjective> objective_;
+  std::shared_ptr<Roadmap> roadmap_;
+  std::vector<Pose2> guide_;
+  CoarseReach reach_;
+  std::uint64_t revision_ = 0;
+};
+
+RoutePlanner::RoutePlanner(const map::DistanceGrid& grid, Footprint footprint,
+                           PlannerSettings settings, const std::vector<Pose2>& key_poses)
+    : grid_(grid), footprint_(footprint), settings_(settings) {
+  settings_.Validate();
+  if (!(footprint.length > 0.0) || !(footprint.width > 0.0) || !std::isfinite(footprint.length) ||
+      !std::isfinite(footprint.width)) {
+    throw std::invalid_argument("RoutePlanner: footprint " + std::to_string(footprint.length) +
+                                " x " + std::to_string(footprint.width) + " m is not positive");
+  }
+  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+  impl_ = std::make_unique<Impl>(grid_, footprint_, settings_, key_poses);
+}
+
+RoutePlanner::~RoutePlanner() = default;
+
+Route RoutePlanner::Plan(const Pose2& start, const Pose2& goal) { return impl_->Plan(start, goal); }
+bool RoutePlanner::Valid(const Pose2& pose) const { return impl_->Valid(pose); }
+double RoutePlanner::RouteClearance(const std::vector<Pose2>& poses) const {
+  return impl_->Clearance(poses);
+}
+std::size_t RoutePlanner::RoadmapMilestones() const { return impl_->Milestones(); }
+
+}  // namespace wardfleet::planner

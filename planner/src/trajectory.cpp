@@ -1,0 +1,245 @@
+#include "wardfleet/planner/trajectory.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace wardfleet::planner {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double Wrap(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
+
+bool InsidePolygon(const std::vector<Vec2>& polygon, const Vec2& p) {
+  bool inside = false;
+  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const Vec2& a = polygon[i];
+    const Vec2& b = polygon[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+      inside = !inside;
+    }
+  }
+  return inside;
+}
+
+// Signed wheel speed for a wheel whose velocity is v (body frame): positive rolling forward, the
+// steering angle then within [-pi/2, pi/2] as the drive allows (Eq. 24).
+double WheelSpeed(const Vec2& v) { return v.x() < 0.0 ? -v.norm() : v.norm(); }
+
+}  // namespace
+
+void SpeedSettings::Validate() const {
+  const auto positive = [](const char* name, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("SpeedSettings.") + name +
+                                  " must be positive and finite, got " + std::to_string(v));
+    }
+  };
+  positive("cruise_speed", cruise_speed);
+  positive("acceleration", acceleration);
+  positive("lateral_acceleration", lateral_acceleration);
+  positive("turn_rate", turn_rate);
+  positive("door_speed", door_speed);
+  positive("reverse_speed", reverse_speed);
+  positive("sample_time", sample_time);
+  if (!(door_distance >= 0.0) || !std::isfinite(door_distance)) {
+    throw std::invalid_argument("SpeedSettings.door_distance must be non-negative, got " +
+                                std::to_string(door_distance));
+  }
+}
+
+SpeedLimit FacilitySpeedLimit(const map::Facility& facility, const SpeedSettings& settings) {
+  std::vector<Vec2> doors;
+  for (const map::Door& door : facility.doors) {
+    if (door.open) doors.push_back(door.position);
+  }
+  std::vector<std::pair<std::vector<Vec2>, double>> zones;
+  for (const map::Area& zone : facility.zones) {
+    if (zone.speed_limit) zones.emplace_back(zone.polygon, *zone.speed_limit);
+  }
+  return [doors, zones, door_speed = settings.door_speed,
+          door_distance = settings.door_distance](const Vec2& p) {
+    double limit = kInf;
+    for (const Vec2& d : doors) {
+      if ((p - d).norm() <= door_distance) limit = std::min(limit, door_speed);
+    }
+    for (const auto& [polygon, speed] : zones) {
+      if (speed < limit && InsidePolygon(polygon, p)) limit = speed;
+    }
+    return limit;
+  };
+}
+
+// The route is walked in steps of footprint motion u (distance in the plane plus heading change
+// times the circumradius, the metric the route was checked in), with the speed w = du/dt limited
+// at each step by the limits in the plane, on the turn rate and in curves; then the classical
+// forward-backward pass bounds the change of w by the acceleration, starting and ending at rest.
+Trajectory TimeParameterise(const std::vector<Pose2>& poses,
+                            const controller::VehicleGeometry& geometry,
+                            const SpeedSettings& settings, const SpeedLimit& limit) {
+  settings.Validate();
+  Trajectory trajectory;
+  trajectory.sample_time = settings.sample_time;
+  if (poses.empty()) return trajectory;
+  const double radius = 0.5 * std::hypot(geometry.length, geometry.width);
+  const std::vector<Pose2> p = Densify(poses, 0.05, radius);
+  const std::size_t n = p.size();
+  const auto at_rest = [](const Pose2& q) { return ReferencePoint{q.x, q.y, q.heading, 0.0, 0.0}; };
+  if (n < 2) {
+    trajectory.points.push_back(at_rest(p.front()));
+    return trajectory;
+  }
+
+  // Per step i (p[i] -> p[i+1]).
+  std::vector<double> du(n - 1), ds(n - 1), dtheta(n - 1), direction(n - 1), cap(n - 1);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    ds[i] = std::hypot(p[i + 1].x - p[i].x, p[i + 1].y - p[i].y);
+    dtheta[i] = Wrap(p[i + 1].heading - p[i].heading);
+    du[i] = ds[i] + radius * std::abs(dtheta[i]);
+    direction[i] = std::atan2(p[i + 1].y - p[i].y, p[i + 1].x - p[i].x);
+  }
+  // Curvature of the path in the plane over a 0.4 m stencil (the densified polyline's own corners
+  // would read as infinite curvature).
+  const auto curvature = [&](std::size_t i) {
+    constexpr std::size_t kHalf = 4;
+    const std::size_t lo = i >= kHalf ? i - kHalf : 0;
+    const std::size_t hi = std::min(n - 1, i + kHalf);
+    const Vec2 a(p[i].x - p[lo].x, p[i].y - p[lo].y);
+    const Vec2 b(p[hi].x - p[i].x, p[hi].y - p[i].y);
+    if (a.norm() < 1e-3 || b.norm() < 1e-3) return 0.0;
+    const double turn = std::abs(Wrap(std::atan2(b.y(), b.x()) - std::atan2(a.y(), a.x())));
+    return turn / (0.5 * (a.norm() + b.norm()));
+  };
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    if (du[i] <= 1e-12) {
+      cap[i] = kInf;
+      continue;
+    }
+    double v_limit = settings.cruise_speed;
+    const Vec2 mid(0.5 * (p[i].x + p[i + 1].x), 0.5 * (p[i].y + p[i + 1].y));
+    if (limit) v_limit = std::min(v_limit, limit(mid));
+    if (ds[i] > 1e-9 && std::cos(direction[i] - p[i].heading) < -0.05) {
+      v_limit = std::min(v_limit, settings.reverse_speed);
+    }
+    const double kappa = curvature(i);
+    if (kappa > 1e-9) v_limit = std::min(v_limit, std::sqrt(settings.lateral_acceleration / kappa));
+    double w = kInf;
+    if (ds[i] > 1e-12) w = std::min(w, v_limit * du[i] / ds[i]);
+    if (std::abs(dtheta[i]) > 1e-12)
+      w = std::min(w, settings.turn_rate * du[i] / std::abs(dtheta[i]));
+    cap[i] = w;
+  }
+  std::vector<double> w(n, 0.0);
+  for (std::size_t i = 1; i + 1 < n; ++i) w[i] = std::min(cap[i - 1], cap[i]);
+  w.front() = 0.0;
+  w.back() = 0.0;
+  for (std::size_t i = 1; i < n; ++i) {
+    w[i] = std::min(w[i], std::sqrt(w[i - 1] * w[i - 1] + 2.0 * settings.acceleration * du[i - 1]));
+  }
+  for (std::size_t i = n - 1; i-- > 0;) {
+    w[i] = std::min(w[i], std::sqrt(w[i + 1] * w[i + 1] + 2.0 * settings.acceleration * du[i]));
+  }
+  // Times of the samples: constant acceleration in u over each step.
+  std::vector<double> t(n, 0.0);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double mean = 0.5 * (w[i] + w[i + 1]);
+    t[i + 1] = t[i] + (du[i] <= 1e-12 ? 0.0 : du[i] / std::max(mean, 1e-6));
+  }
+
+  const double ts = settings.sample_time;
+  const int samples = static_cast<int>(std::floor(t.back() / ts)) + 1;
+  trajectory.points.reserve(static_cast<std::size_t>(samples) + 1);
+  std::size_t i = 0;
+  for (int k = 0; k < samples; ++k) {
+    const double tk = k * ts;
+    while (i + 2 < n && t[i + 1] <= tk) ++i;
+    const double span = t[i + 1] - t[i];
+    const double tau = span > 1e-12 ? std::clamp((tk - t[i]) / span, 0.0, 1.0) : 1.0;
+    const double speed = w[i] + tau * (w[i + 1] - w[i]);  // du/dt
+    // Position along the step under constant acceleration in u.
+    const double travelled = (w[i] * tau * span + 0.5 * (w[i + 1] - w[i]) * tau * tau * span);
+    const double f = du[i] > 1e-12 ? std::clamp(travelled / du[i], 0.0, 1.0) : 1.0;
+    ReferencePoint r;
+    r.x = p[i].x + f * (p[i + 1].x - p[i].x);
+    r.y = p[i].y + f * (p[i + 1].y - p[i].y);
+    r.heading = Wrap(p[i].heading + f * dtheta[i]);
+    if (du[i] > 1e-12) {
+      const Vec2 v_world = speed / du[i] * Vec2(p[i + 1].x - p[i].x, p[i + 1].y - p[i].y);
+      const double omega = speed / du[i] * dtheta[i];
+      const double c = std::cos(r.heading), s = std::sin(r.heading);
+      const Vec2 v_body(c * v_world.x() + s * v_world.y(), -s * v_world.x() + c * v_world.y());
+      r.v_f = WheelSpeed(v_body + Vec2(0.0, omega * geometry.l_f));
+      r.v_r = WheelSpeed(v_body - Vec2(0.0, omega * geometry.l_r));
+    }
+    trajectory.points.push_back(r);
+  }
+  trajectory.points.push_back(at_rest(p.back()));
+  return trajectory;
+}
+
+// ------------------------------------------------------------------------------------------------
+
+RouteFollower::RouteFollower(Trajectory trajectory, double turn_radius)
+    : trajectory_(std::move(trajectory)), turn_radius_(turn_radius) {
+  if (trajectory_.points.empty()) {
+    throw std::invalid_argument("RouteFollower: the trajectory has no points");
+  }
+}
+
+std::vector<ReferencePoint> RouteFollower::Window(const Pose2& robot, int steps) {
+  const auto& pts = trajectory_.points;
+  // Search ahead only, over what the robot could cover in a few seconds at most.
+  const std::size_t horizon = std::min(pts.size(), progress_ + 60);
+  double best = kInf;
+  std::size_t best_index = progress_;
+  for (std::size_t k = progress_; k < horizon; ++k) {
+    const double dx = pts[k].x - robot.x, dy = pts[k].y - robot.y;
+    const double dh = turn_radius_ * Wrap(pts[k].heading - robot.heading);
+    const double d = dx * dx + dy * dy + dh * dh;
+    if (d < best) {
+      best = d;
+      best_index = k;
+    }
+  }
+  progress_ = best_index;
+  std::vector<ReferencePoint> window(static_cast<std::size_t>(std::max(steps, 0)));
+  for (int j = 0; j < steps; ++j) {
+    const std::size_t k = progress_ + 1 + static_cast<std::size_t>(j);
+    window[static_cast<std::size_t>(j)] = k < pts.size() ? pts[k] : pts.back();
+  }
+  return window;
+}
+
+bool RouteFollower::Finished(const Pose2& robot, double position_tolerance,
+                             double heading_tolerance) const {
+  const ReferencePoint& end = trajectory_.points.back();
+  return progress_ + 1 >= trajectory_.points.size() &&
+         std::hypot(end.x - robot.x, end.y - robot.y) <= position_tolerance &&
+         std::abs(Wrap(end.heading - robot.heading)) <= heading_tolerance;
+}
+
+RouteFollower::Replan RouteFollower::NeedsReplan(const Pose2& robot, const RoutePlanner& planner,
+                                                 const map::DistanceGrid& grid, double max_offset) {
+  const ReferencePoint& here = trajectory_.points[progress_];
+  if (std::hypot(here.x - robot.x, here.y - robot.y) > max_offset) return Replan::kStrayed;
+  if (checked_ && grid.revision() == checked_revision_) return Replan::kNo;
+  checked_ = true;
+  checked_revision_ = grid.revision();
+  std::vector<Pose2> rest;
+  rest.reserve(trajectory_.points.size() - progress_);
+  for (std::size_t k = progress_; k < trajectory_.points.size(); ++k) {
+    const ReferencePoint& r = trajectory_.points[k];
+    rest.push_back({r.x, r.y, r.heading});
+  }
+  // The part just around the robot is the controller's business (it may be dodging there).
+  if (rest.size() > 5) rest.erase(rest.begin(), rest.begin() + 5);
+  return planner.RouteClearance(rest) < planner.settings().margin ? Replan::kBlocked : Replan::kNo;
+}
+
+}  // namespace wardfleet::planner
