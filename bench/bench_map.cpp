@@ -1,17 +1,20 @@
-// The world map kept current from the built-in default ward's ISNs (map::DefaultFacility(): 45
-// ISNs, 2 Hz clouds), in steady state: people walking the corridors, a few standing, one bed
-// parked in the main corridor. The simulated ISNs (sim::IsnSensor, 100 x 100 pixels, 1 cm range
-// noise) send their reduced clouds; only WorldMap::Integrate is timed, in thread CPU time.
+// The world map kept current from the built-in default ward's ISNs (map::DefaultFacility(), every
+// ISN at its cloud rate: 48 ISNs at 2 Hz as of writing), in steady state: people walking the
+// corridors, a few standing, one bed parked in the main corridor. The simulated ISNs
+// (sim::IsnSensor, 100 x 100 pixels, 1 cm range noise) send their reduced clouds; only
+// WorldMap::Integrate is timed, in thread CPU time.
 //
-//   build/bench/bench_map
-//     BM_IntegrateCloud   one ISN cloud as the ISNs send it. Counters: median_ms (target <= 10),
-//                         p99_ms, max_ms, points (per cloud), rays, memory_MB (target < 100)
-//     BM_WardUpkeep       every ISN at its cloud rate for one simulated second. Counters:
+//   build/bench/bench_map            (--benchmark_filter=/10 for the default resolution only)
+//     BM_IntegrateCloud/R one ISN cloud as the ISNs send it. Counters: median_ms (target <= 10),
+//                         p99_ms, max_ms, points (per cloud), rays_walked (rays that crossed a
+//                         voxel still to converge), voxel_updates, memory_MB (target < 100)
+//     BM_WardUpkeep/R     every ISN at its cloud rate for one simulated second. Counters:
 //                         cpu_ms_per_sim_s (target <= 100, i.e. 10% of one core), max_ms_per_sim_s,
 //                         clouds_per_s, points_per_s, memory_MB
 //
-// Both start after 20 simulated seconds of warm-up (the map converged: every voxel the ISNs see
-// clamped, the bed in the map). docs/map.md records the figures.
+// R is the octree resolution in cm: 10 (the default, what the targets are for) and 5 (what the
+// finer map would cost). Both start after 20 simulated seconds of warm-up (the map converged: every
+// voxel the ISNs see clamped, the bed in the map). docs/map.md records the figures.
 
 #include <benchmark/benchmark.h>
 #include <time.h>
@@ -56,9 +59,13 @@ struct Walker {
 // synchronised).
 class Ward {
  public:
-  Ward() : facility_(map::DefaultFacility()), map_(facility_) {
+  // `resolution`: the octree's (m), which the ISNs reduce to as well.
+  explicit Ward(double resolution)
+      : facility_(map::DefaultFacility()), map_(facility_, Settings(resolution)) {
+    sim::IsnSensorSettings sensor;
+    sensor.voxel_size = resolution;
     for (std::size_t i = 0; i < facility_.isns.size(); ++i) {
-      sensors_.emplace_back(facility_, facility_.isns[i], sim::IsnSensorSettings{}, 1000 + i);
+      sensors_.emplace_back(facility_, facility_.isns[i], sensor, 1000 + i);
       const double period = 1.0 / facility_.isns[i].cloud_rate;
       next_.push_back(period * static_cast<double>(i) / static_cast<double>(facility_.isns.size()));
     }
@@ -104,6 +111,12 @@ class Ward {
   double NextCloudTime() const { return *std::min_element(next_.begin(), next_.end()); }
 
  private:
+  static map::MapSettings Settings(double resolution) {
+    map::MapSettings s;
+    s.octree_resolution = resolution;
+    return s;
+  }
+
   const map::Facility& facility_;
   map::WorldMap map_;
   std::vector<sim::IsnSensor> sensors_;
@@ -119,16 +132,18 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
 }
 
+// Argument: the octree resolution in cm (10: the default; 5: what the finer map would cost).
 void BM_IntegrateCloud(benchmark::State& state) {
-  Ward ward;
+  Ward ward(0.01 * static_cast<double>(state.range(0)));
   std::vector<double> ms;
-  double points = 0.0, rays = 0.0;
+  double points = 0.0, rays = 0.0, updates = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     map::IntegrationStats stats;
     ms.push_back(ward.Next(&state, &stats));
     points += static_cast<double>(stats.points_in);
     rays += static_cast<double>(stats.rays_cast);
+    updates += static_cast<double>(stats.voxels_updated);
     state.ResumeTiming();
   }
   const double n = static_cast<double>(ms.size());
@@ -136,15 +151,16 @@ void BM_IntegrateCloud(benchmark::State& state) {
   state.counters["p99_ms"] = Percentile(ms, 0.99);
   state.counters["max_ms"] = Percentile(ms, 1.0);
   state.counters["points"] = points / n;
-  state.counters["rays"] = rays / n;
+  state.counters["rays_walked"] = rays / n;
+  state.counters["voxel_updates"] = updates / n;
   state.counters["memory_MB"] = static_cast<double>(ward.map().MemoryBytes()) / 1e6;
   state.counters["leaves"] = static_cast<double>(ward.map().OctreeLeafCount());
 }
 // 900 clouds: 10 simulated seconds of the whole ward.
-BENCHMARK(BM_IntegrateCloud)->Iterations(900)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IntegrateCloud)->Arg(10)->Arg(5)->Iterations(900)->Unit(benchmark::kMillisecond);
 
 void BM_WardUpkeep(benchmark::State& state) {
-  Ward ward;
+  Ward ward(0.01 * static_cast<double>(state.range(0)));
   std::vector<double> per_second;
   double clouds = 0.0, points = 0.0;
   double end = std::floor(ward.NextCloudTime());  // each iteration: [end, end + 1)
@@ -170,6 +186,6 @@ void BM_WardUpkeep(benchmark::State& state) {
   state.counters["memory_MB"] = static_cast<double>(ward.map().MemoryBytes()) / 1e6;
 }
 // 20 simulated seconds.
-BENCHMARK(BM_WardUpkeep)->Iterations(20)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WardUpkeep)->Arg(10)->Arg(5)->Iterations(20)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -109,7 +109,7 @@ doors:
   - {name: clean_supply_door, position: [12.525, 15.875]}
   - {name: equipment_store_door, position: [20.2, 8.525]}
   - {name: office_door, position: [28, 8.525], width: 1}
-  - {name: soiled_utility_door, position: [37.45, 8.525]}
+  - {name: soiled_utility_door, position: [37.45, 8.525], width: 1.8}  # on the side corridor: 1.8 m, as the rooms there
   - {name: linen_store_door, position: [44.8, 8.525]}
   - {name: staff_room_door, position: [53, 8.525], width: 1}
   # patient rooms: double-leaf bed doors, 1.6 m on the main corridor, 1.8 m on the side corridor

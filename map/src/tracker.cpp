@@ -55,8 +55,10 @@ void RequireIn(std::string_view owner, const char* field, double value, double l
 //   v(T) = R(omega T) v
 // which is x' = |v| cos(theta), y' = |v| sin(theta), theta' = omega, |v|' = 0, omega' = 0 with
 // v = |v| (cos theta, sin theta). S, C and their derivatives in omega have removable singularities
-// at omega = 0; near it their Taylor series are used (error below 1e-16 relative for |omega T| <
-// 1e-2).
+// at omega = 0: for |omega T| < 0.05 their Taylor series are used, above it the closed forms with
+// 1 - cos a = 2 sin^2(a/2). Checked against long-double series for |omega T| <= 0.4: S, C and
+// dC/domega within 5e-16 relative, dS/domega within 2e-13 (its closed form cancels to eps/a^2
+// just above the switch; it enters only the Jacobian).
 struct TurnCoefficients {
   double s, c;    // S and C
   double ds, dc;  // dS/domega and dC/domega
@@ -64,13 +66,16 @@ struct TurnCoefficients {
 
 TurnCoefficients Coefficients(double w, double T) {
   const double a = w * T;
-  if (std::abs(a) < 1e-2) {
-    const double a2 = a * a;
-    return {T * (1.0 - a2 / 6.0 + a2 * a2 / 120.0), T * a * (0.5 - a2 / 24.0 + a2 * a2 / 720.0),
-            T * T * a * (-1.0 / 3.0 + a2 / 30.0), T * T * (0.5 - a2 / 8.0 + a2 * a2 / 144.0)};
+  if (std::abs(a) < 0.05) {
+    const double a2 = a * a, a4 = a2 * a2, a6 = a4 * a2;
+    return {T * (1.0 - a2 / 6.0 + a4 / 120.0 - a6 / 5040.0),
+            T * a * (0.5 - a2 / 24.0 + a4 / 720.0 - a6 / 40320.0),
+            T * T * a * (-1.0 / 3.0 + a2 / 30.0 - a4 / 840.0 + a6 / 45360.0),
+            T * T * (0.5 - a2 / 8.0 + a4 / 144.0 - a6 / 5760.0)};
   }
-  const double sa = std::sin(a), ca = std::cos(a);
-  return {sa / w, (1.0 - ca) / w, (a * ca - sa) / (w * w), (a * sa - (1.0 - ca)) / (w * w)};
+  const double sa = std::sin(a), ca = std::cos(a), sh = std::sin(0.5 * a);
+  const double one_minus_cos = 2.0 * sh * sh;
+  return {sa / w, one_minus_cos / w, (a * ca - sa) / (w * w), (a * sa - one_minus_cos) / (w * w)};
 }
 
 // Caps the standard deviation of state `i` at `sigma_max` by scaling its row and column (the
@@ -370,8 +375,9 @@ Tracker::Prediction Tracker::Predict(const TrackData& track, double stamp) const
   for (int j = 0; j < kNumModes; ++j) {
     const auto sj = static_cast<std::size_t>(j);
     double c = 0.0;
-    for (int i = 0; i < kNumModes; ++i)
+    for (int i = 0; i < kNumModes; ++i) {
       c += pi[i][j] * track.mode_probability[static_cast<std::size_t>(i)];
+    }
     out.probability[sj] = c;
     std::array<double, kNumModes> mix{};
     for (int i = 0; i < kNumModes; ++i) {

@@ -237,9 +237,7 @@ struct WorldMap::Impl {
                                          static_cast<octomap::key_type>(kz + half));
             tree.setNodeValue(key, l_max, /*lazy_eval=*/true);
             const int lz = kz - region.kz0;
-            if (lz < 0 || lz >= region.nz) continue;
-            float& v = band[Index(lx, ly, lz)];
-            v = kStatic;
+            if (lz >= 0 && lz < region.nz) band[Index(lx, ly, lz)] = kStatic;
           }
         }
       }
@@ -322,9 +320,12 @@ struct WorldMap::Impl {
       lo = std::min(lo, lz);
       hi = lz;
     }
-    unsettled_lo[column] = static_cast<std::uint8_t>(std::min(lo, 255));
-    unsettled_hi[column] = static_cast<std::uint8_t>(std::max(hi, 0));
-    if (hi < 0) unsettled_lo[column] = 1, unsettled_hi[column] = 0;
+    if (hi < 0) {  // none: an empty span
+      lo = 1;
+      hi = 0;
+    }
+    unsettled_lo[column] = static_cast<std::uint8_t>(lo);
+    unsettled_hi[column] = static_cast<std::uint8_t>(hi);
   }
 
   // Walks the segment a -> b (band cache coordinates: voxel units, region-relative), already
@@ -394,7 +395,7 @@ struct WorldMap::Impl {
   std::uint64_t Morton(std::size_t idx) const {
     const octomap::OcTreeKey key = KeyOf(idx);
     std::uint64_t code = 0;
-    for (int bit = 15; bit >= 0; --bit) {
+    for (int bit = static_cast<int>(tree.getTreeDepth()) - 1; bit >= 0; --bit) {
       code = (code << 3) | octomap::computeChildIdx(key, bit);
     }
     return code;
@@ -465,8 +466,7 @@ struct WorldMap::Impl {
         t0 = std::max(t0, ta);
         t1 = std::min(t1, tb);
       }
-      if (!(t0 <= t1)) continue;
-      ++stats.rays_cast;
+      if (!(t0 <= t1)) continue;  // never enters the band within the mapped region
       const Eigen::Vector3d s = a + t0 * (b - a);
       const Eigen::Vector3d e = inside ? b : Eigen::Vector3d(a + t1 * (b - a));
       bool skip_last = false;
@@ -479,8 +479,12 @@ struct WorldMap::Impl {
         }
       }
       if (!Settled(s, e)) {
+        ++stats.rays_cast;
         Walk(s, e, inside, skip_last);
-      } else if (inside && !skip_last) {
+        continue;
+      }
+      ++stats.rays_settled;
+      if (inside && !skip_last) {
         // Every voxel on the way is clamped free or static: only the hit can change anything.
         Touch(Index(std::clamp(static_cast<int>(std::floor(e.x())), 0, region.nx - 1),
                     std::clamp(static_cast<int>(std::floor(e.y())), 0, region.ny - 1),
@@ -502,12 +506,11 @@ struct WorldMap::Impl {
       v = after;
       changes.push_back({Morton(idx), idx, after});
       ++stats.voxels_updated;
-      const std::size_t col = idx / region.nz;
-      if ((known && before <= l_min) != (after <= l_min)) UpdateUnsettled(col);
+      const std::size_t column = idx / region.nz;
+      if ((known && before <= l_min) != (after <= l_min)) UpdateUnsettled(column);
       const bool was_occupied = known && before > l_occ;
       const bool is_occupied = after > l_occ;
       if (was_occupied == is_occupied) continue;
-      const std::size_t column = idx / region.nz;
       column_count[column] =
           static_cast<std::uint8_t>(column_count[column] + (is_occupied ? 1 : -1));
       if (!column_mark[column]) {

@@ -8,6 +8,7 @@
 #include <ompl/base/StateSampler.h>
 #include <ompl/base/spaces/SE2StateSpace.h>
 #include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/prm/ConnectionStrategy.h>
 #include <ompl/geometric/planners/prm/LazyPRM.h>
 #include <ompl/util/Console.h>
@@ -110,6 +111,10 @@ void PlannerSettings::Validate() const {
     throw std::invalid_argument("PlannerSettings.neighbours must be at least 1, got " +
                                 std::to_string(neighbours));
   }
+  if (!(search_weight >= 1.0 && search_weight <= 5.0)) {
+    throw std::invalid_argument("PlannerSettings.search_weight must be in [1, 5], got " +
+                                std::to_string(search_weight));
+  }
   if (max_iterations < 1) {
     throw std::invalid_argument("PlannerSettings.max_iterations must be at least 1, got " +
                                 std::to_string(max_iterations));
@@ -147,6 +152,112 @@ double PathLength(const std::vector<Pose2>& poses) {
 // ------------------------------------------------------------------------------------------------
 
 namespace {
+
+// A coarse 2D grid of where the footprint's reference point may possibly be (a necessary
+// condition: the inscribed disc of radius width/2 keeps the margin), used to tell "no route" from
+// "not found" and to guide the roadmap search along the shortest corridor path.
+class CoarseReach {
+ public:
+  static constexpr double kCell = 0.2;  // m
+
+  void Build(const map::DistanceGrid& grid, double needed) {
+    origin_ = grid.origin();
+    nx_ = static_cast<int>(std::ceil(grid.size_x() * grid.resolution() / kCell));
+    ny_ = static_cast<int>(std::ceil(grid.size_y() * grid.resolution() / kCell));
+    free_.assign(static_cast<std::size_t>(nx_) * ny_, 0);
+    const double half_diagonal = kCell / std::numbers::sqrt2;
+    for (int iy = 0; iy < ny_; ++iy) {
+      for (int ix = 0; ix < nx_; ++ix) {
+        // The distance field is 1-Lipschitz: no point of the cell can do better than this.
+        free_[Index(ix, iy)] = grid.Distance(Centre(ix, iy)) + half_diagonal >= needed ? 1 : 0;
+      }
+    }
+  }
+
+  // Distances (m, 8-connected over the free cells) from every cell to the goal's cell, by
+  // Dijkstra from the goal; the shortest path to the goal from any cell descends them. The goal's
+  // and the start's cells count as free (their poses were checked exactly).
+  void ComputeField(const Vec2& goal, const Vec2& start) {
+    field_.assign(free_.size(), kUnreached);
+    const int g = CellIndex(goal), s = CellIndex(start);
+    if (g < 0 || s < 0) return;
+    using Entry = std::pair<float, int>;
+    std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+    field_[g] = 0.0f;
+    open.push({0.0f, g});
+    while (!open.empty()) {
+      const auto [d, i] = open.top();
+      open.pop();
+      if (d > field_[i]) continue;
+      const int ix = i % nx_, iy = i / nx_;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (dx == 0 && dy == 0) continue;
+          const int jx = ix + dx, jy = iy + dy;
+          if (jx < 0 || jy < 0 || jx >= nx_ || jy >= ny_) continue;
+          const int j = Index(jx, jy);
+          if (!free_[j] && j != s) continue;
+          const float step =
+              static_cast<float>(kCell * ((dx != 0 && dy != 0) ? std::numbers::sqrt2 : 1.0));
+          if (d + step < field_[j]) {
+            field_[j] = d + step;
+            open.push({field_[j], j});
+          }
+        }
+      }
+    }
+  }
+
+  // The path of cell centres from `start` down the field to the goal (ComputeField first), its
+  // ends replaced by the exact points; empty when the start's cell is not connected.
+  std::vector<Vec2> PathFrom(const Vec2& start, const Vec2& goal) const {
+    int i = CellIndex(start);
+    if (i < 0 || field_[i] >= kUnreached) return {};
+    std::vector<Vec2> path{start};
+    while (field_[i] > 0.0f) {
+      const int ix = i % nx_, iy = i / nx_;
+      int next = i;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int jx = ix + dx, jy = iy + dy;
+          if (jx < 0 || jy < 0 || jx >= nx_ || jy >= ny_) continue;
+          const int j = Index(jx, jy);
+          if (field_[j] < field_[next]) next = j;
+        }
+      }
+      if (next == i) break;
+      i = next;
+      path.push_back(Centre(i % nx_, i / nx_));
+    }
+    path.back() = goal;
+    return path;
+  }
+
+  // A lower bound (nearly: the grid's octile steps exceed a straight line by at most 8.24 %, and
+  // a cell's width of slack covers where in its cell a point is) of the distance in the plane
+  // from p to the goal the field was computed for; 0 where the field says nothing.
+  double LowerBound(const Vec2& p) const {
+    const int i = CellIndex(p);
+    if (i < 0 || field_.empty() || field_[i] >= kUnreached) return 0.0;
+    return std::max(0.0, field_[i] / 1.0824 - 2.0 * kCell);
+  }
+
+ private:
+  int Index(int ix, int iy) const { return iy * nx_ + ix; }
+  Vec2 Centre(int ix, int iy) const { return origin_ + kCell * Vec2(ix + 0.5, iy + 0.5); }
+  int CellIndex(const Vec2& p) const {
+    const int ix = static_cast<int>(std::floor((p.x() - origin_.x()) / kCell));
+    const int iy = static_cast<int>(std::floor((p.y() - origin_.y()) / kCell));
+    if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) return -1;
+    return Index(ix, iy);
+  }
+
+  static constexpr float kUnreached = std::numeric_limits<float>::infinity();
+  Vec2 origin_ = Vec2::Zero();
+  int nx_ = 0, ny_ = 0;
+  std::vector<std::uint8_t> free_;
+  std::vector<float> field_;
+};
 
 // Length, plus the price of clearance below the preferred, of travelling other than head first,
 // and of turning (docs/planner.md). The heuristic (length and turning only) is admissible, so the
@@ -212,16 +323,31 @@ class RouteObjective : public ob::OptimizationObjective {
   double turn_radius_;
 };
 
-// LazyPRM with its milestone insertion opened up, so that the roadmap can be seeded with a lattice
-// and the facility's key poses rather than only with uniform samples.
+// LazyPRM's roadmap (its graph, nearest-neighbour structure, connection strategy and lazy validity
+// flags, and clearValidity() to repair it after a map change), searched by a lazy A* of our own.
+// LazyPRM::solve searches the undirected graph with one weight per edge, computed once in the
+// direction the edge happened to be made; our cost is not symmetric (head first is cheap,
+// backwards dear), so the search computes each edge's cost in the direction it travels it.
+// Vertices are never removed: an invalid vertex or edge is flagged and skipped, so indices stay
+// dense and the search needs no re-indexing.
 class Roadmap : public og::LazyPRM {
  public:
   using og::LazyPRM::LazyPRM;
-  void AddMilestone(ob::State* state) { addMilestone(state); }
+  static constexpr unsigned kInvalid =
+      2;  // beside LazyPRM's VALIDITY_TRUE; cleared by clearValidity
+
+  Vertex Add(ob::State* state) {
+    const Vertex v = addMilestone(state);
+    indexProperty_[v] = vertices_.size();
+    vertices_.push_back(v);
+    return v;
+  }
+  std::size_t Size() const { return vertices_.size(); }
+
   void UseBoundedNeighbours(unsigned k, double range) {
     setConnectionStrategy(og::KBoundedStrategy<Vertex>(k, range, nn_));
     // An edge whose middle or quarters are not valid is not worth adding: it would only be found
-    // invalid by the first query that tries it, at the price of a search and a component update.
+    // invalid by the first query that tries it.
     setConnectionFilter([this](const Vertex& a, const Vertex& b) {
       ob::State* mid = si_->allocState();
       bool valid = true;
@@ -233,89 +359,94 @@ class Roadmap : public og::LazyPRM {
       return valid;
     });
   }
-};
 
-// A coarse 2D grid of where the footprint's reference point may possibly be (a necessary
-// condition: the inscribed disc of radius width/2 keeps the margin), used to tell "no route" from
-// "not found" and to guide the roadmap search along the shortest corridor path.
-class CoarseReach {
- public:
-  static constexpr double kCell = 0.2;  // m
+  struct Search {
+    std::vector<Pose2> path;  // empty: start and goal not connected through valid elements
+    int runs = 0;             // A* runs (one more after each invalid element found)
+  };
 
-  void Build(const map::DistanceGrid& grid, double needed) {
-    origin_ = grid.origin();
-    nx_ = static_cast<int>(std::ceil(grid.size_x() * grid.resolution() / kCell));
-    ny_ = static_cast<int>(std::ceil(grid.size_y() * grid.resolution() / kCell));
-    free_.assign(static_cast<std::size_t>(nx_) * ny_, 0);
-    const double half_diagonal = kCell / std::numbers::sqrt2;
-    for (int iy = 0; iy < ny_; ++iy) {
-      for (int ix = 0; ix < nx_; ++ix) {
-        // The distance field is 1-Lipschitz: no point of the cell can do better than this.
-        free_[Index(ix, iy)] = grid.Distance(Centre(ix, iy)) + half_diagonal >= needed ? 1 : 0;
-      }
-    }
-  }
-
-  // The shortest 8-connected path of cell centres from a to b, or empty when there is none.
-  std::vector<Vec2> Path(const Vec2& a, const Vec2& b) const {
-    const int start = CellIndex(a), goal = CellIndex(b);
-    if (start < 0 || goal < 0) return {};
-    std::vector<float> cost(free_.size(), std::numeric_limits<float>::infinity());
-    std::vector<int> parent(free_.size(), -1);
-    using Entry = std::pair<float, int>;
-    std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
-    const Vec2 goal_centre = Centre(goal % nx_, goal / nx_);
-    const auto h = [&](int i) {
-      return static_cast<float>((Centre(i % nx_, i / nx_) - goal_centre).norm());
-    };
-    cost[start] = 0.0f;
-    open.push({h(start), start});
-    while (!open.empty()) {
-      const auto [f, i] = open.top();
-      open.pop();
-      if (i == goal) break;
-      if (f - h(i) > cost[i] + 1e-4f) continue;
-      const int ix = i % nx_, iy = i / nx_;
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          if (dx == 0 && dy == 0) continue;
-          const int jx = ix + dx, jy = iy + dy;
-          if (jx < 0 || jy < 0 || jx >= nx_ || jy >= ny_) continue;
-          const int j = Index(jx, jy);
-          // The start and goal cells count as free: the poses there were checked exactly.
-          if (!free_[j] && j != goal) continue;
-          const float step =
-              static_cast<float>(kCell * ((dx != 0 && dy != 0) ? std::numbers::sqrt2 : 1.0));
-          if (cost[i] + step < cost[j]) {
-            cost[j] = cost[i] + step;
-            parent[j] = i;
-            open.push({cost[j] + h(j), j});
+  // Lazy A* from `start` to `goal`: search, check the path's unchecked vertices and edges, flag
+  // the first invalid one and search again, at most `max_runs` times.
+  template <typename CostFn, typename HeuristicFn>
+  Search Find(Vertex start, Vertex goal, CostFn cost, HeuristicFn heuristic, int max_runs) {
+    Search result;
+    const std::size_t n = vertices_.size();
+    std::vector<double> g(n), f(n);
+    std::vector<std::size_t> parent(n);
+    std::vector<Edge> via(n);
+    std::vector<std::uint8_t> closed(n);
+    std::vector<Pose2> pose(n);
+    for (std::size_t i = 0; i < n; ++i) pose[i] = ToPose(stateProperty_[vertices_[i]]);
+    const std::size_t s = indexProperty_[start], t = indexProperty_[goal];
+    while (result.runs < max_runs) {
+      ++result.runs;
+      std::fill(g.begin(), g.end(), std::numeric_limits<double>::infinity());
+      std::fill(closed.begin(), closed.end(), 0);
+      using Entry = std::pair<double, std::size_t>;
+      std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+      g[s] = 0.0;
+      parent[s] = s;
+      open.push({heuristic(pose[s]), s});
+      bool reached = false;
+      while (!open.empty()) {
+        const std::size_t u = open.top().second;
+        open.pop();
+        if (closed[u]) continue;
+        closed[u] = 1;
+        if (u == t) {
+          reached = true;
+          break;
+        }
+        for (auto [it, end] = boost::out_edges(vertices_[u], g_); it != end; ++it) {
+          if (edgeValidityProperty_[*it] & kInvalid) continue;
+          const Vertex w = boost::target(*it, g_);
+          if (vertexValidityProperty_[w] & kInvalid) continue;
+          const std::size_t v = indexProperty_[w];
+          if (closed[v]) continue;
+          const double candidate = g[u] + cost(pose[u], pose[v]);
+          if (candidate < g[v]) {
+            g[v] = candidate;
+            parent[v] = u;
+            via[v] = *it;
+            open.push({candidate + heuristic(pose[v]), v});
           }
         }
       }
+      if (!reached) return result;
+      std::vector<std::size_t> chain{t};
+      while (chain.back() != s) chain.push_back(parent[chain.back()]);
+      std::reverse(chain.begin(), chain.end());
+      bool valid = true;
+      for (std::size_t k = 0; k < chain.size() && valid; ++k) {
+        unsigned& flags = vertexValidityProperty_[vertices_[chain[k]]];
+        if (flags & VALIDITY_TRUE) continue;
+        if (si_->isValid(stateProperty_[vertices_[chain[k]]])) {
+          flags |= VALIDITY_TRUE;
+        } else {
+          flags |= kInvalid;
+          valid = false;
+        }
+      }
+      for (std::size_t k = 1; k < chain.size() && valid; ++k) {
+        unsigned& flags = edgeValidityProperty_[via[chain[k]]];
+        if (flags & VALIDITY_TRUE) continue;
+        if (si_->checkMotion(stateProperty_[vertices_[chain[k - 1]]],
+                             stateProperty_[vertices_[chain[k]]])) {
+          flags |= VALIDITY_TRUE;
+        } else {
+          flags |= kInvalid;
+          valid = false;
+        }
+      }
+      if (!valid) continue;
+      for (std::size_t k : chain) result.path.push_back(pose[k]);
+      return result;
     }
-    if (parent[goal] < 0 && goal != start) return {};
-    std::vector<Vec2> path;
-    for (int i = goal; i >= 0; i = parent[i]) path.push_back(Centre(i % nx_, i / nx_));
-    std::reverse(path.begin(), path.end());
-    path.front() = a;
-    path.back() = b;
-    return path;
+    return result;
   }
 
  private:
-  int Index(int ix, int iy) const { return iy * nx_ + ix; }
-  Vec2 Centre(int ix, int iy) const { return origin_ + kCell * Vec2(ix + 0.5, iy + 0.5); }
-  int CellIndex(const Vec2& p) const {
-    const int ix = static_cast<int>(std::floor((p.x() - origin_.x()) / kCell));
-    const int iy = static_cast<int>(std::floor((p.y() - origin_.y()) / kCell));
-    if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) return -1;
-    return Index(ix, iy);
-  }
-
-  Vec2 origin_ = Vec2::Zero();
-  int nx_ = 0, ny_ = 0;
-  std::vector<std::uint8_t> free_;
+  std::vector<Vertex> vertices_;
 };
 
 class GridValidityChecker : public ob::StateValidityChecker {
@@ -389,7 +520,7 @@ std::vector<Pose2> KeyPoses(const map::Facility& facility, const Footprint& foot
     // Turning through the door: the footprint's axis passes through (or near) the door's centre
     // at an angle to the wall, the footprint anywhere along that axis. A long bed crosses the
     // wall line steeply and turns while its far end is still in the opening.
-    for (double offset : {-0.1, 0.0, 0.1}) {
+    for (double offset : {0.0}) {
       for (int k = -6; k <= 6; ++k) {
         const double tilt = heading + k * kPi / 24.0;  // 7.5 degree steps, up to 45 from normal
         const Vec2 dir(std::cos(tilt), std::sin(tilt));
@@ -425,12 +556,14 @@ class RoutePlanner::Impl {
         [this](const ob::StateSpace* s) { return std::make_shared<GuidedSampler>(s, &guide_); });
     si_ = std::make_shared<ob::SpaceInformation>(space);
     si_->setStateValidityChecker(
-        std::make_shared<GridValidityChecker>(si_, grid, footprint, settings.margin));
+        std::make_shared<GridValidityChecker>(si_, grid, footprint, CheckedMargin()));
     si_->setStateValidityCheckingResolution(settings.check_spacing / space->getMaximumExtent());
     si_->setup();
     objective_ = std::make_shared<RouteObjective>(si_, grid, footprint, settings);
     roadmap_ = std::make_shared<Roadmap>(si_, false);
-    roadmap_->setProblemDefinition(NewProblem());
+    auto pdef = std::make_shared<ob::ProblemDefinition>(si_);
+    pdef->setOptimizationObjective(objective_);
+    roadmap_->setProblemDefinition(pdef);
     roadmap_->setup();  // creates the nearest-neighbour structure the strategy below uses
     roadmap_->UseBoundedNeighbours(static_cast<unsigned>(settings.neighbours), settings.max_edge);
     BuildRoadmap(key_poses);
@@ -440,7 +573,7 @@ class RoutePlanner::Impl {
 
   bool Valid(const Pose2& pose) const {
     return pose.x >= grid_.origin().x() && pose.y >= grid_.origin().y() &&
-           grid_.FootprintFree(pose, footprint_.length, footprint_.width, settings_.margin);
+           grid_.FootprintFree(pose, footprint_.length, footprint_.width, CheckedMargin());
   }
 
   double Clearance(const std::vector<Pose2>& poses) const {
@@ -475,7 +608,8 @@ class RoutePlanner::Impl {
       route.reason = Describe("goal", goal);
       return route;
     }
-    const std::vector<Vec2> corridor = reach_.Path({start.x, start.y}, {goal.x, goal.y});
+    reach_.ComputeField({goal.x, goal.y}, {start.x, start.y});
+    const std::vector<Vec2> corridor = reach_.PathFrom({start.x, start.y}, {goal.x, goal.y});
     if (corridor.empty()) {
       route.status = RouteStatus::kNoRoute;
       route.reason = "no passage at least " + Fmt(footprint_.width + 2.0 * settings_.margin) +
@@ -489,30 +623,56 @@ class RoutePlanner::Impl {
       for (int k = 0; k < 16; ++k) AddIfValid({end->x, end->y, Wrap(end->heading + k * kPi / 8.0)});
     }
 
-    auto pdef = NewProblem();
-    ob::ScopedState<> s(si_), g(si_);
-    FromPose(start, s.get());
-    FromPose(goal, g.get());
-    pdef->setStartAndGoalStates(s, g);
-    roadmap_->setProblemDefinition(pdef);
-    int calls = 0;
-    const int limit = settings_.max_iterations;
-    const ob::PlannerTerminationCondition ptc([&calls, limit] { return ++calls > limit; });
-    const ob::PlannerStatus status = roadmap_->solve(ptc);
-    route.iterations = std::min(calls, limit);
+    const auto add = [this](const Pose2& pose) {
+      ob::State* state = si_->allocState();
+      FromPose(pose, state);
+      return roadmap_->Add(state);
+    };
+    const auto start_vertex = add(start);
+    const auto goal_vertex = add(goal);
+    const auto cost = [this](const Pose2& a, const Pose2& b) {
+      return objective_->MotionCost(a, b);
+    };
+    const double weight = settings_.search_weight;
+    const double rotation = settings_.rotation_weight * turn_radius_;
+    const auto heuristic = [&](const Pose2& p) {
+      const double length =
+          std::max(std::hypot(goal.x - p.x, goal.y - p.y), reach_.LowerBound({p.x, p.y}));
+      return weight * (length + rotation * std::abs(Wrap(goal.heading - p.heading)));
+    };
+    // When the roadmap does not connect them, grow it near the corridor path (the sampler draws
+    // there while guide_ is set) and search again.
+    std::vector<Pose2> raw;
+    int used = 0;
+    ob::StateSamplerPtr sampler = si_->allocStateSampler();
+    while (used < settings_.max_iterations) {
+      const Roadmap::Search found = roadmap_->Find(start_vertex, goal_vertex, cost, heuristic,
+                                                   settings_.max_iterations - used);
+      used += found.runs;
+      if (!found.path.empty()) {
+        raw = found.path;
+        break;
+      }
+      for (int k = 0; k < 50 && used < settings_.max_iterations; ++k, ++used) {
+        ob::State* state = si_->allocState();
+        sampler->sampleUniform(state);
+        if (si_->isValid(state)) {
+          roadmap_->Add(state);
+        } else {
+          si_->freeState(state);
+        }
+      }
+    }
+    route.iterations = used;
     guide_.clear();
-    if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
+    if (raw.empty()) {
       route.status = RouteStatus::kTimeout;
-      route.reason = "no route found in " + std::to_string(limit) +
+      route.reason = "no route found in " + std::to_string(settings_.max_iterations) +
                      " planner iterations, although a passage wide enough for the footprint's "
                      "width exists: a turn or a door on the way may be too tight for its length";
       return route;
     }
-    const auto& path = *pdef->getSolutionPath()->as<og::PathGeometric>();
-    std::vector<Pose2> raw;
-    raw.reserve(path.getStateCount());
-    for (std::size_t i = 0; i < path.getStateCount(); ++i) raw.push_back(ToPose(path.getState(i)));
-    route.poses = RoundCorners(Shortcut(raw));
+    route.poses = RoundCorners(Refine(Shortcut(raw)));
     // The planner's goal is met exactly, but keep the caller's pose bit for bit at both ends.
     route.poses.front() = start;
     route.poses.back() = goal;
@@ -524,13 +684,12 @@ class RoutePlanner::Impl {
 
   std::size_t Milestones() const { return roadmap_->milestoneCount(); }
 
- private:
-  ob::ProblemDefinitionPtr NewProblem() const {
-    auto pdef = std::make_shared<ob::ProblemDefinition>(si_);
-    pdef->setOptimizationObjective(objective_);
-    return pdef;
-  }
+  // The margin the grid is asked for: the promised one plus half a cell, which covers the grid's
+  // interpolated distances reading up to about a centimetre more than the exact geometry near
+  // corners (measured against the facility's pieces: tests/planner/route_test.cpp).
+  double CheckedMargin() const { return settings_.margin + 0.5 * grid_.resolution(); }
 
+ private:
   std::string Describe(const char* which, const Pose2& pose) const {
     const Vec2 lo = grid_.origin();
     const Vec2 hi = lo + grid_.resolution() * Vec2(grid_.size_x(), grid_.size_y());
@@ -549,7 +708,7 @@ class RoutePlanner::Impl {
     if (!Valid(pose)) return;
     ob::State* state = si_->allocState();
     FromPose(pose, state);
-    roadmap_->AddMilestone(state);
+    roadmap_->Add(state);
   }
 
   void BuildRoadmap(const std::vector<Pose2>& key_poses) {
@@ -601,28 +760,65 @@ class RoutePlanner::Impl {
     return true;
   }
 
-  // Deterministic shortcutting: from each kept waypoint, the farthest later waypoint that a direct,
-  // valid motion reaches at no more cost (by the route objective) than the way round; the scan
-  // gives up after a few misses in a row, since past a corner nothing further is in sight.
+  // Deterministic shortcutting: from each kept waypoint, a far later waypoint that a direct, valid
+  // motion reaches at no more cost (by the route objective) than the way round. Found by
+  // doubling the reach while it works, then halving back from the first that does not: a few long
+  // checks per waypoint rather than one per later waypoint.
   std::vector<Pose2> Shortcut(const std::vector<Pose2>& p) const {
+    std::vector<double> along(p.size(), 0.0);  // cost along the path from p[0]
+    for (std::size_t j = 1; j < p.size(); ++j) {
+      along[j] = along[j - 1] + objective_->MotionCost(p[j - 1], p[j]);
+    }
+    const auto works = [&](std::size_t i, std::size_t j) {
+      return objective_->MotionCost(p[i], p[j]) <= along[j] - along[i] + 1e-9 &&
+             MotionValid(p[i], p[j]);
+    };
     std::vector<Pose2> out{p.front()};
     std::size_t i = 0;
     while (i + 1 < p.size()) {
-      std::size_t best = i + 1;
-      double along = objective_->MotionCost(p[i], p[i + 1]);
-      int misses = 0;
-      for (std::size_t j = i + 2; j < p.size() && misses < 4; ++j) {
-        along += objective_->MotionCost(p[j - 1], p[j]);
-        if (objective_->MotionCost(p[i], p[j]) <= along + 1e-9 && MotionValid(p[i], p[j])) {
-          best = j;
-          misses = 0;
+      const std::size_t last = p.size() - 1;
+      std::size_t good = i + 1, step = 1;
+      std::size_t bad = last + 1;
+      while (good < last) {
+        const std::size_t j = std::min(last, i + 2 * step);
+        if (!works(i, j)) {
+          bad = j;
+          break;
+        }
+        good = j;
+        step *= 2;
+      }
+      while (bad - good > 1) {
+        const std::size_t j = good + (bad - good) / 2;
+        if (works(i, j)) {
+          good = j;
         } else {
-          ++misses;
+          bad = j;
         }
       }
-      out.push_back(p[best]);
-      i = best;
+      out.push_back(p[good]);
+      i = good;
     }
+    return out;
+  }
+
+  // OMPL's shortcutting between random points along the segments (not only waypoints), judged by
+  // the route objective in the direction of travel; seeded, so repeatable given the seed.
+  std::vector<Pose2> Refine(const std::vector<Pose2>& p) const {
+    if (p.size() < 3 || settings_.simplify_passes == 0) return p;
+    og::PathGeometric path(si_);
+    ob::State* state = si_->allocState();
+    for (const Pose2& pose : p) {
+      FromPose(pose, state);
+      path.append(state);
+    }
+    si_->freeState(state);
+    og::PathSimplifier simplifier(si_, ob::GoalPtr(), objective_);
+    for (int pass = 0; pass < settings_.simplify_passes; ++pass) {
+      if (!simplifier.shortcutPath(path, 0, 0, 0.5)) break;
+    }
+    std::vector<Pose2> out;
+    for (std::size_t i = 0; i < path.getStateCount(); ++i) out.push_back(ToPose(path.getState(i)));
     return out;
   }
 

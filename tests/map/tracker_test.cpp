@@ -221,21 +221,35 @@ bool AllFinite(const Track& t) {
          std::isfinite(t.body_heading);
 }
 
+double Rms(const std::vector<double>& v) {
+  double sq = 0.0;
+  for (double x : v) sq += x * x;
+  return std::sqrt(sq / std::max<std::size_t>(1, v.size()));
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
 // --- The corridor: 3 ISNs, 4 people and a bed ---------------------------------------------------
 
 struct CorridorFigures {
-  int evaluations = 0;       // (object, time) pairs checked for "exactly one confirmed track"
-  int duplicates = 0;        // ... with two or more confirmed tracks
-  int lost = 0;              // ... with none
-  int false_tracks = 0;      // confirmed tracks near no object (evaluation times)
-  int identity_changes = 0;  // extra track ids an object had while in view
-  int wrong_class = 0;       // confirmed tracks whose class is not the object's (evaluation times)
+  int evaluations = 0;          // (object, time) pairs checked for "exactly one confirmed track"
+  int overlap_evaluations = 0;  // ... of them while two ISNs saw the object
+  int duplicates = 0;           // ... with two or more confirmed tracks
+  int lost = 0;                 // ... with none
+  int false_tracks = 0;         // confirmed tracks near no object (evaluation times)
+  int identity_changes = 0;     // extra track ids an object had while in view
+  int wrong_class = 0;  // confirmed tracks whose class is not the object's (evaluation times)
   int non_finite = 0;
   double speed_sq = 0.0, position_sq = 0.0, speed_max = 0.0;
   double speed_sq_person = 0.0, speed_sq_bed = 0.0;
   int error_samples = 0, person_samples = 0, bed_samples = 0;
   double latency_to_confirm_sum = 0.0;
   int confirmations = 0;
+  std::vector<double> speed_errors;  // |error| of every sample
 
   double SpeedRms() const { return std::sqrt(speed_sq / std::max(1, error_samples)); }
   double PositionRms() const { return std::sqrt(position_sq / std::max(1, error_samples)); }
@@ -246,7 +260,7 @@ std::vector<SimObject> CorridorObjects(std::mt19937& rng) {
   std::vector<SimObject> objects;
   // People in lanes 0.6 m apart, in both directions, entering at the corridor's ends; the bed in
   // its own lane. All go straight through the three fields of view and out. People's speed
-  // wanders by +-0.08 m/s (accelerations of +-0.08 m/s^2 for 2 s each).
+  // wanders within +-0.16 m/s of its start (accelerations of +-0.08 m/s^2 for 2-4 s).
   auto person = [&](double x, double y, double heading) {
     SimObject p(ObjectClass::kPerson, 0.5, 0.4, Vec2(x + start(rng), y), heading, speed(rng));
     p.Then(phase(rng), 0.0, 0.0);
@@ -306,6 +320,7 @@ CorridorFigures RunCorridor(unsigned seed, const TrackerSettings& settings, doub
         const double e = t.state[kTrackSpeed] - truth.speed;
         fig.speed_sq += e * e;
         fig.speed_max = std::max(fig.speed_max, std::abs(e));
+        fig.speed_errors.push_back(std::abs(e));
         fig.position_sq += (t.state.head<2>() - truth.position).squaredNorm();
         ++fig.error_samples;
         if (obj.object_class() == ObjectClass::kBed) {
@@ -320,6 +335,10 @@ CorridorFigures RunCorridor(unsigned seed, const TrackerSettings& settings, doub
     for (std::size_t o = 0; o < objects.size(); ++o) {
       if (!confirmed_once[o] || !SeenByAny(isns, objects[o].At(now).position)) continue;
       ++fig.evaluations;
+      const Vec2 p = objects[o].At(now).position;
+      if (std::count_if(isns.begin(), isns.end(), [&](const Isn& s) { return s.Sees(p); }) > 1) {
+        ++fig.overlap_evaluations;
+      }
       if (count[o] > 1) ++fig.duplicates;
       if (count[o] == 0) ++fig.lost;
     }
@@ -335,6 +354,7 @@ TEST(Tracker, ThreeOverlappingIsnsGiveOneTrackPerObjectAndPreciseSpeeds) {
   for (unsigned seed = 1; seed <= 6; ++seed) {
     const CorridorFigures f = RunCorridor(seed, TrackerSettings{}, 0.2);
     all.evaluations += f.evaluations;
+    all.overlap_evaluations += f.overlap_evaluations;
     all.duplicates += f.duplicates;
     all.lost += f.lost;
     all.false_tracks += f.false_tracks;
@@ -345,6 +365,7 @@ TEST(Tracker, ThreeOverlappingIsnsGiveOneTrackPerObjectAndPreciseSpeeds) {
     all.position_sq += f.position_sq;
     all.error_samples += f.error_samples;
     all.speed_max = std::max(all.speed_max, f.speed_max);
+    all.speed_errors.insert(all.speed_errors.end(), f.speed_errors.begin(), f.speed_errors.end());
     all.latency_to_confirm_sum += f.latency_to_confirm_sum;
     all.confirmations += f.confirmations;
     speed_sq_person += f.speed_sq_person;
@@ -353,15 +374,19 @@ TEST(Tracker, ThreeOverlappingIsnsGiveOneTrackPerObjectAndPreciseSpeeds) {
     bed_n += f.bed_samples;
   }
   std::printf(
-      "corridor, 6 seeds: %d checks, %d duplicate, %d lost, %d false, %d id changes, %d wrong "
-      "class; RMS speed error %.4f m/s (people %.4f, bed %.4f), max %.3f, RMS position error "
-      "%.4f m over %d samples; mean time to confirm %.3f s\n",
-      all.evaluations, all.duplicates, all.lost, all.false_tracks, all.identity_changes,
-      all.wrong_class, all.SpeedRms(), std::sqrt(speed_sq_person / std::max(1, person_n)),
-      std::sqrt(speed_sq_bed / std::max(1, bed_n)), all.speed_max, all.PositionRms(),
-      all.error_samples, all.latency_to_confirm_sum / std::max(1, all.confirmations));
+      "corridor, 6 seeds: %d checks (%d in overlaps), %d duplicate, %d lost, %d false, %d id "
+      "changes, %d wrong "
+      "class; RMS speed error %.4f m/s (people %.4f, bed %.4f), 95th percentile %.3f, 99th %.3f, "
+      "max %.3f, RMS position error %.4f m over %d samples; mean time to confirm %.3f s\n",
+      all.evaluations, all.overlap_evaluations, all.duplicates, all.lost, all.false_tracks,
+      all.identity_changes, all.wrong_class, all.SpeedRms(),
+      std::sqrt(speed_sq_person / std::max(1, person_n)),
+      std::sqrt(speed_sq_bed / std::max(1, bed_n)), Quantile(all.speed_errors, 0.95),
+      Quantile(all.speed_errors, 0.99), all.speed_max, all.PositionRms(), all.error_samples,
+      all.latency_to_confirm_sum / std::max(1, all.confirmations));
   EXPECT_EQ(all.confirmations, 6 * 5);  // every object got a confirmed track
   EXPECT_GT(all.evaluations, 6 * 5 * 100);
+  EXPECT_GT(all.overlap_evaluations, all.evaluations / 5);  // overlaps: 7 of the 21 m
   EXPECT_EQ(all.duplicates, 0);
   EXPECT_EQ(all.lost, 0);
   EXPECT_EQ(all.false_tracks, 0);
@@ -424,18 +449,6 @@ StopTurnFigures RunStopTurn(unsigned seed) {
   });
   fig.one_track = fig.one_track && ids.size() == 1 && fig.standing_speeds.size() > 15;
   return fig;
-}
-
-double Rms(const std::vector<double>& v) {
-  double sq = 0.0;
-  for (double x : v) sq += x * x;
-  return std::sqrt(sq / std::max<std::size_t>(1, v.size()));
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
 TEST(Tracker, FollowsAPersonWhoStopsAndWalksOffAtNinetyDegrees) {

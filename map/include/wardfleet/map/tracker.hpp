@@ -71,16 +71,22 @@ struct MotionNoise {
 /// the values docs/tracker.md was measured with.
 struct TrackerSettings {
   // --- Motion model ----------------------------------------------------------------------------
-  MotionNoise person{};  ///< used for ObjectClass::kPerson and kOther
-  /// Used for beds, carts and robots (heavier, smoother; turns need more time).
-  MotionNoise vehicle{0.003, 1.0, 0.01, 0.5, 1.0};
+  /// Used for ObjectClass::kPerson and kOther (MotionNoise's defaults).
+  MotionNoise person{};
+  /// Used for beds, carts and robots: smoother, and slower to turn.
+  MotionNoise vehicle{.quiet_accel_psd = 0.003,
+                      .maneuver_accel_psd = 1.0,
+                      .quiet_turn_psd = 0.01,
+                      .maneuver_turn_psd = 0.5,
+                      .max_turn_rate = 1.0};
   /// s; mean time an object stays in steady motion before a manoeuvre (IMM switching); (0, 1000].
   double quiet_mean_duration = 10.0;
   /// s; mean duration of a manoeuvre; (0, 1000].
   double maneuver_mean_duration = 1.0;
   /// Probability of the manoeuvring filter when a track is born; [0, 1].
   double initial_maneuver_probability = 0.5;
-  /// m/s; standard deviation of each velocity component when a track is born at rest; (0, 10].
+  /// m/s; standard deviation of each velocity component of a new track (born at zero velocity);
+  /// (0, 10].
   double initial_speed_sigma = 1.0;
   /// rad/s; standard deviation of the turn rate when a track is born; (0, 10].
   double initial_turn_rate_sigma = 0.3;
@@ -176,8 +182,9 @@ struct Track {
   TrackStatus status = TrackStatus::kTentative;
   int robot_id = -1;  ///< the robot's id when a detection identified it, else -1
   /// CVTR state. The heading is the direction of motion while speed >= motion_heading_min_speed;
-  /// below that it is held at its last well-observed value (for a class with a valid box heading,
-  /// initially the body orientation) and its variance reads pi^2/3 (unobservable).
+  /// below that it is held at its last well-observed value (for a class with a valid box heading:
+  /// the body orientation, pointed along the last motion) and its variance reads pi^2/3
+  /// (unobservable).
   TrackState state = TrackState::Zero();
   /// Covariance of `state` (the filter's velocity covariance mapped to heading and speed).
   TrackCovariance covariance = TrackCovariance::Identity();
@@ -198,7 +205,7 @@ struct Track {
 /// What ProcessFrame did with a frame.
 enum class FrameStatus {
   kAccepted,     ///< applied, or held in the reorder buffer to be applied in stamp order
-  kDroppedLate,  ///< older than a frame already applied (or than AdvanceTo declared): not used
+  kDroppedLate,  ///< older than a frame already applied: not used
 };
 
 /// Counters since construction.

@@ -57,9 +57,13 @@ struct MapSettings {
 
 /// What one Integrate() call did (for the benchmarks and the logs).
 struct IntegrationStats {
-  std::size_t points_in = 0;        ///< points the cloud carried
-  std::size_t rays_cast = 0;        ///< rays actually cast (after the change test)
-  std::size_t voxels_updated = 0;   ///< octree leaf updates
+  std::size_t points_in = 0;  ///< points the cloud carried
+  /// Rays walked voxel by voxel: those that cross a voxel an update could still change. The
+  /// others (rays_settled) cross only voxels already clamped free or static, so only their end
+  /// point (a hit) is applied; rays that never enter the band within the map are in neither.
+  std::size_t rays_cast = 0;
+  std::size_t rays_settled = 0;
+  std::size_t voxels_updated = 0;   ///< octree leaf updates (voxels whose log-odds changed)
   std::size_t columns_changed = 0;  ///< 2D columns whose band occupancy flipped
   CellBox grid_region;              ///< grid region whose distances were recomputed
 };
@@ -74,25 +78,39 @@ class WorldMap {
   const Facility& facility() const { return facility_; }
   const MapSettings& settings() const { return settings_; }
 
-  /// Integrates one cloud. Throws std::invalid_argument naming the ISN for an unknown isn_id or a
-  /// non-finite origin or point (the cloud is then not integrated at all).
+  /// Integrates one cloud: each ray from cloud.origin to a point, clipped to the robots' height
+  /// band [facility.band_min, facility.band_max] and to the facility's bounding box, marks the
+  /// voxels it crosses free and the voxel of its point occupied (when the point itself lies in
+  /// the band), each voxel at most once per cloud (a hit wins). A point within
+  /// settings.static_tolerance of static structure counts as a return from it (not a hit).
+  /// Static voxels are held. Then the grid's observed layer follows the columns whose band
+  /// occupancy flipped and the grid's distances are updated there.
+  ///
+  /// Throws std::invalid_argument naming the ISN for an unknown isn_id, and naming the ISN (and
+  /// the point's index) for a non-finite origin or point; the cloud is then not integrated at all.
   IntegrationStats Integrate(const PointCloud& cloud);
 
   /// The 2D view (static layer from the facility, observed layer from the octree).
   const DistanceGrid& grid() const { return grid_; }
 
-  /// Occupancy of the octree at a point: +1 occupied, 0 free, -1 unknown.
+  /// Occupancy of the octree at a point: +1 occupied, 0 free, -1 unknown. Rays only update the
+  /// band: above band_max the octree holds the static structure (up to wall_height) and nothing
+  /// else.
   int OccupancyAt(const Eigen::Vector3d& p) const;
 
-  /// What the controller's APF needs near a pose: the facility's solid faces within `radius`, and
-  /// the observed (non-static) occupied regions within `radius` as convex polygons.
+  /// What the controller's APF needs near a pose: the facility's solid faces within `radius` (of
+  /// `centre`), and the observed (non-static) occupied grid cells within `radius`, grouped into
+  /// connected components (8-neighbourhood), each split until it is no larger than
+  /// settings.obstacle_max_extent and its convex hull has at most ConvexPolygon::kMaxVertices
+  /// vertices; each piece is the convex hull of its cells' squares (it covers them).
   struct Nearby {
     std::vector<Segment> walls;
     std::vector<ConvexPolygon> obstacles;
   };
   Nearby NearbyGeometry(const Vec2& centre, double radius) const;
 
-  /// Bytes held by the octree and the grid.
+  /// Bytes held: the octree (OcTree::memoryUsage()), the grid, and the dense band cache beside
+  /// the octree (docs/map.md).
   std::size_t MemoryBytes() const;
   std::size_t OctreeLeafCount() const;
   /// Writes the octree as an OctoMap .bt file (viewable with octovis).

@@ -31,6 +31,11 @@ struct Footprint {
   /// paper): the points that follow a turn through a door (KeyPoses).
   double l_f = 1.2;
   double l_r = 1.2;
+
+  /// The paper's bed: 2.6 m x 1.0 m, l_f = l_r = 1.2 m, head first.
+  static Footprint Bed() { return {2.6, 1.0, true, 1.2, 1.2}; }
+  /// A material cart: 1.2 m x 0.7 m, l_f = l_r = 0.45 m; may crab sideways.
+  static Footprint Cart() { return {1.2, 0.7, false, 0.45, 0.45}; }
 };
 
 struct PlannerSettings {
@@ -55,6 +60,10 @@ struct PlannerSettings {
   /// Neighbours each roadmap milestone is connected to, and the longest edge (m, SE(2) metric).
   int neighbours = 24;
   double max_edge = 2.0;
+  /// The roadmap search is A* with its heuristic (the corridor distance to the goal) inflated by
+  /// this factor: a path at most this much dearer than the roadmap's best, found with far fewer
+  /// expansions; shortcutting then straightens it. 1: the roadmap's best path. [1, 5].
+  double search_weight = 1.5;
   /// Planner iterations (LazyPRM samples) allowed per query before giving up with kTimeout.
   int max_iterations = 3000;
   /// Shortcutting and smoothing passes of the found path.
