@@ -35,6 +35,8 @@ test-asan: deps
 bench: build
 	./build/bench/bench_controller
 	./build/bench/bench_qp
+	./build/bench/bench_map --benchmark_filter=/10
+	./build/bench/bench_planner
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

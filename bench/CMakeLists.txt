@@ -11,4 +11,8 @@ endfunction()
 
 wardfleet_bench(bench_controller SOURCES bench_controller.cpp LIBRARIES wardfleet::sim)
 wardfleet_bench(bench_map SOURCES bench_map.cpp LIBRARIES wardfleet::sim)
+# bench_planner has its own main(): OMPL's global seed is set before anything else.
+add_executable(bench_planner bench_planner.cpp)
+target_link_libraries(bench_planner PRIVATE wardfleet::planner benchmark::benchmark)
+set_target_properties(bench_planner PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 wardfleet_bench(bench_qp SOURCES bench_qp.cpp LIBRARIES wardfleet::controller)

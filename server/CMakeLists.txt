@@ -1,5 +1,5 @@
 wardfleet_module(server
-  SOURCES src/commands.cpp
+  SOURCES src/commands.cpp src/map_commands.cpp
   MODULES controller map planner sim
   LIBRARIES CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(wardfleet_server PRIVATE WARDFLEET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

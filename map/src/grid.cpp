@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -310,25 +311,37 @@ double DistanceGrid::FootprintClearance(const Pose2& pose, double length, double
     return least > 0.0;
   });
   if (least <= 0.0) return 0.0;
-  if (least <= 0.5 * width + resolution_ && SomethingInside(pose, length, width)) return 0.0;
+  if (least <= 0.5 * width + resolution_ && SomethingInside(pose, length, width, least)) return 0.0;
   return least;
 }
 
-// Something wholly inside the rectangle would be within sqrt((s/2)^2 + (width/2)^2) of one of the
-// centre line's points s apart: when none is that close, nothing is inside. Otherwise look at the
-// cells whose centres lie inside.
-bool DistanceGrid::SomethingInside(const Pose2& pose, double length, double width) const {
+// Whether an occupied cell lies inside the rectangle, given that its boundary is at least
+// `boundary_clearance` from everything occupied. A lattice of nx x ny points at the centres of
+// cells of size sx x sy tiling the rectangle: anything inside is within half a cell's diagonal hd
+// of one of them, and anything outside is at least boundary_clearance + min(sx, sy)/2 from all of
+// them. So when that exceeds hd (plus a cell of slack for the grid) and no lattice point reads
+// within hd, nothing is inside; otherwise look at the cells whose centres lie inside.
+bool DistanceGrid::SomethingInside(const Pose2& pose, double length, double width,
+                                   double boundary_clearance) const {
   const Vec2 c(pose.x, pose.y);
   const Vec2 ax(std::cos(pose.heading), std::sin(pose.heading));
-  const double spacing = resolution_;
-  const double enough = std::hypot(0.5 * spacing, 0.5 * width) + resolution_;
-  const int steps = std::max(1, static_cast<int>(std::ceil(length / spacing)));
-  bool centre_clear = true;
-  for (int k = 0; k <= steps && centre_clear; ++k) {
-    centre_clear = Distance(c + (-0.5 + static_cast<double>(k) / steps) * length * ax) > enough;
-  }
-  if (centre_clear) return false;
   const Vec2 ay(-ax.y(), ax.x());
+  constexpr double kSpacing = 0.4;
+  const int nx = std::max(1, static_cast<int>(std::ceil(length / kSpacing)));
+  const int ny = std::max(1, static_cast<int>(std::ceil(width / kSpacing)));
+  const double sx = length / nx, sy = width / ny;
+  const double hd = 0.5 * std::hypot(sx, sy);
+  if (boundary_clearance + 0.5 * std::min(sx, sy) > hd + resolution_) {
+    bool clear = true;
+    for (int i = 0; i < nx && clear; ++i) {
+      for (int j = 0; j < ny && clear; ++j) {
+        const Vec2 p =
+            c + (-0.5 * length + (i + 0.5) * sx) * ax + (-0.5 * width + (j + 0.5) * sy) * ay;
+        clear = Distance(p) > hd + resolution_;
+      }
+    }
+    if (clear) return false;
+  }
   const double r = 0.5 * std::hypot(length, width);
   int x0, y0, x1, y1;
   CellOf(c - Vec2(r, r), &x0, &y0);
@@ -350,11 +363,32 @@ bool DistanceGrid::FootprintFree(const Pose2& pose, double length, double width,
   // Every point of the rectangle is within the circumradius of its centre. (A truncated distance
   // is still a lower bound.)
   if (Distance(c) - circumradius >= margin) return true;
-  const bool boundary_clear = VisitBoundary(pose, length, width, resolution_,
-                                            [&](const Vec2& p) { return Distance(p) >= margin; });
-  if (!boundary_clear) return false;
+  const Vec2 ax(std::cos(pose.heading), std::sin(pose.heading));
+  const Vec2 ay(-ax.y(), ax.x());
+  const Vec2 corners[4] = {
+      c + 0.5 * length * ax + 0.5 * width * ay, c - 0.5 * length * ax + 0.5 * width * ay,
+      c - 0.5 * length * ax - 0.5 * width * ay, c + 0.5 * length * ax - 0.5 * width * ay};
+  for (int side = 0; side < 4; ++side) {
+    if (!SegmentClear(corners[side], corners[(side + 1) % 4], margin)) return false;
+  }
   if (margin > 0.5 * width + resolution_) return true;  // nothing can hide inside
-  return !SomethingInside(pose, length, width);
+  return !SomethingInside(pose, length, width, margin);
+}
+
+// Whether Distance() >= threshold along the segment, at least every resolution_. Where the
+// distance is well above the threshold the walk strides: the interpolated field changes by at most
+// sqrt(2) per metre (each bilinear gradient component is at most 1), so nothing closer than
+// (d - threshold) / sqrt(2) along the way can bring it under.
+bool DistanceGrid::SegmentClear(const Vec2& a, const Vec2& b, double threshold) const {
+  const double length = (b - a).norm();
+  const Vec2 u = length > 0.0 ? Vec2((b - a) / length) : Vec2(1.0, 0.0);
+  double t = 0.0;
+  while (true) {
+    const double d = Distance(a + std::min(t, length) * u);
+    if (d < threshold) return false;
+    if (t >= length) return true;
+    t += std::max((d - threshold) / std::numbers::sqrt2, resolution_);
+  }
 }
 
 std::size_t DistanceGrid::MemoryBytes() const {

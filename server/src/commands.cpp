@@ -8,6 +8,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "map_commands.hpp"
 #include "wardfleet/sim/report.hpp"
 #include "wardfleet/sim/runner.hpp"
 #include "wardfleet/sim/scenario.hpp"
@@ -21,9 +22,6 @@ namespace wardfleet::server {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr int kExitBadInput = 2;
-constexpr int kExitOutputFailed = 3;
 
 // An error in writing results, as opposed to a bad input file.
 struct OutputError : std::runtime_error {
@@ -178,6 +176,45 @@ int RunCommandLine(int argc, char** argv) {
   paper->add_option("--out", paper_out, "directory for figures, CSVs and summaries")
       ->capture_default_str();
 
+  // Looking at the facility, the map and routes (map_commands.cpp, docs/cli.md).
+  const std::string facility_help =
+      "facility file (docs/facility-format.md); default: the built-in ward";
+  const auto robots = CLI::IsMember({"bed", "cart"});
+  auto* map_cmd = app.add_subcommand("map", "look at the facility: its places, a picture of it");
+  map_cmd->require_subcommand(1);
+  auto* places = map_cmd->add_subcommand("places", "list the facility's named places");
+  std::string places_facility;
+  bool places_json = false;
+  places->add_option("--facility", places_facility, facility_help);
+  places->add_flag("--json", places_json, "print {\"places\": [...]} (headings in radians)");
+
+  auto* render = map_cmd->add_subcommand(
+      "render", "draw the floor (walls, rooms, zones, places, ISN coverage) as a PNG");
+  RenderOptions render_options;
+  render->add_option("--facility", render_options.facility_file, facility_help);
+  render->add_option("--route", render_options.route, "also plan and draw the route FROM TO")
+      ->expected(2)
+      ->type_name("FROM TO");
+  render->add_option("--robot", render_options.robot, "the footprint drawn and planned")
+      ->check(robots)
+      ->capture_default_str();
+  render->add_option("--seed", render_options.seed, "the planner's random seed")
+      ->capture_default_str();
+  render->add_option("--out", render_options.out, "the PNG to write")->capture_default_str();
+
+  auto* route = app.add_subcommand("route", "plan a route between two places or poses");
+  RouteOptions route_options;
+  route->add_option("FROM", route_options.from, "a place name or a pose X,Y,HEADING_DEG")
+      ->required();
+  route->add_option("TO", route_options.to, "a place name or a pose X,Y,HEADING_DEG")->required();
+  route->add_option("--facility", route_options.facility_file, facility_help);
+  route->add_option("--robot", route_options.robot, "bed or cart")
+      ->check(robots)
+      ->capture_default_str();
+  route->add_option("--seed", route_options.seed, "the planner's random seed")
+      ->capture_default_str();
+  route->add_flag("--json", route_options.json, "print the route as one JSON object");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -185,6 +222,9 @@ int RunCommandLine(int argc, char** argv) {
   }
   if (run->parsed()) return ScenarioRun(file, out, json, variant, dump_qp);
   if (paper->parsed()) return Paper(scenarios_dir, paper_out);
+  if (places->parsed()) return MapPlaces(places_facility, places_json);
+  if (render->parsed()) return MapRender(render_options);
+  if (route->parsed()) return Route(route_options);
   return kExitBadInput;
 }
 

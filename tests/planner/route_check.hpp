@@ -79,8 +79,10 @@ class InflatedShortestPath {
       }
       const int ix0 = std::max(0, static_cast<int>((px0 - inflation - origin_.x()) / cell) - 1);
       const int iy0 = std::max(0, static_cast<int>((py0 - inflation - origin_.y()) / cell) - 1);
-      const int ix1 = std::min(nx_ - 1, static_cast<int>((px1 + inflation - origin_.x()) / cell) + 1);
-      const int iy1 = std::min(ny_ - 1, static_cast<int>((py1 + inflation - origin_.y()) / cell) + 1);
+      const int ix1 =
+          std::min(nx_ - 1, static_cast<int>((px1 + inflation - origin_.x()) / cell) + 1);
+      const int iy1 =
+          std::min(ny_ - 1, static_cast<int>((py1 + inflation - origin_.y()) / cell) + 1);
       for (int iy = iy0; iy <= iy1; ++iy) {
         for (int ix = ix0; ix <= ix1; ++ix) {
           if (blocked_[Index(ix, iy)]) continue;

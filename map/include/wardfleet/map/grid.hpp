@@ -74,7 +74,9 @@ class DistanceGrid {
   std::size_t MemoryBytes() const;
 
  private:
-  bool SomethingInside(const Pose2& pose, double length, double width) const;
+  bool SomethingInside(const Pose2& pose, double length, double width,
+                       double boundary_clearance) const;
+  bool SegmentClear(const Vec2& a, const Vec2& b, double threshold) const;
   // implementation detail: cells stored row-major (iy * size_x + ix)
   Vec2 origin_;
   double resolution_;
