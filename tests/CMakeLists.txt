@@ -36,6 +36,7 @@ wardfleet_tests(map
 
 wardfleet_tests(planner
   SOURCES
+    planner/closed_loop_test.cpp
     planner/route_test.cpp
   LIBRARIES wardfleet::planner wardfleet::sim)
 

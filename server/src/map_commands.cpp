@@ -241,9 +241,15 @@ Points ToPoints(std::span<const Vec2> vs) {
   return out;
 }
 
+// An axis-aligned box in metres.
 struct Box {
   double x0 = 0.0, y0 = 0.0, x1 = 0.0, y1 = 0.0;
-  bool Overlaps(const Box& o) const { return x0 < o.x1 && o.x0 < x1 && y0 < o.y1 && o.y0 < y1; }
+  double Overlap(const Box& o) const {
+    const double w = std::min(x1, o.x1) - std::max(x0, o.x0);
+    const double h = std::min(y1, o.y1) - std::max(y0, o.y0);
+    return w > 0.0 && h > 0.0 ? w * h : 0.0;
+  }
+  double Area() const { return (x1 - x0) * (y1 - y0); }
 };
 
 Box BoundsOf(std::span<const Vec2> vs) {
@@ -257,6 +263,14 @@ Box BoundsOf(std::span<const Vec2> vs) {
   return b;
 }
 
+Box FootprintBounds(const Pose2& p, double length, double width) {
+  std::vector<Vec2> corners;
+  for (const auto& c : plot::OrientedRectangle(p.x, p.y, p.heading, length, width)) {
+    corners.emplace_back(c[0], c[1]);
+  }
+  return BoundsOf(corners);
+}
+
 bool InsidePolygon(std::span<const Vec2> polygon, const Vec2& p) {
   bool inside = false;
   for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
@@ -268,6 +282,28 @@ bool InsidePolygon(std::span<const Vec2> polygon, const Vec2& p) {
     }
   }
   return inside;
+}
+
+// Poses along a route every `spacing` metres of the reference point's path (the heading turning
+// the shorter way, as the planner validated it), with both ends.
+std::vector<Pose2> Every(const std::vector<Pose2>& poses, double spacing) {
+  std::vector<Pose2> out{poses.front()};
+  double next = spacing, along = 0.0;
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    const Pose2& a = poses[i - 1];
+    const Pose2& b = poses[i];
+    const double len = std::hypot(b.x - a.x, b.y - a.y);
+    while (len > 0.0 && along + len >= next) {
+      const double t = (next - along) / len;
+      const double dh = std::remainder(b.heading - a.heading, 2.0 * std::numbers::pi);
+      out.push_back({a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.heading + t * dh});
+      next += spacing;
+    }
+    along += len;
+  }
+  // The goal, unless the last footprint drawn is nearly there already.
+  if (out.size() == 1 || along - (next - spacing) > 0.3 * spacing) out.push_back(poses.back());
+  return out;
 }
 
 Color KindColor(map::PlaceKind kind) {
@@ -288,19 +324,49 @@ Color KindColor(map::PlaceKind kind) {
   return Color::Black();
 }
 
+Color Darker(Color c, double f = 0.65) { return {f * c.r, f * c.g, f * c.b, 1.0}; }
+
 constexpr Color kWall = Color::Hex(0x303030);
 constexpr Color kFixture = Color::Hex(0x5C4630);
-constexpr Color kClosedDoor = Color::Hex(0x9B1C1C);
+constexpr Color kClosedDoor = Color::Hex(0xA01B1B);
 constexpr Color kRoom = Color::Hex(0xF4EEDC);
 constexpr Color kRoomText = Color::Hex(0x7A6640);
 constexpr Color kSlow = Color::Hex(0xB8860B);
 constexpr Color kZone = Color::Hex(0x8A8A8A);
 constexpr Color kIsn = Color::Hex(0x2B83BA);
 constexpr Color kRoute = Color::Vermillion();
+constexpr Color kStart = Color::Green();
 constexpr Color kObserved = Color::Hex(0xE7298A);
 
-// The map picture: everything recorded on one Axes in metres; the labels are placed after a first
-// layout, when the scale (pixels per metre) is known, so that they can be kept off each other.
+constexpr double kFootprintEvery = 2.0;  // m of route between drawn footprints
+constexpr double kTimeMarkEvery = 10.0;  // s of the trajectory between time marks
+
+// A text label of one or more lines.
+struct Label {
+  std::vector<std::string> lines;
+  double size_px = 20.0;
+  Color color;
+};
+
+// The name split after its underscores into lines of at most about `chars` characters (each line
+// keeps its underscore, so the name reads whole).
+std::vector<std::string> SplitName(const std::string& name, std::size_t chars) {
+  std::vector<std::string> lines{""};
+  std::size_t start = 0;
+  while (start < name.size()) {
+    std::size_t end = name.find('_', start);
+    end = end == std::string::npos ? name.size() : end + 1;
+    const std::string part = name.substr(start, end - start);
+    if (!lines.back().empty() && lines.back().size() + part.size() > chars) lines.emplace_back();
+    lines.back() += part;
+    start = end;
+  }
+  return lines;
+}
+
+// The picture of the floor: everything recorded on one Axes in metres. Labels come last, once
+// the scale (pixels per metre) is known: each is placed where it covers no wall, no place, no
+// route and no other label, if there is such a spot near what it names.
 class WardPicture {
  public:
   WardPicture(const map::WorldMap& world, const planner::Footprint& footprint, int width_px)
@@ -313,9 +379,9 @@ class WardPicture {
     }
     view_ = {view_.x0 - 0.8, view_.y0 - 0.8, view_.x1 + 0.8, view_.y1 + 0.8};
     // The plot box takes the width less the margins; the height follows the floor's shape, plus
-    // the title, the legend rows above the plot and the axis labels below it.
-    const double plot_w = 0.94 * width_px;
-    const double height = plot_w * (view_.y1 - view_.y0) / (view_.x1 - view_.x0) + 0.16 * width_px;
+    // the titles, the legend rows above the plot and the axis labels below it.
+    const double plot_w = 0.955 * width_px;
+    const double height = plot_w * (view_.y1 - view_.y0) / (view_.x1 - view_.x0) + 0.14 * width_px;
     fig_ = std::make_unique<plot::Figure>(width_px, static_cast<int>(std::lround(height)));
     ax_ = &fig_->AddAxes();
     ax_->SetEqualAspect(true);
@@ -326,62 +392,84 @@ class WardPicture {
     ax_->SetGrid(true);
     ax_->SetLegend(true, plot::LegendPosition::kAbove);
     s_ = fig_->FontScale();
+    BuildOccupancySums();
+  }
+
+  // The legend, in reading order, before anything is drawn (entries of empty items: the drawn
+  // items carry no labels, so the legend's order is not the drawing order).
+  // `ends`: a route was asked for; `route`: and found.
+  void Legend(bool ends, bool route) {
+    if (route) {
+      LegendLine("route (the robot's centre)", kRoute, 3.0);
+      LegendPatch("footprint every 2 m (heavy edge: its front)", kRoute.WithAlpha(0.05), kRoute,
+                  1.0);
+    }
+    if (ends) {
+      LegendMarker("start", kStart, plot::Marker::kCircle);
+      LegendMarker(route ? "goal" : "goal (no route)", route ? kRoute : Color::Red(),
+                   plot::Marker::kSquare);
+    }
+    if (route) LegendMarker("time along the route", Color::Black(), plot::Marker::kCircle, 3.0);
+    LegendPatch("wall", kWall, kWall, 0.5);
+    LegendPatch("closed door (a wall for robots)", kClosedDoor, kClosedDoor, 0.5);
+    LegendPatch("fixture (counter, shelves)", kFixture, kFixture, 0.5);
+    LegendPatch("room", kRoom, kRoom, 0.0);
+    LegendPatch("slow zone, its speed limit", Color::Yellow().WithAlpha(0.16), kSlow, 2.0,
+                plot::Dash::kDashed);
+    LegendPatch("zone, no limit of its own", Color::White().WithAlpha(0.0), kZone, 1.0,
+                plot::Dash::kDotted);
+    LegendPatch("floor an ISN sees (overlaps darker)", Color::SkyBlue().WithAlpha(0.15),
+                kIsn.WithAlpha(0.35), 0.6);
+    LegendMarker("ISN (ceiling sensor)", kIsn, plot::Marker::kCross);
+    std::vector<map::PlaceKind> kinds;
+    for (const map::Place& p : facility_.places) {
+      if (std::find(kinds.begin(), kinds.end(), p.kind) != kinds.end()) continue;
+      kinds.push_back(p.kind);
+      const Color c = KindColor(p.kind);
+      LegendPatch("place: " + std::string(map::ToString(p.kind)), c.WithAlpha(0.12), c, 1.6);
+    }
+    const std::size_t cells = ObservedCells();
+    LegendPatch("observed occupied (" + std::to_string(cells) + (cells == 1 ? " cell)" : " cells)"),
+                kObserved.WithAlpha(0.85), kObserved, 0.0);
   }
 
   void DrawFloor() {
     ax_->Polygon(ToPoints(facility_.outline),
                  {.fill = Color::White(), .stroke = Color::Grey(), .stroke_width = 1.0});
-    bool first = true;
     for (const map::Area& room : facility_.rooms) {
-      ax_->Polygon(
-          ToPoints(room.polygon),
-          {.fill = kRoom, .stroke = kRoom, .stroke_width = 0.0, .label = first ? "room" : ""});
-      first = false;
-    }
-  }
-
-  void DrawZones() {
-    bool first_slow = true, first_other = true;
-    for (const map::Area& zone : facility_.zones) {
-      const bool slow = zone.speed_limit.has_value();
-      std::string label;
-      if (slow && first_slow) label = "slow zone (its speed limit)";
-      if (!slow && first_other) label = "zone without a limit of its own (corridor)";
-      (slow ? first_slow : first_other) = false;
-      ax_->Polygon(ToPoints(zone.polygon),
-                   {.fill = slow ? Color::Yellow().WithAlpha(0.16) : Color::White().WithAlpha(0.0),
-                    .stroke = slow ? kSlow : kZone,
-                    .stroke_width = slow ? 2.0 : 1.0,
-                    .dash = slow ? plot::Dash::kDashed : plot::Dash::kDotted,
-                    .label = label});
+      ax_->Polygon(ToPoints(room.polygon), {.fill = kRoom, .stroke = kRoom, .stroke_width = 0.0});
     }
   }
 
   void DrawIsns() {
     std::vector<double> xs, ys;
-    bool first = true;
     for (const map::IsnMount& isn : facility_.isns) {
-      ax_->Polygon(ToPoints(isn.FloorCoverage()),
-                   {.fill = Color::SkyBlue().WithAlpha(0.07),
-                    .stroke = kIsn.WithAlpha(0.35),
-                    .stroke_width = 0.6,
-                    .label = first ? "floor an ISN sees (overlaps darker)" : ""});
-      first = false;
+      ax_->Polygon(ToPoints(isn.FloorCoverage()), {.fill = Color::SkyBlue().WithAlpha(0.07),
+                                                   .stroke = kIsn.WithAlpha(0.25),
+                                                   .stroke_width = 0.6});
       xs.push_back(isn.position.x());
       ys.push_back(isn.position.y());
     }
-    if (!xs.empty()) {
-      ax_->Scatter(xs, ys,
-                   {.color = kIsn, .radius = 3.0, .shape = plot::Marker::kCross, .label = "ISN"});
+    ax_->Scatter(xs, ys, {.color = kIsn, .radius = 3.0, .shape = plot::Marker::kCross});
+  }
+
+  void DrawZones() {
+    for (const map::Area& zone : facility_.zones) {
+      const bool slow = zone.speed_limit.has_value();
+      ax_->Polygon(ToPoints(zone.polygon),
+                   {.fill = slow ? Color::Yellow().WithAlpha(0.16) : Color::White().WithAlpha(0.0),
+                    .stroke = slow ? kSlow : kZone,
+                    .stroke_width = slow ? 2.0 : 1.0,
+                    .dash = slow ? plot::Dash::kDashed : plot::Dash::kDotted});
     }
   }
 
   // The grid's observed layer (what the ISNs saw occupied), as runs of cells along x. A fresh map
-  // has none; the legend says so.
+  // has none (the legend gives the count).
   void DrawObserved() {
     const map::DistanceGrid& g = world_.grid();
-    std::size_t cells = 0;
-    std::vector<Points> runs;
+    const plot::PolygonStyle style{
+        .fill = kObserved.WithAlpha(0.85), .stroke = kObserved, .stroke_width = 0.0};
     for (int iy = 0; iy < g.size_y(); ++iy) {
       for (int ix = 0; ix < g.size_x();) {
         if (!g.ObservedOccupied(ix, iy)) {
@@ -390,108 +478,90 @@ class WardPicture {
         }
         const int start = ix;
         while (ix < g.size_x() && g.ObservedOccupied(ix, iy)) ++ix;
-        cells += static_cast<std::size_t>(ix - start);
         const double x0 = g.origin().x() + start * g.resolution();
         const double x1 = g.origin().x() + ix * g.resolution();
         const double y0 = g.origin().y() + iy * g.resolution();
         const double y1 = y0 + g.resolution();
-        runs.push_back({{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}});
+        ax_->Polygon(Points{{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, style);
       }
     }
-    const std::string label =
-        "observed occupied (" + std::to_string(cells) + (cells == 1 ? " cell)" : " cells)");
-    const plot::PolygonStyle style{
-        .fill = kObserved.WithAlpha(0.85), .stroke = kObserved, .stroke_width = 0.0};
-    plot::PolygonStyle labelled = style;
-    labelled.label = label;
-    ax_->Polygon(Points{}, labelled);  // the legend entry, also when there is nothing to draw
-    for (const Points& r : runs) ax_->Polygon(r, style);
   }
 
   void DrawSolid() {
-    const plot::PolygonStyle wall{.fill = kWall, .stroke = kWall, .stroke_width = 0.5};
-    plot::PolygonStyle labelled = wall;
-    labelled.label = "wall";
-    bool first = true;
     for (const controller::ConvexPolygon& piece : facility_.SolidPieces()) {
-      ax_->Polygon(ToPoints(piece.vertices()), first ? labelled : wall);
-      first = false;
+      ax_->Polygon(ToPoints(piece.vertices()),
+                   {.fill = kWall, .stroke = kWall, .stroke_width = 0.5});
     }
-    first = true;
     for (const map::Fixture& f : facility_.fixtures) {
-      ax_->Polygon(ToPoints(f.polygon), {.fill = kFixture,
-                                         .stroke = kFixture,
-                                         .stroke_width = 0.5,
-                                         .label = first ? "fixture (counter, shelves)" : ""});
-      first = false;
+      ax_->Polygon(ToPoints(f.polygon),
+                   {.fill = kFixture, .stroke = kFixture, .stroke_width = 0.5});
     }
-    first = true;
     for (const map::Door& d : facility_.doors) {
       if (d.open) continue;
       const Vec2 axis = facility_.DoorAxis(d);
-      const double heading = std::atan2(axis.y(), axis.x());
-      const auto corners = plot::OrientedRectangle(d.position.x(), d.position.y(), heading, d.width,
-                                                   WallThicknessAt(d.position) + 0.04);
-      ax_->Polygon(corners, {.fill = kClosedDoor,
-                             .stroke = kClosedDoor,
-                             .stroke_width = 0.5,
-                             .label = first ? "closed door (a wall for robots)" : ""});
-      first = false;
-      doors_.push_back(&d);
+      const auto corners =
+          plot::OrientedRectangle(d.position.x(), d.position.y(), std::atan2(axis.y(), axis.x()),
+                                  d.width, WallThicknessAt(d.position) + 0.06);
+      ax_->Polygon(corners, {.fill = kClosedDoor, .stroke = kClosedDoor, .stroke_width = 0.5});
     }
   }
 
   void DrawPlaces() {
-    std::vector<map::PlaceKind> labelled;
     for (const map::Place& p : facility_.places) {
       const Color c = KindColor(p.kind);
-      std::string label;
-      if (std::find(labelled.begin(), labelled.end(), p.kind) == labelled.end()) {
-        labelled.push_back(p.kind);
-        label = std::string(map::ToString(p.kind));
-      }
-      DrawFootprint(p.pose, c, c.WithAlpha(0.12), 1.6, label);
+      DrawFootprint(p.pose, c, c.WithAlpha(0.12), 1.6);
       DrawHeadingArrow(p.pose, c);
+      avoid_.push_back(FootprintBounds(p.pose, footprint_.length, footprint_.width));
     }
   }
 
-  // The route as a line, the footprint every ~2 m along it (and at both ends), the two ends.
-  void DrawRoute(const planner::Route& route) {
+  // The route as a line, the footprint every ~2 m along it, time marks every 10 s.
+  void DrawRoute(const planner::Route& route, const planner::Trajectory& trajectory) {
     if (route.poses.empty()) return;
+    const Vec2 half(0.45, 0.45);
+    for (const Pose2& p : Every(route.poses, 0.4)) {
+      avoid_.push_back({p.x - half.x(), p.y - half.y(), p.x + half.x(), p.y + half.y()});
+    }
+    for (const Pose2& p : Every(route.poses, kFootprintEvery)) {
+      DrawFootprint(p, kRoute.WithAlpha(0.75), kRoute.WithAlpha(0.04), 1.0);
+      // The front edge drawn heavy: which way the robot faces (a bed: where its head is).
+      const Vec2 u(std::cos(p.heading), std::sin(p.heading));
+      const Vec2 n(-u.y(), u.x());
+      const Vec2 front = Vec2(p.x, p.y) + 0.5 * footprint_.length * u;
+      const Vec2 l = front + 0.5 * footprint_.width * n, r = front - 0.5 * footprint_.width * n;
+      ax_->Line(std::vector<double>{l.x(), r.x()}, std::vector<double>{l.y(), r.y()},
+                {.color = kRoute, .width = 3.0});
+    }
     std::vector<double> xs, ys;
     for (const Pose2& p : route.poses) {
       xs.push_back(p.x);
       ys.push_back(p.y);
     }
-    bool first = true;
-    for (const Pose2& p : Every(route.poses, 2.0)) {
-      DrawFootprint(p, kRoute.WithAlpha(0.8), kRoute.WithAlpha(0.05), 1.0,
-                    first ? "footprint every 2 m, tick at its front" : "");
-      const Vec2 front =
-          Vec2(p.x, p.y) + 0.5 * footprint_.length * Vec2(std::cos(p.heading), std::sin(p.heading));
-      const Vec2 inner = Vec2(p.x, p.y) + (0.5 * footprint_.length - 0.3) *
-                                              Vec2(std::cos(p.heading), std::sin(p.heading));
-      ax_->Line(std::vector<double>{inner.x(), front.x()},
-                std::vector<double>{inner.y(), front.y()},
-                {.color = kRoute.WithAlpha(0.8), .width = 1.5});
-      first = false;
+    ax_->Line(xs, ys, {.color = kRoute, .width = 3.0});
+    const std::size_t every = static_cast<std::size_t>(
+        std::lround(kTimeMarkEvery / std::max(trajectory.sample_time, 1e-3)));
+    std::vector<double> tx, ty;
+    for (std::size_t i = every; every > 0 && i + every / 4 < trajectory.points.size(); i += every) {
+      tx.push_back(trajectory.points[i].x);
+      ty.push_back(trajectory.points[i].y);
+      char text[32];
+      std::snprintf(text, sizeof text, "%.0f s", static_cast<double>(i) * trajectory.sample_time);
+      time_marks_.push_back({text, Vec2(tx.back(), ty.back())});
     }
-    ax_->Line(xs, ys, {.color = kRoute, .width = 3.0, .label = "route (reference point)"});
+    ax_->Scatter(tx, ty, {.color = Color::Black(), .radius = 3.0});
   }
 
-  // Start and goal of a route request, whatever came of it.
+  // Start and goal of a route request, whatever came of it: their footprints outlined thick.
   void DrawEnds(const Pose2& start, const Pose2& goal, bool ok) {
+    const Color goal_color = ok ? kRoute : Color::Red();
+    DrawFootprint(start, kStart, kStart.WithAlpha(0.2), 2.6);
+    DrawFootprint(goal, goal_color, goal_color.WithAlpha(0.2), 2.6);
     ax_->Scatter(std::vector<double>{start.x}, std::vector<double>{start.y},
-                 {.color = Color::Green(), .radius = 7.0, .label = "start"});
+                 {.color = kStart, .radius = 4.5});
     ax_->Scatter(std::vector<double>{goal.x}, std::vector<double>{goal.y},
-                 {.color = ok ? kRoute : Color::Red(),
-                  .radius = 7.0,
-                  .shape = plot::Marker::kSquare,
-                  .label = "goal"});
-    if (!ok) {
-      for (const Pose2* p : {&start, &goal}) {
-        DrawFootprint(*p, Color::Red(), Color::Red().WithAlpha(0.15), 2.0, "");
-      }
+                 {.color = goal_color, .radius = 4.5, .shape = plot::Marker::kSquare});
+    for (const Pose2* p : {&start, &goal}) {
+      avoid_.push_back(FootprintBounds(*p, footprint_.length, footprint_.width));
     }
   }
 
@@ -500,71 +570,53 @@ class WardPicture {
     ax_->SetTitle(axes);
   }
 
-  // The labels, after everything else is recorded: rooms, zones, closed doors, places. Each gets
-  // a translucent white box behind it and is kept off the labels before it where possible.
-  void DrawLabels(const std::vector<std::string>& route_place_names) {
+  // The labels, after everything else is recorded: rooms, places, closed doors, zones, the time
+  // marks. `emphasised`: the place names of the route's ends, written larger.
+  void DrawLabels(const std::vector<std::string>& emphasised) {
     fig_->Layout();
-    const auto p0 = ax_->ToPixel(0.0, 0.0);
-    const auto p1 = ax_->ToPixel(1.0, 0.0);
-    px_per_m_ = std::abs(p1[0] - p0[0]);
-    // What labels should not cover: the places' footprints.
-    for (const map::Place& p : facility_.places) {
-      const auto c = plot::OrientedRectangle(p.pose.x, p.pose.y, p.pose.heading, footprint_.length,
-                                             footprint_.width);
-      Box b{1e300, 1e300, -1e300, -1e300};
-      for (const auto& v : c) {
-        b = {std::min(b.x0, v[0]), std::min(b.y0, v[1]), std::max(b.x1, v[0]),
-             std::max(b.y1, v[1])};
-      }
-      taken_.push_back(b);
-    }
+    px_per_m_ = std::abs(ax_->ToPixel(1.0, 0.0)[0] - ax_->ToPixel(0.0, 0.0)[0]);
     for (const map::Area& room : facility_.rooms) {
+      // In the room's upper left corner when that is clear (beds stand in the middle of the
+      // rooms), else where it fits.
       const Box b = BoundsOf(room.polygon);
-      const double size = 10.5 * s_;
-      // The room's name in its upper left corner (beds stand in the middle of the rooms).
-      const Vec2 corner(b.x0 + 0.15, b.y1 - 0.12);
-      if (InsidePolygon(room.polygon, corner)) {
-        PutLabel(room.name, corner, size, kRoomText, plot::HAlign::kLeft, plot::VAlign::kTop,
-                 false);
+      const Label label{{room.name}, 10.5 * s_, kRoomText};
+      const Vec2 corner(b.x0 + 0.12, b.y1 - 0.1);
+      const Box at = BoxOf(label, corner, plot::HAlign::kLeft, plot::VAlign::kTop);
+      if (InsidePolygon(room.polygon, corner) && Badness(at) < 0.1) {
+        Put(label, corner, plot::HAlign::kLeft, plot::VAlign::kTop, false);
       } else {
-        const Vec2 c = Centroid(room.polygon);
-        PutLabel(room.name, c, size, kRoomText, plot::HAlign::kCenter, plot::VAlign::kMiddle,
-                 false);
+        PlaceInside(room.polygon,
+                    {label, Label{SplitName(room.name, 8), label.size_px, kRoomText}});
       }
+    }
+    for (const map::Place& p : facility_.places) {
+      const bool big = std::find(emphasised.begin(), emphasised.end(), p.name) != emphasised.end();
+      PlaceBeside(Label{{p.name}, (big ? 12.0 : 9.5) * s_, Darker(KindColor(p.kind))},
+                  FootprintBounds(p.pose, footprint_.length, footprint_.width));
+    }
+    for (const map::Door& d : facility_.doors) {
+      if (d.open) continue;
+      const Vec2 c = d.position;
+      PlaceBeside(Label{{d.name + " (closed)"}, 8.5 * s_, kClosedDoor},
+                  {c.x() - 0.2, c.y() - 0.2, c.x() + 0.2, c.y() + 0.2});
     }
     for (const map::Area& zone : facility_.zones) {
-      const Box b = BoundsOf(zone.polygon);
+      const double size = 8.5 * s_;
       if (zone.speed_limit) {
-        char text[96];
-        std::snprintf(text, sizeof text, "%s: %.1f m/s", zone.name.c_str(), *zone.speed_limit);
-        PutLabel(text, Vec2(b.x0 + 0.12, b.y0 + 0.1), 9.0 * s_, kSlow.WithAlpha(1.0),
-                 plot::HAlign::kLeft, plot::VAlign::kBottom, true);
+        char limit[32];
+        std::snprintf(limit, sizeof limit, "%.2g m/s", *zone.speed_limit);
+        PlaceInside(zone.polygon, {Label{{zone.name + ": " + limit}, size, kSlow},
+                                   Label{{"slow " + std::string(limit)}, size, kSlow},
+                                   Label{{limit}, size, kSlow}});
       } else {
-        // Corridors: the name along the middle, at the end of the long side with room for it.
-        const bool wide = b.x1 - b.x0 >= b.y1 - b.y0;
-        const Vec2 at =
-            wide ? Vec2(b.x1 - 0.3, 0.5 * (b.y0 + b.y1)) : Vec2(0.5 * (b.x0 + b.x1), b.y1 - 0.8);
-        PutLabel(zone.name, at, 9.0 * s_, kZone,
-                 wide ? plot::HAlign::kRight : plot::HAlign::kCenter, plot::VAlign::kMiddle, false);
+        PlaceInside(zone.polygon,
+                    {Label{{zone.name}, size, kZone}, Label{SplitName(zone.name, 10), size, kZone},
+                     Label{SplitName(zone.name, 6), size, kZone}});
       }
     }
-    for (const map::Door* d : doors_) {
-      PlaceLabel(d->name + " (closed)", Vec2(d->position.x(), d->position.y()), 0.3, 0.3, 8.5 * s_,
-                 kClosedDoor);
-    }
-    for (const map::Place& p : facility_.places) {
-      const auto c = plot::OrientedRectangle(p.pose.x, p.pose.y, p.pose.heading, footprint_.length,
-                                             footprint_.width);
-      double hx = 0.0, hy = 0.0;
-      for (const auto& v : c) {
-        hx = std::max(hx, std::abs(v[0] - p.pose.x));
-        hy = std::max(hy, std::abs(v[1] - p.pose.y));
-      }
-      const bool on_route = std::find(route_place_names.begin(), route_place_names.end(), p.name) !=
-                            route_place_names.end();
-      const Color c0 = KindColor(p.kind);
-      PlaceLabel(p.name, Vec2(p.pose.x, p.pose.y), hx, hy, (on_route ? 11.0 : 9.5) * s_,
-                 Color{0.6 * c0.r, 0.6 * c0.g, 0.6 * c0.b, 1.0});
+    for (const auto& [text, at] : time_marks_) {
+      PlaceBeside(Label{{text}, 8.5 * s_, Color::Black()},
+                  {at.x() - 0.1, at.y() - 0.1, at.x() + 0.1, at.y() + 0.1});
     }
   }
 
@@ -572,10 +624,29 @@ class WardPicture {
   void Save(const std::string& path) { fig_->SavePng(path); }
 
  private:
-  static Vec2 Centroid(std::span<const Vec2> polygon) {
-    Vec2 c = Vec2::Zero();
-    for (const Vec2& v : polygon) c += v;
-    return c / static_cast<double>(polygon.size());
+  void LegendPatch(const std::string& label, Color fill, Color stroke, double width,
+                   plot::Dash dash = plot::Dash::kSolid) {
+    ax_->Polygon(
+        Points{},
+        {.fill = fill, .stroke = stroke, .stroke_width = width, .dash = dash, .label = label});
+  }
+  void LegendLine(const std::string& label, Color color, double width) {
+    ax_->Line(std::vector<double>{}, std::vector<double>{},
+              {.color = color, .width = width, .label = label});
+  }
+  void LegendMarker(const std::string& label, Color color, plot::Marker shape,
+                    double radius = 4.5) {
+    ax_->Scatter(std::vector<double>{}, std::vector<double>{},
+                 {.color = color, .radius = radius, .shape = shape, .label = label});
+  }
+
+  std::size_t ObservedCells() const {
+    const map::DistanceGrid& g = world_.grid();
+    std::size_t n = 0;
+    for (int iy = 0; iy < g.size_y(); ++iy) {
+      for (int ix = 0; ix < g.size_x(); ++ix) n += g.ObservedOccupied(ix, iy) ? 1 : 0;
+    }
+    return n;
   }
 
   double WallThicknessAt(const Vec2& p) const {
@@ -589,10 +660,9 @@ class WardPicture {
     return 0.2;
   }
 
-  void DrawFootprint(const Pose2& p, Color stroke, Color fill, double width,
-                     const std::string& label) {
+  void DrawFootprint(const Pose2& p, Color stroke, Color fill, double width) {
     ax_->Polygon(plot::OrientedRectangle(p.x, p.y, p.heading, footprint_.length, footprint_.width),
-                 {.fill = fill, .stroke = stroke, .stroke_width = width, .label = label});
+                 {.fill = fill, .stroke = stroke, .stroke_width = width});
   }
 
   // From the footprint's centre to just short of its front, with a head.
@@ -611,94 +681,156 @@ class WardPicture {
               std::vector<double>{l.y(), tip.y(), r.y()}, {.color = c, .width = 1.6});
   }
 
-  // Poses along the route every `spacing` metres of the reference point's path (the heading
-  // interpolated the shorter way, as the planner validated it), and the last one.
-  static std::vector<Pose2> Every(const std::vector<Pose2>& poses, double spacing) {
-    std::vector<Pose2> out{poses.front()};
-    double next = spacing, along = 0.0;
-    for (std::size_t i = 1; i < poses.size(); ++i) {
-      const Pose2& a = poses[i - 1];
-      const Pose2& b = poses[i];
-      const double len = std::hypot(b.x - a.x, b.y - a.y);
-      while (len > 0.0 && along + len >= next) {
-        const double t = (next - along) / len;
-        const double dh = std::remainder(b.heading - a.heading, 2.0 * std::numbers::pi);
-        out.push_back({a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.heading + t * dh});
-        next += spacing;
+  // Sums of the grid's occupied cells (walls, fixtures, what was observed) for the labels.
+  void BuildOccupancySums() {
+    const map::DistanceGrid& g = world_.grid();
+    const std::size_t w = static_cast<std::size_t>(g.size_x()) + 1;
+    sums_.assign(w * (static_cast<std::size_t>(g.size_y()) + 1), 0);
+    for (int iy = 0; iy < g.size_y(); ++iy) {
+      for (int ix = 0; ix < g.size_x(); ++ix) {
+        const std::size_t i = (static_cast<std::size_t>(iy) + 1) * w + ix + 1;
+        sums_[i] = (g.Occupied(ix, iy) ? 1 : 0) + sums_[i - 1] + sums_[i - w] - sums_[i - w - 1];
       }
-      along += len;
     }
-    if (along > next - spacing + 0.5 || out.size() == 1) out.push_back(poses.back());
-    return out;
   }
 
-  // Text width estimate (DejaVu Sans averages about 0.6 em for names like these).
-  Box TextBox(const std::string& text, const Vec2& at, double size_px, plot::HAlign h,
-              plot::VAlign v) const {
-    const double w = (0.6 * size_px * static_cast<double>(text.size()) + 0.4 * size_px) / px_per_m_;
-    const double ht = 1.25 * size_px / px_per_m_;
-    double x0 = at.x() - 0.2 * size_px / px_per_m_;
+  // The fraction of the box's cells that are occupied (outside the grid: free).
+  double OccupiedFraction(const Box& b) const {
+    const map::DistanceGrid& g = world_.grid();
+    int x0, y0, x1, y1;
+    g.CellOf(Vec2(b.x0, b.y0), &x0, &y0);
+    g.CellOf(Vec2(b.x1, b.y1), &x1, &y1);
+    const double all = static_cast<double>(x1 - x0 + 1) * (y1 - y0 + 1);
+    x0 = std::clamp(x0, 0, g.size_x());
+    x1 = std::clamp(x1 + 1, 0, g.size_x());
+    y0 = std::clamp(y0, 0, g.size_y());
+    y1 = std::clamp(y1 + 1, 0, g.size_y());
+    if (x1 <= x0 || y1 <= y0) return 0.0;
+    const std::size_t w = static_cast<std::size_t>(g.size_x()) + 1;
+    const auto at = [&](int x, int y) { return sums_[static_cast<std::size_t>(y) * w + x]; };
+    return static_cast<double>(at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0)) / all;
+  }
+
+  // How bad a spot the box is for a label: on walls, on places or the route, on other labels,
+  // off the picture.
+  double Badness(const Box& b) const {
+    double overlap = 0.0;
+    for (const Box& t : labels_) overlap += t.Overlap(b);
+    double covers = 0.0;
+    for (const Box& t : avoid_) covers += t.Overlap(b);
+    const bool inside =
+        b.x0 >= view_.x0 && b.x1 <= view_.x1 && b.y0 >= view_.y0 && b.y1 <= view_.y1;
+    return 4.0 * OccupiedFraction(b) + (3.0 * overlap + covers) / b.Area() + (inside ? 0.0 : 100.0);
+  }
+
+  double LineHeight(const Label& l) const { return 1.2 * l.size_px / px_per_m_; }
+
+  // The label's box with its anchor at `at` (DejaVu Sans averages about 0.52 em a character for
+  // names like these; a little padding round the text).
+  Box BoxOf(const Label& l, const Vec2& at, plot::HAlign h, plot::VAlign v) const {
+    std::size_t chars = 0;
+    for (const std::string& s : l.lines) chars = std::max(chars, s.size());
+    const double pad = 0.15 * l.size_px / px_per_m_;
+    const double w = 0.52 * l.size_px * static_cast<double>(chars) / px_per_m_ + 2.0 * pad;
+    const double ht = LineHeight(l) * static_cast<double>(l.lines.size()) + pad;
+    double x0 = at.x();
     if (h == plot::HAlign::kCenter) x0 = at.x() - 0.5 * w;
-    if (h == plot::HAlign::kRight) x0 = at.x() - w + 0.2 * size_px / px_per_m_;
-    double y0 = at.y() - 0.25 * size_px / px_per_m_;  // kBottom: the baseline
+    if (h == plot::HAlign::kRight) x0 = at.x() - w;
+    double y0 = at.y();
     if (v == plot::VAlign::kMiddle) y0 = at.y() - 0.5 * ht;
-    if (v == plot::VAlign::kTop) y0 = at.y() - ht + 0.1 * size_px / px_per_m_;
+    if (v == plot::VAlign::kTop) y0 = at.y() - ht;
     return {x0, y0, x0 + w, y0 + ht};
   }
 
-  void PutLabel(const std::string& text, const Vec2& at, double size_px, Color color,
-                plot::HAlign h, plot::VAlign v, bool backdrop) {
-    const Box b = TextBox(text, at, size_px, h, v);
+  // Draws the label in its box (with a translucent white backdrop when asked) and keeps others
+  // off it.
+  void Put(const Label& l, const Vec2& at, plot::HAlign h, plot::VAlign v, bool backdrop) {
+    const Box b = BoxOf(l, at, h, v);
     if (backdrop) {
       ax_->Polygon(Points{{b.x0, b.y0}, {b.x1, b.y0}, {b.x1, b.y1}, {b.x0, b.y1}},
-                   {.fill = Color::White().WithAlpha(0.7), .stroke_width = 0.0});
+                   {.fill = Color::White().WithAlpha(0.75), .stroke_width = 0.0});
     }
-    ax_->Text(at.x(), at.y(), text, {.color = color, .size = size_px, .halign = h, .valign = v});
-    taken_.push_back(b);
+    const double pad = 0.15 * l.size_px / px_per_m_;
+    double x = 0.5 * (b.x0 + b.x1);
+    if (h == plot::HAlign::kLeft) x = b.x0 + pad;
+    if (h == plot::HAlign::kRight) x = b.x1 - pad;
+    for (std::size_t i = 0; i < l.lines.size(); ++i) {
+      const double top = b.y1 - 0.5 * pad - LineHeight(l) * static_cast<double>(i);
+      ax_->Text(
+          x, top - 0.5 * LineHeight(l), l.lines[i],
+          {.color = l.color, .size = l.size_px, .halign = h, .valign = plot::VAlign::kMiddle});
+    }
+    labels_.push_back(b);
   }
 
-  // A label beside a thing of half-extents (hx, hy) at `centre`: right, left, below or above it,
-  // whichever covers no other label or place and lies where the map is most open.
-  void PlaceLabel(const std::string& text, const Vec2& centre, double hx, double hy, double size_px,
-                  Color color) {
-    const double gap = 0.12;
-    struct Option {
+  // Beside the box `of` (a place's footprint, a door, a mark): right, left, below or above it,
+  // close or a little away, or at a corner, whichever spot is least bad.
+  void PlaceBeside(const Label& l, const Box& of) {
+    struct Spot {
       Vec2 at;
       plot::HAlign h;
       plot::VAlign v;
     };
-    const Option options[] = {
-        {centre + Vec2(hx + gap, 0.0), plot::HAlign::kLeft, plot::VAlign::kMiddle},
-        {centre - Vec2(hx + gap, 0.0), plot::HAlign::kRight, plot::VAlign::kMiddle},
-        {centre - Vec2(0.0, hy + gap), plot::HAlign::kCenter, plot::VAlign::kTop},
-        {centre + Vec2(0.0, hy + gap), plot::HAlign::kCenter, plot::VAlign::kBottom},
-    };
-    const map::DistanceGrid& g = world_.grid();
-    double best_score = -1e300;
-    const Option* best = &options[0];
-    for (const Option& o : options) {
-      const Box b = TextBox(text, o.at, size_px, o.h, o.v);
-      double overlap = 0.0;
-      for (const Box& t : taken_) {
-        if (!b.Overlaps(t)) continue;
-        overlap += (std::min(b.x1, t.x1) - std::max(b.x0, t.x0)) *
-                   (std::min(b.y1, t.y1) - std::max(b.y0, t.y0));
-      }
-      // Clearance from walls at the box's corners and centre: labels on walls are hard to read.
-      double open = 1e300;
-      for (const Vec2& q : {Vec2(b.x0, b.y0), Vec2(b.x1, b.y0), Vec2(b.x0, b.y1), Vec2(b.x1, b.y1),
-                            Vec2(0.5 * (b.x0 + b.x1), 0.5 * (b.y0 + b.y1))}) {
-        open = std::min(open, g.Distance(q));
-      }
-      const bool inside =
-          b.x0 >= view_.x0 && b.x1 <= view_.x1 && b.y0 >= view_.y0 && b.y1 <= view_.y1;
-      const double score = std::min(open, 0.5) - 10.0 * overlap - (inside ? 0.0 : 100.0);
-      if (score > best_score + 1e-9) {
-        best_score = score;
-        best = &o;
+    std::vector<Spot> spots;
+    const double cx = 0.5 * (of.x0 + of.x1), cy = 0.5 * (of.y0 + of.y1);
+    for (const double gap : {0.1, 0.5}) {
+      spots.push_back({{of.x1 + gap, cy}, plot::HAlign::kLeft, plot::VAlign::kMiddle});
+      spots.push_back({{of.x0 - gap, cy}, plot::HAlign::kRight, plot::VAlign::kMiddle});
+      spots.push_back({{cx, of.y0 - gap}, plot::HAlign::kCenter, plot::VAlign::kTop});
+      spots.push_back({{cx, of.y1 + gap}, plot::HAlign::kCenter, plot::VAlign::kBottom});
+      spots.push_back({{of.x1 + gap, of.y1 + gap}, plot::HAlign::kLeft, plot::VAlign::kBottom});
+      spots.push_back({{of.x0 - gap, of.y1 + gap}, plot::HAlign::kRight, plot::VAlign::kBottom});
+      spots.push_back({{of.x1 + gap, of.y0 - gap}, plot::HAlign::kLeft, plot::VAlign::kTop});
+      spots.push_back({{of.x0 - gap, of.y0 - gap}, plot::HAlign::kRight, plot::VAlign::kTop});
+    }
+    const Spot* best = &spots.front();
+    double least = 1e300;
+    for (const Spot& s : spots) {
+      const double bad = Badness(BoxOf(l, s.at, s.h, s.v));
+      if (bad < least - 1e-6) {
+        least = bad;
+        best = &s;
       }
     }
-    PutLabel(text, best->at, size_px, color, best->h, best->v, true);
+    Put(l, best->at, best->h, best->v, true);
+  }
+
+  // Inside the polygon (a zone, a room), near one of its corners, where it is least bad: the first
+  // of the label's forms (longest first) that fits cleanly somewhere, else the least bad spot of
+  // the last form.
+  void PlaceInside(std::span<const Vec2> polygon, const std::vector<Label>& forms) {
+    const Box area = BoundsOf(polygon);
+    const double step = 0.2, inset = 0.04;
+    for (std::size_t f = 0; f < forms.size(); ++f) {
+      const Label& l = forms[f];
+      const Box size = BoxOf(l, Vec2::Zero(), plot::HAlign::kLeft, plot::VAlign::kBottom);
+      const double w = size.x1 - size.x0, h = size.y1 - size.y0;
+      double least = 1e300;
+      Vec2 best(area.x0 + inset, area.y0 + inset);
+      for (double y = area.y0 + inset; y + h <= area.y1 - inset + 1e-9; y += step) {
+        for (double x = area.x0 + inset; x + w <= area.x1 - inset + 1e-9; x += step) {
+          const Box b{x, y, x + w, y + h};
+          bool inside = true;
+          for (const Vec2& c :
+               {Vec2(b.x0, b.y0), Vec2(b.x1, b.y0), Vec2(b.x0, b.y1), Vec2(b.x1, b.y1)}) {
+            inside = inside && InsidePolygon(polygon, c);
+          }
+          if (!inside) continue;
+          // Near a corner of the area, so that the label reads as the outline's.
+          const double corner =
+              std::min(x - area.x0, area.x1 - (x + w)) + std::min(y - area.y0, area.y1 - (y + h));
+          const double bad = Badness(b) + 0.002 * corner;
+          if (bad < least) {
+            least = bad;
+            best = {x, y};
+          }
+        }
+      }
+      if (least < 0.05 || (f + 1 == forms.size() && least < 1e299)) {
+        Put(l, best, plot::HAlign::kLeft, plot::VAlign::kBottom, true);
+        return;
+      }
+    }
   }
 
   const map::WorldMap& world_;
@@ -709,8 +841,10 @@ class WardPicture {
   Box view_;
   double s_ = 1.0;
   double px_per_m_ = 40.0;
-  std::vector<Box> taken_;
-  std::vector<const map::Door*> doors_;
+  std::vector<int> sums_;
+  std::vector<Box> labels_;  // placed labels
+  std::vector<Box> avoid_;   // places and the route: labels should not cover them
+  std::vector<std::pair<std::string, Vec2>> time_marks_;
 };
 
 // Creates the output's folder and checks that the file can be written, before the expensive work.
@@ -887,6 +1021,7 @@ int MapRender(const RenderOptions& options) {
       planned = PlanRoute(world, footprint, ends->first.pose, ends->second.pose, options.seed);
 
     WardPicture picture(world, footprint, options.width_px);
+    picture.Legend(planned.has_value(), planned && planned->route.ok());
     picture.DrawFloor();
     picture.DrawIsns();
     picture.DrawZones();
@@ -903,7 +1038,7 @@ int MapRender(const RenderOptions& options) {
     std::string axes_title = "the floor at robot height (" + facility.source + ")";
     if (planned) {
       const planner::Route& r = planned->route;
-      picture.DrawRoute(r);
+      picture.DrawRoute(r, planned->trajectory);
       picture.DrawEnds(ends->first.pose, ends->second.pose, r.ok());
       for (const Endpoint* e : {&ends->first, &ends->second}) {
         if (!e->place.empty()) route_places.push_back(e->place);
