@@ -333,6 +333,8 @@ class RouteObjective : public ob::OptimizationObjective {
 class Roadmap : public og::LazyPRM {
  public:
   using og::LazyPRM::LazyPRM;
+  // OMPL 1.5's ~LazyPRM is defaulted and leaves the milestones' states allocated.
+  ~Roadmap() override { freeMemory(); }
   static constexpr unsigned kInvalid =
       2;  // beside LazyPRM's VALIDITY_TRUE; cleared by clearValidity
 

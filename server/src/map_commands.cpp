@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -12,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
@@ -20,6 +23,8 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "wardfleet/controller/settings.hpp"
@@ -88,8 +93,7 @@ std::size_t EditDistance(std::string_view a_in, std::string_view b_in) {
   return row[b.size()];
 }
 
-// The facility's place names nearest to `name`: up to three, nearest first (names containing
-// what was typed count as nearest).
+// The facility's place names nearest to `name`, up to three, nearest first.
 std::vector<std::string> ClosestPlaces(const map::Facility& facility, std::string_view name) {
   struct Candidate {
     std::size_t distance;
@@ -104,8 +108,13 @@ std::vector<std::string> ClosestPlaces(const map::Facility& facility, std::strin
   std::stable_sort(all.begin(), all.end(), [](const Candidate& a, const Candidate& b) {
     return a.distance != b.distance ? a.distance < b.distance : a.name < b.name;
   });
+  // The names containing what was typed when there are any, else the three nearest.
+  const bool containing = !all.empty() && all.front().distance == 0;
   std::vector<std::string> out;
-  for (std::size_t i = 0; i < all.size() && i < 3; ++i) out.push_back(all[i].name);
+  for (std::size_t i = 0; i < all.size() && i < 3; ++i) {
+    if (containing && all[i].distance != 0) break;
+    out.push_back(all[i].name);
+  }
   return out;
 }
 
@@ -139,7 +148,7 @@ Endpoint ResolveEndpoint(const map::Facility& facility, const std::string& text,
                          const char* which) {
   Endpoint e;
   e.text = text;
-  const std::string quoted = std::string(which) + " '" + text + "'";
+  const std::string quoted = "'" + text + "'";
   if (text.find(',') != std::string::npos) {
     std::vector<std::string_view> fields;
     std::string_view rest = text;
@@ -153,7 +162,7 @@ Endpoint ResolveEndpoint(const map::Facility& facility, const std::string& text,
         "a pose is X,Y,HEADING_DEG: three numbers, metres and degrees, e.g. "
         "12.5,17.3,90";
     if (fields.size() != 3) {
-      throw std::invalid_argument("malformed pose " + quoted + ": " +
+      throw std::invalid_argument(std::string(which) + ": malformed pose " + quoted + ": " +
                                   std::to_string(fields.size()) + " fields; " + form);
     }
     std::array<double, 3> v{};
@@ -161,9 +170,9 @@ Endpoint ResolveEndpoint(const map::Facility& facility, const std::string& text,
     for (std::size_t i = 0; i < 3; ++i) {
       const std::optional<double> n = ParseNumber(fields[i]);
       if (!n) {
-        throw std::invalid_argument("malformed pose " + quoted + ": " + names[i] + " '" +
-                                    std::string(Trim(fields[i])) + "' is not a finite number; " +
-                                    form);
+        throw std::invalid_argument(std::string(which) + ": malformed pose " + quoted + ": " +
+                                    names[i] + " '" + std::string(Trim(fields[i])) +
+                                    "' is not a finite number; " + form);
       }
       v[i] = *n;
     }
@@ -175,7 +184,8 @@ Endpoint ResolveEndpoint(const map::Facility& facility, const std::string& text,
     e.pose = p->pose;
     return e;
   }
-  std::string message = "unknown place " + quoted + " in facility '" + facility.name + "'";
+  std::string message =
+      std::string(which) + ": unknown place " + quoted + " in facility '" + facility.name + "'";
   const std::vector<std::string> closest = ClosestPlaces(facility, text);
   if (!closest.empty()) {
     message += "; closest: ";
@@ -183,6 +193,27 @@ Endpoint ResolveEndpoint(const map::Facility& facility, const std::string& text,
   }
   message += " (`wardfleet map places` lists them; a pose is written X,Y,HEADING_DEG)";
   throw std::invalid_argument(message);
+}
+
+// Both ends; a bad one is reported on standard error, and both are looked at before this throws
+// std::invalid_argument (the message of the last bad one).
+std::pair<Endpoint, Endpoint> ResolveEnds(const map::Facility& facility, const std::string& from,
+                                          const std::string& to) {
+  std::pair<Endpoint, Endpoint> ends;
+  std::optional<std::string> first_error;
+  try {
+    ends.first = ResolveEndpoint(facility, from, "FROM");
+  } catch (const std::invalid_argument& e) {
+    first_error = e.what();
+  }
+  try {
+    ends.second = ResolveEndpoint(facility, to, "TO");
+  } catch (const std::invalid_argument& e) {
+    if (first_error) PrintError(*first_error);
+    throw;
+  }
+  if (first_error) throw std::invalid_argument(*first_error);
+  return ends;
 }
 
 planner::Footprint FootprintOf(const std::string& robot) {
@@ -228,7 +259,9 @@ Planned PlanRoute(const map::WorldMap& world, const planner::Footprint& footprin
   return out;
 }
 
-nlohmann::json PoseJson(const Pose2& p) { return nlohmann::json::array({p.x, p.y, p.heading}); }
+nlohmann::ordered_json PoseJson(const Pose2& p) {
+  return nlohmann::ordered_json::array({p.x, p.y, p.heading});
+}
 
 // --- Drawing ------------------------------------------------------------------------------------
 
@@ -881,7 +914,7 @@ int MapPlaces(const std::string& facility_file, bool json) {
     return kExitBadInput;
   }
   if (json) {
-    nlohmann::json places = nlohmann::json::array();
+    nlohmann::ordered_json places = nlohmann::ordered_json::array();
     for (const map::Place& p : facility.places) {
       places.push_back({{"name", p.name},
                         {"kind", std::string(map::ToString(p.kind))},
@@ -890,7 +923,8 @@ int MapPlaces(const std::string& facility_file, bool json) {
                         {"heading", p.pose.heading},
                         {"room", p.room}});
     }
-    std::cout << nlohmann::json{{"facility", facility.name}, {"places", places}}.dump() << '\n';
+    std::cout << nlohmann::ordered_json{{"facility", facility.name}, {"places", places}}.dump()
+              << '\n';
     return 0;
   }
   std::printf("%-22s %-15s %9s %9s %12s  %s\n", "name", "kind", "x [m]", "y [m]", "heading_deg",
@@ -913,9 +947,8 @@ int Route(const RouteOptions& options) {
   planner::Footprint footprint;
   try {
     facility = LoadOrDefault(options.facility_file);
-    from = ResolveEndpoint(facility, options.from, "FROM");
-    to = ResolveEndpoint(facility, options.to, "TO");
     footprint = FootprintOf(options.robot);
+    std::tie(from, to) = ResolveEnds(facility, options.from, options.to);
   } catch (const std::invalid_argument& e) {
     PrintError(e.what());
     return kExitBadInput;
@@ -936,26 +969,27 @@ int Route(const RouteOptions& options) {
   const double duration = planned.trajectory.duration();
 
   if (options.json) {
-    nlohmann::json path = nlohmann::json::array();
-    for (const Pose2& p : r.poses) path.push_back(PoseJson(p));
-    nlohmann::json j{{"status", planner::ToString(r.status)},
-                     {"from", from.text},
-                     {"to", to.text},
-                     {"from_pose", PoseJson(from.pose)},
-                     {"to_pose", PoseJson(to.pose)},
-                     {"robot", options.robot},
-                     {"facility", facility.name},
-                     {"seed", options.seed},
-                     {"length", r.length},
-                     {"min_clearance", r.min_clearance},
-                     {"duration", duration},
-                     {"plan_time_ms", planned.plan_time_ms},
-                     {"roadmap_build_ms", planned.roadmap_build_ms},
-                     {"roadmap_milestones", planned.milestones},
-                     {"map_build_ms", map_build_ms},
-                     {"iterations", r.iterations},
-                     {"path", path}};
+    nlohmann::ordered_json j;
+    j["status"] = planner::ToString(r.status);
     if (!r.ok()) j["reason"] = r.reason;
+    j["from"] = from.text;
+    j["to"] = to.text;
+    j["robot"] = options.robot;
+    j["facility"] = facility.name;
+    j["seed"] = options.seed;
+    j["length"] = r.length;
+    j["min_clearance"] = r.min_clearance;
+    j["duration"] = duration;
+    j["plan_time_ms"] = planned.plan_time_ms;
+    j["roadmap_build_ms"] = planned.roadmap_build_ms;
+    j["roadmap_milestones"] = planned.milestones;
+    j["map_build_ms"] = map_build_ms;
+    j["iterations"] = r.iterations;
+    j["from_pose"] = PoseJson(from.pose);
+    j["to_pose"] = PoseJson(to.pose);
+    nlohmann::ordered_json path = nlohmann::ordered_json::array();
+    for (const Pose2& p : r.poses) path.push_back(PoseJson(p));
+    j["path"] = std::move(path);
     std::cout << j.dump() << '\n';
   } else {
     std::printf("route %s -> %s: %s (%.1f x %.1f m), facility %s, seed %u\n", from.text.c_str(),
@@ -1000,8 +1034,7 @@ int MapRender(const RenderOptions& options) {
       if (options.route.size() != 2) {
         throw std::invalid_argument("--route takes two arguments, FROM and TO");
       }
-      ends.emplace(ResolveEndpoint(facility, options.route[0], "FROM"),
-                   ResolveEndpoint(facility, options.route[1], "TO"));
+      ends = ResolveEnds(facility, options.route[0], options.route[1]);
     }
   } catch (const std::invalid_argument& e) {
     PrintError(e.what());
@@ -1017,8 +1050,9 @@ int MapRender(const RenderOptions& options) {
   std::optional<Planned> planned;
   try {
     const map::WorldMap world(facility);
-    if (ends)
+    if (ends) {
       planned = PlanRoute(world, footprint, ends->first.pose, ends->second.pose, options.seed);
+    }
 
     WardPicture picture(world, footprint, options.width_px);
     picture.Legend(planned.has_value(), planned && planned->route.ok());
@@ -1047,9 +1081,10 @@ int MapRender(const RenderOptions& options) {
       if (r.ok()) {
         std::snprintf(text, sizeof text,
                       "route %s -> %s (%s): %.1f m, least clearance %.2f m, %.0f s at up to "
-                      "5 km/h (seed %u)",
+                      "%.0f km/h (seed %u)",
                       ends->first.text.c_str(), ends->second.text.c_str(), options.robot.c_str(),
-                      r.length, r.min_clearance, planned->trajectory.duration(), options.seed);
+                      r.length, r.min_clearance, planned->trajectory.duration(),
+                      planner::SpeedSettings{}.cruise_speed * 3.6, options.seed);
       } else {
         std::snprintf(text, sizeof text, "route %s -> %s (%s): %s: %s", ends->first.text.c_str(),
                       ends->second.text.c_str(), options.robot.c_str(), planner::ToString(r.status),

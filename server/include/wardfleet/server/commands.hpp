@@ -7,7 +7,8 @@
 
 namespace wardfleet::server {
 
-/// Runs `wardfleet ARGS...`; returns the exit status (0 success, 2 bad input, 3 output failure).
+/// Runs `wardfleet ARGS...`; returns the exit status: 0 success, 1 a planning outcome that is not ok
+/// (`route`, `map render --route`), 2 bad input, 3 output failure (docs/cli.md).
 int RunCommandLine(int argc, char** argv);
 
 }  // namespace wardfleet::server
