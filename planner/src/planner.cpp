@@ -20,6 +20,7 @@
 #include <queue>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 
 namespace wardfleet::planner {
 
@@ -338,10 +339,28 @@ class Roadmap : public og::LazyPRM {
   static constexpr unsigned kInvalid =
       2;  // beside LazyPRM's VALIDITY_TRUE; cleared by clearValidity
 
-  Vertex Add(ob::State* state) {
+  // Adds a milestone, or returns the one already within 5 cm and 1/64 turn of it (the state is
+  // then freed): queries add milestones where robots go, and this keeps a server that plans all
+  // day from growing its roadmap without bound along the corridors it uses. With `exact`, only a
+  // milestone at exactly this pose is reused (a query's start and goal are kept bit for bit).
+  Vertex Add(ob::State* state, bool exact = false) {
+    const Pose2 p = ToPose(state);
+    const auto cell = [](double v, double size) {
+      return static_cast<std::int64_t>(std::floor(v / size)) & 0x1FFFFF;
+    };
+    const std::int64_t key =
+        (cell(p.x, 0.05) << 42) | (cell(p.y, 0.05) << 21) | cell(p.heading + kPi, 2.0 * kPi / 64.0);
+    if (const auto found = index_.find(key); found != index_.end()) {
+      const Pose2 q = ToPose(stateProperty_[found->second]);
+      if (!exact || (q.x == p.x && q.y == p.y && q.heading == p.heading)) {
+        si_->freeState(state);
+        return found->second;
+      }
+    }
     const Vertex v = addMilestone(state);
     indexProperty_[v] = vertices_.size();
     vertices_.push_back(v);
+    index_.emplace(key, v);  // keeps the first one there
     return v;
   }
   std::size_t Size() const { return vertices_.size(); }
@@ -449,6 +468,7 @@ class Roadmap : public og::LazyPRM {
 
  private:
   std::vector<Vertex> vertices_;
+  std::unordered_map<std::int64_t, Vertex> index_;
 };
 
 class GridValidityChecker : public ob::StateValidityChecker {
@@ -628,7 +648,7 @@ class RoutePlanner::Impl {
     const auto add = [this](const Pose2& pose) {
       ob::State* state = si_->allocState();
       FromPose(pose, state);
-      return roadmap_->Add(state);
+      return roadmap_->Add(state, /*exact=*/true);
     };
     const auto start_vertex = add(start);
     const auto goal_vertex = add(goal);

@@ -146,6 +146,18 @@ TEST_F(DefaultWard, TheRouteBecomesTheControllersReference) {
   }
 }
 
+// A server plans all day: the milestones a query adds (its corridor path, turning on the spot at
+// its ends) are reused by the next query that goes the same way, so the roadmap stops growing.
+TEST_F(DefaultWard, RepeatingARouteDoesNotGrowTheRoadmap) {
+  const Pose2 from = facility().FindPlace("bay_07")->pose;
+  const Pose2 to = facility().FindPlace("clean_pickup_02")->pose;
+  ASSERT_TRUE(planner_->Plan(from, to).ok());
+  const std::size_t after_first = planner_->RoadmapMilestones();
+  const Route again = planner_->Plan(from, to);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(planner_->RoadmapMilestones(), after_first);
+}
+
 TEST_F(DefaultWard, TheFollowerWindowNeverJumpsBack) {
   const Route route =
       planner_->Plan(facility().FindPlace("bay_02")->pose, facility().FindPlace("bay_04")->pose);
