@@ -64,9 +64,11 @@ struct PlannerSettings {
   /// this factor: a path at most this much dearer than the roadmap's best, found with far fewer
   /// expansions; shortcutting then straightens it. 1: the roadmap's best path. [1, 5].
   double search_weight = 1.5;
-  /// Planner iterations (LazyPRM samples) allowed per query before giving up with kTimeout.
+  /// Iterations allowed per query before giving up with kTimeout: each roadmap search (one more
+  /// after every invalid milestone or edge the lazy check finds) and each sample drawn to grow the
+  /// roadmap when start and goal are not connected counts one. >= 1.
   int max_iterations = 3000;
-  /// Shortcutting and smoothing passes of the found path.
+  /// Passes of OMPL's shortcutting (after our own deterministic one) over the found path; 0: none.
   int simplify_passes = 3;
 
   /// Throws std::invalid_argument naming the field and its value.
@@ -83,7 +85,7 @@ struct Route {
   std::vector<Pose2> poses;    ///< the route's waypoints; between them the motion is linear in
                                ///< (x, y) and the shortest rotation in heading (as validated)
   double length = 0.0;         ///< m, in the plane
-  double min_clearance = 0.0;  ///< m, the least footprint clearance along the route
+  double min_clearance = 0.0;  ///< m, the least footprint clearance along the route, on the grid
   int iterations = 0;          ///< planner iterations used
   bool ok() const { return status == RouteStatus::kOk; }
 };
