@@ -896,6 +896,7 @@ RoutePlanner::RoutePlanner(const map::DistanceGrid& grid, Footprint footprint,
     throw std::invalid_argument("RoutePlanner: footprint " + std::to_string(footprint.length) +
                                 " x " + std::to_string(footprint.width) + " m is not positive");
   }
+  // OMPL's console is process-global; its per-query INFO lines would drown a server's log.
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
   impl_ = std::make_unique<Impl>(grid_, footprint_, settings_, key_poses);
 }
