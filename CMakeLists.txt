@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(wardfleet VERSION 0.1.0 LANGUAGES CXX)
+project(wardfleet VERSION 0.1.0 LANGUAGES C CXX)
 
 # wardfleet: fleet coordination server for hospital robots. See README.md and DEVELOPERS.md.
 
@@ -45,11 +45,13 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_package(octomap 1.9 REQUIRED)
 find_package(ompl 1.5 REQUIRED)
+find_package(CycloneDDS REQUIRED)
 
 # The modules, in dependency order (architecture.md). Each folder is one library target.
 add_subdirectory(controller)
 add_subdirectory(map)
 add_subdirectory(planner)
+add_subdirectory(proto)
 add_subdirectory(sim)
 add_subdirectory(server)
 

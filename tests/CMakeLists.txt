@@ -40,6 +40,10 @@ wardfleet_tests(planner
     planner/route_test.cpp
   LIBRARIES wardfleet::planner wardfleet::sim)
 
+wardfleet_tests(proto
+  SOURCES proto/topics_test.cpp
+  LIBRARIES wardfleet::proto)
+
 wardfleet_tests(sim
   SOURCES
     sim/closed_loop_test.cpp

@@ -1,0 +1,7 @@
+# The IDL, compiled by Cyclone DDS's idlc into C types and topic descriptors (idlc_generate makes
+# an interface library whose generated sources compile into this one).
+idlc_generate(TARGET wardfleet_idl FILES idl/wardfleet.idl WARNINGS no-implicit-extensibility)
+
+wardfleet_module(proto
+  SOURCES src/topics.cpp
+  LIBRARIES wardfleet_idl CycloneDDS::ddsc)
