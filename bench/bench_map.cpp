@@ -17,13 +17,13 @@
 // voxel the ISNs see clamped, the bed in the map). docs/map.md records the figures.
 
 #include <benchmark/benchmark.h>
-#include <time.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <vector>
 
+#include "bench_timing.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/sim/isn_sensor.hpp"
@@ -31,12 +31,8 @@
 namespace {
 
 using namespace wardfleet;
-
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
+using bench::Percentile;
+using bench::ThreadCpuMs;
 
 // A person walking to and fro between a and b at `speed`, starting `phase` metres along.
 struct Walker {
@@ -126,11 +122,6 @@ class Ward {
   sim::BoxObject bed_;
   double time_ = 0.0;
 };
-
-double Percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-}
 
 // Argument: the octree resolution in cm (10: the default; 5: what the finer map would cost).
 void BM_IntegrateCloud(benchmark::State& state) {

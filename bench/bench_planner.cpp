@@ -12,7 +12,6 @@
 // docs/planner.md records the figures.
 
 #include <benchmark/benchmark.h>
-#include <time.h>
 
 #include <algorithm>
 #include <memory>
@@ -20,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "bench_timing.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
@@ -27,18 +27,8 @@
 namespace {
 
 using namespace wardfleet;
-
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
-
-double Percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
-  return v[std::min(i, v.size() - 1)];
-}
+using bench::Percentile;
+using bench::ThreadCpuMs;
 
 std::vector<std::pair<std::size_t, std::size_t>> Pairs(std::size_t places, int n) {
   std::mt19937 rng(7);

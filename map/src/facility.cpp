@@ -45,21 +45,6 @@ double SignedArea(const std::vector<Vec2>& poly) {
   return 0.5 * a;
 }
 
-// Crossing-number test; points on the boundary may go either way (callers that care use a
-// distance to the boundary).
-bool InsidePolygon(const std::vector<Vec2>& poly, const Vec2& p) {
-  bool inside = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Vec2& a = poly[i];
-    const Vec2& b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y())) {
-      const double x = a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
-      if (p.x() < x) inside = !inside;
-    }
-  }
-  return inside;
-}
-
 double BoundaryDistance(const std::vector<Vec2>& poly, const Vec2& p) {
   double d = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < poly.size(); ++i) {
@@ -71,7 +56,7 @@ double BoundaryDistance(const std::vector<Vec2>& poly, const Vec2& p) {
 
 // Inside or within `tolerance` of the boundary.
 bool InsideOrNear(const std::vector<Vec2>& poly, const Vec2& p, double tolerance) {
-  return InsidePolygon(poly, p) || BoundaryDistance(poly, p) <= tolerance;
+  return PolygonContains(poly, p) || BoundaryDistance(poly, p) <= tolerance;
 }
 
 int Orientation(const Vec2& a, const Vec2& b, const Vec2& c) {
@@ -539,7 +524,7 @@ void Parser::ParsePlaces(const MapReader& top, Facility* f) const {
     place.pose.y = Number(pose.Require("y"));
     place.pose.heading = Number(pose.Require("heading_deg")) * kDegToRad;
     const Vec2 p(place.pose.x, place.pose.y);
-    if (!InsidePolygon(f->outline, p) || BoundaryDistance(f->outline, p) <= kEps) {
+    if (!PolygonContains(f->outline, p) || BoundaryDistance(f->outline, p) <= kEps) {
       Fail(pose_item.line, where + " at " + FmtPoint(p) + " is outside the floor outline");
     }
     for (std::size_t s = 0; s < solids.size(); ++s) {
@@ -571,7 +556,7 @@ void Parser::ParsePlaces(const MapReader& top, Facility* f) const {
       }
     } else {
       for (const Area& room : f->rooms) {
-        if (InsidePolygon(room.polygon, p)) {
+        if (PolygonContains(room.polygon, p)) {
           place.room = room.name;
           break;
         }
@@ -601,7 +586,7 @@ void Parser::ParseIsns(const MapReader& top, Facility* f) const {
     }
     isn.position = Vector<3>(position);
     const Vec2 xy = isn.position.head<2>();
-    if (!InsidePolygon(f->outline, xy) || BoundaryDistance(f->outline, xy) <= kEps) {
+    if (!PolygonContains(f->outline, xy) || BoundaryDistance(f->outline, xy) <= kEps) {
       Fail(position.line, where + " at " + FmtPoint(xy) + " is outside the floor outline");
     }
     if (!(isn.position.z() > 0.0)) {
@@ -761,7 +746,7 @@ const Area* Facility::FindRoom(std::string_view room_name) const {
 
 const Area* Facility::ZoneAt(const Vec2& p) const {
   for (const Area& z : zones) {
-    if (InsidePolygon(z.polygon, p)) return &z;
+    if (PolygonContains(z.polygon, p)) return &z;
   }
   return nullptr;
 }
@@ -866,6 +851,19 @@ const Facility& DefaultFacility() {
   // Parsed once, on first use; immutable afterwards (C++ guarantees a thread-safe initialisation).
   static const Facility facility = ParseFacility(DefaultFacilityYaml(), "<built-in default ward>");
   return facility;
+}
+
+bool PolygonContains(std::span<const Vec2> polygon, const Vec2& p) {
+  bool inside = false;
+  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const Vec2& a = polygon[i];
+    const Vec2& b = polygon[j];
+    if ((a.y() > p.y()) != (b.y() > p.y())) {
+      const double x = a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+      if (p.x() < x) inside = !inside;
+    }
+  }
+  return inside;
 }
 
 }  // namespace wardfleet::map

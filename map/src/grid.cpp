@@ -1,5 +1,6 @@
 #include "wardfleet/map/grid.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -63,20 +64,22 @@ void DistanceTransform1d(const float* f, int n, float* d, int* v, float* z) {
   }
 }
 
-// Whether the axis-aligned square [lo, lo + size]^2 and the convex polygon overlap with positive
-// area (separating axes: the square's two and the polygon's edge normals).
-bool SquareOverlapsPolygon(const Vec2& lo, double size, const ConvexPolygon& poly) {
+using Box = Eigen::AlignedBox2d;
+
+Box BoundsOf(const ConvexPolygon& poly) {
+  Box box;
+  for (const Vec2& v : poly.vertices()) box.extend(v);
+  return box;
+}
+
+// Whether the axis-aligned square [lo, lo + size]^2 and the convex polygon (whose bounding box is
+// `bounds`) overlap with positive area (separating axes: the square's two and the polygon's edge
+// normals).
+bool SquareOverlapsPolygon(const Vec2& lo, double size, const ConvexPolygon& poly,
+                           const Box& bounds) {
   constexpr double kEps = 1e-9;
-  double min_x = std::numeric_limits<double>::infinity(), max_x = -min_x;
-  double min_y = min_x, max_y = -min_x;
-  for (const Vec2& v : poly.vertices()) {
-    min_x = std::min(min_x, v.x());
-    max_x = std::max(max_x, v.x());
-    min_y = std::min(min_y, v.y());
-    max_y = std::max(max_y, v.y());
-  }
-  if (max_x <= lo.x() + kEps || min_x >= lo.x() + size - kEps) return false;
-  if (max_y <= lo.y() + kEps || min_y >= lo.y() + size - kEps) return false;
+  if (bounds.max().x() <= lo.x() + kEps || bounds.min().x() >= lo.x() + size - kEps) return false;
+  if (bounds.max().y() <= lo.y() + kEps || bounds.min().y() >= lo.y() + size - kEps) return false;
   const Vec2 corners[4] = {lo, lo + Vec2(size, 0.0), lo + Vec2(size, size), lo + Vec2(0.0, size)};
   const int n = poly.size();
   for (int i = 0; i < n; ++i) {
@@ -148,17 +151,10 @@ Vec2 DistanceGrid::CellCentre(int ix, int iy) const {
 }
 
 void DistanceGrid::AddStatic(const ConvexPolygon& piece) {
-  double min_x = std::numeric_limits<double>::infinity(), max_x = -min_x;
-  double min_y = min_x, max_y = -min_x;
-  for (const Vec2& v : piece.vertices()) {
-    min_x = std::min(min_x, v.x());
-    max_x = std::max(max_x, v.x());
-    min_y = std::min(min_y, v.y());
-    max_y = std::max(max_y, v.y());
-  }
+  const Box bounds = BoundsOf(piece);
   int x0, y0, x1, y1;
-  CellOf({min_x, min_y}, &x0, &y0);
-  CellOf({max_x, max_y}, &x1, &y1);
+  CellOf(bounds.min(), &x0, &y0);
+  CellOf(bounds.max(), &x1, &y1);
   x0 = std::max(x0, 0);
   y0 = std::max(y0, 0);
   x1 = std::min(x1, size_x_ - 1);
@@ -168,7 +164,7 @@ void DistanceGrid::AddStatic(const ConvexPolygon& piece) {
       const std::size_t i = static_cast<std::size_t>(iy) * size_x_ + ix;
       if (static_[i]) continue;
       const Vec2 lo = origin_ + resolution_ * Vec2(ix, iy);
-      if (!SquareOverlapsPolygon(lo, resolution_, piece)) continue;
+      if (!SquareOverlapsPolygon(lo, resolution_, piece, bounds)) continue;
       static_[i] = 1;
       if (!observed_[i]) Grow(&dirty_, ix, iy);
     }

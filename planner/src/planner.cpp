@@ -22,6 +22,8 @@
 #include <string>
 #include <unordered_map>
 
+#include "wardfleet/controller/types.hpp"
+
 namespace wardfleet::planner {
 
 namespace ob = ompl::base;
@@ -31,9 +33,9 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// To [-pi, pi), OMPL's SO2 interval (std::remainder may give pi, or an ulp outside).
+// To [-pi, pi), OMPL's SO2 interval (controller::WrapAngle gives (-pi, pi]).
 double Wrap(double a) {
-  const double r = std::clamp(std::remainder(a, 2.0 * kPi), -kPi, kPi);
+  const double r = controller::WrapAngle(a);
   return r >= kPi ? -kPi : r;
 }
 
@@ -273,7 +275,6 @@ class RouteObjective : public ob::OptimizationObjective {
         settings_(settings),
         turn_radius_(0.5 * std::hypot(footprint.length, footprint.width)) {
     description_ = "wardfleet route cost";
-    setCostThreshold(infiniteCost());  // the first route found in the roadmap is taken
   }
 
   ob::Cost stateCost(const ob::State*) const override { return identityCost(); }
@@ -308,13 +309,6 @@ class RouteObjective : public ob::OptimizationObjective {
       factor += settings_.clearance_weight * shortfall / samples;
     }
     return length * factor + settings_.rotation_weight * turn_radius_ * turn;
-  }
-
-  ob::Cost motionCostHeuristic(const ob::State* s1, const ob::State* s2) const override {
-    const Pose2 a = ToPose(s1);
-    const Pose2 b = ToPose(s2);
-    return ob::Cost(std::hypot(b.x - a.x, b.y - a.y) + settings_.rotation_weight * turn_radius_ *
-                                                           std::abs(Wrap(b.heading - a.heading)));
   }
 
  private:

@@ -13,20 +13,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double Wrap(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
-
-bool InsidePolygon(const std::vector<Vec2>& polygon, const Vec2& p) {
-  bool inside = false;
-  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
-    const Vec2& a = polygon[i];
-    const Vec2& b = polygon[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
-      inside = !inside;
-    }
-  }
-  return inside;
-}
+using controller::WrapAngle;
 
 // Signed wheel speed for a wheel whose velocity is v (body frame): positive rolling forward, the
 // steering angle then within [-pi/2, pi/2] as the drive allows (Eq. 24).
@@ -70,7 +57,7 @@ SpeedLimit FacilitySpeedLimit(const map::Facility& facility, const SpeedSettings
       if ((p - d).norm() <= door_distance) limit = std::min(limit, door_speed);
     }
     for (const auto& [polygon, speed] : zones) {
-      if (speed < limit && InsidePolygon(polygon, p)) limit = speed;
+      if (speed < limit && map::PolygonContains(polygon, p)) limit = speed;
     }
     return limit;
   };
@@ -100,7 +87,7 @@ Trajectory TimeParameterise(const std::vector<Pose2>& poses,
   std::vector<double> du(n - 1), ds(n - 1), dtheta(n - 1), direction(n - 1), cap(n - 1);
   for (std::size_t i = 0; i + 1 < n; ++i) {
     ds[i] = std::hypot(p[i + 1].x - p[i].x, p[i + 1].y - p[i].y);
-    dtheta[i] = Wrap(p[i + 1].heading - p[i].heading);
+    dtheta[i] = WrapAngle(p[i + 1].heading - p[i].heading);
     du[i] = ds[i] + radius * std::abs(dtheta[i]);
     direction[i] = std::atan2(p[i + 1].y - p[i].y, p[i + 1].x - p[i].x);
   }
@@ -113,7 +100,7 @@ Trajectory TimeParameterise(const std::vector<Pose2>& poses,
     const Vec2 a(p[i].x - p[lo].x, p[i].y - p[lo].y);
     const Vec2 b(p[hi].x - p[i].x, p[hi].y - p[i].y);
     if (a.norm() < 1e-3 || b.norm() < 1e-3) return 0.0;
-    const double turn = std::abs(Wrap(std::atan2(b.y(), b.x()) - std::atan2(a.y(), a.x())));
+    const double turn = std::abs(WrapAngle(std::atan2(b.y(), b.x()) - std::atan2(a.y(), a.x())));
     return turn / (0.5 * (a.norm() + b.norm()));
   };
   for (std::size_t i = 0; i + 1 < n; ++i) {
@@ -168,7 +155,7 @@ Trajectory TimeParameterise(const std::vector<Pose2>& poses,
     ReferencePoint r;
     r.x = p[i].x + f * (p[i + 1].x - p[i].x);
     r.y = p[i].y + f * (p[i + 1].y - p[i].y);
-    r.heading = Wrap(p[i].heading + f * dtheta[i]);
+    r.heading = WrapAngle(p[i].heading + f * dtheta[i]);
     if (du[i] > 1e-12) {
       const Vec2 v_world = speed / du[i] * Vec2(p[i + 1].x - p[i].x, p[i + 1].y - p[i].y);
       const double omega = speed / du[i] * dtheta[i];
@@ -200,7 +187,7 @@ std::vector<ReferencePoint> RouteFollower::Window(const Pose2& robot, int steps)
   std::size_t best_index = progress_;
   for (std::size_t k = progress_; k < horizon; ++k) {
     const double dx = pts[k].x - robot.x, dy = pts[k].y - robot.y;
-    const double dh = turn_radius_ * Wrap(pts[k].heading - robot.heading);
+    const double dh = turn_radius_ * WrapAngle(pts[k].heading - robot.heading);
     const double d = dx * dx + dy * dy + dh * dh;
     if (d < best) {
       best = d;
@@ -221,7 +208,7 @@ bool RouteFollower::Finished(const Pose2& robot, double position_tolerance,
   const ReferencePoint& end = trajectory_.points.back();
   return progress_ + 1 >= trajectory_.points.size() &&
          std::hypot(end.x - robot.x, end.y - robot.y) <= position_tolerance &&
-         std::abs(Wrap(end.heading - robot.heading)) <= heading_tolerance;
+         std::abs(WrapAngle(end.heading - robot.heading)) <= heading_tolerance;
 }
 
 RouteFollower::Replan RouteFollower::NeedsReplan(const Pose2& robot, const RoutePlanner& planner,

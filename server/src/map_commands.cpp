@@ -31,6 +31,7 @@
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/grid.hpp"
 #include "wardfleet/map/world_map.hpp"
+#include "wardfleet/map/yaml_reader.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/planner/trajectory.hpp"
 #include "wardfleet/sim/plot.hpp"
@@ -77,20 +78,8 @@ std::string Lower(std::string_view s) {
 }
 
 // Edit distance (insertions, deletions, substitutions), case-insensitive.
-std::size_t EditDistance(std::string_view a_in, std::string_view b_in) {
-  const std::string a = Lower(a_in), b = Lower(b_in);
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t above = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
+std::size_t EditDistance(std::string_view a, std::string_view b) {
+  return map::yaml::EditDistance(Lower(a), Lower(b));
 }
 
 // The facility's place names nearest to `name`, up to three, nearest first.
@@ -302,19 +291,6 @@ Box FootprintBounds(const Pose2& p, double length, double width) {
     corners.emplace_back(c[0], c[1]);
   }
   return BoundsOf(corners);
-}
-
-bool InsidePolygon(std::span<const Vec2> polygon, const Vec2& p) {
-  bool inside = false;
-  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
-    const Vec2& a = polygon[i];
-    const Vec2& b = polygon[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
-      inside = !inside;
-    }
-  }
-  return inside;
 }
 
 // Poses along a route every `spacing` metres of the reference point's path (the heading turning
@@ -615,7 +591,7 @@ class WardPicture {
       const Label label{{room.name}, 10.5 * s_, kRoomText};
       const Vec2 corner(b.x0 + 0.12, b.y1 - 0.1);
       const Box at = BoxOf(label, corner, plot::HAlign::kLeft, plot::VAlign::kTop);
-      if (InsidePolygon(room.polygon, corner) && Badness(at) < 0.1) {
+      if (map::PolygonContains(room.polygon, corner) && Badness(at) < 0.1) {
         Put(label, corner, plot::HAlign::kLeft, plot::VAlign::kTop, false);
       } else {
         PlaceInside(room.polygon,
@@ -846,7 +822,7 @@ class WardPicture {
           bool inside = true;
           for (const Vec2& c :
                {Vec2(b.x0, b.y0), Vec2(b.x1, b.y0), Vec2(b.x0, b.y1), Vec2(b.x1, b.y1)}) {
-            inside = inside && InsidePolygon(polygon, c);
+            inside = inside && map::PolygonContains(polygon, c);
           }
           if (!inside) continue;
           // Near a corner of the area, so that the label reads as the outline's.

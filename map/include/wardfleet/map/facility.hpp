@@ -8,6 +8,7 @@
 // floor at z = 0.
 
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -125,6 +126,10 @@ struct Facility {
   /// The door's axis: the unit vector along the wall it is cut in.
   Vec2 DoorAxis(const Door& door) const;
 };
+
+/// Whether p is inside the simple polygon (crossing-number test; a point on the boundary may go
+/// either way).
+bool PolygonContains(std::span<const Vec2> polygon, const Vec2& p);
 
 /// Reads and checks a facility file. Throws std::invalid_argument with "FILE:LINE: what" for
 /// anything malformed or inconsistent: unknown keys, unknown place kinds, non-finite numbers, a
