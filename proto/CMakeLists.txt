@@ -3,5 +3,5 @@
 idlc_generate(TARGET wardfleet_idl FILES idl/wardfleet.idl WARNINGS no-implicit-extensibility)
 
 wardfleet_module(proto
-  SOURCES src/topics.cpp
+  SOURCES src/dds.cpp src/topics.cpp
   LIBRARIES wardfleet_idl CycloneDDS::ddsc)

@@ -41,7 +41,7 @@ wardfleet_tests(planner
   LIBRARIES wardfleet::planner wardfleet::sim)
 
 wardfleet_tests(proto
-  SOURCES proto/topics_test.cpp
+  SOURCES proto/dds_test.cpp proto/topics_test.cpp
   LIBRARIES wardfleet::proto)
 
 wardfleet_tests(sim
