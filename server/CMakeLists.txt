@@ -1,6 +1,15 @@
 wardfleet_module(server
-  SOURCES src/commands.cpp src/map_commands.cpp
-  MODULES controller map planner sim
+  SOURCES
+    src/commands.cpp
+    src/map_commands.cpp
+    src/sim_command.cpp
+    src/validation.cpp
+    src/localisation.cpp
+    src/delay.cpp
+    src/isn_health.cpp
+    src/speed_limit.cpp
+    src/run_stats.cpp
+  MODULES controller map planner sim proto
   LIBRARIES CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(wardfleet_server PRIVATE WARDFLEET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

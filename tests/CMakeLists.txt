@@ -56,3 +56,12 @@ wardfleet_tests(server
   SOURCES server/cli_test.cpp
   LIBRARIES wardfleet::server nlohmann_json::nlohmann_json)
 add_dependencies(tests_server wardfleet)
+
+# server/'s deterministic pieces (no DDS, no clock): validation, localisation, delay, ISN health.
+wardfleet_tests(server_units
+  SOURCES
+    server/validation_test.cpp
+    server/localisation_test.cpp
+    server/delay_test.cpp
+    server/isn_health_test.cpp
+  LIBRARIES wardfleet::server)
