@@ -46,6 +46,7 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_package(octomap 1.9 REQUIRED)
 find_package(ompl 1.5 REQUIRED)
 find_package(CycloneDDS REQUIRED)
+find_package(spdlog REQUIRED)
 
 # The modules, in dependency order (architecture.md). Each folder is one library target.
 add_subdirectory(controller)

@@ -1,11 +1,15 @@
 wardfleet_module(sim
   SOURCES
     src/figures.cpp
+    src/dds_sim.cpp
     src/isn_sensor.cpp
+    src/people.cpp
     src/plot.cpp
     src/reference_path.cpp
+    src/robot_sim.cpp
     src/report.cpp
     src/runner.cpp
     src/scenario.cpp
-  MODULES controller map
-  LIBRARIES yaml-cpp nlohmann_json::nlohmann_json PkgConfig::CAIRO)
+    src/truth.cpp
+  MODULES controller map proto
+  LIBRARIES yaml-cpp nlohmann_json::nlohmann_json PkgConfig::CAIRO spdlog::spdlog)

@@ -47,9 +47,12 @@ wardfleet_tests(proto
 wardfleet_tests(sim
   SOURCES
     sim/closed_loop_test.cpp
+    sim/dds_sim_test.cpp
+    sim/firmware_test.cpp
     sim/plot_test.cpp
     sim/reference_path_test.cpp
     sim/scenario_test.cpp
+    sim/truth_test.cpp
   LIBRARIES wardfleet::sim PkgConfig::CAIRO)
 
 wardfleet_tests(server

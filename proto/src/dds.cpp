@@ -16,23 +16,23 @@ void CheckType(Topic topic, std::size_t msg_size, std::string_view msg_name) {
   if (spec.descriptor->m_size != msg_size) {
     throw std::invalid_argument(std::string(msg_name) + " of " + spec.name +
                                 ": the message type (" + std::to_string(msg_size) +
-                                " bytes) is not the topic's " + spec.descriptor->m_typename +
-                                " (" + std::to_string(spec.descriptor->m_size) + " bytes)");
+                                " bytes) is not the topic's " + spec.descriptor->m_typename + " (" +
+                                std::to_string(spec.descriptor->m_size) + " bytes)");
   }
 }
 
 dds_entity_t CreateWriter(Participant& participant, Topic topic) {
   const Qos qos = MakeQos(topic);
-  return CheckDds(dds_create_writer(participant.entity(), participant.TopicEntity(topic),
-                                    qos.get(), nullptr),
-                  std::string("dds_create_writer ") + Spec(topic).name);
+  return CheckDds(
+      dds_create_writer(participant.entity(), participant.TopicEntity(topic), qos.get(), nullptr),
+      std::string("dds_create_writer ") + Spec(topic).name);
 }
 
 dds_entity_t CreateReader(Participant& participant, Topic topic) {
   const Qos qos = MakeQos(topic);
-  return CheckDds(dds_create_reader(participant.entity(), participant.TopicEntity(topic),
-                                    qos.get(), nullptr),
-                  std::string("dds_create_reader ") + Spec(topic).name);
+  return CheckDds(
+      dds_create_reader(participant.entity(), participant.TopicEntity(topic), qos.get(), nullptr),
+      std::string("dds_create_reader ") + Spec(topic).name);
 }
 
 void DeleteEntity(dds_entity_t entity) noexcept {
@@ -153,9 +153,9 @@ void WaitSet::Detach(dds_entity_t condition) {
 
 std::vector<intptr_t> WaitSet::Wait(std::chrono::nanoseconds timeout) {
   std::vector<dds_attach_t> triggered(attached_);
-  const dds_return_t n = CheckDds(
-      dds_waitset_wait(waitset_, triggered.data(), triggered.size(), timeout.count()),
-      "dds_waitset_wait");
+  const dds_return_t n =
+      CheckDds(dds_waitset_wait(waitset_, triggered.data(), triggered.size(), timeout.count()),
+               "dds_waitset_wait");
   std::vector<intptr_t> tokens;
   for (dds_return_t i = 0; i < n && static_cast<std::size_t>(i) < triggered.size(); ++i) {
     const auto token = static_cast<intptr_t>(triggered[static_cast<std::size_t>(i)]);
@@ -195,8 +195,7 @@ std::string LoopbackConfig(int max_participants, int xmit_lossiness_per_mille,
   }
   if (xmit_lossiness_per_mille < 0 || xmit_lossiness_per_mille > 1000) {
     throw std::invalid_argument("LoopbackConfig: xmit_lossiness_per_mille " +
-                                std::to_string(xmit_lossiness_per_mille) +
-                                " is outside [0, 1000]");
+                                std::to_string(xmit_lossiness_per_mille) + " is outside [0, 1000]");
   }
   std::string xml =
       "<CycloneDDS><Domain id=\"any\">"

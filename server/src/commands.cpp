@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "map_commands.hpp"
+#include "sim_command.hpp"
 #include "wardfleet/sim/report.hpp"
 #include "wardfleet/sim/runner.hpp"
 #include "wardfleet/sim/scenario.hpp"
@@ -214,6 +215,8 @@ int RunCommandLine(int argc, char** argv) {
   route->add_option("--seed", route_options.seed, "the planner's random seed")
       ->capture_default_str();
   route->add_flag("--json", route_options.json, "print the route as one JSON object");
+
+  AddSimCommand(app);  // sim_command.cpp
 
   try {
     app.parse(argc, argv);

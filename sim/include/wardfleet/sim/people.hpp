@@ -1,0 +1,67 @@
+#pragma once
+// Simulated people for `wardfleet sim` (docs/sim.md): they walk between corridor waypoints at
+// 1.0 to 1.4 m/s, seeded, on straight legs that stay in the corridors.
+//
+// The waypoints come from the facility: the places that are in no room (parking, chargers, ...),
+// and for each open door the two points 1 m either side of it along its normal. Only those in no
+// room, inside the floor and at least `clearance` from anything solid (map::DistanceGrid of the
+// facility's solid pieces) are kept. Two waypoints are joined by a leg when the straight segment
+// between them keeps that clearance and enters no room, sampled every 5 cm.
+
+#include <cstdint>
+#include <random>
+#include <span>
+#include <vector>
+
+#include "wardfleet/controller/geometry.hpp"
+#include "wardfleet/map/facility.hpp"
+
+namespace wardfleet::sim {
+
+class Walkways {
+ public:
+  /// Throws std::invalid_argument when clearance is not in (0, 2].
+  explicit Walkways(const map::Facility& facility, double clearance = 0.45);
+
+  std::span<const controller::Vec2> waypoints() const { return points_; }
+  /// The waypoints a leg joins waypoint i to.
+  std::span<const int> neighbours(int i) const { return links_[static_cast<std::size_t>(i)]; }
+  /// Waypoints with at least one leg.
+  std::span<const int> connected() const { return connected_; }
+
+ private:
+  std::vector<controller::Vec2> points_;
+  std::vector<std::vector<int>> links_;
+  std::vector<int> connected_;
+};
+
+/// One person walking the walkways: from a random connected waypoint, leg after leg to a random
+/// neighbour (not straight back unless it is the only one), each leg at a speed drawn from
+/// [min_speed, max_speed]. A 0.5 x 0.5 m box to the sensors.
+class Person {
+ public:
+  static constexpr double kSize = 0.5;  ///< m, the side of the square a person occupies
+
+  /// Throws std::invalid_argument when the walkways have no leg, or the speeds are not
+  /// 0 < min_speed <= max_speed.
+  Person(const Walkways& walkways, std::uint64_t seed, double min_speed = 1.0,
+         double max_speed = 1.4);
+
+  /// Walks on for dt seconds.
+  void Advance(double dt);
+  controller::Vec2 position() const { return position_; }
+  double heading() const { return heading_; }
+  double speed() const { return speed_; }
+
+ private:
+  void NextLeg();
+
+  const Walkways* walkways_;
+  std::mt19937_64 rng_;
+  double min_speed_, max_speed_;
+  int from_ = -1, to_ = -1;
+  controller::Vec2 position_ = controller::Vec2::Zero();
+  double heading_ = 0.0, speed_ = 0.0;
+};
+
+}  // namespace wardfleet::sim
