@@ -89,6 +89,7 @@ class MpcController::Impl {
     wall_constraints_ = s_.wall_constraints && s_.variant != Variant::kPaper;
     obstacle_constraints_ = s_.obstacle_constraints && s_.variant != Variant::kPaper;
     heading_error_bound_ = s_.variant != Variant::kPaper ? s_.max_heading_error : 0.0;
+    wall_apf_along_path_ = s_.variant != Variant::kPaper ? s_.wall_apf_along_path : 1.0;
     x0_.resize(np_ + 1);
     u0_.resize(np_);
     A_.resize(np_);
@@ -149,6 +150,7 @@ class MpcController::Impl {
   bool wall_constraints_ = true;
   bool obstacle_constraints_ = true;
   double heading_error_bound_ = 0.0;  // rad; 0: none
+  double wall_apf_along_path_ = 1.0;  // 1: the walls' APF as Eq. (15)
   DenseQpSolver solver_;
   CandidateScorer scorer_;
   QpObserver* observer_ = nullptr;
@@ -290,12 +292,26 @@ void MpcController::Impl::AddApf(const MpcInput& in) {
       if (d.distance > cutoff) continue;
       accumulate(d, p0, s_.a_obs, s_.b_obs, &grad, &hess);
     }
+    Eigen::Vector3d wall_grad = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d wall_hess = Eigen::Matrix3d::Zero();
     for (const Segment& w : in.walls) {
       if (PointSegmentDistance(p0, w) > robot_radius + cutoff) continue;
       const DistanceResult d = Distance(robot, w);
       if (d.distance > cutoff) continue;
-      accumulate(d, p0, s_.a_boundary, s_.b_boundary, &grad, &hess);
+      accumulate(d, p0, s_.a_boundary, s_.b_boundary, &wall_grad, &wall_hess);
     }
+    if (wall_apf_along_path_ < 1.0) {
+      // The walls' push back along the reference direction scaled by wall_apf_along_path: the
+      // reference runs where the walls leave room, so that push only holds the robot back (at a
+      // door both jambs lie ahead of its nose and it stopped in front of them). Across the
+      // reference, in the heading, a push forward and the curvature are Eq. (15) as is.
+      const double h = in.reference[static_cast<std::size_t>(i)].heading;
+      const Eigen::Vector3d t(std::cos(h), std::sin(h), 0.0);
+      const double back = wall_grad.dot(t);  // > 0: moving along the reference costs
+      if (back > 0.0) wall_grad -= (1.0 - wall_apf_along_path_) * back * t;
+    }
+    grad += wall_grad;
+    hess += wall_hess;
     // Quadratic in the predicted pose q = s + S z about q0:
     //   g'(q - q0) + 1/2 (q - q0)' H (q - q0),  q - q0 = e + S_pose z.
     const auto Spose = S_.block(kNx * i, 0, 3, nz_);

@@ -98,6 +98,13 @@ struct MpcSettings {
   /// constraint, relaxed to the current error where that is larger); 0: no bound, as in the
   /// paper (the `paper` variant never has one); [0, pi].
   double max_heading_error = 0.6;
+  /// Fraction kept of the walls' APF gradient where it pushes the robot back along the reference
+  /// direction, at each horizon step; across the reference, in the heading, forward and in its
+  /// curvature the field is Eq. (15) as is. The reference runs where the walls leave room, so
+  /// their push back along it only holds the robot up: at a door both jambs lie ahead of its nose
+  /// and the robot stopped in front of them. 1: as in the paper (the `paper` variant always);
+  /// [0, 1].
+  double wall_apf_along_path = 0.0;
   /// m; walls and obstacles farther than this from the footprint at a horizon step get no
   /// separation constraint there; (0, 10].
   double separation_range = 0.6;
