@@ -8,7 +8,8 @@ set(WARDFLEET_ALLOWED_map controller)
 set(WARDFLEET_ALLOWED_planner map controller)
 set(WARDFLEET_ALLOWED_fleet controller planner map)
 set(WARDFLEET_ALLOWED_proto "")
-set(WARDFLEET_ALLOWED_sim controller map proto)
+# sim/ drives the same core as the server in its in-process fleet simulation (docs/fleet.md).
+set(WARDFLEET_ALLOWED_sim controller map planner fleet proto)
 set(WARDFLEET_ALLOWED_server controller map planner fleet proto sim)
 
 # wardfleet_module(NAME SOURCES ... MODULES <wardfleet modules> LIBRARIES <third-party targets>)

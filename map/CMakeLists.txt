@@ -21,6 +21,7 @@ const std::string_view kDefaultWardYaml = R"wardfleet_yaml(@WARDFLEET_DEFAULT_WA
 wardfleet_module(map
   SOURCES
     src/assignment.cpp
+    src/clearance.cpp
     src/facility.cpp
     src/grid.cpp
     src/tracker.cpp

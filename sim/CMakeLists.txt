@@ -1,6 +1,7 @@
 wardfleet_module(sim
   SOURCES
     src/figures.cpp
+    src/fleet_runner.cpp
     src/dds_sim.cpp
     src/isn_sensor.cpp
     src/people.cpp
@@ -11,5 +12,5 @@ wardfleet_module(sim
     src/runner.cpp
     src/scenario.cpp
     src/truth.cpp
-  MODULES controller map proto
+  MODULES controller map planner fleet proto
   LIBRARIES yaml-cpp nlohmann_json::nlohmann_json PkgConfig::CAIRO spdlog::spdlog)

@@ -21,6 +21,7 @@ wardfleet_tests(controller
     controller/geometry_test.cpp
     controller/model_test.cpp
     controller/mpc_test.cpp
+    controller/obstacle_test.cpp
     controller/qp_solver_test.cpp
     controller/settings_test.cpp
   LIBRARIES wardfleet::controller PkgConfig::IPOPT)
@@ -39,6 +40,10 @@ wardfleet_tests(planner
     planner/closed_loop_test.cpp
     planner/route_test.cpp
   LIBRARIES wardfleet::planner wardfleet::sim)
+
+wardfleet_tests(fleet
+  SOURCES fleet/coordinator_test.cpp
+  LIBRARIES wardfleet::fleet wardfleet::sim)
 
 wardfleet_tests(proto
   SOURCES proto/dds_test.cpp proto/topics_test.cpp

@@ -4,12 +4,15 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "wardfleet/map/yaml_reader.hpp"
 
@@ -657,6 +660,18 @@ std::vector<Vec2> ClipHalfPlane(const std::vector<Vec2>& poly, const Vec2& n, do
   return out;
 }
 
+std::string LowerCase(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+// Edit distance (insertions, deletions, substitutions), case-insensitive.
+std::size_t EditDistanceIgnoringCase(std::string_view a, std::string_view b) {
+  return yaml::EditDistance(LowerCase(a), LowerCase(b));
+}
+
+
 }  // namespace
 
 // --- Place kinds --------------------------------------------------------------------------------
@@ -864,6 +879,42 @@ bool PolygonContains(std::span<const Vec2> polygon, const Vec2& p) {
     }
   }
   return inside;
+}
+
+std::vector<std::string> ClosestPlaces(const map::Facility& facility, std::string_view name) {
+  struct Candidate {
+    std::size_t distance;
+    std::string name;
+  };
+  std::vector<Candidate> all;
+  const std::string typed = LowerCase(name);
+  for (const map::Place& p : facility.places) {
+    const bool contains = !typed.empty() && LowerCase(p.name).find(typed) != std::string::npos;
+    all.push_back({contains ? 0 : EditDistanceIgnoringCase(name, p.name), p.name});
+  }
+  std::stable_sort(all.begin(), all.end(), [](const Candidate& a, const Candidate& b) {
+    return a.distance != b.distance ? a.distance < b.distance : a.name < b.name;
+  });
+  // The names containing what was typed when there are any, else the three nearest.
+  const bool containing = !all.empty() && all.front().distance == 0;
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < all.size() && i < 3; ++i) {
+    if (containing && all[i].distance != 0) break;
+    out.push_back(all[i].name);
+  }
+  return out;
+}
+
+const Place& RequirePlace(const Facility& facility, std::string_view name) {
+  if (const Place* p = facility.FindPlace(name)) return *p;
+  std::string message =
+      "unknown place '" + std::string(name) + "' in facility '" + facility.name + "'";
+  const std::vector<std::string> closest = ClosestPlaces(facility, name);
+  if (!closest.empty()) {
+    message += "; closest: ";
+    for (std::size_t i = 0; i < closest.size(); ++i) message += (i ? ", " : "") + closest[i];
+  }
+  throw std::invalid_argument(message + " (`wardfleet map places` lists them)");
 }
 
 }  // namespace wardfleet::map

@@ -1,6 +1,7 @@
 #include "wardfleet/server/commands.hpp"
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -8,8 +9,11 @@
 #include <memory>
 #include <stdexcept>
 
+#include "fleet_cli.hpp"
 #include "map_commands.hpp"
 #include "sim_command.hpp"
+#include "wardfleet/planner/planner.hpp"
+#include "wardfleet/sim/fleet_runner.hpp"
 #include "wardfleet/sim/report.hpp"
 #include "wardfleet/sim/runner.hpp"
 #include "wardfleet/sim/scenario.hpp"
@@ -83,6 +87,72 @@ void PrintTableRow(const sim::RunSummary& s) {
               s.step_time_us.p99);
 }
 
+void PrintFleetTable(const sim::FleetRunSummary& s) {
+  auto clearance = [](double v) {
+    char buf[16];
+    if (std::isfinite(v)) {
+      std::snprintf(buf, sizeof buf, "%.3f", v);
+    } else {
+      std::snprintf(buf, sizeof buf, "-");
+    }
+    return std::string(buf);
+  };
+  std::printf("%-14s %-5s %-8s %8s %7s %9s %8s %8s %8s %9s %7s\n", "robot", "kind", "route",
+              "route_m", "reached", "time_s", "clr_rob", "clr_ppl", "clr_wall", "fallbacks",
+              "replans");
+  for (const sim::FleetRobotSummary& r : s.robots) {
+    std::printf("%-14s %-5s %-8s %8.1f %7s %9.1f %8s %8s %8s %9d %7d\n", r.id.c_str(),
+                r.kind.c_str(), r.route_status.c_str(), r.route_length, r.reached ? "yes" : "no",
+                r.time_to_goal, clearance(r.min_clearance_robots).c_str(),
+                clearance(r.min_clearance_people).c_str(),
+                clearance(r.min_clearance_walls).c_str(), r.fallback_steps, r.replans);
+  }
+  std::printf("%s: %d of %d goals reached in %.1f s, %d collisions; least clearance robots %s m, "
+              "people %s m, walls %s m; cycle median %.1f ms, p99 %.1f ms\n",
+              s.scenario.c_str(), s.goals_reached, s.goals_total, s.time, s.collisions,
+              clearance(s.min_clearance_robots).c_str(), clearance(s.min_clearance_people).c_str(),
+              clearance(s.min_clearance_walls).c_str(), s.cycle_time_us.median / 1000.0,
+              s.cycle_time_us.p99 / 1000.0);
+  for (const std::string& e : s.collision_events) std::printf("  collision: %s\n", e.c_str());
+}
+
+// A fleet scenario (docs/scenario-format.md, "Fleet scenarios"): the coordinator drives every
+// robot; the summary goes to standard output and, with --out, to OUT/NAME_fleet_summary.json.
+int FleetScenarioRun(const sim::Scenario& scenario, const std::string& out, bool json,
+                     const std::string& dump_qp) {
+  if (!dump_qp.empty()) {
+    std::fprintf(stderr, "wardfleet: error: --dump-qp is for single-robot scenarios; '%s' is a "
+                         "fleet scenario\n", scenario.name.c_str());
+    return kExitBadInput;
+  }
+  planner::SeedOmpl(1);  // routes are repeatable run to run
+  const sim::FleetRunResult run = sim::RunFleetScenario(scenario);
+  const nlohmann::json summary = sim::FleetSummaryJson(run.summary);
+  if (!out.empty()) {
+    std::error_code ec;
+    fs::create_directories(out, ec);
+    const fs::path path = fs::path(out) / (scenario.name + "_fleet_summary.json");
+    std::ofstream file(path);
+    file << summary.dump(2) << '\n';
+    if (ec || !file) {
+      std::fprintf(stderr, "wardfleet: error: cannot write %s\n", path.string().c_str());
+      return kExitOutputFailed;
+    }
+    try {
+      sim::WriteFleetCsv(run, (fs::path(out) / (scenario.name + "_fleet.csv")).string());
+    } catch (const std::runtime_error& e) {
+      std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
+      return kExitOutputFailed;
+    }
+  }
+  if (json) {
+    std::cout << summary.dump() << std::endl;
+  } else {
+    PrintFleetTable(run.summary);
+  }
+  return 0;
+}
+
 int ScenarioRun(const std::string& file, const std::string& out, bool json,
                 const std::string& variant, const std::string& dump_qp) {
   sim::Scenario scenario;
@@ -96,6 +166,7 @@ int ScenarioRun(const std::string& file, const std::string& out, bool json,
     std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
     return kExitBadInput;
   }
+  if (scenario.is_fleet()) return FleetScenarioRun(scenario, out, json, dump_qp);
   try {
     const sim::RunResult run = RunOne(scenario, out, dump_qp);
     if (json) {
@@ -217,12 +288,14 @@ int RunCommandLine(int argc, char** argv) {
   route->add_flag("--json", route_options.json, "print the route as one JSON object");
 
   AddSimCommand(app);  // sim_command.cpp
+  const FleetCli fleet_cli(app);  // serve, status, demo (fleet_cli.cpp)
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : kExitBadInput;
   }
+  if (auto status = fleet_cli.Run()) return *status;
   if (run->parsed()) return ScenarioRun(file, out, json, variant, dump_qp);
   if (paper->parsed()) return Paper(scenarios_dir, paper_out);
   if (places->parsed()) return MapPlaces(places_facility, places_json);

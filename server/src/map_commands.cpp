@@ -71,41 +71,6 @@ map::Facility LoadOrDefault(const std::string& file) {
 
 // --- Places and poses on the command line -------------------------------------------------------
 
-std::string Lower(std::string_view s) {
-  std::string out(s);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
-
-// Edit distance (insertions, deletions, substitutions), case-insensitive.
-std::size_t EditDistance(std::string_view a, std::string_view b) {
-  return map::yaml::EditDistance(Lower(a), Lower(b));
-}
-
-// The facility's place names nearest to `name`, up to three, nearest first.
-std::vector<std::string> ClosestPlaces(const map::Facility& facility, std::string_view name) {
-  struct Candidate {
-    std::size_t distance;
-    std::string name;
-  };
-  std::vector<Candidate> all;
-  const std::string typed = Lower(name);
-  for (const map::Place& p : facility.places) {
-    const bool contains = !typed.empty() && Lower(p.name).find(typed) != std::string::npos;
-    all.push_back({contains ? 0 : EditDistance(name, p.name), p.name});
-  }
-  std::stable_sort(all.begin(), all.end(), [](const Candidate& a, const Candidate& b) {
-    return a.distance != b.distance ? a.distance < b.distance : a.name < b.name;
-  });
-  // The names containing what was typed when there are any, else the three nearest.
-  const bool containing = !all.empty() && all.front().distance == 0;
-  std::vector<std::string> out;
-  for (std::size_t i = 0; i < all.size() && i < 3; ++i) {
-    if (containing && all[i].distance != 0) break;
-    out.push_back(all[i].name);
-  }
-  return out;
-}
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
@@ -175,7 +140,7 @@ Endpoint ResolveEndpoint(const map::Facility& facility, const std::string& text,
   }
   std::string message =
       std::string(which) + ": unknown place " + quoted + " in facility '" + facility.name + "'";
-  const std::vector<std::string> closest = ClosestPlaces(facility, text);
+  const std::vector<std::string> closest = map::ClosestPlaces(facility, text);
   if (!closest.empty()) {
     message += "; closest: ";
     for (std::size_t i = 0; i < closest.size(); ++i) message += (i ? ", " : "") + closest[i];

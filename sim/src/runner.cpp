@@ -74,6 +74,8 @@ Clearances Measure(const Scenario& sc, const std::vector<std::vector<controller:
   return c;
 }
 
+}  // namespace
+
 TimingStats Stats(std::vector<double> v) {
   TimingStats s;
   if (v.empty()) return s;
@@ -90,7 +92,6 @@ TimingStats Stats(std::vector<double> v) {
   return s;
 }
 
-}  // namespace
 
 RunResult RunScenario(const Scenario& scenario, const RunOptions& options) {
   const controller::MpcSettings& settings = scenario.controller;

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/yaml_reader.hpp"
 
 // The format is docs/scenario-format.md; keep the two in step. The parser is strict on purpose:
@@ -46,6 +47,9 @@ class Parser : public map::yaml::Reader {
   void ParseReference(const MapReader& top, Scenario* s) const;
   void ParseStart(const MapReader& top, Scenario* s) const;
   void ParseObstacles(const MapReader& top, Scenario* s) const;
+  void ParseFleet(const MapReader& top, Scenario* s) const;
+  controller::Pose2 PlaceOrPose(const Item& item, const map::Facility& facility,
+                                std::string* place) const;
   void CheckFillets(const Item& fillet_item, const ReferenceSpec& ref) const;
 };
 
@@ -383,10 +387,79 @@ void Parser::ParseObstacles(const MapReader& top, Scenario* s) const {
   }
 }
 
+
+controller::Pose2 Parser::PlaceOrPose(const Item& item, const map::Facility& facility,
+                                      std::string* place) const {
+  if (item.node.IsScalar()) {
+    const std::string name = String(item);
+    try {
+      const map::Place& p = map::RequirePlace(facility, name);
+      *place = p.name;
+      return p.pose;
+    } catch (const std::invalid_argument& e) {
+      Fail(item.line, item.label + ": " + e.what());
+    }
+  }
+  const MapReader m(*this, item, "in " + item.label, item.label + ".", {"x", "y", "heading_deg"});
+  controller::Pose2 pose;
+  pose.x = Number(m.Require("x"));
+  pose.y = Number(m.Require("y"));
+  if (auto v = m.Get("heading_deg")) pose.heading = Number(*v) * kDegToRad;
+  return pose;
+}
+
+void Parser::ParseFleet(const MapReader& top, Scenario* s) const {
+  for (const char* single : {"robot", "walls", "reference", "start"}) {
+    if (top.Has(single)) {
+      Fail(top.KeyLine(single), std::string("'") + single +
+                                    "' belongs to a single-robot scenario; a fleet scenario "
+                                    "(with 'robots') plans each robot's route on its facility");
+    }
+  }
+  map::Facility facility;
+  if (auto v = top.Get("facility")) {
+    const std::string name = String(*v);
+    if (name != "builtin") {
+      std::filesystem::path path(name);
+      if (path.is_relative()) path = std::filesystem::path(file()).parent_path() / path;
+      s->facility_path = path.string();
+    }
+  }
+  try {
+    facility = s->facility_path.empty() ? map::DefaultFacility()
+                                        : map::LoadFacility(s->facility_path);
+  } catch (const std::invalid_argument& e) {
+    Fail(top.KeyLine("facility"), std::string("facility: ") + e.what());
+  }
+  const Item robots = top.Require("robots");
+  const std::vector<Item> elements = Elements(robots);
+  if (elements.empty()) Fail(robots.line, "robots: a fleet scenario needs at least one robot");
+  for (const Item& element : elements) {
+    const MapReader m(*this, element, "in " + element.label, element.label + ".",
+                      {"id", "kind", "start", "goal", "depart"});
+    FleetRobotSpec r;
+    r.id = String(m.Require("id"));
+    if (r.id.empty()) Fail(m.KeyLine("id"), element.label + ".id is empty");
+    for (const FleetRobotSpec& other : s->robots) {
+      if (other.id == r.id) Fail(m.KeyLine("id"), "robot id '" + r.id + "' is used twice");
+    }
+    if (auto v = m.Get("kind")) {
+      r.kind = String(*v);
+      if (r.kind != "bed" && r.kind != "cart") {
+        Fail(v->line, "robot '" + r.id + "': kind must be bed or cart, got '" + r.kind + "'");
+      }
+    }
+    r.start = PlaceOrPose(m.Require("start"), facility, &r.start_place);
+    r.goal = PlaceOrPose(m.Require("goal"), facility, &r.goal_place);
+    if (auto v = m.Get("depart")) r.depart_time = NonNegative(*v);
+    s->robots.push_back(std::move(r));
+  }
+}
+
 Scenario Parser::Parse(const YAML::Node& root) const {
   const MapReader top(*this, Item{root, LineOf(root, 1), ""}, "at top level", "",
                       {"name", "description", "robot", "walls", "reference", "start", "obstacles",
-                       "end", "plant", "controller"});
+                       "end", "plant", "controller", "facility", "robots"});
   Scenario s;
   if (auto v = top.Get("name")) {
     s.name = String(*v);
@@ -395,14 +468,22 @@ Scenario Parser::Parse(const YAML::Node& root) const {
   }
   if (auto v = top.Get("description")) s.description = String(*v);
 
-  ParseRobot(top, &s);
-  ParseController(top, &s);  // before start: the start steering is checked against its limits
-
-  if (const std::optional<Item> walls = Section(top, "walls")) {
-    for (const Item& polyline : Elements(*walls)) s.walls.push_back(Polyline(polyline, 2));
+  if (top.Has("robots")) {
+    ParseController(top, &s);
+    ParseFleet(top, &s);
+  } else {
+    if (top.Has("facility")) {
+      Fail(top.KeyLine("facility"),
+           "'facility' belongs to a fleet scenario; add 'robots' or remove it");
+    }
+    ParseRobot(top, &s);
+    ParseController(top, &s);  // before start: the start steering is checked against its limits
+    if (const std::optional<Item> walls = Section(top, "walls")) {
+      for (const Item& polyline : Elements(*walls)) s.walls.push_back(Polyline(polyline, 2));
+    }
+    ParseReference(top, &s);
+    ParseStart(top, &s);
   }
-  ParseReference(top, &s);
-  ParseStart(top, &s);
   ParseObstacles(top, &s);
 
   if (const std::optional<Item> section = Section(top, "end")) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "wardfleet/controller/geometry.hpp"
+#include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/facility.hpp"
 
 namespace wardfleet::testing {
@@ -20,32 +21,7 @@ using controller::Pose2;
 using controller::Vec2;
 
 // The least distance from an oriented rectangle at each pose to any solid piece of the facility.
-class ExactClearance {
- public:
-  explicit ExactClearance(const map::Facility& facility) : pieces_(facility.SolidPieces()) {
-    for (const ConvexPolygon& p : pieces_) {
-      centres_.push_back(p.Centroid());
-      radii_.push_back(p.BoundingRadius());
-    }
-  }
-
-  double At(const Pose2& pose, double length, double width) const {
-    const ConvexPolygon footprint = ConvexPolygon::Rectangle(pose, length, width);
-    const double reach = 0.5 * std::hypot(length, width);
-    double least = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < pieces_.size(); ++i) {
-      const double gap = (centres_[i] - Vec2(pose.x, pose.y)).norm() - radii_[i] - reach;
-      if (gap >= least) continue;
-      least = std::min(least, controller::Distance(footprint, pieces_[i]).distance);
-    }
-    return least;
-  }
-
- private:
-  std::vector<ConvexPolygon> pieces_;
-  std::vector<Vec2> centres_;
-  std::vector<double> radii_;
-};
+using ExactClearance = map::ExactClearance;
 
 // Shortest paths of a point that keeps `inflation` from every solid piece.
 class InflatedShortestPath {

@@ -523,5 +523,45 @@ TEST(ScenarioErrors, LoadScenarioReportsThePathItWasGiven) {
   }
 }
 
+
+// --- Fleet scenarios (docs/scenario-format.md, "Fleet scenarios") ----------------------------
+
+TEST(ParseFleetScenario, PlacesAndPosesAndDefaults) {
+  const Scenario s = ParseScenario(
+      "robots:\n"
+      "  - {id: a, start: parking_01, goal: {x: 30, y: 17.45, heading_deg: 180}}\n"
+      "  - {id: b, kind: cart, start: {x: 40, y: 17.45}, goal: bay_05, depart: 2.5}\n",
+      "fleet.yaml");
+  ASSERT_TRUE(s.is_fleet());
+  ASSERT_EQ(s.robots.size(), 2u);
+  EXPECT_EQ(s.robots[0].kind, "bed");
+  EXPECT_EQ(s.robots[0].start_place, "parking_01");
+  EXPECT_NEAR(s.robots[0].goal.heading, M_PI, 1e-12);
+  EXPECT_EQ(s.robots[1].kind, "cart");
+  EXPECT_EQ(s.robots[1].goal_place, "bay_05");
+  EXPECT_DOUBLE_EQ(s.robots[1].depart_time, 2.5);
+  EXPECT_TRUE(s.facility_path.empty());  // the built-in ward
+}
+
+TEST(ParseFleetScenario, BadFilesAreNamedWithTheirLine) {
+  EXPECT_TRUE(Contains(ErrorOf("robots:\n  - {id: a, start: parking_1, goal: bay_05}\n"),
+                       "bad.yaml:2: robots[0].start: unknown place 'parking_1'"));
+  EXPECT_TRUE(Contains(ErrorOf("robots:\n  - {id: a, start: parking_1, goal: bay_05}\n"),
+                       "closest: parking_01"));
+  EXPECT_TRUE(Contains(ErrorOf("robots:\n  - {id: a, kind: trolley, start: parking_01, "
+                               "goal: bay_05}\n"),
+                       "kind must be bed or cart, got 'trolley'"));
+  EXPECT_TRUE(Contains(ErrorOf("robots:\n  - {id: a, start: parking_01, goal: bay_05}\n"
+                               "  - {id: a, start: parking_02, goal: bay_06}\n"),
+                       "robot id 'a' is used twice"));
+  EXPECT_TRUE(Contains(ErrorOf("reference: {polyline: [[0, 0], [1, 0]]}\n"
+                               "robots:\n  - {id: a, start: parking_01, goal: bay_05}\n"),
+                       "bad.yaml:1: 'reference' belongs to a single-robot scenario"));
+  EXPECT_TRUE(Contains(ErrorOf("robots: []\n"), "needs at least one robot"));
+  EXPECT_TRUE(Contains(ErrorOf("facility: nowhere.yaml\nrobots:\n  - {id: a, start: parking_01, "
+                               "goal: bay_05}\n"),
+                       "bad.yaml:1: facility:"));
+}
+
 }  // namespace
 }  // namespace wardfleet::sim

@@ -142,6 +142,13 @@ Facility ParseFacility(std::string_view yaml_text, const std::string& source);
 /// The built-in default ward (facilities/default_ward.yaml, compiled in), parsed on first use with
 /// source "<built-in default ward>"; the same object on every call.
 const Facility& DefaultFacility();
+
+/// The facility's place names nearest to `name` (case-insensitive: those containing it, else the
+/// three of least edit distance), nearest first: what an "unknown place" message suggests.
+std::vector<std::string> ClosestPlaces(const Facility& facility, std::string_view name);
+/// The place called `name`; throws std::invalid_argument "unknown place 'NAME' in facility 'F';
+/// closest: ..." otherwise.
+const Place& RequirePlace(const Facility& facility, std::string_view name);
 /// The built-in ward's YAML text.
 std::string_view DefaultFacilityYaml();
 

@@ -34,6 +34,8 @@ struct StepLog {
 struct TimingStats {
   double median = 0.0, p99 = 0.0, max = 0.0;  ///< microseconds
 };
+/// Median, p99 (linear interpolation between order statistics) and max; zeros when empty.
+TimingStats Stats(std::vector<double> values);
 
 struct RunSummary {
   std::string scenario;

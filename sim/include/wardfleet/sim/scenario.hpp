@@ -49,6 +49,16 @@ struct PlantSpec {
   int substeps = 100;  ///< RK4 sub-steps per controller period (100 at T_s = 0.1 s: 1 ms)
 };
 
+/// A robot of a fleet scenario: where it starts and where the coordinator sends it.
+struct FleetRobotSpec {
+  std::string id;
+  std::string kind = "bed";  ///< "bed" or "cart" (fleet::RobotModel)
+  controller::Pose2 start;
+  controller::Pose2 goal;
+  std::string start_place, goal_place;  ///< the places' names when the file gave places
+  double depart_time = 0.0;             ///< s; when it is sent (it waits at rest until then)
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -62,6 +72,15 @@ struct Scenario {
   PlantSpec plant;
   controller::VehicleGeometry robot;
   controller::MpcSettings controller;  ///< Table I defaults with the file's overrides and variant
+
+  // --- Fleet scenarios (docs/scenario-format.md, "Fleet scenarios") ---------------------------
+  /// Non-empty: a fleet scenario on a facility, each robot with its own route planned by the
+  /// fleet coordinator; walls, reference, start and robot are then not used, and the obstacles are
+  /// people and objects (given to the coordinator as the tracker would).
+  std::vector<FleetRobotSpec> robots;
+  /// The facility file (resolved against the scenario's folder); empty: the built-in ward.
+  std::string facility_path;
+  bool is_fleet() const { return !robots.empty(); }
 
   /// The wall polylines as segments.
   std::vector<controller::Segment> WallSegments() const;

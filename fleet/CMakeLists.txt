@@ -1,0 +1,3 @@
+wardfleet_module(fleet
+  SOURCES src/coordinator.cpp src/robot.cpp
+  MODULES controller map planner)

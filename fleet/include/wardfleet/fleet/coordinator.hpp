@@ -1,0 +1,167 @@
+#pragma once
+// The fleet coordinator: one APF-MPC (the paper's controller, controller::MpcController) per
+// robot, each treating every other robot as a predicted moving obstacle along that robot's own
+// latest MPC plan, people and objects from the tracker with CVTR, and walls and observed regions
+// from the map (docs/fleet.md).
+//
+// Core module: deterministic, no threads, DDS or clocks of its own; time comes in as an argument.
+// A cycle is split so that its per-robot solves are independent and may run in parallel:
+//
+//   coordinator.BeginCycle(t, observations, people);      // one thread
+//   for k in [0, coordinator.num_solves()): SolveOne(k)    // any threads, each k once
+//   const auto& commands = coordinator.EndCycle();         // one thread
+//
+// SolveOne(k) reads only what BeginCycle prepared and writes only robot k's own state.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "wardfleet/controller/mpc.hpp"
+#include "wardfleet/controller/obstacle.hpp"
+#include "wardfleet/fleet/robot.hpp"
+#include "wardfleet/map/world_map.hpp"
+#include "wardfleet/planner/planner.hpp"
+#include "wardfleet/planner/trajectory.hpp"
+
+namespace wardfleet::fleet {
+
+using controller::Pose2;
+
+struct CoordinatorSettings {
+  controller::MpcSettings mpc;  ///< every robot's controller (its geometry is the robot's own)
+  planner::PlannerSettings planner;
+  planner::SpeedSettings speed;
+  /// m and rad; a robot has arrived when it is this close to its goal and slower than
+  /// arrival_speed.
+  double goal_position_tolerance = 0.3;
+  double goal_heading_tolerance = 0.2;
+  double arrival_speed = 0.05;  ///< m/s
+  /// m; a robot farther than this from its route's progress point gets a new route.
+  double replan_offset = 1.5;
+  /// s; after a failed plan the robot holds still and tries again this much later.
+  double replan_retry = 2.0;
+  /// Traffic rule "keep right" (docs/fleet.md): when another robot comes towards this one within
+  /// keep_right_range (m), this robot's reference moves up to keep_right_offset (m) to its right,
+  /// as far as the planner's margin to walls allows.
+  double keep_right_offset = 0.45;
+  double keep_right_range = 20.0;
+  /// Traffic rule "right of way" (docs/fleet.md): two robots whose routes ahead (the next
+  /// right_of_way_lookahead metres, after keep-right) would bring their footprints within
+  /// right_of_way_margin of each other do not both go: the one already in the other's way, else
+  /// the one nearer the conflict, else the bed, else the smaller id goes first; the other's
+  /// reference stops yield_stop_margin before the conflict until it is clear.
+  double right_of_way_lookahead = 8.0;  ///< m
+  double right_of_way_margin = 0.2;     ///< m
+  double yield_stop_margin = 0.3;       ///< m
+  /// m; other robots, people and objects farther than this beyond what both can travel within the
+  /// horizon (plus both circumradii) are not given to a robot's MPC: the cost per robot stays flat
+  /// as the fleet grows.
+  double interaction_margin = 1.5;
+  /// m; walls and observed regions within this of a robot are its boundary terms.
+  double geometry_radius = 6.0;
+
+  /// Throws std::invalid_argument naming the field and value.
+  void Validate() const;
+};
+
+/// What the coordinator is told about a robot at the start of a cycle.
+struct RobotObservation {
+  std::string id;
+  /// zeta at the moment the cycle's command will take effect (the server predicts it forward by
+  /// the robot's measured delay; the in-process simulation has none).
+  controller::State state = controller::State::Zero();
+  /// The input in force until then (u(k-1) of Eq. 14).
+  controller::Input previous_input = controller::Input::Zero();
+};
+
+enum class Activity {
+  kIdle,      ///< no route: held at a standstill
+  kDriving,   ///< following its route
+  kArrived,   ///< reached its goal: held at a standstill
+  kNoRoute,   ///< its goal cannot be reached now: held still, planned again every replan_retry
+};
+const char* ToString(Activity activity);
+
+struct RobotCommand {
+  std::string id;
+  controller::Input input = controller::Input::Zero();  ///< u(k): a_f, a_r, delta_f, delta_r
+  controller::MpcStatus status = controller::MpcStatus::kOptimal;
+  Activity activity = Activity::kIdle;
+  /// zeta(k+1..k+N_p) as the MPC predicts them (the plan other robots avoid, and what a command
+  /// carries as its horizon).
+  std::vector<controller::State> predicted;
+  int neighbours = 0;       ///< other robots given to its MPC this cycle
+  int obstacles = 0;        ///< obstacles in all (robots, people, observed regions)
+  bool keeping_right = false;
+  std::string yielding_to;  ///< the robot it gives way to this cycle, empty when none
+};
+
+/// What the coordinator knows about one robot, for status displays and summaries.
+struct RobotView {
+  std::string id;
+  RobotModel model;
+  Activity activity = Activity::kIdle;
+  std::optional<Pose2> goal;
+  double route_length = 0.0;  ///< m, of the current route (0: none)
+  double route_progress = 0.0;  ///< [0, 1] along it
+  int routes_planned = 0;
+  int replans = 0;
+  controller::MpcStatus last_status = controller::MpcStatus::kOptimal;
+  int fallbacks = 0;  ///< cycles whose MPC fell back
+};
+
+class Coordinator {
+ public:
+  /// The world map is referenced: it must outlive the coordinator and change only between
+  /// cycles. Throws std::invalid_argument for invalid settings.
+  Coordinator(const map::WorldMap& world, CoordinatorSettings settings = {});
+  ~Coordinator();
+  Coordinator(const Coordinator&) = delete;
+  Coordinator& operator=(const Coordinator&) = delete;
+
+  /// Adds a robot (idle until SendTo). Throws std::invalid_argument for an empty or repeated id.
+  void AddRobot(const std::string& id, const RobotModel& model);
+  /// Removes a robot; false when there is none with that id.
+  bool RemoveRobot(const std::string& id);
+  bool HasRobot(const std::string& id) const;
+  std::size_t num_robots() const;
+
+  /// Plans a route from `from` (the robot's pose now) to `goal` and makes it the robot's
+  /// reference. The route's status says whether it worked; when it did not, the robot holds still
+  /// and the coordinator plans again every replan_retry seconds. Throws std::invalid_argument
+  /// for an unknown robot.
+  planner::Route SendTo(const std::string& id, const Pose2& from, const Pose2& goal);
+  /// Drops the robot's route: it comes to a standstill and stays idle.
+  void Stop(const std::string& id);
+
+  /// Starts a cycle at time t (s): the robots' observations (robots without one this cycle get no
+  /// command; ids the coordinator does not know are listed in unknown_ids()) and the people and
+  /// objects the tracker sees (CVTR). Replans robots that strayed or whose route became blocked.
+  void BeginCycle(double t, std::span<const RobotObservation> observations,
+                  std::span<const controller::Obstacle> people);
+  /// The independent solves of this cycle, one per observed robot.
+  std::size_t num_solves() const;
+  /// Solves solve k's MPC. Safe to call concurrently for distinct k.
+  void SolveOne(std::size_t k);
+  /// Ends the cycle: every observed robot's command, in the order of the observations.
+  const std::vector<RobotCommand>& EndCycle();
+
+  const std::vector<std::string>& unknown_ids() const;
+  std::vector<RobotView> Robots() const;
+  std::optional<RobotView> Robot(const std::string& id) const;
+  /// The robot's current reference trajectory (empty when it has no route).
+  const planner::Trajectory* Reference(const std::string& id) const;
+
+  const CoordinatorSettings& settings() const;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wardfleet::fleet

@@ -1,0 +1,641 @@
+#include "wardfleet/fleet/coordinator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include "wardfleet/controller/model.hpp"
+
+namespace wardfleet::fleet {
+
+using controller::Input;
+using controller::MpcStatus;
+using controller::Obstacle;
+using controller::ReferencePoint;
+using controller::State;
+using controller::Vec2;
+
+const char* ToString(Activity activity) {
+  switch (activity) {
+    case Activity::kIdle:
+      return "idle";
+    case Activity::kDriving:
+      return "driving";
+    case Activity::kArrived:
+      return "arrived";
+    case Activity::kNoRoute:
+      return "no_route";
+  }
+  return "unknown";
+}
+
+namespace {
+
+void Require(bool ok, const char* field, double value, const char* range) {
+  if (!ok) {
+    throw std::invalid_argument("CoordinatorSettings." + std::string(field) + " = " +
+                                std::to_string(value) + " is out of range (" + range + ")");
+  }
+}
+
+// m; spacing of the route-ahead samples the traffic rules compare.
+constexpr double kPathSpacing = 0.25;
+
+// Obstacle ids: robots by their coordinator number, people and objects after them.
+constexpr int kPeopleIdBase = 1'000'000;
+
+Pose2 PoseOf(const State& x) { return Pose2{x[controller::kX], x[controller::kY],
+                                            x[controller::kTheta]}; }
+
+double Speed(const State& x) {
+  return 0.5 * (std::abs(x[controller::kVf]) + std::abs(x[controller::kVr]));
+}
+
+// The world-frame velocity of the C.G. for the robot's state and steering.
+Vec2 WorldVelocity(const RobotModel& model, const State& x, const Input& u) {
+  const controller::BodyVelocity b =
+      controller::BodyVelocityOf(controller::ModelForm::kRigidBody, model.geometry, x, u);
+  const double c = std::cos(x[controller::kTheta]), s = std::sin(x[controller::kTheta]);
+  return Vec2(c * b.v_x - s * b.v_y, s * b.v_x + c * b.v_y);
+}
+
+}  // namespace
+
+void CoordinatorSettings::Validate() const {
+  mpc.Validate();
+  speed.Validate();
+  Require(goal_position_tolerance > 0.0 && goal_position_tolerance <= 2.0,
+          "goal_position_tolerance", goal_position_tolerance, "(0, 2] m");
+  Require(goal_heading_tolerance > 0.0 && goal_heading_tolerance <= 3.2, "goal_heading_tolerance",
+          goal_heading_tolerance, "(0, pi] rad");
+  Require(arrival_speed > 0.0 && arrival_speed <= 0.5, "arrival_speed", arrival_speed,
+          "(0, 0.5] m/s");
+  Require(replan_offset > 0.0 && replan_offset <= 10.0, "replan_offset", replan_offset,
+          "(0, 10] m");
+  Require(replan_retry > 0.0 && replan_retry <= 600.0, "replan_retry", replan_retry,
+          "(0, 600] s");
+  Require(keep_right_offset >= 0.0 && keep_right_offset <= 2.0, "keep_right_offset",
+          keep_right_offset, "[0, 2] m");
+  Require(keep_right_range >= 0.0 && keep_right_range <= 100.0, "keep_right_range",
+          keep_right_range, "[0, 100] m");
+  Require(right_of_way_lookahead >= 0.0 && right_of_way_lookahead <= 50.0,
+          "right_of_way_lookahead", right_of_way_lookahead, "[0, 50] m");
+  Require(right_of_way_margin >= 0.0 && right_of_way_margin <= 2.0, "right_of_way_margin",
+          right_of_way_margin, "[0, 2] m");
+  Require(yield_stop_margin >= 0.0 && yield_stop_margin <= 5.0, "yield_stop_margin",
+          yield_stop_margin, "[0, 5] m");
+  Require(interaction_margin >= 0.0 && interaction_margin <= 20.0, "interaction_margin",
+          interaction_margin, "[0, 20] m");
+  Require(geometry_radius > 0.0 && geometry_radius <= 50.0, "geometry_radius", geometry_radius,
+          "(0, 50] m");
+  if (std::abs(speed.sample_time - mpc.sample_time) > 1e-12) {
+    throw std::invalid_argument("CoordinatorSettings: speed.sample_time = " +
+                                std::to_string(speed.sample_time) +
+                                " s differs from mpc.sample_time = " +
+                                std::to_string(mpc.sample_time) + " s");
+  }
+}
+
+class Coordinator::Impl {
+ public:
+  struct Entry {
+    std::string id;
+    int number = 0;  // obstacle id for the other robots' MPCs
+    RobotModel model;
+    std::unique_ptr<controller::MpcController> mpc;
+    std::optional<planner::RouteFollower> follower;
+    std::optional<Pose2> goal;
+    Activity activity = Activity::kIdle;
+    double route_length = 0.0;
+    double retry_at = 0.0;
+    int routes_planned = 0;
+    int replans = 0;
+    int fallbacks = 0;
+    MpcStatus last_status = MpcStatus::kOptimal;
+    // The last plan: predicted states at plan_time + (i + 1) T_s.
+    std::vector<State> plan;
+    double plan_time = -std::numeric_limits<double>::infinity();
+    bool keeping_right = false;
+  };
+
+  // A robot as the others see it this cycle.
+  struct Snapshot {
+    Entry* entry;
+    State state;
+    Obstacle obstacle;
+    double reach;  // m: circumradius + what it can travel within the horizon
+  };
+
+  struct Solve {
+    Entry* entry;
+    RobotObservation observation;
+    RobotCommand command;
+    std::vector<Obstacle> obstacles;
+    std::vector<ReferencePoint> window;
+    // The route ahead by distance (traffic rules): poses about kPathSpacing apart, the first the
+    // robot's own, and their arc lengths.
+    std::vector<ReferencePoint> path;
+    std::vector<double> path_station;
+    bool driving = false;
+    bool keeping_right = false;
+    double stop_distance = std::numeric_limits<double>::infinity();  // yield: stop by here (m)
+    std::string yielding_to;
+  };
+
+  Impl(const map::WorldMap& world, CoordinatorSettings settings)
+      : world_(world), s_(std::move(settings)) {
+    s_.Validate();
+  }
+
+  planner::RoutePlanner& PlannerFor(const RobotModel& model) {
+    auto& p = planners_[model.kind];
+    if (!p) {
+      const planner::Footprint fp = model.footprint();
+      p = std::make_unique<planner::RoutePlanner>(world_.grid(), fp, s_.planner,
+                                                  planner::KeyPoses(world_.facility(), fp));
+    }
+    return *p;
+  }
+
+  Entry& Find(const std::string& id) {
+    auto it = robots_.find(id);
+    if (it == robots_.end()) throw std::invalid_argument("unknown robot '" + id + "'");
+    return it->second;
+  }
+
+  planner::Route Plan(Entry& e, const Pose2& from) {
+    planner::Route route = PlannerFor(e.model).Plan(from, *e.goal);
+    ++e.routes_planned;
+    if (route.ok()) {
+      planner::Trajectory trajectory = planner::TimeParameterise(
+          route.poses, e.model.geometry, s_.speed,
+          planner::FacilitySpeedLimit(world_.facility(), s_.speed));
+      e.follower.emplace(std::move(trajectory), e.model.circumradius());
+      e.route_length = route.length;
+      e.activity = Activity::kDriving;
+    } else {
+      e.follower.reset();
+      e.route_length = 0.0;
+      e.activity = Activity::kNoRoute;
+      e.retry_at = t_ + s_.replan_retry;
+    }
+    return route;
+  }
+
+  void BeginCycle(double t, std::span<const RobotObservation> observations,
+                  std::span<const Obstacle> people);
+  void SolveOne(std::size_t k);
+  const std::vector<RobotCommand>& EndCycle();
+
+  RobotView View(const Entry& e) const {
+    RobotView v;
+    v.id = e.id;
+    v.model = e.model;
+    v.activity = e.activity;
+    v.goal = e.goal;
+    v.route_length = e.route_length;
+    if (e.follower && e.follower->trajectory().points.size() > 1) {
+      v.route_progress = static_cast<double>(e.follower->progress()) /
+                         static_cast<double>(e.follower->trajectory().points.size() - 1);
+    }
+    v.routes_planned = e.routes_planned;
+    v.replans = e.replans;
+    v.last_status = e.last_status;
+    v.fallbacks = e.fallbacks;
+    return v;
+  }
+
+  const map::WorldMap& world_;
+  CoordinatorSettings s_;
+  std::map<RobotKind, std::unique_ptr<planner::RoutePlanner>> planners_;
+  std::map<std::string, Entry> robots_;
+  int next_number_ = 1;
+  double t_ = 0.0;
+  std::vector<Snapshot> snapshots_;
+  std::vector<Obstacle> people_;
+  std::vector<Solve> solves_;
+  std::vector<RobotCommand> commands_;
+  std::vector<std::string> unknown_;
+
+ private:
+  Obstacle AsObstacle(const Entry& e, const State& x, const Input& u) const;
+  void PrepareReferences();
+  void ApplyRightOfWay();
+  bool Oncoming(const Solve& solve) const;
+  void KeepRight(const Entry& e, std::vector<ReferencePoint>* window) const;
+  void HoldStill(Solve& solve) const;
+};
+
+Obstacle Coordinator::Impl::AsObstacle(const Entry& e, const State& x, const Input& u) const {
+  Obstacle o;
+  o.id = e.number;
+  o.shape = controller::ConvexPolygon::Rectangle(Pose2{}, e.model.geometry.length,
+                                                 e.model.geometry.width);
+  o.pose = PoseOf(x);
+  o.velocity = WorldVelocity(e.model, x, u);
+  // Its own last plan, re-sampled from now: the states predicted for plan_time + (i + 1) T_s.
+  const double ts = s_.mpc.sample_time;
+  const double age = t_ - e.plan_time;
+  if (e.plan.size() >= 2 && age >= 0.0 && age < 0.5 * ts * static_cast<double>(e.plan.size())) {
+    o.path_dt = ts;
+    for (int i = 1;; ++i) {
+      const double m = (age + i * ts) / ts - 1.0;  // index into plan
+      if (m > static_cast<double>(e.plan.size() - 1)) break;
+      const int j = static_cast<int>(std::floor(m));
+      const double f = m - j;
+      const State& a = e.plan[static_cast<std::size_t>(std::max(j, 0))];
+      const State& b = e.plan[static_cast<std::size_t>(std::min<int>(j + 1, e.plan.size() - 1))];
+      if (j < 0) {  // between now and the plan's first state
+        const double g = m + 1.0;
+        o.path.push_back(Pose2{o.pose.x + g * (a[0] - o.pose.x), o.pose.y + g * (a[1] - o.pose.y),
+                               o.pose.heading + g * controller::WrapAngle(a[2] - o.pose.heading)});
+      } else {
+        o.path.push_back(Pose2{a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]),
+                               a[2] + f * controller::WrapAngle(b[2] - a[2])});
+      }
+    }
+  }
+  return o;
+}
+
+void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> observations,
+                                   std::span<const Obstacle> people) {
+  t_ = t;
+  solves_.clear();
+  snapshots_.clear();
+  unknown_.clear();
+  people_.assign(people.begin(), people.end());
+  for (Obstacle& p : people_) p.id += kPeopleIdBase;
+
+  const double horizon_time = s_.mpc.horizon_steps * s_.mpc.sample_time;
+  for (const RobotObservation& obs : observations) {
+    auto it = robots_.find(obs.id);
+    if (it == robots_.end()) {
+      unknown_.push_back(obs.id);
+      continue;
+    }
+    Entry& e = it->second;
+    const Pose2 pose = PoseOf(obs.state);
+    if (e.activity == Activity::kDriving && obs.state.allFinite()) {
+      const auto replan =
+          e.follower->NeedsReplan(pose, PlannerFor(e.model), world_.grid(), s_.replan_offset);
+      if (replan != planner::RouteFollower::Replan::kNo) {
+        ++e.replans;
+        Plan(e, pose);
+      }
+    } else if (e.activity == Activity::kNoRoute && t >= e.retry_at && obs.state.allFinite()) {
+      ++e.replans;
+      Plan(e, pose);
+    }
+    Solve solve;
+    solve.entry = &e;
+    solve.observation = obs;
+    solves_.push_back(std::move(solve));
+    const double reach = e.model.circumradius() +
+                         s_.mpc.wheel_speed_max * horizon_time;
+    snapshots_.push_back({&e, obs.state, AsObstacle(e, obs.state, obs.previous_input), reach});
+  }
+  PrepareReferences();
+  ApplyRightOfWay();
+}
+
+bool Coordinator::Impl::Oncoming(const Solve& solve) const {
+  const Entry& e = *solve.entry;
+  const Pose2 pose = PoseOf(solve.observation.state);
+  const Vec2 heading(std::cos(pose.heading), std::sin(pose.heading));
+  for (const Snapshot& other : snapshots_) {
+    if (other.entry == &e) continue;
+    const Vec2 rel(other.obstacle.pose.x - pose.x, other.obstacle.pose.y - pose.y);
+    if (rel.norm() <= s_.keep_right_range && rel.dot(heading) > 0.0 &&
+        std::cos(other.obstacle.pose.heading - pose.heading) < -0.5 &&
+        std::abs(heading.x() * rel.y() - heading.y() * rel.x()) <
+            0.5 * (e.model.geometry.width + other.entry->model.geometry.width) + 1.0) {
+      return true;
+    }
+  }
+  return false;
+}
+
+void Coordinator::Impl::PrepareReferences() {
+  for (Solve& solve : solves_) {
+    Entry& e = *solve.entry;
+    const State& x = solve.observation.state;
+    if (e.activity != Activity::kDriving || !x.allFinite()) continue;
+    const Pose2 pose = PoseOf(x);
+    if (e.follower->Finished(pose, s_.goal_position_tolerance, s_.goal_heading_tolerance) &&
+        Speed(x) < s_.arrival_speed) {
+      e.activity = Activity::kArrived;
+      e.follower.reset();
+      e.route_length = 0.0;
+      continue;
+    }
+    solve.driving = true;
+    const controller::MpcSettings& ms = e.mpc->settings();
+    solve.window = e.follower->Window(pose, ms.horizon_steps + ms.lookahead_steps);
+    // The route ahead by distance, from the robot's own pose.
+    const auto& pts = e.follower->trajectory().points;
+    solve.path.assign(1, ReferencePoint{pose.x, pose.y, pose.heading, 0.0, 0.0});
+    solve.path_station.assign(1, 0.0);
+    double station = 0.0, since = 0.0;
+    for (std::size_t k = e.follower->progress() + 1; k < pts.size(); ++k) {
+      const ReferencePoint& prev = k == e.follower->progress() + 1 ? solve.path.front() : pts[k - 1];
+      const double step = std::hypot(pts[k].x - prev.x, pts[k].y - prev.y);
+      station += step;
+      since += step;
+      if (since >= kPathSpacing || k + 1 == pts.size()) {
+        solve.path.push_back(pts[k]);
+        solve.path_station.push_back(station);
+        since = 0.0;
+      }
+      if (station >= s_.right_of_way_lookahead) break;
+    }
+    solve.keeping_right = s_.keep_right_offset > 0.0 && Oncoming(solve);
+    if (solve.keeping_right) {
+      KeepRight(e, &solve.window);
+      KeepRight(e, &solve.path);
+    }
+  }
+}
+
+void Coordinator::Impl::ApplyRightOfWay() {
+  const double margin = s_.right_of_way_margin;
+  auto footprint = [](const Entry& e, const ReferencePoint& p, double grow) {
+    return controller::ConvexPolygon::Rectangle(Pose2{p.x, p.y, p.heading},
+                                                e.model.geometry.length + 2.0 * grow,
+                                                e.model.geometry.width + 2.0 * grow);
+  };
+  // The first index of `a`'s path whose footprint comes within the margin of any footprint on
+  // `b`'s path; -1 when none.
+  auto first_conflict = [&](const Solve& a, const Solve& b) {
+    const double ra = a.entry->model.circumradius(), rb = b.entry->model.circumradius();
+    for (std::size_t i = 0; i < a.path.size(); ++i) {
+      const controller::ConvexPolygon fa = footprint(*a.entry, a.path[i], margin);
+      for (const ReferencePoint& q : b.path) {
+        if (std::hypot(q.x - a.path[i].x, q.y - a.path[i].y) > ra + rb + 2.0 * margin) continue;
+        if (controller::Distance(fa, footprint(*b.entry, q, 0.0)).overlap) {
+          return static_cast<int>(i);
+        }
+      }
+    }
+    return -1;
+  };
+  // Who goes first: the robot already in the other's way, else the one nearer the conflict,
+  // else beds before carts, else by id.
+  auto goes_first = [](const Solve& a, int ia, const Solve& b, int ib) {
+    if (ia == 0 || ib == 0) return ia == 0;
+    const double da = a.path_station[static_cast<std::size_t>(ia)];
+    const double db = b.path_station[static_cast<std::size_t>(ib)];
+    if (std::abs(da - db) > 0.5) return da < db;
+    if (a.entry->model.kind != b.entry->model.kind) return a.entry->model.kind == RobotKind::kBed;
+    return a.entry->id < b.entry->id;
+  };
+  for (std::size_t i = 0; i < solves_.size(); ++i) {
+    Solve& a = solves_[i];
+    if (!a.driving) continue;
+    for (std::size_t j = i + 1; j < solves_.size(); ++j) {
+      Solve& b = solves_[j];
+      if (!b.driving) continue;
+      const double reach = a.path_station.back() + b.path_station.back() +
+                           a.entry->model.circumradius() + b.entry->model.circumradius();
+      if (std::hypot(a.path[0].x - b.path[0].x, a.path[0].y - b.path[0].y) > reach) continue;
+      const int ia = first_conflict(a, b);
+      if (ia < 0) continue;
+      const int ib = first_conflict(b, a);
+      if (ib < 0 || (ia == 0 && ib == 0)) continue;  // both in each other's way: the MPCs sort it
+      // Following (the same way) and passing (opposite ways, both keeping right) are the MPCs'
+      // to handle: each sees the other along its plan. The rule is for crossing and merging.
+      const double cos_heading = std::cos(a.path[static_cast<std::size_t>(ia)].heading -
+                                          b.path[static_cast<std::size_t>(ib)].heading);
+      if (cos_heading > 0.7) continue;
+      if (cos_heading < -0.7 && a.keeping_right && b.keeping_right) continue;
+      Solve& yielder = goes_first(a, ia, b, ib) ? b : a;
+      const int at = &yielder == &a ? ia : ib;
+      const double stop = yielder.path_station[static_cast<std::size_t>(at)] - s_.yield_stop_margin;
+      if (stop < yielder.stop_distance) {
+        yielder.stop_distance = stop;
+        yielder.yielding_to = (&yielder == &a ? b : a).entry->id;
+      }
+    }
+  }
+  for (Solve& solve : solves_) {
+    if (!std::isfinite(solve.stop_distance)) continue;
+    // Hold the reference at the stop point: it runs on as before up to there, then rests.
+    const State& x = solve.observation.state;
+    ReferencePoint hold{x[controller::kX], x[controller::kY], x[controller::kTheta], 0.0, 0.0};
+    double station = 0.0;
+    bool stopped = solve.stop_distance <= 0.0;
+    for (ReferencePoint& r : solve.window) {
+      if (!stopped) {
+        station += std::hypot(r.x - hold.x, r.y - hold.y);
+        if (station > solve.stop_distance) {
+          stopped = true;
+        } else {
+          hold = r;
+        }
+      }
+      if (stopped) r = ReferencePoint{hold.x, hold.y, hold.heading, 0.0, 0.0};
+    }
+  }
+}
+
+void Coordinator::Impl::HoldStill(Solve& solve) const {
+  const Entry& e = *solve.entry;
+  const controller::MpcSettings& ms = e.mpc->settings();
+  State x = solve.observation.state;
+  Input u = solve.observation.previous_input;
+  RobotCommand& cmd = solve.command;
+  cmd.predicted.clear();
+  for (int i = 0; i < ms.horizon_steps; ++i) {
+    u = controller::MpcController::SafeFallback(x, u, ms);
+    if (i == 0) cmd.input = u;
+    x = controller::IntegrateRk4(e.model.geometry, x, u, ms.sample_time, 10);
+    cmd.predicted.push_back(x);
+  }
+  cmd.status = MpcStatus::kOptimal;
+}
+
+void Coordinator::Impl::KeepRight(const Entry& e, std::vector<ReferencePoint>* window) const {
+  const double margin = s_.planner.margin;
+  const double length = e.model.geometry.length, width = e.model.geometry.width;
+  const map::DistanceGrid& grid = world_.grid();
+  const std::size_t n = window->size();
+  std::vector<double> shift(n, 0.0);
+  constexpr int kTries = 4;
+  for (std::size_t k = 0; k < n; ++k) {
+    const ReferencePoint& r = (*window)[k];
+    const Vec2 right(std::sin(r.heading), -std::cos(r.heading));
+    for (int i = 0; i < kTries; ++i) {
+      const double s = s_.keep_right_offset * (kTries - i) / kTries;
+      const Pose2 p{r.x + s * right.x(), r.y + s * right.y(), r.heading};
+      if (grid.FootprintClearance(p, length, width) >= margin) {
+        shift[k] = s;
+        break;
+      }
+    }
+  }
+  // No shift where a neighbour within a few points cannot take it, and a bounded slope, so that
+  // the shifted reference is smooth enough for the MPC's rate limits.
+  constexpr int kHalfWindow = 5;
+  std::vector<double> smooth(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    double m = shift[k];
+    for (int d = -kHalfWindow; d <= kHalfWindow; ++d) {
+      const long j = static_cast<long>(k) + d;
+      if (j >= 0 && j < static_cast<long>(n)) m = std::min(m, shift[static_cast<std::size_t>(j)]);
+    }
+    smooth[k] = m;
+  }
+  constexpr double kSlope = 0.03;  // m per reference point
+  for (std::size_t k = 1; k < n; ++k) smooth[k] = std::min(smooth[k], smooth[k - 1] + kSlope);
+  for (std::size_t k = n - 1; k-- > 0;) smooth[k] = std::min(smooth[k], smooth[k + 1] + kSlope);
+  for (std::size_t k = 0; k < n; ++k) {
+    ReferencePoint& r = (*window)[k];
+    r.x += smooth[k] * std::sin(r.heading);
+    r.y -= smooth[k] * std::cos(r.heading);
+  }
+}
+
+void Coordinator::Impl::SolveOne(std::size_t k) {
+  Solve& solve = solves_.at(k);
+  Entry& e = *solve.entry;
+  RobotCommand& cmd = solve.command;
+  cmd.id = e.id;
+  const State& x = solve.observation.state;
+  const Pose2 pose = PoseOf(x);
+
+  cmd.activity = e.activity;
+  if (!solve.driving) {
+    HoldStill(solve);
+    return;
+  }
+
+  const controller::MpcSettings& ms = e.mpc->settings();
+  const double horizon_time = ms.horizon_steps * ms.sample_time;
+  const double my_reach = e.model.circumradius() + Speed(x) * horizon_time;
+  const Vec2 here(pose.x, pose.y);
+
+  // The other robots that can reach this one within the horizon, along their own plans.
+  solve.obstacles.clear();
+  for (const Snapshot& other : snapshots_) {
+    if (other.entry == &e) continue;
+    const Vec2 rel(other.obstacle.pose.x - here.x(), other.obstacle.pose.y - here.y());
+    if (rel.norm() <= my_reach + other.reach + s_.interaction_margin) {
+      solve.obstacles.push_back(other.obstacle);
+      ++cmd.neighbours;
+    }
+  }
+  // People and objects (CVTR), by what they can travel within the horizon.
+  for (const Obstacle& p : people_) {
+    const Vec2 rel(p.pose.x - here.x(), p.pose.y - here.y());
+    double extent = 0.0;
+    for (int i = 0; i < p.shape.size(); ++i) extent = std::max(extent, p.shape.vertex(i).norm());
+    if (rel.norm() <= my_reach + extent + p.velocity.norm() * horizon_time +
+                          s_.interaction_margin) {
+      solve.obstacles.push_back(p);
+    }
+  }
+  const map::WorldMap::Nearby near = world_.NearbyGeometry(here, s_.geometry_radius);
+  for (const controller::ConvexPolygon& poly : near.obstacles) {
+    Obstacle o;
+    o.id = -static_cast<int>(solve.obstacles.size()) - 1;  // observed regions: still
+    o.shape = poly;
+    solve.obstacles.push_back(std::move(o));
+  }
+  cmd.obstacles = static_cast<int>(solve.obstacles.size());
+
+  cmd.keeping_right = solve.keeping_right;
+  cmd.yielding_to = solve.yielding_to;
+
+  const controller::MpcResult& r =
+      e.mpc->Step({x, solve.observation.previous_input, solve.window, solve.obstacles, near.walls});
+  cmd.input = r.command;
+  cmd.status = r.status;
+  cmd.predicted = r.predicted_states;
+  e.last_status = r.status;
+  if (controller::IsFallback(r.status)) ++e.fallbacks;
+}
+
+const std::vector<RobotCommand>& Coordinator::Impl::EndCycle() {
+  commands_.clear();
+  for (Solve& solve : solves_) {
+    Entry& e = *solve.entry;
+    if (solve.command.id.empty()) {  // never solved: hold still
+      solve.command.id = e.id;
+      HoldStill(solve);
+    }
+    e.plan = solve.command.predicted;
+    e.plan_time = t_;
+    commands_.push_back(std::move(solve.command));
+  }
+  solves_.clear();
+  snapshots_.clear();
+  return commands_;
+}
+
+Coordinator::Coordinator(const map::WorldMap& world, CoordinatorSettings settings)
+    : impl_(std::make_unique<Impl>(world, std::move(settings))) {}
+Coordinator::~Coordinator() = default;
+
+void Coordinator::AddRobot(const std::string& id, const RobotModel& model) {
+  if (id.empty()) throw std::invalid_argument("a robot needs a non-empty id");
+  if (impl_->robots_.count(id)) throw std::invalid_argument("robot '" + id + "' already exists");
+  model.geometry.Validate();
+  Impl::Entry e;
+  e.id = id;
+  e.number = impl_->next_number_++;
+  e.model = model;
+  e.mpc = std::make_unique<controller::MpcController>(model.geometry, impl_->s_.mpc);
+  impl_->robots_.emplace(id, std::move(e));
+}
+
+bool Coordinator::RemoveRobot(const std::string& id) { return impl_->robots_.erase(id) > 0; }
+bool Coordinator::HasRobot(const std::string& id) const { return impl_->robots_.count(id) > 0; }
+std::size_t Coordinator::num_robots() const { return impl_->robots_.size(); }
+
+planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, const Pose2& goal) {
+  Impl::Entry& e = impl_->Find(id);
+  e.goal = goal;
+  e.mpc->Reset();
+  return impl_->Plan(e, from);
+}
+
+void Coordinator::Stop(const std::string& id) {
+  Impl::Entry& e = impl_->Find(id);
+  e.goal.reset();
+  e.follower.reset();
+  e.route_length = 0.0;
+  e.activity = Activity::kIdle;
+}
+
+void Coordinator::BeginCycle(double t, std::span<const RobotObservation> observations,
+                             std::span<const Obstacle> people) {
+  impl_->BeginCycle(t, observations, people);
+}
+std::size_t Coordinator::num_solves() const { return impl_->solves_.size(); }
+void Coordinator::SolveOne(std::size_t k) { impl_->SolveOne(k); }
+const std::vector<RobotCommand>& Coordinator::EndCycle() { return impl_->EndCycle(); }
+const std::vector<std::string>& Coordinator::unknown_ids() const { return impl_->unknown_; }
+
+std::vector<RobotView> Coordinator::Robots() const {
+  std::vector<RobotView> out;
+  for (const auto& [id, e] : impl_->robots_) out.push_back(impl_->View(e));
+  return out;
+}
+
+std::optional<RobotView> Coordinator::Robot(const std::string& id) const {
+  auto it = impl_->robots_.find(id);
+  if (it == impl_->robots_.end()) return std::nullopt;
+  return impl_->View(it->second);
+}
+
+const planner::Trajectory* Coordinator::Reference(const std::string& id) const {
+  auto it = impl_->robots_.find(id);
+  if (it == impl_->robots_.end() || !it->second.follower) return nullptr;
+  return &it->second.follower->trajectory();
+}
+
+const CoordinatorSettings& Coordinator::settings() const { return impl_->s_; }
+
+}  // namespace wardfleet::fleet
