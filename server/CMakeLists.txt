@@ -1,3 +1,5 @@
+find_package(spdlog REQUIRED)
+
 wardfleet_module(server
   SOURCES
     src/commands.cpp
@@ -9,8 +11,14 @@ wardfleet_module(server
     src/isn_health.cpp
     src/speed_limit.cpp
     src/run_stats.cpp
-  MODULES controller map planner sim proto
-  LIBRARIES CLI11::CLI11 nlohmann_json::nlohmann_json)
+    src/worker_pool.cpp
+    src/fleet_cli.cpp
+    src/serve_command.cpp
+    src/status_command.cpp
+    src/demo_command.cpp
+    src/demo_facility.cpp
+  MODULES controller map planner fleet proto sim
+  LIBRARIES CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
 target_compile_definitions(wardfleet_server PRIVATE WARDFLEET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(wardfleet src/main.cpp)

@@ -22,6 +22,11 @@ IsnHealth::IsnHealth(const map::Facility& facility, double start, double silence
 bool IsnHealth::Heard(const std::string& isn_id, double t) {
   const auto it = isns_.find(isn_id);
   if (it == isns_.end()) return false;
+  if (!first_heard_) {
+    first_heard_ = t;
+    // Those not heard yet are counted from now: the sensors may start after the server.
+    for (auto& [id, isn] : isns_) isn.last_heard = t;
+  }
   it->second.last_heard = std::max(it->second.last_heard, t);
   it->second.heard = true;
   return true;
@@ -29,6 +34,7 @@ bool IsnHealth::Heard(const std::string& isn_id, double t) {
 
 std::vector<IsnChange> IsnHealth::Update(double now) {
   std::vector<IsnChange> changes;
+  if (!first_heard_) return changes;
   for (auto& [id, isn] : isns_) {
     const bool silent = now - isn.last_heard > silence_timeout_;
     if (silent != isn.silent) {

@@ -42,10 +42,15 @@ TEST(IsnHealth, SilenceIsNoticedAfterTheTimeoutAndEndsWhenHeard) {
   EXPECT_FALSE(health.IsSilent(a));
 }
 
-TEST(IsnHealth, NeverHeardIsSilentAfterTheTimeout) {
+TEST(IsnHealth, NeverHeardIsSilentOnceTheSensorsAreUp) {
   IsnHealth health(Ward(), 10.0, 1.0);
-  EXPECT_TRUE(health.Update(10.5).empty());
-  EXPECT_EQ(health.Update(11.1).size(), Ward().isns.size());
+  EXPECT_TRUE(health.Update(30.0).empty());  // no ISN heard at all yet: the sensors are not up
+  health.Heard(Ward().isns[0].id, 30.0);
+  EXPECT_TRUE(health.Update(30.9).empty());
+  health.Heard(Ward().isns[0].id, 31.0);
+  // 1.1 s after the first ISN was heard, every other one that has not been heard is silent.
+  EXPECT_EQ(health.Update(31.1).size(), Ward().isns.size() - 1);
+  EXPECT_FALSE(health.IsSilent(Ward().isns[0].id));
 }
 
 TEST(IsnHealth, BlindWhereOnlySilentIsnsSeeAndSlowThere) {
@@ -58,12 +63,13 @@ TEST(IsnHealth, BlindWhereOnlySilentIsnsSeeAndSlowThere) {
     if (map::PolygonContains(health.Coverage(m.id), p)) {
       covering.push_back(m.id);
     } else {
-      health.Heard(m.id, 1.9);
+      health.Heard(m.id, 0.5);
+      health.Heard(m.id, 2.9);
     }
   }
   ASSERT_FALSE(covering.empty());
   EXPECT_FALSE(health.IsBlind(p));  // nobody silent yet
-  health.Update(2.0);
+  health.Update(3.0);  // the covering ones: unheard since the sensors came up at 0.5 s
   EXPECT_EQ(health.Silent(), covering);  // ids sorted; the ward's file lists them in that order
   EXPECT_TRUE(health.IsBlind(p));
   // A point that a live ISN sees is not blind.

@@ -29,15 +29,17 @@ struct IsnChange {
 
 class IsnHealth {
  public:
-  /// The facility's ISNs, none heard yet, at `start` (s). Throws std::invalid_argument for a
+  /// The facility's ISNs, none heard yet, at `start` (s; kept for the ISNs' last_heard until the
+  /// first is heard). Throws std::invalid_argument for a
   /// timeout that is not positive.
   IsnHealth(const map::Facility& facility, double start, double silence_timeout = 1.0);
 
   /// A frame from `isn_id` arrived at `t`. False (and nothing noted) for an ISN the facility does
   /// not have.
   bool Heard(const std::string& isn_id, double t);
-  /// The ISNs that went silent, or were heard again, since the last call. An ISN never heard is
-  /// silent once `silence_timeout` has passed since the start.
+  /// The ISNs that went silent, or were heard again, since the last call. Before any ISN has been
+  /// heard none is silent (the sensors may start after the server); after that, an ISN never
+  /// heard is silent once `silence_timeout` has passed since the first ISN was heard.
   std::vector<IsnChange> Update(double now);
 
   bool IsSilent(const std::string& isn_id) const;
@@ -61,6 +63,7 @@ class IsnHealth {
     bool silent = false;
   };
   double silence_timeout_;
+  std::optional<double> first_heard_;  // when the first frame of any ISN came
   std::map<std::string, Isn> isns_;
 };
 

@@ -1,0 +1,48 @@
+#pragma once
+// The commands that run the fleet over DDS (docs/server.md, docs/cli.md): `serve`, `status` and
+// `demo`. Internal to server/: commands.cpp parses the command line and calls these; each returns
+// the process exit status (0 ok, 1 not ok, 2 bad input, 3 output failure) and writes its own
+// messages.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace wardfleet::server {
+
+struct ServeOptions {
+  std::uint32_t domain = 0;
+  std::string facility_file;       ///< empty: the built-in ward
+  std::vector<std::string> goals;  ///< ROBOT=PLACE: sent when the robot is discovered
+  bool tour = false;               ///< every robot to random places, one after another
+  std::uint32_t seed = 1;          ///< the tour's and OMPL's seed
+  double duration = 0.0;           ///< s; 0: until SIGINT/SIGTERM
+  int threads = 0;                 ///< solver threads; 0: hardware_concurrency
+  std::string log_level = "info";  ///< trace, debug, info, warn, error, off
+  std::string stats_file;          ///< empty: none; else the JSON stats written at exit
+  double blind_speed = 0.3;        ///< m/s, the speed limit in a blind area
+  double cloud_budget_ms = 30.0;   ///< ms of each period given to integrating ISN clouds
+};
+int Serve(const ServeOptions& options);
+
+struct StatusOptions {
+  std::uint32_t domain = 0;
+  bool watch = false;
+  double timeout = 5.0;  ///< s to wait for the first FleetState
+  bool json = false;
+};
+int Status(const StatusOptions& options);
+
+struct DemoOptions {
+  int robots = 4;
+  double duration = 60.0;
+  std::uint32_t seed = 1;
+  std::string facility_file;
+  bool json = false;
+  std::string out = "results";
+  std::uint32_t domain = 0;  ///< 0: one of its own, from the process id
+  int people = 2;
+};
+int Demo(const DemoOptions& options);
+
+}  // namespace wardfleet::server

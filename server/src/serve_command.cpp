@@ -1,0 +1,1056 @@
+// `wardfleet serve`: the fleet server as a running process (docs/server.md). One DDS participant;
+// a receiver thread driven by a WaitSet takes every sample, checks it (validation.hpp) and feeds
+// discovery, localisation, the delay estimates, the tracker and the ISN health; a cycle thread
+// runs the 10 Hz control cycle on a fixed-period schedule with the per-robot solves on a pool of
+// std::jthread workers; SIGINT/SIGTERM (or --duration) brake every robot and end the process.
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <random>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+#include "fleet_commands.hpp"
+#include "map_commands.hpp"
+#include "wardfleet/controller/model.hpp"
+#include "wardfleet/fleet/coordinator.hpp"
+#include "wardfleet/fleet/robot.hpp"
+#include "wardfleet/map/facility.hpp"
+#include "wardfleet/map/tracker.hpp"
+#include "wardfleet/map/world_map.hpp"
+#include "wardfleet/planner/planner.hpp"
+#include "wardfleet/proto/dds.hpp"
+#include "wardfleet/server/delay.hpp"
+#include "wardfleet/server/isn_health.hpp"
+#include "wardfleet/server/localisation.hpp"
+#include "wardfleet/server/run_stats.hpp"
+#include "wardfleet/server/speed_limit.hpp"
+#include "wardfleet/server/validation.hpp"
+#include "worker_pool.hpp"
+
+namespace wardfleet::server {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using controller::Vec2;
+
+constexpr double kPeriod = 0.1;              // s, the control cycle (the MPC's T_s)
+constexpr double kOdometryTimeout = 1.0;     // s without odometry: the robot is lost
+constexpr std::uint32_t kValidForMs = 300;   // a command's validity
+constexpr double kFleetStatePeriod = 1.0;    // s
+constexpr double kWarnInterval = 1.0;        // s between repeats of one rate-limited warning
+constexpr double kRouteWindow = 5.0;         // s of route checked against the blind area
+constexpr int kStopCycles = 20;              // braking commands at shutdown, at most (2 s)
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSignal(int) { g_stop.store(true); }
+
+// What one robot is, as the server knows it. The receiver thread writes the "shared" part under
+// State::mu; the cycle thread owns the rest.
+struct Robot {
+  // --- shared (State::mu) ---
+  std::string id;
+  fleet::RobotModel model;
+  wardfleet_msg_RobotKind kind = wardfleet_msg_ROBOT_BED;
+  RobotLocaliser localiser;
+  ClockOffset clock;
+  DelayEstimator delay;
+  std::optional<double> last_odometry;  // server s, arrival
+  wardfleet_msg_RobotMode mode = wardfleet_msg_MODE_IDLE;
+  double battery = 0.0;
+  std::uint64_t max_echo = 0;  // highest last_command_seq echoed
+  double echo_age = 0.0;       // s, of the latest echo (for the logs)
+  // --- cycle thread ---
+  bool in_coordinator = false;
+  bool online = false;
+  std::uint64_t next_seq = 0;  // 0: not yet started (from the robot's echo)
+  controller::Input last_input = controller::Input::Zero();
+  CommandStream stream;
+  std::optional<std::string> goal;  // place name of the current goal
+  bool goal_pending = false;        // to send once the robot is localised
+  bool resend_goal = false;         // the current goal again (after the robot was lost)
+  int goals_sent = 0;
+  int goals_reached = 0;
+  fleet::Activity activity = fleet::Activity::kIdle;
+  double speed_limit = std::numeric_limits<double>::infinity();
+  double fused_speed = 0.0;
+  Pose2 fused_pose;
+  bool has_pose = false;
+  int fallbacks = 0;
+  long slowed_cycles = 0;  // cycles under the blind-area speed limit
+
+  Robot(std::string id_, const fleet::RobotModel& m, wardfleet_msg_RobotKind k)
+      : id(std::move(id_)), model(m), kind(k), localiser(m.geometry) {}
+};
+
+// Counters (atomic: the receiver and the cycle both count).
+struct Counters {
+  std::atomic<long> cycles{0};
+  std::atomic<long> overruns{0};
+  std::atomic<long> unknown_robot{0};
+  std::atomic<long> unknown_isn{0};
+  std::mutex mu;
+  std::map<std::string, long> dropped;  // "<Type>.<field>" -> count
+};
+
+std::string Join(const std::vector<std::string>& v, const char* sep = ", ") {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
+  return s;
+}
+
+double Seconds(Clock::time_point t, Clock::time_point start) {
+  return std::chrono::duration<double>(t - start).count();
+}
+
+std::int64_t Nanoseconds(double seconds) { return static_cast<std::int64_t>(std::llround(seconds * 1e9)); }
+
+wardfleet_msg_PlanPoint PlanPoint(double t, const controller::State& x) {
+  wardfleet_msg_PlanPoint p{};
+  p.t = t;
+  p.x = x(controller::kX);
+  p.y = x(controller::kY);
+  p.heading = x(controller::kTheta);
+  p.v_f = x(controller::kVf);
+  p.v_r = x(controller::kVr);
+  return p;
+}
+
+// Where the robot's heading is known without motion: the heading of the place it stands at.
+std::optional<double> PlaceHeading(const map::Facility& facility, const Vec2& p) {
+  const map::Place* best = nullptr;
+  double best_d = 1.0;  // m
+  for (const map::Place& place : facility.places) {
+    const double d = std::hypot(place.pose.x - p.x(), place.pose.y - p.y());
+    if (d < best_d) {
+      best_d = d;
+      best = &place;
+    }
+  }
+  if (best == nullptr) return std::nullopt;
+  return best->pose.heading;
+}
+
+// The tour's places (docs/server.md): beds go between bed bays and lift lobbies, carts between
+// pickups, dropoffs and chargers: the errands each kind runs. Parking places are where robots wait
+// and start, not destinations.
+bool TourPlace(fleet::RobotKind kind, map::PlaceKind place) {
+  using PK = map::PlaceKind;
+  if (kind == fleet::RobotKind::kBed) return place == PK::kBedBay || place == PK::kElevatorLobby;
+  return place == PK::kPickup || place == PK::kDropoff || place == PK::kCharger;
+}
+
+class Server {
+ public:
+  Server(const ServeOptions& options, map::Facility facility,
+         std::map<std::string, std::string> goals)
+      : options_(options),
+        facility_(std::move(facility)),
+        goals_(std::move(goals)),
+        world_(facility_),
+        coordinator_(world_),
+        health_(facility_, 0.0),
+        rng_(options.seed),
+        start_(Clock::now()) {
+    for (std::size_t i = 0; i < facility_.isns.size(); ++i) {
+      isn_index_[facility_.isns[i].id] = static_cast<int>(i);
+    }
+    char host[64] = {};
+    gethostname(host, sizeof host - 1);
+    server_id_ = "serve-" + std::string(host) + "-" + std::to_string(getpid());
+  }
+
+  int Run();
+
+ private:
+  double Now() const { return Seconds(Clock::now(), start_); }
+  void Warm();
+  void Receive(std::stop_token stop);
+  void TakeAll();
+  void OnInfo(const wardfleet_msg_RobotInfo& m, double t);
+  void OnOdometry(const wardfleet_msg_RobotOdometry& m, double t);
+  void OnDetections(const wardfleet_msg_IsnDetections& m, double t);
+  void OnCloud(const wardfleet_msg_IsnCloud& m, double t);
+  template <class Msg>
+  bool Valid(const Msg& m, const char* type, const char* id);
+  void WarnLimited(const std::string& key, const std::string& message);
+  // The robot of that id (mu_ held), or nullptr: counted and warned about (rate-limited).
+  Robot* KnownRobot(const std::string& id, const std::string& what);
+  // The ISN's index in the facility, or nullopt: counted and warned about (rate-limited).
+  std::optional<int> KnownIsn(const std::string& isn, const char* type);
+
+  void CycleLoop();
+  void Cycle(double t0);
+  void Between(double deadline);
+  void SendGoals();
+  void PublishFleetState(double t);
+  void PublishCommand(Robot& r, const controller::Input& u, std::span<const controller::State> horizon,
+                      double t);
+  void BrakeAll();
+  void WriteStats();
+
+  ServeOptions options_;
+  map::Facility facility_;
+  std::map<std::string, std::string> goals_;  // robot -> place
+  map::WorldMap world_;
+  fleet::Coordinator coordinator_;
+
+  // Shared between the receiver and the cycle.
+  std::mutex mu_;
+  std::map<std::string, Robot> robots_;
+  map::Tracker tracker_;
+  IsnHealth health_;
+  std::map<std::string, ClockOffset> isn_clocks_;
+  std::map<std::string, map::PointCloud> clouds_in_;  // newest per ISN, not yet taken
+  std::vector<double> isn_ages_;                      // s, age of the newest detections per cycle
+  double newest_detection_ = -1.0;                    // server s
+  std::map<std::string, double> warned_;
+  std::map<std::string, long> suppressed_;
+
+  // Cycle thread only.
+  std::map<std::string, int> isn_index_;
+  std::vector<Robot*> view_;  // every robot, as of the cycle's start (nodes of robots_ are stable)
+  std::map<std::string, map::PointCloud> clouds_;  // waiting for integration
+  std::map<std::string, double> integrated_at_;   // isn -> when its last cloud was integrated
+  std::mt19937 rng_;
+  std::vector<double> work_ms_;
+  double work_estimate_ = 0.005;  // s
+  double last_fleet_state_ = -1e9;
+  bool fleet_changed_ = true;
+  std::uint64_t cycle_ = 0;
+  nlohmann::json silences_ = nlohmann::json::array();
+  long clouds_integrated_ = 0;
+  long cloud_points_dropped_ = 0;
+
+  Counters counters_;
+  std::string server_id_;
+  Clock::time_point start_;
+
+  std::optional<proto::Participant> participant_;
+  std::optional<proto::Writer<wardfleet_msg_ControlCommand>> command_writer_;
+  std::optional<proto::Writer<wardfleet_msg_RobotPlan>> plan_writer_;
+  std::optional<proto::Writer<wardfleet_msg_FleetState>> state_writer_;
+  std::optional<proto::WaitSet> waitset_;
+  std::optional<proto::Reader<wardfleet_msg_RobotInfo>> info_reader_;
+  std::optional<proto::Reader<wardfleet_msg_RobotOdometry>> odometry_reader_;
+  std::optional<proto::Reader<wardfleet_msg_IsnDetections>> detections_reader_;
+  std::optional<proto::Reader<wardfleet_msg_IsnCloud>> cloud_reader_;
+  std::unique_ptr<WorkerPool> pool_;
+};
+
+// --- Start-up ------------------------------------------------------------------------------------
+
+// The coordinator builds each kind's route planner (its roadmap: seconds) on first use. Doing that
+// before the cycle starts keeps the first goal from stalling every robot's command stream.
+void Server::Warm() {
+  if (facility_.places.size() < 2) return;
+  const auto t0 = Clock::now();
+  for (fleet::RobotKind kind : {fleet::RobotKind::kBed, fleet::RobotKind::kCart}) {
+    const std::string id = std::string("__warm_up_") + fleet::ToString(kind);
+    coordinator_.AddRobot(id, fleet::RobotModel::Of(kind));
+    const planner::Route route =
+        coordinator_.SendTo(id, facility_.places[0].pose, facility_.places[1].pose);
+    coordinator_.RemoveRobot(id);
+    spdlog::debug("event=warm_up kind={} route={}", fleet::ToString(kind),
+                  planner::ToString(route.status));
+  }
+  spdlog::info("event=ready planners_ms={:.0f} places={} isns={}",
+               1e3 * Seconds(Clock::now(), t0), facility_.places.size(), facility_.isns.size());
+}
+
+int Server::Run() {
+  Warm();
+  start_ = Clock::now();
+  health_ = IsnHealth(facility_, 0.0);
+  participant_.emplace(options_.domain);
+  command_writer_.emplace(*participant_, proto::Topic::kControlCommand);
+  plan_writer_.emplace(*participant_, proto::Topic::kRobotPlan);
+  state_writer_.emplace(*participant_, proto::Topic::kFleetState);
+  info_reader_.emplace(*participant_, proto::Topic::kRobotInfo);
+  odometry_reader_.emplace(*participant_, proto::Topic::kRobotOdometry);
+  detections_reader_.emplace(*participant_, proto::Topic::kIsnDetections);
+  cloud_reader_.emplace(*participant_, proto::Topic::kIsnCloud);
+  waitset_.emplace(*participant_);
+  waitset_->Attach(info_reader_->ReadCondition(), 1);
+  waitset_->Attach(odometry_reader_->ReadCondition(), 2);
+  waitset_->Attach(detections_reader_->ReadCondition(), 3);
+  waitset_->Attach(cloud_reader_->ReadCondition(), 4);
+  const int threads = options_.threads > 0
+                          ? options_.threads
+                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  pool_ = std::make_unique<WorkerPool>(threads);
+  spdlog::info("event=serving domain={} server_id={} threads={} facility={}", options_.domain,
+               server_id_, threads, facility_.name);
+
+  std::jthread receiver([this](std::stop_token st) { Receive(st); });
+  CycleLoop();
+  BrakeAll();
+  receiver.request_stop();
+  waitset_->Wake();
+  receiver.join();
+  WriteStats();
+  spdlog::info("event=stopped cycles={} overruns={}", counters_.cycles.load(),
+               counters_.overruns.load());
+  return 0;
+}
+
+// --- Receiving -----------------------------------------------------------------------------------
+
+void Server::Receive(std::stop_token stop) {
+  while (!stop.stop_requested()) {
+    waitset_->Wait(std::chrono::milliseconds(500));
+    if (stop.stop_requested()) break;
+    try {
+      TakeAll();
+    } catch (const std::exception& e) {
+      spdlog::error("event=receive_failed what=\"{}\"", e.what());
+    }
+  }
+}
+
+void Server::TakeAll() {
+  info_reader_->Take([&](const wardfleet_msg_RobotInfo& m, const dds_sample_info_t&) {
+    OnInfo(m, Now());
+  });
+  odometry_reader_->Take([&](const wardfleet_msg_RobotOdometry& m, const dds_sample_info_t&) {
+    OnOdometry(m, Now());
+  });
+  detections_reader_->Take([&](const wardfleet_msg_IsnDetections& m, const dds_sample_info_t&) {
+    OnDetections(m, Now());
+  });
+  cloud_reader_->Take([&](const wardfleet_msg_IsnCloud& m, const dds_sample_info_t&) {
+    OnCloud(m, Now());
+  });
+}
+
+void Server::WarnLimited(const std::string& key, const std::string& message) {
+  const double t = Now();
+  auto it = warned_.find(key);
+  if (it != warned_.end() && t - it->second < kWarnInterval) {
+    ++suppressed_[key];
+    return;
+  }
+  const long more = std::exchange(suppressed_[key], 0);
+  warned_[key] = t;
+  if (more > 0) {
+    spdlog::warn("{} (and {} more like it since the last warning)", message, more);
+  } else {
+    spdlog::warn("{}", message);
+  }
+}
+
+template <class Msg>
+bool Server::Valid(const Msg& m, const char* type, const char* id) {
+  const std::optional<Invalid> invalid = Check(m);
+  if (!invalid) return true;
+  const std::string reason = std::string(type) + "." + invalid->field;
+  {
+    std::lock_guard lk(counters_.mu);
+    ++counters_.dropped[reason];
+  }
+  // The id may itself be the broken field: print it escaped and bounded.
+  std::string sender;
+  for (int i = 0; i < static_cast<int>(proto::kMaxIdLength) && id[i] != '\0'; ++i) {
+    sender += std::isprint(static_cast<unsigned char>(id[i])) ? id[i] : '?';
+  }
+  WarnLimited("invalid:" + reason + ":" + sender,
+              fmt::format("event=dropped type={} sender={} field={} reason=\"{}\"", type, sender,
+                          invalid->field, invalid->reason));
+  return false;
+}
+
+void Server::OnInfo(const wardfleet_msg_RobotInfo& m, double /*t*/) {
+  if (!Valid(m, "RobotInfo", m.robot_id)) return;
+  const std::string id(proto::IdView(m.robot_id));
+  fleet::RobotModel model;
+  model.kind = m.kind == wardfleet_msg_ROBOT_BED ? fleet::RobotKind::kBed : fleet::RobotKind::kCart;
+  model.geometry.length = m.length;
+  model.geometry.width = m.width;
+  model.geometry.l_f = m.l_f;
+  model.geometry.l_r = m.l_r;
+  model.emergency_deceleration = m.emergency_deceleration;
+  try {
+    model.geometry.Validate();
+  } catch (const std::invalid_argument& e) {
+    {
+      std::lock_guard lk(counters_.mu);
+      ++counters_.dropped["RobotInfo.geometry"];
+    }
+    WarnLimited("info_geometry:" + id,
+                fmt::format("event=dropped type=RobotInfo robot={} reason=\"{}\"", id, e.what()));
+    return;
+  }
+  std::lock_guard lk(mu_);
+  if (robots_.count(id)) return;  // already known (a repeat after a reconnect)
+  robots_.emplace(std::piecewise_construct, std::forward_as_tuple(id),
+                  std::forward_as_tuple(id, model, m.kind));
+  spdlog::info("event=discovered robot={} kind={} length={} width={} l_f={} l_r={}", id,
+               fleet::ToString(model.kind), m.length, m.width, m.l_f, m.l_r);
+}
+
+Robot* Server::KnownRobot(const std::string& id, const std::string& what) {
+  auto it = robots_.find(id);
+  if (it != robots_.end()) return &it->second;
+  ++counters_.unknown_robot;
+  WarnLimited("unknown:" + what + ":" + id,
+              fmt::format("event=ignored {} robot={} reason=\"unknown robot: no RobotInfo from it\"",
+                          what, id));
+  return nullptr;
+}
+
+std::optional<int> Server::KnownIsn(const std::string& isn, const char* type) {
+  const auto it = isn_index_.find(isn);
+  if (it != isn_index_.end()) return it->second;
+  ++counters_.unknown_isn;
+  WarnLimited(std::string("unknown_isn:") + type + ":" + isn,
+              fmt::format("event=ignored type={} isn={} reason=\"not an ISN of facility '{}'\"",
+                          type, isn, facility_.name));
+  return std::nullopt;
+}
+
+void Server::OnOdometry(const wardfleet_msg_RobotOdometry& m, double t) {
+  if (!Valid(m, "RobotOdometry", m.robot_id)) return;
+  const std::string id(proto::IdView(m.robot_id));
+  std::lock_guard lk(mu_);
+  Robot* known = KnownRobot(id, "type=RobotOdometry");
+  if (known == nullptr) return;
+  Robot& r = *known;
+  r.clock.Observe(m.stamp_ns, t);
+  r.localiser.AddOdometry(r.clock.ToServer(m.stamp_ns),
+                          WheelState{m.v_f, m.v_r, m.delta_f, m.delta_r});
+  r.last_odometry = t;
+  r.mode = m.mode;
+  r.battery = m.battery;
+  r.max_echo = std::max<std::uint64_t>(r.max_echo, m.last_command_seq);
+  if (m.last_command_seq > 0) {
+    const double age = static_cast<double>(m.stamp_ns - m.last_command_applied_ns) * 1e-9;
+    r.echo_age = age;
+    r.delay.OnEcho(m.last_command_seq, age, t);
+  }
+}
+
+void Server::OnDetections(const wardfleet_msg_IsnDetections& m, double t) {
+  if (!Valid(m, "IsnDetections", m.isn_id)) return;
+  const std::string isn(proto::IdView(m.isn_id));
+  const std::optional<int> idx = KnownIsn(isn, "IsnDetections");
+  if (!idx) return;
+  std::lock_guard lk(mu_);
+  health_.Heard(isn, t);
+  ClockOffset& clock = isn_clocks_[isn];
+  clock.Observe(m.stamp_ns, t);
+  const double stamp = clock.ToServer(m.stamp_ns);
+  newest_detection_ = std::max(newest_detection_, stamp);
+  std::vector<map::Detection> others;
+  for (uint32_t i = 0; i < m.detections._length; ++i) {
+    const wardfleet_msg_Detection& d = m.detections._buffer[i];
+    Eigen::Matrix2d cov;
+    cov << d.cov_xx, d.cov_xy, d.cov_xy, d.cov_yy;
+    if (d.robot_id[0] != '\0') {
+      const std::string rid(proto::IdView(d.robot_id));
+      Robot* known = KnownRobot(rid, "type=Detection isn=" + isn);
+      if (known == nullptr) continue;
+      const Vec2 p(d.x, d.y);
+      spdlog::trace("event=detection isn={} robot={} x={:.2f} y={:.2f} stamp={:.3f} t={:.3f}", isn,
+                    rid, d.x, d.y, stamp, t);
+      known->localiser.AddDetection(stamp, p, cov, d.heading, PlaceHeading(facility_, p));
+      continue;
+    }
+    map::Detection det;
+    det.object_class = static_cast<map::ObjectClass>(static_cast<int>(d.object_class));
+    det.position = Vec2(d.x, d.y);
+    det.heading = d.heading;
+    det.length = d.length;
+    det.width = d.width;
+    det.position_covariance = cov;
+    others.push_back(det);
+  }
+  try {
+    if (tracker_.ProcessFrame(*idx, stamp, others) == map::FrameStatus::kDroppedLate) {
+      std::lock_guard lc(counters_.mu);
+      ++counters_.dropped["IsnDetections.late"];
+    }
+  } catch (const std::invalid_argument& e) {
+    std::lock_guard lc(counters_.mu);
+    ++counters_.dropped["IsnDetections.tracker"];
+    WarnLimited("tracker:" + isn, fmt::format("event=dropped type=IsnDetections isn={} reason=\"{}\"",
+                                              isn, e.what()));
+  }
+}
+
+void Server::OnCloud(const wardfleet_msg_IsnCloud& m, double t) {
+  if (!Valid(m, "IsnCloud", m.isn_id)) return;
+  const std::string isn(proto::IdView(m.isn_id));
+  if (!KnownIsn(isn, "IsnCloud")) return;
+  map::PointCloud cloud;
+  cloud.isn_id = isn;
+  cloud.stamp = t;
+  cloud.origin = Eigen::Vector3d(m.origin_x, m.origin_y, m.origin_z);
+  cloud.points.reserve(m.points._length);
+  for (uint32_t i = 0; i < m.points._length; ++i) {
+    const auto& p = m.points._buffer[i];
+    cloud.points.emplace_back(p.x, p.y, p.z);
+  }
+  std::lock_guard lk(mu_);
+  clouds_in_[isn] = std::move(cloud);
+}
+
+// --- The cycle -----------------------------------------------------------------------------------
+
+void Server::CycleLoop() {
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kPeriod));
+  auto next = Clock::now();
+  while (!g_stop.load()) {
+    const double t0 = Now();
+    if (options_.duration > 0 && t0 >= options_.duration) break;
+    Cycle(t0);
+    next += period;
+    // Between cycles (the world map may change only now): route goals, then ISN clouds, in what
+    // is left of the period.
+    Between(Seconds(next, start_) - 0.01);
+    const auto now = Clock::now();
+    if (now > next) {
+      // Missed the slot: counted with the overruns, and the schedule moves on to the next one.
+      ++counters_.overruns;
+      const auto behind = now - next;
+      spdlog::warn("event=overrun cycle={} behind_ms={:.1f}", cycle_,
+                   std::chrono::duration<double, std::milli>(behind).count());
+      next += period * (1 + behind / period);
+    }
+    std::this_thread::sleep_until(next);
+  }
+}
+
+void Server::Cycle(double t0) {
+  ++cycle_;
+  ++counters_.cycles;
+  struct Snapshot {
+    Robot* robot;
+    PoseEstimate estimate;
+    double delay;
+  };
+  std::vector<Snapshot> live;
+  std::vector<controller::Obstacle> people;
+  std::vector<IsnChange> changes;
+  {
+    std::lock_guard lk(mu_);
+    tracker_.AdvanceTo(t0);
+    changes = health_.Update(t0);
+    view_.clear();
+    for (auto& [id, r] : robots_) {
+      view_.push_back(&r);
+      r.localiser.AdvanceTo(t0);
+      const bool online = r.last_odometry && t0 - *r.last_odometry <= kOdometryTimeout;
+      if (online != r.online) {
+        r.online = online;
+        fleet_changed_ = true;
+        if (online) {
+          spdlog::info("event=online robot={}", id);
+        } else {
+          spdlog::warn("event=lost robot={} reason=\"no odometry for {:.1f} s\"", id,
+                       kOdometryTimeout);
+        }
+      }
+      if (online && r.localiser.initialised()) {
+        live.push_back({&r, r.localiser.EstimateAt(t0), r.delay.delay().value_or(0.0)});
+      }
+    }
+    if (newest_detection_ >= 0) isn_ages_.push_back(t0 - newest_detection_);
+    for (auto& [isn, cloud] : clouds_in_) clouds_[isn] = std::move(cloud);
+    clouds_in_.clear();
+  }
+  for (const IsnChange& c : changes) {
+    fleet_changed_ = true;
+    if (c.silent) {
+      nlohmann::json area = nlohmann::json::array();
+      for (const Vec2& p : health_.Coverage(c.isn_id)) area.push_back({p.x(), p.y()});
+      spdlog::warn("event=isn_silent isn={} last_heard_s={:.2f} blind_area={}", c.isn_id,
+                   c.last_heard, area.dump());
+      silences_.push_back({{"isn", c.isn_id}, {"at", t0}, {"last_heard", c.last_heard},
+                           {"blind_area", area}});
+    } else {
+      spdlog::info("event=isn_heard isn={}", c.isn_id);
+    }
+  }
+
+  // Robots found or lost since the last cycle.
+  for (Robot* rp : view_) {
+    Robot& r = *rp;
+    if (r.online && !r.in_coordinator) {
+      coordinator_.AddRobot(r.id, r.model);
+      r.in_coordinator = true;
+      // Back after being lost with its goal not reached: the same goal again.
+      r.resend_goal = r.goal && r.goals_reached < r.goals_sent;
+      r.goal_pending = !r.resend_goal;
+    } else if (!r.online && r.in_coordinator) {
+      coordinator_.RemoveRobot(r.id);
+      r.in_coordinator = false;
+      r.has_pose = false;
+    }
+  }
+
+  // Each MPC starts from the fused state predicted to when its command takes effect.
+  std::vector<fleet::RobotObservation> observations;
+  double fleet_delay = 0.0;
+  for (const Snapshot& s : live) fleet_delay = std::max(fleet_delay, s.delay);
+  const auto& mpc = coordinator_.settings().mpc;
+  for (const Snapshot& s : live) {
+    Robot& r = *s.robot;
+    if (!r.in_coordinator) continue;
+    controller::State x;
+    x << s.estimate.pose.x, s.estimate.pose.y, s.estimate.pose.heading, s.estimate.wheels.v_f,
+        s.estimate.wheels.v_r;
+    controller::Input in_force = r.last_input;
+    const double ahead = work_estimate_ + s.delay;
+    fleet::RobotObservation o;
+    o.id = r.id;
+    o.state = PredictForward(r.model.geometry, x, in_force, ahead, mpc.wheel_speed_min,
+                             mpc.wheel_speed_max);
+    o.previous_input = in_force;
+    observations.push_back(o);
+    if (cycle_ % 10 == 0) {
+      spdlog::debug("event=state robot={} x={:.3f} y={:.3f} heading={:.3f} v_f={:.2f} v_r={:.2f} "
+                    "delay_ms={:.1f} resolved={} predicted_x={:.3f} predicted_y={:.3f}",
+                    r.id, x(0), x(1), x(2), x(3), x(4), 1e3 * s.delay, s.estimate.heading_resolved,
+                    o.state(0), o.state(1));
+    }
+    r.fused_pose = s.estimate.pose;
+    r.fused_speed = 0.5 * (s.estimate.wheels.v_f + s.estimate.wheels.v_r);
+    r.has_pose = true;
+  }
+  {
+    std::lock_guard lk(mu_);
+    people = tracker_.ToObstacles(t0 + work_estimate_ + fleet_delay, map::RobotTracks::kExclude);
+  }
+
+  const double t_begin = Now();
+  coordinator_.BeginCycle(t0, observations, people);
+  const double t_solve = Now();
+  pool_->Run(coordinator_.num_solves(), [this](std::size_t k) { coordinator_.SolveOne(k); });
+  const double t_end = Now();
+  const std::vector<fleet::RobotCommand>& commands = coordinator_.EndCycle();
+  const double t_publish = Now();
+
+  std::map<std::string, std::pair<Robot*, const fleet::RobotObservation*>> observed;
+  for (const fleet::RobotObservation& o : observations) observed[o.id].second = &o;
+  for (Robot* r : view_) {
+    if (auto it = observed.find(r->id); it != observed.end()) it->second.first = r;
+  }
+  for (const fleet::RobotCommand& c : commands) {
+    const auto it = observed.find(c.id);
+    if (it == observed.end() || it->second.first == nullptr) continue;
+    Robot& r = *it->second.first;
+    // The blind-area speed limit: the robot's position and its route over the next seconds.
+    std::vector<Vec2> window;
+    if (const planner::Trajectory* ref = coordinator_.Reference(c.id)) {
+      const auto view = coordinator_.Robot(c.id);
+      const std::size_t from = view ? static_cast<std::size_t>(view->route_progress *
+                                                              static_cast<double>(ref->points.size()))
+                                    : 0;
+      const std::size_t n = static_cast<std::size_t>(kRouteWindow / ref->sample_time);
+      for (std::size_t k = from; k < std::min(ref->points.size(), from + n); k += 5) {
+        window.emplace_back(ref->points[k].x, ref->points[k].y);
+      }
+    }
+    const controller::State& x0 = it->second.second->state;
+    const double limit =
+        health_.SpeedLimit(Vec2(x0(controller::kX), x0(controller::kY)), window,
+                           options_.blind_speed);
+    if (limit != r.speed_limit) {
+      if (std::isfinite(limit)) {
+        spdlog::warn("event=slowed robot={} limit={} reason=blind_area silent_isns=\"{}\"", r.id,
+                     limit, Join(health_.Silent()));
+      } else {
+        spdlog::info("event=speed_restored robot={}", r.id);
+      }
+      r.speed_limit = limit;
+    }
+    if (std::isfinite(limit)) ++r.slowed_cycles;
+    controller::Input u = LimitSpeed(c.input, x0, limit, kPeriod, r.model.emergency_deceleration);
+    std::vector<controller::State> horizon = c.predicted;
+    if (std::isfinite(limit)) {
+      for (auto& h : horizon) {
+        h(controller::kVf) = std::clamp(h(controller::kVf), -limit, limit);
+        h(controller::kVr) = std::clamp(h(controller::kVr), -limit, limit);
+      }
+    }
+    PublishCommand(r, u, horizon, Now());
+    if (controller::IsFallback(c.status)) {
+      ++r.fallbacks;
+      spdlog::debug("event=fallback robot={} status={}", r.id, controller::ToString(c.status));
+    }
+    if (c.activity != r.activity) {
+      if (c.activity == fleet::Activity::kArrived && r.goal) {
+        ++r.goals_reached;
+        spdlog::info("event=arrived robot={} place={} t={:.1f}", r.id, *r.goal, t0);
+        if (options_.tour) r.goal_pending = true;
+      }
+      if (c.activity == fleet::Activity::kNoRoute) {
+        spdlog::warn("event=no_route robot={} place={}", r.id, r.goal.value_or("-"));
+      }
+      r.activity = c.activity;
+      fleet_changed_ = true;
+    }
+  }
+  const double work = Now() - t0;
+  work_ms_.push_back(1e3 * work);
+  work_estimate_ = 0.8 * work_estimate_ + 0.2 * work;
+  if (work > kPeriod) {
+    ++counters_.overruns;
+    spdlog::warn("event=overrun cycle={} work_ms={:.1f} snapshot_ms={:.1f} begin_ms={:.1f} "
+                 "solve_ms={:.1f} end_ms={:.1f} publish_ms={:.1f} robots={}",
+                 cycle_, 1e3 * work, 1e3 * (t_begin - t0), 1e3 * (t_solve - t_begin),
+                 1e3 * (t_end - t_solve), 1e3 * (t_publish - t_end), 1e3 * (Now() - t_publish),
+                 observations.size());
+  }
+  if (fleet_changed_ || t0 - last_fleet_state_ >= kFleetStatePeriod) PublishFleetState(t0);
+}
+
+void Server::PublishCommand(Robot& r, const controller::Input& u,
+                            std::span<const controller::State> horizon, double t) {
+  if (r.next_seq == 0) {
+    // Above whatever the robot applied before (an earlier server): its firmware discards a seq
+    // that is not newer than the last it applied.
+    std::lock_guard lk(mu_);
+    r.next_seq = r.max_echo + 1;
+  }
+  proto::Sample<wardfleet_msg_ControlCommand> cmd(proto::Topic::kControlCommand);
+  proto::SetId(cmd->robot_id, r.id);
+  cmd->seq = r.next_seq++;
+  cmd->a_f = u(controller::kAf);
+  cmd->a_r = u(controller::kAr);
+  cmd->delta_f = u(controller::kDeltaF);
+  cmd->delta_r = u(controller::kDeltaR);
+  cmd->valid_for_ms = kValidForMs;
+  std::vector<wardfleet_msg_PlanPoint> points;
+  for (std::size_t k = 0; k < horizon.size(); ++k) {
+    points.push_back(PlanPoint(kPeriod * static_cast<double>(k + 1), horizon[k]));
+  }
+  proto::AssignSequence(cmd->horizon, std::span<const wardfleet_msg_PlanPoint>(points));
+  const double published = Now();
+  if (!command_writer_->Write(*cmd)) {
+    spdlog::error("event=write_failed type=ControlCommand robot={} seq={}", r.id, cmd->seq);
+    return;
+  }
+  {
+    std::lock_guard lk(mu_);
+    r.delay.Published(cmd->seq, published);
+  }
+  r.stream.Published(published);
+  r.last_input = u;
+  if (!horizon.empty()) {
+    proto::Sample<wardfleet_msg_RobotPlan> plan(proto::Topic::kRobotPlan);
+    proto::SetId(plan->robot_id, r.id);
+    plan->stamp_ns = Nanoseconds(t);
+    proto::AssignSequence(plan->points, std::span<const wardfleet_msg_PlanPoint>(points));
+    plan_writer_->Write(*plan);
+  }
+}
+
+void Server::PublishFleetState(double t) {
+  last_fleet_state_ = t;
+  fleet_changed_ = false;
+  proto::Sample<wardfleet_msg_FleetState> state(proto::Topic::kFleetState);
+  proto::SetId(state->server_id, server_id_);
+  state->stamp_ns = Nanoseconds(t);
+  state->cycle = cycle_;
+  std::vector<wardfleet_msg_RobotState> robots;
+  {
+    std::lock_guard lk(mu_);
+    for (const auto& [id, r] : robots_) {
+      wardfleet_msg_RobotState s{};
+      proto::SetId(s.robot_id, id);
+      s.kind = r.kind;
+      s.mode = r.mode;
+      s.x = r.fused_pose.x;
+      s.y = r.fused_pose.y;
+      s.heading = r.fused_pose.heading;
+      s.speed = r.fused_speed;
+      s.battery = r.battery;
+      s.delay_ms = 1e3 * r.delay.delay().value_or(0.0);
+      s.online = r.online && r.has_pose;
+      robots.push_back(s);
+    }
+  }
+  proto::AssignSequence(state->robots, std::span<const wardfleet_msg_RobotState>(robots));
+  state_writer_->Write(*state);
+}
+
+// Goals and clouds, between cycles.
+void Server::Between(double deadline) {
+  SendGoals();
+  // ISN clouds into the world map, the least recently integrated ISN first, while time is left
+  // (and within the budget): 48 ISNs at 2 Hz would cost more than a core.
+  const double budget_end = std::min(deadline, Now() + options_.cloud_budget_ms * 1e-3);
+  std::vector<std::pair<double, std::string>> order;
+  for (const auto& [isn, cloud] : clouds_) order.emplace_back(integrated_at_[isn], isn);
+  std::sort(order.begin(), order.end());
+  // Footprints of the robots and people: their points are not static obstacles.
+  struct Keepout {
+    Pose2 pose;
+    double half_length, half_width;
+  };
+  std::vector<Keepout> keepouts;
+  for (const Robot* r : view_) {
+    if (r->has_pose) {
+      keepouts.push_back({r->fused_pose, 0.5 * r->model.geometry.length + 0.25,
+                          0.5 * r->model.geometry.width + 0.25});
+    }
+  }
+  {
+    std::lock_guard lk(mu_);
+    for (const map::Track& tr : tracker_.Tracks(Now())) {
+      const double half = 0.5 * std::max(tr.length, tr.width) + 0.3;
+      keepouts.push_back({Pose2{tr.state(map::kTrackX), tr.state(map::kTrackY), 0.0}, half, half});
+    }
+  }
+  for (const auto& [when, isn] : order) {
+    if (Now() >= budget_end) break;
+    map::PointCloud cloud = std::move(clouds_[isn]);
+    clouds_.erase(isn);
+    const std::size_t before = cloud.points.size();
+    std::erase_if(cloud.points, [&](const Eigen::Vector3f& p) {
+      for (const Keepout& k : keepouts) {
+        const double dx = p.x() - k.pose.x, dy = p.y() - k.pose.y;
+        const double c = std::cos(k.pose.heading), s = std::sin(k.pose.heading);
+        if (std::abs(c * dx + s * dy) <= k.half_length && std::abs(-s * dx + c * dy) <= k.half_width) {
+          return true;
+        }
+      }
+      return false;
+    });
+    cloud_points_dropped_ += static_cast<long>(before - cloud.points.size());
+    try {
+      world_.Integrate(cloud);
+      ++clouds_integrated_;
+    } catch (const std::invalid_argument& e) {
+      std::lock_guard lc(counters_.mu);
+      ++counters_.dropped["IsnCloud.map"];
+      spdlog::warn("event=dropped type=IsnCloud isn={} reason=\"{}\"", isn, e.what());
+    }
+    integrated_at_[isn] = Now();
+  }
+}
+
+void Server::SendGoals() {
+  for (Robot* rp : view_) {
+    Robot& r = *rp;
+    const std::string& id = r.id;
+    if (!(r.goal_pending || r.resend_goal) || !r.in_coordinator || !r.has_pose) continue;
+    std::optional<std::string> place;
+    if (r.resend_goal) {
+      place = r.goal;
+    } else if (auto g = goals_.find(id); g != goals_.end() && r.goals_sent == 0) {
+      place = g->second;
+    } else if (options_.tour) {
+      // A random place of the robot's tour kinds that no other robot stands at or is going to.
+      std::vector<const map::Place*> candidates;
+      for (const map::Place& p : facility_.places) {
+        if (!TourPlace(r.model.kind, p.kind) || (r.goal && *r.goal == p.name)) continue;
+        bool taken = false;
+        for (const Robot* o : view_) {
+          if (o == rp) continue;
+          if ((o->goal && *o->goal == p.name) ||
+              (o->has_pose &&
+               std::hypot(o->fused_pose.x - p.pose.x, o->fused_pose.y - p.pose.y) < 3.0)) {
+            taken = true;
+          }
+        }
+        if (!taken) candidates.push_back(&p);
+      }
+      if (!candidates.empty()) {
+        place = candidates[std::uniform_int_distribution<std::size_t>(0, candidates.size() - 1)(rng_)]
+                    ->name;
+      }
+    }
+    const bool again = r.resend_goal;
+    r.goal_pending = false;
+    r.resend_goal = false;
+    if (!place) continue;
+    const map::Place* target = facility_.FindPlace(*place);
+    const auto t0 = Clock::now();
+    const planner::Route route = coordinator_.SendTo(id, r.fused_pose, target->pose);
+    r.goal = *place;
+    if (!again) ++r.goals_sent;
+    fleet_changed_ = true;
+    spdlog::info("event=goal robot={} place={} route={} length_m={:.1f} plan_ms={:.0f}{}", id,
+                 *place, planner::ToString(route.status), route.length,
+                 1e3 * Seconds(Clock::now(), t0),
+                 route.ok() ? "" : fmt::format(" reason=\"{}\"", route.reason));
+  }
+}
+
+// --- Stopping ------------------------------------------------------------------------------------
+
+// Brakes every robot with a few commands that take its wheels to a standstill (the robot's own
+// watchdog would do it too, 0.3 s later and at its emergency deceleration).
+void Server::BrakeAll() {
+  spdlog::info("event=stopping robots={}", robots_.size());
+  const double a_max = coordinator_.settings().mpc.u_max(controller::kAf);
+  auto next = Clock::now();
+  for (int k = 0; k < kStopCycles; ++k) {
+    bool all_still = true;
+    std::vector<std::pair<Robot*, WheelState>> targets;
+    {
+      std::lock_guard lk(mu_);
+      for (auto& [id, r] : robots_) {
+        if (!r.online || !r.localiser.initialised()) continue;
+        const WheelState w = r.localiser.EstimateAt(Now()).wheels;
+        targets.emplace_back(&r, w);
+      }
+    }
+    for (auto& [r, w] : targets) {
+      controller::Input u;
+      u << std::clamp(-w.v_f / kPeriod, -a_max, a_max), std::clamp(-w.v_r / kPeriod, -a_max, a_max),
+          w.delta_f, w.delta_r;
+      all_still = all_still && std::abs(w.v_f) < 0.02 && std::abs(w.v_r) < 0.02;
+      PublishCommand(*r, u, {}, Now());
+    }
+    if (all_still && k >= 2) break;
+    next += std::chrono::milliseconds(100);
+    std::this_thread::sleep_until(next);
+  }
+}
+
+void Server::WriteStats() {
+  if (options_.stats_file.empty()) return;
+  nlohmann::ordered_json j;
+  const Percentiles work = Summarise(work_ms_);
+  j["server_id"] = server_id_;
+  j["cycles"] = counters_.cycles.load();
+  j["overruns"] = counters_.overruns.load();
+  j["cycle_time_ms"] = {{"median", work.median}, {"p99", work.p99}, {"max", work.max}};
+  const Percentiles ages = Summarise(isn_ages_);
+  j["isn_data_age_ms"] = {{"median", 1e3 * ages.median}, {"p99", 1e3 * ages.p99}};
+  {
+    std::lock_guard lk(counters_.mu);
+    j["dropped"] = counters_.dropped;
+  }
+  j["unknown_robot_messages"] = counters_.unknown_robot.load();
+  j["unknown_isn_messages"] = counters_.unknown_isn.load();
+  j["clouds_integrated"] = clouds_integrated_;
+  j["cloud_points_dropped_in_footprints"] = cloud_points_dropped_;
+  j["isn_silences"] = silences_;
+  int reached = 0, total = 0;
+  nlohmann::json robots = nlohmann::json::array();
+  for (const auto& [id, r] : robots_) {  // the receiver has stopped
+    reached += r.goals_reached;
+    total += r.goals_sent;
+    const auto d = r.delay.delay();
+    robots.push_back({{"id", id},
+                      {"kind", fleet::ToString(r.model.kind)},
+                      {"commands", r.stream.count},
+                      {"command_rate_hz", r.stream.rate()},
+                      {"max_command_gap_s", r.stream.max_gap},
+                      {"goals_reached", r.goals_reached},
+                      {"goals_total", r.goals_sent},
+                      {"delay_ms", d ? nlohmann::json(1e3 * *d) : nlohmann::json(nullptr)},
+                      {"delay_samples", r.delay.total_samples()},
+                      {"fallbacks", r.fallbacks},
+                      {"detections_fused", r.localiser.stats().detections_fused},
+                      {"detections_gated", r.localiser.stats().detections_gated},
+                      {"localiser_restarts", r.localiser.stats().restarts},
+                      {"final_pose", r.has_pose ? nlohmann::json{r.fused_pose.x, r.fused_pose.y,
+                                                                 r.fused_pose.heading}
+                                                : nlohmann::json(nullptr)},
+                      {"slowed_cycles", r.slowed_cycles}});
+  }
+  j["goals_reached"] = reached;
+  j["goals_total"] = total;
+  j["robots"] = robots;
+  std::ofstream f(options_.stats_file);
+  f << j.dump(2) << '\n';
+  if (!f) spdlog::error("event=stats_failed path={}", options_.stats_file);
+}
+
+}  // namespace
+
+int Serve(const ServeOptions& options) {
+  const auto level = spdlog::level::from_str(options.log_level);
+  if (level == spdlog::level::off && options.log_level != "off") {
+    std::fprintf(stderr,
+                 "wardfleet: error: --log-level '%s': not one of trace, debug, info, warn, error, "
+                 "critical, off\n",
+                 options.log_level.c_str());
+    return kExitBadInput;
+  }
+  if (options.duration < 0 || !std::isfinite(options.duration)) {
+    std::fprintf(stderr, "wardfleet: error: --duration %g: must be >= 0\n", options.duration);
+    return kExitBadInput;
+  }
+  map::Facility facility;
+  try {
+    facility = options.facility_file.empty() ? map::DefaultFacility()
+                                             : map::LoadFacility(options.facility_file);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
+    return kExitBadInput;
+  }
+  std::map<std::string, std::string> goals;
+  for (const std::string& g : options.goals) {
+    const auto eq = g.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == g.size()) {
+      std::fprintf(stderr, "wardfleet: error: --goal '%s': expected ROBOT=PLACE\n", g.c_str());
+      return kExitBadInput;
+    }
+    const std::string robot = g.substr(0, eq), place = g.substr(eq + 1);
+    if (facility.FindPlace(place) == nullptr) {
+      std::fprintf(stderr, "wardfleet: error: --goal '%s': unknown place '%s' in facility '%s'; "
+                           "closest: %s\n",
+                   g.c_str(), place.c_str(), facility.name.c_str(),
+                   Join(map::ClosestPlaces(facility, place)).c_str());
+      return kExitBadInput;
+    }
+    if (!goals.emplace(robot, place).second) {
+      std::fprintf(stderr, "wardfleet: error: --goal '%s': robot '%s' already has a goal\n",
+                   g.c_str(), robot.c_str());
+      return kExitBadInput;
+    }
+  }
+  if (!options.stats_file.empty()) {
+    std::ofstream probe(options.stats_file, std::ios::app);
+    if (!probe) {
+      std::fprintf(stderr, "wardfleet: error: --stats %s: cannot be written\n",
+                   options.stats_file.c_str());
+      return kExitOutputFailed;
+    }
+  }
+  auto logger = spdlog::stderr_color_mt("serve");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(level);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  planner::SeedOmpl(options.seed);
+  try {
+    Server server(options, std::move(facility), std::move(goals));
+    return server.Run();
+  } catch (const std::exception& e) {
+    spdlog::critical("event=failed what=\"{}\"", e.what());
+    return 1;
+  }
+}
+
+}  // namespace wardfleet::server
