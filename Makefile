@@ -37,6 +37,7 @@ bench: build
 	./build/bench/bench_qp
 	./build/bench/bench_map --benchmark_filter=/10
 	./build/bench/bench_planner
+	./build/bench/bench_server
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

@@ -16,3 +16,9 @@ add_executable(bench_planner bench_planner.cpp)
 target_link_libraries(bench_planner PRIVATE wardfleet::planner benchmark::benchmark)
 set_target_properties(bench_planner PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 wardfleet_bench(bench_qp SOURCES bench_qp.cpp LIBRARIES wardfleet::controller)
+# bench_server: one whole server cycle (issue 4); its own main() seeds OMPL first. The worker pool
+# is server/'s internal one.
+add_executable(bench_server bench_server.cpp)
+target_link_libraries(bench_server PRIVATE wardfleet::server benchmark::benchmark)
+target_include_directories(bench_server PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+set_target_properties(bench_server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -21,7 +21,7 @@ robots:
   - id: north_cart
     kind: cart
     start: {x: 33.0, y: 10.5, heading_deg: 90.0}
-    goal: {x: 42.0, y: 17.45, heading_deg: 0.0}
+    goal: {x: 54.0, y: 17.45, heading_deg: 0.0}
   - id: south_cart
     kind: cart
     start: {x: 26.0, y: 17.45, heading_deg: 0.0}

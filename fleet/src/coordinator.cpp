@@ -1,6 +1,7 @@
 #include "wardfleet/fleet/coordinator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -39,6 +40,15 @@ void Require(bool ok, const char* field, double value, const char* range) {
                                 std::to_string(value) + " is out of range (" + range + ")");
   }
 }
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// m; a robot coming the other way this far to either side of the heading line still counts as
+// oncoming (keep right), so that swerving round it does not end the rule.
+constexpr double kOncomingLateral = 4.0;
+
+// s; the instants at which two robots' plans are compared for whether they interact.
+constexpr double kInteractionStep = 0.5;
 
 // m; spacing of the route-ahead samples the traffic rules compare.
 constexpr double kPathSpacing = 0.25;
@@ -138,6 +148,8 @@ class Coordinator::Impl {
     // robot's own, and their arc lengths.
     std::vector<ReferencePoint> path;
     std::vector<double> path_station;
+    std::vector<controller::ConvexPolygon> path_outline, path_grown;
+    std::array<double, 4> path_box{};  // x_min, y_min, x_max, y_max of the path's points
     bool driving = false;
     bool keeping_right = false;
     double stop_distance = std::numeric_limits<double>::infinity();  // yield: stop by here (m)
@@ -310,8 +322,7 @@ bool Coordinator::Impl::Oncoming(const Solve& solve) const {
     const Vec2 rel(other.obstacle.pose.x - pose.x, other.obstacle.pose.y - pose.y);
     if (rel.norm() <= s_.keep_right_range && rel.dot(heading) > 0.0 &&
         std::cos(other.obstacle.pose.heading - pose.heading) < -0.5 &&
-        std::abs(heading.x() * rel.y() - heading.y() * rel.x()) <
-            0.5 * (e.model.geometry.width + other.entry->model.geometry.width) + 1.0) {
+        std::abs(heading.x() * rel.y() - heading.y() * rel.x()) < kOncomingLateral) {
       return true;
     }
   }
@@ -361,20 +372,33 @@ void Coordinator::Impl::PrepareReferences() {
 
 void Coordinator::Impl::ApplyRightOfWay() {
   const double margin = s_.right_of_way_margin;
-  auto footprint = [](const Entry& e, const ReferencePoint& p, double grow) {
-    return controller::ConvexPolygon::Rectangle(Pose2{p.x, p.y, p.heading},
-                                                e.model.geometry.length + 2.0 * grow,
-                                                e.model.geometry.width + 2.0 * grow);
-  };
+  // Each path's footprints, plain and grown by the margin, and the box around them all.
+  for (Solve& solve : solves_) {
+    if (!solve.driving) continue;
+    const controller::VehicleGeometry& g = solve.entry->model.geometry;
+    solve.path_outline.clear();
+    solve.path_grown.clear();
+    solve.path_box = {kInf, kInf, -kInf, -kInf};
+    for (const ReferencePoint& p : solve.path) {
+      const Pose2 pose{p.x, p.y, p.heading};
+      solve.path_outline.push_back(controller::ConvexPolygon::Rectangle(pose, g.length, g.width));
+      solve.path_grown.push_back(controller::ConvexPolygon::Rectangle(
+          pose, g.length + 2.0 * margin, g.width + 2.0 * margin));
+      solve.path_box = {std::min(solve.path_box[0], p.x), std::min(solve.path_box[1], p.y),
+                        std::max(solve.path_box[2], p.x), std::max(solve.path_box[3], p.y)};
+    }
+  }
   // The first index of `a`'s path whose footprint comes within the margin of any footprint on
   // `b`'s path; -1 when none.
   auto first_conflict = [&](const Solve& a, const Solve& b) {
     const double ra = a.entry->model.circumradius(), rb = b.entry->model.circumradius();
+    const double reach = ra + rb + 2.0 * margin, reach2 = reach * reach;
     for (std::size_t i = 0; i < a.path.size(); ++i) {
-      const controller::ConvexPolygon fa = footprint(*a.entry, a.path[i], margin);
-      for (const ReferencePoint& q : b.path) {
-        if (std::hypot(q.x - a.path[i].x, q.y - a.path[i].y) > ra + rb + 2.0 * margin) continue;
-        if (controller::Distance(fa, footprint(*b.entry, q, 0.0)).overlap) {
+      const ReferencePoint& p = a.path[i];
+      for (std::size_t j = 0; j < b.path.size(); ++j) {
+        const double dx = b.path[j].x - p.x, dy = b.path[j].y - p.y;
+        if (dx * dx + dy * dy > reach2) continue;
+        if (controller::Distance(a.path_grown[i], b.path_outline[j]).overlap) {
           return static_cast<int>(i);
         }
       }
@@ -397,9 +421,13 @@ void Coordinator::Impl::ApplyRightOfWay() {
     for (std::size_t j = i + 1; j < solves_.size(); ++j) {
       Solve& b = solves_[j];
       if (!b.driving) continue;
-      const double reach = a.path_station.back() + b.path_station.back() +
-                           a.entry->model.circumradius() + b.entry->model.circumradius();
-      if (std::hypot(a.path[0].x - b.path[0].x, a.path[0].y - b.path[0].y) > reach) continue;
+      // Paths whose boxes (grown by both robots' reach) do not meet cannot conflict.
+      const double reach = a.entry->model.circumradius() + b.entry->model.circumradius() +
+                           2.0 * margin;
+      if (a.path_box[0] > b.path_box[2] + reach || b.path_box[0] > a.path_box[2] + reach ||
+          a.path_box[1] > b.path_box[3] + reach || b.path_box[1] > a.path_box[3] + reach) {
+        continue;
+      }
       const int ia = first_conflict(a, b);
       if (ia < 0) continue;
       const int ib = first_conflict(b, a);
@@ -409,7 +437,7 @@ void Coordinator::Impl::ApplyRightOfWay() {
       const double cos_heading = std::cos(a.path[static_cast<std::size_t>(ia)].heading -
                                           b.path[static_cast<std::size_t>(ib)].heading);
       if (cos_heading > 0.7) continue;
-      if (cos_heading < -0.7 && a.keeping_right && b.keeping_right) continue;
+      if (cos_heading < -0.7 && (a.keeping_right || b.keeping_right)) continue;
       Solve& yielder = goes_first(a, ia, b, ib) ? b : a;
       const int at = &yielder == &a ? ia : ib;
       const double stop = yielder.path_station[static_cast<std::size_t>(at)] - s_.yield_stop_margin;
@@ -518,10 +546,25 @@ void Coordinator::Impl::SolveOne(std::size_t k) {
 
   // The other robots that can reach this one within the horizon, along their own plans.
   solve.obstacles.clear();
+  // Coarsely, by what each can travel within the horizon; then along both plans (this robot's
+  // own last plan and the other's), sampled every kInteractionStep over the horizon and the
+  // candidates' lookahead: a robot whose plan keeps interaction_margin away from this one's at
+  // every instant is no concern of this cycle's MPC.
+  const Snapshot& mine = snapshots_.at(k);
+  const double lookahead_time = (ms.horizon_steps + ms.lookahead_steps) * ms.sample_time;
   for (const Snapshot& other : snapshots_) {
     if (other.entry == &e) continue;
     const Vec2 rel(other.obstacle.pose.x - here.x(), other.obstacle.pose.y - here.y());
-    if (rel.norm() <= my_reach + other.reach + s_.interaction_margin) {
+    if (rel.norm() > my_reach + other.reach + s_.interaction_margin) continue;
+    const double near = e.model.circumradius() + other.entry->model.circumradius() +
+                        s_.interaction_margin;
+    bool interacts = false;
+    for (double t = 0.0; t <= lookahead_time + 1e-9 && !interacts; t += kInteractionStep) {
+      const Pose2 p = controller::PredictPose(mine.obstacle, t);
+      const Pose2 q = controller::PredictPose(other.obstacle, t);
+      interacts = (p.x - q.x) * (p.x - q.x) + (p.y - q.y) * (p.y - q.y) <= near * near;
+    }
+    if (interacts) {
       solve.obstacles.push_back(other.obstacle);
       ++cmd.neighbours;
     }

@@ -30,8 +30,11 @@ RobotModel RobotModel::Cart() {
   return m;
 }
 
+// Both kinds plan head first: a cart may crab, but the MPC tracks a sideways leg of a route poorly
+// (its wheels need 0.6 s at the steering rate limit to turn through 90 degrees, and meanwhile it
+// drives on in its heading), so its routes turn it instead (docs/fleet.md).
 planner::Footprint RobotModel::footprint() const {
-  return planner::Footprint{geometry.length, geometry.width, kind == RobotKind::kBed, geometry.l_f,
+  return planner::Footprint{geometry.length, geometry.width, true, geometry.l_f,
                             geometry.l_r};
 }
 

@@ -130,6 +130,9 @@ DistanceGrid::DistanceGrid(Vec2 origin, double resolution, int size_x, int size_
   const std::size_t cells = static_cast<std::size_t>(size_x) * static_cast<std::size_t>(size_y);
   static_.assign(cells, 0);
   observed_.assign(cells, 0);
+  blocks_x_ = (size_x + kObservedBlock - 1) / kObservedBlock;
+  observed_blocks_.assign(
+      static_cast<std::size_t>(blocks_x_) * ((size_y + kObservedBlock - 1) / kObservedBlock), 0);
   distance_.assign(cells, static_cast<float>(max_distance));
 }
 
@@ -177,7 +180,31 @@ void DistanceGrid::SetObserved(int ix, int iy, bool occupied) {
   const std::uint8_t value = occupied ? 1 : 0;
   if (observed_[i] == value) return;
   observed_[i] = value;
+  std::uint32_t& block = observed_blocks_[static_cast<std::size_t>(iy / kObservedBlock) * blocks_x_ +
+                                          ix / kObservedBlock];
+  block = occupied ? block + 1 : block - 1;
   if (!static_[i]) Grow(&dirty_, ix, iy);
+}
+
+bool DistanceGrid::AnyObservedIn(int x0, int y0, int x1, int y1) const {
+  x0 = std::max(x0, 0);
+  y0 = std::max(y0, 0);
+  x1 = std::min(x1, size_x_ - 1);
+  y1 = std::min(y1, size_y_ - 1);
+  for (int by = y0 / kObservedBlock; by <= y1 / kObservedBlock && y0 <= y1; ++by) {
+    for (int bx = x0 / kObservedBlock; bx <= x1 / kObservedBlock && x0 <= x1; ++bx) {
+      if (observed_blocks_[static_cast<std::size_t>(by) * blocks_x_ + bx] == 0) continue;
+      // The block holds some: look at its cells inside the box.
+      const int cx1 = std::min(x1, (bx + 1) * kObservedBlock - 1);
+      const int cy1 = std::min(y1, (by + 1) * kObservedBlock - 1);
+      for (int iy = std::max(y0, by * kObservedBlock); iy <= cy1; ++iy) {
+        for (int ix = std::max(x0, bx * kObservedBlock); ix <= cx1; ++ix) {
+          if (observed_[static_cast<std::size_t>(iy) * size_x_ + ix]) return true;
+        }
+      }
+    }
+  }
+  return false;
 }
 
 bool DistanceGrid::Occupied(int ix, int iy) const {

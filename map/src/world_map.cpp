@@ -634,7 +634,7 @@ WorldMap::Nearby WorldMap::NearbyGeometry(const Vec2& centre, double radius) con
   y0 = std::max(y0, 0);
   x1 = std::min(x1, grid_.size_x() - 1);
   y1 = std::min(y1, grid_.size_y() - 1);
-  if (x1 < x0 || y1 < y0) return out;
+  if (x1 < x0 || y1 < y0 || !grid_.AnyObservedIn(x0, y0, x1, y1)) return out;
   const int w = x1 - x0 + 1, h = y1 - y0 + 1;
   std::vector<int> label(static_cast<std::size_t>(w) * h, 0);  // -1 candidate, >0 component
   const Vec2 origin = grid_.origin();

@@ -37,7 +37,7 @@ TEST(RobotModel, BedsAndCartsHaveTheDocumentedGeometry) {
   EXPECT_DOUBLE_EQ(cart.geometry.length, 1.2);
   EXPECT_DOUBLE_EQ(cart.geometry.width, 0.7);
   EXPECT_DOUBLE_EQ(cart.geometry.l_r, 0.45);
-  EXPECT_FALSE(cart.footprint().head_first);
+  EXPECT_TRUE(cart.footprint().head_first);  // planned head first too (docs/fleet.md)
   EXPECT_EQ(ParseRobotKind("cart"), RobotKind::kCart);
   try {
     ParseRobotKind("wheelchair");
@@ -124,16 +124,31 @@ TEST_F(CoordinatorApi, AnUnreachableGoalIsReportedAndTheRobotHolds) {
   EXPECT_EQ(c.Robot("bed_1")->activity, Activity::kNoRoute);
 }
 
+TEST_F(CoordinatorApi, RobotsWhosePlansStayApartAreNotEachOthersConcern) {
+  Coordinator c(*world_);
+  c.AddRobot("a", RobotModel::Cart());
+  c.AddRobot("b", RobotModel::Cart());
+  RobotObservation a{"a", controller::State::Zero(), controller::Input::Zero()};
+  a.state << 14.0, 17.45, 0.0, 0.0, 0.0;
+  RobotObservation b = a;
+  b.id = "b";
+  b.state[controller::kX] = 20.0;  // 6 m away, both at rest with no route
+  const RobotObservation obs[] = {a, b};
+  c.BeginCycle(0.0, obs, {});
+  for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
+  for (const RobotCommand& cmd : c.EndCycle()) EXPECT_EQ(cmd.neighbours, 0) << cmd.id;
+}
+
 TEST_F(CoordinatorApi, EachRobotSeesTheOtherAlongItsPlan) {
   Coordinator c(*world_);
   c.AddRobot("a", RobotModel::Bed());
   c.AddRobot("b", RobotModel::Bed());
   ASSERT_TRUE(c.SendTo("a", Pose2{14.0, 17.45, 0.0}, Pose2{40.0, 17.45, 0.0}).ok());
-  ASSERT_TRUE(c.SendTo("b", Pose2{20.0, 17.45, M_PI}, Pose2{12.0, 17.45, M_PI}).ok());
+  ASSERT_TRUE(c.SendTo("b", Pose2{18.0, 17.45, M_PI}, Pose2{12.0, 17.45, M_PI}).ok());
   RobotObservation a{"a", controller::State::Zero(), controller::Input::Zero()};
-  a.state << 14.0, 17.45, 0.0, 0.0, 0.0;
+  a.state << 14.0, 17.45, 0.0, 1.0, 1.0;  // closing at 2 m/s
   RobotObservation b{"b", controller::State::Zero(), controller::Input::Zero()};
-  b.state << 20.0, 17.45, M_PI, 0.0, 0.0;
+  b.state << 18.0, 17.45, M_PI, 1.0, 1.0;
   const RobotObservation obs[] = {a, b};
   for (int cycle = 0; cycle < 2; ++cycle) {
     c.BeginCycle(0.1 * cycle, obs, {});
@@ -141,7 +156,8 @@ TEST_F(CoordinatorApi, EachRobotSeesTheOtherAlongItsPlan) {
     const std::vector<RobotCommand>& commands = c.EndCycle();
     ASSERT_EQ(commands.size(), 2u);
     for (const RobotCommand& cmd : commands) {
-      EXPECT_EQ(cmd.neighbours, 1) << cmd.id;  // 6 m apart: within reach of each other
+      SCOPED_TRACE("cycle " + std::to_string(cycle));
+      EXPECT_EQ(cmd.neighbours, 1) << cmd.id;  // 4 m apart and closing: they interact
       EXPECT_TRUE(cmd.keeping_right) << cmd.id;
       EXPECT_EQ(cmd.predicted.size(), 20u);
     }
@@ -181,20 +197,18 @@ TEST(FleetScenarios, ABedOvertakesASlowPerson) {
   EXPECT_LT(s.robots[0].time_to_goal, 40.0);
 }
 
-TEST(FleetScenarios, FourRobotsAtAJunctionNeverTouch) {
+TEST(FleetScenarios, FourRobotsAtAJunctionAllArriveWithoutTouching) {
   const sim::FleetRunResult run =
       sim::RunFleetScenario(sim::LoadScenario(ScenarioPath("fleet_intersection_four.yaml")));
-  ExpectNoContact(run.summary);
-  EXPECT_GT(run.summary.min_clearance_robots, 0.2);
-}
-
-// DISABLED, a reproduction for the traffic work of issue 5: at the junction the four robots do not
-// all reach their goals (south_cart cuts the corner into the cross corridor and stays there, and
-// east_bed gives way to it for good). docs/fleet.md, "What is left".
-TEST(FleetScenarios, DISABLED_FourRobotsAtAJunctionAllArrive) {
-  const sim::FleetRunResult run =
-      sim::RunFleetScenario(sim::LoadScenario(ScenarioPath("fleet_intersection_four.yaml")));
-  EXPECT_EQ(run.summary.goals_reached, 4);
+  const sim::FleetRunSummary& s = run.summary;
+  ExpectNoContact(s);
+  EXPECT_EQ(s.goals_reached, 4);
+  EXPECT_GT(s.min_clearance_robots, 0.2);
+  int yielded = 0;
+  for (const sim::FleetFrame& frame : run.frames) {
+    for (const std::string& note : frame.note) yielded += note.rfind("yield:", 0) == 0;
+  }
+  EXPECT_GT(yielded, 0);  // the right-of-way rule decided something
 }
 
 }  // namespace

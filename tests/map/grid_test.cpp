@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <random>
 
@@ -58,6 +60,32 @@ TEST(DistanceGridTest, RandomOccupancyMatchesBruteForce) {
   }
   g.Update();
   ExpectMatchesBruteForce(g);
+}
+
+TEST(DistanceGridTest, AnyObservedInMatchesAScanAsCellsComeAndGo) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> px(0, 70), py(0, 44);
+  DistanceGrid g({0.0, 0.0}, 0.05, 71, 45, 0.4);  // not a multiple of the block size
+  auto scan = [&](int x0, int y0, int x1, int y1) {
+    for (int y = std::max(y0, 0); y <= std::min(y1, g.size_y() - 1); ++y) {
+      for (int x = std::max(x0, 0); x <= std::min(x1, g.size_x() - 1); ++x) {
+        if (g.ObservedOccupied(x, y)) return true;
+      }
+    }
+    return false;
+  };
+  EXPECT_FALSE(g.AnyObservedIn(-5, -5, 100, 100));
+  for (int round = 0; round < 200; ++round) {
+    const int x = px(rng), y = py(rng);
+    g.SetObserved(x, y, round % 4 != 3);  // cells set, and some cleared again
+    const int a = px(rng) - 5, b = py(rng) - 5;
+    const int c = a + px(rng) / 3, d = b + py(rng) / 3;
+    EXPECT_EQ(g.AnyObservedIn(a, b, c, d), scan(a, b, c, d)) << a << " " << b << " " << c << " " << d;
+  }
+  for (int y = 0; y < g.size_y(); ++y) {
+    for (int x = 0; x < g.size_x(); ++x) g.SetObserved(x, y, false);
+  }
+  EXPECT_FALSE(g.AnyObservedIn(0, 0, g.size_x() - 1, g.size_y() - 1));
 }
 
 TEST(DistanceGridTest, IncrementalUpdatesMatchFromScratch) {

@@ -30,7 +30,7 @@ struct RobotModel {
   static RobotModel Cart();
   static RobotModel Of(RobotKind kind) { return kind == RobotKind::kBed ? Bed() : Cart(); }
 
-  /// The planner's footprint: the same rectangle; beds travel head first, carts may crab.
+  /// The planner's footprint: the same rectangle, head first for both kinds (docs/fleet.md).
   planner::Footprint footprint() const;
   /// m; half the footprint's diagonal.
   double circumradius() const;

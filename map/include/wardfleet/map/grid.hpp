@@ -51,6 +51,11 @@ class DistanceGrid {
   bool Occupied(int ix, int iy) const;  ///< out of bounds: occupied (outside the floor)
   bool StaticOccupied(int ix, int iy) const;
   bool ObservedOccupied(int ix, int iy) const;
+  /// Whether any cell of the observed layer in the cell box [x0, x1] x [y0, y1] is occupied
+  /// (exact). Blocks of kObservedBlock x kObservedBlock cells keep counts, so that the map's
+  /// queries skip the empty floor without looking at its cells.
+  bool AnyObservedIn(int x0, int y0, int x1, int y1) const;
+  static constexpr int kObservedBlock = 16;
 
   /// Recomputes the distance field where cells changed since the last Update(). Returns the
   /// region whose distances were recomputed (empty when nothing changed).
@@ -85,6 +90,8 @@ class DistanceGrid {
   double max_distance_;
   std::vector<std::uint8_t> static_;
   std::vector<std::uint8_t> observed_;
+  std::vector<std::uint32_t> observed_blocks_;  // occupied observed cells per block
+  int blocks_x_ = 0;
   std::vector<float> distance_;
   CellBox dirty_;
   std::uint64_t revision_ = 0;
