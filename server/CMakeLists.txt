@@ -17,6 +17,7 @@ wardfleet_module(server
     src/status_command.cpp
     src/demo_command.cpp
     src/demo_facility.cpp
+    src/child_process.cpp
   MODULES controller map planner fleet proto sim
   LIBRARIES CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
 target_compile_definitions(wardfleet_server PRIVATE WARDFLEET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -4,8 +4,6 @@
 // replay page (docs/server.md, "Demo").
 
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,6 +25,7 @@
 #include "map_commands.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/proto/dds.hpp"
+#include "wardfleet/server/child_process.hpp"
 #include "wardfleet/server/demo_facility.hpp"
 #include "wardfleet/server/run_stats.hpp"
 #include "wardfleet/sim/truth.hpp"
@@ -39,79 +38,6 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
-// A child process running `wardfleet ARGS...`, its standard output and error to `log`.
-class Child {
- public:
-  Child(const std::vector<std::string>& args, const fs::path& log) {
-    pid_ = fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed");
-    if (pid_ == 0) {
-      prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the demo
-      std::FILE* f = std::fopen(log.c_str(), "w");
-      if (f != nullptr) {
-        dup2(fileno(f), STDOUT_FILENO);
-        dup2(fileno(f), STDERR_FILENO);
-      }
-      std::vector<char*> argv;
-      std::string self = "wardfleet";
-      argv.push_back(self.data());
-      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv("/proc/self/exe", argv.data());
-      std::perror("execv /proc/self/exe");
-      _exit(127);
-    }
-  }
-  ~Child() {
-    if (running()) {
-      kill(pid_, SIGKILL);
-      Wait(5.0);
-    }
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-
-  bool running() {
-    if (status_) return false;
-    int st = 0;
-    if (waitpid(pid_, &st, WNOHANG) == pid_) status_ = st;
-    return !status_;
-  }
-  void Signal(int sig) {
-    if (running()) kill(pid_, sig);
-  }
-  /// The raw wait status, or std::nullopt when it did not end within `timeout` seconds.
-  std::optional<int> Wait(double timeout) {
-    const auto end = Clock::now() + std::chrono::duration<double>(timeout);
-    while (running() && Clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    return status_;
-  }
-  /// "exit 0", "signal 9", ...
-  std::string Describe() {
-    if (!status_) return "still running";
-    if (WIFEXITED(*status_)) return "exit " + std::to_string(WEXITSTATUS(*status_));
-    if (WIFSIGNALED(*status_)) return "signal " + std::to_string(WTERMSIG(*status_));
-    return "status " + std::to_string(*status_);
-  }
-  bool ok() { return status_ && WIFEXITED(*status_) && WEXITSTATUS(*status_) == 0; }
-
- private:
-  pid_t pid_ = -1;
-  std::optional<int> status_;
-};
-
-std::string ReadAll(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-long Count(const std::string& text, const std::string& what) {
-  long n = 0;
-  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
 
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
@@ -274,12 +200,12 @@ int Demo(const DemoOptions& o) {
   say("wardfleet demo: %d robots, %d people, %.0f s on domain %u (loopback); logs in %s/\n",
       o.robots, o.people, o.duration, domain, o.out.c_str());
 
-  std::optional<Child> serve, sim;
+  std::optional<ChildProcess> serve, sim;
   try {
-    serve.emplace(serve_args, serve_log);
+    serve.emplace("/proc/self/exe", serve_args, serve_log);
     // The server builds its route planners first (seconds); the simulator starts when it serves.
     const auto ready_by = Clock::now() + std::chrono::seconds(120);
-    while (Count(ReadAll(serve_log), "event=serving") == 0) {
+    while (CountOccurrences(ReadText(serve_log), "event=serving") == 0) {
       if (!serve->running() || Clock::now() > ready_by) {
         std::fprintf(stderr, "wardfleet: error: serve did not start (%s); see %s\n",
                      serve->Describe().c_str(), serve_log.c_str());
@@ -287,7 +213,7 @@ int Demo(const DemoOptions& o) {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    sim.emplace(sim_args, sim_log);
+    sim.emplace("/proc/self/exe", sim_args, sim_log);
   } catch (const std::runtime_error& e) {
     std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
     return 1;
@@ -301,10 +227,10 @@ int Demo(const DemoOptions& o) {
       break;
     }
     if (Clock::now() >= next_report) {
-      const std::string log = ReadAll(serve_log);
+      const std::string log = ReadText(serve_log);
       say("  t = %3.0f s: %ld goals sent, %ld reached, %ld overruns, %ld warnings\n",
-          std::chrono::duration<double>(Clock::now() - start).count(), Count(log, "event=goal "),
-          Count(log, "event=arrived"), Count(log, "event=overrun"), Count(log, " warning "));
+          std::chrono::duration<double>(Clock::now() - start).count(), CountOccurrences(log, "event=goal "),
+          CountOccurrences(log, "event=arrived"), CountOccurrences(log, "event=overrun"), CountOccurrences(log, " warning "));
       next_report += std::chrono::seconds(5);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));

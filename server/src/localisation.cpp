@@ -111,6 +111,13 @@ void RobotLocaliser::AdvanceTo(double now) {
   while (n < pending_.size() && pending_[n].t <= up_to) ++n;
   for (std::size_t i = 0; i < n; ++i) Apply(pending_[i]);
   pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(n));
+  // Without detections (out of the ISNs' sight, or between frames) the posterior moves on through
+  // the odometry to the same horizon, so that it never needs odometry older than the history
+  // kept: dead reckoning, its covariance growing, until the next detection.
+  if (initialised() && up_to > posterior_t_) {
+    for (Hypothesis& h : hypotheses_) Predict(h, posterior_t_, up_to);
+    posterior_t_ = up_to;
+  }
 }
 
 void RobotLocaliser::Start(const Fix& fix) {

@@ -813,6 +813,9 @@ void Server::Between(double deadline) {
   };
   std::vector<Keepout> keepouts;
   for (const Robot* r : view_) {
+    // A robot not localised yet would leave its own returns in the map as a static obstacle (and
+    // then stand inside it): no cloud is integrated until every robot online has a pose.
+    if (r->online && !r->has_pose) return;
     if (r->has_pose) {
       keepouts.push_back({r->fused_pose, 0.5 * r->model.geometry.length + 0.25,
                           0.5 * r->model.geometry.width + 0.25});

@@ -77,6 +77,29 @@ TEST(Localisation, TracksADrivingBedAndResolvesTheHeading) {
   EXPECT_DOUBLE_EQ(e.t, t);
 }
 
+TEST(Localisation, DeadReckonsWhereNoIsnSeesTheRobot) {
+  // Regression: the posterior stayed at the last detection while the odometry history (2 s) moved
+  // on, so a robot out of the ISNs' sight for longer was predicted with the wrong wheel speeds.
+  RobotLocaliser loc(Bed());
+  Drive drive(0.0, 0.8, 0.0);
+  double t = drive.Run(loc, 0.0, 3.0, false);
+  // Unseen for 8 s: 4 s straight on, then 4 s turning left.
+  const int steps = 400;
+  for (int i = 1; i <= steps; ++i) {
+    if (i == 200) drive.u << 0.0, 0.0, 0.15, -0.15;
+    drive.truth = controller::IntegrateRk4(Bed(), drive.truth, drive.u, 0.02, 2);
+    t += 0.02;
+    loc.AddOdometry(t, WheelState{drive.truth(3), drive.truth(4), drive.u(2), drive.u(3)});
+    loc.AdvanceTo(t);
+  }
+  const PoseEstimate e = loc.EstimateAt(t);
+  // 8 s of exact odometry: only the position error at the last fix (a few cm) carried along.
+  EXPECT_NEAR(e.pose.x, drive.truth(0), 0.1);
+  EXPECT_NEAR(e.pose.y, drive.truth(1), 0.1);
+  EXPECT_NEAR(controller::WrapAngle(e.pose.heading - drive.truth(2)), 0.0, 0.05);
+  EXPECT_GT(e.covariance(0, 0), 1e-3);  // and it knows it is less sure
+}
+
 TEST(Localisation, HeadingPriorDecidesWhileStanding) {
   // Standing still: both hypotheses explain the detections equally; the prior (the place's
   // heading) picks one, and nothing resolves.

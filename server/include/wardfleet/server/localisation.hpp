@@ -120,7 +120,8 @@ class RobotLocaliser {
   /// the two headings while the robot stands (e.g. the heading of the place it stands at).
   void AddDetection(double t, const Vec2& position, const Eigen::Matrix2d& covariance,
                     double box_heading, std::optional<double> heading_prior = std::nullopt);
-  /// Applies the held detections stamped up to now - reorder_window.
+  /// Applies the held detections stamped up to now - reorder_window, then predicts the posterior
+  /// through the odometry to that time (so a robot no ISN sees is dead-reckoned).
   void AdvanceTo(double now);
 
   bool initialised() const { return !hypotheses_.empty(); }
