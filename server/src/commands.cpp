@@ -140,6 +140,7 @@ int FleetScenarioRun(const sim::Scenario& scenario, const std::string& out, bool
     }
     try {
       sim::WriteFleetCsv(run, (fs::path(out) / (scenario.name + "_fleet.csv")).string());
+      WriteFleetFigure(run, (fs::path(out) / (scenario.name + "_fleet.png")).string());
     } catch (const std::runtime_error& e) {
       std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
       return kExitOutputFailed;

@@ -28,12 +28,14 @@
 #include <vector>
 
 #include "wardfleet/controller/settings.hpp"
+#include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/grid.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/map/yaml_reader.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/planner/trajectory.hpp"
+#include "wardfleet/sim/fleet_runner.hpp"
 #include "wardfleet/sim/plot.hpp"
 
 namespace wardfleet::server {
@@ -313,6 +315,7 @@ constexpr Color kStart = Color::Green();
 constexpr Color kObserved = Color::Hex(0xE7298A);
 
 constexpr double kFootprintEvery = 2.0;  // m of route between drawn footprints
+constexpr double kTrackFootprintEvery = 4.0;  // s of a fleet run between drawn footprints
 constexpr double kTimeMarkEvery = 10.0;  // s of the trajectory between time marks
 
 // A text label of one or more lines.
@@ -523,6 +526,43 @@ class WardPicture {
       time_marks_.push_back({text, Vec2(tx.back(), ty.back())});
     }
     ax_->Scatter(tx, ty, {.color = Color::Black(), .radius = 3.0});
+  }
+
+  // One robot's track in a fleet run: its centre's path, its footprint every few seconds (thin)
+  // and at the end (thick), the start as a dot, and a legend entry.
+  void DrawTrack(const std::string& label, const std::vector<Pose2>& poses, double dt,
+                 double length, double width, Color color) {
+    if (poses.empty()) return;
+    LegendLine(label, color, 3.0);
+    std::vector<double> xs, ys;
+    for (const Pose2& p : poses) {
+      xs.push_back(p.x);
+      ys.push_back(p.y);
+    }
+    const std::size_t every = std::max<std::size_t>(1, std::lround(kTrackFootprintEvery / dt));
+    for (std::size_t i = 0; i < poses.size(); i += every) {
+      ax_->Polygon(plot::OrientedRectangle(poses[i].x, poses[i].y, poses[i].heading, length, width),
+                   {.fill = color.WithAlpha(0.04), .stroke = color.WithAlpha(0.6),
+                    .stroke_width = 0.8});
+    }
+    ax_->Line(xs, ys, {.color = color, .width = 2.5});
+    ax_->Polygon(plot::OrientedRectangle(poses.back().x, poses.back().y, poses.back().heading,
+                                         length, width),
+                 {.fill = color.WithAlpha(0.25), .stroke = color, .stroke_width = 2.5});
+    ax_->Scatter(std::vector<double>{xs.front()}, std::vector<double>{ys.front()},
+                 {.color = color, .radius = 5.0});
+    for (const Pose2& p : Every(poses, 0.4)) {
+      avoid_.push_back({p.x - 0.45, p.y - 0.45, p.x + 0.45, p.y + 0.45});
+    }
+  }
+
+  // People and objects of a fleet run: their outline every few seconds.
+  void DrawObstacleTrack(const std::vector<controller::ConvexPolygon>& outlines, Color color) {
+    for (const controller::ConvexPolygon& poly : outlines) {
+      std::vector<std::array<double, 2>> pts;
+      for (int i = 0; i < poly.size(); ++i) pts.push_back({poly.vertex(i).x(), poly.vertex(i).y()});
+      ax_->Polygon(pts, {.fill = color.WithAlpha(0.2), .stroke = color, .stroke_width = 1.0});
+    }
   }
 
   // Start and goal of a route request, whatever came of it: their footprints outlined thick.
@@ -1055,4 +1095,64 @@ int MapRender(const RenderOptions& options) {
   return 0;
 }
 
+// --- fleet scenario figure ----------------------------------------------------------------------
+
+void WriteFleetFigure(const sim::FleetRunResult& run, const std::string& path) {
+  const sim::Scenario& sc = run.scenario;
+  const map::Facility facility = LoadOrDefault(sc.facility_path);
+  const map::WorldMap world(facility);
+  WardPicture picture(world, planner::Footprint::Bed(), 3000);
+  std::vector<std::vector<Pose2>> tracks(sc.robots.size());
+  for (const sim::FleetFrame& frame : run.frames) {
+    for (std::size_t i = 0; i < frame.robots.size() && i < tracks.size(); ++i) {
+      const controller::State& x = frame.robots[i];
+      tracks[i].push_back({x[0], x[1], x[2]});
+    }
+  }
+  const double dt = sc.controller.sample_time;
+  // The legend first (its entries are the robots), then the floor under the tracks.
+  std::vector<std::string> labels;
+  for (const sim::FleetRobotSummary& r : run.summary.robots) {
+    char label[160];
+    std::snprintf(label, sizeof label, "%s (%s): %s in %.1f s", r.id.c_str(), r.kind.c_str(),
+                  r.reached ? "arrived" : "did not arrive", r.time_to_goal);
+    labels.push_back(label);
+  }
+  picture.DrawFloor();
+  picture.DrawZones();
+  picture.DrawSolid();
+  picture.DrawPlaces();
+  for (std::size_t i = 0; i < tracks.size(); ++i) {
+    const sim::FleetRobotSummary& r = run.summary.robots[i];
+    const fleet::RobotModel model = fleet::RobotModel::Of(fleet::ParseRobotKind(r.kind));
+    picture.DrawTrack(labels[i], tracks[i], dt, model.geometry.length, model.geometry.width,
+                      plot::Color::Series(i));
+  }
+  if (!sc.obstacles.empty()) {
+    std::vector<controller::ConvexPolygon> every;
+    const std::size_t step = std::max<std::size_t>(1, std::lround(kTrackFootprintEvery / dt));
+    for (std::size_t f = 0; f < run.frames.size(); f += step) {
+      for (const controller::ConvexPolygon& o : run.frames[f].obstacles) every.push_back(o);
+    }
+    picture.DrawObstacleTrack(every, plot::Color::DarkGrey());
+  }
+  const sim::FleetRunSummary& s = run.summary;
+  auto metres = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, std::isfinite(v) ? "%.2f m" : "-", v);
+    return std::string(buf);
+  };
+  char axes_title[512];
+  std::snprintf(axes_title, sizeof axes_title,
+                "%d of %d arrived in %.1f s, %d collisions, least clearance robots %s, people %s, "
+                "walls %s; footprints every %.0f s (thick: at the end), people and objects grey",
+                s.goals_reached, s.goals_total, s.time, s.collisions,
+                metres(s.min_clearance_robots).c_str(), metres(s.min_clearance_people).c_str(),
+                metres(s.min_clearance_walls).c_str(), kTrackFootprintEvery);
+  picture.SetTitles("fleet scenario " + sc.name + " on " + facility.name, axes_title);
+  picture.DrawLabels({});
+  picture.Save(path);
+}
+
 }  // namespace wardfleet::server
+

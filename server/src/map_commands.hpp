@@ -7,6 +7,10 @@
 #include <string>
 #include <vector>
 
+namespace wardfleet::sim {
+struct FleetRunResult;
+}
+
 namespace wardfleet::server {
 
 // Exit statuses shared by every command (docs/cli.md).
@@ -41,5 +45,9 @@ struct RenderOptions {
 
 /// `wardfleet map render`: a PNG of the floor, optionally with a planned route.
 int MapRender(const RenderOptions& options);
+
+/// A PNG of a fleet scenario's run on its facility: every robot's track and footprints, the people.
+/// Throws std::runtime_error when the file cannot be written.
+void WriteFleetFigure(const sim::FleetRunResult& run, const std::string& path);
 
 }  // namespace wardfleet::server
