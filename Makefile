@@ -1,5 +1,5 @@
 # wardfleet: the two commands of the README, and the developer targets of DEVELOPERS.md.
-#   make run        install what is missing, build (Release), run the main job
+#   make run        install what is missing, build (Release), run the main job (the fleet demo)
 #   make test       install what is missing, build (Release), run the whole suite
 #   make test-asan  the suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/)
 
@@ -19,7 +19,7 @@ build: deps
 	cmake --build build -j $(JOBS)
 
 run: build
-	./build/wardfleet paper --out results
+	./build/wardfleet demo --duration 60 --out results
 
 test: build
 	ctest --test-dir build --output-on-failure -j $(JOBS)
