@@ -69,6 +69,31 @@ T Validated(T value) {
   return value;
 }
 
+// The steering that drives the reference from point a to a + 1: each wheel along its velocity in
+// the reference's rigid motion, rolling forward or backward as the reference's signed wheel speed
+// says (at 90 degrees, steering -90 forward is steering +90 backward). A wheel that does not move
+// there keeps its angle in *u.
+void ReferenceSteering(std::span<const ReferencePoint> reference, std::size_t a,
+                       const VehicleGeometry& geometry, const MpcSettings& s, Input* u) {
+  const std::size_t b = std::min(a + 1, reference.size() - 1);
+  const ReferencePoint& r0 = reference[a];
+  const ReferencePoint& r1 = reference[b];
+  const double c = std::cos(r0.heading), sn = std::sin(r0.heading);
+  const Vec2 dw(r1.x - r0.x, r1.y - r0.y);
+  const Vec2 body(c * dw.x() + sn * dw.y(), -sn * dw.x() + c * dw.y());
+  const double turn = WrapAngle(r1.heading - r0.heading);
+  const Vec2 wheel[2] = {body + Vec2(0.0, turn * geometry.l_f),
+                         body - Vec2(0.0, turn * geometry.l_r)};
+  const double speed[2] = {r1.v_f, r1.v_r};
+  for (int w = 0; w < 2; ++w) {
+    if (wheel[w].norm() <= 1e-4) continue;
+    const bool backward = std::abs(speed[w]) > 1e-6 ? speed[w] < 0.0 : wheel[w].x() < 0.0;
+    const Vec2 v = backward ? Vec2(-wheel[w]) : wheel[w];
+    (*u)[kDeltaF + w] =
+        std::clamp(std::atan2(v.y(), v.x()), s.u_min[kDeltaF + w], s.u_max[kDeltaF + w]);
+  }
+}
+
 }  // namespace
 
 class MpcController::Impl {
@@ -90,6 +115,12 @@ class MpcController::Impl {
     obstacle_constraints_ = s_.obstacle_constraints && s_.variant != Variant::kPaper;
     heading_error_bound_ = s_.variant != Variant::kPaper ? s_.max_heading_error : 0.0;
     wall_apf_along_path_ = s_.variant != Variant::kPaper ? s_.wall_apf_along_path : 1.0;
+    wall_apf_reference_clearance_ =
+        s_.variant != Variant::kPaper ? s_.wall_apf_reference_clearance : 0.0;
+    reference_seed_speed_ = s_.variant != Variant::kPaper ? s_.reference_seed_speed : 0.0;
+    align_error_ = s_.variant != Variant::kPaper && reference_seed_speed_ > 0.0
+                       ? s_.standstill_align_error
+                       : 0.0;
     x0_.resize(np_ + 1);
     u0_.resize(np_);
     A_.resize(np_);
@@ -151,6 +182,9 @@ class MpcController::Impl {
   bool obstacle_constraints_ = true;
   double heading_error_bound_ = 0.0;  // rad; 0: none
   double wall_apf_along_path_ = 1.0;  // 1: the walls' APF as Eq. (15)
+  double wall_apf_reference_clearance_ = 0.0;  // m; 0: the walls' APF as Eq. (15)
+  double reference_seed_speed_ = 0.0;          // m/s; 0: always the held or previous inputs
+  double align_error_ = 0.0;                   // rad; 0: no steering alignment at standstill
   DenseQpSolver solver_;
   CandidateScorer scorer_;
   QpObserver* observer_ = nullptr;
@@ -183,6 +217,7 @@ class MpcController::Impl {
   double PlanSpeedDifference(const MpcInput& in) const;
   void TrackingGradient(std::span<const ReferencePoint> reference, Eigen::VectorXd* g);
   const MpcResult& Fallback(const MpcInput& in, MpcStatus status);
+  const MpcResult* AlignAtStandstill(const MpcInput& in);
   void FinishWith(const MpcInput& in, const Eigen::VectorXd& z);
 
   // Operating trajectory zeta_0(k+i), u_0(k+i) and the linearisation of Eq. (10)-(13).
@@ -216,8 +251,24 @@ class MpcController::Impl {
 void MpcController::Impl::BuildOperatingTrajectory(const MpcInput& in) {
   const double ts = s_.sample_time;
   x0_[0] = in.state;
+  // At standstill the bilinear model linearised about held inputs cannot see what steering does
+  // (no speed) nor what speed does with the wheels straight: a route that starts with a turn in
+  // place made the bed crab or wait. There the operating inputs are those that would drive the
+  // reference instead: each wheel steered along its velocity in the reference's rigid motion,
+  // accelerated towards its reference speed.
+  const bool from_reference =
+      predict_over_horizon_ && reference_seed_speed_ > 0.0 &&
+      std::abs(in.state[kVf]) < reference_seed_speed_ &&
+      std::abs(in.state[kVr]) < reference_seed_speed_;
+  Input held = in.previous_input;
   for (int i = 0; i < np_; ++i) {
-    if (predict_over_horizon_ && have_plan_) {
+    if (from_reference) {
+      Input u = held;
+      const std::size_t a = static_cast<std::size_t>(i);
+      ReferenceSteering(in.reference, a, geometry_, s_, &u);
+      u0_[i] = u;
+      held = u;
+    } else if (predict_over_horizon_ && have_plan_) {
       // The previously generated inputs, shifted by one step (Sec. III.B), the last one held.
       u0_[i] = plan_[std::min(i + 1, np_ - 1)];
     } else {
@@ -225,6 +276,15 @@ void MpcController::Impl::BuildOperatingTrajectory(const MpcInput& in) {
     }
   }
   for (int i = 0; i < np_; ++i) {
+    if (from_reference) {
+      // Accelerations towards the reference's wheel speeds along the rollout.
+      const ReferencePoint& r = in.reference[static_cast<std::size_t>(i)];
+      const double target[2] = {r.v_f, r.v_r};
+      for (int w = 0; w < 2; ++w) {
+        u0_[i][kAf + w] = std::clamp((target[w] - x0_[i][kVf + w]) / ts, s_.u_min[kAf + w],
+                                     s_.u_max[kAf + w]);
+      }
+    }
     State f;
     DerivativeAndJacobians(form_, geometry_, x0_[i], u0_[i], &f, &A_[i], &B_[i]);
     // Eq. (10)-(13): A_k = I + Ts df/dzeta, B_k = Ts df/du, zeta_hat = zeta_0 + Ts f,
@@ -294,10 +354,27 @@ void MpcController::Impl::AddApf(const MpcInput& in) {
     }
     Eigen::Vector3d wall_grad = Eigen::Vector3d::Zero();
     Eigen::Matrix3d wall_hess = Eigen::Matrix3d::Zero();
+    const ReferencePoint& r = in.reference[static_cast<std::size_t>(i)];
+    const ConvexPolygon at_reference =
+        ConvexPolygon::Rectangle(Pose2{r.x, r.y, r.heading}, geometry_.length, geometry_.width);
     for (const Segment& w : in.walls) {
       if (PointSegmentDistance(p0, w) > robot_radius + cutoff) continue;
-      const DistanceResult d = Distance(robot, w);
+      DistanceResult d = Distance(robot, w);
       if (d.distance > cutoff) continue;
+      if (wall_apf_reference_clearance_ > 0.0 && !d.overlap) {
+        // Where the reference passes closer than wall_apf_reference_clearance to this wall, the
+        // wall's field is that of the wall moved back by the difference: the route was planned
+        // to pass there, and the wall's full field held the robot off it (the bed's heading
+        // 15 degrees behind a route that turns it in a 3 m corridor towards a door). The field
+        // keeps its direction and growth; the separation constraints keep the real margin.
+        const double shift =
+            wall_apf_reference_clearance_ - Distance(at_reference, w).distance;
+        if (shift > 0.0) {
+          d.distance += shift;
+          d.point_b -= shift * d.normal;
+          if (d.distance > cutoff) continue;
+        }
+      }
       accumulate(d, p0, s_.a_boundary, s_.b_boundary, &wall_grad, &wall_hess);
     }
     if (wall_apf_along_path_ < 1.0) {
@@ -576,6 +653,61 @@ const MpcResult& MpcController::Impl::Fallback(const MpcInput& in, MpcStatus sta
   return result_;
 }
 
+const MpcResult* MpcController::Impl::AlignAtStandstill(const MpcInput& in) {
+  // At standstill a wheel steered far from where the reference's first motion needs it cannot be
+  // turned there by the linearised QP (at zero speed steering changes nothing in the model, and
+  // at the wrong angle speed moves the robot the wrong way: a bed asked to turn in place crabbed
+  // out of its bay). A drive module is steered before it rolls, so here the wheels are held at
+  // rest and turned towards that steering at the rate limit; the QP takes over once both are
+  // within standstill_align_error of it.
+  if (align_error_ <= 0.0 || !predict_over_horizon_) return nullptr;
+  if (std::abs(in.state[kVf]) >= reference_seed_speed_ ||
+      std::abs(in.state[kVr]) >= reference_seed_speed_) {
+    return nullptr;
+  }
+  const Input& prev = in.previous_input;
+  Input target = prev;
+  bool moves = false;
+  for (std::size_t a = 0; a + 1 < in.reference.size() && a < static_cast<std::size_t>(np_); ++a) {
+    const ReferencePoint& r0 = in.reference[a];
+    const ReferencePoint& r1 = in.reference[a + 1];
+    if (std::hypot(r1.x - r0.x, r1.y - r0.y) + std::abs(WrapAngle(r1.heading - r0.heading)) >
+        1e-3) {
+      ReferenceSteering(in.reference, a, geometry_, s_, &target);
+      moves = true;
+      break;
+    }
+  }
+  if (!moves) return nullptr;
+  const double error = std::max(std::abs(target[kDeltaF] - prev[kDeltaF]),
+                                std::abs(target[kDeltaR] - prev[kDeltaR]));
+  if (error <= align_error_) return nullptr;
+  Input u = SafeFallback(in.state, prev, s_);
+  for (int w = 0; w < 2; ++w) {
+    const int k = kDeltaF + w;
+    u[k] = std::clamp(prev[k] + std::clamp(target[k] - prev[k], s_.du_min[k], s_.du_max[k]),
+                      s_.u_min[k], s_.u_max[k]);
+  }
+  result_.status = MpcStatus::kOptimal;
+  result_.chosen_candidate = -1;
+  result_.command = u;
+  State x = in.state;
+  for (int i = 0; i < np_; ++i) {
+    Input ui = u;
+    for (int w = 0; w < 2; ++w) {
+      if (x[kVf + w] * (x[kVf + w] + s_.sample_time * ui[kAf + w]) < 0.0) {
+        ui[kAf + w] = -x[kVf + w] / s_.sample_time;
+      }
+    }
+    x = x + s_.sample_time * Derivative(ModelForm::kRigidBody, geometry_, x, ui);
+    result_.predicted_states[i] = x;
+    result_.planned_inputs[i] = ui;
+  }
+  have_plan_ = false;
+  warm_active_.clear();
+  return &result_;
+}
+
 void MpcController::Impl::FinishWith(const MpcInput& in, const Eigen::VectorXd& z) {
   Input u = in.previous_input;
   for (int i = 0; i < np_; ++i) {
@@ -612,6 +744,7 @@ const MpcResult& MpcController::Impl::Step(const MpcInput& in) {
   for (const Obstacle& o : in.obstacles) {
     obstacle_extent_.push_back(o.shape.BoundingRadius() + o.shape.Centroid().norm());
   }
+  if (const MpcResult* aligned = AlignAtStandstill(in)) return *aligned;
   BuildOperatingTrajectory(in);
   BuildPrediction(in);
   if (!s_pred_.allFinite() || !S_.allFinite()) return Fallback(in, MpcStatus::kFallbackNumerical);

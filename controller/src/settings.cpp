@@ -97,6 +97,10 @@ void MpcSettings::Validate() const {
   RequireIn(kOwner, "obstacle_margin", obstacle_margin, 0.0, 1.0, false, false);
   RequireIn(kOwner, "max_heading_error", max_heading_error, 0.0, M_PI, false, false);
   RequireIn(kOwner, "wall_apf_along_path", wall_apf_along_path, 0.0, 1.0, false, false);
+  RequireIn(kOwner, "wall_apf_reference_clearance", wall_apf_reference_clearance, 0.0, 5.0, false,
+            false);
+  RequireIn(kOwner, "reference_seed_speed", reference_seed_speed, 0.0, 1.0, false, false);
+  RequireIn(kOwner, "standstill_align_error", standstill_align_error, 0.0, M_PI, false, false);
   RequireIn(kOwner, "separation_range", separation_range, 0.0, 10.0, true, false);
   RequireIn(kOwner, "lookahead_steps", lookahead_steps, 0, 200, false, false);
   RequireIn(kOwner, "blocking_clearance", blocking_clearance, 0.0, 5.0, false, false);

@@ -154,7 +154,18 @@ TEST(ClosedLoop, DISABLED_TheMpcDrivesTheBedIntoARoomAndOutAlongPlannedRoutes) {
   const map::WorldMap world(f);
   DriveLegs(world, Footprint::Bed(), controller::VehicleGeometry{},
             {{kMainCorridor, f.FindPlace("bay_05")->pose},
-             {f.FindPlace("bay_05")->pose, f.FindPlace("parking_03")->pose}});
+             {f.FindPlace("bay_05")->pose, f.FindPlace("parking_03")->pose},
+             {f.FindPlace("parking_03")->pose, f.FindPlace("bay_15")->pose}});
+}
+
+// The bed from the main corridor through room_05's 1.6 m door to bay_05 (16.6 m): before
+// wall_apf_reference_clearance the walls' field held its heading 15 degrees behind the route's
+// as the route turned it in the 3 m corridor towards the door, and it stuck skewed in the door.
+TEST(ClosedLoop, TheMpcDrivesTheBedIntoARoomAlongAPlannedRoute) {
+  const map::Facility& f = map::DefaultFacility();
+  const map::WorldMap world(f);
+  DriveLegs(world, Footprint::Bed(), controller::VehicleGeometry{},
+            {{kMainCorridor, f.FindPlace("bay_05")->pose}});
 }
 
 // The material cart (1.2 m x 0.7 m, l_f = l_r = 0.45 m) from the main corridor through room_05's

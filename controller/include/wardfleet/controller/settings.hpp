@@ -105,6 +105,28 @@ struct MpcSettings {
   /// and the robot stopped in front of them. 1: as in the paper (the `paper` variant always);
   /// [0, 1].
   double wall_apf_along_path = 0.0;
+  /// m; where the reference footprint of a horizon step passes closer than this to a wall, the
+  /// wall's APF there is that of the wall moved back by the difference (its direction and growth
+  /// unchanged). The planner's routes keep their margin but pass close to walls where they must
+  /// (a bed turning in a corridor towards a door), and the walls' full field there held the
+  /// robot's heading far behind the route's; the separation constraints keep the real margin.
+  /// 0: Eq. (15) as is (the `paper` variant always); [0, 5].
+  double wall_apf_reference_clearance = 0.5;
+  /// m/s; while both wheel speeds are below this, the operating trajectory of the linearisation
+  /// is rolled out with the inputs that would drive the reference (each wheel steered along its
+  /// velocity in the reference's rigid motion, accelerated towards its reference speed) instead
+  /// of the previous plan or the held input: at standstill the bilinear model about held inputs
+  /// sees neither what steering does nor what speed does with the wheels straight, and a route
+  /// starting with a turn in place made the bed crab or wait. With prediction only (`proposed`);
+  /// 0: never, as in the paper (the `paper` variant always); [0, 1].
+  double reference_seed_speed = 0.0;
+  /// rad; at standstill (both wheel speeds below reference_seed_speed), a wheel whose angle is
+  /// farther than this from the steering of the reference's first motion is turned towards it at
+  /// the rate limit, the wheels held at rest, before the QP drives: at zero speed the linearised
+  /// model sees nothing of what steering does, and a bed asked to turn in place crabbed out of
+  /// its bay. With prediction only (`proposed`); 0: never (the `paper` variant always);
+  /// [0, pi].
+  double standstill_align_error = 0.0;
   /// m; walls and obstacles farther than this from the footprint at a horizon step get no
   /// separation constraint there; (0, 10].
   double separation_range = 0.6;
