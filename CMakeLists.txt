@@ -47,6 +47,7 @@ find_package(octomap 1.9 REQUIRED)
 find_package(ompl 1.5 REQUIRED)
 find_package(CycloneDDS REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(SQLite3 REQUIRED)  # fleet/: the durable job store
 
 # The modules, in dependency order (architecture.md). Each folder is one library target.
 add_subdirectory(controller)

@@ -1,3 +1,4 @@
 wardfleet_module(fleet
-  SOURCES src/coordinator.cpp src/robot.cpp
-  MODULES controller map planner)
+  SOURCES src/allocation.cpp src/coordinator.cpp src/job.cpp src/job_store.cpp src/robot.cpp
+  MODULES controller map planner
+  LIBRARIES SQLite::SQLite3)
