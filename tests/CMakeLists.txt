@@ -43,7 +43,9 @@ wardfleet_tests(planner
 
 wardfleet_tests(fleet
   SOURCES fleet/coordinator_test.cpp
-  LIBRARIES wardfleet::fleet wardfleet::sim)
+  LIBRARIES wardfleet::fleet nlohmann_json::nlohmann_json)
+# The fleet scenarios run through the built binary (a process each: coordinator_test.cpp).
+add_dependencies(tests_fleet wardfleet)
 
 wardfleet_tests(proto
   SOURCES proto/dds_test.cpp proto/topics_test.cpp

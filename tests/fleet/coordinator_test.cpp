@@ -1,18 +1,23 @@
 // The fleet coordinator: its API's contract (robots, routes, unknown ids, holding still), and the
-// multi-robot scenarios of issue 4 run closed loop in-process (sim::RunFleetScenario): two beds
-// head-on in the 3 m main corridor, a bed overtaking a slow person, four robots at a junction.
+// multi-robot scenarios of issue 4 run closed loop (sim::RunFleetScenario, through the command
+// line): two beds head-on in the 3 m main corridor, a bed overtaking a slow person, four robots at
+// a junction.
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "wardfleet/fleet/coordinator.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
-#include "wardfleet/sim/fleet_runner.hpp"
-#include "wardfleet/sim/scenario.hpp"
 
 namespace wardfleet::fleet {
 namespace {
@@ -165,50 +170,73 @@ TEST_F(CoordinatorApi, EachRobotSeesTheOtherAlongItsPlan) {
 }
 
 // --- The issue's multi-robot scenarios, closed loop -----------------------------------------
+// Each runs as `wardfleet scenario run FILE --json --out DIR`, the interface outside checks use, in
+// a process of its own: OMPL seeds every roadmap from one process-wide sequence, so a scenario's
+// routes (and with them its outcome) would otherwise depend on which tests ran before it.
 
-void ExpectNoContact(const sim::FleetRunSummary& s) {
-  EXPECT_EQ(s.collisions, 0);
-  for (const std::string& e : s.collision_events) ADD_FAILURE() << "collision: " << e;
-  EXPECT_GT(s.min_clearance_walls, 0.0);
+struct FleetRun {
+  nlohmann::json summary;
+  std::string csv;  // NAME_fleet.csv
+};
+
+FleetRun RunScenarioProcess(const std::string& name) {
+  const std::filesystem::path out =
+      std::filesystem::temp_directory_path() / ("wardfleet_fleet_test_" + name);
+  std::filesystem::remove_all(out);
+  const std::string cmd = std::string(WARDFLEET_BINARY) + " scenario run " +
+                          ScenarioPath(name + ".yaml") + " --json --out " + out.string();
+  FleetRun run;
+  std::string text;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return run;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), p) != nullptr) text += buf.data();
+  EXPECT_EQ(pclose(p), 0) << cmd;
+  run.summary = nlohmann::json::parse(text, nullptr, false);
+  std::ifstream csv(out / (name + "_fleet.csv"));
+  run.csv.assign(std::istreambuf_iterator<char>(csv), std::istreambuf_iterator<char>());
+  return run;
+}
+
+void ExpectNoContact(const nlohmann::json& s) {
+  EXPECT_EQ(s.at("collisions"), 0);
+  for (const auto& e : s.at("collision_events")) ADD_FAILURE() << "collision: " << e;
+  EXPECT_GT(s.at("min_clearance_walls").get<double>(), 0.0);
 }
 
 TEST(FleetScenarios, TwoBedsMeetHeadOnInTheMainCorridorAndPass) {
-  const sim::FleetRunResult run =
-      sim::RunFleetScenario(sim::LoadScenario(ScenarioPath("fleet_head_on_corridor.yaml")));
-  const sim::FleetRunSummary& s = run.summary;
+  const FleetRun run = RunScenarioProcess("fleet_head_on_corridor");
+  const nlohmann::json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << "no JSON summary";
   ExpectNoContact(s);
-  EXPECT_EQ(s.goals_reached, 2);
-  EXPECT_GT(s.min_clearance_robots, 0.2);
-  for (const sim::FleetRobotSummary& r : s.robots) {
-    EXPECT_TRUE(r.reached) << r.id;
-    EXPECT_GT(r.keep_right_steps, 0) << r.id;  // the rule was used
+  EXPECT_EQ(s.at("goals_reached"), 2);
+  EXPECT_GT(s.at("min_clearance_robots").get<double>(), 0.2);
+  for (const auto& r : s.at("robots")) {
+    EXPECT_TRUE(r.at("reached").get<bool>()) << r.at("id");
+    EXPECT_GT(r.at("keep_right_steps").get<int>(), 0) << r.at("id");  // the rule was used
   }
 }
 
 TEST(FleetScenarios, ABedOvertakesASlowPerson) {
-  const sim::FleetRunResult run =
-      sim::RunFleetScenario(sim::LoadScenario(ScenarioPath("fleet_overtake_person.yaml")));
-  const sim::FleetRunSummary& s = run.summary;
+  const FleetRun run = RunScenarioProcess("fleet_overtake_person");
+  const nlohmann::json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << "no JSON summary";
   ExpectNoContact(s);
-  ASSERT_EQ(s.robots.size(), 1u);
-  EXPECT_TRUE(s.robots[0].reached);
-  EXPECT_GT(s.min_clearance_people, 0.2);
+  ASSERT_EQ(s.at("robots").size(), 1u);
+  EXPECT_TRUE(s.at("robots")[0].at("reached").get<bool>());
+  EXPECT_GT(s.at("min_clearance_people").get<double>(), 0.2);
   // Overtaken, not followed: 21 m at the person's 0.4 m/s would take over 50 s.
-  EXPECT_LT(s.robots[0].time_to_goal, 40.0);
+  EXPECT_LT(s.at("robots")[0].at("time_to_goal").get<double>(), 40.0);
 }
 
 TEST(FleetScenarios, FourRobotsAtAJunctionAllArriveWithoutTouching) {
-  const sim::FleetRunResult run =
-      sim::RunFleetScenario(sim::LoadScenario(ScenarioPath("fleet_intersection_four.yaml")));
-  const sim::FleetRunSummary& s = run.summary;
+  const FleetRun run = RunScenarioProcess("fleet_intersection_four");
+  const nlohmann::json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << "no JSON summary";
   ExpectNoContact(s);
-  EXPECT_EQ(s.goals_reached, 4);
-  EXPECT_GT(s.min_clearance_robots, 0.2);
-  int yielded = 0;
-  for (const sim::FleetFrame& frame : run.frames) {
-    for (const std::string& note : frame.note) yielded += note.rfind("yield:", 0) == 0;
-  }
-  EXPECT_GT(yielded, 0);  // the right-of-way rule decided something
+  EXPECT_EQ(s.at("goals_reached"), 4);
+  EXPECT_GT(s.at("min_clearance_robots").get<double>(), 0.2);
+  EXPECT_NE(run.csv.find(",yield:"), std::string::npos);  // the right-of-way rule decided something
 }
 
 }  // namespace
