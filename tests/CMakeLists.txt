@@ -42,7 +42,11 @@ wardfleet_tests(planner
   LIBRARIES wardfleet::planner wardfleet::sim)
 
 wardfleet_tests(fleet
-  SOURCES fleet/coordinator_test.cpp
+  SOURCES
+    fleet/allocation_test.cpp
+    fleet/coordinator_test.cpp
+    fleet/job_store_test.cpp
+    fleet/job_test.cpp
   LIBRARIES wardfleet::fleet nlohmann_json::nlohmann_json)
 # The fleet scenarios run through the built binary (a process each: coordinator_test.cpp).
 add_dependencies(tests_fleet wardfleet)

@@ -14,9 +14,9 @@ namespace {
 
 void RequireRange(const char* field, double value, double lo, double hi, bool lo_open = false) {
   if (!std::isfinite(value) || value < lo || value > hi || (lo_open && value == lo)) {
-    throw std::invalid_argument(std::string(field) + " = " + std::to_string(value) +
-                                " (expected " + (lo_open ? "(" : "[") + std::to_string(lo) +
-                                ", " + std::to_string(hi) + "])");
+    throw std::invalid_argument(std::string(field) + " = " + std::to_string(value) + " (expected " +
+                                (lo_open ? "(" : "[") + std::to_string(lo) + ", " +
+                                std::to_string(hi) + "])");
   }
 }
 

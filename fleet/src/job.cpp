@@ -117,8 +117,8 @@ bool IsLegalTransition(JobState from, JobState to) {
 Job NewJob(JobRequest request, double t) {
   if (request.id.empty()) throw std::invalid_argument("NewJob: the request has no id");
   if (!std::isfinite(t)) {
-    throw std::invalid_argument("job '" + request.id + "': submission time " +
-                                std::to_string(t) + " is not finite");
+    throw std::invalid_argument("job '" + request.id + "': submission time " + std::to_string(t) +
+                                " is not finite");
   }
   Job job;
   job.request = std::move(request);
@@ -128,8 +128,8 @@ Job NewJob(JobRequest request, double t) {
   return job;
 }
 
-const Transition& ApplyTransition(Job& job, JobState to, double t, std::string cause,
-                                  Actor actor, std::string robot_id) {
+const Transition& ApplyTransition(Job& job, JobState to, double t, std::string cause, Actor actor,
+                                  std::string robot_id) {
   if (!IsLegalTransition(job.state, to)) {
     throw std::invalid_argument(JobName(job) + " is " + ToString(job.state) + ": it cannot go to " +
                                 ToString(to) + (IsFinal(job.state) ? " (it is finished)" : ""));
@@ -139,9 +139,9 @@ const Transition& ApplyTransition(Job& job, JobState to, double t, std::string c
                                 " is not finite");
   }
   if (!job.history.empty() && t < job.history.back().t) {
-    throw std::invalid_argument(JobName(job) + ": transition to " + ToString(to) + " at t = " +
-                                std::to_string(t) + " s is before its last one at t = " +
-                                std::to_string(job.history.back().t) + " s");
+    throw std::invalid_argument(
+        JobName(job) + ": transition to " + ToString(to) + " at t = " + std::to_string(t) +
+        " s is before its last one at t = " + std::to_string(job.history.back().t) + " s");
   }
   if (cause.empty()) {
     throw std::invalid_argument(JobName(job) + ": transition to " + std::string(ToString(to)) +
@@ -192,13 +192,15 @@ void ValidateRequest(const JobRequest& request, const map::Facility& facility, d
                                 " characters (at most 64)");
   }
   const auto allowed = [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-           c == '-' || c == '_' || c == '.' || c == ':';
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+           c == '_' || c == '.' || c == ':';
   };
   if (const auto bad = std::find_if_not(request.id.begin(), request.id.end(), allowed);
       bad != request.id.end()) {
-    throw std::invalid_argument(name + ": the id may hold letters, digits, '-', '_', '.' and ':' "
-                                "only, not '" + std::string(1, *bad) + "'");
+    throw std::invalid_argument(name +
+                                ": the id may hold letters, digits, '-', '_', '.' and ':' "
+                                "only, not '" +
+                                std::string(1, *bad) + "'");
   }
   if (request.requester.empty()) throw std::invalid_argument(name + ": no requester");
   for (const auto& [role, place] :
@@ -224,12 +226,10 @@ void ValidateRequest(const JobRequest& request, const map::Facility& facility, d
     throw std::invalid_argument(name + ": the deadline t = " + std::to_string(*request.deadline) +
                                 " s has already passed (now t = " + std::to_string(now) + " s)");
   }
-  if (request.earliest_start && request.deadline &&
-      *request.earliest_start > *request.deadline) {
-    throw std::invalid_argument(name + ": the earliest start t = " +
-                                std::to_string(*request.earliest_start) +
-                                " s is after the deadline t = " +
-                                std::to_string(*request.deadline) + " s");
+  if (request.earliest_start && request.deadline && *request.earliest_start > *request.deadline) {
+    throw std::invalid_argument(
+        name + ": the earliest start t = " + std::to_string(*request.earliest_start) +
+        " s is after the deadline t = " + std::to_string(*request.deadline) + " s");
   }
   const RobotKind needed = ServingRobotKind(request.kind);
   if (std::find(fleet_kinds.begin(), fleet_kinds.end(), needed) == fleet_kinds.end()) {

@@ -78,8 +78,8 @@ class JobStore::Impl {
  public:
   Impl(std::string path, const JobStoreSettings& settings) : path_(std::move(path)) {
     sqlite3* raw = nullptr;
-    const int rc = sqlite3_open_v2(path_.c_str(), &raw,
-                                   SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+    const int rc =
+        sqlite3_open_v2(path_.c_str(), &raw, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
     db_.reset(raw);  // sqlite3_open_v2 hands out a handle even when it fails
     if (rc != SQLITE_OK) Fail("cannot open", rc);
     // SQLite falls back to reading when the file cannot be opened for writing.
@@ -134,7 +134,8 @@ class JobStore::Impl {
       return *this;
     }
     Stmt& Bind(int i, const std::optional<double>& value) {
-      Check(value ? sqlite3_bind_double(stmt_.get(), i, *value) : sqlite3_bind_null(stmt_.get(), i));
+      Check(value ? sqlite3_bind_double(stmt_.get(), i, *value)
+                  : sqlite3_bind_null(stmt_.get(), i));
       return *this;
     }
     /// True while there is a row.
@@ -245,8 +246,8 @@ class JobStore::Impl {
         job.history.push_back(std::move(tr));
       }
     } catch (const std::invalid_argument& e) {
-      throw JobStoreError("job store '" + path_ + "': job '" + job.id() + "' is damaged: " +
-                          e.what());
+      throw JobStoreError("job store '" + path_ + "': job '" + job.id() +
+                          "' is damaged: " + e.what());
     }
     return {seq, std::move(job)};
   }
@@ -313,8 +314,9 @@ JobStore::SubmitResult JobStore::Submit(const JobRequest& request, double t) {
     if (auto existing = s.Load(request.id)) {
       Job& job = existing->second;
       if (job.request == request) return {std::move(job), false};  // read only: tx rolls back
-      throw std::invalid_argument("job '" + request.id + "' already exists with different content: " +
-                                  Differences(job.request, request));
+      throw std::invalid_argument(
+          "job '" + request.id +
+          "' already exists with different content: " + Differences(job.request, request));
     }
   } else {
     Impl::Stmt next(s, "SELECT COALESCE(MAX(seq), 0) + 1 FROM jobs");
@@ -358,8 +360,9 @@ Job JobStore::Apply(const std::string& job_id, JobState to, double t, const std:
   }
   auto& [seq, job] = *loaded;
   const Transition& tr = ApplyTransition(job, to, t, cause, actor, robot_id);
-  Impl::Stmt update(s, "UPDATE jobs SET state = ?1, robot_id = ?2, failure_reason = ?3 "
-                       "WHERE seq = ?4");
+  Impl::Stmt update(s,
+                    "UPDATE jobs SET state = ?1, robot_id = ?2, failure_reason = ?3 "
+                    "WHERE seq = ?4");
   update.Bind(1, std::string(ToString(job.state)))
       .Bind(2, job.robot_id)
       .Bind(3, job.failure_reason)

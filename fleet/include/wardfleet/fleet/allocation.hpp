@@ -90,12 +90,12 @@ struct JobEstimate {
 
 /// Why a robot cannot take a job now (or why a job was left queued).
 enum class Unfit {
-  kNone,           ///< fit
-  kWrongKind,      ///< beds carry patients, carts material
-  kUnreachable,    ///< the travel time callback says it cannot get to the pickup or drop-off
-  kBattery,        ///< its charge after the job would be below the reserve
-  kNotYet,         ///< the job's earliest start is too far ahead (max_early_wait)
-  kRobotsTaken,    ///< a fit robot exists, but every one took another job
+  kNone,         ///< fit
+  kWrongKind,    ///< beds carry patients, carts material
+  kUnreachable,  ///< the travel time callback says it cannot get to the pickup or drop-off
+  kBattery,      ///< its charge after the job would be below the reserve
+  kNotYet,       ///< the job's earliest start is too far ahead (max_early_wait)
+  kRobotsTaken,  ///< a fit robot exists, but every one took another job
 };
 /// "fit", "wrong_kind", "unreachable", "battery", "not_yet", "robots_taken".
 const char* ToString(Unfit reason);

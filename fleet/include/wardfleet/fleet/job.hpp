@@ -111,9 +111,9 @@ struct Transition {
 struct Job {
   JobRequest request;  ///< request.id is always set
   JobState state = JobState::kQueued;
-  std::string robot_id;         ///< the robot doing it; empty when none
-  std::string failure_reason;   ///< set when state is kFailed
-  double submitted_at = 0.0;    ///< s on the caller's clock
+  std::string robot_id;             ///< the robot doing it; empty when none
+  std::string failure_reason;       ///< set when state is kFailed
+  double submitted_at = 0.0;        ///< s on the caller's clock
   std::vector<Transition> history;  ///< oldest first; the first entry is the submission
 
   const std::string& id() const { return request.id; }
@@ -130,8 +130,8 @@ Job NewJob(JobRequest request, double t);
 /// std::invalid_argument naming the job, its state and `to` for a transition the state machine
 /// does not have, and for an empty cause or actor name, a non-finite t, a t earlier than the last
 /// transition's, or kAssigned without a robot.
-const Transition& ApplyTransition(Job& job, JobState to, double t, std::string cause,
-                                  Actor actor, std::string robot_id = {});
+const Transition& ApplyTransition(Job& job, JobState to, double t, std::string cause, Actor actor,
+                                  std::string robot_id = {});
 
 /// Whether the patient or the load is on the robot: the job is in to_dropoff or at_dropoff, or it
 /// was cancelled or failed from one of them.

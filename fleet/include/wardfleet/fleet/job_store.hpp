@@ -57,8 +57,8 @@ class JobStore {
   JobStore& operator=(JobStore&&) noexcept;
 
   struct SubmitResult {
-    Job job;             ///< as stored (for a repeat: as it is now)
-    bool created = true; ///< false: a repeat of a stored request (nothing was written)
+    Job job;              ///< as stored (for a repeat: as it is now)
+    bool created = true;  ///< false: a repeat of a stored request (nothing was written)
   };
   /// Stores a new job (state queued) submitted at time t and returns it after the commit. An
   /// empty request id is replaced by the next free "job-N". A request whose id is stored already
@@ -73,7 +73,7 @@ class JobStore {
   /// std::invalid_argument for an unknown job or an illegal transition (naming the job, its state
   /// and `to`); JobStoreError when the store cannot be written (the stored job is unchanged).
   Job Apply(const std::string& job_id, JobState to, double t, const std::string& cause,
-                 const Actor& actor, const std::string& robot_id = {});
+            const Actor& actor, const std::string& robot_id = {});
 
   /// The stored job with its history, std::nullopt when there is none with that id.
   std::optional<Job> Find(const std::string& job_id) const;
