@@ -81,7 +81,7 @@ class JobStore::Impl {
     const int rc =
         sqlite3_open_v2(path_.c_str(), &raw, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
     db_.reset(raw);  // sqlite3_open_v2 hands out a handle even when it fails
-    if (rc != SQLITE_OK) Fail("cannot open", rc);
+    if (rc != SQLITE_OK) Fail("opening", rc);
     // SQLite falls back to reading when the file cannot be opened for writing.
     if (sqlite3_db_readonly(db_.get(), "main") == 1) {
       throw JobStoreError("job store '" + path_ +
