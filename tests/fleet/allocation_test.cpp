@@ -303,6 +303,18 @@ TEST_F(AllocationTest, TiesAreBrokenTheSameWayWhateverTheInputOrder) {
   EXPECT_EQ(RobotOf(r, "z"), "b3");
 }
 
+TEST_F(AllocationTest, NoJobsOrNoRobotsIsNotAnError) {
+  const std::vector<Job> jobs = {Queued("j", kTransfer, "p1", "p2", Priority::kStat)};
+  const std::vector<IdleRobot> robots = {Robot("b", kBed, 0.0)};
+  const AllocationResult no_jobs = Allocate(0.0, {}, robots, line_, travel_, settings_);
+  EXPECT_TRUE(no_jobs.assignments.empty() && no_jobs.deferred.empty());
+  const AllocationResult no_robots = Allocate(0.0, jobs, {}, line_, travel_, settings_);
+  EXPECT_TRUE(no_robots.assignments.empty());
+  ASSERT_EQ(no_robots.deferred.size(), 1u);
+  EXPECT_EQ(no_robots.deferred[0].reason, Unfit::kWrongKind);  // no robot of its kind is idle
+  EXPECT_DOUBLE_EQ(no_robots.deferred_cost, 0.0);              // nobody could have done it
+}
+
 TEST_F(AllocationTest, BadInputIsNamed) {
   const auto expect = [](auto&& f, const std::string& part) {
     try {

@@ -119,7 +119,9 @@ struct Assignment {
 
 struct Deferral {
   std::string job_id;
-  Unfit reason = Unfit::kRobotsTaken;  ///< the best reason over all robots (docs/jobs.md)
+  /// The nearest-to-fit reason over all robots (docs/jobs.md); kWrongKind also when no robot of
+  /// the job's kind is idle.
+  Unfit reason = Unfit::kRobotsTaken;
 };
 
 struct AllocationResult {
