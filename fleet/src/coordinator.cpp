@@ -82,6 +82,11 @@ void CoordinatorSettings::Validate() const {
           goal_heading_tolerance, "(0, pi] rad");
   Require(arrival_speed > 0.0 && arrival_speed <= 0.5, "arrival_speed", arrival_speed,
           "(0, 0.5] m/s");
+  Require(settle_radius >= goal_position_tolerance && settle_radius <= 5.0, "settle_radius",
+          settle_radius, "[goal_position_tolerance, 5] m");
+  Require(settle_heading >= goal_heading_tolerance && settle_heading <= 3.2, "settle_heading",
+          settle_heading, "[goal_heading_tolerance, pi] rad");
+  Require(settle_time > 0.0 && settle_time <= 60.0, "settle_time", settle_time, "(0, 60] s");
   Require(replan_offset > 0.0 && replan_offset <= 10.0, "replan_offset", replan_offset,
           "(0, 10] m");
   Require(replan_retry > 0.0 && replan_retry <= 600.0, "replan_retry", replan_retry,
@@ -128,6 +133,8 @@ class Coordinator::Impl {
     std::vector<State> plan;
     double plan_time = -std::numeric_limits<double>::infinity();
     bool keeping_right = false;
+    double settled_since = 0.0;   // s: since when it has been at rest near its goal
+    double arrival_offset = 0.0;  // m: from the goal when it arrived
   };
 
   // A robot as the others see it this cycle.
@@ -180,6 +187,7 @@ class Coordinator::Impl {
   planner::Route Plan(Entry& e, const Pose2& from) {
     planner::Route route = PlannerFor(e.model).Plan(from, *e.goal);
     ++e.routes_planned;
+    e.settled_since = t_;
     if (route.ok()) {
       planner::Trajectory trajectory = planner::TimeParameterise(
           route.poses, e.model.geometry, s_.speed,
@@ -216,6 +224,7 @@ class Coordinator::Impl {
     v.replans = e.replans;
     v.last_status = e.last_status;
     v.fallbacks = e.fallbacks;
+    v.arrival_offset = e.arrival_offset;
     return v;
   }
 
@@ -335,9 +344,21 @@ void Coordinator::Impl::PrepareReferences() {
     const State& x = solve.observation.state;
     if (e.activity != Activity::kDriving || !x.allFinite()) continue;
     const Pose2 pose = PoseOf(x);
-    if (e.follower->Finished(pose, s_.goal_position_tolerance, s_.goal_heading_tolerance) &&
-        Speed(x) < s_.arrival_speed) {
+    // Arrived: at the goal within the tolerances and at rest; or settled near it, at the end
+    // of the route and at rest for settle_time, within settle_radius (walls' fields balance a
+    // robot on a corridor's centre line: a goal off it may stay out of reach by a few decimetres).
+    const bool at_rest = Speed(x) < s_.arrival_speed;
+    const bool route_done = e.follower->progress() + 1 >= e.follower->trajectory().points.size();
+    const ReferencePoint& end = e.follower->trajectory().points.back();
+    const bool near_goal =
+        route_done && std::hypot(end.x - pose.x, end.y - pose.y) <= s_.settle_radius &&
+        std::abs(controller::WrapAngle(end.heading - pose.heading)) <= s_.settle_heading;
+    if (!(near_goal && at_rest)) e.settled_since = t_;
+    if ((at_rest && e.follower->Finished(pose, s_.goal_position_tolerance,
+                                         s_.goal_heading_tolerance)) ||
+        (near_goal && at_rest && t_ - e.settled_since >= s_.settle_time)) {
       e.activity = Activity::kArrived;
+      e.arrival_offset = std::hypot(end.x - pose.x, end.y - pose.y);
       e.follower.reset();
       e.route_length = 0.0;
       continue;

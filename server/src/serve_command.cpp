@@ -153,13 +153,16 @@ std::optional<double> PlaceHeading(const map::Facility& facility, const Vec2& p)
   return best->pose.heading;
 }
 
-// The tour's places (docs/server.md): beds go between bed bays and lift lobbies, carts between
-// pickups, dropoffs and chargers: the errands each kind runs. Parking places are where robots wait
-// and start, not destinations.
-bool TourPlace(fleet::RobotKind kind, map::PlaceKind place) {
-  using PK = map::PlaceKind;
-  if (kind == fleet::RobotKind::kBed) return place == PK::kBedBay || place == PK::kElevatorLobby;
-  return place == PK::kPickup || place == PK::kDropoff || place == PK::kCharger;
+// The tour's places (docs/server.md): places an ISN sees (the server localises robots only from
+// what the ISNs see) outside the rooms, and the lift lobbies. Not yet the rooms' places (bed bays,
+// pickups, drop-offs): a bed drives into a room but cannot yet turn in place to leave it, nor a
+// cart reliably (docs/controller.md, change 8), and a robot stuck in a room ends a tour for good.
+bool TourPlace(const map::Facility& facility, const map::Place& place) {
+  if (!place.room.empty() && place.kind != map::PlaceKind::kElevatorLobby) return false;
+  for (const map::IsnMount& isn : facility.isns) {
+    if (isn.Sees(Eigen::Vector3d(place.pose.x, place.pose.y, 0.0))) return true;
+  }
+  return false;
 }
 
 class Server {
@@ -870,7 +873,7 @@ void Server::SendGoals() {
       // A random place of the robot's tour kinds that no other robot stands at or is going to.
       std::vector<const map::Place*> candidates;
       for (const map::Place& p : facility_.places) {
-        if (!TourPlace(r.model.kind, p.kind) || (r.goal && *r.goal == p.name)) continue;
+        if (!TourPlace(facility_, p) || (r.goal && *r.goal == p.name)) continue;
         bool taken = false;
         for (const Robot* o : view_) {
           if (o == rp) continue;

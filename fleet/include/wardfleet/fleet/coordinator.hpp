@@ -41,6 +41,12 @@ struct CoordinatorSettings {
   double goal_position_tolerance = 0.3;
   double goal_heading_tolerance = 0.2;
   double arrival_speed = 0.05;  ///< m/s
+  /// A robot at the end of its route, at rest for settle_time (s) within settle_radius (m) and
+  /// settle_heading (rad) of its goal has arrived too (with its offset reported): the walls'
+  /// fields can hold a robot a few decimetres off a goal that is off a corridor's centre line.
+  double settle_radius = 1.0;
+  double settle_heading = 0.35;
+  double settle_time = 2.0;
   /// m; a robot farther than this from its route's progress point gets a new route.
   double replan_offset = 1.5;
   /// s; after a failed plan the robot holds still and tries again this much later.
@@ -113,6 +119,7 @@ struct RobotView {
   int replans = 0;
   controller::MpcStatus last_status = controller::MpcStatus::kOptimal;
   int fallbacks = 0;  ///< cycles whose MPC fell back
+  double arrival_offset = 0.0;  ///< m, from the goal when it last arrived
 };
 
 class Coordinator {
