@@ -1,7 +1,9 @@
 # wardfleet: the two commands of the README, and the developer targets of DEVELOPERS.md.
 #   make run        install what is missing, build (Release), run the main job (the fleet demo)
 #   make test       install what is missing, build (Release), run the whole suite
-#   make test-asan  the suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/)
+#   make test-asan  the suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/),
+#                   without the real-time end-to-end tests (label e2e: the cycle cannot keep its
+#                   period there)
 
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
@@ -30,7 +32,7 @@ test-asan: deps
 	cmake --build build-asan -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
-	  ctest --test-dir build-asan --output-on-failure -j $(JOBS)
+	  ctest --test-dir build-asan --output-on-failure -j $(JOBS) -LE e2e
 
 bench: build
 	./build/bench/bench_controller
