@@ -870,16 +870,15 @@ void Server::SendGoals() {
     } else if (auto g = goals_.find(id); g != goals_.end() && r.goals_sent == 0) {
       place = g->second;
     } else if (options_.tour) {
-      // A random place of the robot's tour kinds that no other robot stands at or is going to.
+      // A random tour place that no robot (this one included) stands at and no other is going to.
       std::vector<const map::Place*> candidates;
       for (const map::Place& p : facility_.places) {
         if (!TourPlace(facility_, p) || (r.goal && *r.goal == p.name)) continue;
         bool taken = false;
-        for (const Robot* o : view_) {
-          if (o == rp) continue;
-          if ((o->goal && *o->goal == p.name) ||
-              (o->has_pose &&
-               std::hypot(o->fused_pose.x - p.pose.x, o->fused_pose.y - p.pose.y) < 3.0)) {
+        for (const Robot* o : view_) {  // itself too: not where it already is
+          if (o != rp && o->goal && *o->goal == p.name) taken = true;
+          if (o->has_pose &&
+              std::hypot(o->fused_pose.x - p.pose.x, o->fused_pose.y - p.pose.y) < 3.0) {
             taken = true;
           }
         }

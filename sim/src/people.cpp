@@ -116,6 +116,17 @@ void Person::NextLeg() {
   heading_ = std::atan2(d.y(), d.x());
 }
 
+bool Person::WouldWalkInto(std::span<const controller::ConvexPolygon> outlines, double look_ahead,
+                           double clearance) const {
+  const Vec2 ahead = position_ + look_ahead * Vec2(std::cos(heading_), std::sin(heading_));
+  const controller::ConvexPolygon square = controller::ConvexPolygon::Rectangle(
+      controller::Pose2{ahead.x(), ahead.y(), heading_}, kSize, kSize);
+  for (const controller::ConvexPolygon& o : outlines) {
+    if (controller::Distance(square, o).distance <= clearance) return true;
+  }
+  return false;
+}
+
 void Person::Advance(double dt) {
   double left = speed_ * dt;
   for (int legs = 0; left > 0.0 && legs < 100; ++legs) {

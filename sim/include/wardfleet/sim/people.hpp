@@ -49,6 +49,12 @@ class Person {
 
   /// Walks on for dt seconds.
   void Advance(double dt);
+  /// Whether walking on would take this person into one of `outlines` (robots' footprints): the
+  /// person's square moved `look_ahead` metres along its heading comes within `clearance` of one.
+  /// People give way to a robot in their path (they wait until it has gone), as people in a
+  /// hospital corridor do for a bed; they do not step aside (docs/sim.md).
+  bool WouldWalkInto(std::span<const controller::ConvexPolygon> outlines, double look_ahead = 0.5,
+                     double clearance = 0.2) const;
   controller::Vec2 position() const { return position_; }
   double heading() const { return heading_; }
   double speed() const { return speed_; }
