@@ -34,6 +34,18 @@ bool WaitForMatch(const Writer<Msg>& writer, std::chrono::milliseconds timeout) 
   return true;
 }
 
+// The reader's side of the match: it has seen the writer (over a lossy link this can come well
+// after the writer has seen the reader).
+template <class Msg>
+bool WaitForReaderMatch(const Reader<Msg>& reader, std::chrono::milliseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (reader.MatchedWriters() == 0) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::sleep_for(10ms);
+  }
+  return true;
+}
+
 // Takes from `reader` through a WaitSet until `count` samples came or `timeout` passed.
 template <class Msg, class F>
 int TakeUntil(Participant& participant, Reader<Msg>& reader, int count,
@@ -208,7 +220,8 @@ TEST(Dds, LossyLoopbackConfigDropsBestEffortSamples) {
   Writer<wardfleet_msg_RobotOdometry> writer(a, Topic::kRobotOdometry);
   Reader<wardfleet_msg_RobotOdometry> reader(b, Topic::kRobotOdometry);
   ASSERT_TRUE(WaitForMatch(writer, 30000ms)) << "no discovery over lossy lo";
-  std::this_thread::sleep_for(500ms);  // the reader's side of the match, too
+  ASSERT_TRUE(WaitForReaderMatch(reader, 30000ms)) << "the reader never saw the writer";
+  std::this_thread::sleep_for(500ms);  // settle: discovery traffic done before the count
   const int kSamples = 300;
   int got = 0;
   for (int i = 0; i < kSamples; ++i) {
