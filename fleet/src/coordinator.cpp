@@ -91,8 +91,6 @@ void CoordinatorSettings::Validate() const {
           "(0, 10] m");
   Require(replan_retry > 0.0 && replan_retry <= 600.0, "replan_retry", replan_retry,
           "(0, 600] s");
-  Require(max_plans_per_cycle >= 1 && max_plans_per_cycle <= 1000, "max_plans_per_cycle",
-          max_plans_per_cycle, "[1, 1000]");
   Require(keep_right_offset >= 0.0 && keep_right_offset <= 2.0, "keep_right_offset",
           keep_right_offset, "[0, 2] m");
   Require(keep_right_range >= 0.0 && keep_right_range <= 100.0, "keep_right_range",
@@ -293,7 +291,6 @@ void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> o
   for (Obstacle& p : people_) p.id += kPeopleIdBase;
 
   const double horizon_time = s_.mpc.horizon_steps * s_.mpc.sample_time;
-  int plans_this_cycle = 0;
   for (const RobotObservation& obs : observations) {
     auto it = robots_.find(obs.id);
     if (it == robots_.end()) {
@@ -302,22 +299,15 @@ void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> o
     }
     Entry& e = it->second;
     const Pose2 pose = PoseOf(obs.state);
-    // Planning is the expensive part of a cycle: at most max_plans_per_cycle robots plan again
-    // in one cycle (the others next cycle), and a robot plans again at most every replan_retry.
-    const bool may_plan = plans_this_cycle < s_.max_plans_per_cycle && t >= e.retry_at &&
-                          obs.state.allFinite();
-    if (e.activity == Activity::kDriving && may_plan) {
+    if (e.activity == Activity::kDriving && obs.state.allFinite()) {
       const auto replan =
           e.follower->NeedsReplan(pose, PlannerFor(e.model), world_.grid(), s_.replan_offset);
       if (replan != planner::RouteFollower::Replan::kNo) {
         ++e.replans;
-        ++plans_this_cycle;
         Plan(e, pose);
-        e.retry_at = t + s_.replan_retry;
       }
-    } else if (e.activity == Activity::kNoRoute && may_plan) {
+    } else if (e.activity == Activity::kNoRoute && t >= e.retry_at && obs.state.allFinite()) {
       ++e.replans;
-      ++plans_this_cycle;
       Plan(e, pose);
     }
     Solve solve;

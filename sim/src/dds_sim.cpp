@@ -26,7 +26,6 @@ namespace {
 using SteadyClock = std::chrono::steady_clock;
 
 constexpr double kTick = 0.01;           // s: the plant runs 10 ms at a time (1 ms sub-steps)
-constexpr double kMaxGiveWay = 3.0;      // s a person waits for a robot in their path, at most
 constexpr int kOdometryEveryTicks = 2;   // 50 Hz
 constexpr int kTruthEveryTicks = 5;      // 20 Hz
 constexpr double kPositionNoise = 0.03;  // m, ISN detections, per axis
@@ -153,9 +152,7 @@ int RunWardSim(const WardSimOptions& o, const std::atomic<bool>& stop) {
 
   const Walkways walkways(o.facility);
   std::vector<Person> people;
-  std::vector<controller::ConvexPolygon> outlines;  // the robots' footprints, for the people
   for (int i = 0; i < o.people; ++i) people.emplace_back(walkways, seed_of());
-  std::vector<double> waited(people.size(), 0.0);  // s each person has given way so far
 
   IsnSensorSettings sensor_settings;
   sensor_settings.pixels_x = sensor_settings.pixels_y = o.cloud_pixels;
@@ -281,21 +278,7 @@ int RunWardSim(const WardSimOptions& o, const std::atomic<bool>& stop) {
         r.logged_mode = mode;
       }
     }
-    // People give way to robots in their path (Person::WouldWalkInto).
-    outlines.clear();
-    for (const RobotRuntime& r : robots) {
-      outlines.push_back(controller::ConvexPolygon::Rectangle(
-          r.robot.pose(), r.robot.params().geometry.length, r.robot.params().geometry.width));
-    }
-    // A person waits at most kMaxGiveWay for one robot, then walks on (squeezing past a robot
-    // that has stopped for them, as people do), so that a person and a robot never wait for each
-    // other for good.
-    for (std::size_t i = 0; i < people.size(); ++i) {
-      const bool in_way = people[i].WouldWalkInto(outlines);
-      const bool wait = in_way && waited[i] < kMaxGiveWay;
-      waited[i] = in_way ? waited[i] + kTick : 0.0;
-      people[i].Advance(wait ? 0.0 : kTick);
-    }
+    for (Person& p : people) p.Advance(kTick);
 
     // The ISNs measure what is there now and send it after their latency.
     boxes.clear();

@@ -49,12 +49,8 @@ struct CoordinatorSettings {
   double settle_time = 2.0;
   /// m; a robot farther than this from its route's progress point gets a new route.
   double replan_offset = 1.5;
-  /// s; after a failed plan the robot holds still and tries again this much later; a robot that
-  /// strayed or whose route became blocked plans again at most this often.
+  /// s; after a failed plan the robot holds still and tries again this much later.
   double replan_retry = 2.0;
-  /// Robots that plan again within one BeginCycle, at most (the rest wait for the next cycles):
-  /// a plan takes tens of milliseconds, more on a loaded machine, and the cycle has 100.
-  int max_plans_per_cycle = 1;
   /// Traffic rule "keep right" (docs/fleet.md): when another robot comes towards this one within
   /// keep_right_range (m), this robot's reference moves up to keep_right_offset (m) to its right,
   /// as far as the planner's margin to walls allows.
