@@ -88,15 +88,7 @@ void PrintTableRow(const sim::RunSummary& s) {
 }
 
 void PrintFleetTable(const sim::FleetRunSummary& s) {
-  auto clearance = [](double v) {
-    char buf[16];
-    if (std::isfinite(v)) {
-      std::snprintf(buf, sizeof buf, "%.3f", v);
-    } else {
-      std::snprintf(buf, sizeof buf, "-");
-    }
-    return std::string(buf);
-  };
+  auto clearance = [](double v) { return FormatFinite(v, "%.3f"); };
   std::printf("%-14s %-5s %-8s %8s %7s %9s %8s %8s %8s %9s %7s\n", "robot", "kind", "route",
               "route_m", "reached", "time_s", "clr_rob", "clr_ppl", "clr_wall", "fallbacks",
               "replans");

@@ -1097,6 +1097,13 @@ int MapRender(const RenderOptions& options) {
 
 // --- fleet scenario figure ----------------------------------------------------------------------
 
+std::string FormatFinite(double v, const char* format) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
 void WriteFleetFigure(const sim::FleetRunResult& run, const std::string& path) {
   const sim::Scenario& sc = run.scenario;
   const map::Facility facility = LoadOrDefault(sc.facility_path);
@@ -1137,18 +1144,14 @@ void WriteFleetFigure(const sim::FleetRunResult& run, const std::string& path) {
     picture.DrawObstacleTrack(every, plot::Color::DarkGrey());
   }
   const sim::FleetRunSummary& s = run.summary;
-  auto metres = [](double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, std::isfinite(v) ? "%.2f m" : "-", v);
-    return std::string(buf);
-  };
   char axes_title[512];
   std::snprintf(axes_title, sizeof axes_title,
                 "%d of %d arrived in %.1f s, %d collisions, least clearance robots %s, people %s, "
                 "walls %s; footprints every %.0f s (thick: at the end), people and objects grey",
                 s.goals_reached, s.goals_total, s.time, s.collisions,
-                metres(s.min_clearance_robots).c_str(), metres(s.min_clearance_people).c_str(),
-                metres(s.min_clearance_walls).c_str(), kTrackFootprintEvery);
+                FormatFinite(s.min_clearance_robots, "%.2f m").c_str(),
+                FormatFinite(s.min_clearance_people, "%.2f m").c_str(),
+                FormatFinite(s.min_clearance_walls, "%.2f m").c_str(), kTrackFootprintEvery);
   picture.SetTitles("fleet scenario " + sc.name + " on " + facility.name, axes_title);
   picture.DrawLabels({});
   picture.Save(path);

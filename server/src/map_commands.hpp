@@ -46,6 +46,10 @@ struct RenderOptions {
 /// `wardfleet map render`: a PNG of the floor, optionally with a planned route.
 int MapRender(const RenderOptions& options);
 
+/// v printed with `format` (a printf format for one double), or "-" when v is not finite (a
+/// clearance with nothing to measure).
+std::string FormatFinite(double v, const char* format);
+
 /// A PNG of a fleet scenario's run on its facility: every robot's track and footprints, the people.
 /// Throws std::runtime_error when the file cannot be written.
 void WriteFleetFigure(const sim::FleetRunResult& run, const std::string& path);

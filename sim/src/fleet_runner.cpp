@@ -2,10 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <limits>
-#include <map>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -15,6 +14,7 @@
 #include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
+#include "wardfleet/sim/report.hpp"
 
 namespace wardfleet::sim {
 
@@ -48,16 +48,24 @@ std::string At(double t) {
   return buf;
 }
 
-// Contacts that are ongoing, by pair, so that one touch counts once.
+// Contacts that are ongoing, by pair, so that one touch counts once. A pair is a robot's index
+// and what it touches: another robot's index, kWall, or kObstacle + the obstacle's index. The
+// label is made only when a contact begins (this runs every 10 ms of the plant).
 class ContactLog {
  public:
-  void Observe(const std::string& pair, bool overlap, double t, FleetRunSummary* summary) {
+  static constexpr int kWall = -1;
+  static constexpr int kObstacle = 1'000'000;
+
+  template <class Label>
+  void Observe(int robot, int other, bool overlap, double t, const Label& label,
+               FleetRunSummary* summary) {
+    const std::pair<int, int> pair{robot, other};
     const bool was = ongoing_.count(pair) > 0;
     if (overlap && !was) {
       ongoing_.insert(pair);
       ++summary->collisions;
       if (summary->collision_events.size() < kMaxEvents) {
-        summary->collision_events.push_back(pair + " at " + At(t));
+        summary->collision_events.push_back(label() + " at " + At(t));
       }
     } else if (!overlap && was) {
       ongoing_.erase(pair);
@@ -65,7 +73,7 @@ class ContactLog {
   }
 
  private:
-  std::set<std::string> ongoing_;
+  std::set<std::pair<int, int>> ongoing_;
 };
 
 }  // namespace
@@ -126,21 +134,28 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
       FleetRobotSummary& ri = robots[i].summary;
       const double wall = walls.At(outline[i]);
       ri.min_clearance_walls = std::min(ri.min_clearance_walls, wall);
-      contacts.Observe(ri.id + " and a wall", wall <= 0.0, t, &sum);
+      const int ii = static_cast<int>(i);
+      contacts.Observe(ii, ContactLog::kWall, wall <= 0.0, t,
+                       [&] { return ri.id + " and a wall"; }, &sum);
       for (std::size_t j = i + 1; j < robots.size(); ++j) {
         const controller::DistanceResult d = controller::Distance(outline[i], outline[j]);
         ri.min_clearance_robots = std::min(ri.min_clearance_robots, d.distance);
         FleetRobotSummary& rj = robots[j].summary;
         rj.min_clearance_robots = std::min(rj.min_clearance_robots, d.distance);
-        contacts.Observe(ri.id + " and " + rj.id, d.overlap, t, &sum);
+        contacts.Observe(ii, static_cast<int>(j), d.overlap, t,
+                         [&] { return ri.id + " and " + rj.id; }, &sum);
       }
       for (std::size_t k = 0; k < people.size(); ++k) {
         const controller::DistanceResult d =
             controller::Distance(outline[i], people[k].shape.Transformed(people[k].pose));
         ri.min_clearance_people = std::min(ri.min_clearance_people, d.distance);
-        contacts.Observe(ri.id + " and " + scenario.obstacles[static_cast<std::size_t>(
-                                               people[k].id - 1)].name,
-                         d.overlap, t, &sum);
+        const int obstacle = people[k].id - 1;  // its index in scenario.obstacles
+        contacts.Observe(ii, ContactLog::kObstacle + obstacle, d.overlap, t,
+                         [&] {
+                           return ri.id + " and " +
+                                  scenario.obstacles[static_cast<std::size_t>(obstacle)].name;
+                         },
+                         &sum);
       }
     }
   };
@@ -250,10 +265,8 @@ void WriteFleetCsv(const FleetRunResult& run, const std::string& path) {
 }
 
 nlohmann::json FleetSummaryJson(const FleetRunSummary& s) {
-  // Infinite clearances (no other robot, no person) are written as null: JSON has no infinity.
-  auto clearance = [](double v) -> nlohmann::json {
-    return std::isfinite(v) ? nlohmann::json(std::round(v * 1000.0) / 1000.0) : nlohmann::json();
-  };
+  // Infinite clearances (no other robot, no person) are written as null (Finite).
+  auto clearance = [](double v) { return Finite(std::round(v * 1000.0) / 1000.0); };
   nlohmann::json robots = nlohmann::json::array();
   for (const FleetRobotSummary& r : s.robots) {
     robots.push_back({{"id", r.id},

@@ -7,9 +7,9 @@
 
 namespace wardfleet::sim {
 
-namespace {
-
 nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+namespace {
 
 nlohmann::json VectorJson(const Eigen::VectorXd& v) {
   nlohmann::json a = nlohmann::json::array();

@@ -15,6 +15,9 @@ namespace wardfleet::sim {
 /// The summary of paper-scenarios.md as one JSON object (the interface of `scenario run --json`).
 nlohmann::json SummaryJson(const RunSummary& summary);
 
+/// v as JSON, or null when it is not finite (JSON has no infinity: "nothing to measure").
+nlohmann::json Finite(double v);
+
 /// One row per controller step: t, X, Y, theta, v_f, v_r, a_f, a_r, delta_f, delta_r,
 /// speed_difference, linearised_speed_difference, dist_<obstacle> for each obstacle,
 /// dist_wall<i> for each wall, lateral_error, progress, compute_time_us, status, candidates,
