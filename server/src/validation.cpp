@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string_view>
+#include <type_traits>
 
 #include "wardfleet/proto/dds.hpp"
 
@@ -29,6 +31,17 @@ std::optional<std::string> Positive(double v, double hi) {
   if (auto r = Range(v, 0.0, hi)) return r;
   if (v <= 0.0) return "is " + Num(v) + ", not positive";
   return std::nullopt;
+}
+
+// An enum field as the integer that came off the wire. A sender can put any value there, and
+// loading one outside the enumerators as the enum type is undefined behaviour (UBSan's -fsanitize=
+// enum flags it), so the bytes are read as the underlying integer and only that is compared.
+template <typename Enum>
+long long Raw(const Enum& field) {
+  std::underlying_type_t<Enum> raw;
+  static_assert(sizeof raw == sizeof field);
+  std::memcpy(&raw, &field, sizeof raw);
+  return static_cast<long long>(raw);
 }
 
 std::optional<Invalid> Field(std::string field, std::optional<std::string> why) {
@@ -59,8 +72,9 @@ std::optional<Invalid> Id(std::string field, const char (&id)[proto::kMaxIdLengt
 
 std::optional<Invalid> Check(const wardfleet_msg_RobotInfo& m, const ValidationLimits& lim) {
   WARDFLEET_CHECK(Id("robot_id", m.robot_id));
-  if (m.kind != wardfleet_msg_ROBOT_BED && m.kind != wardfleet_msg_ROBOT_CART) {
-    return Invalid{"kind", "is " + std::to_string(static_cast<int>(m.kind)) + ", not a RobotKind"};
+  if (const long long kind = Raw(m.kind);
+      kind != wardfleet_msg_ROBOT_BED && kind != wardfleet_msg_ROBOT_CART) {
+    return Invalid{"kind", "is " + std::to_string(kind) + ", not a RobotKind"};
   }
   WARDFLEET_CHECK(Field("length", Positive(m.length, lim.max_extent)));
   WARDFLEET_CHECK(Field("width", Positive(m.width, lim.max_extent)));
@@ -78,8 +92,9 @@ std::optional<Invalid> Check(const wardfleet_msg_RobotOdometry& m, const Validat
   WARDFLEET_CHECK(Field("v_r", Range(m.v_r, -lim.max_wheel_speed, lim.max_wheel_speed)));
   WARDFLEET_CHECK(Field("delta_f", Range(m.delta_f, -lim.max_steering, lim.max_steering)));
   WARDFLEET_CHECK(Field("delta_r", Range(m.delta_r, -lim.max_steering, lim.max_steering)));
-  if (m.mode < wardfleet_msg_MODE_IDLE || m.mode > wardfleet_msg_MODE_ERROR) {
-    return Invalid{"mode", "is " + std::to_string(static_cast<int>(m.mode)) + ", not a RobotMode"};
+  if (const long long mode = Raw(m.mode);
+      mode < wardfleet_msg_MODE_IDLE || mode > wardfleet_msg_MODE_ERROR) {
+    return Invalid{"mode", "is " + std::to_string(mode) + ", not a RobotMode"};
   }
   WARDFLEET_CHECK(Field("battery", Range(m.battery, 0.0, 1.0)));
   if (m.last_command_seq > 0) {
@@ -105,10 +120,9 @@ std::optional<Invalid> Check(const wardfleet_msg_IsnDetections& m, const Validat
   for (uint32_t i = 0; i < m.detections._length; ++i) {
     const wardfleet_msg_Detection& d = m.detections._buffer[i];
     const std::string at = "detections[" + std::to_string(i) + "].";
-    if (d.object_class < wardfleet_msg_OBJECT_PERSON || d.object_class > wardfleet_msg_OBJECT_OTHER) {
-      return Invalid{at + "object_class",
-                     "is " + std::to_string(static_cast<int>(d.object_class)) +
-                         ", not an ObjectClass"};
+    if (const long long cls = Raw(d.object_class);
+        cls < wardfleet_msg_OBJECT_PERSON || cls > wardfleet_msg_OBJECT_OTHER) {
+      return Invalid{at + "object_class", "is " + std::to_string(cls) + ", not an ObjectClass"};
     }
     WARDFLEET_CHECK(Field(at + "x", Range(d.x, -lim.max_coordinate, lim.max_coordinate)));
     WARDFLEET_CHECK(Field(at + "y", Range(d.y, -lim.max_coordinate, lim.max_coordinate)));
