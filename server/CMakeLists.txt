@@ -5,6 +5,7 @@ wardfleet_module(server
     src/commands.cpp
     src/map_commands.cpp
     src/sim_command.cpp
+    src/simulate_command.cpp
     src/validation.cpp
     src/localisation.cpp
     src/delay.cpp

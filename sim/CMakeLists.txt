@@ -12,5 +12,6 @@ wardfleet_module(sim
     src/runner.cpp
     src/scenario.cpp
     src/truth.cpp
+    src/ward_sim.cpp
   MODULES controller map planner fleet proto
   LIBRARIES yaml-cpp nlohmann_json::nlohmann_json PkgConfig::CAIRO spdlog::spdlog)

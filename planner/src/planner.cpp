@@ -1,5 +1,7 @@
 #include "wardfleet/planner/planner.hpp"
 
+#include <optional>
+
 #include <ompl/base/DiscreteMotionValidator.h>
 #include <ompl/base/OptimizationObjective.h>
 #include <ompl/base/PlannerTerminationCondition.h>
@@ -117,6 +119,10 @@ void PlannerSettings::Validate() const {
   if (!(search_weight >= 1.0 && search_weight <= 5.0)) {
     throw std::invalid_argument("PlannerSettings.search_weight must be in [1, 5], got " +
                                 std::to_string(search_weight));
+  }
+  if (!(start_recovery >= 0.0 && start_recovery <= 1.0)) {
+    throw std::invalid_argument("PlannerSettings.start_recovery must be in [0, 1] m, got " +
+                                std::to_string(start_recovery));
   }
   if (max_iterations < 1) {
     throw std::invalid_argument("PlannerSettings.max_iterations must be at least 1, got " +
@@ -615,9 +621,21 @@ class RoutePlanner::Impl {
       revision_ = grid_.revision();
     }
     if (!Valid(start)) {
-      route.status = RouteStatus::kInvalidStart;
-      route.reason = Describe("start", start);
-      return route;
+      // A robot the controller left a few centimetres inside the margin (the walls' fields and the
+      // MPC's constraints keep it off the wall, not off the margin) starts from the nearest valid
+      // pose it reaches by a short straight motion that touches nothing.
+      const std::optional<Pose2> recovered = RecoverStart(start);
+      if (!recovered) {
+        route.status = RouteStatus::kInvalidStart;
+        route.reason = Describe("start", start);
+        return route;
+      }
+      Route rest = Plan(*recovered, goal);
+      if (!rest.ok()) return rest;
+      rest.poses.insert(rest.poses.begin(), start);
+      rest.length = PathLength(rest.poses);
+      rest.min_clearance = Clearance(rest.poses);
+      return rest;
     }
     if (!Valid(goal)) {
       route.status = RouteStatus::kInvalidGoal;
@@ -699,6 +717,42 @@ class RoutePlanner::Impl {
   }
 
   std::size_t Milestones() const { return roadmap_->milestoneCount(); }
+
+  // The valid pose nearest to an invalid `start` (in the SE(2) metric: metres, and radians times
+  // the footprint's circumradius) within start_recovery, reached from start by a straight motion
+  // along which the footprint overlaps nothing; std::nullopt when start overlaps something or
+  // there is none.
+  std::optional<Pose2> RecoverStart(const Pose2& start) const {
+    if (settings_.start_recovery <= 0.0) return std::nullopt;
+    if (grid_.FootprintClearance(start, footprint_.length, footprint_.width) <= 0.0) {
+      return std::nullopt;
+    }
+    std::optional<Pose2> best;
+    double best_cost = std::numeric_limits<double>::infinity();
+    const double step = 0.5 * grid_.resolution() + 0.02;
+    for (double r = step; r <= settings_.start_recovery + 1e-9; r += step) {
+      for (int k = 0; k < 16; ++k) {
+        const double a = 2.0 * kPi * k / 16.0;
+        for (double dh : {0.0, 0.1, -0.1, 0.2, -0.2}) {
+          const Pose2 p{start.x + r * std::cos(a), start.y + r * std::sin(a),
+                        Wrap(start.heading + dh)};
+          const double cost = r + std::abs(dh) * turn_radius_;
+          if (cost >= best_cost || !Valid(p)) continue;
+          bool free = true;
+          for (int i = 1; i <= 8 && free; ++i) {
+            const Pose2 q = Interpolate(start, p, i / 8.0);
+            free = grid_.FootprintClearance(q, footprint_.length, footprint_.width) > 0.0;
+          }
+          if (free) {
+            best = p;
+            best_cost = cost;
+          }
+        }
+      }
+      if (best) break;  // the nearest ring with a valid pose
+    }
+    return best;
+  }
 
   // The margin the grid is asked for: the promised one plus half a cell, which covers the grid's
   // interpolated distances reading up to about a centimetre more than the exact geometry near

@@ -12,6 +12,7 @@
 #include "fleet_cli.hpp"
 #include "map_commands.hpp"
 #include "sim_command.hpp"
+#include "simulate_command.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/sim/fleet_runner.hpp"
 #include "wardfleet/sim/report.hpp"
@@ -280,7 +281,8 @@ int RunCommandLine(int argc, char** argv) {
       ->capture_default_str();
   route->add_flag("--json", route_options.json, "print the route as one JSON object");
 
-  AddSimCommand(app);  // sim_command.cpp
+  AddSimCommand(app);       // sim_command.cpp
+  AddSimulateCommand(app);  // simulate_command.cpp
   const FleetCli fleet_cli(app);  // serve, status, demo (fleet_cli.cpp)
 
   try {

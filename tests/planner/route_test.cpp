@@ -106,6 +106,34 @@ TEST_F(DefaultWard, InvalidStartAndGoalAreStatusesWithReasons) {
   EXPECT_THROW(planner_->Plan(bay.pose, Pose2{std::nan(""), 0.0, 0.0}), std::invalid_argument);
 }
 
+// A robot the controller left inside the margin (here 0.07 m from the main corridor's north wall
+// face, margin 0.15 m) still gets a route: it starts with a short straight motion to the nearest
+// valid pose, which touches nothing; one touching the wall does not.
+TEST_F(DefaultWard, AStartInsideTheMarginIsLeftByAShortMotion) {
+  const map::Place& bay = *facility().FindPlace("bay_03");
+  const double face = 18.95;  // the main corridor's north wall face
+  const Pose2 close{26.0, face - 0.5 - 0.07, 0.0};
+  ASSERT_FALSE(planner_->Valid(close));
+  const Route route = planner_->Plan(close, bay.pose);
+  ASSERT_TRUE(route.ok()) << route.reason;
+  EXPECT_EQ(route.poses.front().x, close.x);
+  EXPECT_EQ(route.poses.front().y, close.y);
+  ASSERT_GE(route.poses.size(), 3u);
+  const Pose2& recovered = route.poses[1];
+  EXPECT_TRUE(planner_->Valid(recovered));
+  EXPECT_LE(std::hypot(recovered.x - close.x, recovered.y - close.y), 0.4);
+  EXPECT_LT(recovered.y, close.y);  // away from the wall
+  EXPECT_GT(route.min_clearance, 0.0);
+
+  PlannerSettings no_recovery;
+  no_recovery.start_recovery = 0.0;
+  RoutePlanner strict(world_->grid(), Footprint::Bed(), no_recovery);
+  EXPECT_EQ(strict.Plan(close, bay.pose).status, RouteStatus::kInvalidStart);
+  PlannerSettings bad;
+  bad.start_recovery = 1.5;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+}
+
 TEST_F(DefaultWard, TheRouteBecomesTheControllersReference) {
   const Route route =
       planner_->Plan(facility().FindPlace("lift_a")->pose, facility().FindPlace("bay_10")->pose);

@@ -68,6 +68,10 @@ struct PlannerSettings {
   /// after every invalid milestone or edge the lazy check finds) and each sample drawn to grow the
   /// roadmap when start and goal are not connected counts one. >= 1.
   int max_iterations = 3000;
+  /// m; a start pose inside the margin (but touching nothing) is left by a straight motion to the
+  /// nearest valid pose within this distance, which the route then starts with. 0: such a start
+  /// is kInvalidStart. [0, 1].
+  double start_recovery = 0.4;
   /// Passes of OMPL's shortcutting (after our own deterministic one) over the found path; 0: none.
   int simplify_passes = 3;
 

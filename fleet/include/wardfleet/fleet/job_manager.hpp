@@ -1,0 +1,223 @@
+#pragma once
+// The robot lifecycle that carries out jobs (issue 5): it accepts requests into the store, gives
+// queued jobs to robots (fleet::Allocate, re-solved whenever jobs or robots change), sends each
+// robot through its job's legs with the coordinator (to the pickup, wait for "aboard"/"loaded",
+// to the drop-off, wait for "handed over"/"unloaded", back to its home), sends robots low on
+// battery to a charger, takes jobs back from robots that go offline or fail (or raises an alarm
+// when a patient is aboard), pauses and resumes robots, stops the fleet or a zone, and detects
+// robots that have stopped making progress (deadlock) and resolves it. docs/jobs.md, "The robot
+// lifecycle".
+//
+// Every change of a job is applied to the store first (JobStore::Apply commits before it
+// returns) and only then acted on, so that a server restarted at any moment resumes from the
+// store (Recover) and nothing acknowledged is lost.
+//
+// Core module: deterministic, no threads and no clock of its own; time comes in as an argument.
+// Call Update once per cycle, before Coordinator::BeginCycle.
+#include <functional>
+#include <map>
+#include <optional>
+#include <set>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "wardfleet/fleet/allocation.hpp"
+#include "wardfleet/fleet/coordinator.hpp"
+#include "wardfleet/fleet/job.hpp"
+#include "wardfleet/fleet/job_store.hpp"
+#include "wardfleet/fleet/robot.hpp"
+#include "wardfleet/map/facility.hpp"
+
+namespace wardfleet::fleet {
+
+/// What a robot is doing, as the fleet sees it.
+enum class RobotMode {
+  kIdle,      ///< no job (it may be driving home)
+  kWorking,   ///< doing a job, or returning a cancelled job's load
+  kCharging,  ///< driving to a charger or charging there
+  kPaused,    ///< paused by staff (or by an emergency stop): held still
+  kError,     ///< the robot reports a fault: held still, its job taken back
+  kOffline,   ///< no report for longer than offline_timeout
+};
+/// "idle", "working", "charging", "paused", "error", "offline".
+const char* ToString(RobotMode mode);
+
+/// Where a robot is going, within its mode.
+enum class Leg {
+  kNone,          ///< standing where it is
+  kHome,          ///< to its home (parking) place
+  kToPickup,      ///< its job's pickup
+  kAtPickup,      ///< waiting at the pickup for "aboard" / "loaded"
+  kToDropoff,     ///< its job's drop-off
+  kAtDropoff,     ///< waiting at the drop-off for "handed over" / "unloaded"
+  kReturnLoad,    ///< a cancelled job's patient or load, back to the pickup
+  kAtReturn,      ///< waiting there for staff to take the patient or load off
+  kToCharger,     ///< to a free charger
+  kCharge,        ///< at a charger until charged
+  kBackOff,       ///< resolving a deadlock: to a place off the others' way, then its leg again
+};
+/// "none", "home", "to_pickup", "at_pickup", "to_dropoff", "at_dropoff", "return_load",
+/// "at_return", "to_charger", "charge", "back_off".
+const char* ToString(Leg leg);
+
+struct JobManagerSettings {
+  AllocationSettings allocation;
+  /// The baseline (AllocateGreedy: first come first served, nearest idle robot) instead of the
+  /// assignment (Allocate), for comparisons.
+  bool greedy = false;
+  /// s between allocation re-solves while jobs wait (they are also re-solved at once whenever a
+  /// job is submitted or a robot becomes free). > 0.
+  double allocation_period = 5.0;
+  /// State of charge below which an idle robot goes to a charger, and at which it leaves it.
+  /// 0 <= charge_threshold < charge_target <= 1.
+  double charge_threshold = 0.3;
+  double charge_target = 0.9;
+  /// s without a report after which a robot is offline. > 0.
+  double offline_timeout = 2.0;
+  /// A driving robot that has not moved `stuck_distance` (m) for `stuck_time` (s) is stuck: the
+  /// wait-for graph decides which robot of a deadlock backs off (docs/jobs.md). > 0 each.
+  double stuck_time = 20.0;
+  double stuck_distance = 0.3;
+  /// m: a robot within this of a stuck robot's route ahead is what it waits for. > 0.
+  double wait_for_range = 4.0;
+  /// Throws std::invalid_argument naming the field and value.
+  void Validate() const;
+};
+
+/// What a robot tells the fleet each cycle (the server: its odometry, localised; the
+/// simulation: its true state).
+struct RobotReport {
+  std::string id;
+  controller::Pose2 pose;
+  double speed = 0.0;            ///< m/s, the larger wheel speed magnitude
+  double state_of_charge = 1.0;  ///< [0, 1]
+  bool fault = false;            ///< the robot reports an error
+};
+
+/// A robot as the job manager knows it.
+struct ManagedRobot {
+  std::string id;
+  RobotKind kind = RobotKind::kBed;
+  std::string home;  ///< its parking place
+  RobotMode mode = RobotMode::kIdle;
+  Leg leg = Leg::kNone;
+  std::string job_id;       ///< the job it does (or whose load it returns); empty when none
+  std::string destination;  ///< the place it drives to or waits at; empty when none
+  controller::Pose2 pose;
+  double state_of_charge = 1.0;
+  /// The destination is taken (another robot's destination, or a place another robot stands
+  /// at): the robot holds still and is sent as soon as it is free.
+  bool pending = false;
+  /// Where a pause or a back-off returns to.
+  RobotMode resume_mode = RobotMode::kIdle;
+  Leg resume_leg = Leg::kNone;
+  std::string resume_destination;
+  bool paused_by_emergency = false;
+  double last_report = -1.0;  ///< s; -1: never
+  /// Progress watch: where it was when it last moved stuck_distance, and when.
+  controller::Pose2 progress_pose;
+  double progress_time = 0.0;
+  /// s spent working (for utilisation) and the time the current working stretch began.
+  double working_time = 0.0;
+  double working_since = -1.0;
+};
+
+/// Something that happened, for logs, status topics and summaries.
+struct FleetEvent {
+  double t = 0.0;
+  std::string robot_id;  ///< may be empty
+  std::string job_id;    ///< may be empty
+  std::string what;      ///< "arrived at bay_03", "stuck: backs off to parking_02", "alarm: ..."
+  bool alarm = false;    ///< staff must act (a patient aboard a robot that failed)
+};
+
+class JobManager {
+ public:
+  /// facility, coordinator, store and travel are referenced and must outlive the manager.
+  JobManager(const map::Facility& facility, Coordinator& coordinator, JobStore& store,
+             TravelTimeFn travel, JobManagerSettings settings = {});
+
+  /// Adds a robot that parks at `home` (a place). Adds it to the coordinator too. Throws
+  /// std::invalid_argument for a repeated id or an unknown place.
+  void AddRobot(const std::string& id, const RobotModel& model, const std::string& home);
+
+  /// After a restart: every unfinished job of the store is taken up again at time `now`. A job
+  /// with nothing aboard whose robot is not (yet) reporting goes back to the queue; a job whose
+  /// robot is known continues with that robot from where it stands (to its pickup, or waiting
+  /// there; to the drop-off, or waiting there). Returns the number of jobs resumed.
+  int Recover(double now);
+
+  /// Validates (ValidateRequest against the fleet's kinds), stores (JobStore::Submit: committed
+  /// before it returns) and queues a request. Throws std::invalid_argument for a bad request (the
+  /// message names what is wrong) and JobStoreError when the store cannot be written.
+  JobStore::SubmitResult Submit(const JobRequest& request, double now);
+
+  /// Cancels a job (docs/jobs.md, "Cancel"). Throws std::invalid_argument for an unknown or
+  /// finished job.
+  Job Cancel(const std::string& job_id, const Actor& actor, double now);
+
+  /// Confirms the step the job waits on: aboard / loaded at the pickup, handed over / unloaded at
+  /// the drop-off; for a cancelled job whose load went back, that it was taken off. Returns the
+  /// job after the change. Throws std::invalid_argument naming the job and its state when it is
+  /// not waiting for a confirmation.
+  Job Confirm(const std::string& job_id, const Actor& actor, double now);
+
+  /// Pauses a robot where it is (it comes to a standstill) and resumes it. Throws
+  /// std::invalid_argument for an unknown robot.
+  void Pause(const std::string& robot_id, double now);
+  void Resume(const std::string& robot_id, double now);
+  /// Emergency stop of every robot (zone empty) or of those inside the room or zone `zone`;
+  /// ReleaseEmergency resumes the robots it paused. Returns the robots stopped / released.
+  std::vector<std::string> EmergencyStop(const std::string& zone, double now);
+  std::vector<std::string> ReleaseEmergency(double now);
+
+  /// One cycle at time `now`, before the coordinator's: reads the reports (robots without one for
+  /// offline_timeout go offline), notices arrivals, moves jobs on, allocates, charges, watches
+  /// progress. Reports of unknown robots are ignored (listed by unknown_reports()).
+  void Update(double now, std::span<const RobotReport> reports);
+
+  const std::map<std::string, ManagedRobot>& robots() const { return robots_; }
+  const ManagedRobot& Robot(const std::string& id) const;
+  /// Every job this manager has seen, finished or not, as in the store.
+  const std::map<std::string, Job>& jobs() const { return jobs_; }
+  const std::vector<std::string>& unknown_reports() const { return unknown_reports_; }
+  /// Events since the last call.
+  std::vector<FleetEvent> TakeEvents();
+  /// Deadlocks detected (cycles of robots waiting for each other, or a stuck robot waiting for
+  /// one that does not move) and resolved so far.
+  int deadlocks_resolved() const { return deadlocks_resolved_; }
+  const JobManagerSettings& settings() const { return s_; }
+
+ private:
+  Job& Apply(const std::string& job_id, JobState to, double now, const std::string& cause,
+             const Actor& actor, const std::string& robot_id = {});
+  void SendRobot(ManagedRobot& r, Leg leg, const std::string& place, double now);
+  void Free(ManagedRobot& r, double now);
+  void TakeBack(ManagedRobot& r, const std::string& why, double now);
+  void SetMode(ManagedRobot& r, RobotMode mode, double now);
+  void OnArrival(ManagedRobot& r, double now);
+  void AllocateJobs(double now);
+  void WatchProgress(double now);
+  void Event(double now, const std::string& robot, const std::string& job, std::string what,
+             bool alarm = false);
+  std::optional<std::string> FreeCharger(const ManagedRobot& r) const;
+  ManagedRobot& Find(const std::string& id);
+
+  const map::Facility& facility_;
+  Coordinator& coordinator_;
+  JobStore& store_;
+  TravelTimeFn travel_;
+  JobManagerSettings s_;
+  std::map<std::string, ManagedRobot> robots_;
+  std::map<std::string, Job> jobs_;
+  std::set<std::string> open_;  ///< ids of unfinished jobs
+  std::vector<std::string> unknown_reports_;
+  std::vector<FleetEvent> events_;
+  double first_update_ = -1.0;
+  bool allocation_due_ = true;
+  double last_allocation_ = -1e300;
+  int deadlocks_resolved_ = 0;
+};
+
+}  // namespace wardfleet::fleet

@@ -1,0 +1,684 @@
+#include "wardfleet/fleet/job_manager.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+namespace wardfleet::fleet {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+const Actor kSystem{ActorKind::kSystem, "wardfleet"};
+
+bool Driving(Leg leg) {
+  return leg == Leg::kHome || leg == Leg::kToPickup || leg == Leg::kToDropoff ||
+         leg == Leg::kReturnLoad || leg == Leg::kToCharger || leg == Leg::kBackOff;
+}
+
+double Distance(const controller::Pose2& a, const controller::Pose2& b) {
+  return std::hypot(a.x - b.x, a.y - b.y);
+}
+
+std::string Fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", v);
+  return buf;
+}
+
+}  // namespace
+
+const char* ToString(RobotMode mode) {
+  switch (mode) {
+    case RobotMode::kIdle: return "idle";
+    case RobotMode::kWorking: return "working";
+    case RobotMode::kCharging: return "charging";
+    case RobotMode::kPaused: return "paused";
+    case RobotMode::kError: return "error";
+    case RobotMode::kOffline: return "offline";
+  }
+  return "?";
+}
+
+const char* ToString(Leg leg) {
+  switch (leg) {
+    case Leg::kNone: return "none";
+    case Leg::kHome: return "home";
+    case Leg::kToPickup: return "to_pickup";
+    case Leg::kAtPickup: return "at_pickup";
+    case Leg::kToDropoff: return "to_dropoff";
+    case Leg::kAtDropoff: return "at_dropoff";
+    case Leg::kReturnLoad: return "return_load";
+    case Leg::kAtReturn: return "at_return";
+    case Leg::kToCharger: return "to_charger";
+    case Leg::kCharge: return "charge";
+    case Leg::kBackOff: return "back_off";
+  }
+  return "?";
+}
+
+void JobManagerSettings::Validate() const {
+  allocation.Validate();
+  auto positive = [](const char* name, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("job manager settings: ") + name + " = " +
+                                  std::to_string(v) + " must be positive and finite");
+    }
+  };
+  positive("allocation_period", allocation_period);
+  positive("offline_timeout", offline_timeout);
+  positive("stuck_time", stuck_time);
+  positive("stuck_distance", stuck_distance);
+  positive("wait_for_range", wait_for_range);
+  if (!(charge_threshold >= 0.0 && charge_threshold < charge_target && charge_target <= 1.0)) {
+    throw std::invalid_argument("job manager settings: charge_threshold = " +
+                                std::to_string(charge_threshold) + " and charge_target = " +
+                                std::to_string(charge_target) +
+                                " must satisfy 0 <= threshold < target <= 1");
+  }
+}
+
+JobManager::JobManager(const map::Facility& facility, Coordinator& coordinator, JobStore& store,
+                       TravelTimeFn travel, JobManagerSettings settings)
+    : facility_(facility),
+      coordinator_(coordinator),
+      store_(store),
+      travel_(std::move(travel)),
+      s_(std::move(settings)) {
+  s_.Validate();
+  if (!travel_) throw std::invalid_argument("job manager: no travel time function");
+}
+
+void JobManager::AddRobot(const std::string& id, const RobotModel& model,
+                          const std::string& home) {
+  if (robots_.count(id) > 0) throw std::invalid_argument("robot '" + id + "' is added twice");
+  const map::Place& place = map::RequirePlace(facility_, home);
+  for (const auto& [other, r] : robots_) {
+    if (r.home == home) {
+      throw std::invalid_argument("robot '" + id + "': home '" + home + "' is robot '" + other +
+                                  "''s home already");
+    }
+  }
+  coordinator_.AddRobot(id, model);
+  ManagedRobot r;
+  r.id = id;
+  r.kind = model.kind;
+  r.home = home;
+  r.pose = r.progress_pose = place.pose;
+  robots_.emplace(id, std::move(r));
+}
+
+ManagedRobot& JobManager::Find(const std::string& id) {
+  auto it = robots_.find(id);
+  if (it == robots_.end()) throw std::invalid_argument("unknown robot '" + id + "'");
+  return it->second;
+}
+
+const ManagedRobot& JobManager::Robot(const std::string& id) const {
+  auto it = robots_.find(id);
+  if (it == robots_.end()) throw std::invalid_argument("unknown robot '" + id + "'");
+  return it->second;
+}
+
+std::vector<FleetEvent> JobManager::TakeEvents() { return std::exchange(events_, {}); }
+
+void JobManager::Event(double now, const std::string& robot, const std::string& job,
+                       std::string what, bool alarm) {
+  events_.push_back(FleetEvent{now, robot, job, std::move(what), alarm});
+}
+
+Job& JobManager::Apply(const std::string& job_id, JobState to, double now,
+                       const std::string& cause, const Actor& actor,
+                       const std::string& robot_id) {
+  // The store first: only a committed change is acted on.
+  Job stored = store_.Apply(job_id, to, now, cause, actor, robot_id);
+  Job& job = jobs_[job_id];
+  job = std::move(stored);
+  if (IsFinal(job.state)) open_.erase(job_id);
+  Event(now, job.robot_id.empty() ? robot_id : job.robot_id, job_id,
+        std::string("job ") + ToString(to) + ": " + cause);
+  return job;
+}
+
+void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
+  if (r.mode == mode) return;
+  if (r.mode == RobotMode::kWorking && r.working_since >= 0.0) {
+    r.working_time += now - r.working_since;
+    r.working_since = -1.0;
+  }
+  if (mode == RobotMode::kWorking) r.working_since = now;
+  Event(now, r.id, r.job_id, std::string("mode ") + ToString(r.mode) + " -> " + ToString(mode));
+  r.mode = mode;
+}
+
+void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, double now) {
+  r.leg = leg;
+  r.destination = place;
+  r.progress_pose = r.pose;
+  r.progress_time = now;
+  // A destination another robot is going to or standing at waits (a bay holds one bed).
+  for (const auto& [id, other] : robots_) {
+    if (id == r.id || other.destination != place) continue;
+    if (other.mode == RobotMode::kOffline && other.leg == Leg::kNone) continue;
+    if (!r.pending) Event(now, r.id, r.job_id, "waits: " + place + " is taken by " + id);
+    r.pending = true;
+    coordinator_.Stop(r.id);
+    return;
+  }
+  r.pending = false;
+  const map::Place& p = map::RequirePlace(facility_, place);
+  const planner::Route route = coordinator_.SendTo(r.id, r.pose, p.pose);
+  Event(now, r.id, r.job_id,
+        std::string(ToString(leg)) + " " + place +
+            (route.ok() ? " (" + Fmt(route.length) + " m)"
+                        : std::string(": no route yet (") + planner::ToString(route.status) +
+                              "), retrying"));
+}
+
+void JobManager::Free(ManagedRobot& r, double now) {
+  r.job_id.clear();
+  SetMode(r, RobotMode::kIdle, now);
+  allocation_due_ = true;
+  const map::Place& home = map::RequirePlace(facility_, r.home);
+  if (Distance(r.pose, home.pose) < 0.5) {
+    r.leg = Leg::kNone;
+    r.destination = r.home;
+    coordinator_.Stop(r.id);
+    return;
+  }
+  SendRobot(r, Leg::kHome, r.home, now);
+}
+
+void JobManager::TakeBack(ManagedRobot& r, const std::string& why, double now) {
+  if (!r.job_id.empty()) {
+    auto it = jobs_.find(r.job_id);
+    if (it != jobs_.end() && !IsFinal(it->second.state)) {
+      const Job& job = it->second;
+      if (LoadAboard(job)) {
+        const std::string what = why + (job.request.kind == JobKind::kPatientTransfer
+                                            ? " with the patient aboard"
+                                            : " with the load aboard");
+        Apply(job.id(), JobState::kFailed, now, what, kSystem);
+        Event(now, r.id, job.id(), "alarm: " + what + " at (" + Fmt(r.pose.x) + ", " +
+                                       Fmt(r.pose.y) + "): staff must take over",
+              true);
+      } else {
+        Apply(job.id(), JobState::kQueued, now, why, kSystem);
+      }
+    } else if (r.leg == Leg::kReturnLoad || r.leg == Leg::kAtReturn) {
+      Event(now, r.id, r.job_id,
+            "alarm: " + why + " returning cancelled job " + r.job_id + "'s load: staff must take over",
+            true);
+    }
+  }
+  r.job_id.clear();
+  r.leg = Leg::kNone;
+  r.destination.clear();
+  r.pending = false;
+  allocation_due_ = true;
+}
+
+int JobManager::Recover(double now) {
+  int resumed = 0;
+  for (Job& stored : store_.LoadUnfinished()) {
+    const std::string id = stored.id();
+    jobs_[id] = std::move(stored);
+    open_.insert(id);
+    ++resumed;
+    Job& job = jobs_[id];
+    if (job.state == JobState::kQueued) continue;
+    auto rit = robots_.find(job.robot_id);
+    if (rit == robots_.end()) {
+      // The robot is not in this fleet any more.
+      ManagedRobot ghost;
+      ghost.id = job.robot_id;
+      ghost.job_id = id;
+      TakeBack(ghost, "robot " + job.robot_id + " is not in the fleet after the restart", now);
+      continue;
+    }
+    ManagedRobot& r = rit->second;
+    r.job_id = id;
+    SetMode(r, RobotMode::kWorking, now);
+    switch (job.state) {
+      case JobState::kAssigned:
+        SendRobot(r, Leg::kToPickup, job.request.pickup, now);
+        Apply(id, JobState::kToPickup, now, "resumed after a restart: to " + job.request.pickup,
+              kSystem);
+        break;
+      case JobState::kToPickup:
+        SendRobot(r, Leg::kToPickup, job.request.pickup, now);
+        break;
+      case JobState::kAtPickup:
+        r.leg = Leg::kAtPickup;
+        r.destination = job.request.pickup;
+        break;
+      case JobState::kToDropoff:
+        SendRobot(r, Leg::kToDropoff, job.request.dropoff, now);
+        break;
+      case JobState::kAtDropoff:
+        r.leg = Leg::kAtDropoff;
+        r.destination = job.request.dropoff;
+        break;
+      default:
+        break;
+    }
+    Event(now, r.id, id, std::string("resumed after a restart in ") + ToString(job.state));
+  }
+  allocation_due_ = true;
+  return resumed;
+}
+
+JobStore::SubmitResult JobManager::Submit(const JobRequest& request, double now) {
+  std::vector<RobotKind> kinds;
+  for (const auto& [id, r] : robots_) kinds.push_back(r.kind);
+  ValidateRequest(request, facility_, now, kinds);
+  JobStore::SubmitResult result = store_.Submit(request, now);
+  if (result.created) {
+    const std::string id = result.job.id();
+    jobs_[id] = result.job;
+    open_.insert(id);
+    allocation_due_ = true;
+    Event(now, "", id,
+          std::string("submitted: ") + ToString(request.kind) + " " + request.pickup + " -> " +
+              request.dropoff + " (" + ToString(request.priority) + ", " + request.requester + ")");
+  } else if (jobs_.count(result.job.id()) == 0) {
+    // A repeat of a job stored before this manager started (and not recovered: finished).
+    jobs_[result.job.id()] = result.job;
+  }
+  return result;
+}
+
+Job JobManager::Cancel(const std::string& job_id, const Actor& actor, double now) {
+  auto it = jobs_.find(job_id);
+  if (it == jobs_.end()) throw std::invalid_argument("unknown job '" + job_id + "'");
+  if (IsFinal(it->second.state)) {
+    throw std::invalid_argument("job '" + job_id + "' is " + ToString(it->second.state) +
+                                " already: it cannot be cancelled");
+  }
+  const std::string robot_id = it->second.robot_id;
+  Job job = Apply(job_id, JobState::kCancelled, now, "cancelled by " + actor.name, actor);
+  auto rit = robots_.find(robot_id);
+  if (rit != robots_.end() && rit->second.job_id == job_id) {
+    ManagedRobot& r = rit->second;
+    if (const std::optional<std::string> back = ReturnPlaceAfterCancel(job)) {
+      SendRobot(r, Leg::kReturnLoad, *back, now);
+    } else {
+      Free(r, now);
+    }
+  }
+  allocation_due_ = true;
+  return job;
+}
+
+Job JobManager::Confirm(const std::string& job_id, const Actor& actor, double now) {
+  auto it = jobs_.find(job_id);
+  if (it == jobs_.end()) throw std::invalid_argument("unknown job '" + job_id + "'");
+  const Job& job = it->second;
+  const bool transfer = job.request.kind == JobKind::kPatientTransfer;
+  auto rit = robots_.find(job.robot_id);
+  ManagedRobot* r = rit != robots_.end() && rit->second.job_id == job_id ? &rit->second : nullptr;
+  if (job.state == JobState::kAtPickup && r != nullptr) {
+    Job done = Apply(job_id, JobState::kToDropoff, now,
+                     std::string(transfer ? "patient aboard" : "loaded") + ", confirmed by " +
+                         actor.name,
+                     actor);
+    SendRobot(*r, Leg::kToDropoff, done.request.dropoff, now);
+    return done;
+  }
+  if (job.state == JobState::kAtDropoff && r != nullptr) {
+    Job done = Apply(job_id, JobState::kCompleted, now,
+                     std::string(transfer ? "handed over" : "unloaded") + ", confirmed by " +
+                         actor.name,
+                     actor);
+    Free(*r, now);
+    return done;
+  }
+  if (job.state == JobState::kCancelled && r != nullptr && r->leg == Leg::kAtReturn) {
+    Event(now, r->id, job_id,
+          std::string(transfer ? "patient" : "load") + " back at " + r->destination +
+              ", taken off (confirmed by " + actor.name + ")");
+    Free(*r, now);
+    return job;
+  }
+  std::string waiting = "it is not waiting for a confirmation";
+  if (job.state == JobState::kCancelled && r != nullptr && r->leg == Leg::kReturnLoad) {
+    waiting = "its robot is still taking the load back to " + r->destination;
+  } else if (job.state == JobState::kToPickup || job.state == JobState::kAssigned) {
+    waiting = "the robot is not at the pickup yet";
+  } else if (job.state == JobState::kToDropoff) {
+    waiting = "the robot is not at the drop-off yet";
+  }
+  throw std::invalid_argument("job '" + job_id + "' is " + ToString(job.state) + ": " + waiting);
+}
+
+void JobManager::Pause(const std::string& robot_id, double now) {
+  ManagedRobot& r = Find(robot_id);
+  if (r.mode == RobotMode::kPaused) return;
+  r.resume_mode = r.mode;
+  r.resume_leg = r.leg;
+  r.resume_destination = r.destination;
+  SetMode(r, RobotMode::kPaused, now);
+  coordinator_.Stop(r.id);
+}
+
+void JobManager::Resume(const std::string& robot_id, double now) {
+  ManagedRobot& r = Find(robot_id);
+  if (r.mode != RobotMode::kPaused) return;
+  r.paused_by_emergency = false;
+  SetMode(r, r.resume_mode, now);
+  if (Driving(r.resume_leg)) {
+    SendRobot(r, r.resume_leg, r.resume_destination, now);
+  } else {
+    r.leg = r.resume_leg;
+    r.destination = r.resume_destination;
+  }
+  allocation_due_ = true;
+}
+
+std::vector<std::string> JobManager::EmergencyStop(const std::string& zone, double now) {
+  const map::Area* area = nullptr;
+  if (!zone.empty()) {
+    area = facility_.FindRoom(zone);
+    if (area == nullptr) {
+      for (const map::Area& z : facility_.zones) {
+        if (z.name == zone) area = &z;
+      }
+    }
+    if (area == nullptr) {
+      throw std::invalid_argument("emergency stop: unknown room or zone '" + zone +
+                                  "' in facility '" + facility_.name + "'");
+    }
+  }
+  std::vector<std::string> stopped;
+  for (auto& [id, r] : robots_) {
+    if (area != nullptr && !map::PolygonContains(area->polygon, {r.pose.x, r.pose.y})) continue;
+    if (r.mode == RobotMode::kPaused || r.mode == RobotMode::kOffline) continue;
+    Pause(id, now);
+    r.paused_by_emergency = true;
+    stopped.push_back(id);
+  }
+  Event(now, "", "",
+        "emergency stop" + (zone.empty() ? std::string(" of the fleet") : " in " + zone) + ": " +
+            std::to_string(stopped.size()) + " robots",
+        true);
+  return stopped;
+}
+
+std::vector<std::string> JobManager::ReleaseEmergency(double now) {
+  std::vector<std::string> released;
+  for (auto& [id, r] : robots_) {
+    if (r.mode == RobotMode::kPaused && r.paused_by_emergency) {
+      Resume(id, now);
+      released.push_back(id);
+    }
+  }
+  return released;
+}
+
+void JobManager::OnArrival(ManagedRobot& r, double now) {
+  switch (r.leg) {
+    case Leg::kToPickup:
+      r.leg = Leg::kAtPickup;
+      Apply(r.job_id, JobState::kAtPickup, now, "arrived at " + r.destination, kSystem);
+      break;
+    case Leg::kToDropoff:
+      r.leg = Leg::kAtDropoff;
+      Apply(r.job_id, JobState::kAtDropoff, now, "arrived at " + r.destination, kSystem);
+      break;
+    case Leg::kReturnLoad:
+      r.leg = Leg::kAtReturn;
+      Event(now, r.id, r.job_id, "back at " + r.destination + " with cancelled job " + r.job_id +
+                                     "'s load: waiting for staff to take it off");
+      break;
+    case Leg::kHome:
+      r.leg = Leg::kNone;
+      Event(now, r.id, "", "parked at " + r.destination);
+      break;
+    case Leg::kToCharger:
+      r.leg = Leg::kCharge;
+      Event(now, r.id, "", "charging at " + r.destination);
+      break;
+    case Leg::kBackOff: {
+      Event(now, r.id, r.job_id, "backed off to " + r.destination + ": resumes " +
+                                     ToString(r.resume_leg) + " " + r.resume_destination);
+      const Leg leg = r.resume_leg;
+      const std::string place = r.resume_destination;
+      r.destination.clear();  // the back-off place is free again
+      SendRobot(r, leg, place, now);
+      break;
+    }
+    default:
+      break;
+  }
+}
+
+std::optional<std::string> JobManager::FreeCharger(const ManagedRobot& r) const {
+  std::optional<std::string> best;
+  double best_d = kInf;
+  for (const map::Place& p : facility_.places) {
+    if (p.kind != map::PlaceKind::kCharger) continue;
+    // A charger is free when no other robot goes to it or stands on it (a robot whose home is a
+    // charger lends it while it is away; back home it waits until it is free again).
+    bool taken = false;
+    for (const auto& [id, other] : robots_) {
+      if (id != r.id && (other.destination == p.name || Distance(other.pose, p.pose) < 1.0)) {
+        taken = true;
+      }
+    }
+    if (taken) continue;
+    const double d = Distance(r.pose, p.pose);
+    if (d < best_d) {
+      best_d = d;
+      best = p.name;
+    }
+  }
+  return best;
+}
+
+void JobManager::AllocateJobs(double now) {
+  if (!allocation_due_ && now - last_allocation_ < s_.allocation_period) return;
+  allocation_due_ = false;
+  last_allocation_ = now;
+  std::vector<const Job*> waiting;
+  for (const std::string& id : open_) {
+    const Job& job = jobs_.at(id);
+    if (job.state == JobState::kQueued) waiting.push_back(&job);
+  }
+  // A pickup another robot is at or going to waits until it is free, and of several jobs from one
+  // pickup only the first (priority, then submission) is offered.
+  std::stable_sort(waiting.begin(), waiting.end(), [](const Job* a, const Job* b) {
+    if (a->request.priority != b->request.priority) return a->request.priority > b->request.priority;
+    if (a->submitted_at != b->submitted_at) return a->submitted_at < b->submitted_at;
+    return a->id() < b->id();
+  });
+  std::set<std::string> pickups;
+  for (const auto& [rid, r] : robots_) pickups.insert(r.destination);
+  std::vector<Job> queued;
+  for (const Job* job : waiting) {
+    if (pickups.insert(job->request.pickup).second) queued.push_back(*job);
+  }
+  std::vector<IdleRobot> idle;
+  for (const auto& [id, r] : robots_) {
+    if (r.mode != RobotMode::kIdle || r.pending) continue;
+    if (r.leg != Leg::kNone && r.leg != Leg::kHome) continue;
+    idle.push_back(IdleRobot{id, r.kind, r.pose, r.state_of_charge});
+  }
+  if (queued.empty() || idle.empty()) return;
+  const AllocationResult result =
+      s_.greedy ? AllocateGreedy(now, queued, idle, facility_, travel_, s_.allocation)
+                : Allocate(now, queued, idle, facility_, travel_, s_.allocation);
+  for (const Assignment& a : result.assignments) {
+    ManagedRobot& r = robots_.at(a.robot_id);
+    const Job& job = jobs_.at(a.job_id);
+    Apply(a.job_id, JobState::kAssigned, now,
+          "allocated (pickup in " + Fmt(a.estimate.to_pickup) + " s, done in " +
+              Fmt(a.estimate.completion - now) + " s)",
+          Actor{ActorKind::kSystem, "allocator"}, a.robot_id);
+    r.job_id = a.job_id;
+    SetMode(r, RobotMode::kWorking, now);
+    const std::string pickup = job.request.pickup;
+    SendRobot(r, Leg::kToPickup, pickup, now);
+    Apply(a.job_id, JobState::kToPickup, now, "to " + pickup, kSystem);
+  }
+}
+
+void JobManager::WatchProgress(double now) {
+  for (auto& [id, r] : robots_) {
+    if (!Driving(r.leg) || r.pending || r.mode == RobotMode::kPaused ||
+        r.mode == RobotMode::kOffline || r.mode == RobotMode::kError) {
+      r.progress_pose = r.pose;
+      r.progress_time = now;
+      continue;
+    }
+    if (Distance(r.pose, r.progress_pose) > s_.stuck_distance) {
+      r.progress_pose = r.pose;
+      r.progress_time = now;
+      continue;
+    }
+    if (now - r.progress_time < s_.stuck_time) continue;
+    // Stuck. What does it wait for? The nearest other robot within wait_for_range.
+    ManagedRobot* blocker = nullptr;
+    double nearest = s_.wait_for_range;
+    for (auto& [oid, o] : robots_) {
+      if (oid == id) continue;
+      const double d = Distance(r.pose, o.pose);
+      if (d < nearest) {
+        nearest = d;
+        blocker = &o;
+      }
+    }
+    r.progress_pose = r.pose;
+    r.progress_time = now;
+    if (blocker == nullptr) {
+      Event(now, id, r.job_id, "stuck for " + Fmt(s_.stuck_time) + " s with no robot near: replans");
+      SendRobot(r, r.leg, r.destination, now);
+      continue;
+    }
+    // A wait-for edge r -> blocker. The one of the two whose job matters less backs off; a
+    // blocker that is standing (waiting at a place, idle, charging) cannot back off itself.
+    auto weight = [&](const ManagedRobot& x) {
+      if (x.job_id.empty()) return 0.0;
+      auto it = jobs_.find(x.job_id);
+      if (it == jobs_.end() || IsFinal(it->second.state)) return 0.5;
+      return s_.allocation.Weight(it->second.request.priority) + (LoadAboard(it->second) ? 0.5 : 0.0);
+    };
+    ManagedRobot* yielder = &r;
+    if (Driving(blocker->leg) && !blocker->pending && blocker->mode != RobotMode::kPaused &&
+        weight(*blocker) < weight(r)) {
+      yielder = blocker;
+    }
+    // Back off to the nearest free parking-like place at least 4 m from the other robot.
+    const ManagedRobot& other = yielder == &r ? *blocker : r;
+    std::optional<std::string> refuge;
+    double best = kInf;
+    for (const map::Place& p : facility_.places) {
+      if (p.kind != map::PlaceKind::kParking && p.kind != map::PlaceKind::kCharger) continue;
+      bool taken = false;
+      for (const auto& [oid, o] : robots_) {
+        if (oid != yielder->id && (o.destination == p.name || Distance(o.pose, p.pose) < 1.0)) {
+          taken = true;
+        }
+      }
+      if (taken || Distance(p.pose, other.pose) < 4.0) continue;
+      const double d = Distance(p.pose, yielder->pose);
+      if (d < best) {
+        best = d;
+        refuge = p.name;
+      }
+    }
+    ++deadlocks_resolved_;
+    if (!refuge) {
+      Event(now, yielder->id, yielder->job_id,
+            "deadlock with " + other.id + ": no free place to back off to, replans");
+      SendRobot(*yielder, yielder->leg, yielder->destination, now);
+      continue;
+    }
+    Event(now, yielder->id, yielder->job_id,
+          "deadlock with " + other.id + ": backs off to " + *refuge);
+    if (yielder->leg != Leg::kBackOff) {
+      yielder->resume_leg = yielder->leg;
+      yielder->resume_destination = yielder->destination;
+    }
+    SendRobot(*yielder, Leg::kBackOff, *refuge, now);
+    yielder->progress_time = now;
+  }
+}
+
+void JobManager::Update(double now, std::span<const RobotReport> reports) {
+  unknown_reports_.clear();
+  for (const RobotReport& report : reports) {
+    auto it = robots_.find(report.id);
+    if (it == robots_.end()) {
+      unknown_reports_.push_back(report.id);
+      continue;
+    }
+    ManagedRobot& r = it->second;
+    r.pose = report.pose;
+    r.state_of_charge = report.state_of_charge;
+    r.last_report = now;
+    if (r.mode == RobotMode::kOffline) {
+      Event(now, r.id, "", "back online");
+      SetMode(r, RobotMode::kIdle, now);
+      Free(r, now);
+    }
+    if (report.fault && r.mode != RobotMode::kError) {
+      coordinator_.Stop(r.id);
+      TakeBack(r, "robot " + r.id + " reports a fault", now);
+      SetMode(r, RobotMode::kError, now);
+    } else if (!report.fault && r.mode == RobotMode::kError) {
+      Event(now, r.id, "", "fault cleared");
+      SetMode(r, RobotMode::kIdle, now);
+      Free(r, now);
+    }
+  }
+  if (first_update_ < 0.0) first_update_ = now;
+  for (auto& [id, r] : robots_) {
+    const double since = r.last_report >= 0.0 ? r.last_report : first_update_;
+    if (r.mode != RobotMode::kOffline && now - since > s_.offline_timeout) {
+      coordinator_.Stop(id);
+      TakeBack(r, "robot " + id + " offline (no report for " + Fmt(now - since) + " s)", now);
+      SetMode(r, RobotMode::kOffline, now);
+    }
+  }
+  // Arrivals, and sends that waited for their place.
+  for (auto& [id, r] : robots_) {
+    if (r.mode == RobotMode::kOffline || r.mode == RobotMode::kPaused ||
+        r.mode == RobotMode::kError) {
+      continue;
+    }
+    if (r.pending) {
+      SendRobot(r, r.leg, r.destination, now);
+      continue;
+    }
+    if (!Driving(r.leg)) continue;
+    const std::optional<RobotView> view = coordinator_.Robot(id);
+    if (view && view->activity == Activity::kArrived) OnArrival(r, now);
+  }
+  // Charging: leave when charged; idle robots low on battery go to a charger.
+  for (auto& [id, r] : robots_) {
+    if (r.leg == Leg::kCharge && r.state_of_charge >= s_.charge_target) {
+      Event(now, id, "", "charged (" + Fmt(100.0 * r.state_of_charge) + " %)");
+      Free(r, now);
+    } else if (r.mode == RobotMode::kIdle && (r.leg == Leg::kNone || r.leg == Leg::kHome) &&
+               r.state_of_charge < s_.charge_threshold) {
+      const map::Place* home = facility_.FindPlace(r.home);
+      if (home != nullptr && home->kind == map::PlaceKind::kCharger) {
+        // Its home is a charger: it charges there.
+        if (r.leg == Leg::kNone) r.leg = Leg::kCharge;
+        SetMode(r, RobotMode::kCharging, now);
+        continue;
+      }
+      if (const std::optional<std::string> charger = FreeCharger(r)) {
+        SetMode(r, RobotMode::kCharging, now);
+        SendRobot(r, Leg::kToCharger, *charger, now);
+      }
+    }
+  }
+  AllocateJobs(now);
+  WatchProgress(now);
+}
+
+}  // namespace wardfleet::fleet

@@ -1,0 +1,62 @@
+#include "wardfleet/fleet/travel_times.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "wardfleet/map/facility.hpp"
+
+namespace wardfleet::fleet {
+
+TravelTimes::TravelTimes(const map::WorldMap& world, planner::PlannerSettings planner,
+                         planner::SpeedSettings speed)
+    : world_(world), planner_settings_(std::move(planner)), speed_(speed) {
+  planner_settings_.Validate();
+}
+
+TravelTimes::~TravelTimes() = default;
+
+planner::RoutePlanner& TravelTimes::PlannerFor(RobotKind kind) {
+  std::unique_ptr<planner::RoutePlanner>& p = planners_[kind];
+  if (!p) {
+    const planner::Footprint fp = RobotModel::Of(kind).footprint();
+    p = std::make_unique<planner::RoutePlanner>(world_.grid(), fp, planner_settings_,
+                                                planner::KeyPoses(world_.facility(), fp));
+  }
+  return *p;
+}
+
+std::optional<double> TravelTimes::Estimate(RobotKind kind, const controller::Pose2& from,
+                                            const std::string& place) {
+  const map::Place& to = map::RequirePlace(world_.facility(), place);
+  // The place the robot stands at, if any: then the pair is cached.
+  const map::Place* at = nullptr;
+  for (const map::Place& p : world_.facility().places) {
+    const double heading_error =
+        std::abs(std::remainder(p.pose.heading - from.heading, 2.0 * std::numbers::pi));
+    if (std::hypot(p.pose.x - from.x, p.pose.y - from.y) <= snap_radius && heading_error <= 0.5) {
+      at = &p;
+      break;
+    }
+  }
+  if (at != nullptr && at->name == place) return 0.0;
+  std::tuple<RobotKind, std::string, std::string> key{kind, at ? at->name : std::string(), place};
+  if (at != nullptr) {
+    if (auto it = cache_.find(key); it != cache_.end()) {
+      ++hits_;
+      return it->second;
+    }
+  }
+  ++plans_;
+  const RobotModel model = RobotModel::Of(kind);
+  const planner::Route route = PlannerFor(kind).Plan(at ? at->pose : from, to.pose);
+  std::optional<double> seconds;
+  if (route.ok()) {
+    seconds = planner::TimeParameterise(route.poses, model.geometry, speed_,
+                                        planner::FacilitySpeedLimit(world_.facility(), speed_))
+                  .duration();
+  }
+  if (at != nullptr) cache_[key] = seconds;
+  return seconds;
+}
+
+}  // namespace wardfleet::fleet

@@ -1,0 +1,113 @@
+#pragma once
+// `wardfleet simulate` (issue 5): a ward's fleet doing a seeded stream of patient-transfer and
+// material jobs, in one process on a simulated clock, with the same core code the server runs:
+// fleet::JobManager (store, allocation, robot lifecycle), fleet::Coordinator (one APF-MPC per
+// robot) and the planner. Each robot's plant is the rigid-body model integrated with RK4 between
+// the 10 Hz cycles, its battery drains with distance and time and charges at chargers, and staff
+// confirm each pickup and drop-off after a seeded dwell. Deterministic for a seed (except the wall
+// time). docs/sim.md, "Ward simulation".
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "wardfleet/fleet/job.hpp"
+#include "wardfleet/fleet/job_manager.hpp"
+#include "wardfleet/map/facility.hpp"
+
+namespace wardfleet::sim {
+
+struct WardSimSettings {
+  int beds = 3;
+  int carts = 3;
+  int jobs = 30;
+  std::uint32_t seed = 1;
+  /// s of simulated time after which the run stops, finished or not.
+  double duration = 3.0 * 3600.0;
+  /// s, the mean time between job requests (exponential; the first at t = 5 s).
+  double mean_interarrival = 60.0;
+  /// Share of patient transfers among the jobs (when the fleet has beds and carts). [0, 1].
+  double transfer_share = 0.5;
+  /// Shares of urgent and stat jobs; the rest are routine.
+  double urgent_share = 0.2;
+  double stat_share = 0.1;
+  /// s, the mean staff time at a pickup and at a drop-off before the confirmation (uniform in
+  /// [0.5, 1.5] times the mean).
+  double pickup_dwell = 40.0;
+  double dropoff_dwell = 40.0;
+  /// The baseline allocation (fleet::AllocateGreedy) instead of the assignment.
+  bool greedy = false;
+  /// Batteries: each robot starts with a state of charge drawn uniformly in [initial_soc_min, 1];
+  /// drains as fleet::EnergyModel; charges at a charger to full in charge_time s.
+  double initial_soc_min = 0.5;
+  double charge_time = 1800.0;
+  /// A robot taken offline (no reports, it brakes to a standstill and stays) at offline_at s,
+  /// back online at offline_at + offline_for (0: for good). Empty: none.
+  std::string offline_robot;
+  double offline_at = 0.0;
+  double offline_for = 0.0;
+  /// A robot stuck (driving but not moving 0.3 m) for longer than this (s) counts as a deadlock.
+  double deadlock_time = 60.0;
+  /// The job store's file; empty: a fresh temporary file, removed afterwards.
+  std::string store_path;
+  fleet::JobManagerSettings manager;
+  /// Throws std::invalid_argument naming the field and value.
+  void Validate() const;
+};
+
+struct WardSimJob {
+  std::string id;
+  std::string kind;
+  std::string priority;
+  std::string pickup;
+  std::string dropoff;
+  std::string robot;   ///< the robot that did it last
+  std::string state;   ///< final (or last) state
+  double submitted = 0.0;
+  double finished = -1.0;  ///< s, when it reached a final state; -1: not
+};
+
+struct WardSimResult {
+  std::string facility;
+  std::uint32_t seed = 0;
+  bool greedy = false;
+  int jobs_total = 0;      ///< requests accepted
+  int jobs_rejected = 0;   ///< requests the manager refused (should be none)
+  int jobs_completed = 0;
+  int jobs_failed = 0;
+  int jobs_cancelled = 0;
+  int jobs_unfinished = 0;  ///< still open when the time cap was reached
+  int jobs_lost = 0;        ///< accepted but no longer known to the store or the manager
+  int deadlocks = 0;        ///< robots stuck for more than deadlock_time
+  int deadlocks_resolved = 0;  ///< by the manager's wait-for rule
+  int collisions = 0;
+  std::vector<std::string> collision_events;
+  double min_clearance_robots = 0.0;
+  double completion_mean = 0.0;  ///< s, submitted -> completed, over completed jobs
+  double completion_p95 = 0.0;
+  std::map<std::string, double> utilisation;  ///< robot id -> share of the time working
+  std::map<std::string, double> distance;     ///< robot id -> m driven
+  std::map<std::string, double> final_soc;
+  std::map<std::string, int> routes_planned;  ///< robot id -> routes the coordinator planned
+  int charges = 0;  ///< visits to a charger
+  double sim_time = 0.0;
+  double wall_time = 0.0;
+  double jobs_per_hour = 0.0;  ///< completed per simulated hour
+  std::vector<WardSimJob> jobs;
+  std::vector<fleet::FleetEvent> events;
+};
+
+/// Runs the ward. The facility must have bed bays (for transfers) or pickups (for material),
+/// and a parking, charger or other free place per robot for its home. Throws
+/// std::invalid_argument for invalid settings or a facility that cannot host the fleet (naming
+/// what is missing).
+WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings& settings);
+
+/// The result as JSON: jobs_total, jobs_completed, jobs_failed, jobs_unfinished, jobs_lost,
+/// deadlocks, collisions, completion_time_s {mean, p95}, utilisation {id: 0..1}, sim_time_s,
+/// wall_time_s and more (docs/sim.md).
+nlohmann::json WardSimJson(const WardSimResult& result, bool with_jobs = false);
+
+}  // namespace wardfleet::sim

@@ -1,0 +1,378 @@
+// The robot lifecycle that carries out jobs (fleet::JobManager): each job's legs with the real
+// coordinator, with robots "teleported" by their reports (the physics is the simulation's,
+// tests/sim/ward_sim_test.cpp), so that what is tested here is the bookkeeping: who does which job,
+// what the store holds after each step, and what staff are told.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "wardfleet/fleet/job_manager.hpp"
+#include "wardfleet/map/facility.hpp"
+#include "wardfleet/map/world_map.hpp"
+#include "wardfleet/planner/planner.hpp"
+
+namespace wardfleet::fleet {
+namespace {
+
+const Actor kNurse{ActorKind::kStaff, "nurse.kim"};
+const Actor kRequester{ActorKind::kRequester, "ward-3 EHR"};
+
+std::string TempPath(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() /
+                 ("wardfleet-jm-" + std::to_string(::getpid()) + "-" + name + ".sqlite");
+  for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(p.string() + s);
+  return p.string();
+}
+
+// Straight-line travel at 0.8 m/s: fast and deterministic (allocation's own tests cover the cost).
+std::optional<double> StraightLine(const std::string&, const Pose2& from, const std::string& place) {
+  const map::Place& p = map::RequirePlace(map::DefaultFacility(), place);
+  return std::hypot(p.pose.x - from.x, p.pose.y - from.y) / 0.8;
+}
+
+class JobManagerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    planner::SeedOmpl(3);
+    world_ = new map::WorldMap(map::DefaultFacility());
+  }
+  static void TearDownTestSuite() { delete world_; }
+
+  void SetUp() override {
+    path_ = TempPath(::testing::UnitTest::GetInstance()->current_test_info()->name());
+    Open();
+  }
+  void TearDown() override {
+    manager_.reset();
+    store_.reset();
+    coordinator_.reset();
+    for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + s);
+  }
+
+  // A fresh coordinator and manager on the store file (a restart when called again).
+  void Open(JobManagerSettings settings = {}) {
+    manager_.reset();
+    store_.reset();
+    coordinator_ = std::make_unique<Coordinator>(*world_);
+    store_ = std::make_unique<JobStore>(path_);
+    manager_ = std::make_unique<JobManager>(map::DefaultFacility(), *coordinator_, *store_,
+                                            StraightLine, settings);
+    manager_->AddRobot("bed_1", RobotModel::Bed(), "parking_01");
+    manager_->AddRobot("bed_2", RobotModel::Bed(), "parking_02");
+    manager_->AddRobot("cart_1", RobotModel::Cart(), "parking_03");
+    poses_.clear();
+    for (const auto& [id, r] : manager_->robots()) poses_[id] = r.pose;
+  }
+
+  // One cycle at time t: every robot (but `silent`) reports its pose, at rest; the coordinator
+  // runs its cycle on the same states.
+  void Cycle(double t, const std::vector<std::string>& silent = {}) {
+    std::vector<RobotReport> reports;
+    std::vector<RobotObservation> observations;
+    for (const auto& [id, pose] : poses_) {
+      if (std::find(silent.begin(), silent.end(), id) != silent.end()) continue;
+      reports.push_back({id, pose, 0.0, soc_.count(id) ? soc_[id] : 1.0, false});
+      controller::State x;
+      x << pose.x, pose.y, pose.heading, 0.0, 0.0;
+      observations.push_back({id, x, controller::Input::Zero()});
+    }
+    manager_->Update(t, reports);
+    coordinator_->BeginCycle(t, observations, {});
+    for (std::size_t k = 0; k < coordinator_->num_solves(); ++k) coordinator_->SolveOne(k);
+    coordinator_->EndCycle();
+  }
+
+  // The robot is put at its destination; two cycles let the coordinator see it arrive and the
+  // manager act on it.
+  void Arrive(const std::string& robot, double& t) {
+    const ManagedRobot& r = manager_->Robot(robot);
+    ASSERT_FALSE(r.destination.empty()) << robot << " has no destination";
+    poses_[robot] = map::DefaultFacility().FindPlace(r.destination)->pose;
+    Cycle(t += 0.1);
+    Cycle(t += 0.1);
+  }
+
+  JobRequest Transfer(const std::string& id, const std::string& from, const std::string& to) {
+    JobRequest q;
+    q.id = id;
+    q.kind = JobKind::kPatientTransfer;
+    q.requester = "ward-3 EHR";
+    q.pickup = from;
+    q.dropoff = to;
+    return q;
+  }
+
+  const Job& JobOf(const std::string& id) { return manager_->jobs().at(id); }
+
+  static map::WorldMap* world_;
+  std::string path_;
+  std::unique_ptr<Coordinator> coordinator_;
+  std::unique_ptr<JobStore> store_;
+  std::unique_ptr<JobManager> manager_;
+  std::map<std::string, Pose2> poses_;
+  std::map<std::string, double> soc_;
+};
+map::WorldMap* JobManagerTest::world_ = nullptr;
+
+TEST_F(JobManagerTest, APatientTransferGoesThroughEveryStateWithWhoAndWhen) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-1", "bay_03", "radiology"), t);
+  Cycle(t += 0.1);
+  ASSERT_EQ(JobOf("t-1").state, JobState::kToPickup);
+  const std::string bed = JobOf("t-1").robot_id;
+  EXPECT_TRUE(bed == "bed_1" || bed == "bed_2") << bed;  // never the cart
+  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot(bed).destination, "bay_03");
+  EXPECT_THROW(manager_->Confirm("t-1", kNurse, t), std::invalid_argument);
+
+  Arrive(bed, t);
+  ASSERT_EQ(JobOf("t-1").state, JobState::kAtPickup);
+  manager_->Confirm("t-1", kNurse, t += 30.0);
+  EXPECT_EQ(JobOf("t-1").state, JobState::kToDropoff);
+  EXPECT_EQ(manager_->Robot(bed).destination, "radiology");
+  Arrive(bed, t);
+  ASSERT_EQ(JobOf("t-1").state, JobState::kAtDropoff);
+  manager_->Confirm("t-1", Actor{ActorKind::kStaff, "radiographer.li"}, t += 20.0);
+  EXPECT_EQ(JobOf("t-1").state, JobState::kCompleted);
+  // The robot is free and goes home.
+  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kHome);
+  EXPECT_EQ(manager_->Robot(bed).destination, manager_->Robot(bed).home);
+
+  // The stored history answers "who moved this patient when".
+  const Job stored = *store_->Find("t-1");
+  std::vector<JobState> states;
+  for (const Transition& tr : stored.history) states.push_back(tr.to);
+  EXPECT_EQ(states, (std::vector<JobState>{JobState::kQueued, JobState::kAssigned,
+                                           JobState::kToPickup, JobState::kAtPickup,
+                                           JobState::kToDropoff, JobState::kAtDropoff,
+                                           JobState::kCompleted}));
+  const Transition& aboard = stored.history[4];
+  EXPECT_EQ(aboard.actor, kNurse);
+  EXPECT_EQ(aboard.robot_id, bed);
+  EXPECT_NE(aboard.cause.find("patient aboard"), std::string::npos) << aboard.cause;
+  EXPECT_EQ(stored.history[6].actor.name, "radiographer.li");
+}
+
+TEST_F(JobManagerTest, AConfirmationNobodyWaitsForNamesTheJobAndItsState) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-2", "bay_04", "lift_a"), t);
+  Cycle(t += 0.1);
+  try {
+    manager_->Confirm("t-2", kNurse, t);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "job 't-2' is to_pickup: the robot is not at the pickup yet");
+  }
+  try {
+    manager_->Confirm("t-99", kNurse, t);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "unknown job 't-99'");
+  }
+}
+
+TEST_F(JobManagerTest, CancelledWithThePatientAboardTheBedTakesThemBack) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-3", "bay_05", "radiology"), t);
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-3").robot_id;
+  Arrive(bed, t);
+  manager_->Confirm("t-3", kNurse, t += 10.0);
+  Cycle(t += 0.1);
+  manager_->Cancel("t-3", kRequester, t += 5.0);
+  EXPECT_EQ(JobOf("t-3").state, JobState::kCancelled);
+  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kReturnLoad);
+  EXPECT_EQ(manager_->Robot(bed).destination, "bay_05");
+  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
+  Arrive(bed, t);
+  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kAtReturn);
+  manager_->Confirm("t-3", kNurse, t += 10.0);  // the patient is back in the bay
+  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kIdle);
+  EXPECT_THROW(manager_->Cancel("t-3", kRequester, t), std::invalid_argument);
+
+  // Cancelled before anything is aboard: the robot is free at once.
+  manager_->Submit(Transfer("t-4", "bay_06", "lift_b"), t);
+  Cycle(t += 0.1);
+  const std::string other = JobOf("t-4").robot_id;
+  ASSERT_FALSE(other.empty());
+  manager_->Cancel("t-4", kRequester, t += 1.0);
+  EXPECT_EQ(manager_->Robot(other).mode, RobotMode::kIdle);
+  EXPECT_TRUE(manager_->Robot(other).job_id.empty());
+}
+
+TEST_F(JobManagerTest, ARobotThatGoesOfflineHasItsJobReassigned) {
+  JobManagerSettings s;
+  s.offline_timeout = 1.0;
+  Open(s);
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-5", "bay_07", "lift_a"), t);
+  Cycle(t += 0.1);
+  const std::string first = JobOf("t-5").robot_id;
+  const std::string second = first == "bed_1" ? "bed_2" : "bed_1";
+  for (int k = 0; k < 15; ++k) Cycle(t += 0.1, {first});
+  EXPECT_EQ(manager_->Robot(first).mode, RobotMode::kOffline);
+  EXPECT_EQ(JobOf("t-5").state, JobState::kToPickup);
+  EXPECT_EQ(JobOf("t-5").robot_id, second);
+  const Job stored = *store_->Find("t-5");
+  bool requeued = false;
+  for (const Transition& tr : stored.history) {
+    requeued = requeued || (tr.to == JobState::kQueued && tr.cause.find(first + " offline") !=
+                                                              std::string::npos);
+  }
+  EXPECT_TRUE(requeued);
+  // Back online: idle, and home.
+  Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot(first).mode, RobotMode::kIdle);
+}
+
+TEST_F(JobManagerTest, ARobotLostWithThePatientAboardRaisesAnAlarm) {
+  JobManagerSettings s;
+  s.offline_timeout = 1.0;
+  Open(s);
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-6", "bay_08", "lift_b"), t);
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-6").robot_id;
+  Arrive(bed, t);
+  manager_->Confirm("t-6", kNurse, t += 5.0);
+  manager_->TakeEvents();
+  for (int k = 0; k < 15; ++k) Cycle(t += 0.1, {bed});
+  EXPECT_EQ(JobOf("t-6").state, JobState::kFailed);
+  EXPECT_NE(JobOf("t-6").failure_reason.find("with the patient aboard"), std::string::npos)
+      << JobOf("t-6").failure_reason;
+  bool alarm = false;
+  for (const FleetEvent& e : manager_->TakeEvents()) alarm = alarm || (e.alarm && e.job_id == "t-6");
+  EXPECT_TRUE(alarm);
+}
+
+TEST_F(JobManagerTest, ARestartResumesEveryAcknowledgedJobWithoutDuplicates) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-7", "bay_09", "lift_a"), t);
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-7").robot_id;
+  Arrive(bed, t);
+  manager_->Confirm("t-7", kNurse, t += 5.0);  // to_dropoff, the patient aboard
+  JobRequest material;
+  material.id = "m-1";
+  material.kind = JobKind::kMaterial;
+  material.requester = "supply desk";
+  material.pickup = "clean_pickup_01";
+  material.dropoff = "bay_02";
+  material.earliest_start = t + 3600.0;  // stays queued
+  manager_->Submit(material, t);
+  const Pose2 where = poses_[bed];
+
+  // The server dies here; a new one opens the same store.
+  Open();
+  poses_[bed] = where;
+  EXPECT_EQ(manager_->Recover(t += 10.0), 2);
+  EXPECT_EQ(JobOf("t-7").state, JobState::kToDropoff);
+  EXPECT_EQ(JobOf("t-7").robot_id, bed);
+  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToDropoff);
+  EXPECT_EQ(manager_->Robot(bed).destination, "lift_a");
+  EXPECT_EQ(JobOf("m-1").state, JobState::kQueued);
+  // A client retrying its request gets the original answer, not a second job.
+  const JobStore::SubmitResult again = manager_->Submit(material, t);
+  EXPECT_FALSE(again.created);
+  EXPECT_EQ(store_->Count(), 2);
+  Cycle(t += 0.1);
+  Arrive(bed, t);
+  manager_->Confirm("t-7", kNurse, t += 5.0);
+  EXPECT_EQ(JobOf("t-7").state, JobState::kCompleted);
+}
+
+TEST_F(JobManagerTest, BadRequestsAreRefusedWithWhatIsWrong) {
+  const double t = 100.0;
+  Cycle(t);
+  auto message = [&](const JobRequest& q) {
+    try {
+      manager_->Submit(q, t);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message(Transfer("b-1", "bay_99", "lift_a")).find("unknown place 'bay_99'"),
+            std::string::npos);
+  JobRequest late = Transfer("b-2", "bay_01", "lift_a");
+  late.deadline = 50.0;
+  EXPECT_NE(message(late).find("has already passed"), std::string::npos) << message(late);
+  manager_->Submit(Transfer("b-3", "bay_01", "lift_a"), t);
+  EXPECT_NE(message(Transfer("b-3", "bay_02", "lift_a")).find("different content"),
+            std::string::npos);
+  EXPECT_EQ(store_->Count(), 1);  // nothing refused was stored
+}
+
+TEST_F(JobManagerTest, ALowBatteryRobotChargesAndIsNotGivenAJobItCannotFinish) {
+  double t = 0.0;
+  soc_["bed_1"] = 0.16;  // above the reserve, below the charge threshold
+  soc_["bed_2"] = 1.0;
+  Cycle(t);
+  EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kCharging);
+  EXPECT_EQ(manager_->Robot("bed_1").leg, Leg::kToCharger);
+  manager_->Submit(Transfer("t-8", "bay_01", "radiology"), t);
+  Cycle(t += 0.1);
+  EXPECT_EQ(JobOf("t-8").robot_id, "bed_2");
+  Arrive("bed_1", t);
+  EXPECT_EQ(manager_->Robot("bed_1").leg, Leg::kCharge);
+  soc_["bed_1"] = 0.95;
+  Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot("bed_1").leg, Leg::kHome);
+}
+
+TEST_F(JobManagerTest, PauseResumeAndEmergencyStop) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-9", "bay_10", "lift_a"), t);
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-9").robot_id;
+  manager_->Pause(bed, t);
+  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kPaused);
+  EXPECT_EQ(coordinator_->Robot(bed)->activity, Activity::kIdle);
+  manager_->Resume(bed, t += 1.0);
+  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot(bed).destination, "bay_10");
+  EXPECT_NE(coordinator_->Robot(bed)->activity, Activity::kIdle);  // driving (or turning) again
+
+  const std::vector<std::string> stopped = manager_->EmergencyStop("", t);
+  EXPECT_EQ(stopped.size(), 3u);
+  for (const auto& [id, r] : manager_->robots()) EXPECT_EQ(r.mode, RobotMode::kPaused) << id;
+  EXPECT_EQ(manager_->ReleaseEmergency(t += 1.0).size(), 3u);
+  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
+  try {
+    manager_->EmergencyStop("room_99", t);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown room or zone 'room_99'"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(manager_->Pause("bed_9", t), std::invalid_argument);
+}
+
+TEST_F(JobManagerTest, TwoJobsForOneBayDoNotSendTwoRobotsThere) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-10", "bay_11", "lift_a"), t);
+  manager_->Submit(Transfer("t-11", "bay_11", "lift_b"), t);
+  Cycle(t += 0.1);
+  int going = 0;
+  for (const auto& [id, r] : manager_->robots()) going += r.destination == "bay_11" ? 1 : 0;
+  EXPECT_EQ(going, 1);
+  EXPECT_EQ(JobOf("t-11").state, JobState::kQueued);
+}
+
+}  // namespace
+}  // namespace wardfleet::fleet
