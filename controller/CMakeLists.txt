@@ -8,4 +8,5 @@ wardfleet_module(controller
     src/obstacle.cpp
     src/qp_solver.cpp
     src/settings.cpp
+    src/turn_in_place.cpp
   LIBRARIES Eigen3::Eigen)

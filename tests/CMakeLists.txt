@@ -24,6 +24,7 @@ wardfleet_tests(controller
     controller/obstacle_test.cpp
     controller/qp_solver_test.cpp
     controller/settings_test.cpp
+    controller/turn_in_place_test.cpp
   LIBRARIES wardfleet::controller PkgConfig::IPOPT)
 
 wardfleet_tests(map

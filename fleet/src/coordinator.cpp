@@ -28,6 +28,8 @@ const char* ToString(Activity activity) {
       return "arrived";
     case Activity::kNoRoute:
       return "no_route";
+    case Activity::kTurning:
+      return "turning";
   }
   return "unknown";
 }
@@ -53,6 +55,10 @@ constexpr double kInteractionStep = 0.5;
 // m; spacing of the route-ahead samples the traffic rules compare.
 constexpr double kPathSpacing = 0.25;
 
+// m; a turn in place does not start while another robot or a person is within the circle the
+// footprint sweeps plus this.
+constexpr double kSweepMargin = 0.3;
+
 // Obstacle ids: robots by their coordinator number, people and objects after them.
 constexpr int kPeopleIdBase = 1'000'000;
 
@@ -75,6 +81,7 @@ Vec2 WorldVelocity(const RobotModel& model, const State& x, const Input& u) {
 
 void CoordinatorSettings::Validate() const {
   mpc.Validate();
+  turn.Validate();
   speed.Validate();
   Require(goal_position_tolerance > 0.0 && goal_position_tolerance <= 2.0,
           "goal_position_tolerance", goal_position_tolerance, "(0, 2] m");
@@ -120,6 +127,7 @@ class Coordinator::Impl {
     int number = 0;  // obstacle id for the other robots' MPCs
     RobotModel model;
     std::unique_ptr<controller::MpcController> mpc;
+    std::optional<controller::TurnInPlace> turn;  // when settings.turn_in_place
     std::optional<planner::RouteFollower> follower;
     std::optional<Pose2> goal;
     Activity activity = Activity::kIdle;
@@ -213,7 +221,8 @@ class Coordinator::Impl {
     RobotView v;
     v.id = e.id;
     v.model = e.model;
-    v.activity = e.activity;
+    const bool turning = e.activity == Activity::kDriving && e.turn && e.turn->active();
+    v.activity = turning ? Activity::kTurning : e.activity;
     v.goal = e.goal;
     v.route_length = e.route_length;
     if (e.follower && e.follower->trajectory().points.size() > 1) {
@@ -247,6 +256,7 @@ class Coordinator::Impl {
   bool Oncoming(const Solve& solve) const;
   void KeepRight(const Entry& e, std::vector<ReferencePoint>* window) const;
   void HoldStill(Solve& solve) const;
+  bool SweepIsClear(const Solve& solve) const;
 };
 
 Obstacle Coordinator::Impl::AsObstacle(const Entry& e, const State& x, const Input& u) const {
@@ -505,6 +515,20 @@ void Coordinator::Impl::HoldStill(Solve& solve) const {
   cmd.status = MpcStatus::kOptimal;
 }
 
+bool Coordinator::Impl::SweepIsClear(const Solve& solve) const {
+  const State& x = solve.observation.state;
+  const double r = solve.entry->model.circumradius() + kSweepMargin;
+  for (const Obstacle& o : solve.obstacles) {
+    if (o.id < 0) continue;  // observed regions: the route keeps the planner's margin from them
+    double extent = 0.0;
+    for (int i = 0; i < o.shape.size(); ++i) extent = std::max(extent, o.shape.vertex(i).norm());
+    if (std::hypot(o.pose.x - x[controller::kX], o.pose.y - x[controller::kY]) < r + extent) {
+      return false;
+    }
+  }
+  return true;
+}
+
 void Coordinator::Impl::KeepRight(const Entry& e, std::vector<ReferencePoint>* window) const {
   const double margin = s_.planner.margin;
   const double length = e.model.geometry.length, width = e.model.geometry.width;
@@ -556,6 +580,7 @@ void Coordinator::Impl::SolveOne(std::size_t k) {
 
   cmd.activity = e.activity;
   if (!solve.driving) {
+    if (e.turn) e.turn->Reset();
     HoldStill(solve);
     return;
   }
@@ -612,6 +637,26 @@ void Coordinator::Impl::SolveOne(std::size_t k) {
   cmd.keeping_right = solve.keeping_right;
   cmd.yielding_to = solve.yielding_to;
 
+  if (e.turn) {
+    // A turn in place the MPC cannot see how to make (docs/controller.md): detected on the whole
+    // route ahead (the window holds only part of a long turn). Not started while the robot
+    // yields (its reference is held) or while another robot or a person is within the circle
+    // it would sweep; once started it runs to its end, the others seeing it along its plan.
+    std::span<const ReferencePoint> ahead;
+    if (e.turn->active() || (!std::isfinite(solve.stop_distance) && SweepIsClear(solve))) {
+      ahead = std::span(e.follower->trajectory().points).subspan(e.follower->progress());
+    }
+    const controller::TurnStep turn = e.turn->Step(x, solve.observation.previous_input, ahead);
+    if (turn.active) {
+      cmd.activity = Activity::kTurning;
+      cmd.input = turn.command;
+      cmd.status = MpcStatus::kOptimal;
+      cmd.predicted = e.turn->Predict(x, turn.command, ms.horizon_steps);
+      e.last_status = cmd.status;
+      return;
+    }
+    if (turn.ended) e.mpc->Reset();  // it starts from the input the robot was actually given
+  }
   const controller::MpcResult& r =
       e.mpc->Step({x, solve.observation.previous_input, solve.window, solve.obstacles, near.walls});
   cmd.input = r.command;
@@ -651,6 +696,7 @@ void Coordinator::AddRobot(const std::string& id, const RobotModel& model) {
   e.number = impl_->next_number_++;
   e.model = model;
   e.mpc = std::make_unique<controller::MpcController>(model.geometry, impl_->s_.mpc);
+  if (impl_->s_.turn_in_place) e.turn.emplace(model.geometry, impl_->s_.mpc, impl_->s_.turn);
   impl_->robots_.emplace(id, std::move(e));
 }
 

@@ -1,6 +1,7 @@
 #include "wardfleet/planner/trajectory.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -19,6 +20,73 @@ using controller::WrapAngle;
 // steering angle then within [-pi/2, pi/2] as the drive allows (Eq. 24).
 double WheelSpeed(const Vec2& v) { return v.x() < 0.0 ? -v.norm() : v.norm(); }
 
+// Folds an angle into (-pi/2, pi/2]: a wheel steered at a rolls backward what it rolls forward
+// at a + pi.
+double FoldHalfTurn(double a) {
+  a = std::remainder(a, std::numbers::pi);
+  return a <= -0.5 * std::numbers::pi ? a + std::numbers::pi : a;
+}
+
+// The nodes of `p` (indices 1 .. n-2) where the direction the C.G. moves in, in the body frame
+// (folded: ahead and back are one steering), changes by more than `angle` within `window` of
+// footprint motion on either side: one node per such stretch, the one with the largest change
+// from the step before it to the step after it. Only steps that are mostly translation count
+// (in a turn in place the wheels' steering is controller::TurnInPlace's business, and where the
+// robot turns while it drives the MPC steers).
+std::vector<std::size_t> SteeringStops(const std::vector<Pose2>& p, double radius, double angle,
+                                       double window) {
+  std::vector<std::size_t> stops;
+  const std::size_t n = p.size();
+  if (angle <= 0.0 || n < 3) return stops;
+  std::vector<double> du(n - 1);
+  std::vector<std::array<double, 1>> steer(n - 1);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double dx = p[i + 1].x - p[i].x, dy = p[i + 1].y - p[i].y;
+    const double ds = std::hypot(dx, dy);
+    const double turn = WrapAngle(p[i + 1].heading - p[i].heading);
+    du[i] = ds + radius * std::abs(turn);
+    const double c = std::cos(p[i].heading), s = std::sin(p[i].heading);
+    steer[i][0] = ds > 1e-6 && ds >= 0.5 * du[i]
+                      ? FoldHalfTurn(std::atan2(-s * dx + c * dy, c * dx + s * dy))
+                      : std::numeric_limits<double>::quiet_NaN();
+  }
+  const auto change = [&](std::size_t a, std::size_t b) {  // steps a, b
+    double most = 0.0;
+    for (int w = 0; w < 1; ++w) {
+      if (std::isnan(steer[a][w]) || std::isnan(steer[b][w])) continue;
+      most = std::max(most, std::abs(FoldHalfTurn(steer[b][w] - steer[a][w])));
+    }
+    return most;
+  };
+  std::size_t best = 0;
+  double best_step = -1.0;
+  for (std::size_t node = 1; node + 1 < n; ++node) {
+    // The steps before the node (node-1, node-2, ...) and after it (node, node+1, ...) within
+    // the window.
+    double most = 0.0, back = 0.0;
+    for (std::size_t j = node; j-- > 0 && back <= window;) {
+      back += du[j];
+      double ahead = 0.0;
+      for (std::size_t l = node; l + 1 < n && ahead <= window; ++l) {
+        ahead += du[l];
+        most = std::max(most, change(j, l));
+      }
+    }
+    if (most > angle) {
+      const double here = change(node - 1, node);
+      if (here > best_step) {
+        best_step = here;
+        best = node;
+      }
+    } else if (best_step >= 0.0) {
+      stops.push_back(best);
+      best_step = -1.0;
+    }
+  }
+  if (best_step >= 0.0) stops.push_back(best);
+  return stops;
+}
+
 }  // namespace
 
 void SpeedSettings::Validate() const {
@@ -35,6 +103,21 @@ void SpeedSettings::Validate() const {
   positive("door_speed", door_speed);
   positive("reverse_speed", reverse_speed);
   positive("sample_time", sample_time);
+  if (!(steering_stop_angle >= 0.0 && steering_stop_angle <= 0.5 * std::numbers::pi)) {
+    throw std::invalid_argument(
+        "SpeedSettings.steering_stop_angle = " + std::to_string(steering_stop_angle) +
+        " is out of range: expected [0, pi/2] rad");
+  }
+  if (!(steering_stop_window > 0.0 && steering_stop_window <= 5.0)) {
+    throw std::invalid_argument(
+        "SpeedSettings.steering_stop_window = " + std::to_string(steering_stop_window) +
+        " is out of range: expected (0, 5] m");
+  }
+  if (!(steering_stop_dwell >= 0.0 && steering_stop_dwell <= 10.0)) {
+    throw std::invalid_argument(
+        "SpeedSettings.steering_stop_dwell = " + std::to_string(steering_stop_dwell) +
+        " is out of range: expected [0, 10] s");
+  }
   if (!(door_distance >= 0.0) || !std::isfinite(door_distance)) {
     throw std::invalid_argument("SpeedSettings.door_distance must be non-negative, got " +
                                 std::to_string(door_distance));
@@ -75,7 +158,29 @@ Trajectory TimeParameterise(const std::vector<Pose2>& poses,
   trajectory.sample_time = settings.sample_time;
   if (poses.empty()) return trajectory;
   const double radius = 0.5 * std::hypot(geometry.length, geometry.width);
-  const std::vector<Pose2> p = Densify(poses, 0.05, radius);
+  std::vector<Pose2> p = Densify(poses, 0.05, radius);
+  // Where the wheels must re-steer far, the reference rests: the pose repeated, the step between
+  // the two copies taking steering_stop_dwell.
+  std::vector<bool> dwell(p.size(), false);  // per step
+  {
+    const std::vector<std::size_t> stops =
+        SteeringStops(p, radius, settings.steering_stop_angle, settings.steering_stop_window);
+    std::vector<Pose2> with;
+    std::vector<bool> flags;
+    std::size_t next = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      with.push_back(p[i]);
+      flags.push_back(false);
+      if (next < stops.size() && stops[next] == i) {
+        ++next;
+        with.push_back(p[i]);
+        flags.back() = true;  // the step from this copy to the next
+        flags.push_back(false);
+      }
+    }
+    p = std::move(with);
+    dwell = std::move(flags);
+  }
   const std::size_t n = p.size();
   const auto at_rest = [](const Pose2& q) { return ReferencePoint{q.x, q.y, q.heading, 0.0, 0.0}; };
   if (n < 2) {
@@ -126,6 +231,9 @@ Trajectory TimeParameterise(const std::vector<Pose2>& poses,
   for (std::size_t i = 1; i + 1 < n; ++i) w[i] = std::min(cap[i - 1], cap[i]);
   w.front() = 0.0;
   w.back() = 0.0;
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    if (dwell[i]) w[i] = w[i + 1] = 0.0;
+  }
   for (std::size_t i = 1; i < n; ++i) {
     w[i] = std::min(w[i], std::sqrt(w[i - 1] * w[i - 1] + 2.0 * settings.acceleration * du[i - 1]));
   }
@@ -136,7 +244,9 @@ Trajectory TimeParameterise(const std::vector<Pose2>& poses,
   std::vector<double> t(n, 0.0);
   for (std::size_t i = 0; i + 1 < n; ++i) {
     const double mean = 0.5 * (w[i] + w[i + 1]);
-    t[i + 1] = t[i] + (du[i] <= 1e-12 ? 0.0 : du[i] / std::max(mean, 1e-6));
+    t[i + 1] = t[i] + (dwell[i]         ? settings.steering_stop_dwell
+                       : du[i] <= 1e-12 ? 0.0
+                                        : du[i] / std::max(mean, 1e-6));
   }
 
   const double ts = settings.sample_time;

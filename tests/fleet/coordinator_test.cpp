@@ -11,9 +11,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <span>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "wardfleet/controller/model.hpp"
 #include "wardfleet/fleet/coordinator.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
@@ -167,6 +169,90 @@ TEST_F(CoordinatorApi, EachRobotSeesTheOtherAlongItsPlan) {
       EXPECT_EQ(cmd.predicted.size(), 20u);
     }
   }
+}
+
+// A bed parked in bay_05 (room_05, heading north into the room) sent to the main corridor: its
+// route starts with a turn in place of about 157 degrees, which the MPC alone cannot make (it
+// crabs or waits: docs/controller.md). The coordinator runs controller::TurnInPlace for it, and
+// the bed leaves the room. Closed loop on the RK4 plant (the rigid-body model), no delay.
+struct OutOfTheRoom {
+  bool arrived = false;
+  double time = 0.0;
+  int turning_cycles = 0;
+  double turn_translation = 0.0;  // m, the C.G.'s largest distance from where the turn began
+  int replans = 0;
+  double max_offset = 0.0;  // m, of the C.G. from the bay in the first 10 s
+};
+
+OutOfTheRoom DriveOutOfBay05(const map::WorldMap& world, bool turn_in_place) {
+  CoordinatorSettings settings;
+  settings.turn_in_place = turn_in_place;
+  Coordinator c(world, settings);
+  c.AddRobot("bed", RobotModel::Bed());
+  const Pose2 bay = world.facility().FindPlace("bay_05")->pose;
+  EXPECT_TRUE(c.SendTo("bed", bay, Pose2{45.0, 17.45, 0.0}).ok());
+  RobotObservation obs{"bed", controller::State::Zero(), controller::Input::Zero()};
+  obs.state << bay.x, bay.y, bay.heading, 0.0, 0.0;
+  const RobotModel model = RobotModel::Bed();
+  OutOfTheRoom out;
+  controller::State turn_start = obs.state;
+  bool was_turning = false;
+  for (int cycle = 0; cycle < 900; ++cycle) {
+    c.BeginCycle(0.1 * cycle, std::span(&obs, 1), {});
+    for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
+    const RobotCommand cmd = c.EndCycle().at(0);
+    EXPECT_EQ(cmd.predicted.size(), 20u);
+    const bool turning = cmd.activity == Activity::kTurning;
+    if (turning) {
+      ++out.turning_cycles;
+      if (!was_turning) turn_start = obs.state;
+      out.turn_translation =
+          std::max(out.turn_translation,
+                   std::hypot(obs.state[0] - turn_start[0], obs.state[1] - turn_start[1]));
+      EXPECT_EQ(c.Robot("bed")->activity, Activity::kTurning);
+    }
+    was_turning = turning;
+    obs.previous_input = cmd.input;
+    obs.state = controller::IntegrateRk4(model.geometry, obs.state, cmd.input, 0.1, 10);
+    out.time = 0.1 * (cycle + 1);
+    out.replans = c.Robot("bed")->replans;
+    if (out.time <= 10.0) {
+      out.max_offset =
+          std::max(out.max_offset, std::hypot(obs.state[0] - bay.x, obs.state[1] - bay.y));
+    }
+    if (c.Robot("bed")->activity == Activity::kArrived) {
+      out.arrived = true;
+      break;
+    }
+  }
+  return out;
+}
+
+TEST_F(CoordinatorApi, ABedTurnsInPlaceInItsBayAndLeavesTheRoom) {
+  const OutOfTheRoom out = DriveOutOfBay05(*world_, true);
+  std::printf(
+      "out of bay_05 to the corridor: arrived %d in %.1f s, %d cycles turning, C.G. moved "
+      "%.3f m while turning\n",
+      out.arrived, out.time, out.turning_cycles, out.turn_translation);
+  EXPECT_TRUE(out.arrived);
+  EXPECT_LT(out.time, 50.0);
+  EXPECT_EQ(out.replans, 0);  // it never strayed from its route
+  // 157 degrees at 0.35 rad/s with its ramps (about 8.9 s) and the steering in and out (1.2 s).
+  EXPECT_GT(out.turning_cycles, 80);
+  EXPECT_LT(out.turning_cycles, 130);
+  EXPECT_LT(out.turn_translation, 0.05);
+}
+
+// Without the manoeuvre (the MPC alone) the bed crabs off its route in the bay (1.8 m within
+// 10 s) until it strays beyond replan_offset and is given a new route from where it ended up:
+// it gets out 26 s later than with the turn, after a replan.
+TEST_F(CoordinatorApi, WithoutTheTurnInPlaceTheBedCrabsOffItsRoute) {
+  const OutOfTheRoom out = DriveOutOfBay05(*world_, false);
+  std::printf("without: arrived %d in %.1f s, %d replans, %.2f m off the bay after 10 s\n",
+              out.arrived, out.time, out.replans, out.max_offset);
+  EXPECT_EQ(out.turning_cycles, 0);
+  EXPECT_GE(out.replans, 1);
+  EXPECT_GT(out.max_offset, 1.0);
 }
 
 // --- The multi-robot scenarios, closed loop -----------------------------------------

@@ -174,6 +174,51 @@ TEST_F(DefaultWard, TheRouteBecomesTheControllersReference) {
   }
 }
 
+// A corner from driving ahead into a crab (east 3 m, then 1.6 m south with the heading kept, as
+// into a parking alcove): the reference rests at the corner for steering_stop_dwell, so that the
+// wheels can be steered there at rest; a gentle curve and a turn in place get no such stop.
+TEST(Trajectory, RestsWhereTheWheelsMustReSteerForACrab) {
+  const controller::VehicleGeometry bed;
+  const SpeedSettings speed;
+  const auto rests_inside = [&](const Trajectory& t) {
+    int rest = 0;
+    for (std::size_t k = 1; k + 1 < t.points.size(); ++k) {
+      const ReferencePoint& r = t.points[k];
+      if (std::abs(r.v_f) < 1e-9 && std::abs(r.v_r) < 1e-9) ++rest;
+    }
+    return rest;
+  };
+  const Trajectory crab = TimeParameterise({{0, 0, 0}, {3, 0, 0}, {3, -1.6, 0}}, bed, speed);
+  // Resting at the corner for 1 s: about 10 samples there, all at (3, 0).
+  const int rest = rests_inside(crab);
+  EXPECT_GE(rest, 9);
+  EXPECT_LE(rest, 12);
+  for (std::size_t k = 1; k + 1 < crab.points.size(); ++k) {
+    const ReferencePoint& r = crab.points[k];
+    if (std::abs(r.v_f) < 1e-9 && std::abs(r.v_r) < 1e-9) {
+      EXPECT_NEAR(r.x, 3.0, 1e-9);
+      EXPECT_NEAR(r.y, 0.0, 1e-9);
+    }
+  }
+  SpeedSettings off = speed;
+  off.steering_stop_angle = 0.0;
+  EXPECT_EQ(rests_inside(TimeParameterise({{0, 0, 0}, {3, 0, 0}, {3, -1.6, 0}}, bed, off)), 0);
+  // A quarter circle of 3 m radius, head first: the C.G. moves straight ahead in the body.
+  std::vector<Pose2> curve;
+  for (int i = 0; i <= 30; ++i) {
+    const double a = 0.5 * std::numbers::pi * i / 30;
+    curve.push_back({3.0 * std::sin(a), 3.0 - 3.0 * std::cos(a), a});
+  }
+  EXPECT_EQ(rests_inside(TimeParameterise(curve, bed, speed)), 0);
+  // A turn in place, then ahead: the turn is TurnInPlace's, not a stop.
+  EXPECT_EQ(rests_inside(TimeParameterise(
+                {{0, 0, 0}, {0, 0, 2.7}, {-3.0 * std::cos(0.44), 3.0 * std::sin(0.44), 2.7}}, bed,
+                speed)),
+            0);
+  off.steering_stop_window = 0.0;
+  EXPECT_THROW(TimeParameterise(curve, bed, off), std::invalid_argument);
+}
+
 // A server plans all day: the milestones a query adds (its corridor path, turning on the spot at
 // its ends) are reused by the next query that goes the same way, so the roadmap stops growing.
 TEST_F(DefaultWard, RepeatingARouteDoesNotGrowTheRoadmap) {

@@ -23,6 +23,7 @@
 
 #include "wardfleet/controller/mpc.hpp"
 #include "wardfleet/controller/obstacle.hpp"
+#include "wardfleet/controller/turn_in_place.hpp"
 #include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
@@ -34,6 +35,11 @@ using controller::Pose2;
 
 struct CoordinatorSettings {
   controller::MpcSettings mpc;  ///< every robot's controller (its geometry is the robot's own)
+  /// The turn in place a robot at rest makes, instead of its MPC, when its route ahead begins
+  /// with one (docs/controller.md, "Turning in place"): out of a room, an alcove, a bay.
+  controller::TurnInPlaceSettings turn;
+  /// false: no turn in place, the MPC alone (as in the paper).
+  bool turn_in_place = true;
   planner::PlannerSettings planner;
   planner::SpeedSettings speed;
   /// m and rad; a robot has arrived when it is this close to its goal and slower than
@@ -90,6 +96,9 @@ enum class Activity {
   kDriving,   ///< following its route
   kArrived,   ///< reached its goal: held at a standstill
   kNoRoute,   ///< its goal cannot be reached now: held still, planned again every replan_retry
+  /// following its route, in a turn in place: the command is controller::TurnInPlace's, not the
+  /// MPC's (a robot's own state stays kDriving; commands and views report kTurning)
+  kTurning,
 };
 const char* ToString(Activity activity);
 

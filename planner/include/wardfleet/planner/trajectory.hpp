@@ -29,7 +29,16 @@ struct SpeedSettings {
   /// m/s, the most a wheel's speed may be when the route moves the robot backwards (the drive's
   /// eta_min of Eq. 25 allows only a creep).
   double reverse_speed = 0.1;
-  double sample_time = 0.1;  ///< s, the controller's T_s
+  /// rad; where the direction the C.G. moves in, in the body frame (ahead and back alike: the
+  /// steering a translation needs), changes by more than this within steering_stop_window of
+  /// footprint motion, the reference comes to rest and stays there steering_stop_dwell: a corner
+  /// from driving ahead into a crab (a bed into a parking alcove, 90 degrees). The MPC cannot
+  /// re-steer the wheels that far on the move; at rest controller::TurnInPlace does it. Only
+  /// steps that are mostly translation count. 0: never; [0, pi/2].
+  double steering_stop_angle = 1.0;
+  double steering_stop_window = 0.3;  ///< m of footprint motion, each side of a node; (0, 5]
+  double steering_stop_dwell = 1.0;   ///< s; [0, 10]
+  double sample_time = 0.1;           ///< s, the controller's T_s
 
   void Validate() const;
 };
