@@ -87,7 +87,10 @@ JobManager::JobManager(const map::Facility& facility, Coordinator& coordinator, 
       coordinator_(coordinator),
       store_(store),
       travel_(std::move(travel)),
-      s_(std::move(settings)) {
+      s_(std::move(settings)),
+      reservations_(s_.reserve_sections ? NarrowSections(facility, s_.sections)
+                                        : std::vector<NarrowSection>{},
+                    s_.sections) {
   s_.Validate();
   if (!travel_) throw std::invalid_argument("job manager: no travel time function");
 }
@@ -106,6 +109,8 @@ void JobManager::AddRobot(const std::string& id, const RobotModel& model,
   ManagedRobot r;
   r.id = id;
   r.kind = model.kind;
+  r.length = model.geometry.length;
+  r.width = model.geometry.width;
   r.home = home;
   r.pose = r.progress_pose = place.pose;
   robots_.emplace(id, std::move(r));
@@ -176,6 +181,83 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
             (route.ok() ? " (" + Fmt(route.length) + " m)"
                         : std::string(": no route yet (") + planner::ToString(route.status) +
                               "), retrying"));
+  if (route.ok()) ReserveOrWait(r, route, now);
+}
+
+double JobManager::Rank(const ManagedRobot& r, double now) const {
+  // Lower goes first: the job's weight (a load aboard counts more), then who asked first.
+  double weight = 0.0;
+  if (auto it = jobs_.find(r.job_id); it != jobs_.end() && !IsFinal(it->second.state)) {
+    weight = s_.allocation.Weight(it->second.request.priority) + (LoadAboard(it->second) ? 0.5 : 0.0);
+  }
+  return -weight * 1e7 + now;
+}
+
+void JobManager::ReserveOrWait(ManagedRobot& r, const planner::Route& route, double now) {
+  r.section_wait = false;
+  r.sections_entered.clear();
+  std::vector<Passage> passages = Passages(reservations_.sections(), route.poses);
+  // A section it is in already is its own: it cannot wait outside it.
+  double rank = Rank(r, now);
+  for (const Passage& p : passages) {
+    if (p.entry_s < 0.5) rank = -1e300;
+  }
+  if (reservations_.Request(r.id, r.width, rank, passages)) return;
+  // Wait before the first section, outside every one, its half length and 0.6 m short of it.
+  const double stop_s = passages.front().entry_s - (0.5 * r.length + 0.6);
+  std::optional<controller::Pose2> wait;
+  double s = 0.0;
+  for (std::size_t i = 0; i < route.poses.size(); ++i) {
+    if (i > 0) {
+      s += Distance(route.poses[i], route.poses[i - 1]);
+    }
+    if (s > stop_s) break;
+    bool inside = false;
+    for (const NarrowSection& n : reservations_.sections()) {
+      inside = inside || map::PolygonContains(n.polygon, {route.poses[i].x, route.poses[i].y});
+    }
+    if (!inside && s > 0.5) wait = route.poses[i];
+  }
+  r.section_wait = true;
+  const std::string by = reservations_.BlockedBy(r.id);
+  Event(now, r.id, r.job_id,
+        "waits for " + passages.front().section + (by.empty() ? "" : " (held by " + by + ")") +
+            (wait ? " before its entry" : " where it is"));
+  if (wait) {
+    coordinator_.SendTo(r.id, r.pose, *wait);
+  } else {
+    coordinator_.Stop(r.id);
+  }
+}
+
+void JobManager::WatchSections(double now) {
+  for (auto& [id, r] : robots_) {
+    if (r.section_wait || reservations_.Granted(id) == false) continue;
+    // Released when it has been inside a section and is out of it again.
+    for (const NarrowSection& n : reservations_.sections()) {
+      const bool inside = map::PolygonContains(n.polygon, {r.pose.x, r.pose.y});
+      if (inside) {
+        r.sections_entered.insert(n.name);
+      } else if (r.sections_entered.erase(n.name) > 0) {
+        reservations_.Release(id, n.name);
+      }
+    }
+  }
+  for (const std::string& id : reservations_.GrantWaiting()) {
+    ManagedRobot& r = robots_.at(id);
+    if (!r.section_wait) continue;
+    r.section_wait = false;
+    if (r.mode == RobotMode::kPaused || r.mode == RobotMode::kOffline ||
+        r.mode == RobotMode::kError || r.destination.empty()) {
+      continue;
+    }
+    const planner::Route route =
+        coordinator_.SendTo(r.id, r.pose, map::RequirePlace(facility_, r.destination).pose);
+    Event(now, id, r.job_id, "granted its narrow sections: on to " + r.destination);
+    r.progress_pose = r.pose;
+    r.progress_time = now;
+    (void)route;
+  }
 }
 
 void JobManager::Free(ManagedRobot& r, double now) {
@@ -218,6 +300,8 @@ void JobManager::TakeBack(ManagedRobot& r, const std::string& why, double now) {
   r.leg = Leg::kNone;
   r.destination.clear();
   r.pending = false;
+  r.section_wait = false;
+  reservations_.ReleaseAll(r.id);
   allocation_due_ = true;
 }
 
@@ -419,6 +503,9 @@ std::vector<std::string> JobManager::ReleaseEmergency(double now) {
 }
 
 void JobManager::OnArrival(ManagedRobot& r, double now) {
+  if (r.section_wait) return;  // at its waiting pose, not at its destination
+  reservations_.ReleaseAll(r.id);
+  r.sections_entered.clear();
   switch (r.leg) {
     case Leg::kToPickup:
       r.leg = Leg::kAtPickup;
@@ -527,7 +614,7 @@ void JobManager::AllocateJobs(double now) {
 
 void JobManager::WatchProgress(double now) {
   for (auto& [id, r] : robots_) {
-    if (!Driving(r.leg) || r.pending || r.mode == RobotMode::kPaused ||
+    if (!Driving(r.leg) || r.pending || r.section_wait || r.mode == RobotMode::kPaused ||
         r.mode == RobotMode::kOffline || r.mode == RobotMode::kError) {
       r.progress_pose = r.pose;
       r.progress_time = now;
@@ -677,6 +764,7 @@ void JobManager::Update(double now, std::span<const RobotReport> reports) {
       }
     }
   }
+  WatchSections(now);
   AllocateJobs(now);
   WatchProgress(now);
 }

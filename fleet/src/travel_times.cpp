@@ -1,6 +1,7 @@
 #include "wardfleet/fleet/travel_times.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "wardfleet/map/facility.hpp"
@@ -39,12 +40,24 @@ std::optional<double> TravelTimes::Estimate(RobotKind kind, const controller::Po
     }
   }
   if (at != nullptr && at->name == place) return 0.0;
-  std::tuple<RobotKind, std::string, std::string> key{kind, at ? at->name : std::string(), place};
+  // Elsewhere (a robot between places): the pose rounded to a cell of snap_radius and an eighth of
+  // a turn. Allocation re-solves every few seconds; planning each time from every idle robot's
+  // exact pose would cost more than the whole cycle, and the estimate is within a few seconds.
+  std::string from_key;
   if (at != nullptr) {
-    if (auto it = cache_.find(key); it != cache_.end()) {
-      ++hits_;
-      return it->second;
-    }
+    from_key = at->name;
+  } else {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "@%ld,%ld,%ld", std::lround(from.x / snap_radius),
+                  std::lround(from.y / snap_radius),
+                  std::lround(std::remainder(from.heading, 2.0 * std::numbers::pi) /
+                              (std::numbers::pi / 4.0)) % 8);
+    from_key = buf;
+  }
+  std::tuple<RobotKind, std::string, std::string> key{kind, from_key, place};
+  if (auto it = cache_.find(key); it != cache_.end()) {
+    ++hits_;
+    return it->second;
   }
   ++plans_;
   const RobotModel model = RobotModel::Of(kind);
@@ -55,7 +68,7 @@ std::optional<double> TravelTimes::Estimate(RobotKind kind, const controller::Po
                                         planner::FacilitySpeedLimit(world_.facility(), speed_))
                   .duration();
   }
-  if (at != nullptr) cache_[key] = seconds;
+  cache_[key] = seconds;
   return seconds;
 }
 

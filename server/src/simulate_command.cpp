@@ -159,6 +159,8 @@ void AddSimulateCommand(CLI::App& app) {
       ->type_name("ROBOT@T[+D]");
   cmd->add_option("--store", s.store_path, "the job store's file (default: a temporary file)");
   cmd->add_option("--events", args->events_path, "write every fleet event to this file");
+  cmd->add_option("--trace", s.trace_path,
+                  "write every robot's state once per simulated second to this CSV file");
   cmd->add_flag("--json", args->json, "print the summary as one JSON object");
   cmd->add_flag("--jobs-detail", args->with_jobs, "with --json: every job's outcome too");
   cmd->callback([args] {

@@ -268,6 +268,19 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
   const double h = kTs / kSubsteps;
   const fleet::EnergyModel& energy = ms.allocation.energy;
 
+  std::FILE* trace = nullptr;
+  if (!s.trace_path.empty()) {
+    trace = std::fopen(s.trace_path.c_str(), "w");
+    if (trace == nullptr) throw std::invalid_argument("simulate: cannot write " + s.trace_path);
+    std::fprintf(trace, "t,robot,x,y,heading_deg,speed,mode,leg,destination,activity,status\n");
+  }
+  struct TraceCloser {
+    std::FILE*& f;
+    ~TraceCloser() {
+      if (f != nullptr) std::fclose(f);
+    }
+  } closer{trace};
+
   double t = 0.0;
   const int max_cycles = static_cast<int>(std::ceil(s.duration / kTs));
   int cycle = 0;
@@ -332,7 +345,17 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     for (std::size_t k = 0; k < coordinator.num_solves(); ++k) coordinator.SolveOne(k);
     const std::vector<fleet::RobotCommand>& commands = coordinator.EndCycle();
     std::size_t c = 0;
+    const bool traced = trace != nullptr && cycle % 10 == 0;
     for (SimRobot& r : robots) {
+      if (traced) {
+        const fleet::ManagedRobot& m = manager.Robot(r.id);
+        const bool commanded = !r.offline && c < commands.size();
+        std::fprintf(trace, "%.1f,%s,%.3f,%.3f,%.1f,%.3f,%s,%s,%s,%s,%s\n", t, r.id.c_str(), r.x[0],
+                     r.x[1], r.x[2] * 180.0 / 3.14159265358979, std::max(std::abs(r.x[3]), std::abs(r.x[4])),
+                     fleet::ToString(m.mode), fleet::ToString(m.leg), m.destination.c_str(),
+                     commanded ? fleet::ToString(commands[c].activity) : "-",
+                     commanded ? controller::ToString(commands[c].status) : "-");
+      }
       if (r.offline) {
         // The firmware's watchdog brakes to a standstill, steering held.
         for (int w = 0; w < 2; ++w) {

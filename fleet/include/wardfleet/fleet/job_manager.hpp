@@ -27,6 +27,7 @@
 #include "wardfleet/fleet/job.hpp"
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/fleet/robot.hpp"
+#include "wardfleet/fleet/sections.hpp"
 #include "wardfleet/map/facility.hpp"
 
 namespace wardfleet::fleet {
@@ -81,6 +82,10 @@ struct JobManagerSettings {
   double stuck_distance = 0.3;
   /// m: a robot within this of a stuck robot's route ahead is what it waits for. > 0.
   double wait_for_range = 4.0;
+  /// Narrow sections (sections.hpp): reserved for robots that can share them; false: robots are
+  /// sent without reservations (the MPC and the traffic rules alone).
+  bool reserve_sections = true;
+  SectionSettings sections;
   /// Throws std::invalid_argument naming the field and value.
   void Validate() const;
 };
@@ -99,6 +104,8 @@ struct RobotReport {
 struct ManagedRobot {
   std::string id;
   RobotKind kind = RobotKind::kBed;
+  double length = 0.0;  ///< m
+  double width = 0.0;   ///< m
   std::string home;  ///< its parking place
   RobotMode mode = RobotMode::kIdle;
   Leg leg = Leg::kNone;
@@ -109,6 +116,10 @@ struct ManagedRobot {
   /// The destination is taken (another robot's destination, or a place another robot stands
   /// at): the robot holds still and is sent as soon as it is free.
   bool pending = false;
+  /// Its route crosses narrow sections it has not been granted: it waits before the first.
+  bool section_wait = false;
+  /// The narrow sections it holds and has entered (released when it leaves them).
+  std::set<std::string> sections_entered;
   /// Where a pause or a back-off returns to.
   RobotMode resume_mode = RobotMode::kIdle;
   Leg resume_leg = Leg::kNone;
@@ -188,6 +199,7 @@ class JobManager {
   /// one that does not move) and resolved so far.
   int deadlocks_resolved() const { return deadlocks_resolved_; }
   const JobManagerSettings& settings() const { return s_; }
+  const SectionReservations& reservations() const { return reservations_; }
 
  private:
   Job& Apply(const std::string& job_id, JobState to, double now, const std::string& cause,
@@ -203,6 +215,9 @@ class JobManager {
              bool alarm = false);
   std::optional<std::string> FreeCharger(const ManagedRobot& r) const;
   ManagedRobot& Find(const std::string& id);
+  double Rank(const ManagedRobot& r, double now) const;
+  void ReserveOrWait(ManagedRobot& r, const planner::Route& route, double now);
+  void WatchSections(double now);
 
   const map::Facility& facility_;
   Coordinator& coordinator_;
@@ -212,6 +227,7 @@ class JobManager {
   std::map<std::string, ManagedRobot> robots_;
   std::map<std::string, Job> jobs_;
   std::set<std::string> open_;  ///< ids of unfinished jobs
+  SectionReservations reservations_;
   std::vector<std::string> unknown_reports_;
   std::vector<FleetEvent> events_;
   double first_update_ = -1.0;

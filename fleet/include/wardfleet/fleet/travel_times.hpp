@@ -33,7 +33,9 @@ class TravelTimes {
   /// s for a robot of `kind` from `from` to the place `place` (map::RequirePlace: an unknown place
   /// throws std::invalid_argument naming it); std::nullopt when the planner finds no route. A
   /// `from` within `snap_radius` of a place (position, and 0.5 rad of heading) is taken as that
-  /// place, and the answer is cached for the pair of places; other poses are planned every time.
+  /// place, and the answer is cached for the pair of places; other poses are cached by their
+  /// position rounded to snap_radius and heading rounded to 45 degrees (the first query of a cell
+  /// plans from its exact pose).
   std::optional<double> Estimate(RobotKind kind, const controller::Pose2& from,
                                  const std::string& place);
 

@@ -52,6 +52,9 @@ struct WardSimSettings {
   double deadlock_time = 60.0;
   /// The job store's file; empty: a fresh temporary file, removed afterwards.
   std::string store_path;
+  /// A CSV of every robot's state once per simulated second (t,robot,x,y,heading_deg,speed,mode,
+  /// leg,destination,activity,status); empty: none.
+  std::string trace_path;
   fleet::JobManagerSettings manager;
   /// Throws std::invalid_argument naming the field and value.
   void Validate() const;

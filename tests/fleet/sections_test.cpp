@@ -1,0 +1,107 @@
+// Narrow sections and their reservations (fleet/sections.hpp): which parts of the default ward two
+// beds cannot pass each other in, which way a route goes through them, and who may enter when.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "wardfleet/fleet/sections.hpp"
+#include "wardfleet/map/facility.hpp"
+
+namespace wardfleet::fleet {
+namespace {
+
+using controller::Pose2;
+
+bool Has(const std::vector<NarrowSection>& v, const std::string& name) {
+  return std::any_of(v.begin(), v.end(), [&](const NarrowSection& s) { return s.name == name; });
+}
+
+TEST(NarrowSections, TheDefaultWardsNarrowCorridorsAndDoors) {
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  // 2.4 m: a bed pair needs 2 x 1.0 + 3 x 0.15 = 2.45 m.
+  EXPECT_TRUE(Has(s, "corridor_side"));
+  EXPECT_TRUE(Has(s, "corridor_cross_middle"));
+  EXPECT_TRUE(Has(s, "corridor_cross_east"));
+  EXPECT_TRUE(Has(s, "corridor_radiology_link"));
+  EXPECT_TRUE(Has(s, "room_05_door"));
+  EXPECT_FALSE(Has(s, "corridor_main"));  // 3 m: two beds pass
+  EXPECT_FALSE(Has(s, "lift_a_door"));    // closed
+  for (const NarrowSection& n : s) {
+    if (n.name == "corridor_side") {
+      EXPECT_NEAR(n.width, 2.4, 1e-9);
+      EXPECT_NEAR(std::abs(n.axis.x()), 1.0, 1e-9);  // along x
+    }
+  }
+  SectionSettings carts;
+  carts.widest_pair = 1.4;  // a fleet of carts only: 1.85 m, the 2.4 m corridors are not narrow
+  EXPECT_FALSE(Has(NarrowSections(map::DefaultFacility(), carts), "corridor_side"));
+}
+
+TEST(NarrowSections, PassagesSayWhichWayARouteGoesThrough) {
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  // Along the side corridor westwards, past ten room doors but through none.
+  const std::vector<Pose2> west{{50.0, 7.25, 3.14}, {20.0, 7.25, 3.14}};
+  const std::vector<Passage> p = Passages(s, west);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0].section, "corridor_side");
+  EXPECT_EQ(p[0].direction, -1);
+  EXPECT_NEAR(p[0].entry_s, 0.0, 1e-9);
+  EXPECT_NEAR(p[0].exit_s, 30.0, 0.3);
+  // From the main corridor down the middle cross corridor into the side corridor and east.
+  const std::vector<Pose2> down{{33.0, 17.45, -1.57}, {33.0, 7.25, -1.57}, {45.0, 7.25, 0.0}};
+  const std::vector<Passage> q = Passages(s, down);
+  ASSERT_EQ(q.size(), 2u);
+  EXPECT_EQ(q[0].section, "corridor_cross_middle");
+  EXPECT_EQ(q[1].section, "corridor_side");
+  EXPECT_GT(q[0].entry_s, 1.0);
+  EXPECT_LT(q[0].entry_s, q[1].entry_s);
+  // Out of room_15 through its door into the side corridor.
+  const std::vector<Pose2> out{{31.89, 2.3, 1.57}, {31.89, 7.25, 1.57}, {25.0, 7.25, 3.14}};
+  const std::vector<Passage> o = Passages(s, out);
+  ASSERT_EQ(o.size(), 2u);
+  EXPECT_EQ(o[0].section, "room_15_door");
+  EXPECT_EQ(o[0].direction, +1);  // the door's axis points out of the room here
+  EXPECT_EQ(o[1].section, "corridor_side");
+}
+
+TEST(SectionReservations, OppositeBedsWaitFollowersAndPassingCartsGo) {
+  SectionReservations r(NarrowSections(map::DefaultFacility()));
+  const Passage west{"corridor_side", -1, 2.0, 30.0};
+  const Passage east{"corridor_side", +1, 2.0, 30.0};
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {west}));
+  EXPECT_TRUE(r.Request("bed_2", 1.0, 2.0, {west}));  // following
+  EXPECT_FALSE(r.Request("bed_3", 1.0, 3.0, {east}));  // head-on
+  EXPECT_EQ(r.BlockedBy("bed_3"), "bed_1");
+  EXPECT_TRUE(r.Request("cart_1", 0.7, 4.0, {east}));  // 1.0 + 0.7 + 0.45 <= 2.4: passes
+  r.Release("bed_1", "corridor_side");
+  EXPECT_TRUE(r.GrantWaiting().empty());  // bed_2 still inside
+  r.ReleaseAll("bed_2");
+  EXPECT_EQ(r.GrantWaiting(), std::vector<std::string>{"bed_3"});
+  EXPECT_TRUE(r.Granted("bed_3"));
+  EXPECT_EQ(r.Holders("corridor_side").size(), 2u);  // bed_3 and cart_1
+}
+
+TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
+  SectionReservations r(NarrowSections(map::DefaultFacility()));
+  const Passage side_west{"corridor_side", -1, 2.0, 30.0};
+  const Passage side_east{"corridor_side", +1, 2.0, 30.0};
+  const Passage cross_down{"corridor_cross_middle", -1, 1.0, 8.0};
+  const Passage cross_up{"corridor_cross_middle", +1, 20.0, 28.0};
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {side_west}));
+  // bed_2 needs the cross corridor and the side corridor the other way: granted neither, so it
+  // holds nothing while it waits (no hold-and-wait, no deadlock).
+  EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, {cross_down, side_east}));
+  EXPECT_TRUE(r.Holders("corridor_cross_middle").empty());
+  // bed_3, ranked after bed_2, may not slip into the cross corridor against it.
+  EXPECT_FALSE(r.Request("bed_3", 1.0, 3.0, {cross_up}));
+  EXPECT_EQ(r.BlockedBy("bed_3"), "bed_2");
+  r.ReleaseAll("bed_1");
+  const std::vector<std::string> granted = r.GrantWaiting();
+  EXPECT_EQ(granted, std::vector<std::string>{"bed_2"});
+}
+
+}  // namespace
+}  // namespace wardfleet::fleet
