@@ -40,6 +40,7 @@ bench: build
 	./build/bench/bench_map --benchmark_filter=/10
 	./build/bench/bench_planner
 	./build/bench/bench_server
+	./build/bench/bench_jobs
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

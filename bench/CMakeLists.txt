@@ -22,3 +22,9 @@ add_executable(bench_server bench_server.cpp)
 target_link_libraries(bench_server PRIVATE wardfleet::server benchmark::benchmark)
 target_include_directories(bench_server PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 set_target_properties(bench_server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+# bench_jobs: job request to acknowledgement over DDS on loopback (issue 5), through server/'s
+# JobDesk around the real job manager and store.
+add_executable(bench_jobs bench_jobs.cpp)
+target_link_libraries(bench_jobs PRIVATE wardfleet::server benchmark::benchmark)
+target_include_directories(bench_jobs PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+set_target_properties(bench_jobs PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

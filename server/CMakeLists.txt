@@ -15,6 +15,8 @@ wardfleet_module(server
     src/worker_pool.cpp
     src/fleet_cli.cpp
     src/serve_command.cpp
+    src/job_desk.cpp
+    src/job_cli.cpp
     src/status_command.cpp
     src/demo_command.cpp
     src/demo_facility.cpp

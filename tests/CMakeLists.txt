@@ -88,7 +88,7 @@ wardfleet_tests(server_units
 # End to end: serve and sim as separate processes over loopback, in real time (docs/server.md).
 # LABELS e2e: leave them out where the cycle cannot keep its period (ctest -LE e2e, e.g. under the
 # sanitizers); RUN_SERIAL: each one is two busy processes on a 2-core machine.
-add_executable(tests_server_e2e server/e2e_test.cpp)
+add_executable(tests_server_e2e server/e2e_test.cpp server/jobs_e2e_test.cpp)
 target_link_libraries(tests_server_e2e PRIVATE wardfleet::server GTest::gtest_main)
 target_compile_definitions(tests_server_e2e PRIVATE WARDFLEET_BINARY="$<TARGET_FILE:wardfleet>")
 add_dependencies(tests_server_e2e wardfleet)

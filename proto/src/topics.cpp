@@ -19,6 +19,13 @@ const TopicSpec kSpecs[] = {
     {"wardfleet/robot/command", &wardfleet_msg_ControlCommand_desc, true, 1, false, 0.2, 1.0, 10.0},
     {"wardfleet/robot/plan", &wardfleet_msg_RobotPlan_desc, false, 1, false, 0.3, 1.0, 10.0},
     {"wardfleet/fleet/state", &wardfleet_msg_FleetState_desc, true, 1, true, 2.0, 3.0, 1.0},
+    // Jobs: requests, commands and replies keyed per request (depth 1 each), volatile: a request
+    // is for the server running now. Status keyed per job, transient local: late joiners see
+    // every job.
+    {"wardfleet/job/request", &wardfleet_msg_JobRequest_desc, true, 1, false, 0.0, 0.0, 0.0},
+    {"wardfleet/job/command", &wardfleet_msg_JobCommand_desc, true, 1, false, 0.0, 0.0, 0.0},
+    {"wardfleet/job/reply", &wardfleet_msg_JobReply_desc, true, 1, false, 0.0, 0.0, 0.0},
+    {"wardfleet/job/status", &wardfleet_msg_JobStatus_desc, true, 1, true, 0.0, 0.0, 0.0},
 };
 
 dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); }

@@ -172,8 +172,12 @@ int Demo(const DemoOptions& o) {
     std::fflush(to);
   };
   const std::string seed = std::to_string(o.seed);
+  // The demo's tour takes no jobs; its store is a fresh one in --out, not the working directory's.
+  const fs::path store = fs::path(o.out) / "demo_jobs.sqlite";
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(store.string() + suffix, ec);
   std::vector<std::string> serve_args{"serve", "--domain", std::to_string(domain), "--tour",
-                                      "--seed", seed, "--stats", stats.string()};
+                                      "--seed", seed, "--stats", stats.string(),
+                                      "--store", store.string()};
   std::vector<std::string> sim_args{"sim", "--domain", std::to_string(domain), "--robots",
                                     std::to_string(o.robots), "--people", std::to_string(o.people),
                                     "--seed", seed, "--truth", truth.string()};

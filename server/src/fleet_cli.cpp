@@ -2,7 +2,7 @@
 
 namespace wardfleet::server {
 
-FleetCli::FleetCli(CLI::App& app) {
+FleetCli::FleetCli(CLI::App& app) : job_cli_(app) {
   const std::string facility_help =
       "facility file (docs/facility-format.md); default: the built-in ward";
   serve_ = app.add_subcommand("serve", "run the fleet server on a DDS domain (docs/server.md)");
@@ -27,6 +27,20 @@ FleetCli::FleetCli(CLI::App& app) {
       ->capture_default_str();
   serve_->add_option("--cloud-budget-ms", s.cloud_budget_ms,
                      "ms of each period for integrating ISN clouds into the map")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  serve_->add_option("--store", s.store, "the job store (SQLite file; created when missing)")
+      ->capture_default_str();
+  serve_
+      ->add_option("--auto-confirm", s.auto_confirm,
+                   "simulation aid: confirm each waiting job step after SECONDS (0: off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  serve_->add_option("--home", s.homes, "ROBOT=PLACE: where a job robot parks between jobs")
+      ->type_name("ROBOT=PLACE");
+  serve_
+      ->add_option("--recover-wait", s.recover_wait,
+                   "s to wait for the robots of unfinished jobs before resuming them")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
 
@@ -59,7 +73,7 @@ std::optional<int> FleetCli::Run() const {
   if (serve_->parsed()) return Serve(serve_options_);
   if (status_->parsed()) return Status(status_options_);
   if (demo_->parsed()) return Demo(demo_options_);
-  return std::nullopt;
+  return job_cli_.Run();
 }
 
 }  // namespace wardfleet::server

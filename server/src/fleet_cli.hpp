@@ -1,12 +1,13 @@
 #pragma once
-// The command-line parsing of `serve`, `status` and `demo` (fleet_commands.hpp runs them), kept
-// out of commands.cpp: FleetCli adds the three subcommands to the app before it parses, and Run()
-// runs the one that was parsed.
+// The command-line parsing of `serve`, `status`, `demo` and the job commands (fleet_commands.hpp
+// runs them), kept out of commands.cpp: FleetCli adds the three subcommands to the app before it
+// parses, and Run() runs the one that was parsed.
 
 #include <CLI/CLI.hpp>
 #include <optional>
 
 #include "fleet_commands.hpp"
+#include "job_cli.hpp"
 
 namespace wardfleet::server {
 
@@ -23,6 +24,7 @@ class FleetCli {
   ServeOptions serve_options_;
   StatusOptions status_options_;
   DemoOptions demo_options_;
+  JobCli job_cli_;  // dispatch, jobs, cancel, confirm (job_cli.cpp)
 };
 
 }  // namespace wardfleet::server

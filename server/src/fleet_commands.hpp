@@ -22,6 +22,17 @@ struct ServeOptions {
   std::string stats_file;          ///< empty: none; else the JSON stats written at exit
   double blind_speed = 0.3;        ///< m/s, the speed limit in a blind area
   double cloud_budget_ms = 30.0;   ///< ms of each period given to integrating ISN clouds
+  /// The job store (SQLite, docs/jobs.md); relative paths are from the working directory.
+  std::string store = "wardfleet-jobs.sqlite";
+  /// s: a simulation aid, staff confirm every step a job waits on this long after the robot
+  /// arrived (0: off, confirmations come over JobCommand only).
+  double auto_confirm = 0.0;
+  /// s after the start at most to wait for the robots of the store's unfinished jobs before they
+  /// are resumed without them (docs/server.md, "Jobs").
+  double recover_wait = 10.0;
+  /// ROBOT=PLACE: a job robot's home (where it parks between jobs); without one, the nearest
+  /// free parking or charger place an ISN sees, else the nearest free place an ISN sees.
+  std::vector<std::string> homes;
 };
 int Serve(const ServeOptions& options);
 

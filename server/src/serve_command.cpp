@@ -6,6 +6,7 @@
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -28,14 +29,18 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
-#include <unistd.h>
+#include <variant>
 #include <vector>
 
 #include "fleet_commands.hpp"
+#include "job_desk.hpp"
 #include "map_commands.hpp"
 #include "wardfleet/controller/model.hpp"
 #include "wardfleet/fleet/coordinator.hpp"
+#include "wardfleet/fleet/job_manager.hpp"
+#include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/fleet/robot.hpp"
+#include "wardfleet/fleet/travel_times.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/tracker.hpp"
 #include "wardfleet/map/world_map.hpp"
@@ -100,6 +105,10 @@ struct Robot {
   bool has_pose = false;
   int fallbacks = 0;
   long slowed_cycles = 0;  // cycles under the blind-area speed limit
+  // Jobs: a robot without a --goal, when there is no --tour, is the job manager's (which adds it
+  // to the coordinator when it is first localised and keeps it there; offline after 2 s).
+  bool managed = false;
+  bool in_manager = false;
 
   Robot(std::string id_, const fleet::RobotModel& m, wardfleet_msg_RobotKind k)
       : id(std::move(id_)), model(m), kind(k), localiser(m.geometry) {}
@@ -168,10 +177,11 @@ bool TourPlace(const map::Facility& facility, const map::Place& place) {
 class Server {
  public:
   Server(const ServeOptions& options, map::Facility facility,
-         std::map<std::string, std::string> goals)
+         std::map<std::string, std::string> goals, std::map<std::string, std::string> homes)
       : options_(options),
         facility_(std::move(facility)),
         goals_(std::move(goals)),
+        homes_(std::move(homes)),
         world_(facility_),
         coordinator_(world_),
         health_(facility_, 0.0),
@@ -213,10 +223,18 @@ class Server {
                       double t);
   void BrakeAll();
   void WriteStats();
+  // Jobs (cycle thread): open the store, recover, serve requests and commands, publish status.
+  void OpenStore();
+  void StartJobs(double job_now, std::span<const fleet::RobotReport> reports);
+  void ServeJobs();
+  void AutoConfirm(double job_now);
+  double JobNow();
+  std::string HomeFor(const std::string& robot, const Pose2& pose) const;
 
   ServeOptions options_;
   map::Facility facility_;
   std::map<std::string, std::string> goals_;  // robot -> place
+  std::map<std::string, std::string> homes_;  // --home: job robot -> place
   map::WorldMap world_;
   fleet::Coordinator coordinator_;
 
@@ -261,6 +279,27 @@ class Server {
   std::optional<proto::Reader<wardfleet_msg_IsnDetections>> detections_reader_;
   std::optional<proto::Reader<wardfleet_msg_IsnCloud>> cloud_reader_;
   std::unique_ptr<WorkerPool> pool_;
+
+  // Jobs. The receiver queues requests and commands (job_mu_) and wakes the cycle thread, which
+  // answers them between cycles: the job manager is the cycle thread's, like the coordinator.
+  using JobMessage = std::variant<wardfleet_msg_JobRequest, wardfleet_msg_JobCommand>;
+  std::mutex job_mu_;
+  std::condition_variable job_cv_;
+  std::vector<JobMessage> job_inbox_;
+  std::vector<std::pair<std::string, std::string>> job_invalid_;  // (request id, why)
+  std::optional<proto::Reader<wardfleet_msg_JobRequest>> job_request_reader_;
+  std::optional<proto::Reader<wardfleet_msg_JobCommand>> job_command_reader_;
+  std::optional<JobDesk> desk_;
+  std::optional<fleet::JobStore> store_;
+  std::string store_error_;
+  std::unique_ptr<fleet::TravelTimes> travel_times_;
+  std::map<std::string, fleet::RobotKind> managed_kinds_;
+  std::unique_ptr<fleet::JobManager> manager_;
+  bool recovered_ = false;
+  std::set<std::string> recover_robots_;         // robots of the store's unfinished jobs, at start
+  std::map<std::string, double> waiting_since_;  // job -> job time it began to wait (auto-confirm)
+  double last_job_now_ = 0.0;
+  double last_store_warning_ = -1e9;
 };
 
 // --- Start-up ------------------------------------------------------------------------------------
@@ -295,11 +334,17 @@ int Server::Run() {
   odometry_reader_.emplace(*participant_, proto::Topic::kRobotOdometry);
   detections_reader_.emplace(*participant_, proto::Topic::kIsnDetections);
   cloud_reader_.emplace(*participant_, proto::Topic::kIsnCloud);
+  job_request_reader_.emplace(*participant_, proto::Topic::kJobRequest);
+  job_command_reader_.emplace(*participant_, proto::Topic::kJobCommand);
+  desk_.emplace(*participant_, server_id_);
+  OpenStore();
   waitset_.emplace(*participant_);
   waitset_->Attach(info_reader_->ReadCondition(), 1);
   waitset_->Attach(odometry_reader_->ReadCondition(), 2);
   waitset_->Attach(detections_reader_->ReadCondition(), 3);
   waitset_->Attach(cloud_reader_->ReadCondition(), 4);
+  waitset_->Attach(job_request_reader_->ReadCondition(), 5);
+  waitset_->Attach(job_command_reader_->ReadCondition(), 6);
   const int threads = options_.threads > 0
                           ? options_.threads
                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -346,6 +391,35 @@ void Server::TakeAll() {
   cloud_reader_->Take([&](const wardfleet_msg_IsnCloud& m, const dds_sample_info_t&) {
     OnCloud(m, Now());
   });
+  // Job requests and commands: checked here, answered by the cycle thread.
+  std::vector<JobMessage> in;
+  std::vector<std::pair<std::string, std::string>> invalid;
+  auto take = [&](const auto& m, const char* type, const char(&id)[proto::kMaxIdLength + 1]) {
+    if (const std::optional<Invalid> bad = Check(m)) {
+      Valid(m, type, id);  // counted and logged
+      bool terminated = false;
+      for (char c : id) terminated = terminated || c == '\0';
+      if (terminated && id[0] != '\0') {
+        invalid.emplace_back(TextOf(id), std::string("invalid ") + type + ": " + bad->ToString());
+      }
+      return;
+    }
+    in.emplace_back(m);
+  };
+  job_request_reader_->Take([&](const wardfleet_msg_JobRequest& m, const dds_sample_info_t&) {
+    take(m, "JobRequest", m.request_id);
+  });
+  job_command_reader_->Take([&](const wardfleet_msg_JobCommand& m, const dds_sample_info_t&) {
+    take(m, "JobCommand", m.command_id);
+  });
+  if (!in.empty() || !invalid.empty()) {
+    {
+      std::lock_guard lk(job_mu_);
+      job_inbox_.insert(job_inbox_.end(), in.begin(), in.end());
+      job_invalid_.insert(job_invalid_.end(), invalid.begin(), invalid.end());
+    }
+    job_cv_.notify_one();
+  }
 }
 
 void Server::WarnLimited(const std::string& key, const std::string& message) {
@@ -407,8 +481,11 @@ void Server::OnInfo(const wardfleet_msg_RobotInfo& m, double /*t*/) {
   }
   std::lock_guard lk(mu_);
   if (robots_.count(id)) return;  // already known (a repeat after a reconnect)
-  robots_.emplace(std::piecewise_construct, std::forward_as_tuple(id),
-                  std::forward_as_tuple(id, model, m.kind));
+  const auto it = robots_
+                      .emplace(std::piecewise_construct, std::forward_as_tuple(id),
+                               std::forward_as_tuple(id, model, m.kind))
+                      .first;
+  it->second.managed = manager_ != nullptr && !options_.tour && goals_.count(id) == 0;
   spdlog::info("event=discovered robot={} kind={} length={} width={} l_f={} l_r={}", id,
                fleet::ToString(model.kind), m.length, m.width, m.l_f, m.l_r);
 }
@@ -541,7 +618,17 @@ void Server::CycleLoop() {
                    std::chrono::duration<double, std::milli>(behind).count());
       next += period * (1 + behind / period);
     }
-    std::this_thread::sleep_until(next);
+    // Until the next period: answer job requests and commands as they come (the job manager is
+    // this thread's), else sleep.
+    for (;;) {
+      {
+        std::unique_lock lk(job_mu_);
+        job_cv_.wait_until(lk, next, [&] { return !job_inbox_.empty() || !job_invalid_.empty(); });
+        if (job_inbox_.empty() && job_invalid_.empty()) break;
+      }
+      ServeJobs();
+      if (Clock::now() >= next || g_stop.load()) break;
+    }
   }
 }
 
@@ -598,8 +685,29 @@ void Server::Cycle(double t0) {
   }
 
   // Robots found or lost since the last cycle.
+  std::map<Robot*, PoseEstimate> first_pose;
+  for (const Snapshot& s : live) first_pose[s.robot] = s.estimate;
   for (Robot* rp : view_) {
     Robot& r = *rp;
+    if (r.managed) {
+      // The job manager's robot: added (to the manager and the coordinator) once localised, and
+      // kept; the manager takes it offline when its reports stop.
+      const auto it = first_pose.find(rp);
+      if (!r.in_manager && manager_ && it != first_pose.end()) {
+        const std::string home = HomeFor(r.id, it->second.pose);
+        try {
+          manager_->AddRobot(r.id, r.model, home);
+          managed_kinds_[r.id] = r.model.kind;
+          r.in_manager = r.in_coordinator = true;
+          spdlog::info("event=job_robot robot={} home={}", r.id, home);
+        } catch (const std::invalid_argument& e) {
+          WarnLimited(
+              "job_robot:" + r.id,
+              fmt::format("event=job_robot_refused robot={} reason=\"{}\"", r.id, e.what()));
+        }
+      }
+      continue;
+    }
     if (r.online && !r.in_coordinator) {
       coordinator_.AddRobot(r.id, r.model);
       r.in_coordinator = true;
@@ -645,6 +753,50 @@ void Server::Cycle(double t0) {
   {
     std::lock_guard lk(mu_);
     people = tracker_.ToObstacles(t0 + work_estimate_ + fleet_delay, map::RobotTracks::kExclude);
+  }
+
+  // Jobs: the manager's cycle, before the coordinator's (its sends and stops take effect now).
+  if (manager_) {
+    std::vector<fleet::RobotReport> reports;
+    for (const Snapshot& s : live) {
+      Robot& r = *s.robot;
+      if (!r.in_manager) continue;
+      double battery = 1.0;
+      bool fault = false;
+      {
+        std::lock_guard lk(mu_);
+        battery = r.battery;
+        fault = r.mode == wardfleet_msg_MODE_ERROR;
+      }
+      reports.push_back(fleet::RobotReport{
+          r.id, s.estimate.pose,
+          std::max(std::abs(s.estimate.wheels.v_f), std::abs(s.estimate.wheels.v_r)), battery,
+          fault});
+    }
+    const double job_now = JobNow();
+    try {
+      if (!recovered_) {
+        StartJobs(job_now, reports);
+      } else {
+        manager_->Update(job_now, reports);
+        AutoConfirm(job_now);
+      }
+    } catch (const std::exception& e) {
+      // The store could not be written (or a job could not move on): nothing unstored was acted
+      // on; the robots keep their commands and the cycle goes on.
+      if (t0 - last_store_warning_ > kWarnInterval) {
+        last_store_warning_ = t0;
+        spdlog::error("event=jobs_failed what=\"{}\"", e.what());
+      }
+    }
+    for (const fleet::FleetEvent& e : manager_->TakeEvents()) {
+      if (e.alarm) {
+        spdlog::warn("event=alarm robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
+      } else {
+        spdlog::info("event=job robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
+      }
+    }
+    desk_->PublishChanged();
   }
 
   const double t_begin = Now();
@@ -863,6 +1015,7 @@ void Server::SendGoals() {
   for (Robot* rp : view_) {
     Robot& r = *rp;
     const std::string& id = r.id;
+    if (r.managed) continue;
     if (!(r.goal_pending || r.resend_goal) || !r.in_coordinator || !r.has_pose) continue;
     std::optional<std::string> place;
     if (r.resend_goal) {
@@ -904,6 +1057,153 @@ void Server::SendGoals() {
                  1e3 * Seconds(Clock::now(), t0),
                  route.ok() ? "" : fmt::format(" reason=\"{}\"", route.reason));
   }
+}
+
+// --- Jobs ----------------------------------------------------------------------------------------
+
+// The job clock: Unix seconds (a restarted server continues the stored histories' times), never
+// going back within this process even if the wall clock is set back.
+double Server::JobNow() {
+  last_job_now_ = std::max(last_job_now_, UnixNow());
+  return last_job_now_;
+}
+
+// Opens the store and makes the job manager. When the store cannot be opened, every request is
+// refused with the error and the robots are driven as without jobs (they stand still).
+void Server::OpenStore() {
+  try {
+    store_.emplace(options_.store);
+  } catch (const std::exception& e) {
+    store_error_ = e.what();
+    spdlog::error("event=store_failed path={} what=\"{}\" jobs=refused", options_.store, e.what());
+    desk_->SetManager(nullptr, store_error_);
+    return;
+  }
+  travel_times_ = std::make_unique<fleet::TravelTimes>(world_, coordinator_.settings().planner,
+                                                       coordinator_.settings().speed);
+  fleet::TravelTimeFn travel = [this](const std::string& robot, const Pose2& from,
+                                      const std::string& place) -> std::optional<double> {
+    const auto it = managed_kinds_.find(robot);
+    if (it == managed_kinds_.end()) return std::nullopt;
+    return travel_times_->Estimate(it->second, from, place);
+  };
+  manager_ = std::make_unique<fleet::JobManager>(facility_, coordinator_, *store_, travel);
+  // The travel times' planners (their roadmaps: seconds) before the first cycle, not in it.
+  if (facility_.places.size() >= 2) {
+    for (fleet::RobotKind kind : {fleet::RobotKind::kBed, fleet::RobotKind::kCart}) {
+      travel_times_->Estimate(kind, facility_.places[0].pose, facility_.places[1].name);
+    }
+  }
+  // Every unfinished job as the store has it, at once (a late joiner of JobStatus sees them).
+  const std::vector<fleet::Job> open = store_->LoadUnfinished();
+  for (const fleet::Job& job : open) {
+    desk_->Publish(job);
+    if (!job.robot_id.empty()) recover_robots_.insert(job.robot_id);
+  }
+  desk_->SetManager(nullptr, "the server is resuming the stored jobs; try again in a few seconds");
+  spdlog::info("event=store_opened path={} jobs={} unfinished={} robots_to_wait_for={}",
+               options_.store, store_->Count(), open.size(), recover_robots_.size());
+}
+
+// Resumes the store's unfinished jobs once the robots they name are back (or recover_wait has
+// passed): the job manager's Recover, after a first Update has given it the robots' poses.
+void Server::StartJobs(double job_now, std::span<const fleet::RobotReport> reports) {
+  bool all_back = true;
+  {
+    std::lock_guard lk(mu_);  // the receiver inserts robots
+    for (const std::string& id : recover_robots_) {
+      const auto it = robots_.find(id);
+      all_back = all_back && it != robots_.end() && it->second.in_manager;
+    }
+  }
+  if (!all_back && Now() < options_.recover_wait) return;
+  manager_->Update(job_now, reports);
+  const int resumed = manager_->Recover(job_now);
+  recovered_ = true;
+  desk_->SetManager(manager_.get());
+  spdlog::info("event=jobs_recovered resumed={} robots={} waited_s={:.1f}", resumed,
+               manager_->robots().size(), Now());
+}
+
+// Answers the queued job requests and commands (cycle thread, between cycles).
+void Server::ServeJobs() {
+  std::vector<JobMessage> in;
+  std::vector<std::pair<std::string, std::string>> invalid;
+  {
+    std::lock_guard lk(job_mu_);
+    if (!recovered_ && manager_) {
+      // Held until the stored jobs are resumed, so that nothing new races the recovery.
+      if (job_invalid_.empty()) return;
+      invalid.swap(job_invalid_);
+    } else {
+      in.swap(job_inbox_);
+      invalid.swap(job_invalid_);
+    }
+  }
+  for (const auto& [id, why] : invalid) desk_->Reject(id, why);
+  for (const JobMessage& m : in) {
+    const double now = JobNow();
+    if (const auto* r = std::get_if<wardfleet_msg_JobRequest>(&m)) {
+      desk_->OnRequest(*r, now);
+    } else {
+      desk_->OnCommand(std::get<wardfleet_msg_JobCommand>(m), now);
+    }
+  }
+  if (!in.empty()) {
+    desk_->PublishChanged();
+    fleet_changed_ = true;
+  }
+}
+
+// --auto-confirm: staff confirm every step a job waits on that long after it began to wait.
+void Server::AutoConfirm(double job_now) {
+  if (options_.auto_confirm <= 0.0 || !manager_) return;
+  const fleet::Actor kAuto{fleet::ActorKind::kStaff, "auto-confirm"};
+  std::vector<std::string> due;
+  for (const auto& [id, job] : manager_->jobs()) {
+    const bool waiting =
+        job.state == fleet::JobState::kAtPickup || job.state == fleet::JobState::kAtDropoff;
+    const std::string key = id + "/" + fleet::ToString(job.state);
+    if (!waiting) continue;
+    const auto [it, fresh] = waiting_since_.emplace(key, job_now);
+    if (!fresh && job_now - it->second >= options_.auto_confirm) due.push_back(id);
+  }
+  for (const std::string& id : due) {
+    const fleet::Job job = manager_->Confirm(id, kAuto, job_now);
+    spdlog::info("event=auto_confirmed job={} state={}", id, fleet::ToString(job.state));
+  }
+}
+
+// A home for a job robot first seen at `pose`: its --home, else the nearest parking or charger
+// place that an ISN sees (a robot parked out of sight is only dead-reckoned) and no other job
+// robot has, else the nearest such place of any kind, else the nearest free place.
+std::string Server::HomeFor(const std::string& robot, const Pose2& pose) const {
+  if (const auto it = homes_.find(robot); it != homes_.end()) return it->second;
+  std::set<std::string> taken;
+  for (const auto& [id, place] : homes_) taken.insert(place);
+  if (manager_) {
+    for (const auto& [id, r] : manager_->robots()) taken.insert(r.home);
+  }
+  const map::Place* best = nullptr;
+  double best_d = std::numeric_limits<double>::infinity();
+  auto seen = [&](const map::Place& p) {
+    for (const map::IsnMount& isn : facility_.isns) {
+      if (isn.Sees(Eigen::Vector3d(p.pose.x, p.pose.y, 0.0))) return true;
+    }
+    return false;
+  };
+  for (int pass = 0; pass < 3 && best == nullptr; ++pass) {
+    for (const map::Place& p : facility_.places) {
+      const bool parking = p.kind == map::PlaceKind::kParking || p.kind == map::PlaceKind::kCharger;
+      if (taken.count(p.name) > 0 || (pass == 0 && !parking) || (pass < 2 && !seen(p))) continue;
+      const double d = std::hypot(p.pose.x - pose.x, p.pose.y - pose.y);
+      if (d < best_d) {
+        best_d = d;
+        best = &p;
+      }
+    }
+  }
+  return best != nullptr ? best->name : std::string();
 }
 
 // --- Stopping ------------------------------------------------------------------------------------
@@ -981,6 +1281,11 @@ void Server::WriteStats() {
                                                 : nlohmann::json(nullptr)},
                       {"slowed_cycles", r.slowed_cycles}});
   }
+  j["jobs"] = {{"store", options_.store},
+               {"store_error", store_error_},
+               {"requests", desk_ ? desk_->requests() : 0},
+               {"rejected", desk_ ? desk_->rejected() : 0},
+               {"known", manager_ ? manager_->jobs().size() : 0}};
   j["goals_reached"] = reached;
   j["goals_total"] = total;
   j["robots"] = robots;
@@ -1012,26 +1317,50 @@ int Serve(const ServeOptions& options) {
     std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
     return kExitBadInput;
   }
-  std::map<std::string, std::string> goals;
-  for (const std::string& g : options.goals) {
-    const auto eq = g.find('=');
-    if (eq == std::string::npos || eq == 0 || eq + 1 == g.size()) {
-      std::fprintf(stderr, "wardfleet: error: --goal '%s': expected ROBOT=PLACE\n", g.c_str());
-      return kExitBadInput;
+  // ROBOT=PLACE options: --goal (a robot once) and --home (a robot once, a place once).
+  auto assignments = [&](const std::vector<std::string>& given, const char* flag, const char* what,
+                         bool unique_places) -> std::optional<std::map<std::string, std::string>> {
+    std::map<std::string, std::string> out;
+    for (const std::string& g : given) {
+      const auto eq = g.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == g.size()) {
+        std::fprintf(stderr, "wardfleet: error: %s '%s': expected ROBOT=PLACE\n", flag, g.c_str());
+        return std::nullopt;
+      }
+      const std::string robot = g.substr(0, eq), place = g.substr(eq + 1);
+      if (facility.FindPlace(place) == nullptr) {
+        std::fprintf(stderr,
+                     "wardfleet: error: %s '%s': unknown place '%s' in facility '%s'; "
+                     "closest: %s\n",
+                     flag, g.c_str(), place.c_str(), facility.name.c_str(),
+                     Join(map::ClosestPlaces(facility, place)).c_str());
+        return std::nullopt;
+      }
+      for (const auto& [other, p] : out) {
+        if (unique_places && p == place) {
+          std::fprintf(stderr, "wardfleet: error: %s '%s': '%s' is robot '%s''s %s already\n", flag,
+                       g.c_str(), place.c_str(), other.c_str(), what);
+          return std::nullopt;
+        }
+      }
+      if (!out.emplace(robot, place).second) {
+        std::fprintf(stderr, "wardfleet: error: %s '%s': robot '%s' already has a %s\n", flag,
+                     g.c_str(), robot.c_str(), what);
+        return std::nullopt;
+      }
     }
-    const std::string robot = g.substr(0, eq), place = g.substr(eq + 1);
-    if (facility.FindPlace(place) == nullptr) {
-      std::fprintf(stderr, "wardfleet: error: --goal '%s': unknown place '%s' in facility '%s'; "
-                           "closest: %s\n",
-                   g.c_str(), place.c_str(), facility.name.c_str(),
-                   Join(map::ClosestPlaces(facility, place)).c_str());
-      return kExitBadInput;
-    }
-    if (!goals.emplace(robot, place).second) {
-      std::fprintf(stderr, "wardfleet: error: --goal '%s': robot '%s' already has a goal\n",
-                   g.c_str(), robot.c_str());
-      return kExitBadInput;
-    }
+    return out;
+  };
+  std::optional<std::map<std::string, std::string>> goals =
+      assignments(options.goals, "--goal", "goal", false);
+  if (!goals) return kExitBadInput;
+  std::optional<std::map<std::string, std::string>> homes =
+      assignments(options.homes, "--home", "home", true);
+  if (!homes) return kExitBadInput;
+  if (!(options.auto_confirm >= 0) || !std::isfinite(options.auto_confirm)) {
+    std::fprintf(stderr, "wardfleet: error: --auto-confirm %g: must be >= 0\n",
+                 options.auto_confirm);
+    return kExitBadInput;
   }
   if (!options.stats_file.empty()) {
     std::ofstream probe(options.stats_file, std::ios::app);
@@ -1050,7 +1379,7 @@ int Serve(const ServeOptions& options) {
   std::signal(SIGTERM, OnSignal);
   planner::SeedOmpl(options.seed);
   try {
-    Server server(options, std::move(facility), std::move(goals));
+    Server server(options, std::move(facility), std::move(*goals), std::move(*homes));
     return server.Run();
   } catch (const std::exception& e) {
     spdlog::critical("event=failed what=\"{}\"", e.what());

@@ -63,6 +63,39 @@ std::optional<Invalid> Id(std::string field, const char (&id)[proto::kMaxIdLengt
   return std::nullopt;
 }
 
+// A bounded text field (char[N + 1]): NUL-terminated within its array; may be empty.
+template <std::size_t N>
+std::optional<Invalid> Text(std::string field, const char (&text)[N]) {
+  for (char c : text) {
+    if (c == '\0') return std::nullopt;
+  }
+  return Invalid{std::move(field), "is not NUL-terminated"};
+}
+
+// A boolean as the byte that came off the wire (loading one other than 0 or 1 as bool is UB).
+std::optional<Invalid> Bool(std::string field, const bool& b) {
+  unsigned char raw;
+  static_assert(sizeof raw == sizeof b);
+  std::memcpy(&raw, &b, sizeof raw);
+  if (raw > 1) return Invalid{std::move(field), "is " + std::to_string(raw) + ", not a boolean"};
+  return std::nullopt;
+}
+
+// An enum's wire value (Raw) within [lo, hi], its enumerators' range.
+std::optional<Invalid> Enum(std::string field, long long value, long long lo, long long hi,
+                            const char* type) {
+  if (value >= lo && value <= hi) return std::nullopt;
+  return Invalid{std::move(field), "is " + std::to_string(value) + ", not a " + type};
+}
+
+// An optional time (Unix s): finite and within [0, 1e11] when present.
+std::optional<Invalid> OptionalTime(const std::string& flag, const bool& has,
+                                    const std::string& field, double t) {
+  if (auto b = Bool(flag, has)) return b;
+  if (!has) return std::nullopt;
+  return Field(field, Range(t, 0.0, 1.0e11));
+}
+
 #define WARDFLEET_CHECK(expr)            \
   do {                                   \
     if (auto invalid = (expr)) return invalid; \
@@ -183,6 +216,75 @@ std::optional<Invalid> Check(const wardfleet_msg_FleetState& m, const Validation
     WARDFLEET_CHECK(Field(at + "heading", Range(r.heading, -1.0e3, 1.0e3)));
     WARDFLEET_CHECK(Field(at + "speed", Range(r.speed, -lim.max_wheel_speed, lim.max_wheel_speed)));
   }
+  return std::nullopt;
+}
+
+std::optional<Invalid> Check(const wardfleet_msg_JobRequest& m, const ValidationLimits&) {
+  WARDFLEET_CHECK(Id("request_id", m.request_id));
+  WARDFLEET_CHECK(Text("job_id", m.job_id));  // empty: the store assigns one
+  WARDFLEET_CHECK(Enum("kind", Raw(m.kind), wardfleet_msg_JOB_PATIENT_TRANSFER,
+                       wardfleet_msg_JOB_MATERIAL, "JobKind"));
+  WARDFLEET_CHECK(Enum("priority", Raw(m.priority), wardfleet_msg_PRIORITY_ROUTINE,
+                       wardfleet_msg_PRIORITY_STAT, "JobPriority"));
+  // Empty ones are the job manager's to name ("no requester", "unknown place ''").
+  WARDFLEET_CHECK(Text("requester", m.requester));
+  WARDFLEET_CHECK(Text("pickup", m.pickup));
+  WARDFLEET_CHECK(Text("dropoff", m.dropoff));
+  WARDFLEET_CHECK(
+      OptionalTime("has_earliest_start", m.has_earliest_start, "earliest_start", m.earliest_start));
+  WARDFLEET_CHECK(OptionalTime("has_deadline", m.has_deadline, "deadline", m.deadline));
+  return std::nullopt;
+}
+
+std::optional<Invalid> Check(const wardfleet_msg_JobCommand& m, const ValidationLimits&) {
+  WARDFLEET_CHECK(Id("command_id", m.command_id));
+  const long long kind = Raw(m.kind);
+  WARDFLEET_CHECK(Enum("kind", kind, wardfleet_msg_COMMAND_CANCEL,
+                       wardfleet_msg_COMMAND_RELEASE_EMERGENCY, "JobCommandKind"));
+  WARDFLEET_CHECK(Id("actor", m.actor));
+  // A target names a job or a robot, except for the emergency stop (empty: the whole fleet) and
+  // its release (none).
+  if (kind == wardfleet_msg_COMMAND_EMERGENCY_STOP ||
+      kind == wardfleet_msg_COMMAND_RELEASE_EMERGENCY) {
+    WARDFLEET_CHECK(Text("target", m.target));
+  } else {
+    WARDFLEET_CHECK(Id("target", m.target));
+  }
+  return std::nullopt;
+}
+
+std::optional<Invalid> Check(const wardfleet_msg_JobReply& m, const ValidationLimits&) {
+  WARDFLEET_CHECK(Id("request_id", m.request_id));
+  WARDFLEET_CHECK(Bool("accepted", m.accepted));
+  WARDFLEET_CHECK(Bool("created", m.created));
+  WARDFLEET_CHECK(Text("job_id", m.job_id));
+  WARDFLEET_CHECK(Enum("state", Raw(m.state), wardfleet_msg_JOB_QUEUED, wardfleet_msg_JOB_CANCELLED,
+                       "JobState"));
+  WARDFLEET_CHECK(Text("reason", m.reason));
+  return std::nullopt;
+}
+
+std::optional<Invalid> Check(const wardfleet_msg_JobStatus& m, const ValidationLimits&) {
+  WARDFLEET_CHECK(Id("job_id", m.job_id));
+  WARDFLEET_CHECK(Text("server_id", m.server_id));
+  WARDFLEET_CHECK(Enum("kind", Raw(m.kind), wardfleet_msg_JOB_PATIENT_TRANSFER,
+                       wardfleet_msg_JOB_MATERIAL, "JobKind"));
+  WARDFLEET_CHECK(Enum("priority", Raw(m.priority), wardfleet_msg_PRIORITY_ROUTINE,
+                       wardfleet_msg_PRIORITY_STAT, "JobPriority"));
+  WARDFLEET_CHECK(Enum("state", Raw(m.state), wardfleet_msg_JOB_QUEUED, wardfleet_msg_JOB_CANCELLED,
+                       "JobState"));
+  WARDFLEET_CHECK(Text("robot_id", m.robot_id));
+  WARDFLEET_CHECK(Text("pickup", m.pickup));
+  WARDFLEET_CHECK(Text("dropoff", m.dropoff));
+  WARDFLEET_CHECK(Text("requester", m.requester));
+  WARDFLEET_CHECK(Text("failure_reason", m.failure_reason));
+  WARDFLEET_CHECK(Field("submitted_at", Range(m.submitted_at, 0.0, 1.0e11)));
+  WARDFLEET_CHECK(
+      OptionalTime("has_earliest_start", m.has_earliest_start, "earliest_start", m.earliest_start));
+  WARDFLEET_CHECK(OptionalTime("has_deadline", m.has_deadline, "deadline", m.deadline));
+  WARDFLEET_CHECK(Field("last_transition_at", Range(m.last_transition_at, 0.0, 1.0e11)));
+  WARDFLEET_CHECK(Text("last_cause", m.last_cause));
+  WARDFLEET_CHECK(Text("last_actor", m.last_actor));
   return std::nullopt;
 }
 

@@ -132,5 +132,86 @@ TEST(Validation, CloudPoints) {
   EXPECT_EQ(Check(m)->field, "origin_x");
 }
 
+wardfleet_msg_JobRequest GoodJobRequest() {
+  wardfleet_msg_JobRequest m{};
+  proto::SetId(m.request_id, "req-1");
+  proto::SetId(m.job_id, "t-1");
+  m.kind = wardfleet_msg_JOB_PATIENT_TRANSFER;
+  m.priority = wardfleet_msg_PRIORITY_STAT;
+  proto::SetId(m.requester, "ward 3");
+  proto::SetId(m.pickup, "bay_03");
+  proto::SetId(m.dropoff, "radiology_01");
+  m.has_deadline = true;
+  m.deadline = 1.8e9;  // Unix s
+  return m;
+}
+
+TEST(Validation, GoodJobRequestPasses) {
+  EXPECT_FALSE(Check(GoodJobRequest()).has_value());
+  // Empty places, requester and job id are the job manager's to name, not a corrupt message.
+  wardfleet_msg_JobRequest m = GoodJobRequest();
+  m.job_id[0] = m.requester[0] = m.pickup[0] = '\0';
+  EXPECT_FALSE(Check(m).has_value());
+  // A time without its flag is not read.
+  m.has_earliest_start = false;
+  m.earliest_start = kNan;
+  EXPECT_FALSE(Check(m).has_value());
+}
+
+TEST(Validation, JobRequestFieldsAreNamed) {
+  struct Case {
+    void (*corrupt)(wardfleet_msg_JobRequest&);
+    const char* field;
+    const char* reason_part;
+  };
+  const Case cases[] = {
+      {[](auto& m) { m.request_id[0] = '\0'; }, "request_id", "empty"},
+      {[](auto& m) { std::memset(m.pickup, 'x', sizeof m.pickup); }, "pickup", "NUL"},
+      {[](auto& m) { m.kind = static_cast<wardfleet_msg_JobKind>(7); }, "kind", "not a JobKind"},
+      {[](auto& m) { m.priority = static_cast<wardfleet_msg_JobPriority>(-1); }, "priority",
+       "not a JobPriority"},
+      {[](auto& m) { m.deadline = kNan; }, "deadline", "NaN"},
+      {[](auto& m) { m.deadline = kInf; }, "deadline", "+inf"},
+      {[](auto& m) {
+         m.has_earliest_start = true;
+         m.earliest_start = -5.0;
+       },
+       "earliest_start", "outside"},
+      {[](auto& m) {
+         const unsigned char two = 2;
+         std::memcpy(&m.has_deadline, &two, 1);
+       },
+       "has_deadline", "not a boolean"},
+  };
+  for (const Case& c : cases) {
+    wardfleet_msg_JobRequest m = GoodJobRequest();
+    c.corrupt(m);
+    const auto invalid = Check(m);
+    ASSERT_TRUE(invalid.has_value()) << c.field;
+    EXPECT_EQ(invalid->field, c.field);
+    EXPECT_NE(invalid->reason.find(c.reason_part), std::string::npos) << invalid->ToString();
+  }
+}
+
+TEST(Validation, JobCommandFieldsAreNamed) {
+  wardfleet_msg_JobCommand m{};
+  proto::SetId(m.command_id, "cmd-1");
+  m.kind = wardfleet_msg_COMMAND_CONFIRM;
+  proto::SetId(m.actor, "nurse.kim");
+  proto::SetId(m.target, "t-1");
+  EXPECT_FALSE(Check(m).has_value());
+  wardfleet_msg_JobCommand no_target = m;
+  no_target.target[0] = '\0';
+  EXPECT_EQ(Check(no_target)->field, "target");
+  no_target.kind = wardfleet_msg_COMMAND_EMERGENCY_STOP;  // empty: the whole fleet
+  EXPECT_FALSE(Check(no_target).has_value());
+  wardfleet_msg_JobCommand no_actor = m;
+  no_actor.actor[0] = '\0';
+  EXPECT_EQ(Check(no_actor)->field, "actor");
+  wardfleet_msg_JobCommand bad_kind = m;
+  bad_kind.kind = static_cast<wardfleet_msg_JobCommandKind>(9);
+  EXPECT_EQ(Check(bad_kind)->field, "kind");
+}
+
 }  // namespace
 }  // namespace wardfleet::server

@@ -22,10 +22,15 @@ enum class Topic {
   kControlCommand,
   kRobotPlan,
   kFleetState,
+  kJobRequest,
+  kJobCommand,
+  kJobReply,
+  kJobStatus,
 };
 inline constexpr std::array kAllTopics = {
-    Topic::kIsnCloud,       Topic::kIsnDetections, Topic::kRobotInfo, Topic::kRobotOdometry,
-    Topic::kControlCommand, Topic::kRobotPlan,     Topic::kFleetState};
+    Topic::kIsnCloud,       Topic::kIsnDetections, Topic::kRobotInfo,  Topic::kRobotOdometry,
+    Topic::kControlCommand, Topic::kRobotPlan,     Topic::kFleetState, Topic::kJobRequest,
+    Topic::kJobCommand,     Topic::kJobReply,      Topic::kJobStatus};
 
 /// What docs/topics.md says about a topic, as code.
 struct TopicSpec {

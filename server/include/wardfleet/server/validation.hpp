@@ -40,5 +40,18 @@ std::optional<Invalid> Check(const wardfleet_msg_IsnDetections& msg,
 std::optional<Invalid> Check(const wardfleet_msg_IsnCloud& msg, const ValidationLimits& limits = {});
 std::optional<Invalid> Check(const wardfleet_msg_FleetState& msg,
                              const ValidationLimits& limits = {});
+/// Job requests and commands (docs/jobs.md, "The DDS interface"): ids, actor and places not empty,
+/// enums within their IDL range, booleans 0 or 1, a time present only with its flag and then
+/// finite (Unix s in [0, 1e11]). What a request means (an unknown place, a passed deadline) is the
+/// job manager's check, not this one.
+std::optional<Invalid> Check(const wardfleet_msg_JobRequest& msg,
+                             const ValidationLimits& limits = {});
+std::optional<Invalid> Check(const wardfleet_msg_JobCommand& msg,
+                             const ValidationLimits& limits = {});
+/// What the clients read.
+std::optional<Invalid> Check(const wardfleet_msg_JobReply& msg,
+                             const ValidationLimits& limits = {});
+std::optional<Invalid> Check(const wardfleet_msg_JobStatus& msg,
+                             const ValidationLimits& limits = {});
 
 }  // namespace wardfleet::server

@@ -1,0 +1,317 @@
+#include "job_desk.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <stdexcept>
+
+#include "wardfleet/fleet/job_store.hpp"
+
+namespace wardfleet::server {
+
+double UnixNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::string FormatTimeUtc(double unix_seconds) {
+  const auto t = static_cast<time_t>(std::floor(unix_seconds));
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+wardfleet_msg_JobKind ToWire(fleet::JobKind kind) {
+  return kind == fleet::JobKind::kPatientTransfer ? wardfleet_msg_JOB_PATIENT_TRANSFER
+                                                  : wardfleet_msg_JOB_MATERIAL;
+}
+
+wardfleet_msg_JobPriority ToWire(fleet::Priority priority) {
+  switch (priority) {
+    case fleet::Priority::kRoutine:
+      return wardfleet_msg_PRIORITY_ROUTINE;
+    case fleet::Priority::kUrgent:
+      return wardfleet_msg_PRIORITY_URGENT;
+    case fleet::Priority::kStat:
+      return wardfleet_msg_PRIORITY_STAT;
+  }
+  return wardfleet_msg_PRIORITY_ROUTINE;
+}
+
+// The IDL's JobState enumerators are in the order of fleet::JobState.
+wardfleet_msg_JobState ToWire(fleet::JobState state) {
+  return static_cast<wardfleet_msg_JobState>(static_cast<int>(state));
+}
+
+fleet::JobKind FromWire(wardfleet_msg_JobKind kind) {
+  return kind == wardfleet_msg_JOB_PATIENT_TRANSFER ? fleet::JobKind::kPatientTransfer
+                                                    : fleet::JobKind::kMaterial;
+}
+
+fleet::Priority FromWire(wardfleet_msg_JobPriority priority) {
+  switch (priority) {
+    case wardfleet_msg_PRIORITY_URGENT:
+      return fleet::Priority::kUrgent;
+    case wardfleet_msg_PRIORITY_STAT:
+      return fleet::Priority::kStat;
+    default:
+      return fleet::Priority::kRoutine;
+  }
+}
+
+fleet::JobState FromWire(wardfleet_msg_JobState state) {
+  return static_cast<fleet::JobState>(static_cast<int>(state));
+}
+
+static_assert(static_cast<int>(wardfleet_msg_JOB_CANCELLED) ==
+              static_cast<int>(fleet::JobState::kCancelled));
+static_assert(static_cast<int>(wardfleet_msg_JOB_AT_DROPOFF) ==
+              static_cast<int>(fleet::JobState::kAtDropoff));
+
+fleet::JobRequest RequestOf(const wardfleet_msg_JobRequest& m) {
+  fleet::JobRequest r;
+  r.id = TextOf(m.job_id);
+  r.kind = FromWire(m.kind);
+  r.priority = FromWire(m.priority);
+  r.requester = TextOf(m.requester);
+  r.pickup = TextOf(m.pickup);
+  r.dropoff = TextOf(m.dropoff);
+  if (m.has_earliest_start) r.earliest_start = m.earliest_start;
+  if (m.has_deadline) r.deadline = m.deadline;
+  return r;
+}
+
+namespace {
+
+// A field of at most 64 characters, else std::invalid_argument naming it.
+void SetField(char (&dst)[proto::kMaxIdLength + 1], const std::string& value, const char* name) {
+  if (value.size() > proto::kMaxIdLength) {
+    throw std::invalid_argument(std::string(name) + " '" + value + "' has " +
+                                std::to_string(value.size()) + " characters (at most 64)");
+  }
+  SetText(dst, value);
+}
+
+std::string ActorText(const fleet::Actor& a) {
+  return std::string(fleet::ToString(a.kind)) + ":" + a.name;
+}
+
+}  // namespace
+
+void FillRequest(const fleet::JobRequest& r, const std::string& request_id,
+                 wardfleet_msg_JobRequest& m) {
+  SetField(m.request_id, request_id, "request id");
+  SetField(m.job_id, r.id, "--id");
+  m.kind = ToWire(r.kind);
+  m.priority = ToWire(r.priority);
+  SetField(m.requester, r.requester, "--requester");
+  SetField(m.pickup, r.pickup, "--from");
+  SetField(m.dropoff, r.dropoff, "--to");
+  m.has_earliest_start = r.earliest_start.has_value();
+  m.earliest_start = r.earliest_start.value_or(0.0);
+  m.has_deadline = r.deadline.has_value();
+  m.deadline = r.deadline.value_or(0.0);
+}
+
+void FillStatus(const fleet::Job& job, const std::string& server_id, wardfleet_msg_JobStatus& m) {
+  m = wardfleet_msg_JobStatus{};
+  SetText(m.job_id, job.id());
+  SetText(m.server_id, server_id);
+  m.kind = ToWire(job.request.kind);
+  m.priority = ToWire(job.request.priority);
+  m.state = ToWire(job.state);
+  SetText(m.robot_id, job.robot_id);
+  SetText(m.pickup, job.request.pickup);
+  SetText(m.dropoff, job.request.dropoff);
+  SetText(m.requester, job.request.requester);
+  SetText(m.failure_reason, job.failure_reason);
+  m.submitted_at = job.submitted_at;
+  m.has_earliest_start = job.request.earliest_start.has_value();
+  m.earliest_start = job.request.earliest_start.value_or(0.0);
+  m.has_deadline = job.request.deadline.has_value();
+  m.deadline = job.request.deadline.value_or(0.0);
+  if (!job.history.empty()) {
+    const fleet::Transition& last = job.history.back();
+    m.last_transition_at = last.t;
+    SetText(m.last_cause, last.cause);
+    SetText(m.last_actor, ActorText(last.actor));
+  } else {
+    m.last_transition_at = job.submitted_at;
+  }
+  m.transitions = static_cast<uint32_t>(job.history.size());
+}
+
+JobDesk::JobDesk(proto::Participant& participant, std::string server_id)
+    : server_id_(std::move(server_id)),
+      reply_writer_(participant, proto::Topic::kJobReply),
+      status_writer_(participant, proto::Topic::kJobStatus) {}
+
+void JobDesk::SetManager(fleet::JobManager* manager, std::string refusal) {
+  manager_ = manager;
+  refusal_ = std::move(refusal);
+}
+
+void JobDesk::Answer(const wardfleet_msg_JobReply& reply) {
+  if (!reply_writer_.Write(reply)) {
+    spdlog::error("event=write_failed type=JobReply request={}", TextOf(reply.request_id));
+  }
+}
+
+void JobDesk::Remember(const std::string& request_id, const wardfleet_msg_JobReply& reply) {
+  if (answered_.emplace(request_id, reply).second) answer_order_.push_back(request_id);
+  while (answer_order_.size() > kMaxRemembered) {
+    answered_.erase(answer_order_.front());
+    answer_order_.pop_front();
+  }
+}
+
+void JobDesk::Reject(const std::string& request_id, const std::string& reason) {
+  wardfleet_msg_JobReply reply{};
+  SetText(reply.request_id, request_id);
+  reply.accepted = false;
+  SetText(reply.reason, reason);
+  ++rejected_;
+  Answer(reply);
+}
+
+void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, double now) {
+  const std::string request_id = TextOf(m.request_id);
+  if (const auto it = answered_.find(request_id); it != answered_.end()) {
+    Answer(it->second);  // a retry: the first answer again
+    return;
+  }
+  ++requests_;
+  wardfleet_msg_JobReply reply{};
+  SetText(reply.request_id, request_id);
+  const fleet::JobRequest request = RequestOf(m);
+  SetText(reply.job_id, request.id);
+  if (manager_ == nullptr) {
+    reply.accepted = false;
+    SetText(reply.reason, refusal_);
+  } else {
+    try {
+      const fleet::JobStore::SubmitResult r = manager_->Submit(request, now);
+      reply.accepted = true;
+      reply.created = r.created;
+      SetText(reply.job_id, r.job.id());
+      reply.state = ToWire(r.job.state);
+      SetText(reply.reason, r.created ? "stored" : "a repeat of the stored job");
+      spdlog::info("event=job_accepted job={} request={} created={} kind={} from={} to={}",
+                   r.job.id(), request_id, r.created, fleet::ToString(request.kind), request.pickup,
+                   request.dropoff);
+    } catch (const std::invalid_argument& e) {
+      reply.accepted = false;
+      std::string why = e.what();
+      // The job clock is Unix seconds: say the times of a passed deadline as people read them.
+      if (request.deadline && *request.deadline <= now &&
+          why.find("has already passed") != std::string::npos) {
+        why +=
+            " [deadline " + FormatTimeUtc(*request.deadline) + ", now " + FormatTimeUtc(now) + "]";
+      }
+      SetText(reply.reason, why);
+    } catch (const fleet::JobStoreError& e) {
+      reply.accepted = false;
+      SetText(reply.reason, e.what());
+      spdlog::error("event=store_failed request={} what=\"{}\"", request_id, e.what());
+    }
+  }
+  if (!reply.accepted) {
+    ++rejected_;
+    spdlog::info("event=job_rejected request={} reason=\"{}\"", request_id, TextOf(reply.reason));
+  }
+  // A refusal because the store failed is not remembered: a retry may find it writable.
+  if (reply.accepted || manager_ != nullptr) Remember(request_id, reply);
+  Answer(reply);
+}
+
+void JobDesk::OnCommand(const wardfleet_msg_JobCommand& m, double now) {
+  const std::string command_id = TextOf(m.command_id);
+  if (const auto it = answered_.find(command_id); it != answered_.end()) {
+    Answer(it->second);
+    return;
+  }
+  wardfleet_msg_JobReply reply{};
+  SetText(reply.request_id, command_id);
+  const std::string target = TextOf(m.target);
+  const fleet::Actor actor{fleet::ActorKind::kStaff, TextOf(m.actor)};
+  if (manager_ == nullptr) {
+    SetText(reply.reason, refusal_);
+    Answer(reply);
+    return;
+  }
+  try {
+    std::string what;
+    switch (m.kind) {
+      case wardfleet_msg_COMMAND_CANCEL:
+      case wardfleet_msg_COMMAND_CONFIRM: {
+        const bool cancel = m.kind == wardfleet_msg_COMMAND_CANCEL;
+        const fleet::Job job =
+            cancel ? manager_->Cancel(target, actor, now) : manager_->Confirm(target, actor, now);
+        SetText(reply.job_id, job.id());
+        reply.state = ToWire(job.state);
+        what = job.history.empty() ? fleet::ToString(job.state) : job.history.back().cause;
+        break;
+      }
+      case wardfleet_msg_COMMAND_PAUSE:
+        manager_->Pause(target, now);
+        what = "robot " + target + " paused";
+        break;
+      case wardfleet_msg_COMMAND_RESUME:
+        manager_->Resume(target, now);
+        what = "robot " + target + " resumed";
+        break;
+      case wardfleet_msg_COMMAND_EMERGENCY_STOP:
+      case wardfleet_msg_COMMAND_RELEASE_EMERGENCY: {
+        const bool stop = m.kind == wardfleet_msg_COMMAND_EMERGENCY_STOP;
+        const std::vector<std::string> robots =
+            stop ? manager_->EmergencyStop(target, now) : manager_->ReleaseEmergency(now);
+        what = std::string(stop ? "stopped" : "released") + ":";
+        for (const auto& r : robots) what += " " + r;
+        if (robots.empty()) what += " no robot";
+        break;
+      }
+    }
+    reply.accepted = true;
+    SetText(reply.reason, what);
+    spdlog::info("event=job_command command={} kind={} target={} actor={} result=\"{}\"",
+                 command_id, static_cast<int>(m.kind), target, actor.name, what);
+  } catch (const std::invalid_argument& e) {
+    reply.accepted = false;
+    SetText(reply.job_id, target);
+    SetText(reply.reason, e.what());
+  } catch (const fleet::JobStoreError& e) {
+    reply.accepted = false;
+    SetText(reply.job_id, target);
+    SetText(reply.reason, e.what());
+    spdlog::error("event=store_failed command={} what=\"{}\"", command_id, e.what());
+  }
+  Remember(command_id, reply);
+  Answer(reply);
+}
+
+void JobDesk::Publish(const fleet::Job& job) {
+  proto::Sample<wardfleet_msg_JobStatus> s(proto::Topic::kJobStatus);
+  FillStatus(job, server_id_, *s);
+  if (!status_writer_.Write(*s)) {
+    spdlog::error("event=write_failed type=JobStatus job={}", job.id());
+    return;
+  }
+  published_[job.id()] = job.history.size();
+}
+
+int JobDesk::PublishChanged() {
+  if (manager_ == nullptr) return 0;
+  int n = 0;
+  for (const auto& [id, job] : manager_->jobs()) {
+    const auto it = published_.find(id);
+    if (it != published_.end() && it->second == job.history.size()) continue;
+    Publish(job);
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace wardfleet::server
