@@ -12,6 +12,11 @@
 //
 // Reported: the round trip's p50, p99 and max (ms, wall time: the latency a person sees), and the
 // store's size.
+//
+// BM_JobRequestToAckServe does the same against a running `wardfleet serve` on the domain
+// WARDFLEET_BENCH_JOBS_DOMAIN (CYCLONEDDS_URI as the server's), skipped without it: the whole
+// path, with the cycle thread answering between cycles. Its jobs (bay_01 to bay_02, kinds in turn)
+// may not start for a day, so that no robot moves for them.
 
 #include <benchmark/benchmark.h>
 #include <spdlog/spdlog.h>
@@ -20,6 +25,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -138,6 +144,66 @@ void BM_JobRequestToAck(benchmark::State& state) {
   fs::remove_all(dir, ec);
 }
 BENCHMARK(BM_JobRequestToAck)->Iterations(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_JobRequestToAckServe(benchmark::State& state) {
+  const char* domain_text = std::getenv("WARDFLEET_BENCH_JOBS_DOMAIN");
+  if (domain_text == nullptr) {
+    state.SkipWithError("set WARDFLEET_BENCH_JOBS_DOMAIN to a running serve's domain");
+    for (auto _ : state) {
+    }
+    return;
+  }
+  proto::Participant client(static_cast<uint32_t>(std::stoul(domain_text)));
+  proto::Writer<wardfleet_msg_JobRequest> writer(client, proto::Topic::kJobRequest);
+  proto::Reader<wardfleet_msg_JobReply> replies(client, proto::Topic::kJobReply);
+  proto::WaitSet client_wait(client);
+  client_wait.Attach(replies.ReadCondition(), 1);
+  const auto match_end = Clock::now() + std::chrono::seconds(20);
+  while ((writer.MatchedReaders() == 0 || replies.MatchedWriters() == 0) &&
+         Clock::now() < match_end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (writer.MatchedReaders() == 0 || replies.MatchedWriters() == 0) {
+    state.SkipWithError("no server on that domain within 20 s");
+    for (auto _ : state) {
+    }
+    return;
+  }
+  std::vector<double> ms;
+  int n = 0, rejected = 0;
+  const std::string run = std::to_string(getpid());
+  for (auto _ : state) {
+    ++n;
+    fleet::JobRequest r;
+    r.id = "bench-" + run + "-" + std::to_string(n);
+    r.kind = n % 2 == 0 ? fleet::JobKind::kPatientTransfer : fleet::JobKind::kMaterial;
+    r.requester = "bench";
+    r.pickup = "bay_01";
+    r.dropoff = "bay_02";
+    r.earliest_start = server::UnixNow() + 86400.0;
+    const std::string request_id = "req-" + run + "-" + std::to_string(n);
+    proto::Sample<wardfleet_msg_JobRequest> msg(proto::Topic::kJobRequest);
+    server::FillRequest(r, request_id, *msg);
+    const auto start = Clock::now();
+    writer.Write(*msg);
+    bool answered = false;
+    while (!answered && Clock::now() - start < std::chrono::seconds(5)) {
+      client_wait.Wait(std::chrono::seconds(1));
+      replies.Take([&](const wardfleet_msg_JobReply& reply, const dds_sample_info_t&) {
+        if (server::TextOf(reply.request_id) != request_id) return;
+        answered = true;
+        rejected += !reply.accepted;
+      });
+    }
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+  }
+  using bench::Percentile;
+  state.counters["p50_ms"] = Percentile(ms, 0.5);
+  state.counters["p99_ms"] = Percentile(ms, 0.99);
+  state.counters["max_ms"] = Percentile(ms, 1.0);
+  state.counters["rejected"] = rejected;
+}
+BENCHMARK(BM_JobRequestToAckServe)->Iterations(300)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
