@@ -58,6 +58,9 @@ constexpr double kPathSpacing = 0.25;
 // m; a turn in place does not start while another robot or a person is within the circle the
 // footprint sweeps plus this.
 constexpr double kSweepMargin = 0.3;
+// m; nor where its own footprint, swept through the turn, comes closer than this to a wall (the
+// robot is not where the planner validated the turn).
+constexpr double kTurnWallClearance = 0.03;
 
 // Obstacle ids: robots by their coordinator number, people and objects after them.
 constexpr int kPeopleIdBase = 1'000'000;
@@ -257,6 +260,9 @@ class Coordinator::Impl {
   void KeepRight(const Entry& e, std::vector<ReferencePoint>* window) const;
   void HoldStill(Solve& solve) const;
   bool SweepIsClear(const Solve& solve) const;
+  /// Whether a turn in place just started sweeps the footprint clear of the walls (at least
+  /// kTurnWallClearance) at every heading on its way.
+  bool TurnSweepFree(const Entry& e, const State& x) const;
 };
 
 Obstacle Coordinator::Impl::AsObstacle(const Entry& e, const State& x, const Input& u) const {
@@ -515,6 +521,21 @@ void Coordinator::Impl::HoldStill(Solve& solve) const {
   cmd.status = MpcStatus::kOptimal;
 }
 
+bool Coordinator::Impl::TurnSweepFree(const Entry& e, const State& x) const {
+  if (e.turn->phase() == controller::TurnPhase::kAlign) return true;  // steering at rest only
+  const double from = x[controller::kTheta];
+  const double to = e.turn->target_heading();
+  const int steps = std::max(1, static_cast<int>(std::ceil(std::abs(to - from) / 0.087)));
+  for (int k = 0; k <= steps; ++k) {
+    const Pose2 p{x[controller::kX], x[controller::kY], from + (to - from) * k / steps};
+    if (world_.grid().FootprintClearance(p, e.model.geometry.length, e.model.geometry.width) <
+        kTurnWallClearance) {
+      return false;
+    }
+  }
+  return true;
+}
+
 bool Coordinator::Impl::SweepIsClear(const Solve& solve) const {
   const State& x = solve.observation.state;
   const double r = solve.entry->model.circumradius() + kSweepMargin;
@@ -646,7 +667,14 @@ void Coordinator::Impl::SolveOne(std::size_t k) {
     if (e.turn->active() || (!std::isfinite(solve.stop_distance) && SweepIsClear(solve))) {
       ahead = std::span(e.follower->trajectory().points).subspan(e.follower->progress());
     }
-    const controller::TurnStep turn = e.turn->Step(x, solve.observation.previous_input, ahead);
+    const bool was_turning = e.turn->active();
+    controller::TurnStep turn = e.turn->Step(x, solve.observation.previous_input, ahead);
+    if (turn.active && !was_turning && !TurnSweepFree(e, x)) {
+      // The robot is not where the planner validated the turn (it stopped short of or past the
+      // route's turning point): turning here would sweep its corners into a wall. The MPC drives.
+      e.turn->Reset();
+      turn = controller::TurnStep{};
+    }
     if (turn.active) {
       cmd.activity = Activity::kTurning;
       cmd.input = turn.command;

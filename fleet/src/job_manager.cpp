@@ -653,8 +653,10 @@ void JobManager::WatchProgress(double now) {
       return s_.allocation.Weight(it->second.request.priority) + (LoadAboard(it->second) ? 0.5 : 0.0);
     };
     ManagedRobot* yielder = &r;
-    if (Driving(blocker->leg) && !blocker->pending && blocker->mode != RobotMode::kPaused &&
-        weight(*blocker) < weight(r)) {
+    // A blocker waiting for a place or for a section (perhaps the one r holds) is waiting already:
+    // r yields, which also frees what r holds.
+    if (Driving(blocker->leg) && !blocker->pending && !blocker->section_wait &&
+        blocker->mode != RobotMode::kPaused && weight(*blocker) < weight(r)) {
       yielder = blocker;
     }
     // Back off to the nearest free parking-like place at least 4 m from the other robot.

@@ -336,7 +336,15 @@ RouteFollower::Replan RouteFollower::NeedsReplan(const Pose2& robot, const Route
   }
   // The part just around the robot is the controller's business (it may be dodging there).
   if (rest.size() > 5) rest.erase(rest.begin(), rest.begin() + 5);
-  return planner.RouteClearance(rest) < planner.settings().margin ? Replan::kBlocked : Replan::kNo;
+  const double clearance = planner.RouteClearance(rest);
+  if (!baseline_set_) {
+    baseline_clearance_ = clearance;
+    baseline_set_ = true;
+  }
+  // Less than the margin, and less than it had when first checked (a route that leaves a start
+  // inside the margin keeps less than the margin from the start; that is no news).
+  const double keep = std::min(planner.settings().margin, baseline_clearance_ - 0.01);
+  return clearance < keep ? Replan::kBlocked : Replan::kNo;
 }
 
 }  // namespace wardfleet::planner
