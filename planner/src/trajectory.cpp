@@ -336,15 +336,18 @@ RouteFollower::Replan RouteFollower::NeedsReplan(const Pose2& robot, const Route
   }
   // The part just around the robot is the controller's business (it may be dodging there).
   if (rest.size() > 5) rest.erase(rest.begin(), rest.begin() + 5);
-  const double clearance = planner.RouteClearance(rest);
-  if (!baseline_set_) {
-    baseline_clearance_ = clearance;
-    baseline_set_ = true;
+  // Nor the start of the route while the robot is near it: a route that leaves a start inside
+  // the margin (PlannerSettings::start_recovery, at most 0.4 m) keeps less than the margin there
+  // from the start, which is no news.
+  const ReferencePoint& first = trajectory_.points.front();
+  std::size_t skip = 0;
+  while (skip < rest.size() && std::hypot(rest[skip].x - first.x, rest[skip].y - first.y) <
+                                   planner.settings().start_recovery + 0.05) {
+    ++skip;
   }
-  // Less than the margin, and less than it had when first checked (a route that leaves a start
-  // inside the margin keeps less than the margin from the start; that is no news).
-  const double keep = std::min(planner.settings().margin, baseline_clearance_ - 0.01);
-  return clearance < keep ? Replan::kBlocked : Replan::kNo;
+  rest.erase(rest.begin(), rest.begin() + static_cast<std::ptrdiff_t>(skip));
+  if (rest.empty()) return Replan::kNo;
+  return planner.RouteClearance(rest) < planner.settings().margin ? Replan::kBlocked : Replan::kNo;
 }
 
 }  // namespace wardfleet::planner

@@ -78,9 +78,8 @@ class RouteFollower {
   enum class Replan { kNo, kStrayed, kBlocked };
   /// Whether to plan again: the robot is farther than `max_offset` (m) from its progress point, or
   /// the rest of the route no longer keeps the planner's margin in the grid (checked only when the
-  /// grid's revision changed since the last check). A route planned with less than the margin
-  /// somewhere (it leaves a start inside the margin, PlannerSettings::start_recovery) is blocked
-  /// only when the rest keeps less than it kept at the first check.
+  /// grid's revision changed since the last check). The first start_recovery of the route (where
+  /// it may leave a start inside the margin) is not checked.
   Replan NeedsReplan(const Pose2& robot, const RoutePlanner& planner, const map::DistanceGrid& grid,
                      double max_offset);
 
@@ -92,8 +91,6 @@ class RouteFollower {
   std::size_t progress_ = 0;
   std::uint64_t checked_revision_ = 0;
   bool checked_ = false;
-  double baseline_clearance_ = 0.0;  ///< m, the rest's clearance at the first check
-  bool baseline_set_ = false;
 };
 
 }  // namespace wardfleet::planner
