@@ -1088,8 +1088,9 @@ void Server::OpenStore() {
     return travel_times_->Estimate(it->second, from, place);
   };
   manager_ = std::make_unique<fleet::JobManager>(facility_, coordinator_, *store_, travel);
-  // The travel times' planners (their roadmaps: seconds) before the first cycle, not in it.
-  if (facility_.places.size() >= 2) {
+  // The travel times' planners (their roadmaps: seconds) before the first cycle, not in it. With
+  // --tour no robot takes jobs: they are never needed.
+  if (!options_.tour && facility_.places.size() >= 2) {
     for (fleet::RobotKind kind : {fleet::RobotKind::kBed, fleet::RobotKind::kCart}) {
       travel_times_->Estimate(kind, facility_.places[0].pose, facility_.places[1].name);
     }
