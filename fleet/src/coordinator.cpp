@@ -130,6 +130,7 @@ class Coordinator::Impl {
     int number = 0;  // obstacle id for the other robots' MPCs
     RobotModel model;
     std::unique_ptr<controller::MpcController> mpc;
+    std::optional<DriveLimits> limits;
     std::optional<controller::TurnInPlace> turn;  // when settings.turn_in_place
     std::optional<planner::RouteFollower> follower;
     std::optional<Pose2> goal;
@@ -200,9 +201,15 @@ class Coordinator::Impl {
     ++e.routes_planned;
     e.settled_since = t_;
     if (route.ok()) {
+      planner::SpeedSettings speed = s_.speed;
+      if (e.limits) {
+        speed.cruise_speed = std::min(speed.cruise_speed, e.limits->speed);
+        speed.door_speed = std::min(speed.door_speed, e.limits->speed);
+        speed.acceleration = std::min(speed.acceleration, e.limits->acceleration);
+        speed.turn_rate = std::min(speed.turn_rate, e.limits->steering_rate);
+      }
       planner::Trajectory trajectory = planner::TimeParameterise(
-          route.poses, e.model.geometry, s_.speed,
-          planner::FacilitySpeedLimit(world_.facility(), s_.speed));
+          route.poses, e.model.geometry, speed, planner::FacilitySpeedLimit(world_.facility(), speed));
       e.follower.emplace(std::move(trajectory), e.model.circumradius());
       e.route_length = route.length;
       e.activity = Activity::kDriving;
@@ -737,6 +744,39 @@ planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, con
   e.goal = goal;
   e.mpc->Reset();
   return impl_->Plan(e, from);
+}
+
+void DriveLimits::Validate() const {
+  auto positive = [](const char* name, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("DriveLimits.") + name + " must be positive and finite, got " +
+                                  std::to_string(v));
+    }
+  };
+  positive("speed", speed);
+  positive("acceleration", acceleration);
+  positive("steering_rate", steering_rate);
+}
+
+void Coordinator::SetDriveLimits(const std::string& id, const std::optional<DriveLimits>& limits) {
+  Impl::Entry& e = impl_->Find(id);
+  if (limits) limits->Validate();
+  e.limits = limits;
+  controller::MpcSettings ms = impl_->s_.mpc;
+  if (limits) {
+    const double ts = ms.sample_time;
+    for (int w = 0; w < 2; ++w) {  // a_f, a_r
+      ms.u_max[w] = std::min(ms.u_max[w], limits->acceleration);
+      ms.u_min[w] = std::max(ms.u_min[w], -limits->acceleration);
+    }
+    for (int w = 2; w < 4; ++w) {  // delta_f, delta_r per step
+      ms.du_max[w] = std::min(ms.du_max[w], limits->steering_rate * ts);
+      ms.du_min[w] = std::max(ms.du_min[w], -limits->steering_rate * ts);
+    }
+    ms.wheel_speed_max = std::max(std::min(ms.wheel_speed_max, limits->speed),
+                                  ms.wheel_speed_min + 1e-3);
+  }
+  e.mpc = std::make_unique<controller::MpcController>(e.model.geometry, ms);
 }
 
 void Coordinator::Stop(const std::string& id) {

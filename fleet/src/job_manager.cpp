@@ -73,6 +73,7 @@ void JobManagerSettings::Validate() const {
   positive("stuck_time", stuck_time);
   positive("stuck_distance", stuck_distance);
   positive("wait_for_range", wait_for_range);
+  if (comfort) comfort->Validate();
   if (!(charge_threshold >= 0.0 && charge_threshold < charge_target && charge_target <= 1.0)) {
     throw std::invalid_argument("job manager settings: charge_threshold = " +
                                 std::to_string(charge_threshold) + " and charge_target = " +
@@ -260,7 +261,15 @@ void JobManager::WatchSections(double now) {
   }
 }
 
+void JobManager::SetComfort(ManagedRobot& r, bool on) {
+  on = on && s_.comfort.has_value() && r.kind == RobotKind::kBed;
+  if (on == r.comfort) return;
+  r.comfort = on;
+  coordinator_.SetDriveLimits(r.id, on ? s_.comfort : std::nullopt);
+}
+
 void JobManager::Free(ManagedRobot& r, double now) {
+  SetComfort(r, false);
   r.job_id.clear();
   SetMode(r, RobotMode::kIdle, now);
   allocation_due_ = true;
@@ -296,6 +305,7 @@ void JobManager::TakeBack(ManagedRobot& r, const std::string& why, double now) {
             true);
     }
   }
+  if (robots_.count(r.id) > 0) SetComfort(r, false);
   r.job_id.clear();
   r.leg = Leg::kNone;
   r.destination.clear();
@@ -340,9 +350,11 @@ int JobManager::Recover(double now) {
         r.destination = job.request.pickup;
         break;
       case JobState::kToDropoff:
+        SetComfort(r, job.request.kind == JobKind::kPatientTransfer);
         SendRobot(r, Leg::kToDropoff, job.request.dropoff, now);
         break;
       case JobState::kAtDropoff:
+        SetComfort(r, job.request.kind == JobKind::kPatientTransfer);
         r.leg = Leg::kAtDropoff;
         r.destination = job.request.dropoff;
         break;
@@ -409,6 +421,7 @@ Job JobManager::Confirm(const std::string& job_id, const Actor& actor, double no
                      std::string(transfer ? "patient aboard" : "loaded") + ", confirmed by " +
                          actor.name,
                      actor);
+    SetComfort(*r, transfer);  // the patient is aboard
     SendRobot(*r, Leg::kToDropoff, done.request.dropoff, now);
     return done;
   }

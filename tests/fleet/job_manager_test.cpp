@@ -136,10 +136,20 @@ TEST_F(JobManagerTest, APatientTransferGoesThroughEveryStateWithWhoAndWhen) {
   manager_->Confirm("t-1", kNurse, t += 30.0);
   EXPECT_EQ(JobOf("t-1").state, JobState::kToDropoff);
   EXPECT_EQ(manager_->Robot(bed).destination, "radiology");
+  // With the patient aboard the bed drives with the comfort limits: its reference never exceeds
+  // their speed (0.6 m/s; empty it cruises at 1.39 m/s).
+  EXPECT_TRUE(manager_->Robot(bed).comfort);
+  const planner::Trajectory* ref = coordinator_->Reference(bed);
+  ASSERT_NE(ref, nullptr);
+  double fastest = 0.0;
+  for (const auto& p : ref->points) fastest = std::max({fastest, std::abs(p.v_f), std::abs(p.v_r)});
+  EXPECT_GT(fastest, 0.3);
+  EXPECT_LE(fastest, 0.6 + 0.35 * 1.2 + 1e-6);  // C.G. at 0.6 m/s, a wheel faster in turns
   Arrive(bed, t);
   ASSERT_EQ(JobOf("t-1").state, JobState::kAtDropoff);
   manager_->Confirm("t-1", Actor{ActorKind::kStaff, "radiographer.li"}, t += 20.0);
   EXPECT_EQ(JobOf("t-1").state, JobState::kCompleted);
+  EXPECT_FALSE(manager_->Robot(bed).comfort);
   // The robot is free and goes home.
   EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kIdle);
   EXPECT_EQ(manager_->Robot(bed).leg, Leg::kHome);
@@ -158,6 +168,18 @@ TEST_F(JobManagerTest, APatientTransferGoesThroughEveryStateWithWhoAndWhen) {
   EXPECT_EQ(aboard.robot_id, bed);
   EXPECT_NE(aboard.cause.find("patient aboard"), std::string::npos) << aboard.cause;
   EXPECT_EQ(stored.history[6].actor.name, "radiographer.li");
+}
+
+TEST_F(JobManagerTest, DriveLimitsAreCheckedNamingTheField) {
+  DriveLimits bad;
+  bad.acceleration = 0.0;
+  try {
+    coordinator_->SetDriveLimits("bed_1", bad);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("DriveLimits.acceleration"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(coordinator_->SetDriveLimits("bed_9", DriveLimits{}), std::invalid_argument);
 }
 
 TEST_F(JobManagerTest, AConfirmationNobodyWaitsForNamesTheJobAndItsState) {

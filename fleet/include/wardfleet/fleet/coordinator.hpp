@@ -81,6 +81,18 @@ struct CoordinatorSettings {
   void Validate() const;
 };
 
+/// Limits one robot drives with, below the fleet's (a bed with a patient aboard drives with comfort
+/// limits: docs/lifecycle.md). Each bounds the robot's reference (planner::SpeedSettings) and its
+/// MPC's inputs (u_max/u_min of Eq. 24 for the wheel accelerations, du_max/du_min of Eq. 23 for the
+/// steering angles, eta_max of Eq. 25 for the wheel speeds).
+struct DriveLimits {
+  double speed = 0.6;          ///< m/s: the reference's cruise speed and the wheel speeds; > 0
+  double acceleration = 0.2;   ///< m/s^2: along the reference and the wheel accelerations; > 0
+  double steering_rate = 0.35; ///< rad/s: the steering angles' rate and the turn rate; > 0
+  /// Throws std::invalid_argument naming the field and value.
+  void Validate() const;
+};
+
 /// What the coordinator is told about a robot at the start of a cycle.
 struct RobotObservation {
   std::string id;
@@ -154,6 +166,10 @@ class Coordinator {
   planner::Route SendTo(const std::string& id, const Pose2& from, const Pose2& goal);
   /// Drops the robot's route: it comes to a standstill and stays idle.
   void Stop(const std::string& id);
+  /// Sets (or with std::nullopt clears) the robot's own drive limits. They apply to routes planned
+  /// from then on (call it before SendTo) and to its MPC at once. Throws std::invalid_argument for
+  /// an unknown robot or invalid limits.
+  void SetDriveLimits(const std::string& id, const std::optional<DriveLimits>& limits);
 
   /// Starts a cycle at time t (s): the robots' observations (robots without one this cycle get no
   /// command; ids the coordinator does not know are listed in unknown_ids()) and the people and

@@ -82,6 +82,10 @@ struct JobManagerSettings {
   double stuck_distance = 0.3;
   /// m: a robot within this of a stuck robot's route ahead is what it waits for. > 0.
   double wait_for_range = 4.0;
+  /// The limits a bed drives with while a patient is aboard (to the drop-off, and back to the bay
+  /// after a cancel): lower speed, acceleration and steering rate than empty
+  /// (Coordinator::SetDriveLimits; defaults 0.6 m/s, 0.2 m/s^2, 0.35 rad/s). std::nullopt: none.
+  std::optional<DriveLimits> comfort = DriveLimits{};
   /// Narrow sections (sections.hpp): reserved for robots that can share them; false: robots are
   /// sent without reservations (the MPC and the traffic rules alone).
   bool reserve_sections = true;
@@ -125,6 +129,7 @@ struct ManagedRobot {
   Leg resume_leg = Leg::kNone;
   std::string resume_destination;
   bool paused_by_emergency = false;
+  bool comfort = false;  ///< driving with the comfort limits (a patient aboard)
   double last_report = -1.0;  ///< s; -1: never
   /// Progress watch: where it was when it last moved stuck_distance, and when.
   controller::Pose2 progress_pose;
@@ -218,6 +223,7 @@ class JobManager {
   double Rank(const ManagedRobot& r, double now) const;
   void ReserveOrWait(ManagedRobot& r, const planner::Route& route, double now);
   void WatchSections(double now);
+  void SetComfort(ManagedRobot& r, bool on);
 
   const map::Facility& facility_;
   Coordinator& coordinator_;
