@@ -64,11 +64,7 @@ struct ActiveRowPrinter : controller::QpObserver {
 
 Drive DriveRoute(const map::WorldMap& world, const Route& route,
                  const controller::VehicleGeometry& bed) {
-  controller::MpcSettings settings;
-  if (std::getenv("ALIGN")) {
-    settings.standstill_align_error = std::atof(std::getenv("ALIGN"));
-    settings.reference_seed_speed = std::atof(std::getenv("SEED"));
-  }
+  const controller::MpcSettings settings;
   controller::MpcController mpc(bed, settings);
   controller::TurnInPlace turn(bed, settings);
   ActiveRowPrinter printer;
