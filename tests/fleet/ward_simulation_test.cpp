@@ -38,7 +38,7 @@ nlohmann::json Json(const std::string& args) {
 }
 
 TEST(WardSimulation, TheSummaryHasWhatOutsideChecksReadAndLosesNothing) {
-  const nlohmann::json s = Json("--robots 6 --jobs 6 --seed 1 --duration 900");
+  const nlohmann::json s = Json("--robots 6 --jobs 6 --seed 1 --duration 600");
   ASSERT_TRUE(s.is_object());
   for (const char* key : {"jobs_total", "jobs_completed", "jobs_failed", "jobs_unfinished",
                           "jobs_lost", "deadlocks", "collisions", "completion_time_s",
@@ -52,7 +52,7 @@ TEST(WardSimulation, TheSummaryHasWhatOutsideChecksReadAndLosesNothing) {
                 s["jobs_cancelled"].get<int>() + s["jobs_unfinished"].get<int>(),
             6);
   EXPECT_GE(s["jobs_completed"].get<int>(), 1);
-  EXPECT_LE(s["sim_time_s"].get<double>(), 900.05);
+  EXPECT_LE(s["sim_time_s"].get<double>(), 600.05);
   ASSERT_EQ(s["utilisation"].size(), 6u);
   for (const auto& [id, u] : s["utilisation"].items()) {
     EXPECT_GE(u.get<double>(), 0.0) << id;
