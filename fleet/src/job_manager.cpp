@@ -185,11 +185,15 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
   if (route.ok()) ReserveOrWait(r, route, now);
 }
 
+double JobManager::Weight(const Job& job) const {
+  return s_.allocation.Weight(job.request.priority) + (LoadAboard(job) ? 0.5 : 0.0);
+}
+
 double JobManager::Rank(const ManagedRobot& r, double now) const {
   // Lower goes first: the job's weight (a load aboard counts more), then who asked first.
   double weight = 0.0;
   if (auto it = jobs_.find(r.job_id); it != jobs_.end() && !IsFinal(it->second.state)) {
-    weight = s_.allocation.Weight(it->second.request.priority) + (LoadAboard(it->second) ? 0.5 : 0.0);
+    weight = Weight(it->second);
   }
   return -weight * 1e7 + now;
 }
@@ -663,7 +667,7 @@ void JobManager::WatchProgress(double now) {
       if (x.job_id.empty()) return 0.0;
       auto it = jobs_.find(x.job_id);
       if (it == jobs_.end() || IsFinal(it->second.state)) return 0.5;
-      return s_.allocation.Weight(it->second.request.priority) + (LoadAboard(it->second) ? 0.5 : 0.0);
+      return Weight(it->second);
     };
     ManagedRobot* yielder = &r;
     // A blocker waiting for a place or for a section (perhaps the one r holds) is waiting already:

@@ -76,18 +76,20 @@ Clearances Measure(const Scenario& sc, const std::vector<std::vector<controller:
 
 }  // namespace
 
+double QuantileOfSorted(const std::vector<double>& v, double q) {
+  if (v.empty()) return 0.0;
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
 TimingStats Stats(std::vector<double> v) {
   TimingStats s;
   if (v.empty()) return s;
   std::sort(v.begin(), v.end());
-  auto at = [&](double q) {
-    const double pos = q * static_cast<double>(v.size() - 1);
-    const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
-    const std::size_t hi = std::min(lo + 1, v.size() - 1);
-    return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-  };
-  s.median = at(0.5);
-  s.p99 = at(0.99);
+  s.median = QuantileOfSorted(v, 0.5);
+  s.p99 = QuantileOfSorted(v, 0.99);
   s.max = v.back();
   return s;
 }

@@ -18,6 +18,7 @@
 #include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/sim/report.hpp"
+#include "wardfleet/sim/runner.hpp"
 
 namespace wardfleet::sim {
 
@@ -52,15 +53,6 @@ struct Request {
 };
 
 Pose2 PoseOf(const State& x) { return Pose2{x[0], x[1], x[2]}; }
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 std::vector<std::string> PlacesOf(const map::Facility& f, map::PlaceKind kind) {
   std::vector<std::string> out;
@@ -491,7 +483,8 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     double sum = 0.0;
     for (double c : completion) sum += c;
     out.completion_mean = sum / static_cast<double>(completion.size());
-    out.completion_p95 = Percentile(completion, 0.95);
+    std::sort(completion.begin(), completion.end());
+    out.completion_p95 = QuantileOfSorted(completion, 0.95);
   }
   for (const SimRobot& r : robots) {
     const fleet::ManagedRobot& m = manager.Robot(r.id);

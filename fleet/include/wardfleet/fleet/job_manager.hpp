@@ -220,6 +220,8 @@ class JobManager {
              bool alarm = false);
   std::optional<std::string> FreeCharger(const ManagedRobot& r) const;
   ManagedRobot& Find(const std::string& id);
+  /// A job's priority weight (AllocationSettings::Weight), 0.5 more with a load aboard.
+  double Weight(const Job& job) const;
   double Rank(const ManagedRobot& r, double now) const;
   void ReserveOrWait(ManagedRobot& r, const planner::Route& route, double now);
   void WatchSections(double now);

@@ -36,6 +36,8 @@ struct TimingStats {
 };
 /// Median, p99 (linear interpolation between order statistics) and max; zeros when empty.
 TimingStats Stats(std::vector<double> values);
+/// The q-quantile (q in [0, 1]) of sorted values, linear between order statistics; 0 when empty.
+double QuantileOfSorted(const std::vector<double>& sorted, double q);
 
 struct RunSummary {
   std::string scenario;
