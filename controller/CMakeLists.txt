@@ -2,10 +2,12 @@ wardfleet_module(controller
   SOURCES
     src/apf.cpp
     src/candidates.cpp
+    src/dock.cpp
     src/geometry.cpp
     src/model.cpp
     src/mpc.cpp
     src/obstacle.cpp
+    src/path_tracker.cpp
     src/qp_solver.cpp
     src/settings.cpp
     src/turn_in_place.cpp

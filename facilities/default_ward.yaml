@@ -192,7 +192,9 @@ fixtures:
   - {name: soiled_utility_sluice, polygon: [[35, 15.1], [39.9, 15.1], [39.9, 15.8], [35, 15.8]]}
 
 # Places: where robots are sent. The pose is the robot's centre; heading_deg its heading there
-# (a bed: head first). Beds in bays face the head wall; alcove places lie along the wall.
+# (a bed: head first). Beds in bays face the head wall; alcove places lie along the wall, and a
+# robot moves straight (sideways) into and out of them from their approach on the main corridor's
+# centre line.
 places:
   - {name: bay_01, kind: bed_bay, pose: {x: 11.61, y: 22.7, heading_deg: 90}, room: room_01}
   - {name: bay_02, kind: bed_bay, pose: {x: 16.68, y: 22.7, heading_deg: 90}, room: room_02}
@@ -221,12 +223,18 @@ places:
   - {name: lift_a, kind: elevator_lobby, pose: {x: 4.85, y: 16.4, heading_deg: 180}, room: elevator_lobby}
   - {name: lift_b, kind: elevator_lobby, pose: {x: 4.85, y: 8.6, heading_deg: 180}, room: elevator_lobby}
   - {name: radiology, kind: dropoff, pose: {x: -6, y: 12.5, heading_deg: 180}}
-  - {name: parking_01, kind: parking, pose: {x: 18.225, y: 15.15, heading_deg: 0}}
-  - {name: parking_02, kind: parking, pose: {x: 22.275, y: 15.15, heading_deg: 0}}
-  - {name: charger_01, kind: charger, pose: {x: 42.875, y: 15.15, heading_deg: 0}}
-  - {name: charger_02, kind: charger, pose: {x: 46.925, y: 15.15, heading_deg: 0}}
-  - {name: charger_03, kind: charger, pose: {x: 50.975, y: 15.15, heading_deg: 0}}
-  - {name: parking_03, kind: parking, pose: {x: 55.025, y: 15.15, heading_deg: 0}}
+  - {name: parking_01, kind: parking, pose: {x: 18.225, y: 15.15, heading_deg: 0},
+     approach: [18.225, 17.45]}
+  - {name: parking_02, kind: parking, pose: {x: 22.275, y: 15.15, heading_deg: 0},
+     approach: [22.275, 17.45]}
+  - {name: charger_01, kind: charger, pose: {x: 42.875, y: 15.15, heading_deg: 0},
+     approach: [42.875, 17.45]}
+  - {name: charger_02, kind: charger, pose: {x: 46.925, y: 15.15, heading_deg: 0},
+     approach: [46.925, 17.45]}
+  - {name: charger_03, kind: charger, pose: {x: 50.975, y: 15.15, heading_deg: 0},
+     approach: [50.975, 17.45]}
+  - {name: parking_03, kind: parking, pose: {x: 55.025, y: 15.15, heading_deg: 0},
+     approach: [55.025, 17.45]}
 
 # Ceiling ISNs, 2.9 m up, looking down: fov_x 90 deg along their yaw, fov_y 70 deg across;
 # on the floor each sees 5.8 m x 4.06 m. Range 6 m, detections 10 Hz, clouds 2 Hz.

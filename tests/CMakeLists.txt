@@ -18,10 +18,12 @@ wardfleet_tests(controller
   SOURCES
     controller/apf_test.cpp
     controller/candidates_test.cpp
+    controller/dock_test.cpp
     controller/geometry_test.cpp
     controller/model_test.cpp
     controller/mpc_test.cpp
     controller/obstacle_test.cpp
+    controller/path_tracker_test.cpp
     controller/qp_solver_test.cpp
     controller/settings_test.cpp
     controller/turn_in_place_test.cpp

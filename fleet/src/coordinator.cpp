@@ -30,6 +30,8 @@ const char* ToString(Activity activity) {
       return "no_route";
     case Activity::kTurning:
       return "turning";
+    case Activity::kDocking:
+      return "docking";
   }
   return "unknown";
 }
@@ -62,6 +64,12 @@ constexpr double kSweepMargin = 0.3;
 // robot is not where the planner validated the turn).
 constexpr double kTurnWallClearance = 0.03;
 
+// rad; a route moving this far off its heading (either way) moves sideways: a tight stretch.
+constexpr double kSidewaysAngle = 0.35;
+
+// m; a robot this close to the line between a place and its approach is on its straight move.
+constexpr double kOnDockLine = 0.35;
+
 // Obstacle ids: robots by their coordinator number, people and objects after them.
 constexpr int kPeopleIdBase = 1'000'000;
 
@@ -85,7 +93,17 @@ Vec2 WorldVelocity(const RobotModel& model, const State& x, const Input& u) {
 void CoordinatorSettings::Validate() const {
   mpc.Validate();
   turn.Validate();
+  dock.Validate();
   speed.Validate();
+  Require(dock_clearance >= 0.0 && dock_clearance <= 2.0, "dock_clearance", dock_clearance,
+          "[0, 2] m");
+  Require(dock_lookahead >= 0.0 && dock_lookahead <= 5.0, "dock_lookahead", dock_lookahead,
+          "[0, 5] m");
+  track.Validate();
+  Require(tight_clearance >= 0.0 && tight_clearance <= 1.0, "tight_clearance", tight_clearance,
+          "[0, 1] m");
+  Require(tight_lookahead >= 0.0 && tight_lookahead <= 5.0, "tight_lookahead", tight_lookahead,
+          "[0, 5] m");
   Require(goal_position_tolerance > 0.0 && goal_position_tolerance <= 2.0,
           "goal_position_tolerance", goal_position_tolerance, "(0, 2] m");
   Require(goal_heading_tolerance > 0.0 && goal_heading_tolerance <= 3.2, "goal_heading_tolerance",
@@ -132,6 +150,21 @@ class Coordinator::Impl {
     std::unique_ptr<controller::MpcController> mpc;
     std::optional<DriveLimits> limits;
     std::optional<controller::TurnInPlace> turn;  // when settings.turn_in_place
+    // Docking (RouteEnds): the manoeuvre (when settings.docking and the steering bounds allow
+    // it), which end it is at, the pose it leaves by and the goal it enters.
+    enum class DockStage { kNone, kOut, kIn };
+    std::optional<controller::Dock> dock;
+    DockStage dock_stage = DockStage::kNone;
+    bool dock_started = false;
+    bool dock_may_turn = false;      // kIn: it may turn in place where it stands (on the approach)
+    Pose2 dock_start;                // where the straight move began
+    // Tight stretches: the tracker (when settings.tight_tracking), which trajectory points are
+    // tight, and whether it tracks now.
+    std::optional<controller::PathTracker> tracker;
+    std::vector<char> tight;
+    bool tracking = false;
+    std::optional<Pose2> leave_via;  // kOut: the approach pose it moves out to
+    std::optional<Pose2> dock_goal;  // the goal it moves into from the route's end
     std::optional<planner::RouteFollower> follower;
     std::optional<Pose2> goal;
     Activity activity = Activity::kIdle;
@@ -212,7 +245,8 @@ class Coordinator::Impl {
           route.poses, e.model.geometry, speed, planner::FacilitySpeedLimit(world_.facility(), speed));
       e.follower.emplace(std::move(trajectory), e.model.circumradius());
       e.route_length = route.length;
-      e.activity = Activity::kDriving;
+      MarkTight(e);
+      e.activity = e.dock_stage == Entry::DockStage::kOut ? Activity::kDocking : Activity::kDriving;
     } else {
       e.follower.reset();
       e.route_length = 0.0;
@@ -233,7 +267,7 @@ class Coordinator::Impl {
     v.model = e.model;
     const bool turning = e.activity == Activity::kDriving && e.turn && e.turn->active();
     v.activity = turning ? Activity::kTurning : e.activity;
-    v.goal = e.goal;
+    v.goal = e.dock_goal ? e.dock_goal : e.goal;
     v.route_length = e.route_length;
     if (e.follower && e.follower->trajectory().points.size() > 1) {
       v.route_progress = static_cast<double>(e.follower->progress()) /
@@ -270,6 +304,28 @@ class Coordinator::Impl {
   /// Whether a turn in place just started sweeps the footprint clear of the walls (at least
   /// kTurnWallClearance) at every heading on its way.
   bool TurnSweepFree(const Entry& e, const State& x) const;
+  /// Marks the follower's trajectory points whose footprint keeps less than tight_clearance.
+  void MarkTight(Entry& e) const;
+  /// Whether a tight point lies within tight_lookahead ahead of the robot's progress point (or,
+  /// while it tracks, 0.3 m behind it).
+  bool TightNear(const Entry& e) const;
+  /// Whether another robot or a person is in the way of the route ahead (tracking).
+  bool TrackBlocked(const Solve& solve, std::span<const ReferencePoint> ahead) const;
+  /// Solve of a robot in a docking move (Activity::kDocking).
+  void SolveDocking(Solve& solve);
+  /// Distance of `pose` from the segment a-b.
+  static double FromSegment(const Pose2& a, const Pose2& b, const Pose2& pose) {
+    const Vec2 pa(a.x, a.y), ab = Vec2(b.x, b.y) - pa, p(pose.x, pose.y);
+    const double u =
+        ab.squaredNorm() > 1e-12 ? std::clamp((p - pa).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+    return (pa + u * ab - p).norm();
+  }
+  /// Whether the robot is farther than replan_offset from its straight move's line.
+  bool DockStrayed(const Entry& e, const Pose2& pose) const {
+    return FromSegment(e.dock_start, e.dock->target(), pose) > s_.replan_offset;
+  }
+  /// Whether another robot or a person is in the way of the docking move ahead.
+  bool DockBlocked(const Solve& solve) const;
 };
 
 Obstacle Coordinator::Impl::AsObstacle(const Entry& e, const State& x, const Input& u) const {
@@ -329,9 +385,24 @@ void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> o
         ++e.replans;
         Plan(e, pose);
       }
+    } else if (e.activity == Activity::kDocking && e.dock_started && obs.state.allFinite() &&
+               DockStrayed(e, pose)) {
+      // Pushed or carried off the straight move (or its pose was reset): a route from here.
+      ++e.replans;
+      e.dock->Reset();
+      e.dock_started = false;
+      e.dock_stage = Entry::DockStage::kNone;
+      e.leave_via.reset();
+      if (e.dock_goal && e.goal && FromSegment(*e.goal, *e.dock_goal, pose) < kOnDockLine) {
+        e.dock_stage = Entry::DockStage::kIn;  // between the approach and the place: straight in
+        e.dock_may_turn = false;
+        e.follower.reset();
+      } else {
+        Plan(e, pose);  // to the approach when it was to enter a place: it docks from there
+      }
     } else if (e.activity == Activity::kNoRoute && t >= e.retry_at && obs.state.allFinite()) {
       ++e.replans;
-      Plan(e, pose);
+      Plan(e, e.leave_via.value_or(pose));
     }
     Solve solve;
     solve.entry = &e;
@@ -380,6 +451,15 @@ void Coordinator::Impl::PrepareReferences() {
     if ((at_rest && e.follower->Finished(pose, s_.goal_position_tolerance,
                                          s_.goal_heading_tolerance)) ||
         (near_goal && at_rest && t_ - e.settled_since >= s_.settle_time)) {
+      if (e.dock_goal) {  // at the approach pose: the straight move into the place
+        e.activity = Activity::kDocking;
+        e.dock_stage = Entry::DockStage::kIn;
+        e.dock_started = false;
+        e.dock_may_turn = true;
+        e.follower.reset();
+        e.route_length = 0.0;
+        continue;
+      }
       e.activity = Activity::kArrived;
       e.arrival_offset = std::hypot(end.x - pose.x, end.y - pose.y);
       e.follower.reset();
@@ -543,6 +623,164 @@ bool Coordinator::Impl::TurnSweepFree(const Entry& e, const State& x) const {
   return true;
 }
 
+void Coordinator::Impl::MarkTight(Entry& e) const {
+  e.tight.clear();
+  e.tracking = false;
+  if (!e.tracker || !e.follower) return;
+  const auto& pts = e.follower->trajectory().points;
+  e.tight.assign(pts.size(), 0);
+  const controller::VehicleGeometry& g = e.model.geometry;
+  // Every other point (they are one period apart, centimetres at door speed), and its neighbours.
+  // A point where the route moves sideways (a cart may crab) is tight too: the MPC, linearised
+  // about driving ahead, tracks that poorly (a cart crabbing out of a door cut its corner).
+  for (std::size_t i = 0; i < pts.size(); i += 2) {
+    const Pose2 p{pts[i].x, pts[i].y, pts[i].heading};
+    bool sideways = false;
+    if (i + 2 < pts.size()) {
+      const double dx = pts[i + 2].x - p.x, dy = pts[i + 2].y - p.y;
+      sideways = std::hypot(dx, dy) > 1e-3 &&
+                 std::abs(std::sin(std::atan2(dy, dx) - p.heading)) > std::sin(kSidewaysAngle);
+    }
+    if (sideways || world_.grid().FootprintClearance(p, g.length, g.width) < s_.tight_clearance) {
+      e.tight[i] = 1;
+      if (i + 1 < pts.size()) e.tight[i + 1] = 1;
+      if (i > 0) e.tight[i - 1] = 1;
+    }
+  }
+}
+
+bool Coordinator::Impl::TightNear(const Entry& e) const {
+  if (!e.tracker || !e.follower || e.tight.empty()) return false;
+  const auto& pts = e.follower->trajectory().points;
+  const std::size_t p = std::min(e.follower->progress(), pts.size() - 1);
+  double along = 0.0;
+  for (std::size_t k = p; k < pts.size() && along <= s_.tight_lookahead; ++k) {
+    if (e.tight[k]) return true;
+    if (k + 1 < pts.size()) along += std::hypot(pts[k + 1].x - pts[k].x, pts[k + 1].y - pts[k].y);
+  }
+  if (!e.tracking) return false;
+  along = 0.0;
+  for (std::size_t k = p; k-- > 0 && along <= 0.3;) {
+    if (e.tight[k]) return true;
+    along += std::hypot(pts[k + 1].x - pts[k].x, pts[k + 1].y - pts[k].y);
+  }
+  return false;
+}
+
+bool Coordinator::Impl::TrackBlocked(const Solve& solve,
+                                     std::span<const ReferencePoint> ahead) const {
+  const Entry& e = *solve.entry;
+  const State& x = solve.observation.state;
+  const double c = s_.dock_clearance;
+  const controller::VehicleGeometry& g = e.model.geometry;
+  double along = 0.0, next = 0.2;
+  Vec2 last(x[controller::kX], x[controller::kY]);
+  for (const ReferencePoint& r : ahead) {
+    along += std::hypot(r.x - last.x(), r.y - last.y());
+    last = Vec2(r.x, r.y);
+    if (along < next) continue;
+    if (along > s_.dock_lookahead) break;
+    next = along + 0.2;
+    const controller::ConvexPolygon swept = controller::ConvexPolygon::Rectangle(
+        Pose2{r.x, r.y, r.heading}, g.length + 2.0 * c, g.width + 2.0 * c);
+    for (const Snapshot& other : snapshots_) {
+      if (other.entry == &e) continue;
+      if (controller::Distance(swept, other.obstacle.shape.Transformed(other.obstacle.pose))
+              .overlap) {
+        return true;
+      }
+    }
+    for (const Obstacle& o : people_) {
+      if (controller::Distance(swept, o.shape.Transformed(o.pose)).overlap) return true;
+    }
+  }
+  return false;
+}
+
+bool Coordinator::Impl::DockBlocked(const Solve& solve) const {
+  const Entry& e = *solve.entry;
+  const State& x = solve.observation.state;
+  if (e.dock->phase() == controller::DockPhase::kTurn) return false;  // once started, it ends
+  const Pose2 target = e.dock->target();
+  const Vec2 here(x[controller::kX], x[controller::kY]);
+  const Vec2 to = Vec2(target.x, target.y) - here;
+  const double distance = to.norm();
+  if (distance < 1e-6) return false;
+  const Vec2 dir = to / distance;
+  const double reach = std::min(distance, s_.dock_lookahead);
+  const double c = s_.dock_clearance;
+  const controller::VehicleGeometry& g = e.model.geometry;
+  // The footprint ahead along the move (not where it stands: a robot passing close by is the
+  // passing robot's MPC's to keep clear of), grown by the clearance.
+  for (double d = std::min(0.2, reach);; d = std::min(d + 0.2, reach)) {
+    const Pose2 p{here.x() + d * dir.x(), here.y() + d * dir.y(), x[controller::kTheta]};
+    const controller::ConvexPolygon swept =
+        controller::ConvexPolygon::Rectangle(p, g.length + 2.0 * c, g.width + 2.0 * c);
+    for (const Snapshot& other : snapshots_) {
+      if (other.entry == &e) continue;
+      if (controller::Distance(swept, other.obstacle.shape.Transformed(other.obstacle.pose))
+              .overlap) {
+        return true;
+      }
+    }
+    for (const Obstacle& o : people_) {
+      if (controller::Distance(swept, o.shape.Transformed(o.pose)).overlap) return true;
+    }
+    if (d >= reach) break;
+  }
+  return false;
+}
+
+void Coordinator::Impl::SolveDocking(Solve& solve) {
+  using Stage = Entry::DockStage;
+  Entry& e = *solve.entry;
+  RobotCommand& cmd = solve.command;
+  const State& x = solve.observation.state;
+  if (!x.allFinite() || e.dock_stage == Stage::kNone) {
+    HoldStill(solve);
+    return;
+  }
+  if (!e.dock_started) {
+    if (e.dock_stage == Stage::kOut) {
+      e.dock->Start(x, *e.leave_via, controller::DockOrder::kSidewaysFirst, false);
+    } else {
+      e.dock->Start(x, *e.dock_goal, controller::DockOrder::kAheadFirst, e.dock_may_turn);
+    }
+    e.dock_started = true;
+    e.dock_start = PoseOf(x);
+  }
+  const bool hold = DockBlocked(solve);
+  const controller::DockStep step = e.dock->Step(x, solve.observation.previous_input, hold);
+  if (step.ended) {
+    e.dock_started = false;
+    if (e.dock_stage == Stage::kOut) {  // out at the approach pose: the route from here
+      e.leave_via.reset();
+      e.mpc->Reset();
+      if (e.follower) {
+        e.activity = Activity::kDriving;
+      } else {
+        e.activity = Activity::kNoRoute;
+        e.retry_at = t_;
+      }
+    } else {  // in: arrived (arrival_offset says how well when it gave up)
+      e.activity = Activity::kArrived;
+      e.arrival_offset = std::hypot(e.dock_goal->x - x[controller::kX],
+                                    e.dock_goal->y - x[controller::kY]);
+      e.goal = e.dock_goal;
+      e.dock_goal.reset();
+    }
+    e.dock_stage = Stage::kNone;
+    cmd.activity = e.activity;
+    HoldStill(solve);
+    return;
+  }
+  cmd.activity = Activity::kDocking;
+  cmd.input = step.command;
+  cmd.status = MpcStatus::kOptimal;
+  cmd.predicted = e.dock->Predict(x, step.command, e.mpc->settings().horizon_steps, hold);
+  e.last_status = cmd.status;
+}
+
 bool Coordinator::Impl::SweepIsClear(const Solve& solve) const {
   const State& x = solve.observation.state;
   const double r = solve.entry->model.circumradius() + kSweepMargin;
@@ -607,6 +845,10 @@ void Coordinator::Impl::SolveOne(std::size_t k) {
   const Pose2 pose = PoseOf(x);
 
   cmd.activity = e.activity;
+  if (e.activity == Activity::kDocking && e.dock) {
+    SolveDocking(solve);
+    return;
+  }
   if (!solve.driving) {
     if (e.turn) e.turn->Reset();
     HoldStill(solve);
@@ -692,6 +934,23 @@ void Coordinator::Impl::SolveOne(std::size_t k) {
     }
     if (turn.ended) e.mpc->Reset();  // it starts from the input the robot was actually given
   }
+  if (TightNear(e)) {
+    // A tight stretch: the route exactly (docs/fleet.md), held while anything is in the way or
+    // the robot yields close to where it must stop.
+    const std::span<const ReferencePoint> ahead =
+        std::span(e.follower->trajectory().points).subspan(e.follower->progress());
+    const bool hold = solve.stop_distance < 0.5 || TrackBlocked(solve, ahead);
+    e.tracking = true;
+    cmd.input = e.tracker->Command(x, solve.observation.previous_input, ahead, hold);
+    cmd.status = MpcStatus::kOptimal;
+    cmd.predicted = e.tracker->Predict(x, cmd.input, ahead, ms.horizon_steps, hold);
+    e.last_status = cmd.status;
+    return;
+  }
+  if (e.tracking) {
+    e.tracking = false;
+    e.mpc->Reset();
+  }
   const controller::MpcResult& r =
       e.mpc->Step({x, solve.observation.previous_input, solve.window, solve.obstacles, near.walls});
   cmd.input = r.command;
@@ -732,6 +991,16 @@ void Coordinator::AddRobot(const std::string& id, const RobotModel& model) {
   e.model = model;
   e.mpc = std::make_unique<controller::MpcController>(model.geometry, impl_->s_.mpc);
   if (impl_->s_.turn_in_place) e.turn.emplace(model.geometry, impl_->s_.mpc, impl_->s_.turn);
+  const controller::MpcSettings& ms = impl_->s_.mpc;
+  const bool sideways = std::min({ms.u_max[controller::kDeltaF], -ms.u_min[controller::kDeltaF],
+                                  ms.u_max[controller::kDeltaR], -ms.u_min[controller::kDeltaR]}) >=
+                        M_PI / 2.0 - 1e-9;
+  if (impl_->s_.docking && sideways) {  // otherwise RouteEnds are ignored: the MPC drives
+    controller::DockSettings ds = impl_->s_.dock;
+    ds.turn = impl_->s_.turn;
+    e.dock.emplace(model.geometry, ms, ds);
+  }
+  if (impl_->s_.tight_tracking) e.tracker.emplace(model.geometry, ms, impl_->s_.track);
   impl_->robots_.emplace(id, std::move(e));
 }
 
@@ -739,11 +1008,47 @@ bool Coordinator::RemoveRobot(const std::string& id) { return impl_->robots_.era
 bool Coordinator::HasRobot(const std::string& id) const { return impl_->robots_.count(id) > 0; }
 std::size_t Coordinator::num_robots() const { return impl_->robots_.size(); }
 
-planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, const Pose2& goal) {
+planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, const Pose2& goal,
+                                   const RouteEnds& ends) {
+  using Stage = Impl::Entry::DockStage;
   Impl::Entry& e = impl_->Find(id);
-  e.goal = goal;
   e.mpc->Reset();
-  return impl_->Plan(e, from);
+  if (e.turn) e.turn->Reset();
+  if (e.dock) e.dock->Reset();
+  e.dock_stage = Stage::kNone;
+  e.dock_started = false;
+  e.leave_via.reset();
+  e.dock_goal.reset();
+  if (!e.dock) {
+    e.goal = goal;
+    return impl_->Plan(e, from);
+  }
+  e.dock_goal = ends.enter_via ? std::optional<Pose2>(goal) : std::nullopt;
+  e.goal = ends.enter_via.value_or(goal);
+  if (ends.leave_via && ends.enter_via &&
+      std::hypot(ends.leave_via->x - ends.enter_via->x, ends.leave_via->y - ends.enter_via->y) <
+          0.1) {
+    // Between the place and its approach, sent to that place: straight in, no route.
+    e.leave_via.reset();
+    e.goal = goal;
+    e.dock_goal = goal;
+    e.dock_may_turn = false;  // inside or at the mouth of the place: no room to turn
+    e.follower.reset();
+    e.route_length = 0.0;
+    e.activity = Activity::kDocking;
+    e.dock_stage = Stage::kIn;
+    ++e.routes_planned;
+    planner::Route direct;
+    direct.status = planner::RouteStatus::kOk;
+    direct.poses = {from, goal};
+    direct.length = std::hypot(goal.x - from.x, goal.y - from.y);
+    return direct;
+  }
+  if (ends.leave_via) {
+    e.leave_via = ends.leave_via;
+    e.dock_stage = Stage::kOut;
+  }
+  return impl_->Plan(e, ends.leave_via.value_or(from));
 }
 
 void DriveLimits::Validate() const {
@@ -777,10 +1082,22 @@ void Coordinator::SetDriveLimits(const std::string& id, const std::optional<Driv
                                   ms.wheel_speed_min + 1e-3);
   }
   e.mpc = std::make_unique<controller::MpcController>(e.model.geometry, ms);
+  // The manoeuvres beside the MPC drive within the same limits.
+  if (e.tracker) e.tracker.emplace(e.model.geometry, ms, impl_->s_.track);
+  if (e.dock && !e.dock->active()) {
+    controller::DockSettings ds = impl_->s_.dock;
+    ds.turn = impl_->s_.turn;
+    ds.speed = std::min(ds.speed, ms.wheel_speed_max);
+    e.dock.emplace(e.model.geometry, ms, ds);
+  }
 }
 
 void Coordinator::Stop(const std::string& id) {
   Impl::Entry& e = impl_->Find(id);
+  if (e.dock) e.dock->Reset();
+  e.dock_stage = Impl::Entry::DockStage::kNone;
+  e.leave_via.reset();
+  e.dock_goal.reset();
   e.goal.reset();
   e.follower.reset();
   e.route_length = 0.0;

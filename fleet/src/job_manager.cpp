@@ -176,13 +176,42 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
   }
   r.pending = false;
   const map::Place& p = map::RequirePlace(facility_, place);
-  const planner::Route route = coordinator_.SendTo(r.id, r.pose, p.pose);
+  const planner::Route route = Drive(r, p.pose, place);
   Event(now, r.id, r.job_id,
         std::string(ToString(leg)) + " " + place +
             (route.ok() ? " (" + Fmt(route.length) + " m)"
                         : std::string(": no route yet (") + planner::ToString(route.status) +
                               "), retrying"));
   if (route.ok()) ReserveOrWait(r, route, now);
+}
+
+RouteEnds JobManager::EndsFor(const ManagedRobot& r, const std::string& place) const {
+  RouteEnds ends;
+  if (!place.empty()) {
+    const map::Place& p = map::RequirePlace(facility_, place);
+    if (p.approach) ends.enter_via = controller::Pose2{p.approach->x(), p.approach->y(), p.pose.heading};
+  }
+  // Standing in a place with an approach: on the straight line between the two (within a few
+  // decimetres and degrees), and not at the approach already.
+  constexpr double kOffLine = 0.35, kOffHeading = 0.35, kAtApproach = 0.15;
+  for (const map::Place& q : facility_.places) {
+    if (!q.approach) continue;
+    const controller::Vec2 a(q.pose.x, q.pose.y), b = *q.approach, here(r.pose.x, r.pose.y);
+    const controller::Vec2 ab = b - a;
+    const double t = std::clamp((here - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    if ((a + t * ab - here).norm() > kOffLine || (b - here).norm() < kAtApproach ||
+        std::abs(controller::WrapAngle(r.pose.heading - q.pose.heading)) > kOffHeading) {
+      continue;
+    }
+    ends.leave_via = controller::Pose2{b.x(), b.y(), q.pose.heading};
+    break;
+  }
+  return ends;
+}
+
+planner::Route JobManager::Drive(ManagedRobot& r, const controller::Pose2& goal,
+                                 const std::string& place) {
+  return coordinator_.SendTo(r.id, r.pose, goal, EndsFor(r, place));
 }
 
 double JobManager::Weight(const Job& job) const {
@@ -229,7 +258,7 @@ void JobManager::ReserveOrWait(ManagedRobot& r, const planner::Route& route, dou
         "waits for " + passages.front().section + (by.empty() ? "" : " (held by " + by + ")") +
             (wait ? " before its entry" : " where it is"));
   if (wait) {
-    coordinator_.SendTo(r.id, r.pose, *wait);
+    Drive(r, *wait, "");
   } else {
     coordinator_.Stop(r.id);
   }
@@ -257,7 +286,7 @@ void JobManager::WatchSections(double now) {
       continue;
     }
     const planner::Route route =
-        coordinator_.SendTo(r.id, r.pose, map::RequirePlace(facility_, r.destination).pose);
+        Drive(r, map::RequirePlace(facility_, r.destination).pose, r.destination);
     Event(now, id, r.job_id, "granted its narrow sections: on to " + r.destination);
     r.progress_pose = r.pose;
     r.progress_time = now;

@@ -37,6 +37,8 @@ using yaml::MapReader;
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 // Geometric tolerance (m): coordinates are written to the centimetre; this absorbs rounding only.
 constexpr double kEps = 1e-9;
+// m; the farthest a place's approach pose may lie from it (a straight move of a few metres).
+constexpr double kMaxApproach = 6.0;
 
 double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
@@ -506,7 +508,7 @@ void Parser::ParsePlaces(const MapReader& top, Facility* f) const {
     const std::string name = PeekName(element, "name", fallback);
     const std::string where = name == fallback ? fallback : "place '" + name + "'";
     const MapReader m(*this, element, "in " + where, where + ": ",
-                      {"name", "kind", "pose", "room"});
+                      {"name", "kind", "pose", "room", "approach"});
     m.Require("name");
     Unique(&seen, name, element.line, "place");
     Place place;
@@ -564,6 +566,23 @@ void Parser::ParsePlaces(const MapReader& top, Facility* f) const {
           break;
         }
       }
+    }
+    if (auto v = m.Get("approach")) {
+      const Vec2 q = Point(*v);
+      if (!PolygonContains(f->outline, q) || BoundaryDistance(f->outline, q) <= kEps) {
+        Fail(v->line, where + ": approach " + FmtPoint(q) + " is outside the floor outline");
+      }
+      for (std::size_t s = 0; s < solids.size(); ++s) {
+        if (solids[s].Contains(q)) {
+          Fail(v->line, where + ": approach " + FmtPoint(q) + " is inside " + solid_names[s]);
+        }
+      }
+      const double d = (q - p).norm();
+      if (d < 0.1 || d > kMaxApproach) {
+        Fail(v->line, where + ": approach " + FmtPoint(q) + " is " + Fmt(std::round(d * 100.0) / 100.0) +
+                          " m from the place (expected 0.1 to " + Fmt(kMaxApproach) + " m)");
+      }
+      place.approach = q;
     }
     f->places.push_back(std::move(place));
   });

@@ -824,6 +824,40 @@ TEST(FacilityErrors, PlaceInsideAWall) {
                        "ward.yaml:18: place 'door_spot' at (8, 3) is inside a wall"));
 }
 
+TEST(FacilityFile, APlaceMayHaveAnApproach) {
+  const Facility f = ParseFacility(
+      WithLine(16, "  - {name: park, kind: parking, pose: {x: 2, y: 1.5, heading_deg: 0}, "
+                   "approach: [2, 2.4]}"),
+      "ward.yaml");
+  ASSERT_TRUE(f.FindPlace("park")->approach.has_value());
+  EXPECT_DOUBLE_EQ(f.FindPlace("park")->approach->y(), 2.4);
+  EXPECT_FALSE(f.FindPlace("bay")->approach.has_value());
+  // The built-in ward's alcove places have theirs on the main corridor's centre line.
+  const Facility ward = DefaultFacility();
+  for (const char* name : {"parking_01", "parking_02", "parking_03", "charger_01", "charger_02",
+                           "charger_03"}) {
+    const Place* p = ward.FindPlace(name);
+    ASSERT_NE(p, nullptr) << name;
+    ASSERT_TRUE(p->approach.has_value()) << name;
+    EXPECT_DOUBLE_EQ(p->approach->x(), p->pose.x) << name;
+    EXPECT_DOUBLE_EQ(p->approach->y(), 17.45) << name;
+  }
+}
+
+TEST(FacilityErrors, ABadApproach) {
+  auto with = [](const std::string& approach) {
+    return ErrorOf(WithLine(16, "  - {name: park, kind: parking, pose: {x: 2, y: 1.5, "
+                                "heading_deg: 0}, approach: " + approach + "}"));
+  };
+  EXPECT_EQ(with("[2, 3]"), "ward.yaml:16: place 'park': approach (2, 3) is inside a wall");
+  EXPECT_EQ(with("[2, 7]"),
+            "ward.yaml:16: place 'park': approach (2, 7) is outside the floor outline");
+  EXPECT_EQ(with("[2, 1.52]"),
+            "ward.yaml:16: place 'park': approach (2, 1.52) is 0.02 m from the place (expected "
+            "0.1 to 6 m)");
+  EXPECT_TRUE(Contains(with("[2]"), "ward.yaml:16"));
+}
+
 TEST(FacilityErrors, PlaceInsideAFixture) {
   EXPECT_EQ(ErrorOf(WithLine(16,
                              "  - {name: park, kind: parking, pose: {x: 8.7, y: 2, "

@@ -21,8 +21,10 @@
 #include <string>
 #include <vector>
 
+#include "wardfleet/controller/dock.hpp"
 #include "wardfleet/controller/mpc.hpp"
 #include "wardfleet/controller/obstacle.hpp"
+#include "wardfleet/controller/path_tracker.hpp"
 #include "wardfleet/controller/turn_in_place.hpp"
 #include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/map/world_map.hpp"
@@ -40,6 +42,22 @@ struct CoordinatorSettings {
   controller::TurnInPlaceSettings turn;
   /// false: no turn in place, the MPC alone (as in the paper).
   bool turn_in_place = true;
+  /// The straight moves into and out of tight places (RouteEnds; docs/fleet.md, "Docking").
+  controller::DockSettings dock;
+  /// false: RouteEnds are ignored and routes go to the goal itself, the MPC driving all the way.
+  bool docking = true;
+  /// m; a docking move holds while another robot or a person comes within this of the footprint
+  /// swept over the next dock_lookahead metres of the move.
+  double dock_clearance = 0.15;
+  double dock_lookahead = 0.8;
+  /// Tight stretches of a route (docs/fleet.md, "Tight stretches"): where the route's footprint
+  /// keeps less than tight_clearance (m) from the walls, within tight_lookahead (m) ahead of the
+  /// robot, controller::PathTracker follows the route exactly instead of the MPC (which tracks to
+  /// a few decimetres and stalls skewed in a door). false: the MPC everywhere, as in the paper.
+  bool tight_tracking = true;
+  double tight_clearance = 0.25;
+  double tight_lookahead = 1.0;
+  controller::TrackSettings track;
   planner::PlannerSettings planner;
   planner::SpeedSettings speed;
   /// m and rad; a robot has arrived when it is this close to its goal and slower than
@@ -93,6 +111,16 @@ struct DriveLimits {
   void Validate() const;
 };
 
+/// Straight moves at either end of a route (docs/fleet.md, "Docking"). A robot standing in a tight
+/// place (a parking or charging alcove) leaves it by a straight move to the place's approach pose
+/// (sideways first) before its route begins there; a robot sent into one follows its route to the
+/// approach pose and moves straight in from there (ahead first, after turning to the goal's
+/// heading where it stands). Neither move is the MPC's: controller::Dock commands them.
+struct RouteEnds {
+  std::optional<Pose2> leave_via;  ///< the route starts here, after a straight move from `from`
+  std::optional<Pose2> enter_via;  ///< the route ends here, then a straight move to the goal
+};
+
 /// What the coordinator is told about a robot at the start of a cycle.
 struct RobotObservation {
   std::string id;
@@ -111,6 +139,9 @@ enum class Activity {
   /// following its route, in a turn in place: the command is controller::TurnInPlace's, not the
   /// MPC's (a robot's own state stays kDriving; commands and views report kTurning)
   kTurning,
+  /// moving straight into a tight place from its approach pose, or out of it to the approach
+  /// pose, with controller::Dock (docs/fleet.md, "Docking")
+  kDocking,
 };
 const char* ToString(Activity activity);
 
@@ -162,8 +193,13 @@ class Coordinator {
   /// Plans a route from `from` (the robot's pose now) to `goal` and makes it the robot's
   /// reference. The route's status says whether it worked; when it did not, the robot holds still
   /// and the coordinator plans again every replan_retry seconds. Throws std::invalid_argument
-  /// for an unknown robot.
-  planner::Route SendTo(const std::string& id, const Pose2& from, const Pose2& goal);
+  /// for an unknown robot. With `ends` (and settings.docking) the route runs from ends.leave_via
+  /// to ends.enter_via and the straight moves at either end are the robot's too; when both are
+  /// the same pose (the robot stands between a place and its approach and is sent to that place)
+  /// no route is planned: it moves straight to the goal. The robot has arrived only when at the
+  /// goal itself.
+  planner::Route SendTo(const std::string& id, const Pose2& from, const Pose2& goal,
+                        const RouteEnds& ends = {});
   /// Drops the robot's route: it comes to a standstill and stays idle.
   void Stop(const std::string& id);
   /// Sets (or with std::nullopt clears) the robot's own drive limits. They apply to routes planned

@@ -224,6 +224,12 @@ class JobManager {
   double Weight(const Job& job) const;
   double Rank(const ManagedRobot& r, double now) const;
   void ReserveOrWait(ManagedRobot& r, const planner::Route& route, double now);
+  /// The straight moves at the ends of a route to `place` (empty: to a pose that is no place) for
+  /// the robot where it stands: out to the approach of the place it stands in (a robot between a
+  /// place with an approach and that approach), in from the approach of `place` (map::Place).
+  RouteEnds EndsFor(const ManagedRobot& r, const std::string& place) const;
+  /// coordinator_.SendTo with EndsFor.
+  planner::Route Drive(ManagedRobot& r, const controller::Pose2& goal, const std::string& place);
   void WatchSections(double now);
   void SetComfort(ManagedRobot& r, bool on);
 

@@ -61,6 +61,10 @@ struct Place {
   /// The room it is in, empty when it is in none (a corridor). The file may name it (the room must
   /// exist and contain the pose); otherwise the loader sets the first room containing the pose.
   std::string room;
+  /// Where a robot comes to rest before it moves straight into the place, and moves out to when
+  /// it leaves (at the place's heading): for tight places (an alcove 0.3 m deeper than a bed is
+  /// wide) that only a straight move fits. Optional; docs/facility-format.md, section 9.
+  std::optional<Vec2> approach;
 };
 
 /// A ceiling sensor node. It looks straight down; its field of view is a rectangular pyramid,
