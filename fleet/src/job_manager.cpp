@@ -29,6 +29,32 @@ std::string Fmt(double v) {
   return buf;
 }
 
+// The pose `s` m along a route whose arc length at each pose is `arc`: linear in (x, y), the
+// shortest rotation in heading, as the planner validated it.
+controller::Pose2 PoseAlong(const std::vector<controller::Pose2>& route,
+                            const std::vector<double>& arc, double s) {
+  if (s <= 0.0 || route.size() < 2) return route.front();
+  for (std::size_t i = 0; i + 1 < route.size(); ++i) {
+    if (s > arc[i + 1]) continue;
+    const double len = arc[i + 1] - arc[i];
+    const double t = len > 1e-9 ? (s - arc[i]) / len : 0.0;
+    const controller::Pose2& a = route[i];
+    const controller::Pose2& b = route[i + 1];
+    return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y),
+            controller::WrapAngle(a.heading + t * controller::WrapAngle(b.heading - a.heading))};
+  }
+  return route.back();
+}
+
+std::string Names(const std::vector<Passage>& passages) {
+  std::string out;
+  for (const Passage& p : passages) out += (out.empty() ? "" : ", ") + p.section;
+  return out;
+}
+
+// Rank of a robot already inside a section it asks for: ahead of every waiting robot.
+constexpr double kInsideRank = -1e300;
+
 }  // namespace
 
 const char* ToString(RobotMode mode) {
@@ -73,6 +99,7 @@ void JobManagerSettings::Validate() const {
   positive("stuck_time", stuck_time);
   positive("stuck_distance", stuck_distance);
   positive("wait_for_range", wait_for_range);
+  positive("section_lookahead", section_lookahead);
   if (comfort) comfort->Validate();
   if (!(charge_threshold >= 0.0 && charge_threshold < charge_target && charge_target <= 1.0)) {
     throw std::invalid_argument("job manager settings: charge_threshold = " +
@@ -105,6 +132,16 @@ void JobManager::AddRobot(const std::string& id, const RobotModel& model,
       throw std::invalid_argument("robot '" + id + "': home '" + home + "' is robot '" + other +
                                   "''s home already");
     }
+  }
+  // Asked for section_lookahead before a chain, a robot refused it must still be able to stop at
+  // its wait pose (half its length plus kSectionClearance before the entry) with a metre to spare.
+  const double needed = 0.5 * model.geometry.length + kSectionClearance + 1.0;
+  if (s_.reserve_sections && s_.section_lookahead < needed) {
+    throw std::invalid_argument("job manager settings: section_lookahead = " +
+                                std::to_string(s_.section_lookahead) + " m is too short for robot '" +
+                                id + "' (" + std::to_string(model.geometry.length) +
+                                " m long): at least " + std::to_string(needed) +
+                                " m (half its length + 0.6 m + 1 m to stop)");
   }
   coordinator_.AddRobot(id, model);
   ManagedRobot r;
@@ -172,6 +209,7 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
     if (!r.pending) Event(now, r.id, r.job_id, "waits: " + place + " is taken by " + id);
     r.pending = true;
     coordinator_.Stop(r.id);
+    DropRoute(r, /*keep_inside=*/true);  // it holds still: only a section it stands in is its own
     return;
   }
   r.pending = false;
@@ -182,7 +220,7 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
             (route.ok() ? " (" + Fmt(route.length) + " m)"
                         : std::string(": no route yet (") + planner::ToString(route.status) +
                               "), retrying"));
-  if (route.ok()) ReserveOrWait(r, route, now);
+  FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
 }
 
 double JobManager::Weight(const Job& job) const {
@@ -198,35 +236,124 @@ double JobManager::Rank(const ManagedRobot& r, double now) const {
   return -weight * 1e7 + now;
 }
 
-void JobManager::ReserveOrWait(ManagedRobot& r, const planner::Route& route, double now) {
+void JobManager::DropRoute(ManagedRobot& r, bool keep_inside) {
+  r.route.clear();
+  r.route_s.clear();
+  r.chains.clear();
+  r.chain = 0;
+  r.chain_asked = false;
+  r.route_index = 0;
+  r.route_progress = 0.0;
   r.section_wait = false;
-  r.sections_entered.clear();
-  std::vector<Passage> passages = Passages(reservations_.sections(), route.poses);
-  // A section it is in already is its own: it cannot wait outside it.
-  double rank = Rank(r, now);
-  for (const Passage& p : passages) {
-    if (p.entry_s < 0.5) rank = -1e300;
-  }
-  if (reservations_.Request(r.id, r.width, rank, passages)) return;
-  // Wait before the first section, outside every one, its half length and 0.6 m short of it.
-  const double stop_s = passages.front().entry_s - (0.5 * r.length + 0.6);
-  std::optional<controller::Pose2> wait;
-  double s = 0.0;
-  for (std::size_t i = 0; i < route.poses.size(); ++i) {
-    if (i > 0) {
-      s += Distance(route.poses[i], route.poses[i - 1]);
+  std::vector<Passage> keep;
+  if (keep_inside && reservations_.Granted(r.id)) {
+    for (const Passage& p : reservations_.Claimed(r.id)) {
+      const NarrowSection* n = reservations_.Find(p.section);
+      if (n != nullptr && map::PolygonContains(n->polygon, {r.pose.x, r.pose.y})) keep.push_back(p);
     }
-    if (s > stop_s) break;
+  }
+  if (keep.empty() || !reservations_.Retain(r.id, keep)) {
+    reservations_.ReleaseAll(r.id);
+    r.sections_entered.clear();
+  }
+}
+
+void JobManager::FollowRoute(ManagedRobot& r, const std::vector<controller::Pose2>& poses,
+                             double now) {
+  if (const std::optional<RobotView> view = coordinator_.Robot(r.id)) {
+    r.routes_seen = view->routes_planned;
+  }
+  if (poses.empty()) {
+    // No route (yet): it holds still, keeping only a section it stands in.
+    DropRoute(r, /*keep_inside=*/true);
+    return;
+  }
+  r.section_wait = false;
+  r.route = poses;
+  r.route_s.assign(poses.size(), 0.0);
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    r.route_s[i] = r.route_s[i - 1] + Distance(poses[i], poses[i - 1]);
+  }
+  r.route_index = 0;
+  r.route_progress = 0.0;
+  r.route_pose = r.pose;
+  r.chains = reservations_.sections().empty()
+                 ? std::vector<SectionChain>{}
+                 : Chains(reservations_.sections(), poses, Passages(reservations_.sections(), poses),
+                          r.length);
+  r.chain = 0;
+  r.chain_asked = false;
+  // What it held or waited for on its last route: a grant is kept when the new route's first chain
+  // is due and needs nothing more (a replan, or the send after the grant came), else given up; a
+  // request still waiting is asked again with the rank it had, so it keeps its place in the queue.
+  std::optional<double> rank;
+  if (!reservations_.Claimed(r.id).empty()) {
+    if (reservations_.Granted(r.id) && !r.chains.empty() && ChainDue(r, 0) &&
+        reservations_.Retain(r.id, r.chains.front().passages)) {
+      r.chain_asked = true;
+      std::set<std::string> entered;
+      for (const Passage& p : r.chains.front().passages) {
+        if (r.sections_entered.count(p.section) > 0) entered.insert(p.section);
+      }
+      r.sections_entered = std::move(entered);
+      return;
+    }
+    if (!reservations_.Granted(r.id)) rank = r.chain_rank;
+    reservations_.ReleaseAll(r.id);
+  }
+  r.sections_entered.clear();
+  AskForChain(r, now, rank);
+}
+
+bool JobManager::InsideChain(const ManagedRobot& r, std::size_t chain) const {
+  const SectionChain& c = r.chains[chain];
+  if (r.route_progress > c.entry_s - 0.5) return true;  // at or past its entry
+  for (const Passage& p : c.passages) {
+    const NarrowSection* n = reservations_.Find(p.section);
+    if (n != nullptr && map::PolygonContains(n->polygon, {r.pose.x, r.pose.y})) return true;
+  }
+  return false;
+}
+
+bool JobManager::ChainDue(const ManagedRobot& r, std::size_t chain) const {
+  return r.route_progress >= r.chains[chain].entry_s - s_.section_lookahead ||
+         InsideChain(r, chain);
+}
+
+void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> rank) {
+  if (r.chain_asked || r.chain >= r.chains.size() || !ChainDue(r, r.chain)) return;
+  // One chain at a time: the next only once every section of the last is released.
+  if (!reservations_.Claimed(r.id).empty()) return;
+  const SectionChain& c = r.chains[r.chain];
+  // A robot already inside a section of the chain cannot wait outside it: it goes first.
+  r.chain_rank = InsideChain(r, r.chain)       ? kInsideRank
+                 : rank && *rank > kInsideRank ? *rank
+                                               : Rank(r, now);
+  r.chain_asked = true;
+  if (reservations_.Request(r.id, r.width, r.chain_rank, c.passages)) {
+    Event(now, r.id, r.job_id,
+          "reserves " + Names(c.passages) + " (" + Fmt(c.entry_s - r.route_progress) + " m ahead)");
+    return;
+  }
+  // Not granted: it waits on its route before the chain's entry, its half length and 0.6 m short
+  // of it, outside every section (the last such point ahead of it), or where it stands.
+  const double stop_s = c.entry_s - (0.5 * r.length + kSectionClearance);
+  std::optional<controller::Pose2> wait;
+  for (double s = stop_s; s > r.route_progress + 0.5; s -= 0.25) {
+    const controller::Pose2 q = PoseAlong(r.route, r.route_s, s);
     bool inside = false;
     for (const NarrowSection& n : reservations_.sections()) {
-      inside = inside || map::PolygonContains(n.polygon, {route.poses[i].x, route.poses[i].y});
+      inside = inside || map::PolygonContains(n.polygon, {q.x, q.y});
     }
-    if (!inside && s > 0.5) wait = route.poses[i];
+    if (!inside) {
+      wait = q;
+      break;
+    }
   }
   r.section_wait = true;
   const std::string by = reservations_.BlockedBy(r.id);
   Event(now, r.id, r.job_id,
-        "waits for " + passages.front().section + (by.empty() ? "" : " (held by " + by + ")") +
+        "waits for " + c.passages.front().section + (by.empty() ? "" : " (held by " + by + ")") +
             (wait ? " before its entry" : " where it is"));
   if (wait) {
     coordinator_.SendTo(r.id, r.pose, *wait);
@@ -235,18 +362,101 @@ void JobManager::ReserveOrWait(ManagedRobot& r, const planner::Route& route, dou
   }
 }
 
-void JobManager::WatchSections(double now) {
-  for (auto& [id, r] : robots_) {
-    if (r.section_wait || reservations_.Granted(id) == false) continue;
-    // Released when it has been inside a section and is out of it again.
-    for (const NarrowSection& n : reservations_.sections()) {
-      const bool inside = map::PolygonContains(n.polygon, {r.pose.x, r.pose.y});
-      if (inside) {
-        r.sections_entered.insert(n.name);
-      } else if (r.sections_entered.erase(n.name) > 0) {
-        reservations_.Release(id, n.name);
+void JobManager::TrackProgress(ManagedRobot& r) {
+  if (r.route.size() < 2) return;
+  // Searched forward from the last progress only, over a window a little longer than the robot
+  // moved since (so a route that passes the same spot twice is followed the right way round);
+  // the whole rest of the route when that finds nothing near. A robot farther than 2 m from its
+  // route keeps its progress: the coordinator replans it (replan_offset), and the new route is
+  // taken up then.
+  const double moved = Distance(r.pose, r.route_pose);
+  r.route_pose = r.pose;
+  auto nearest = [&](double window, std::size_t& index, double& s) {
+    double best = kInf;
+    for (std::size_t i = r.route_index; i + 1 < r.route.size(); ++i) {
+      if (r.route_s[i] > r.route_progress + window) break;
+      const controller::Pose2& a = r.route[i];
+      const controller::Pose2& b = r.route[i + 1];
+      const double len = r.route_s[i + 1] - r.route_s[i];
+      double t = 0.0;
+      if (len > 1e-9) {
+        t = ((r.pose.x - a.x) * (b.x - a.x) + (r.pose.y - a.y) * (b.y - a.y)) / (len * len);
+        t = std::clamp(t, 0.0, 1.0);
+      }
+      double at = r.route_s[i] + t * len;
+      if (at < r.route_progress) {  // never back along the route
+        at = r.route_progress;
+        t = len > 1e-9 ? (at - r.route_s[i]) / len : 0.0;
+      }
+      const double d = std::hypot(a.x + t * (b.x - a.x) - r.pose.x, a.y + t * (b.y - a.y) - r.pose.y);
+      if (d < best) {
+        best = d;
+        index = i;
+        s = at;
       }
     }
+    return best;
+  };
+  std::size_t index = r.route_index;
+  double s = r.route_progress;
+  if (nearest(2.0 * moved + 1.0, index, s) > 2.0 && nearest(kInf, index, s) > 2.0) return;
+  r.route_index = index;
+  r.route_progress = s;
+}
+
+void JobManager::ReleaseLeft(ManagedRobot& r) {
+  const std::vector<Passage> held = reservations_.Claimed(r.id);
+  if (held.empty() || !reservations_.Granted(r.id)) return;
+  for (const Passage& p : held) {
+    const NarrowSection* n = reservations_.Find(p.section);
+    if (n != nullptr && map::PolygonContains(n->polygon, {r.pose.x, r.pose.y})) {
+      r.sections_entered.insert(p.section);
+      continue;
+    }
+    const bool entered = r.sections_entered.count(p.section) > 0;
+    // Left for good: out of it after being inside, near the end of its passage (a route that
+    // leaves a section and comes back into it keeps it), or well past its end along the route
+    // even if its centre never was inside (its rear is out too).
+    const bool left =
+        r.route.empty() ? entered
+                        : (entered && r.route_progress >= p.exit_s - 1.0) ||
+                              r.route_progress > p.exit_s + 0.5 * r.length + 0.5;
+    if (left) {
+      reservations_.Release(r.id, p.section);
+      r.sections_entered.erase(p.section);
+    }
+  }
+  if (reservations_.Claimed(r.id).empty() && r.chain_asked) {
+    r.chain_asked = false;  // the chain is done: the next is asked for when it is due
+    ++r.chain;
+  }
+}
+
+void JobManager::WatchSections(double now) {
+  for (auto& [id, r] : robots_) {
+    if (r.mode == RobotMode::kOffline || r.mode == RobotMode::kError) continue;
+    const bool on_leg = Driving(r.leg) && !r.pending && r.mode != RobotMode::kPaused;
+    if (on_leg && !r.section_wait) {
+      // A route the coordinator planned on its own (the robot strayed from its route, or a
+      // failed plan came through on a retry): the chains follow the new route.
+      const std::optional<RobotView> view = coordinator_.Robot(id);
+      if (view && view->routes_planned != r.routes_seen) {
+        std::vector<controller::Pose2> poses;
+        if (const planner::Trajectory* ref = coordinator_.Reference(id)) {
+          for (const controller::ReferencePoint& q : ref->points) {
+            if (poses.empty() || std::hypot(q.x - poses.back().x, q.y - poses.back().y) > 0.05 ||
+                std::abs(controller::WrapAngle(q.heading - poses.back().heading)) > 0.05) {
+              poses.push_back({q.x, q.y, q.heading});
+            }
+          }
+        }
+        Event(now, id, r.job_id, "replanned by the coordinator: narrow sections follow the new route");
+        FollowRoute(r, poses, now);
+      }
+    }
+    TrackProgress(r);
+    ReleaseLeft(r);
+    if (on_leg) AskForChain(r, now);
   }
   for (const std::string& id : reservations_.GrantWaiting()) {
     ManagedRobot& r = robots_.at(id);
@@ -256,12 +466,13 @@ void JobManager::WatchSections(double now) {
         r.mode == RobotMode::kError || r.destination.empty()) {
       continue;
     }
+    const std::string names = Names(reservations_.Claimed(id));
     const planner::Route route =
         coordinator_.SendTo(r.id, r.pose, map::RequirePlace(facility_, r.destination).pose);
-    Event(now, id, r.job_id, "granted its narrow sections: on to " + r.destination);
+    Event(now, id, r.job_id, "granted " + names + ": on to " + r.destination);
+    FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
     r.progress_pose = r.pose;
     r.progress_time = now;
-    (void)route;
   }
 }
 
@@ -282,6 +493,7 @@ void JobManager::Free(ManagedRobot& r, double now) {
     r.leg = Leg::kNone;
     r.destination = r.home;
     coordinator_.Stop(r.id);
+    DropRoute(r);
     return;
   }
   SendRobot(r, Leg::kHome, r.home, now);
@@ -314,8 +526,7 @@ void JobManager::TakeBack(ManagedRobot& r, const std::string& why, double now) {
   r.leg = Leg::kNone;
   r.destination.clear();
   r.pending = false;
-  r.section_wait = false;
-  reservations_.ReleaseAll(r.id);
+  DropRoute(r);
   allocation_due_ = true;
 }
 
@@ -521,8 +732,7 @@ std::vector<std::string> JobManager::ReleaseEmergency(double now) {
 
 void JobManager::OnArrival(ManagedRobot& r, double now) {
   if (r.section_wait) return;  // at its waiting pose, not at its destination
-  reservations_.ReleaseAll(r.id);
-  r.sections_entered.clear();
+  DropRoute(r);
   switch (r.leg) {
     case Leg::kToPickup:
       r.leg = Leg::kAtPickup;

@@ -8,6 +8,45 @@ namespace wardfleet::fleet {
 using controller::Pose2;
 using controller::Vec2;
 
+namespace {
+
+// A route densified to 0.25 m in the plane, with the arc length at each point.
+struct DensePath {
+  std::vector<Vec2> points;
+  std::vector<double> arc;
+};
+
+DensePath Densified(const std::vector<Pose2>& route) {
+  DensePath d;
+  double s = 0.0;
+  for (std::size_t i = 0; i < route.size(); ++i) {
+    const Vec2 p(route[i].x, route[i].y);
+    if (i == 0) {
+      d.points.push_back(p);
+      d.arc.push_back(0.0);
+      continue;
+    }
+    const Vec2 q(route[i - 1].x, route[i - 1].y);
+    const double len = (p - q).norm();
+    const int steps = std::max(1, static_cast<int>(std::ceil(len / 0.25)));
+    for (int k = 1; k <= steps; ++k) {
+      d.points.push_back(q + (p - q) * (static_cast<double>(k) / steps));
+      d.arc.push_back(s + len * k / steps);
+    }
+    s += len;
+  }
+  return d;
+}
+
+bool InsideAny(const std::vector<NarrowSection>& sections, const Vec2& p) {
+  for (const NarrowSection& n : sections) {
+    if (map::PolygonContains(n.polygon, p)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
                                           const SectionSettings& s) {
   const double passing = s.widest_pair + 3.0 * s.margin;
@@ -42,26 +81,9 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
 
 std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
                               const std::vector<Pose2>& route) {
-  // The route densified to 0.25 m, with its arc length.
-  std::vector<Vec2> points;
-  std::vector<double> arc;
-  double s = 0.0;
-  for (std::size_t i = 0; i < route.size(); ++i) {
-    const Vec2 p(route[i].x, route[i].y);
-    if (i == 0) {
-      points.push_back(p);
-      arc.push_back(0.0);
-      continue;
-    }
-    const Vec2 q(route[i - 1].x, route[i - 1].y);
-    const double len = (p - q).norm();
-    const int steps = std::max(1, static_cast<int>(std::ceil(len / 0.25)));
-    for (int k = 1; k <= steps; ++k) {
-      points.push_back(q + (p - q) * (static_cast<double>(k) / steps));
-      arc.push_back(s + len * k / steps);
-    }
-    s += len;
-  }
+  const DensePath dense = Densified(route);
+  const std::vector<Vec2>& points = dense.points;
+  const std::vector<double>& arc = dense.arc;
   std::vector<Passage> out;
   for (const NarrowSection& section : sections) {
     int first = -1;
@@ -96,6 +118,34 @@ std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
   }
   std::sort(out.begin(), out.end(),
             [](const Passage& a, const Passage& b) { return a.entry_s < b.entry_s; });
+  return out;
+}
+
+std::vector<SectionChain> Chains(const std::vector<NarrowSection>& sections,
+                                 const std::vector<Pose2>& route,
+                                 const std::vector<Passage>& passages, double length) {
+  std::vector<SectionChain> out;
+  if (passages.empty()) return out;
+  const DensePath dense = Densified(route);
+  const double reach = 0.5 * length + kSectionClearance;  // centre to a section, either way
+  // Whether a robot could wait between `from` and `to` (m along the route) outside every section.
+  auto room_to_wait = [&](double from, double to) {
+    if (to - from < length + 2.0 * kSectionClearance) return false;
+    for (std::size_t i = 0; i < dense.points.size(); ++i) {
+      if (dense.arc[i] < from + reach || dense.arc[i] > to - reach) continue;
+      if (!InsideAny(sections, dense.points[i])) return true;
+    }
+    return false;
+  };
+  for (const Passage& p : passages) {
+    if (!out.empty() && !room_to_wait(out.back().exit_s, p.entry_s)) {
+      SectionChain& c = out.back();
+      c.passages.push_back(p);
+      c.exit_s = std::max(c.exit_s, p.exit_s);
+    } else {
+      out.push_back({{p}, p.entry_s, p.exit_s});
+    }
+  }
   return out;
 }
 
@@ -137,6 +187,28 @@ bool SectionReservations::Request(const std::string& robot, double width, double
 bool SectionReservations::Granted(const std::string& robot) const {
   auto it = claims_.find(robot);
   return it == claims_.end() || it->second.granted;
+}
+
+std::vector<Passage> SectionReservations::Claimed(const std::string& robot) const {
+  auto it = claims_.find(robot);
+  return it == claims_.end() ? std::vector<Passage>{} : it->second.passages;
+}
+
+bool SectionReservations::Retain(const std::string& robot, const std::vector<Passage>& passages) {
+  auto it = claims_.find(robot);
+  if (it == claims_.end() || !it->second.granted || passages.empty()) return false;
+  for (const Passage& p : passages) {
+    const bool held = std::any_of(it->second.passages.begin(), it->second.passages.end(),
+                                  [&](const Passage& h) { return h.section == p.section; });
+    if (!held) return false;
+  }
+  Claim next = it->second;
+  next.passages = passages;
+  for (const auto& [id, c] : claims_) {
+    if (id != robot && c.granted && Conflict(next, c)) return false;
+  }
+  it->second = std::move(next);
+  return true;
 }
 
 void SectionReservations::Release(const std::string& robot, const std::string& section) {

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -107,7 +108,30 @@ class JobManagerTest : public ::testing::Test {
     return q;
   }
 
+  JobRequest Material(const std::string& id, const std::string& from, const std::string& to) {
+    JobRequest q = Transfer(id, from, to);
+    q.kind = JobKind::kMaterial;
+    return q;
+  }
+
   const Job& JobOf(const std::string& id) { return manager_->jobs().at(id); }
+
+  // The pose `s` m along the robot's route as the manager follows it.
+  static Pose2 Along(const ManagedRobot& r, double s) {
+    for (std::size_t i = 0; i + 1 < r.route.size(); ++i) {
+      if (s > r.route_s[i + 1]) continue;
+      const double len = r.route_s[i + 1] - r.route_s[i];
+      const double f = len > 1e-9 ? (s - r.route_s[i]) / len : 0.0;
+      const Pose2& a = r.route[i];
+      const Pose2& b = r.route[i + 1];
+      return {a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), f < 0.5 ? a.heading : b.heading};
+    }
+    return r.route.back();
+  }
+
+  std::vector<std::string> Holders(const std::string& section) {
+    return manager_->reservations().Holders(section);
+  }
 
   static map::WorldMap* world_;
   std::string path_;
@@ -394,6 +418,139 @@ TEST_F(JobManagerTest, TwoJobsForOneBayDoNotSendTwoRobotsThere) {
   for (const auto& [id, r] : manager_->robots()) going += r.destination == "bay_11" ? 1 : 0;
   EXPECT_EQ(going, 1);
   EXPECT_EQ(JobOf("t-11").state, JobState::kQueued);
+}
+
+TEST_F(JobManagerTest, TheSectionLookaheadIsCheckedNamingTheField) {
+  JobManagerSettings s;
+  s.section_lookahead = 0.0;
+  try {
+    Open(s);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("section_lookahead"), std::string::npos) << e.what();
+  }
+  // Too short for a 2.6 m bed to stop at its wait pose (1.3 + 0.6 + 1 m = 2.9 m).
+  s.section_lookahead = 2.5;
+  try {
+    Open(s);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("section_lookahead"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bed_1"), std::string::npos) << e.what();
+  }
+}
+
+// The soiled utility room's door: a bed sent to a pickup inside the room from the main corridor
+// does not hold the door (nor the corridors before it) while it is more than section_lookahead
+// from them, so the cart standing in the room by the door gets it and leaves first; the bed asks
+// only when it comes near and then waits for the cart.
+TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirst) {
+  double t = 0.0;
+  const Pose2 dropoff = map::DefaultFacility().FindPlace("soiled_dropoff_01")->pose;
+  poses_["cart_1"] = {dropoff.x, dropoff.y - 0.5, dropoff.heading};
+  Cycle(t);
+  manager_->Submit(Transfer("t-20", "soiled_dropoff_02", "bay_12"), t);
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-20").robot_id;
+  ASSERT_FALSE(bed.empty());
+  {
+    const ManagedRobot& b = manager_->Robot(bed);
+    ASSERT_EQ(b.chains.size(), 1u);
+    std::vector<std::string> names;
+    for (const Passage& p : b.chains[0].passages) names.push_back(p.section);
+    EXPECT_NE(std::find(names.begin(), names.end(), "soiled_utility_door"), names.end());
+    EXPECT_GT(b.chains[0].entry_s, manager_->settings().section_lookahead);
+    EXPECT_TRUE(manager_->reservations().Claimed(bed).empty());  // holds nothing yet
+    EXPECT_FALSE(b.section_wait);
+  }
+  // The cart is loaded where it stands and leaves through the door: granted at once.
+  manager_->Submit(Material("m-1", "soiled_dropoff_01", "bay_17"), t);
+  Cycle(t += 0.1);
+  ASSERT_EQ(JobOf("m-1").robot_id, "cart_1");
+  Arrive("cart_1", t);
+  // The 0.5 m leg is seen arrived a cycle later than Arrive allows for.
+  for (int k = 0; k < 5 && JobOf("m-1").state != JobState::kAtPickup; ++k) Cycle(t += 0.1);
+  ASSERT_EQ(JobOf("m-1").state, JobState::kAtPickup);
+  manager_->Confirm("m-1", kNurse, t);
+  Cycle(t += 0.1);
+  EXPECT_EQ(Holders("soiled_utility_door"), std::vector<std::string>{"cart_1"});
+  EXPECT_FALSE(manager_->Robot("cart_1").section_wait);
+  // The bed comes within section_lookahead of its chain: it asks, and waits for the cart, before
+  // the chain's entry and holding nothing.
+  const double entry = manager_->Robot(bed).chains[0].entry_s;
+  poses_[bed] = Along(manager_->Robot(bed), entry - 5.0);
+  Cycle(t += 0.1);
+  EXPECT_TRUE(manager_->Robot(bed).section_wait);
+  EXPECT_EQ(manager_->reservations().BlockedBy(bed), "cart_1");
+  EXPECT_FALSE(manager_->reservations().Granted(bed));
+  EXPECT_EQ(Holders("soiled_utility_door"), std::vector<std::string>{"cart_1"});
+}
+
+// Out of room_01 and along the 3 m main corridor into room_10: two chains (each door), reserved
+// one after the other, never both at once.
+TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-21", "bay_01", "bay_10"), t);
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-21").robot_id;
+  ASSERT_FALSE(bed.empty());
+  Arrive(bed, t);
+  manager_->Confirm("t-21", kNurse, t);
+  const ManagedRobot& b = manager_->Robot(bed);
+  ASSERT_EQ(b.chains.size(), 2u);
+  ASSERT_EQ(b.chains[0].passages.size(), 1u);
+  ASSERT_EQ(b.chains[1].passages.size(), 1u);
+  EXPECT_EQ(b.chains[0].passages[0].section, "room_01_door");
+  EXPECT_EQ(b.chains[1].passages[0].section, "room_10_door");
+  EXPECT_EQ(Holders("room_01_door"), std::vector<std::string>{bed});
+  EXPECT_TRUE(Holders("room_10_door").empty());
+  const Passage first = b.chains[0].passages[0];
+  const double second_entry = b.chains[1].entry_s;
+  // Through the door, then out along the corridor: the first door is released, and the second,
+  // still far ahead, is not asked for yet.
+  poses_[bed] = Along(b, 0.5 * (first.entry_s + first.exit_s));
+  Cycle(t += 0.1);
+  EXPECT_EQ(Holders("room_01_door"), std::vector<std::string>{bed});
+  EXPECT_TRUE(Holders("room_10_door").empty());
+  poses_[bed] = {20.0, 17.45, 0.0};  // the main corridor, 8 m east of room_01_door
+  Cycle(t += 0.1);
+  Cycle(t += 0.1);
+  EXPECT_TRUE(Holders("room_01_door").empty());
+  EXPECT_TRUE(Holders("room_10_door").empty());
+  EXPECT_TRUE(manager_->reservations().Claimed(bed).empty());
+  EXPECT_FALSE(manager_->Robot(bed).section_wait);
+  // Within section_lookahead of the second door: it holds that one alone.
+  poses_[bed] = {map::DefaultFacility().FindPlace("bay_10")->pose.x - 5.0, 17.45, 0.0};
+  Cycle(t += 0.1);
+  Cycle(t += 0.1);
+  EXPECT_EQ(Holders("room_10_door"), std::vector<std::string>{bed});
+  EXPECT_TRUE(Holders("room_01_door").empty());
+  EXPECT_FALSE(manager_->Robot(bed).section_wait);
+  EXPECT_GT(second_entry, first.exit_s + 30.0);
+}
+
+// A bed standing in the side corridor when its leg starts is inside its first chain: it is granted
+// the whole chain at once (the corridor and the door of the room it goes to, 6 m ahead, beyond a
+// section_lookahead of 3 m), ranked ahead of every waiting robot.
+TEST_F(JobManagerTest, ARobotInsideASectionWhenItsLegStartsGetsItsChainAtOnce) {
+  JobManagerSettings s;
+  s.section_lookahead = 3.0;
+  Open(s);
+  poses_["bed_1"] = {20.0, 7.25, 0.0};
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-22", "bay_14", "lift_b"), t);
+  Cycle(t += 0.1);
+  ASSERT_EQ(JobOf("t-22").robot_id, "bed_1");
+  const ManagedRobot& b = manager_->Robot("bed_1");
+  ASSERT_FALSE(b.chains.empty());
+  EXPECT_NEAR(b.chains[0].entry_s, 0.0, 1e-9);
+  EXPECT_FALSE(b.section_wait);
+  EXPECT_TRUE(manager_->reservations().Granted("bed_1"));
+  EXPECT_EQ(Holders("corridor_side"), std::vector<std::string>{"bed_1"});
+  EXPECT_EQ(Holders("room_14_door"), std::vector<std::string>{"bed_1"});
+  EXPECT_LT(b.chain_rank, -1e100);  // inside: ahead of every waiting robot
 }
 
 }  // namespace

@@ -103,5 +103,61 @@ TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
   EXPECT_EQ(granted, std::vector<std::string>{"bed_2"});
 }
 
+TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsThem) {
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  // From bay_01 out through room_01_door, along the 3 m main corridor (not narrow) and in through
+  // room_10_door: two chains, 40 m of free corridor between them.
+  const std::vector<Pose2> across{{11.61, 22.7, -1.57}, {11.61, 17.45, -1.57},
+                                  {57.24, 17.45, 0.0}, {57.24, 22.7, 1.57}};
+  const std::vector<SectionChain> c = Chains(s, across, Passages(s, across), 2.6);
+  ASSERT_EQ(c.size(), 2u);
+  ASSERT_EQ(c[0].passages.size(), 1u);
+  EXPECT_EQ(c[0].passages[0].section, "room_01_door");
+  ASSERT_EQ(c[1].passages.size(), 1u);
+  EXPECT_EQ(c[1].passages[0].section, "room_10_door");
+  EXPECT_GT(c[1].entry_s - c[0].exit_s, 40.0);
+  // Out of room_05 into the main corridor and at once down the middle cross corridor: the gap
+  // (about 2.7 m) is shorter than a bed plus 2 x 0.6 m, so a bed must hold both together; a
+  // 1.2 m cart fits between them (1.2 + 1.2 = 2.4 m) and asks for them one after the other.
+  const std::vector<Pose2> down{{31.89, 22.7, -1.57}, {31.89, 17.45, -1.57},
+                                {33.0, 17.45, 0.0}, {33.0, 10.0, -1.57}};
+  const std::vector<Passage> p = Passages(s, down);
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p[0].section, "room_05_door");
+  EXPECT_EQ(p[1].section, "corridor_cross_middle");
+  const std::vector<SectionChain> bed = Chains(s, down, p, 2.6);
+  ASSERT_EQ(bed.size(), 1u);
+  EXPECT_EQ(bed[0].passages.size(), 2u);
+  EXPECT_NEAR(bed[0].entry_s, p[0].entry_s, 1e-9);
+  EXPECT_NEAR(bed[0].exit_s, p[1].exit_s, 1e-9);
+  EXPECT_EQ(Chains(s, down, p, 1.2).size(), 2u);
+  // A door opening onto a narrow corridor overlaps it: always one chain.
+  const std::vector<Pose2> out{{31.89, 2.3, 1.57}, {31.89, 7.25, 1.57}, {25.0, 7.25, 3.14}};
+  EXPECT_EQ(Chains(s, out, Passages(s, out), 1.2).size(), 1u);
+  EXPECT_TRUE(Chains(s, out, {}, 1.2).empty());
+}
+
+TEST(SectionReservations, AGrantIsRetainedAcrossAReplanThatNeedsNothingMore) {
+  SectionReservations r(NarrowSections(map::DefaultFacility()));
+  const Passage cross_down{"corridor_cross_middle", -1, 1.0, 8.0};
+  const Passage side_east{"corridor_side", +1, 8.0, 20.0};
+  const Passage side_west{"corridor_side", -1, 3.0, 30.0};
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {cross_down, side_east}));
+  EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, {side_west}));  // head-on in the side corridor
+  // bed_1's new route crosses only the side corridor: it keeps it and gives up the cross corridor.
+  EXPECT_TRUE(r.Retain("bed_1", {{"corridor_side", +1, 0.5, 12.0}}));
+  EXPECT_TRUE(r.Granted("bed_1"));
+  EXPECT_TRUE(r.Holders("corridor_cross_middle").empty());
+  EXPECT_EQ(r.Holders("corridor_side"), std::vector<std::string>{"bed_1"});
+  // Something it does not hold: refused, nothing changed.
+  EXPECT_FALSE(r.Retain("bed_1", {{"corridor_side", +1, 0.5, 12.0}, {"room_15_door", -1, 12.0, 15.0}}));
+  EXPECT_EQ(r.Claimed("bed_1").size(), 1u);
+  // A waiting request is not a grant to keep.
+  EXPECT_FALSE(r.Retain("bed_2", {side_west}));
+  EXPECT_FALSE(r.Granted("bed_2"));
+  EXPECT_FALSE(r.Retain("nobody", {side_west}));
+  EXPECT_TRUE(r.Claimed("nobody").empty());
+}
+
 }  // namespace
 }  // namespace wardfleet::fleet

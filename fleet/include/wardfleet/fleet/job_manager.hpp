@@ -90,6 +90,11 @@ struct JobManagerSettings {
   /// sent without reservations (the MPC and the traffic rules alone).
   bool reserve_sections = true;
   SectionSettings sections;
+  /// m along its route: a robot asks for the next chain of narrow sections (SectionChain) when it
+  /// is this close to the chain's entry (at once when it is inside one of them). It must leave
+  /// room to stop at the wait pose, half the robot's length plus 0.6 m before the entry: AddRobot
+  /// refuses a robot longer than 2 * (section_lookahead - 0.6 m - 1 m). > 0.
+  double section_lookahead = 8.0;
   /// Throws std::invalid_argument naming the field and value.
   void Validate() const;
 };
@@ -120,10 +125,31 @@ struct ManagedRobot {
   /// The destination is taken (another robot's destination, or a place another robot stands
   /// at): the robot holds still and is sent as soon as it is free.
   bool pending = false;
-  /// Its route crosses narrow sections it has not been granted: it waits before the first.
+  /// It asked for the next chain of narrow sections on its route and has not been granted it: it
+  /// waits before the chain's entry (or where it stands), holding no section.
   bool section_wait = false;
   /// The narrow sections it holds and has entered (released when it leaves them).
   std::set<std::string> sections_entered;
+  /// The current leg's route as the section reservations follow it (docs/lifecycle.md, "Narrow
+  /// sections"): its poses and the arc length at each (m), the narrow sections it passes grouped
+  /// into chains, and where along it the robot is. Empty when it has no route.
+  std::vector<controller::Pose2> route;
+  std::vector<double> route_s;
+  std::vector<SectionChain> chains;
+  /// The chain it holds or waits for when chain_asked, else the next one it will ask for;
+  /// chains.size() when none is left.
+  std::size_t chain = 0;
+  bool chain_asked = false;
+  double chain_rank = 0.0;  ///< the rank chain `chain` was asked with
+  /// Progress along `route`: the segment (poses i, i+1) the robot was last projected onto, the arc
+  /// length there (m), and the pose it was projected from.
+  std::size_t route_index = 0;
+  double route_progress = 0.0;
+  controller::Pose2 route_pose;
+  /// The coordinator's routes_planned for this robot when the manager last took its route: a
+  /// larger count is a route the coordinator planned on its own (the robot strayed, or a failed
+  /// plan came through on a retry).
+  int routes_seen = 0;
   /// Where a pause or a back-off returns to.
   RobotMode resume_mode = RobotMode::kIdle;
   Leg resume_leg = Leg::kNone;
@@ -223,7 +249,22 @@ class JobManager {
   /// A job's priority weight (AllocationSettings::Weight), 0.5 more with a load aboard.
   double Weight(const Job& job) const;
   double Rank(const ManagedRobot& r, double now) const;
-  void ReserveOrWait(ManagedRobot& r, const planner::Route& route, double now);
+  /// Takes `poses` (empty: none) as the robot's route for its leg: progress, passages and chains
+  /// from the start, and the chain it holds kept when the new route's first chain is due and asks
+  /// for nothing more (else released). Then asks for the first chain when it is due.
+  void FollowRoute(ManagedRobot& r, const std::vector<controller::Pose2>& poses, double now);
+  /// Forgets the robot's route and gives up every section it holds or waits for; with
+  /// `keep_inside`, a granted section it stands in is kept (it holds still there).
+  void DropRoute(ManagedRobot& r, bool keep_inside = false);
+  /// Projects the robot's pose onto its route, forward from its last progress.
+  void TrackProgress(ManagedRobot& r);
+  /// Releases the sections of its chain it has left for good; once all are, the chain is done.
+  void ReleaseLeft(ManagedRobot& r);
+  /// Asks for the next chain when the robot is within section_lookahead of its entry (or inside
+  /// one of its sections) and holds nothing; not granted, it is sent to its wait pose.
+  void AskForChain(ManagedRobot& r, double now, std::optional<double> rank = std::nullopt);
+  bool ChainDue(const ManagedRobot& r, std::size_t chain) const;
+  bool InsideChain(const ManagedRobot& r, std::size_t chain) const;
   void WatchSections(double now);
   void SetComfort(ManagedRobot& r, bool on);
 

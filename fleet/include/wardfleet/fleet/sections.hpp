@@ -1,10 +1,12 @@
 #pragma once
 // Narrow sections (issue 5, "Traffic between robots"): the parts of a facility where two robots
 // cannot pass each other (a 2.4 m corridor for two 1.0 m beds, a door), derived from the facility,
-// and the reservations that let only robots that can share one into it at a time. A robot is
-// granted every narrow section its route crosses at once (all or nothing: nobody holds one section
-// while waiting for another, so reservations alone never deadlock); until then it waits before
-// the first, outside every section. docs/jobs.md, "Narrow sections".
+// and the reservations that let only robots that can share one into it at a time. The sections a
+// route crosses are grouped into chains (Chains: sections so close together that a robot cannot
+// stop between them outside every section). A robot asks for one chain at a time, all of it at
+// once, when it comes near it; while it waits for a chain it holds nothing and stands outside
+// every section, so reservations alone never deadlock (no hold-and-wait). docs/lifecycle.md,
+// "Narrow sections".
 //
 // Core module: deterministic, no clock (times are arguments).
 #include <map>
@@ -57,6 +59,29 @@ struct Passage {
 std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
                               const std::vector<controller::Pose2>& route);
 
+/// m; how far a waiting robot stays from the section ahead (its front) and from the section behind
+/// it (its rear): the wait pose lies its half length plus this before a chain's entry.
+inline constexpr double kSectionClearance = 0.6;
+
+/// Consecutive passages of one route that a robot must be granted together: between one and the
+/// next there is no room to wait outside every section.
+struct SectionChain {
+  std::vector<Passage> passages;  ///< in the order the route enters them
+  double entry_s = 0.0;           ///< m along the route: the first passage's entry
+  double exit_s = 0.0;            ///< m along the route: the last exit of any of its passages
+};
+
+/// Groups a route's passages (Passages(sections, route)) into chains for a robot `length` m long.
+/// A passage starts a new chain when the route between the chain so far (its last exit) and the
+/// passage's entry is at least length + 2 * kSectionClearance long and holds a point (densified to
+/// 0.25 m) outside every section where the robot could wait: its centre at least half its length
+/// plus kSectionClearance from both ends of the gap, so its rear is clear of the section behind
+/// and its front of the one ahead. Otherwise the passage joins the chain (overlapping sections,
+/// such as a door opening onto a narrow corridor, are always one chain).
+std::vector<SectionChain> Chains(const std::vector<NarrowSection>& sections,
+                                 const std::vector<controller::Pose2>& route,
+                                 const std::vector<Passage>& passages, double length);
+
 class SectionReservations {
  public:
   explicit SectionReservations(std::vector<NarrowSection> sections, SectionSettings settings = {});
@@ -68,8 +93,16 @@ class SectionReservations {
   /// earlier request is replaced. Returns whether it is granted now.
   bool Request(const std::string& robot, double width, double rank,
                const std::vector<Passage>& passages);
-  /// Whether the robot holds all it asked for.
+  /// Whether the robot holds all it asked for (true when it asked for nothing).
   bool Granted(const std::string& robot) const;
+  /// The passages the robot holds or waits for (empty when it has no request).
+  std::vector<Passage> Claimed(const std::string& robot) const;
+  /// A robot that holds a grant and has a new route: when `passages` name no section it does not
+  /// hold already and conflict with no other holder, they replace its claim (it keeps its grant,
+  /// and gives up the sections it no longer crosses) and this returns true. Otherwise nothing
+  /// changes and it returns false (the caller releases and asks again). A robot granted a chain
+  /// keeps it across a replan instead of queueing behind robots that asked after it.
+  bool Retain(const std::string& robot, const std::vector<Passage>& passages);
   /// Gives up one section (the robot left it for good) or all (job done, robot offline).
   void Release(const std::string& robot, const std::string& section);
   void ReleaseAll(const std::string& robot);
