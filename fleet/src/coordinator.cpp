@@ -309,6 +309,8 @@ class Coordinator::Impl {
   /// Whether a tight point lies within tight_lookahead ahead of the robot's progress point (or,
   /// while it tracks, 0.3 m behind it).
   bool TightNear(const Entry& e) const;
+  /// Whether another robot (where it stands) or a person overlaps `area`.
+  bool MeetsOthers(const Entry& e, const controller::ConvexPolygon& area) const;
   /// Whether another robot or a person is in the way of the route ahead (tracking).
   bool TrackBlocked(const Solve& solve, std::span<const ReferencePoint> ahead) const;
   /// Solve of a robot in a docking move (Activity::kDocking).
@@ -623,6 +625,19 @@ bool Coordinator::Impl::TurnSweepFree(const Entry& e, const State& x) const {
   return true;
 }
 
+bool Coordinator::Impl::MeetsOthers(const Entry& e, const controller::ConvexPolygon& area) const {
+  for (const Snapshot& other : snapshots_) {
+    if (other.entry == &e) continue;
+    if (controller::Distance(area, other.obstacle.shape.Transformed(other.obstacle.pose)).overlap) {
+      return true;
+    }
+  }
+  for (const Obstacle& o : people_) {
+    if (controller::Distance(area, o.shape.Transformed(o.pose)).overlap) return true;
+  }
+  return false;
+}
+
 void Coordinator::Impl::MarkTight(Entry& e) const {
   e.tight.clear();
   e.tracking = false;
@@ -683,16 +698,7 @@ bool Coordinator::Impl::TrackBlocked(const Solve& solve,
     next = along + 0.2;
     const controller::ConvexPolygon swept = controller::ConvexPolygon::Rectangle(
         Pose2{r.x, r.y, r.heading}, g.length + 2.0 * c, g.width + 2.0 * c);
-    for (const Snapshot& other : snapshots_) {
-      if (other.entry == &e) continue;
-      if (controller::Distance(swept, other.obstacle.shape.Transformed(other.obstacle.pose))
-              .overlap) {
-        return true;
-      }
-    }
-    for (const Obstacle& o : people_) {
-      if (controller::Distance(swept, o.shape.Transformed(o.pose)).overlap) return true;
-    }
+    if (MeetsOthers(e, swept)) return true;
   }
   return false;
 }
@@ -716,16 +722,7 @@ bool Coordinator::Impl::DockBlocked(const Solve& solve) const {
     const Pose2 p{here.x() + d * dir.x(), here.y() + d * dir.y(), x[controller::kTheta]};
     const controller::ConvexPolygon swept =
         controller::ConvexPolygon::Rectangle(p, g.length + 2.0 * c, g.width + 2.0 * c);
-    for (const Snapshot& other : snapshots_) {
-      if (other.entry == &e) continue;
-      if (controller::Distance(swept, other.obstacle.shape.Transformed(other.obstacle.pose))
-              .overlap) {
-        return true;
-      }
-    }
-    for (const Obstacle& o : people_) {
-      if (controller::Distance(swept, o.shape.Transformed(o.pose)).overlap) return true;
-    }
+    if (MeetsOthers(e, swept)) return true;
     if (d >= reach) break;
   }
   return false;
@@ -913,8 +910,17 @@ void Coordinator::Impl::SolveOne(std::size_t k) {
     // yields (its reference is held) or while another robot or a person is within the circle
     // it would sweep; once started it runs to its end, the others seeing it along its plan.
     std::span<const ReferencePoint> ahead;
+    const std::span<const ReferencePoint> route_ahead =
+        std::span(e.follower->trajectory().points).subspan(e.follower->progress());
     if (e.turn->active() || (!std::isfinite(solve.stop_distance) && SweepIsClear(solve))) {
-      ahead = std::span(e.follower->trajectory().points).subspan(e.follower->progress());
+      ahead = route_ahead;
+    } else if (e.turn->Detect(x, route_ahead)) {
+      // The route begins with a turn in place it may not make now (it yields, or someone is
+      // within its sweep): it waits. The MPC cannot make the turn and would move it sideways (a
+      // bed crabbed 2 m across its room into the wall, seed 2 of the ward simulation).
+      HoldStill(solve);
+      cmd.activity = Activity::kDriving;
+      return;
     }
     const bool was_turning = e.turn->active();
     controller::TurnStep turn = e.turn->Step(x, solve.observation.previous_input, ahead);

@@ -3,6 +3,9 @@
 
 #include "map_commands.hpp"
 
+#include "wardfleet/fleet/coordinator.hpp"
+#include "wardfleet/fleet/robot.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -28,6 +31,7 @@
 #include <vector>
 
 #include "wardfleet/controller/settings.hpp"
+#include "wardfleet/fleet/coordinator.hpp"
 #include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/grid.hpp"
@@ -173,8 +177,10 @@ std::pair<Endpoint, Endpoint> ResolveEnds(const map::Facility& facility, const s
 }
 
 planner::Footprint FootprintOf(const std::string& robot) {
-  if (robot == "bed") return planner::Footprint::Bed();
-  if (robot == "cart") return planner::Footprint::Cart();
+  // The footprints the fleet plans with (fleet::RobotModel: both kinds head first), so that this
+  // command shows the routes the fleet's robots get.
+  if (robot == "bed") return fleet::RobotModel::Bed().footprint();
+  if (robot == "cart") return fleet::RobotModel::Cart().footprint();
   throw std::invalid_argument("unknown robot '" + robot + "' (bed or cart)");
 }
 
@@ -195,7 +201,7 @@ Planned PlanRoute(const map::WorldMap& world, const planner::Footprint& footprin
   Planned out;
   planner::SeedOmpl(seed);
   const Clock::time_point t_build = Clock::now();
-  planner::RoutePlanner route_planner(world.grid(), footprint, planner::PlannerSettings{},
+  planner::RoutePlanner route_planner(world.grid(), footprint, fleet::FleetPlannerSettings(),
                                       planner::KeyPoses(world.facility(), footprint));
   out.roadmap_build_ms = MsSince(t_build);
   out.milestones = route_planner.RoadmapMilestones();

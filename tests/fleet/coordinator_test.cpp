@@ -187,6 +187,8 @@ struct OutOfTheRoom {
 OutOfTheRoom DriveOutOfBay05(const map::WorldMap& world, bool turn_in_place) {
   CoordinatorSettings settings;
   settings.turn_in_place = turn_in_place;
+  // Without the turn, the MPC alone: no exact tracking of the door's tight stretch either.
+  settings.tight_tracking = turn_in_place;
   Coordinator c(world, settings);
   c.AddRobot("bed", RobotModel::Bed());
   const Pose2 bay = world.facility().FindPlace("bay_05")->pose;
@@ -235,7 +237,9 @@ TEST_F(CoordinatorApi, ABedTurnsInPlaceInItsBayAndLeavesTheRoom) {
       "%.3f m while turning\n",
       out.arrived, out.time, out.turning_cycles, out.turn_translation);
   EXPECT_TRUE(out.arrived);
-  EXPECT_LT(out.time, 50.0);
+  // 43 s with the MPC through the door; 55 s with the door's tight stretch tracked exactly at
+  // 0.25 m/s (TrackSettings::speed).
+  EXPECT_LT(out.time, 60.0);
   EXPECT_EQ(out.replans, 0);  // it never strayed from its route
   // 157 degrees at 0.35 rad/s with its ramps (about 8.9 s) and the steering in and out (1.2 s).
   EXPECT_GT(out.turning_cycles, 80);

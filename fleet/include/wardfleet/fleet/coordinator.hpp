@@ -35,6 +35,16 @@ namespace wardfleet::fleet {
 
 using controller::Pose2;
 
+/// The planner settings the fleet plans with: the planner's defaults but search_weight 1 (the
+/// roadmap's best path). With the planner's 1.5 the weighted search kept a cart's heading near its
+/// goal's all the way (it crabbed 27 m along the main corridor at 45 degrees, within the 1.5 bound
+/// of the optimum), which the MPC tracks poorly (docs/fleet.md).
+inline planner::PlannerSettings FleetPlannerSettings() {
+  planner::PlannerSettings s;
+  s.search_weight = 1.0;
+  return s;
+}
+
 struct CoordinatorSettings {
   controller::MpcSettings mpc;  ///< every robot's controller (its geometry is the robot's own)
   /// The turn in place a robot at rest makes, instead of its MPC, when its route ahead begins
@@ -58,7 +68,7 @@ struct CoordinatorSettings {
   double tight_clearance = 0.25;
   double tight_lookahead = 1.0;
   controller::TrackSettings track;
-  planner::PlannerSettings planner;
+  planner::PlannerSettings planner = FleetPlannerSettings();
   planner::SpeedSettings speed;
   /// m and rad; a robot has arrived when it is this close to its goal and slower than
   /// arrival_speed.
