@@ -104,6 +104,8 @@ void CoordinatorSettings::Validate() const {
           "[0, 1] m");
   Require(tight_lookahead >= 0.0 && tight_lookahead <= 5.0, "tight_lookahead", tight_lookahead,
           "[0, 5] m");
+  Require(wall_guard_clearance >= 0.0 && wall_guard_clearance <= 0.5, "wall_guard_clearance",
+          wall_guard_clearance, "[0, 0.5] m");
   Require(goal_position_tolerance > 0.0 && goal_position_tolerance <= 2.0,
           "goal_position_tolerance", goal_position_tolerance, "(0, 2] m");
   Require(goal_heading_tolerance > 0.0 && goal_heading_tolerance <= 3.2, "goal_heading_tolerance",
@@ -173,6 +175,7 @@ class Coordinator::Impl {
     int routes_planned = 0;
     int replans = 0;
     int fallbacks = 0;
+    int guard_stops = 0;
     MpcStatus last_status = MpcStatus::kOptimal;
     // The last plan: predicted states at plan_time + (i + 1) T_s.
     std::vector<State> plan;
@@ -259,6 +262,10 @@ class Coordinator::Impl {
   void BeginCycle(double t, std::span<const RobotObservation> observations,
                   std::span<const Obstacle> people);
   void SolveOne(std::size_t k);
+  /// SolveOne's command before the wall guard.
+  void SolveCommand(std::size_t k);
+  /// The wall guard (CoordinatorSettings::wall_guard).
+  void GuardWalls(Solve& solve);
   const std::vector<RobotCommand>& EndCycle();
 
   RobotView View(const Entry& e) const {
@@ -277,6 +284,7 @@ class Coordinator::Impl {
     v.replans = e.replans;
     v.last_status = e.last_status;
     v.fallbacks = e.fallbacks;
+    v.guard_stops = e.guard_stops;
     v.arrival_offset = e.arrival_offset;
     return v;
   }
@@ -834,6 +842,39 @@ void Coordinator::Impl::KeepRight(const Entry& e, std::vector<ReferencePoint>* w
 }
 
 void Coordinator::Impl::SolveOne(std::size_t k) {
+  SolveCommand(k);
+  if (s_.wall_guard) GuardWalls(solves_.at(k));
+}
+
+void Coordinator::Impl::GuardWalls(Solve& solve) {
+  Entry& e = *solve.entry;
+  const State& x0 = solve.observation.state;
+  if (!x0.allFinite() || !solve.command.input.allFinite()) return;
+  const controller::MpcSettings& ms = e.mpc->settings();
+  const controller::VehicleGeometry& g = e.model.geometry;
+  const map::DistanceGrid& grid = world_.grid();
+  // The clearance to keep: the guard's, or a little less than now when it is closer already (a
+  // start inside the margin, which its route leaves).
+  const double limit = std::min(s_.wall_guard_clearance,
+                                grid.FootprintClearance(PoseOf(x0), g.length, g.width) - 0.01);
+  if (limit <= 0.0) return;  // touching already: the route's start recovery gets it out
+  // The command for one period, then braking (SafeFallback) to a standstill.
+  State x = controller::IntegrateRk4(g, x0, solve.command.input, ms.sample_time, 10);
+  Input u = solve.command.input;
+  for (int i = 0; i < 200; ++i) {
+    if (!grid.FootprintFree(PoseOf(x), g.length, g.width, limit)) {
+      HoldStill(solve);  // brakes now, steering held
+      solve.command.guarded = true;
+      ++e.guard_stops;
+      return;
+    }
+    if (Speed(x) < 1e-3) return;
+    u = controller::MpcController::SafeFallback(x, u, ms);
+    x = controller::IntegrateRk4(g, x, u, ms.sample_time, 10);
+  }
+}
+
+void Coordinator::Impl::SolveCommand(std::size_t k) {
   Solve& solve = solves_.at(k);
   Entry& e = *solve.entry;
   RobotCommand& cmd = solve.command;

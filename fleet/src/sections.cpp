@@ -166,7 +166,7 @@ bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
       if (pa.section != pb.section) continue;
       const NarrowSection* section = Find(pa.section);
       const double width = section != nullptr ? section->width : 0.0;
-      const bool pass = a.width + b.width + 3.0 * s_.margin <= width;
+      const bool pass = a.width + b.width + 3.0 * s_.passing_margin <= width;
       const bool follow = pa.direction != 0 && pa.direction == pb.direction;
       if (!pass && !follow) return true;
     }

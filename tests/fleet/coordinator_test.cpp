@@ -122,6 +122,36 @@ TEST_F(CoordinatorApi, ARobotWithoutARouteBrakesToAStandstill) {
   EXPECT_LT(cmd.predicted.back()[controller::kVf], o.state[controller::kVf]);
 }
 
+// The wall guard: a cart rolling at 1.2 m/s head first towards the main corridor's north wall,
+// 0.2 m from it, cannot stop clear whatever it is commanded (0.72 m at 1 m/s^2): it brakes now. The
+// same cart with the wall 1.3 m ahead keeps the controller's command.
+TEST_F(CoordinatorApi, TheWallGuardBrakesACommandThatCouldNotStopClearOfAWall) {
+  for (const double y : {18.15, 17.05}) {
+    Coordinator c(*world_);
+    c.AddRobot("cart_1", RobotModel::Cart());
+    const planner::Route route =
+        c.SendTo("cart_1", Pose2{20.0, y, M_PI / 2.0}, Pose2{26.0, 17.45, 0.0});
+    ASSERT_TRUE(route.ok()) << route.reason;
+    RobotObservation o{"cart_1", controller::State::Zero(), controller::Input::Zero()};
+    o.state << 20.0, y, M_PI / 2.0, 1.2, 1.2;
+    const RobotObservation obs[] = {o};
+    c.BeginCycle(0.0, obs, {});
+    c.SolveOne(0);
+    const RobotCommand cmd = c.EndCycle().at(0);
+    const bool near = y > 18.0;
+    EXPECT_EQ(cmd.guarded, near) << "front " << 18.95 - (y + 0.6) << " m from the wall";
+    EXPECT_EQ(c.Robot("cart_1")->guard_stops, near ? 1 : 0);
+    if (near) {
+      EXPECT_LT(cmd.input[controller::kAf], -0.5);  // braking hard, steering held
+      EXPECT_LT(cmd.input[controller::kAr], -0.5);
+      EXPECT_DOUBLE_EQ(cmd.input[controller::kDeltaF], 0.0);
+    }
+  }
+  CoordinatorSettings bad;
+  bad.wall_guard_clearance = -0.1;
+  EXPECT_THROW(Coordinator(*world_, bad), std::invalid_argument);
+}
+
 TEST_F(CoordinatorApi, AnUnreachableGoalIsReportedAndTheRobotHolds) {
   Coordinator c(*world_);
   c.AddRobot("bed_1", RobotModel::Bed());

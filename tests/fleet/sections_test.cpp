@@ -68,7 +68,11 @@ TEST(NarrowSections, PassagesSayWhichWayARouteGoesThrough) {
 }
 
 TEST(SectionReservations, OppositeBedsWaitFollowersAndPassingCartsGo) {
-  SectionReservations r(NarrowSections(map::DefaultFacility()));
+  // With passing margins of 0.15 m a bed and a cart (1.0 + 0.7 + 0.45 m) pass in the 2.4 m side
+  // corridor; the default 0.4 m lets nothing pass there (next test).
+  SectionSettings thin;
+  thin.passing_margin = 0.15;
+  SectionReservations r(NarrowSections(map::DefaultFacility()), thin);
   const Passage west{"corridor_side", -1, 2.0, 30.0};
   const Passage east{"corridor_side", +1, 2.0, 30.0};
   EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {west}));
@@ -82,6 +86,22 @@ TEST(SectionReservations, OppositeBedsWaitFollowersAndPassingCartsGo) {
   EXPECT_EQ(r.GrantWaiting(), std::vector<std::string>{"bed_3"});
   EXPECT_TRUE(r.Granted("bed_3"));
   EXPECT_EQ(r.Holders("corridor_side").size(), 2u);  // bed_3 and cart_1
+}
+
+TEST(SectionReservations, ByDefaultABedAndACartDoNotMeetInATwoFourMetreCorridor) {
+  SectionReservations r(NarrowSections(map::DefaultFacility()));
+  const Passage down{"corridor_cross_middle", -1, 2.0, 9.0};
+  const Passage up{"corridor_cross_middle", +1, 2.0, 9.0};
+  EXPECT_TRUE(r.Request("cart_1", 0.7, 1.0, {up}));
+  EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, {down}));  // 1.0 + 0.7 + 3 x 0.4 > 2.4
+  EXPECT_EQ(r.BlockedBy("bed_2"), "cart_1");
+  EXPECT_FALSE(r.Request("cart_2", 0.7, 3.0, {down}));  // nor two carts: 0.7 + 0.7 + 1.2 > 2.4
+  // Following cart_1 would go, but not past the better-ranked robots waiting against it.
+  EXPECT_FALSE(r.Request("cart_3", 0.7, 4.0, {up}));
+  r.ReleaseAll("cart_1");
+  // bed_2 and cart_2 go the same way: both in; cart_3 waits for them.
+  EXPECT_EQ(r.GrantWaiting(), (std::vector<std::string>{"bed_2", "cart_2"}));
+  EXPECT_FALSE(r.Granted("cart_3"));
 }
 
 TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {

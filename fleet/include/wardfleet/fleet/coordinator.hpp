@@ -68,6 +68,12 @@ struct CoordinatorSettings {
   double tight_clearance = 0.25;
   double tight_lookahead = 1.0;
   controller::TrackSettings track;
+  /// Wall guard (docs/fleet.md, "Wall guard"): a command after which the robot, braking at once,
+  /// would come closer than wall_guard_clearance (m) to a wall or another solid part of the map
+  /// (or closer than it is now, when it is that close already) is replaced by braking now. Every
+  /// command passes it: the MPC's, the turn's, the dock's, the tracker's.
+  bool wall_guard = true;
+  double wall_guard_clearance = 0.03;
   planner::PlannerSettings planner = FleetPlannerSettings();
   planner::SpeedSettings speed;
   /// m and rad; a robot has arrived when it is this close to its goal and slower than
@@ -167,6 +173,7 @@ struct RobotCommand {
   int obstacles = 0;        ///< obstacles in all (robots, people, observed regions)
   bool keeping_right = false;
   std::string yielding_to;  ///< the robot it gives way to this cycle, empty when none
+  bool guarded = false;     ///< the wall guard replaced the command by braking
 };
 
 /// What the coordinator knows about one robot, for status displays and summaries.
@@ -181,6 +188,7 @@ struct RobotView {
   int replans = 0;
   controller::MpcStatus last_status = controller::MpcStatus::kOptimal;
   int fallbacks = 0;  ///< cycles whose MPC fell back
+  int guard_stops = 0;  ///< cycles whose command the wall guard replaced by braking
   double arrival_offset = 0.0;  ///< m, from the goal when it last arrived
 };
 

@@ -37,6 +37,11 @@ struct SectionSettings {
   /// m; the widest robot pair the fleet has (default: two beds, 1.0 m each): sections narrower
   /// than this pair's width plus three margins are narrow.
   double widest_pair = 2.0;
+  /// m; two robots going opposite ways share a section only when their widths plus three of
+  /// these fit its width. Larger than `margin`: with 0.15 m a bed and a cart (2.15 m) were let
+  /// into the 2.4 m cross corridor from both ends, met head-on and stood (the MPCs hold each
+  /// robot near the centre line); with 0.4 m nothing passes in a 2.4 m corridor.
+  double passing_margin = 0.4;
   /// m; a door's section reaches this far either side of the door.
   double door_depth = 1.5;
 };
@@ -89,7 +94,7 @@ class SectionReservations {
   /// Asks for every passage of `robot` (width m, rank: lower goes first among waiting robots,
   /// e.g. -priority weight then request time). Granted when none conflicts with a holder or with
   /// a better-ranked request still waiting: two robots conflict in a section when they go opposite
-  /// ways (or either turns inside) and their widths plus three margins exceed its width. A robot's
+  /// ways (or either turns inside) and their widths plus three passing margins exceed its width. A robot's
   /// earlier request is replaced. Returns whether it is granted now.
   bool Request(const std::string& robot, double width, double rank,
                const std::vector<Passage>& passages);
