@@ -317,7 +317,7 @@ class Coordinator::Impl {
   /// Whether a tight point lies within tight_lookahead ahead of the robot's progress point (or,
   /// while it tracks, 0.3 m behind it).
   bool TightNear(const Entry& e) const;
-  /// Whether another robot (where it stands) or a person overlaps `area`.
+  /// Whether another robot or a person overlaps `area` now or within the next second.
   bool MeetsOthers(const Entry& e, const controller::ConvexPolygon& area) const;
   /// Whether another robot or a person is in the way of the route ahead (tracking).
   bool TrackBlocked(const Solve& solve, std::span<const ReferencePoint> ahead) const;
@@ -634,14 +634,22 @@ bool Coordinator::Impl::TurnSweepFree(const Entry& e, const State& x) const {
 }
 
 bool Coordinator::Impl::MeetsOthers(const Entry& e, const controller::ConvexPolygon& area) const {
+  // Where each is now and where it will be over the next second (another robot along its own
+  // plan, a person with CVTR): a robot coming into the area holds this one too.
+  constexpr double kTimes[] = {0.0, 0.5, 1.0};
   for (const Snapshot& other : snapshots_) {
     if (other.entry == &e) continue;
-    if (controller::Distance(area, other.obstacle.shape.Transformed(other.obstacle.pose)).overlap) {
-      return true;
+    for (const double t : kTimes) {
+      const Pose2 p = controller::PredictPose(other.obstacle, t);
+      if (controller::Distance(area, other.obstacle.shape.Transformed(p)).overlap) return true;
     }
   }
   for (const Obstacle& o : people_) {
-    if (controller::Distance(area, o.shape.Transformed(o.pose)).overlap) return true;
+    for (const double t : kTimes) {
+      if (controller::Distance(area, o.shape.Transformed(controller::PredictPose(o, t))).overlap) {
+        return true;
+      }
+    }
   }
   return false;
 }
@@ -853,10 +861,11 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
   const controller::MpcSettings& ms = e.mpc->settings();
   const controller::VehicleGeometry& g = e.model.geometry;
   const map::DistanceGrid& grid = world_.grid();
-  // The clearance to keep: the guard's, or a little less than now when it is closer already (a
-  // start inside the margin, which its route leaves).
+  // The clearance to keep: the guard's, or what it has now when it is closer already (never
+  // less: a limit a little below the present one let a bed creep a centimetre closer each cycle
+  // into a door's jamb).
   const double limit = std::min(s_.wall_guard_clearance,
-                                grid.FootprintClearance(PoseOf(x0), g.length, g.width) - 0.01);
+                                grid.FootprintClearance(PoseOf(x0), g.length, g.width) - 1e-9);
   if (limit <= 0.0) return;  // touching already: the route's start recovery gets it out
   // The command for one period, then braking (SafeFallback) to a standstill.
   State x = controller::IntegrateRk4(g, x0, solve.command.input, ms.sample_time, 10);

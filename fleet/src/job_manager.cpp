@@ -917,9 +917,13 @@ void JobManager::WatchProgress(double now) {
     };
     ManagedRobot* yielder = &r;
     // A blocker waiting for a place or for a section (perhaps the one r holds) is waiting already:
-    // r yields, which also frees what r holds.
-    if (Driving(blocker->leg) && !blocker->pending && !blocker->section_wait &&
-        blocker->mode != RobotMode::kPaused && weight(*blocker) < weight(r)) {
+    // r yields, which also frees what r holds. A robot whose back-off got it nowhere (stuck again
+    // in it) hands the yield to the other: the same robot was sent to the same refuge every 20 s
+    // for an hour while the other stood in its way (30 jobs, seed 1).
+    const bool can_yield = Driving(blocker->leg) && !blocker->pending && !blocker->section_wait &&
+                           blocker->mode != RobotMode::kPaused;
+    const bool failed_back_off = r.leg == Leg::kBackOff && blocker->leg != Leg::kBackOff;
+    if (can_yield && (weight(*blocker) < weight(r) || failed_back_off)) {
       yielder = blocker;
     }
     // Back off to the nearest free parking-like place at least 4 m from the other robot.
@@ -956,6 +960,12 @@ void JobManager::WatchProgress(double now) {
     }
     SendRobot(*yielder, Leg::kBackOff, *refuge, now);
     yielder->progress_time = now;
+    if (yielder != &r && r.leg == Leg::kBackOff) {
+      // The other backs off now: r goes back to what it was doing.
+      Event(now, r.id, r.job_id, "resumes " + std::string(ToString(r.resume_leg)) + " " +
+                                     r.resume_destination + " while " + yielder->id + " backs off");
+      SendRobot(r, r.resume_leg, r.resume_destination, now);
+    }
   }
 }
 

@@ -107,6 +107,19 @@ TEST(WardSimulation, BadOptionsAreNamed) {
   EXPECT_NE(r.out.find("/nonexistent/ward.yaml"), std::string::npos) << r.out;
 }
 
+// What holds today (docs/lifecycle.md, "Limits"): on seed 1, 6 robots finish 6 jobs with no
+// collision and no robot standing still for 60 s, leaving and entering the parking and charging
+// alcoves by their approaches and taking the room doors with the tracker.
+TEST(WardSimulation, SixRobotsFinishSixJobsWithoutCollisionOrDeadlockOnSeedOne) {
+  const nlohmann::json s = Json("--robots 6 --jobs 6 --seed 1 --duration 1500");
+  ASSERT_TRUE(s.is_object());
+  EXPECT_EQ(s["jobs_completed"], 6);
+  EXPECT_EQ(s["jobs_unfinished"], 0);
+  EXPECT_EQ(s["collisions"], 0) << s["collision_events"];
+  EXPECT_EQ(s["deadlocks"], 0);
+  EXPECT_EQ(s["jobs_lost"], 0);
+}
+
 // The must-show, kept as the reproduction while it does not hold: with 6 robots and 30
 // jobs every job completes, nothing collides and no robot stands still for 60 s, on 3 seeds.
 TEST(WardSimulation, DISABLED_SixRobotsThirtyJobsEveryJobCompletesOnThreeSeeds) {
