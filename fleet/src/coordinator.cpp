@@ -867,11 +867,35 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
   const double limit = std::min(s_.wall_guard_clearance,
                                 grid.FootprintClearance(PoseOf(x0), g.length, g.width) - 1e-9);
   if (limit <= 0.0) return;  // touching already: the route's start recovery gets it out
+  // The other robots it does not overlap already, each along its own plan.
+  std::vector<const Snapshot*> others;
+  const controller::ConvexPolygon here =
+      controller::ConvexPolygon::Rectangle(PoseOf(x0), g.length, g.width);
+  for (const Snapshot& other : snapshots_) {
+    if (other.entry == &e) continue;
+    const double d = std::hypot(other.obstacle.pose.x - x0[controller::kX],
+                                other.obstacle.pose.y - x0[controller::kY]);
+    if (d > other.reach + e.model.circumradius() + 2.0) continue;
+    if (controller::Distance(here, other.obstacle.shape.Transformed(other.obstacle.pose)).overlap) {
+      continue;
+    }
+    others.push_back(&other);
+  }
+  const auto meets_robot = [&](const State& xs, double t) {
+    const controller::ConvexPolygon mine =
+        controller::ConvexPolygon::Rectangle(PoseOf(xs), g.length, g.width);
+    for (const Snapshot* other : others) {
+      const Pose2 p = controller::PredictPose(other->obstacle, t);
+      if (controller::Distance(mine, other->obstacle.shape.Transformed(p)).overlap) return true;
+    }
+    return false;
+  };
   // The command for one period, then braking (SafeFallback) to a standstill.
   State x = controller::IntegrateRk4(g, x0, solve.command.input, ms.sample_time, 10);
   Input u = solve.command.input;
   for (int i = 0; i < 200; ++i) {
-    if (!grid.FootprintFree(PoseOf(x), g.length, g.width, limit)) {
+    if (!grid.FootprintFree(PoseOf(x), g.length, g.width, limit) ||
+        meets_robot(x, (i + 1) * ms.sample_time)) {
       HoldStill(solve);  // brakes now, steering held
       solve.command.guarded = true;
       ++e.guard_stops;

@@ -152,6 +152,26 @@ TEST_F(CoordinatorApi, TheWallGuardBrakesACommandThatCouldNotStopClearOfAWall) {
   EXPECT_THROW(Coordinator(*world_, bad), std::invalid_argument);
 }
 
+// ... and another robot: a cart rolling at 1.2 m/s along the main corridor towards a cart standing
+// 0.5 m ahead of it cannot stop short of it (0.72 m): it brakes now, whatever its MPC would do.
+TEST_F(CoordinatorApi, TheGuardBrakesACommandThatCouldNotStopShortOfAnotherRobot) {
+  Coordinator c(*world_);
+  c.AddRobot("cart_1", RobotModel::Cart());
+  c.AddRobot("cart_2", RobotModel::Cart());
+  ASSERT_TRUE(c.SendTo("cart_1", Pose2{20.0, 17.45, 0.0}, Pose2{30.0, 17.45, 0.0}).ok());
+  RobotObservation a{"cart_1", controller::State::Zero(), controller::Input::Zero()};
+  RobotObservation b{"cart_2", controller::State::Zero(), controller::Input::Zero()};
+  a.state << 20.0, 17.45, 0.0, 1.2, 1.2;
+  b.state << 21.7, 17.45, 0.0, 0.0, 0.0;  // 1.7 m centre to centre: 0.5 m between them
+  const RobotObservation obs[] = {a, b};
+  c.BeginCycle(0.0, obs, {});
+  for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
+  const RobotCommand cmd = c.EndCycle().at(0);
+  EXPECT_TRUE(cmd.guarded);
+  EXPECT_LT(cmd.input[controller::kAf], -0.5);
+  EXPECT_LT(cmd.input[controller::kAr], -0.5);
+}
+
 TEST_F(CoordinatorApi, AnUnreachableGoalIsReportedAndTheRobotHolds) {
   Coordinator c(*world_);
   c.AddRobot("bed_1", RobotModel::Bed());
