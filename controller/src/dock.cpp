@@ -54,26 +54,15 @@ void DockSettings::Validate() const {
 }
 
 Dock::Dock(VehicleGeometry geometry, const MpcSettings& mpc, DockSettings settings)
-    : g_(geometry), s_(settings), turn_(geometry, mpc, settings.turn) {
+    : g_(geometry), s_(settings), turn_(geometry, mpc, settings.turn),
+      lim_(mpc, settings.acceleration) {
   s_.Validate();
-  u_min_ = mpc.u_min;
-  u_max_ = mpc.u_max;
-  du_min_ = mpc.du_min;
-  du_max_ = mpc.du_max;
-  ts_ = mpc.sample_time;
-  v_min_ = mpc.wheel_speed_min;
-  v_max_ = mpc.wheel_speed_max;
-  accel_ = s_.acceleration;
-  for (int w = 0; w < 2; ++w) {
-    accel_ = std::min({accel_, u_max_[kAf + w], -u_min_[kAf + w], 0.5 * du_max_[kAf + w],
-                       -0.5 * du_min_[kAf + w]});
-  }
   // A sideways leg steers both wheels to +-pi/2: the bounds must allow it.
   for (int k = kDeltaF; k <= kDeltaR; ++k) {
-    if (std::min(u_max_[k], -u_min_[k]) < M_PI / 2.0 - 1e-9) {
+    if (std::min(lim_.u_max[k], -lim_.u_min[k]) < M_PI / 2.0 - 1e-9) {
       std::ostringstream os;
-      os << "Dock: the steering bounds of MpcSettings (u_min[" << k << "] = " << u_min_[k]
-         << ", u_max[" << k << "] = " << u_max_[k] << ") must allow +-pi/2 to move sideways";
+      os << "Dock: the steering bounds of MpcSettings (u_min[" << k << "] = " << lim_.u_min[k]
+         << ", u_max[" << k << "] = " << lim_.u_max[k] << ") must allow +-pi/2 to move sideways";
       throw std::invalid_argument(os.str());
     }
   }
@@ -97,10 +86,10 @@ void Dock::Start(const State& x, const Pose2& target, DockOrder order, bool may_
   // Nominal duration: both legs at speed with their ramps, the turn, and four steering phases
   // of up to pi at the rate limit.
   const Eigen::Vector3d e = Error(x);
-  const double steer_rate = std::min(du_max_[kDeltaF], -du_min_[kDeltaF]) / ts_;
-  const double nominal = (std::abs(e.x()) + std::abs(e.y())) / s_.speed + 4.0 * s_.speed / accel_ +
+  const double steer_rate = std::min(lim_.du_max[kDeltaF], -lim_.du_min[kDeltaF]) / lim_.ts;
+  const double nominal = (std::abs(e.x()) + std::abs(e.y())) / s_.speed + 4.0 * s_.speed / lim_.accel +
                          std::abs(e.z()) / s_.turn.turn_rate + 4.0 * M_PI / steer_rate + 2.0;
-  max_steps_ = static_cast<int>(std::ceil(2.0 * nominal / ts_)) + s_.extra_steps;
+  max_steps_ = static_cast<int>(std::ceil(2.0 * nominal / lim_.ts)) + s_.extra_steps;
   BeginRound(x);
 }
 
@@ -147,19 +136,11 @@ void Dock::BeginLeg(const State& x, int leg) {
   reached_ = false;
 }
 
-Input Dock::Brake(const State& x, const Input& previous_input) const {
-  Input u = previous_input;
-  for (int w = 0; w < 2; ++w) {
-    u[kAf + w] = std::clamp(-x[kVf + w] / ts_, -accel_, accel_);
-  }
-  return u;
-}
-
 Input Dock::Command(const State& x, const Input& previous_input, bool hold) {
-  if (finished_) return Brake(x, previous_input);
+  if (finished_) return lim_.Brake(x, previous_input);
   switch (phase_) {
     case DockPhase::kIdle:
-      return Brake(x, previous_input);
+      return lim_.Brake(x, previous_input);
     case DockPhase::kTurn: {
       const TurnStep t = turn_.Step(x, previous_input, {});
       if (t.active) return t.command;
@@ -167,7 +148,7 @@ Input Dock::Command(const State& x, const Input& previous_input, bool hold) {
       return Command(x, previous_input, hold);
     }
     case DockPhase::kSteer: {
-      Input u = Brake(x, previous_input);
+      Input u = lim_.Brake(x, previous_input);
       if (hold || std::abs(x[kVf]) >= s_.stop_speed || std::abs(x[kVr]) >= s_.stop_speed) {
         return u;  // steering held until at rest
       }
@@ -175,30 +156,30 @@ Input Dock::Command(const State& x, const Input& previous_input, bool hold) {
       bool steered = true;
       for (int w = 0; w < 2; ++w) {
         const int k = kDeltaF + w;
-        const double change = std::clamp(targets[w] - previous_input[k], du_min_[k], du_max_[k]);
-        u[k] = std::clamp(previous_input[k] + change, u_min_[k], u_max_[k]);
+        const double change = std::clamp(targets[w] - previous_input[k], lim_.du_min[k], lim_.du_max[k]);
+        u[k] = std::clamp(previous_input[k] + change, lim_.u_min[k], lim_.u_max[k]);
         steered = steered && std::abs(targets[w] - u[k]) <= s_.steering_tolerance;
       }
       if (steered) phase_ = DockPhase::kMove;
       return u;
     }
     case DockPhase::kMove: {
-      if (hold) return Brake(x, previous_input);
+      if (hold) return lim_.Brake(x, previous_input);
       const Eigen::Vector3d e = Error(x);
       const double d = e[axis_];
       const bool at_rest = std::abs(x[kVf]) < s_.stop_speed && std::abs(x[kVr]) < s_.stop_speed;
       if (std::abs(d) <= s_.position_tolerance && at_rest) {
         BeginLeg(x, leg_ + 1);
-        return Brake(x, previous_input);
+        return lim_.Brake(x, previous_input);
       }
       // The speed along the axis from which the rest can still be stopped, forward-rolling up to
       // `speed`, backwards (an overshoot) only at the creep Eq. (25) allows.
       const double dir = d > 0.0 ? 1.0 : -1.0;
-      const double top = dir == sign_ ? std::min(s_.speed, v_max_) : std::min(s_.speed, -v_min_);
+      const double top = dir == sign_ ? std::min(s_.speed, lim_.v_max) : std::min(s_.speed, -lim_.v_min);
       double v = 0.0;
       if (std::abs(d) > s_.position_tolerance) {
         const double room = std::max(std::abs(d) - 0.5 * s_.position_tolerance, 0.0);
-        v = dir * std::min(top, std::sqrt(2.0 * kStopShare * accel_ * room));
+        v = dir * std::min(top, std::sqrt(2.0 * kStopShare * lim_.accel * room));
       }
       double want_f = sign_ * v, want_r = sign_ * v;  // wheel speeds along their rolling directions
       if (axis_ == 1) {
@@ -208,7 +189,7 @@ Input Dock::Command(const State& x, const Input& previous_input, bool hold) {
         for (int i = 0; i < 12; ++i) {
           want_f = sign_ * (v + w * g_.l_f);
           want_r = sign_ * (v - w * g_.l_r);
-          if (want_f >= v_min_ && want_f <= v_max_ && want_r >= v_min_ && want_r <= v_max_) break;
+          if (want_f >= lim_.v_min && want_f <= lim_.v_max && want_r >= lim_.v_min && want_r <= lim_.v_max) break;
           w *= 0.5;
           if (i == 11) want_f = want_r = sign_ * v;
         }
@@ -218,13 +199,13 @@ Input Dock::Command(const State& x, const Input& previous_input, bool hold) {
       u[kDeltaR] = steer_r_;
       const double wants[2] = {want_f, want_r};
       for (int w = 0; w < 2; ++w) {
-        const double want = std::clamp(wants[w], v_min_, v_max_);
-        u[kAf + w] = std::clamp((want - x[kVf + w]) / ts_, -accel_, accel_);
+        const double want = std::clamp(wants[w], lim_.v_min, lim_.v_max);
+        u[kAf + w] = std::clamp((want - x[kVf + w]) / lim_.ts, -lim_.accel, lim_.accel);
       }
       return u;
     }
   }
-  return Brake(x, previous_input);
+  return lim_.Brake(x, previous_input);
 }
 
 DockStep Dock::Step(const State& x, const Input& previous_input, bool hold) {
@@ -243,7 +224,7 @@ DockStep Dock::Step(const State& x, const Input& previous_input, bool hold) {
   if (finished_) {
     out.ended = true;
     out.reached = reached_;
-    out.command = x.allFinite() ? Brake(x, previous_input) : previous_input;
+    out.command = x.allFinite() ? lim_.Brake(x, previous_input) : previous_input;
     if (!x.allFinite()) out.command[kAf] = out.command[kAr] = 0.0;
     phase_ = DockPhase::kIdle;
     finished_ = false;
@@ -266,10 +247,10 @@ std::vector<State> Dock::Predict(const State& x0, const Input& command, int step
       if (copy.active()) {
         u = copy.Step(x, u, hold).command;
       } else {
-        u = Brake(x, u);
+        u = lim_.Brake(x, u);
       }
     }
-    x = IntegrateRk4(g_, x, u, ts_, 10);
+    x = IntegrateRk4(g_, x, u, lim_.ts, 10);
     states.push_back(x);
   }
   return states;

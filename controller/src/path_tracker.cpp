@@ -37,22 +37,10 @@ void TrackSettings::Validate() const {
 }
 
 PathTracker::PathTracker(VehicleGeometry geometry, const MpcSettings& mpc, TrackSettings settings)
-    : g_(geometry), s_(settings) {
+    : g_(geometry), s_(settings), lim_(mpc, settings.acceleration) {
   g_.Validate();
   mpc.Validate();
   s_.Validate();
-  u_min_ = mpc.u_min;
-  u_max_ = mpc.u_max;
-  du_min_ = mpc.du_min;
-  du_max_ = mpc.du_max;
-  ts_ = mpc.sample_time;
-  v_min_ = mpc.wheel_speed_min;
-  v_max_ = mpc.wheel_speed_max;
-  accel_ = s_.acceleration;
-  for (int w = 0; w < 2; ++w) {
-    accel_ = std::min({accel_, u_max_[kAf + w], -u_min_[kAf + w], 0.5 * du_max_[kAf + w],
-                       -0.5 * du_min_[kAf + w]});
-  }
   arm_ = std::max(g_.l_f, g_.l_r);
 }
 
@@ -72,22 +60,16 @@ std::size_t PathTracker::Nearest(const State& x, std::span<const ReferencePoint>
   return best;
 }
 
-Input PathTracker::Brake(const State& x, const Input& previous_input) const {
-  Input u = previous_input;
-  for (int w = 0; w < 2; ++w) u[kAf + w] = std::clamp(-x[kVf + w] / ts_, -accel_, accel_);
-  return u;
-}
-
 Input PathTracker::Command(const State& x, const Input& previous_input,
                            std::span<const ReferencePoint> path, bool hold) const {
-  if (path.empty() || !x.allFinite()) return Brake(x, previous_input);
+  if (path.empty() || !x.allFinite()) return lim_.Brake(x, previous_input);
   return CommandFrom(x, previous_input, path, Nearest(x, path), hold);
 }
 
 Input PathTracker::CommandFrom(const State& x, const Input& previous_input,
                                std::span<const ReferencePoint> path, std::size_t nearest,
                                bool hold) const {
-  if (hold) return Brake(x, previous_input);
+  if (hold) return lim_.Brake(x, previous_input);
   // The carrot.
   std::size_t j = nearest;
   for (double along = 0.0; j + 1 < path.size() && along < s_.lookahead; ++j) {
@@ -114,10 +96,10 @@ Input PathTracker::CommandFrom(const State& x, const Input& previous_input,
     }
     const double a0 = std::atan2(wheel[k][1], wheel[k][0]);
     // Rolling forward at a0 (steered to the bound when just beyond it), or backwards at a0 -+ pi.
-    const double fwd = std::clamp(a0, u_min_[d], u_max_[d]);
-    const bool fwd_ok = a0 >= u_min_[d] - kBoundSlack && a0 <= u_max_[d] + kBoundSlack;
+    const double fwd = std::clamp(a0, lim_.u_min[d], lim_.u_max[d]);
+    const bool fwd_ok = a0 >= lim_.u_min[d] - kBoundSlack && a0 <= lim_.u_max[d] + kBoundSlack;
     const double back = a0 > 0.0 ? a0 - M_PI : a0 + M_PI;
-    const bool back_ok = back >= u_min_[d] && back <= u_max_[d];
+    const bool back_ok = back >= lim_.u_min[d] && back <= lim_.u_max[d];
     if (fwd_ok && (!back_ok || std::abs(fwd - prev) <= std::abs(back - prev))) {
       angle[k] = fwd;
       dir[k] = 1.0;
@@ -130,7 +112,7 @@ Input PathTracker::CommandFrom(const State& x, const Input& previous_input,
   // the wheel speed bound), a wheel rolling backwards at Eq. (25)'s creep at most.
   double scale = 1.0;
   for (int k = 0; k < 2; ++k) {
-    const double cap = dir[k] > 0.0 ? std::min(s_.speed, v_max_) : std::min(s_.speed, -v_min_);
+    const double cap = dir[k] > 0.0 ? std::min(s_.speed, lim_.v_max) : std::min(s_.speed, -lim_.v_min);
     if (norm[k] * scale > cap) scale = norm[k] > 0.0 ? cap / norm[k] : scale;
   }
   Input u = previous_input;
@@ -138,14 +120,14 @@ Input PathTracker::CommandFrom(const State& x, const Input& previous_input,
   for (int k = 0; k < 2; ++k) {
     const int d = kDeltaF + k;
     const double prev = previous_input[d];
-    const double change = std::clamp(angle[k] - prev, du_min_[d], du_max_[d]);
-    u[d] = std::clamp(prev + change, u_min_[d], u_max_[d]);
+    const double change = std::clamp(angle[k] - prev, lim_.du_min[d], lim_.du_max[d]);
+    u[d] = std::clamp(prev + change, lim_.u_min[d], lim_.u_max[d]);
     behind = std::max(behind, std::abs(angle[k] - u[d]));
   }
   const double turning = std::clamp(1.0 - behind / s_.steer_slowdown, 0.0, 1.0);
   for (int k = 0; k < 2; ++k) {
-    const double want = std::clamp(dir[k] * norm[k] * scale * turning, v_min_, v_max_);
-    u[kAf + k] = std::clamp((want - x[kVf + k]) / ts_, -accel_, accel_);
+    const double want = std::clamp(dir[k] * norm[k] * scale * turning, lim_.v_min, lim_.v_max);
+    u[kAf + k] = std::clamp((want - x[kVf + k]) / lim_.ts, -lim_.accel, lim_.accel);
   }
   return u;
 }
@@ -161,13 +143,13 @@ std::vector<State> PathTracker::Predict(const State& x0, const Input& command,
   for (int i = 0; i < steps; ++i) {
     if (i > 0) {
       if (path.empty()) {
-        u = Brake(x, u);
+        u = lim_.Brake(x, u);
       } else {
         near = Nearest(x, path, near, 60);
         u = CommandFrom(x, u, path, near, hold);
       }
     }
-    x = IntegrateRk4(g_, x, u, ts_, 10);
+    x = IntegrateRk4(g_, x, u, lim_.ts, 10);
     states.push_back(x);
   }
   return states;

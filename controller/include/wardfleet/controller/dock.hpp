@@ -31,6 +31,7 @@
 #include "wardfleet/controller/settings.hpp"
 #include "wardfleet/controller/turn_in_place.hpp"
 #include "wardfleet/controller/types.hpp"
+#include "wardfleet/controller/wheel_limits.hpp"
 
 namespace wardfleet::controller {
 
@@ -117,15 +118,11 @@ class Dock {
   // Starts the first leg from `leg` on that still has a distance to go; ends the round when none.
   void BeginLeg(const State& x, int leg);
   void BeginRound(const State& x);
-  Input Brake(const State& x, const Input& previous_input) const;
 
   VehicleGeometry g_;
   DockSettings s_;
   TurnInPlace turn_;
-  Input u_min_, u_max_, du_min_, du_max_;
-  double ts_ = 0.1;
-  double v_min_ = 0.0, v_max_ = 0.0;
-  double accel_ = 0.0;
+  WheelLimits lim_;
   Pose2 target_;
   DockOrder order_ = DockOrder::kAheadFirst;
   bool may_turn_ = false;

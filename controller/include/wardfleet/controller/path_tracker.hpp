@@ -28,6 +28,7 @@
 
 #include "wardfleet/controller/settings.hpp"
 #include "wardfleet/controller/types.hpp"
+#include "wardfleet/controller/wheel_limits.hpp"
 
 namespace wardfleet::controller {
 
@@ -71,16 +72,12 @@ class PathTracker {
   const TrackSettings& settings() const { return s_; }
 
  private:
-  Input Brake(const State& x, const Input& previous_input) const;
   Input CommandFrom(const State& x, const Input& previous_input,
                     std::span<const ReferencePoint> path, std::size_t nearest, bool hold) const;
 
   VehicleGeometry g_;
   TrackSettings s_;
-  Input u_min_, u_max_, du_min_, du_max_;
-  double ts_ = 0.1;
-  double v_min_ = 0.0, v_max_ = 0.0;
-  double accel_ = 0.0;
+  WheelLimits lim_;
   double arm_ = 1.0;  // max(l_f, l_r): metres per radian in the path metric
 };
 
