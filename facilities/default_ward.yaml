@@ -180,6 +180,9 @@ zones:
   - {name: corridor_cross_middle, polygon: [[31.8, 8.45], [34.2, 8.45], [34.2, 15.95], [31.8, 15.95]]}
   - {name: corridor_cross_east, polygon: [[57.3, 8.45], [59.7, 8.45], [59.7, 15.95], [57.3, 15.95]]}
   - {name: corridor_radiology_link, polygon: [[-7.85, 11.3], [3.05, 11.3], [3.05, 13.7], [-7.85, 13.7]]}
+  # the lift lobby: beds turn in it between its two doors, the lifts and the radiology link, so
+  # the fleet lets one robot at a time drive through it
+  - {name: junction_lift_lobby, polygon: [[3.05, 6.05], [9, 6.05], [9, 18.95], [3.05, 18.95]], junction: true}
 
 # Fixtures: solid at robot height (counters, shelving).
 fixtures:

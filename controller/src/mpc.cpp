@@ -567,7 +567,7 @@ int MpcController::Impl::AddSeparationConstraints(const MpcInput& in, int row) {
         const ConvexPolygon shape = o.shape.Transformed(pose);
         const DistanceResult d = Distance(robot, shape);
         Separation sep{d.overlap ? -d.penetration : d.distance, d.normal, d.point_b,
-                       s_.obstacle_margin};
+                       s_.obstacle_margin + std::max(0.0, o.extra_margin)};
         if (sep.distance > range) continue;
         if (d.overlap) {
           // The operating pose is inside the obstacle: separate along the line from the

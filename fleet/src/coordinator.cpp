@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "wardfleet/controller/model.hpp"
+#include "wardfleet/map/clearance.hpp"
 
 namespace wardfleet::fleet {
 
@@ -106,6 +107,10 @@ void CoordinatorSettings::Validate() const {
           "[0, 5] m");
   Require(wall_guard_clearance >= 0.0 && wall_guard_clearance <= 0.5, "wall_guard_clearance",
           wall_guard_clearance, "[0, 0.5] m");
+  Require(robot_clearance >= mpc.obstacle_margin && robot_clearance <= 1.0, "robot_clearance",
+          robot_clearance, "[mpc.obstacle_margin, 1] m");
+  Require(robot_guard_clearance >= 0.0 && robot_guard_clearance <= robot_clearance,
+          "robot_guard_clearance", robot_guard_clearance, "[0, robot_clearance] m");
   Require(goal_position_tolerance > 0.0 && goal_position_tolerance <= 2.0,
           "goal_position_tolerance", goal_position_tolerance, "(0, 2] m");
   Require(goal_heading_tolerance > 0.0 && goal_heading_tolerance <= 3.2, "goal_heading_tolerance",
@@ -212,7 +217,7 @@ class Coordinator::Impl {
   };
 
   Impl(const map::WorldMap& world, CoordinatorSettings settings)
-      : world_(world), s_(std::move(settings)) {
+      : world_(world), solid_(world.facility()), s_(std::move(settings)) {
     s_.Validate();
   }
 
@@ -290,6 +295,9 @@ class Coordinator::Impl {
   }
 
   const map::WorldMap& world_;
+  /// The facility's walls and fixtures, exactly (the guard's: the grid's cells overstate a door
+  /// jamb by up to a cell, which held a bed turning into its room for good).
+  map::ExactClearance solid_;
   CoordinatorSettings s_;
   std::map<RobotKind, std::unique_ptr<planner::RoutePlanner>> planners_;
   std::map<std::string, Entry> robots_;
@@ -317,8 +325,9 @@ class Coordinator::Impl {
   /// Whether a tight point lies within tight_lookahead ahead of the robot's progress point (or,
   /// while it tracks, 0.3 m behind it).
   bool TightNear(const Entry& e) const;
-  /// Whether another robot or a person overlaps `area` now or within the next second.
-  bool MeetsOthers(const Entry& e, const controller::ConvexPolygon& area) const;
+  /// Whether another robot or a person overlaps `area` now or within the next `horizon` s.
+  bool MeetsOthers(const Entry& e, const controller::ConvexPolygon& area,
+                   double horizon = 1.0) const;
   /// Whether another robot or a person is in the way of the route ahead (tracking).
   bool TrackBlocked(const Solve& solve, std::span<const ReferencePoint> ahead) const;
   /// Solve of a robot in a docking move (Activity::kDocking).
@@ -633,19 +642,19 @@ bool Coordinator::Impl::TurnSweepFree(const Entry& e, const State& x) const {
   return true;
 }
 
-bool Coordinator::Impl::MeetsOthers(const Entry& e, const controller::ConvexPolygon& area) const {
-  // Where each is now and where it will be over the next second (another robot along its own
-  // plan, a person with CVTR): a robot coming into the area holds this one too.
-  constexpr double kTimes[] = {0.0, 0.5, 1.0};
+bool Coordinator::Impl::MeetsOthers(const Entry& e, const controller::ConvexPolygon& area,
+                                     double horizon) const {
+  // Where each is now and where it will be every half second up to `horizon` (another robot
+  // along its own plan, a person with CVTR): a robot coming into the area holds this one too.
   for (const Snapshot& other : snapshots_) {
     if (other.entry == &e) continue;
-    for (const double t : kTimes) {
+    for (double t = 0.0; t <= horizon + 1e-9; t += 0.5) {
       const Pose2 p = controller::PredictPose(other.obstacle, t);
       if (controller::Distance(area, other.obstacle.shape.Transformed(p)).overlap) return true;
     }
   }
   for (const Obstacle& o : people_) {
-    for (const double t : kTimes) {
+    for (double t = 0.0; t <= horizon + 1e-9; t += 0.5) {
       if (controller::Distance(area, o.shape.Transformed(controller::PredictPose(o, t))).overlap) {
         return true;
       }
@@ -732,6 +741,16 @@ bool Coordinator::Impl::DockBlocked(const Solve& solve) const {
   const double reach = std::min(distance, s_.dock_lookahead);
   const double c = s_.dock_clearance;
   const controller::VehicleGeometry& g = e.model.geometry;
+  // Out of a tight place, not yet under way: where the move ends (on the corridor) must stay clear
+  // for the time the move takes, or it does not start. A bed began to dock out of parking_01 with
+  // a cart 3 m off at 0.9 m/s; the cart stopped beside the bed's end pose and each held the other.
+  if (e.dock_stage == Entry::DockStage::kOut &&
+      std::hypot(e.dock_start.x - here.x(), e.dock_start.y - here.y()) < 0.05) {
+    const controller::ConvexPolygon end = controller::ConvexPolygon::Rectangle(
+        Pose2{target.x, target.y, x[controller::kTheta]}, g.length + 2.0 * c, g.width + 2.0 * c);
+    const double move_time = distance / std::max(s_.dock.speed, 0.05) + 2.0;
+    if (MeetsOthers(e, end, move_time)) return true;
+  }
   // The footprint ahead along the move (not where it stands: a robot passing close by is the
   // passing robot's MPC's to keep clear of), grown by the clearance.
   for (double d = std::min(0.2, reach);; d = std::min(d + 0.2, reach)) {
@@ -796,13 +815,24 @@ void Coordinator::Impl::SolveDocking(Solve& solve) {
 
 bool Coordinator::Impl::SweepIsClear(const Solve& solve) const {
   const State& x = solve.observation.state;
+  const Vec2 centre(x[controller::kX], x[controller::kY]);
   const double r = solve.entry->model.circumradius() + kSweepMargin;
+  // The disc the turn sweeps against each obstacle's outline, now and along its prediction over
+  // the next two seconds. (Its circumscribed circle was too coarse: a bed standing in a parking
+  // alcove, 2.1 m from a bed about to turn into its room, held that bed for good.)
+  constexpr double kTimes[] = {0.0, 1.0, 2.0};
   for (const Obstacle& o : solve.obstacles) {
     if (o.id < 0) continue;  // observed regions: the route keeps the planner's margin from them
-    double extent = 0.0;
-    for (int i = 0; i < o.shape.size(); ++i) extent = std::max(extent, o.shape.vertex(i).norm());
-    if (std::hypot(o.pose.x - x[controller::kX], o.pose.y - x[controller::kY]) < r + extent) {
-      return false;
+    for (const double t : kTimes) {
+      if (t > 0.0 && o.velocity.norm() < 1e-3 && o.path.empty()) break;  // standing
+      const controller::ConvexPolygon shape = controller::PredictShape(o, t);
+      if (shape.Contains(centre)) return false;
+      double d = std::numeric_limits<double>::infinity();
+      for (int i = 0; i < shape.size(); ++i) {
+        const controller::Segment edge{shape.vertex(i), shape.vertex((i + 1) % shape.size())};
+        d = std::min(d, controller::PointSegmentDistance(centre, edge));
+      }
+      if (d < r) return false;
     }
   }
   return true;
@@ -861,14 +891,39 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
   const controller::MpcSettings& ms = e.mpc->settings();
   const controller::VehicleGeometry& g = e.model.geometry;
   const map::DistanceGrid& grid = world_.grid();
-  // The clearance to keep: the guard's, or what it has now when it is closer already (never
-  // less: a limit a little below the present one let a bed creep a centimetre closer each cycle
-  // into a door's jamb).
-  const double limit = std::min(s_.wall_guard_clearance,
-                                grid.FootprintClearance(PoseOf(x0), g.length, g.width) - 1e-9);
+  // The clearance to keep from the walls and fixtures (exact geometry): the guard's, or, when it
+  // is closer already, what it has now less kGuardSlack, but never less than kGuardFloor (nor
+  // less than now, below that). Without the slack a bed 0.2 mm outside the guard's 3 cm at a door
+  // jamb was held for good although its route turned away from the jamb (the first millimetres
+  // of any move took it closer); without the floor a bed crept closer each cycle into a jamb.
+  constexpr double kGuardSlack = 0.003;  // m
+  constexpr double kGuardFloor = 0.01;   // m
+  const double now_clear = solid_.At(PoseOf(x0), g.length, g.width);
+  const double limit =
+      now_clear <= kGuardFloor
+          ? now_clear - 1e-9
+          : std::max(std::min(kGuardFloor, s_.wall_guard_clearance),
+                     std::min(s_.wall_guard_clearance, now_clear) -
+                         (now_clear < s_.wall_guard_clearance + kGuardSlack ? kGuardSlack : 0.0));
   if (limit <= 0.0) return;  // touching already: the route's start recovery gets it out
-  // The other robots it does not overlap already, each along its own plan.
-  std::vector<const Snapshot*> others;
+  // Observed obstacles (the grid's observed layer, within a few metres): the grid's clearance,
+  // likewise never less than now.
+  int cx0, cy0, cx1, cy1;
+  const double r0 = e.model.circumradius() + 3.0;
+  grid.CellOf({x0[controller::kX] - r0, x0[controller::kY] - r0}, &cx0, &cy0);
+  grid.CellOf({x0[controller::kX] + r0, x0[controller::kY] + r0}, &cx1, &cy1);
+  const bool observed_near = grid.AnyObservedIn(cx0, cy0, cx1, cy1);
+  const double observed_limit =
+      observed_near ? std::min(s_.wall_guard_clearance,
+                               grid.FootprintClearance(PoseOf(x0), g.length, g.width) - 1e-9)
+                    : 0.0;
+  const auto hits_map = [&](const State& xs) {
+    if (solid_.At(PoseOf(xs), g.length, g.width) < limit) return true;
+    return observed_limit > 0.0 && !grid.FootprintFree(PoseOf(xs), g.length, g.width, observed_limit);
+  };
+  // The other robots it does not overlap already, each along its own plan, with the clearance
+  // to keep from each: robot_guard_clearance, or what it has now when it is closer already.
+  std::vector<std::pair<const Snapshot*, double>> others;
   const controller::ConvexPolygon here =
       controller::ConvexPolygon::Rectangle(PoseOf(x0), g.length, g.width);
   for (const Snapshot& other : snapshots_) {
@@ -876,17 +931,19 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
     const double d = std::hypot(other.obstacle.pose.x - x0[controller::kX],
                                 other.obstacle.pose.y - x0[controller::kY]);
     if (d > other.reach + e.model.circumradius() + 2.0) continue;
-    if (controller::Distance(here, other.obstacle.shape.Transformed(other.obstacle.pose)).overlap) {
-      continue;
-    }
-    others.push_back(&other);
+    const controller::DistanceResult now =
+        controller::Distance(here, other.obstacle.shape.Transformed(other.obstacle.pose));
+    if (now.overlap) continue;
+    others.emplace_back(&other, std::min(s_.robot_guard_clearance, now.distance - 1e-9));
   }
   const auto meets_robot = [&](const State& xs, double t) {
     const controller::ConvexPolygon mine =
         controller::ConvexPolygon::Rectangle(PoseOf(xs), g.length, g.width);
-    for (const Snapshot* other : others) {
+    for (const auto& [other, keep] : others) {
       const Pose2 p = controller::PredictPose(other->obstacle, t);
-      if (controller::Distance(mine, other->obstacle.shape.Transformed(p)).overlap) return true;
+      const controller::DistanceResult d =
+          controller::Distance(mine, other->obstacle.shape.Transformed(p));
+      if (d.overlap || d.distance < keep) return true;
     }
     return false;
   };
@@ -894,8 +951,7 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
   State x = controller::IntegrateRk4(g, x0, solve.command.input, ms.sample_time, 10);
   Input u = solve.command.input;
   for (int i = 0; i < 200; ++i) {
-    if (!grid.FootprintFree(PoseOf(x), g.length, g.width, limit) ||
-        meets_robot(x, (i + 1) * ms.sample_time)) {
+    if (hits_map(x) || meets_robot(x, (i + 1) * ms.sample_time)) {
       HoldStill(solve);  // brakes now, steering held
       solve.command.guarded = true;
       ++e.guard_stops;
@@ -952,7 +1008,10 @@ void Coordinator::Impl::SolveCommand(std::size_t k) {
       interacts = (p.x - q.x) * (p.x - q.x) + (p.y - q.y) * (p.y - q.y) <= near * near;
     }
     if (interacts) {
-      solve.obstacles.push_back(other.obstacle);
+      // The separation constraints keep robot_clearance from it.
+      Obstacle o = other.obstacle;
+      o.extra_margin = s_.robot_clearance - ms.obstacle_margin;
+      solve.obstacles.push_back(std::move(o));
       ++cmd.neighbours;
     }
   }

@@ -60,6 +60,41 @@ std::string Names(const std::vector<Passage>& passages) {
 // Rank of a robot already inside a section it asks for: ahead of every waiting robot.
 constexpr double kInsideRank = -1e300;
 
+// Shunts (straight back-offs): s a robot waits at the end for the other to move on; m, the
+// lengths tried; m, what it keeps from the walls on the way and from the other robots at the end;
+// m, how much farther from the other it must end.
+constexpr double kShuntWait = 15.0;
+constexpr double kShuntLengths[] = {1.0, 1.5, 2.0, 2.5, 3.0};
+constexpr double kShuntWallClearance = 0.1;
+constexpr double kShuntRobotClearance = 0.3;
+constexpr double kShuntGain = 0.8;
+
+// m; a robot waiting for a chain keeps its footprint this far from the chain's sections, and a
+// corridor section counts kMouthDepth longer at each end: a robot leaving it turns there. A cart
+// waiting at the corner of the cross corridor's mouth (its centre 0.4 m outside) stood in the way
+// of the cart it waited for, which had to turn out past it (30 jobs, seed 1).
+constexpr double kWaitClearance = 0.1;
+constexpr double kMouthDepth = 1.5;
+
+// The area a robot waiting for `section` keeps out of (a corridor's polygon lengthened by
+// kMouthDepth at both ends along its axis; a door's or a junction's polygon as it is).
+controller::ConvexPolygon KeepOutArea(const NarrowSection& section) {
+  std::vector<controller::Vec2> v = section.polygon;
+  if (!section.door && !section.junction) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const controller::Vec2& p : v) {
+      lo = std::min(lo, section.axis.dot(p));
+      hi = std::max(hi, section.axis.dot(p));
+    }
+    for (controller::Vec2& p : v) {
+      const double a = section.axis.dot(p);
+      if (a < 0.5 * (lo + hi)) p -= kMouthDepth * section.axis;
+      else p += kMouthDepth * section.axis;
+    }
+  }
+  return controller::ConvexPolygon::FromVertices(v);
+}
+
 }  // namespace
 
 const char* ToString(RobotMode mode) {
@@ -117,6 +152,7 @@ void JobManagerSettings::Validate() const {
 JobManager::JobManager(const map::Facility& facility, Coordinator& coordinator, JobStore& store,
                        TravelTimeFn travel, JobManagerSettings settings)
     : facility_(facility),
+      solid_(facility),
       coordinator_(coordinator),
       store_(store),
       travel_(std::move(travel)),
@@ -203,6 +239,8 @@ void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
 }
 
 void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, double now) {
+  r.shunt.reset();  // a leg to a place ends any straight back-off
+  r.shunt_until = -1.0;
   r.leg = leg;
   r.destination = place;
   r.progress_pose = r.pose;
@@ -370,7 +408,13 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
     return;
   }
   // Not granted: it waits on its route before the chain's entry, its half length and 0.6 m short
-  // of it, outside every section (the last such point ahead of it), or where it stands.
+  // of it or more: its centre outside every section and its footprint clear of the chain's
+  // sections and their mouths (KeepOutArea), at the last such point ahead of it; or where it
+  // stands.
+  std::vector<controller::ConvexPolygon> keep_out;
+  for (const Passage& p : c.passages) {
+    if (const NarrowSection* n = reservations_.Find(p.section)) keep_out.push_back(KeepOutArea(*n));
+  }
   const double stop_s = c.entry_s - (0.5 * r.length + kSectionClearance);
   std::optional<controller::Pose2> wait;
   for (double s = stop_s; s > r.route_progress + 0.5; s -= 0.25) {
@@ -378,6 +422,13 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
     bool inside = false;
     for (const NarrowSection& n : reservations_.sections()) {
       inside = inside || map::PolygonContains(n.polygon, {q.x, q.y});
+    }
+    const controller::ConvexPolygon footprint =
+        controller::ConvexPolygon::Rectangle(q, r.length, r.width);
+    for (const controller::ConvexPolygon& area : keep_out) {
+      if (inside) break;
+      const controller::DistanceResult d = controller::Distance(footprint, area);
+      inside = d.overlap || d.distance < kWaitClearance;
     }
     if (!inside) {
       wait = q;
@@ -790,6 +841,26 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
       Event(now, r.id, "", "charging at " + r.destination);
       break;
     case Leg::kBackOff: {
+      if (r.shunt) {
+        // At the shunt's end: it waits until the robot it made way for has moved on (1 m), at
+        // most kShuntWait, then resumes.
+        auto it = robots_.find(r.shunt_for);
+        const bool moved = it == robots_.end() || Distance(it->second.pose, r.shunt_other_pose) > 1.0;
+        if (r.shunt_until < 0.0) r.shunt_until = now + kShuntWait;
+        if (!moved && now < r.shunt_until) {
+          r.progress_pose = r.pose;  // waiting, not stuck
+          r.progress_time = now;
+          return;
+        }
+        Event(now, r.id, r.job_id,
+              "made way for " + r.shunt_for + ": resumes " + ToString(r.resume_leg) + " " +
+                  r.resume_destination);
+        r.shunt.reset();
+        r.shunt_for.clear();
+        r.shunt_until = -1.0;
+        SendRobot(r, r.resume_leg, r.resume_destination, now);
+        break;
+      }
       Event(now, r.id, r.job_id, "backed off to " + r.destination + ": resumes " +
                                      ToString(r.resume_leg) + " " + r.resume_destination);
       const Leg leg = r.resume_leg;
@@ -873,6 +944,78 @@ void JobManager::AllocateJobs(double now) {
   }
 }
 
+std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
+                                                     const ManagedRobot& other) const {
+  // Not while it is inside a narrow section it holds (a move would leave it unannounced), nor
+  // while it waits for a place or a chain. A chain it holds but has not entered it gives up
+  // (FollowRoute) and asks for again when it resumes.
+  if (!r.sections_entered.empty() || r.pending || r.section_wait) return std::nullopt;
+  const controller::Vec2 here(r.pose.x, r.pose.y), them(other.pose.x, other.pose.y);
+  const controller::Vec2 axis(std::cos(r.pose.heading), std::sin(r.pose.heading));
+  const double now_apart = (here - them).norm();
+  std::optional<controller::Pose2> best;
+  double best_gain = kShuntGain;
+  for (const double sign : {1.0, -1.0}) {
+    for (const double length : kShuntLengths) {
+      const controller::Vec2 end = here + sign * length * axis;
+      const double gain = (end - them).norm() - now_apart;
+      if (gain <= best_gain + 1e-9) continue;
+      // Clear of the walls all the way, outside every narrow corridor and junction (a door's
+      // section reaches 1.5 m into the corridor it opens onto: driving along it is no passage),
+      // and clear of every other robot where it ends.
+      bool ok = true;
+      for (int i = 1; ok; ++i) {
+        const double d = std::min(0.2 * i, length);
+        const controller::Vec2 q = here + sign * d * axis;
+        const controller::Pose2 pose{q.x(), q.y(), r.pose.heading};
+        ok = solid_.At(pose, r.length, r.width) >= kShuntWallClearance;
+        for (const NarrowSection& n : reservations_.sections()) {
+          ok = ok && (n.door || !map::PolygonContains(n.polygon, q));
+        }
+        if (d >= length) break;
+      }
+      const controller::Pose2 to{end.x(), end.y(), r.pose.heading};
+      const controller::ConvexPolygon footprint =
+          controller::ConvexPolygon::Rectangle(to, r.length, r.width);
+      for (const auto& [id, o] : robots_) {
+        if (!ok || id == r.id) continue;
+        const controller::DistanceResult dr = controller::Distance(
+            footprint, controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
+        ok = !dr.overlap && dr.distance >= kShuntRobotClearance;
+      }
+      if (!ok) continue;
+      best = to;
+      best_gain = gain;
+    }
+  }
+  return best;
+}
+
+void JobManager::Shunt(ManagedRobot& r, const ManagedRobot& other, const controller::Pose2& to,
+                       double now) {
+  if (r.leg != Leg::kBackOff) {
+    r.resume_leg = r.leg;
+    r.resume_destination = r.destination;
+  }
+  const double along = (to.x - r.pose.x) * std::cos(r.pose.heading) +
+                       (to.y - r.pose.y) * std::sin(r.pose.heading);
+  Event(now, r.id, r.job_id,
+        "deadlock with " + other.id + ": makes way, " + Fmt(std::abs(along)) + " m " +
+            (along >= 0.0 ? "ahead" : "back"));
+  r.leg = Leg::kBackOff;
+  r.destination.clear();
+  r.pending = false;
+  r.shunt = to;
+  r.shunt_for = other.id;
+  r.shunt_other_pose = other.pose;
+  r.shunt_until = -1.0;
+  r.progress_pose = r.pose;
+  r.progress_time = now;
+  const controller::Pose2 from = r.pose;
+  coordinator_.SendTo(r.id, from, to, RouteEnds{to, to});
+  FollowRoute(r, {from, to}, now);
+}
+
 void JobManager::WatchProgress(double now) {
   for (auto& [id, r] : robots_) {
     if (!Driving(r.leg) || r.pending || r.section_wait || r.mode == RobotMode::kPaused ||
@@ -926,8 +1069,21 @@ void JobManager::WatchProgress(double now) {
     if (can_yield && (weight(*blocker) < weight(r) || failed_back_off)) {
       yielder = blocker;
     }
-    // Back off to the nearest free parking-like place at least 4 m from the other robot.
     const ManagedRobot& other = yielder == &r ? *blocker : r;
+    // Make way by a straight move where one does (no turn, which the other may stand in the way
+    // of: beds sent to a parking place behind them stood for an hour, each in the other's sweep).
+    if (const std::optional<controller::Pose2> to = ShuntFor(*yielder, other)) {
+      ++deadlocks_resolved_;
+      Shunt(*yielder, other, *to, now);
+      if (yielder != &r && r.leg == Leg::kBackOff) {
+        Event(now, r.id, r.job_id, "resumes " + std::string(ToString(r.resume_leg)) + " " +
+                                       r.resume_destination + " while " + yielder->id + " makes way");
+        r.shunt.reset();
+        SendRobot(r, r.resume_leg, r.resume_destination, now);
+      }
+      continue;
+    }
+    // Back off to the nearest free parking-like place at least 4 m from the other robot.
     std::optional<std::string> refuge;
     double best = kInf;
     for (const map::Place& p : facility_.places) {
@@ -958,12 +1114,14 @@ void JobManager::WatchProgress(double now) {
       yielder->resume_leg = yielder->leg;
       yielder->resume_destination = yielder->destination;
     }
+    yielder->shunt.reset();
     SendRobot(*yielder, Leg::kBackOff, *refuge, now);
     yielder->progress_time = now;
     if (yielder != &r && r.leg == Leg::kBackOff) {
       // The other backs off now: r goes back to what it was doing.
       Event(now, r.id, r.job_id, "resumes " + std::string(ToString(r.resume_leg)) + " " +
                                      r.resume_destination + " while " + yielder->id + " backs off");
+      r.shunt.reset();
       SendRobot(r, r.resume_leg, r.resume_destination, now);
     }
   }

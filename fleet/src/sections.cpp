@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace wardfleet::fleet {
 
@@ -9,6 +10,8 @@ using controller::Pose2;
 using controller::Vec2;
 
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // A route densified to 0.25 m in the plane, with the arc length at each point.
 struct DensePath {
@@ -52,6 +55,22 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
   const double passing = s.widest_pair + 3.0 * s.margin;
   std::vector<NarrowSection> out;
   for (const map::Area& zone : facility.zones) {
+    if (zone.junction) {
+      // Its axis along its longer extent (a direction through it means little where robots turn).
+      double min_x = kInf, max_x = -kInf, min_y = kInf, max_y = -kInf;
+      for (const Vec2& p : zone.polygon) {
+        min_x = std::min(min_x, p.x());
+        max_x = std::max(max_x, p.x());
+        min_y = std::min(min_y, p.y());
+        max_y = std::max(max_y, p.y());
+      }
+      const bool along_x = max_x - min_x >= max_y - min_y;
+      NarrowSection n{zone.name, zone.polygon, along_x ? Vec2::UnitX() : Vec2::UnitY(),
+                      along_x ? max_y - min_y : max_x - min_x};
+      n.junction = true;
+      out.push_back(std::move(n));
+      continue;
+    }
     if (zone.polygon.size() != 4) continue;  // corridors are rectangles
     const Vec2 e0 = zone.polygon[1] - zone.polygon[0];
     const Vec2 e1 = zone.polygon[2] - zone.polygon[1];
@@ -166,6 +185,8 @@ bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
       if (pa.section != pb.section) continue;
       const NarrowSection* section = Find(pa.section);
       const double width = section != nullptr ? section->width : 0.0;
+      // A junction: one robot at a time (they turn inside and cannot keep out of each other's way).
+      if (section != nullptr && section->junction) return true;
       const bool pass = a.width + b.width + 3.0 * s_.passing_margin <= width;
       const bool follow = pa.direction != 0 && pa.direction == pb.direction;
       if (!pass && !follow) return true;

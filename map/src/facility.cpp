@@ -444,7 +444,7 @@ void Parser::ParseAreas(const MapReader& top, std::string_view key, std::string_
     const std::string where = name == fallback ? fallback : std::string(what) + " '" + name + "'";
     const MapReader m =
         zones ? MapReader(*this, element, "in " + where, where + ": ",
-                          {"name", "polygon", "speed_limit"})
+                          {"name", "polygon", "speed_limit", "junction"})
               : MapReader(*this, element, "in " + where, where + ": ", {"name", "polygon"});
     m.Require("name");
     Unique(&seen, name, element.line, std::string(what));
@@ -458,6 +458,12 @@ void Parser::ParseAreas(const MapReader& top, std::string_view key, std::string_
       }
     }
     if (auto v = m.Get("speed_limit")) area.speed_limit = Positive(*v);
+    if (auto v = m.Get("junction")) {
+      area.junction = Bool(*v);
+      if (area.junction && !StrictlyConvex(area.polygon)) {
+        Fail(v->line, where + ": a junction must be convex (its polygon is not)");
+      }
+    }
     out.push_back(std::move(area));
   });
 }

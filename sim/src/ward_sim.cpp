@@ -264,7 +264,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
   if (!s.trace_path.empty()) {
     trace = std::fopen(s.trace_path.c_str(), "w");
     if (trace == nullptr) throw std::invalid_argument("simulate: cannot write " + s.trace_path);
-    std::fprintf(trace, "t,robot,x,y,heading_deg,speed,mode,leg,destination,activity,status\n");
+    std::fprintf(trace, "t,robot,x,y,heading_deg,speed,mode,leg,destination,activity,status,guarded,wait,yielding_to\n");
   }
   struct TraceCloser {
     std::FILE*& f;
@@ -342,11 +342,15 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       if (traced) {
         const fleet::ManagedRobot& m = manager.Robot(r.id);
         const bool commanded = !r.offline && c < commands.size();
-        std::fprintf(trace, "%.1f,%s,%.3f,%.3f,%.1f,%.3f,%s,%s,%s,%s,%s\n", t, r.id.c_str(), r.x[0],
+        std::fprintf(trace, "%.1f,%s,%.3f,%.3f,%.1f,%.3f,%s,%s,%s,%s,%s,%d,%s,%s\n", t, r.id.c_str(), r.x[0],
                      r.x[1], r.x[2] * 180.0 / 3.14159265358979, std::max(std::abs(r.x[3]), std::abs(r.x[4])),
                      fleet::ToString(m.mode), fleet::ToString(m.leg), m.destination.c_str(),
                      commanded ? fleet::ToString(commands[c].activity) : "-",
-                     commanded ? controller::ToString(commands[c].status) : "-");
+                     commanded ? controller::ToString(commands[c].status) : "-",
+                     commanded && commands[c].guarded ? 1 : 0,
+                     m.pending ? "place" : m.section_wait ? "section" : "-",
+                     commanded && !commands[c].yielding_to.empty() ? commands[c].yielding_to.c_str()
+                                                                   : "-");
       }
       if (r.offline) {
         // The firmware's watchdog brakes to a standstill, steering held.

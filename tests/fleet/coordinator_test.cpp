@@ -172,6 +172,29 @@ TEST_F(CoordinatorApi, TheGuardBrakesACommandThatCouldNotStopShortOfAnotherRobot
   EXPECT_LT(cmd.input[controller::kAr], -0.5);
 }
 
+TEST_F(CoordinatorApi, TheGuardKeepsTheRobotClearanceWhenPassingAStandingRobot) {
+  // cart_1 drives east at 1.2 m/s; cart_2 stands just ahead beside its path (0.3 m between
+  // cart_1's nose and cart_2's tail along the corridor) with `gap` m between their sides. Braking
+  // from 1.2 m/s takes cart_1 alongside cart_2: with 0.12 m that is within robot_guard_clearance
+  // (0.2 m), and the command is braked now; with 0.35 m it is not.
+  auto guarded = [&](double gap) {
+    Coordinator c(*world_);
+    c.AddRobot("cart_1", RobotModel::Cart());
+    c.AddRobot("cart_2", RobotModel::Cart());
+    EXPECT_TRUE(c.SendTo("cart_1", Pose2{20.0, 17.1, 0.0}, Pose2{30.0, 17.1, 0.0}).ok());
+    RobotObservation a{"cart_1", controller::State::Zero(), controller::Input::Zero()};
+    RobotObservation b{"cart_2", controller::State::Zero(), controller::Input::Zero()};
+    a.state << 20.0, 17.1, 0.0, 1.2, 1.2;
+    b.state << 21.5, 17.1 + 0.7 + gap, 0.0, 0.0, 0.0;
+    const RobotObservation obs[] = {a, b};
+    c.BeginCycle(0.0, obs, {});
+    for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
+    return c.EndCycle().at(0).guarded;
+  };
+  EXPECT_TRUE(guarded(0.12));
+  EXPECT_FALSE(guarded(0.35));
+}
+
 TEST_F(CoordinatorApi, AnUnreachableGoalIsReportedAndTheRobotHolds) {
   Coordinator c(*world_);
   c.AddRobot("bed_1", RobotModel::Bed());

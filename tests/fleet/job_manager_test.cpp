@@ -553,5 +553,92 @@ TEST_F(JobManagerTest, ARobotInsideASectionWhenItsLegStartsGetsItsChainAtOnce) {
   EXPECT_LT(b.chain_rank, -1e100);  // inside: ahead of every waiting robot
 }
 
+// A bed coming along the main corridor for the middle cross corridor, which a cart coming up it
+// holds, waits with its footprint clear of the cross corridor's mouth (the corridor counted 1.5 m
+// longer, into the main corridor): not at the corner where the cart turns out (30 jobs, seed 1).
+TEST_F(JobManagerTest, ARobotRefusedACorridorWaitsClearOfItsMouth) {
+  poses_["cart_1"] = {33.0, 12.0, M_PI / 2};  // inside the middle cross corridor, facing north
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Material("m-30", "bay_05", "bay_06"), t);
+  Cycle(t += 0.1);
+  ASSERT_EQ(JobOf("m-30").robot_id, "cart_1");
+  EXPECT_EQ(Holders("corridor_cross_middle"), std::vector<std::string>{"cart_1"});
+  manager_->Submit(Transfer("t-30", "bay_16", "bay_14"), t);
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-30").robot_id;
+  ASSERT_FALSE(bed.empty());
+  const ManagedRobot& b = manager_->Robot(bed);
+  ASSERT_FALSE(b.chains.empty());
+  ASSERT_EQ(b.chains[0].passages.front().section, "corridor_cross_middle");
+  poses_[bed] = Along(b, b.chains[0].entry_s - 6.0);
+  Cycle(t += 0.1);
+  ASSERT_TRUE(manager_->Robot(bed).section_wait);
+  const std::optional<RobotView> view = coordinator_->Robot(bed);
+  ASSERT_TRUE(view && view->goal);
+  const controller::ConvexPolygon footprint = controller::ConvexPolygon::Rectangle(*view->goal, 2.6, 1.0);
+  const std::vector<controller::Vec2> mouth{{31.8, 8.45}, {34.2, 8.45}, {34.2, 17.45}, {31.8, 17.45}};
+  const controller::DistanceResult d =
+      controller::Distance(footprint, controller::ConvexPolygon::FromVertices(mouth));
+  EXPECT_FALSE(d.overlap) << view->goal->x << ", " << view->goal->y;
+  EXPECT_GE(d.distance, 0.1 - 1e-6) << view->goal->x << ", " << view->goal->y;
+  EXPECT_LT(view->goal->x, 31.8);  // it came from the west: it waits west of the mouth
+}
+
+// Two robots face each other 3 m apart on the main corridor and do not move (the test's robots
+// stand where they are put): after stuck_time the one that yields makes way by a straight move
+// along its own axis, away from the other, with no turn; it waits at its end until the other has
+// moved on, then resumes its leg.
+TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-40", "bay_04", "bay_05"), t);
+  manager_->Submit(Material("m-40", "clean_pickup_01", "bay_02"), t);
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-40").robot_id;
+  ASSERT_FALSE(bed.empty());
+  ASSERT_EQ(JobOf("m-40").robot_id, "cart_1");
+  poses_[bed] = {25.0, 17.45, 0.0};
+  poses_["cart_1"] = {28.0, 17.45, M_PI};
+  manager_->TakeEvents();
+  std::string yielder, other;
+  for (int k = 0; k < 300 && yielder.empty(); ++k) {
+    Cycle(t += 0.1);
+    for (const FleetEvent& e : manager_->TakeEvents()) {
+      if (e.what.find("makes way") == std::string::npos) continue;
+      yielder = e.robot_id;
+      other = yielder == bed ? "cart_1" : bed;
+      EXPECT_NE(e.what.find("deadlock with " + other), std::string::npos) << e.what;
+    }
+  }
+  ASSERT_FALSE(yielder.empty()) << "nobody made way";
+  const ManagedRobot& y = manager_->Robot(yielder);
+  EXPECT_EQ(y.leg, Leg::kBackOff);
+  ASSERT_TRUE(y.shunt.has_value());
+  const Pose2 from = poses_[yielder];
+  const std::optional<RobotView> view = coordinator_->Robot(yielder);
+  ASSERT_TRUE(view && view->goal);
+  // Along its own axis, 1 to 3 m, same heading, and farther from the other robot.
+  const double dx = view->goal->x - from.x, dy = view->goal->y - from.y;
+  const double along = dx * std::cos(from.heading) + dy * std::sin(from.heading);
+  EXPECT_NEAR(-dx * std::sin(from.heading) + dy * std::cos(from.heading), 0.0, 1e-6);
+  EXPECT_GE(std::abs(along), 1.0 - 1e-9);
+  EXPECT_LE(std::abs(along), 3.0 + 1e-9);
+  EXPECT_NEAR(view->goal->heading, from.heading, 1e-9);
+  const Pose2 o = poses_[other];
+  EXPECT_GT(std::hypot(view->goal->x - o.x, view->goal->y - o.y),
+            std::hypot(from.x - o.x, from.y - o.y) + 0.8);
+  // There: it waits while the other stands, and resumes once the other has moved on.
+  poses_[yielder] = *view->goal;
+  Cycle(t += 0.1);
+  Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot(yielder).leg, Leg::kBackOff);
+  poses_[other] = {o.x + 1.5 * std::cos(o.heading), o.y + 1.5 * std::sin(o.heading), o.heading};
+  Cycle(t += 0.1);
+  Cycle(t += 0.1);
+  EXPECT_NE(manager_->Robot(yielder).leg, Leg::kBackOff);
+  EXPECT_FALSE(manager_->Robot(yielder).shunt.has_value());
+}
+
 }  // namespace
 }  // namespace wardfleet::fleet

@@ -179,5 +179,29 @@ TEST(SectionReservations, AGrantIsRetainedAcrossAReplanThatNeedsNothingMore) {
   EXPECT_TRUE(r.Claimed("nobody").empty());
 }
 
+TEST(SectionReservations, AJunctionIsOneRobotsAtATimeHoweverWideItIs) {
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  ASSERT_TRUE(Has(s, "junction_lift_lobby"));  // 5.95 m wide: two beds would fit side by side
+  // From the main corridor's lobby door down to lift_b: through the junction and its door.
+  const std::vector<Pose2> to_lift{{12.0, 17.45, 3.14}, {6.0, 17.45, 3.14}, {6.0, 8.6, -1.57},
+                                   {4.85, 8.6, 3.14}};
+  const std::vector<Passage> p = Passages(s, to_lift);
+  const auto junction = std::find_if(p.begin(), p.end(), [](const Passage& x) {
+    return x.section == "junction_lift_lobby";
+  });
+  ASSERT_NE(junction, p.end());
+  // The door overlaps the junction: one chain.
+  EXPECT_EQ(Chains(s, to_lift, p, 2.6).size(), 1u);
+  SectionReservations r(s);
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {*junction}));
+  // The same way, or a cart: still not while bed_1 turns in it.
+  EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, {*junction}));
+  EXPECT_FALSE(r.Request("cart_1", 0.7, 3.0, {{"junction_lift_lobby", +1, 0.0, 5.0}}));
+  EXPECT_EQ(r.BlockedBy("bed_2"), "bed_1");
+  r.Release("bed_1", "junction_lift_lobby");
+  EXPECT_EQ(r.GrantWaiting(), std::vector<std::string>{"bed_2"});  // the better rank first
+  EXPECT_FALSE(r.Granted("cart_1"));
+}
+
 }  // namespace
 }  // namespace wardfleet::fleet

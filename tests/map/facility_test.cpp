@@ -936,6 +936,31 @@ TEST(FacilityErrors, ZoneSpeedLimitNotPositive) {
             "ward.yaml:12: zone 'slow': speed_limit must be > 0, got 0");
 }
 
+TEST(FacilityFile, AZoneMayBeAJunction) {
+  const Facility f = ParseFacility(
+      WithLine(12, "  - {name: hall, polygon: [[0, 0], [10, 0], [10, 2.9], [0, 2.9]], junction: true}"),
+      "ward.yaml");
+  const Area* hall = FindZone(f, "hall");
+  ASSERT_NE(hall, nullptr);
+  EXPECT_TRUE(hall->junction);
+  EXPECT_FALSE(FindZone(ParseFacility(kSmall, "small.yaml"), "slow")->junction);
+  // The built-in ward's lift lobby is one.
+  const Area* lobby = FindZone(DefaultFacility(), "junction_lift_lobby");
+  ASSERT_NE(lobby, nullptr);
+  EXPECT_TRUE(lobby->junction);
+}
+
+TEST(FacilityErrors, AJunctionThatIsNotConvexOrNotABoolean) {
+  EXPECT_EQ(ErrorOf(WithLine(12,
+                             "  - {name: hall, polygon: [[0, 0], [10, 0], [10, 2.9], [5, 1], "
+                             "[0, 2.9]], junction: true}")),
+            "ward.yaml:12: zone 'hall': a junction must be convex (its polygon is not)");
+  EXPECT_TRUE(Contains(ErrorOf(WithLine(12,
+                                        "  - {name: hall, polygon: [[0, 0], [10, 0], [10, 2.9], "
+                                        "[0, 2.9]], junction: often}")),
+                       "ward.yaml:12"));
+}
+
 TEST(FacilityErrors, UnknownKey) {
   EXPECT_EQ(ErrorOf(WithLine(16,
                              "  - {name: park, kind: parking, pose: {x: 2, y: 1.5, "

@@ -266,28 +266,19 @@ void RunCrossing(const std::string& name, int domain, int people) {
   }
 }
 
-// DISABLED, as the reproduction for the traffic work of issue 5: the crossing routes without
-// people passed in this session (all three in about 2 minutes, no contact, no watchdog gap), and
-// then failed in a clean-clone run: robot_3, the cart turning out of the cross corridor into the
-// main corridor, had not arrived after 240 s.
-TEST(E2E, DISABLED_ThreeRobotsOnCrossingRoutes) { RunCrossing("crossing_empty", 6, 0); }
+// Without people: all three arrive in about 75 s (session 7; they took 2 minutes, and sometimes
+// did not arrive, before the docking, exact tracking and guard of issue 5).
+TEST(E2E, ThreeRobotsOnCrossingRoutes) { RunCrossing("crossing_empty", 6, 0); }
 
-// DISABLED: with 2 people walking the corridors the run does not pass reliably. In runs of this
-// session a person walked into a moving robot (people did not give way then), or, with people
-// giving way (docs/sim.md), one robot had not arrived within 150 s after replanning round a person
-// (no_route while the person stood in the cross corridor). Kept as the reproduction for the
-// traffic work of issue 5 (docs/server.md, "What is left").
-TEST(E2E, DISABLED_ThreeRobotsOnCrossingRoutesWithPeople) { RunCrossing("crossing", 0, 2); }
+// With 2 people walking the corridors (people give way to robots, docs/sim.md): about 110 s. The
+// robots keep CoordinatorSettings::robot_clearance from each other (0.17 m before it).
+TEST(E2E, ThreeRobotsOnCrossingRoutesWithPeople) { RunCrossing("crossing", 0, 2); }
 
 // The server is killed (SIGKILL, no goodbye): each robot's watchdog brakes within 0.4 s and it
 // stops within its emergency braking distance; a new server takes over and the robots drive on.
-// DISABLED in session 5, a reproduction for issue 4: it passed in one clean-clone run and failed in
-// three others (and twice in a helper's runs). The braking half holds every time; after the
-// restart the bed, stopped on the main corridor's centre line at (15.1, 17.5) facing its goal,
-// turns in place by 130 degrees and back (controller::TurnInPlace on a route that starts with a
-// rotation), then dodges the oncoming cart to the right into the parking_02 alcove and sticks
-// there (the alcove needs a crab out, docs/lifecycle.md "Limits"); the cart arrives.
-TEST(E2E, DISABLED_ServerKilledRobotsBrakeThenResumeWithANewServer) {
+// (Disabled in session 5: after the restart the bed dodged the oncoming cart into the parking_02
+// alcove and stuck there. Passes since the docking and guard of session 6.)
+TEST(E2E, ServerKilledRobotsBrakeThenResumeWithANewServer) {
   Ward ward("killed", Domain(1));
   const std::vector<std::string> goals{"robot_1=e2e_w_goal", "robot_2=e2e_e_goal"};
   ward.StartServe(goals);
@@ -399,10 +390,9 @@ TEST(E2E, IsnSilentServerReportsTheBlindAreaAndSlowsRobotsThere) {
 
 // 20 % of the packets every process sends are dropped (Cyclone's XmitLossiness): the robots keep
 // moving, with no collision and no robot closer than 0.2 m to another.
-// DISABLED: flaky at the end of this session: in a clean-clone run a person walked into a moving robot
-// (people do not avoid robots), in another the cart from the cross corridor drove under 5 m. A
-// reproduction for issue 5, like the crossing tests (docs/server.md).
-TEST(E2E, DISABLED_TwentyPercentPacketLossRobotsKeepMovingSafely) {
+// (Disabled in session 5, when a person could walk into a moving robot and the cart from the
+// cross corridor sometimes drove under 5 m; passes since people give way and since session 6.)
+TEST(E2E, TwentyPercentPacketLossRobotsKeepMovingSafely) {
   Ward ward("loss", Domain(3), 200);
   ward.StartServe(kCrossingGoals);
   ward.StartSim(kCrossingRobots, 2);

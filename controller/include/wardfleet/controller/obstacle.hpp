@@ -25,6 +25,10 @@ struct Obstacle {
   /// then only what the obstacle does now.
   std::vector<Pose2> path;
   double path_dt = 0.1;  ///< s, > 0 when path is given
+  /// m, >= 0: kept from this obstacle by the separation constraints on top of
+  /// MpcSettings::obstacle_margin (the fleet's robot_clearance for another robot). The APF and
+  /// the gap candidates see the outline as it is.
+  double extra_margin = 0.0;
 
   /// Convenience: an oriented box of `length` x `width` centred on `pose`.
   static Obstacle Box(int id, const Pose2& pose, double length, double width,

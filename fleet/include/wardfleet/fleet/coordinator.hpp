@@ -74,6 +74,14 @@ struct CoordinatorSettings {
   /// command passes it: the MPC's, the turn's, the dock's, the tracker's.
   bool wall_guard = true;
   double wall_guard_clearance = 0.03;
+  /// m; the clearance each robot's MPC keeps from the other robots: the separation constraints
+  /// keep robot_clearance - mpc.obstacle_margin more from them than from other obstacles
+  /// (controller::Obstacle::extra_margin). >= mpc.obstacle_margin.
+  double robot_clearance = 0.2;
+  /// m; the guard (with wall_guard) also brakes a command after which the robot could not stop
+  /// without coming within robot_guard_clearance of another robot along that robot's plan (or
+  /// closer than it is now, when it is that close already). [0, robot_clearance].
+  double robot_guard_clearance = 0.2;
   planner::PlannerSettings planner = FleetPlannerSettings();
   planner::SpeedSettings speed;
   /// m and rad; a robot has arrived when it is this close to its goal and slower than

@@ -28,6 +28,7 @@
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/fleet/sections.hpp"
+#include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/facility.hpp"
 
 namespace wardfleet::fleet {
@@ -150,6 +151,13 @@ struct ManagedRobot {
   /// larger count is a route the coordinator planned on its own (the robot strayed, or a failed
   /// plan came through on a retry).
   int routes_seen = 0;
+  /// A back-off by a straight move (a shunt: ahead or back along its own axis, no turn) rather
+  /// than to a place: where it ends, the robot it makes way for, where that robot stood when it
+  /// began, and until when it waits at its end (-1: not there yet).
+  std::optional<controller::Pose2> shunt;
+  std::string shunt_for;
+  controller::Pose2 shunt_other_pose;
+  double shunt_until = -1.0;
   /// Where a pause or a back-off returns to.
   RobotMode resume_mode = RobotMode::kIdle;
   Leg resume_leg = Leg::kNone;
@@ -273,8 +281,13 @@ class JobManager {
   bool InsideChain(const ManagedRobot& r, std::size_t chain) const;
   void WatchSections(double now);
   void SetComfort(ManagedRobot& r, bool on);
+  /// A straight move for `r` that makes way for `other` (docs/lifecycle.md, "Deadlocks"), or none.
+  std::optional<controller::Pose2> ShuntFor(const ManagedRobot& r, const ManagedRobot& other) const;
+  /// Sends `r` on a shunt to `to` (Leg::kBackOff), making way for `other`.
+  void Shunt(ManagedRobot& r, const ManagedRobot& other, const controller::Pose2& to, double now);
 
   const map::Facility& facility_;
+  map::ExactClearance solid_;  ///< the facility's walls and fixtures, for shunts
   Coordinator& coordinator_;
   JobStore& store_;
   TravelTimeFn travel_;

@@ -29,6 +29,9 @@ struct NarrowSection {
   /// sides of the wall inside the polygon), not when it drives along the corridor past it.
   bool door = false;
   controller::Vec2 center = controller::Vec2::Zero();  ///< a door's position
+  /// A junction zone (map::Area::junction): robots turn inside and cannot keep out of each
+  /// other's way, so it is granted to one robot at a time, whatever its width.
+  bool junction = false;
 };
 
 struct SectionSettings {
@@ -47,7 +50,7 @@ struct SectionSettings {
 };
 
 /// The narrow sections of a facility: every rectangular zone narrower than
-/// widest_pair + 3 * margin, and every open door narrower than that.
+/// widest_pair + 3 * margin, every open door narrower than that, and every junction zone.
 std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
                                           const SectionSettings& settings = {});
 

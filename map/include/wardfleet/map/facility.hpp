@@ -51,6 +51,10 @@ struct Area {
   std::vector<Vec2> polygon;  ///< counter-clockwise after loading
   /// Zones only: the highest speed a robot may drive inside (m/s); unset: no limit of its own.
   std::optional<double> speed_limit;
+  /// Zones only: a junction (a lobby, a crossing of corridors) where robots turn and cannot keep
+  /// out of each other's way: the fleet lets one robot at a time drive through it (docs/lifecycle.md,
+  /// "Narrow sections"). Must be convex.
+  bool junction = false;
 };
 
 /// A named pose a robot can be sent to.

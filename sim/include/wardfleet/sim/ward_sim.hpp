@@ -53,7 +53,10 @@ struct WardSimSettings {
   /// The job store's file; empty: a fresh temporary file, removed afterwards.
   std::string store_path;
   /// A CSV of every robot's state once per simulated second (t,robot,x,y,heading_deg,speed,mode,
-  /// leg,destination,activity,status); empty: none.
+  /// leg,destination,activity,status,guarded,wait,yielding_to: guarded 1 when the guard braked
+  /// that cycle's command; wait "place" when its destination is taken, "section" when it waits
+  /// for a chain of narrow sections, else "-"; yielding_to the robot it gives way to, else "-");
+  /// empty: none.
   std::string trace_path;
   fleet::JobManagerSettings manager;
   /// Throws std::invalid_argument naming the field and value.
