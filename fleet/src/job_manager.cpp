@@ -961,8 +961,8 @@ std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
       const double gain = (end - them).norm() - now_apart;
       if (gain <= best_gain + 1e-9) continue;
       // Clear of the walls all the way, outside every narrow corridor and junction (a door's
-      // section reaches 1.5 m into the corridor it opens onto: driving along it is no passage),
-      // and clear of every other robot where it ends.
+      // section reaches 1.5 m into the corridor it opens onto: driving along it is no passage,
+      // through the door is), and clear of every other robot where it ends.
       bool ok = true;
       for (int i = 1; ok; ++i) {
         const double d = std::min(0.2 * i, length);
@@ -975,6 +975,8 @@ std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
         if (d >= length) break;
       }
       const controller::Pose2 to{end.x(), end.y(), r.pose.heading};
+      // Nor through a door (a bed made way 3 m ahead into a patient room, and stuck in it).
+      ok = ok && Passages(reservations_.sections(), {r.pose, to}).empty();
       const controller::ConvexPolygon footprint =
           controller::ConvexPolygon::Rectangle(to, r.length, r.width);
       for (const auto& [id, o] : robots_) {

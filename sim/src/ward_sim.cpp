@@ -45,6 +45,8 @@ struct SimRobot {
   Pose2 still_pose;      // deadlock watch: where it was when it last moved 0.3 m
   double still_since = 0.0;
   bool counted = false;  // this standstill counted as a deadlock already
+  double queued_since = -1.0;  // s; waiting for a place or a section since (-1: not waiting)
+  bool wait_counted = false;   // this wait counted as a long wait already
 };
 
 struct Request {
@@ -416,8 +418,25 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       }
       if (m.leg == fleet::Leg::kCharge && last_leg[r.id] != fleet::Leg::kCharge) ++out.charges;
       last_leg[r.id] = m.leg;
+      // Queued: waiting for its destination to be free, or at its wait pose for a chain of
+      // narrow sections (held by a robot that is watched itself): not a deadlock, but a wait
+      // longer than deadlock_time is counted as a long wait.
+      const std::optional<fleet::RobotView> view = coordinator.Robot(r.id);
+      const bool queued =
+          !r.offline && (m.pending || (m.section_wait && view &&
+                                       (view->activity == fleet::Activity::kArrived ||
+                                        view->activity == fleet::Activity::kIdle)));
+      if (!queued) {
+        r.queued_since = -1.0;
+      } else if (r.queued_since < 0.0) {
+        r.queued_since = t_next;
+      } else if (t_next - r.queued_since > s.deadlock_time && !r.wait_counted) {
+        r.wait_counted = true;
+        ++out.long_waits;
+      }
+      if (!queued) r.wait_counted = false;
       const bool should_move =
-          !m.pending && !r.offline && m.mode != fleet::RobotMode::kPaused &&
+          !queued && !r.offline && m.mode != fleet::RobotMode::kPaused &&
           (m.leg == fleet::Leg::kHome || m.leg == fleet::Leg::kToPickup ||
            m.leg == fleet::Leg::kToDropoff || m.leg == fleet::Leg::kReturnLoad ||
            m.leg == fleet::Leg::kToCharger || m.leg == fleet::Leg::kBackOff);
@@ -529,6 +548,7 @@ nlohmann::json WardSimJson(const WardSimResult& r, bool with_jobs) {
       {"jobs_rejected", r.jobs_rejected},
       {"deadlocks", r.deadlocks},
       {"deadlocks_resolved", r.deadlocks_resolved},
+      {"long_waits", r.long_waits},
       {"collisions", r.collisions},
       {"collision_events", r.collision_events},
       {"min_clearance_robots", Finite(round(r.min_clearance_robots, 0.001))},

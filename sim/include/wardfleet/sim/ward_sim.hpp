@@ -86,7 +86,12 @@ struct WardSimResult {
   int jobs_cancelled = 0;
   int jobs_unfinished = 0;  ///< still open when the time cap was reached
   int jobs_lost = 0;        ///< accepted but no longer known to the store or the manager
-  int deadlocks = 0;        ///< robots stuck for more than deadlock_time
+  /// Robots meant to drive that did not move 0.3 m for more than deadlock_time (waits in a
+  /// queue excepted: see long_waits).
+  int deadlocks = 0;
+  /// Waits longer than deadlock_time for a destination another robot has, or at a wait pose for
+  /// a chain of narrow sections another robot holds.
+  int long_waits = 0;
   int deadlocks_resolved = 0;  ///< by the manager's wait-for rule
   int collisions = 0;
   std::vector<std::string> collision_events;
