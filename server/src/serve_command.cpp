@@ -249,6 +249,14 @@ class Server {
   double newest_detection_ = -1.0;                    // server s
   std::map<std::string, double> warned_;
   std::map<std::string, long> suppressed_;
+  /// Robots the ISNs see that have not announced themselves (no RobotInfo yet: lost to packet
+  /// loss, or not sent): the last detected box and when (server time). Their points are kept out
+  /// of the map like a known robot's. Guarded by mu_.
+  struct SeenBox {
+    Pose2 pose;
+    double length = 0.0, width = 0.0, t = 0.0;
+  };
+  std::map<std::string, SeenBox> unannounced_;
 
   // Cycle thread only.
   std::map<std::string, int> isn_index_;
@@ -550,7 +558,13 @@ void Server::OnDetections(const wardfleet_msg_IsnDetections& m, double t) {
     if (d.robot_id[0] != '\0') {
       const std::string rid(proto::IdView(d.robot_id));
       Robot* known = KnownRobot(rid, "type=Detection isn=" + isn);
-      if (known == nullptr) continue;
+      if (known == nullptr) {
+        // Not a robot of the fleet yet, but solid: its returns must not become a static obstacle
+        // that it then stands in (its start overlapped one, and it never moved: 20 % loss had
+        // dropped its RobotInfo at first).
+        unannounced_[rid] = {Pose2{d.x, d.y, d.heading}, d.length, d.width, t};
+        continue;
+      }
       const Vec2 p(d.x, d.y);
       spdlog::trace("event=detection isn={} robot={} x={:.2f} y={:.2f} stamp={:.3f} t={:.3f}", isn,
                     rid, d.x, d.y, stamp, t);
@@ -981,6 +995,14 @@ void Server::Between(double deadline) {
     for (const map::Track& tr : tracker_.Tracks(Now())) {
       const double half = 0.5 * std::max(tr.length, tr.width) + 0.3;
       keepouts.push_back({Pose2{tr.state(map::kTrackX), tr.state(map::kTrackY), 0.0}, half, half});
+    }
+    // Robots seen but not announced within the last few seconds, likewise.
+    const double now = Now();
+    std::erase_if(unannounced_, [&](const auto& e) {
+      return robots_.count(e.first) > 0 || now - e.second.t > 5.0;
+    });
+    for (const auto& [rid, box] : unannounced_) {
+      keepouts.push_back({box.pose, 0.5 * box.length + 0.25, 0.5 * box.width + 0.25});
     }
   }
   for (const auto& [when, isn] : order) {
