@@ -755,8 +755,14 @@ void JobManager::Pause(const std::string& robot_id, double now) {
   ManagedRobot& r = Find(robot_id);
   if (r.mode == RobotMode::kPaused) return;
   r.resume_mode = r.mode;
-  r.resume_leg = r.leg;
-  r.resume_destination = r.destination;
+  if (r.leg == Leg::kBackOff) {
+    // A back-off keeps the leg it returns to: resumed, the robot goes back to that leg (before,
+    // the pause overwrote it with the back-off, and a shunt's has no place to resume to).
+    r.shunt.reset();
+  } else {
+    r.resume_leg = r.leg;
+    r.resume_destination = r.destination;
+  }
   SetMode(r, RobotMode::kPaused, now);
   coordinator_.Stop(r.id);
 }

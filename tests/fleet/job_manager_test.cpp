@@ -640,5 +640,33 @@ TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
   EXPECT_FALSE(manager_->Robot(yielder).shunt.has_value());
 }
 
+// Paused while it makes way, a robot resumes the leg it made way from (not the shunt, which has
+// no place to go back to).
+TEST_F(JobManagerTest, ARobotPausedWhileMakingWayResumesItsLeg) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-41", "bay_04", "bay_05"), t);
+  manager_->Submit(Material("m-41", "clean_pickup_01", "bay_02"), t);
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-41").robot_id;
+  ASSERT_FALSE(bed.empty());
+  poses_[bed] = {25.0, 17.45, 0.0};
+  poses_["cart_1"] = {28.0, 17.45, M_PI};
+  std::string yielder;
+  for (int k = 0; k < 300 && yielder.empty(); ++k) {
+    Cycle(t += 0.1);
+    for (const auto& [id, r] : manager_->robots()) {
+      if (r.shunt) yielder = id;
+    }
+  }
+  ASSERT_FALSE(yielder.empty()) << "nobody made way";
+  const Leg before = manager_->Robot(yielder).resume_leg;
+  EXPECT_NE(before, Leg::kBackOff);
+  manager_->Pause(yielder, t);
+  EXPECT_NO_THROW(manager_->Resume(yielder, t += 0.1));
+  EXPECT_EQ(manager_->Robot(yielder).leg, before);
+  EXPECT_FALSE(manager_->Robot(yielder).shunt.has_value());
+}
+
 }  // namespace
 }  // namespace wardfleet::fleet
