@@ -129,6 +129,23 @@ class JobManagerTest : public ::testing::Test {
     return r.route.back();
   }
 
+  // A transfer t-N and a material job m-N, then their bed and cart put face to face 3 m apart on
+  // the main corridor, where they stand (the test's robots do not move). Returns the bed (empty,
+  // with a failure, when the jobs did not go to a bed and cart_1).
+  std::string FaceOff(const std::string& n, double& t) {
+    Cycle(t);
+    manager_->Submit(Transfer("t-" + n, "bay_04", "bay_05"), t);
+    manager_->Submit(Material("m-" + n, "clean_pickup_01", "bay_02"), t);
+    Cycle(t += 0.1);
+    const std::string bed = JobOf("t-" + n).robot_id;
+    EXPECT_FALSE(bed.empty());
+    EXPECT_EQ(JobOf("m-" + n).robot_id, "cart_1");
+    if (bed.empty() || JobOf("m-" + n).robot_id != "cart_1") return {};
+    poses_[bed] = {25.0, 17.45, 0.0};
+    poses_["cart_1"] = {28.0, 17.45, M_PI};
+    return bed;
+  }
+
   std::vector<std::string> Holders(const std::string& section) {
     return manager_->reservations().Holders(section);
   }
@@ -591,15 +608,8 @@ TEST_F(JobManagerTest, ARobotRefusedACorridorWaitsClearOfItsMouth) {
 // moved on, then resumes its leg.
 TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
   double t = 0.0;
-  Cycle(t);
-  manager_->Submit(Transfer("t-40", "bay_04", "bay_05"), t);
-  manager_->Submit(Material("m-40", "clean_pickup_01", "bay_02"), t);
-  Cycle(t += 0.1);
-  const std::string bed = JobOf("t-40").robot_id;
+  const std::string bed = FaceOff("40", t);
   ASSERT_FALSE(bed.empty());
-  ASSERT_EQ(JobOf("m-40").robot_id, "cart_1");
-  poses_[bed] = {25.0, 17.45, 0.0};
-  poses_["cart_1"] = {28.0, 17.45, M_PI};
   manager_->TakeEvents();
   std::string yielder, other;
   for (int k = 0; k < 300 && yielder.empty(); ++k) {
@@ -644,14 +654,8 @@ TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
 // no place to go back to).
 TEST_F(JobManagerTest, ARobotPausedWhileMakingWayResumesItsLeg) {
   double t = 0.0;
-  Cycle(t);
-  manager_->Submit(Transfer("t-41", "bay_04", "bay_05"), t);
-  manager_->Submit(Material("m-41", "clean_pickup_01", "bay_02"), t);
-  Cycle(t += 0.1);
-  const std::string bed = JobOf("t-41").robot_id;
+  const std::string bed = FaceOff("41", t);
   ASSERT_FALSE(bed.empty());
-  poses_[bed] = {25.0, 17.45, 0.0};
-  poses_["cart_1"] = {28.0, 17.45, M_PI};
   std::string yielder;
   for (int k = 0; k < 300 && yielder.empty(); ++k) {
     Cycle(t += 0.1);
