@@ -8,6 +8,7 @@ wardfleet_module(server
     src/simulate_command.cpp
     src/validation.cpp
     src/localisation.cpp
+    src/heading_probe.cpp
     src/delay.cpp
     src/isn_health.cpp
     src/speed_limit.cpp

@@ -138,6 +138,7 @@ void RobotLocaliser::Start(const Fix& fix) {
   posterior_t_ = fix.t;
   last_fix_ = fix.t;
   rejections_ = 0;
+  prior_ = fix.heading_prior.has_value();
 }
 
 const WheelState* RobotLocaliser::WheelsAt(double t, double t_to) const {
@@ -234,8 +235,11 @@ void RobotLocaliser::Apply(const Fix& fix) {
     if (++rejections_ >= settings_.max_rejections) {
       ++stats_.restarts;
       Fix restart = fix;
+      // What the filter knew of the heading, it still knows (an ambiguous one stays ambiguous).
+      const bool known = hypotheses_.size() == 1 || prior_ || fix.heading_prior.has_value();
       if (!restart.heading_prior) restart.heading_prior = hypotheses_.front().x(2);
       Start(restart);
+      prior_ = known;
     }
     return;
   }
@@ -287,6 +291,7 @@ PoseEstimate RobotLocaliser::EstimateAt(double t) const {
   e.covariance = h.P;
   if (const WheelState* w = WheelsAt(e.t, e.t)) e.wheels = *w;
   e.heading_resolved = hypotheses_.size() == 1;
+  e.heading_ambiguous = hypotheses_.size() == 2 && !prior_;
   return e;
 }
 

@@ -41,12 +41,14 @@
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/fleet/travel_times.hpp"
+#include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/tracker.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/proto/dds.hpp"
 #include "wardfleet/server/delay.hpp"
+#include "wardfleet/server/heading_probe.hpp"
 #include "wardfleet/server/isn_health.hpp"
 #include "wardfleet/server/localisation.hpp"
 #include "wardfleet/server/run_stats.hpp"
@@ -105,6 +107,12 @@ struct Robot {
   bool has_pose = false;
   int fallbacks = 0;
   long slowed_cycles = 0;  // cycles under the blind-area speed limit
+  // Heading probe (heading_probe.hpp): while the localiser cannot tell which way the robot faces,
+  // it is not routed; it moves along its axis until the detections tell.
+  std::optional<HeadingProbe> probe;
+  bool probe_gave_up = false;  // routed with the likelier heading
+  double probe_started = 0.0;  // server s
+  int heading_probes = 0;
   // Jobs: a robot without a --goal, when there is no --tour, is the job manager's (which adds it
   // to the coordinator when it is first localised and keeps it there; offline after 2 s).
   bool managed = false;
@@ -183,6 +191,7 @@ class Server {
         goals_(std::move(goals)),
         homes_(std::move(homes)),
         world_(facility_),
+        solid_(facility_),
         coordinator_(world_),
         health_(facility_, 0.0),
         rng_(options.seed),
@@ -216,6 +225,13 @@ class Server {
 
   void CycleLoop();
   void Cycle(double t0);
+  // Whether `r`, localised with `estimate`, may be routed: its heading is known (or the probe gave
+  // up). Logs the end of its probe.
+  bool HeadingKnown(Robot& r, const PoseEstimate& estimate, double t);
+  // The probe's command for a robot not yet routed; `others`: the other robots' footprints and the
+  // people, which its sweep keeps clear of.
+  void Probe(Robot& r, const PoseEstimate& estimate, std::span<const controller::Obstacle> others,
+             double t);
   void Between(double deadline);
   void SendGoals();
   void PublishFleetState(double t);
@@ -236,6 +252,7 @@ class Server {
   std::map<std::string, std::string> goals_;  // robot -> place
   std::map<std::string, std::string> homes_;  // --home: job robot -> place
   map::WorldMap world_;
+  map::ExactClearance solid_;  // the facility's walls and fixtures, exact (the heading probe's)
   fleet::Coordinator coordinator_;
 
   // Shared between the receiver and the cycle.
@@ -674,6 +691,7 @@ void Server::Cycle(double t0) {
         } else {
           spdlog::warn("event=lost robot={} reason=\"no odometry for {:.1f} s\"", id,
                        kOdometryTimeout);
+          r.probe.reset();
         }
       }
       if (online && r.localiser.initialised()) {
@@ -707,7 +725,7 @@ void Server::Cycle(double t0) {
       // The job manager's robot: added (to the manager and the coordinator) once localised, and
       // kept; the manager takes it offline when its reports stop.
       const auto it = first_pose.find(rp);
-      if (!r.in_manager && manager_ && it != first_pose.end()) {
+      if (!r.in_manager && manager_ && it != first_pose.end() && HeadingKnown(r, it->second, t0)) {
         const std::string home = HomeFor(r.id, it->second.pose);
         try {
           manager_->AddRobot(r.id, r.model, home);
@@ -722,7 +740,9 @@ void Server::Cycle(double t0) {
       }
       continue;
     }
-    if (r.online && !r.in_coordinator) {
+    const auto it = first_pose.find(rp);
+    if (r.online && !r.in_coordinator && it != first_pose.end() &&
+        HeadingKnown(r, it->second, t0)) {
       coordinator_.AddRobot(r.id, r.model);
       r.in_coordinator = true;
       // Back after being lost with its goal not reached: the same goal again.
@@ -767,6 +787,28 @@ void Server::Cycle(double t0) {
   {
     std::lock_guard lk(mu_);
     people = tracker_.ToObstacles(t0 + work_estimate_ + fleet_delay, map::RobotTracks::kExclude);
+  }
+  // Robots not yet routed because their heading is ambiguous probe it; the routed robots avoid
+  // them as standing boxes (they move a few centimetres at walking pace).
+  {
+    std::vector<controller::Obstacle> boxes;  // every localised robot
+    for (const Snapshot& s : live) {
+      const auto& g = s.robot->model.geometry;
+      boxes.push_back(controller::Obstacle::Box(-1 - static_cast<int>(boxes.size()),
+                                                s.estimate.pose, g.length, g.width));
+    }
+    std::vector<controller::Obstacle> probing;
+    for (std::size_t k = 0; k < live.size(); ++k) {
+      Robot& r = *live[k].robot;
+      if (r.in_coordinator) continue;
+      std::vector<controller::Obstacle> others = people;
+      for (std::size_t j = 0; j < boxes.size(); ++j) {
+        if (j != k) others.push_back(boxes[j]);
+      }
+      Probe(r, live[k].estimate, others, t0);
+      if (r.probe) probing.push_back(boxes[k]);
+    }
+    people.insert(people.end(), probing.begin(), probing.end());
   }
 
   // Jobs: the manager's cycle, before the coordinator's (its sends and stops take effect now).
@@ -967,6 +1009,64 @@ void Server::PublishFleetState(double t) {
 }
 
 // Goals and clouds, between cycles.
+bool Server::HeadingKnown(Robot& r, const PoseEstimate& estimate, double t) {
+  if (estimate.heading_ambiguous && !r.probe_gave_up) return false;
+  if (r.probe) {
+    if (!r.probe_gave_up) {
+      spdlog::info("event=heading_found robot={} heading_deg={:.0f} travelled_m={:.3f} probe_s={:.1f}",
+                   r.id, estimate.pose.heading * 180.0 / M_PI, r.probe->travelled(),
+                   t - r.probe_started);
+    }
+    r.probe.reset();
+  }
+  return true;
+}
+
+void Server::Probe(Robot& r, const PoseEstimate& estimate,
+                   std::span<const controller::Obstacle> others, double t) {
+  if (!estimate.heading_ambiguous || r.probe_gave_up) return;
+  if (!r.probe) {
+    r.probe.emplace(t);
+    r.probe_started = t;
+    ++r.heading_probes;
+    spdlog::info("event=heading_probe robot={} x={:.2f} y={:.2f} reason=\"it stands at no place: "
+                 "its heading is known only up to 180 degrees\"",
+                 r.id, estimate.pose.x, estimate.pose.y);
+  }
+  const controller::VehicleGeometry& g = r.model.geometry;
+  const HeadingProbeSettings& ps = r.probe->settings();
+  // Clear: the footprint stretched both ways along the axis keeps wall_clearance from the walls
+  // (exact), touches nothing observed, and keeps others_clearance from the others.
+  const controller::ConvexPolygon sweep = ProbeSweep(estimate.pose, g.length, g.width, ps.distance);
+  bool clear = solid_.At(sweep) >= ps.wall_clearance;
+  const map::DistanceGrid& grid = world_.grid();
+  int cx0, cy0, cx1, cy1;
+  const double reach = 0.5 * (g.length + g.width) + ps.distance + 0.5;
+  grid.CellOf({estimate.pose.x - reach, estimate.pose.y - reach}, &cx0, &cy0);
+  grid.CellOf({estimate.pose.x + reach, estimate.pose.y + reach}, &cx1, &cy1);
+  if (clear && grid.AnyObservedIn(cx0, cy0, cx1, cy1)) {
+    clear = grid.FootprintFree(estimate.pose, g.length + 2.0 * ps.distance, g.width, 0.0);
+  }
+  for (const controller::Obstacle& o : others) {
+    if (!clear) break;
+    clear = controller::Distance(sweep, o.shape.Transformed(o.pose)).distance >= ps.others_clearance;
+  }
+  const HeadingProbe::Phase before = r.probe->phase();
+  const controller::Input u = r.probe->Command(t, kPeriod, estimate.wheels, clear);
+  PublishCommand(r, u, {}, Now());
+  r.fused_pose = estimate.pose;
+  r.fused_speed = 0.5 * (estimate.wheels.v_f + estimate.wheels.v_r);
+  if (r.probe->phase() == HeadingProbe::Phase::kWaiting && before != HeadingProbe::Phase::kWaiting) {
+    spdlog::info("event=heading_probe_waits robot={} reason=\"its axis is not clear\"", r.id);
+  }
+  if (r.probe->finished()) {
+    r.probe_gave_up = true;
+    spdlog::warn("event=heading_unresolved robot={} probe={} travelled_m={:.3f} "
+                 "what=\"routed with the likelier heading\"",
+                 r.id, ToString(r.probe->phase()), r.probe->travelled());
+  }
+}
+
 void Server::Between(double deadline) {
   SendGoals();
   // ISN clouds into the world map, the least recently integrated ISN first, while time is left
@@ -1302,7 +1402,8 @@ void Server::WriteStats() {
                       {"final_pose", r.has_pose ? nlohmann::json{r.fused_pose.x, r.fused_pose.y,
                                                                  r.fused_pose.heading}
                                                 : nlohmann::json(nullptr)},
-                      {"slowed_cycles", r.slowed_cycles}});
+                      {"slowed_cycles", r.slowed_cycles},
+                      {"heading_probes", r.heading_probes}});
   }
   j["jobs"] = {{"store", options_.store},
                {"store_error", store_error_},

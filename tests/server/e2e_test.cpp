@@ -157,6 +157,18 @@ class Ward {
     return true;
   }
   bool AllArrived(int robots) { return CountOccurrences(ServeLog(), "event=arrived") >= robots; }
+  // Where the robots are (the truth's last sample), for failure messages.
+  std::string Where() const {
+    const auto truth = Truth();
+    if (truth.empty()) return "no truth";
+    std::ostringstream out;
+    out << "at t " << truth.back().t << " s:";
+    for (const auto& r : truth.back().robots) {
+      out << " " << r.id << " " << sim::ToString(r.mode) << " (" << r.pose.x << ", " << r.pose.y
+          << ", " << r.pose.heading * 180.0 / M_PI << " deg) v " << Speed(r) << ";";
+    }
+    return out.str();
+  }
 
   ChildProcess& serve() { return *serve_; }
   // SIGTERM: the server brakes every robot, writes its stats and exits 0.
@@ -305,13 +317,16 @@ TEST(E2E, ServerKilledRobotsBrakeThenResumeWithANewServer) {
   const std::vector<std::string> goals{"robot_1=e2e_w_goal", "robot_2=e2e_e_goal"};
   ward.StartServe(goals);
   ward.StartSim({"robot_1=bed@e2e_w", "robot_2=cart@e2e_e"}, 0);
-  // Kill it while both robots drive.
+  // Kill it while both robots drive, each 1.5 m or more from its start (x 14 and 48): the new
+  // server finds them at no place, so that their headings are ambiguous (HeadingProbe).
   ASSERT_TRUE(ward.WaitFor(
       [&] {
         const auto t = ward.Truth();
         if (t.empty()) return false;
         for (const auto& r : t.back().robots) {
-          if (Speed(r) < 0.5) return false;
+          if (Speed(r) < 0.5 || std::abs(r.pose.x - (r.id == "robot_1" ? 14.0 : 48.0)) < 1.5) {
+            return false;
+          }
         }
         return true;
       },
@@ -363,7 +378,16 @@ TEST(E2E, ServerKilledRobotsBrakeThenResumeWithANewServer) {
   const bool arrived = ward.WaitFor([&] { return ward.AllArrived(2); }, 150.0);
   ward.StopServe();
   ward.StopSim();
-  EXPECT_TRUE(arrived) << ward.ServeLog();
+  EXPECT_TRUE(arrived) << ward.Where() << "\n" << ward.ServeLog();
+  // Each found its heading by a probe before it was routed (the bed's had been the wrong one, by
+  // chance, in a run before the probe: it turned in place the wrong way and stuck across the
+  // corridor).
+  const std::string log = ward.ServeLog();
+  for (const std::string id : {"robot_1", "robot_2"}) {
+    EXPECT_NE(log.find("event=heading_probe robot=" + id), std::string::npos) << id;
+    EXPECT_NE(log.find("event=heading_found robot=" + id), std::string::npos) << id;
+    EXPECT_LT(log.find("event=heading_found robot=" + id), log.find("event=goal robot=" + id));
+  }
   const auto after = ward.Truth();
   std::map<std::string, bool> drove;
   for (const auto& s : after) {

@@ -97,6 +97,9 @@ struct PoseEstimate {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   WheelState wheels;       ///< the latest odometry (what the robot measures now)
   bool heading_resolved = false;  ///< one heading hypothesis left
+  /// Two hypotheses left and nothing to choose between them: the filter started without a
+  /// heading prior (the robot stood at no place) and the robot has not moved since (HeadingProbe).
+  bool heading_ambiguous = false;
 };
 
 struct LocaliserStats {
@@ -164,6 +167,7 @@ class RobotLocaliser {
   double last_fix_ = 0.0;
   double newest_fix_ = -1e300;
   int rejections_ = 0;
+  bool prior_ = false;  // the filter started with a heading prior
   std::vector<Fix> pending_;  // sorted by t
   std::deque<Odo> odometry_;  // sorted by t
   LocaliserStats stats_;
