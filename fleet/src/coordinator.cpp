@@ -107,6 +107,8 @@ void CoordinatorSettings::Validate() const {
           "[0, 5] m");
   Require(wall_guard_clearance >= 0.0 && wall_guard_clearance <= 0.5, "wall_guard_clearance",
           wall_guard_clearance, "[0, 0.5] m");
+  Require(guard_hold >= mpc.sample_time - 1e-9 && guard_hold <= 2.0, "guard_hold", guard_hold,
+          "[mpc.sample_time, 2] s");
   Require(robot_clearance >= mpc.obstacle_margin && robot_clearance <= 1.0, "robot_clearance",
           robot_clearance, "[mpc.obstacle_margin, 1] m");
   Require(robot_guard_clearance >= 0.0 && robot_guard_clearance <= robot_clearance,
@@ -947,19 +949,21 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
     }
     return false;
   };
-  // The command for one period, then braking (SafeFallback) to a standstill.
-  State x = controller::IntegrateRk4(g, x0, solve.command.input, ms.sample_time, 10);
+  // The command for guard_hold (one period, or as long as a robot whose next commands are lost
+  // applies it), then braking (SafeFallback) to a standstill.
+  const int hold = std::max(1, static_cast<int>(std::lround(s_.guard_hold / ms.sample_time)));
+  State x = x0;
   Input u = solve.command.input;
-  for (int i = 0; i < 200; ++i) {
+  for (int i = 0; i < 200 + hold; ++i) {
+    if (i >= hold) u = controller::MpcController::SafeFallback(x, u, ms);
+    x = controller::IntegrateRk4(g, x, u, ms.sample_time, 10);
     if (hits_map(x) || meets_robot(x, (i + 1) * ms.sample_time)) {
       HoldStill(solve);  // brakes now, steering held
       solve.command.guarded = true;
       ++e.guard_stops;
       return;
     }
-    if (Speed(x) < 1e-3) return;
-    u = controller::MpcController::SafeFallback(x, u, ms);
-    x = controller::IntegrateRk4(g, x, u, ms.sample_time, 10);
+    if (i >= hold - 1 && Speed(x) < 1e-3) return;
   }
 }
 

@@ -71,6 +71,16 @@ constexpr double kWarnInterval = 1.0;        // s between repeats of one rate-li
 constexpr double kRouteWindow = 5.0;         // s of route checked against the blind area
 constexpr int kStopCycles = 20;              // braking commands at shutdown, at most (2 s)
 
+// The coordinator as the server runs it (docs/server.md, "Guard"): a command may be lost on its
+// way, and the robot then applies its last one for that one's validity before its watchdog brakes;
+// the poses are fused estimates (1 to 2 cm from the truth), not the truth.
+fleet::CoordinatorSettings ServeCoordinatorSettings() {
+  fleet::CoordinatorSettings s;
+  s.guard_hold = kValidForMs * 1e-3;
+  s.wall_guard_clearance = 0.05;
+  return s;
+}
+
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
@@ -192,7 +202,7 @@ class Server {
         homes_(std::move(homes)),
         world_(facility_),
         solid_(facility_),
-        coordinator_(world_),
+        coordinator_(world_, ServeCoordinatorSettings()),
         health_(facility_, 0.0),
         rng_(options.seed),
         start_(Clock::now()) {

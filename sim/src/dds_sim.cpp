@@ -152,6 +152,7 @@ int RunWardSim(const WardSimOptions& o, const std::atomic<bool>& stop) {
 
   const Walkways walkways(o.facility);
   std::vector<Person> people;
+  std::vector<controller::ConvexPolygon> outlines;  // the robots' footprints, each tick
   for (int i = 0; i < o.people; ++i) people.emplace_back(walkways, seed_of());
 
   IsnSensorSettings sensor_settings;
@@ -278,7 +279,14 @@ int RunWardSim(const WardSimOptions& o, const std::atomic<bool>& stop) {
         r.logged_mode = mode;
       }
     }
-    for (Person& p : people) p.Advance(kTick);
+    // People give way to the robots in their path (Person::WalkOn).
+    outlines.clear();
+    for (const RobotRuntime& r : robots) {
+      const RobotParams& p = r.robot.params();
+      outlines.push_back(controller::ConvexPolygon::Rectangle(r.robot.pose(), p.geometry.length,
+                                                              p.geometry.width));
+    }
+    for (Person& p : people) p.WalkOn(kTick, outlines);
 
     // The ISNs measure what is there now and send it after their latency.
     boxes.clear();

@@ -127,6 +127,21 @@ bool Person::WouldWalkInto(std::span<const controller::ConvexPolygon> outlines, 
   return false;
 }
 
+bool Person::WalkOn(double dt, std::span<const controller::ConvexPolygon> robots,
+                    double max_wait) {
+  if (!WouldWalkInto(robots)) {
+    waited_ = 0.0;
+    passing_ = false;
+  } else if (!passing_ && waited_ < max_wait - 1e-9) {
+    waited_ += dt;
+    return true;
+  } else {
+    passing_ = true;  // waited long enough: on past it, until the way ahead is clear again
+  }
+  Advance(dt);
+  return false;
+}
+
 void Person::Advance(double dt) {
   double left = speed_ * dt;
   for (int legs = 0; left > 0.0 && legs < 100; ++legs) {

@@ -152,6 +152,48 @@ TEST_F(CoordinatorApi, TheWallGuardBrakesACommandThatCouldNotStopClearOfAWall) {
   EXPECT_THROW(Coordinator(*world_, bad), std::invalid_argument);
 }
 
+// guard_hold: where the next commands may be lost (the server), the guard rolls the robot forward
+// with the command for its validity, not one period, before braking. The same cart rolling at
+// 1.2 m/s towards the north wall, at 5 cm steps from 1.3 m to 0.2 m away: every command braked
+// with one period is braked with 0.3 s too, and some that pass with one period are braked with
+// 0.3 s (there the robot, had the next two commands been lost, would have stopped too close).
+TEST_F(CoordinatorApi, TheGuardRollsTheCommandForwardForGuardHold) {
+  CoordinatorSettings s;
+  Coordinator one_period_guard(*world_, s);
+  s.guard_hold = 0.3;
+  Coordinator held_guard(*world_, s);  // each builds its cart planner once
+  const auto guarded = [&](double y, double hold) {
+    Coordinator& c = hold > 0.2 ? held_guard : one_period_guard;
+    c.RemoveRobot("cart_1");
+    c.AddRobot("cart_1", RobotModel::Cart());
+    EXPECT_TRUE(c.SendTo("cart_1", Pose2{20.0, y, M_PI / 2.0}, Pose2{26.0, 17.45, 0.0}).ok());
+    RobotObservation o{"cart_1", controller::State::Zero(), controller::Input::Zero()};
+    o.state << 20.0, y, M_PI / 2.0, 1.2, 1.2;
+    const RobotObservation obs[] = {o};
+    c.BeginCycle(0.0, obs, {});
+    c.SolveOne(0);
+    return c.EndCycle().at(0).guarded;
+  };
+  int only_with_hold = 0;
+  for (double y = 17.05; y <= 18.15 + 1e-9; y += 0.05) {
+    const bool one_period = guarded(y, 0.1);
+    const bool held = guarded(y, 0.3);
+    if (one_period) {
+      EXPECT_TRUE(held) << "y " << y;
+    }
+    if (held && !one_period) ++only_with_hold;
+  }
+  EXPECT_GE(only_with_hold, 1);
+  CoordinatorSettings bad;
+  bad.guard_hold = 0.05;  // less than a period
+  try {
+    Coordinator c(*world_, bad);
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("guard_hold"), std::string::npos) << e.what();
+  }
+}
+
 // ... and another robot: a cart rolling at 1.2 m/s along the main corridor towards a cart standing
 // 0.5 m ahead of it cannot stop short of it (0.72 m): it brakes now, whatever its MPC would do.
 TEST_F(CoordinatorApi, TheGuardBrakesACommandThatCouldNotStopShortOfAnotherRobot) {

@@ -74,6 +74,11 @@ struct CoordinatorSettings {
   /// command passes it: the MPC's, the turn's, the dock's, the tracker's.
   bool wall_guard = true;
   double wall_guard_clearance = 0.03;
+  /// s; how long the guard rolls the robot forward with the command before it brakes: one
+  /// period where every command arrives (the in-process simulation), the command's validity where
+  /// the next ones may be lost (the server: a robot applies its last command that long, then its
+  /// watchdog brakes). [mpc.sample_time, 2].
+  double guard_hold = 0.1;
   /// m; the clearance each robot's MPC keeps from the other robots: the separation constraints
   /// keep robot_clearance - mpc.obstacle_margin more from them than from other obstacles
   /// (controller::Obstacle::extra_margin). >= mpc.obstacle_margin.

@@ -55,6 +55,12 @@ class Person {
   /// hospital corridor do for a bed; they do not step aside (docs/sim.md).
   bool WouldWalkInto(std::span<const controller::ConvexPolygon> outlines, double look_ahead = 0.5,
                      double clearance = 0.2) const;
+  /// Walks on for dt seconds, giving way: while walking on would take it into one of `robots`
+  /// (WouldWalkInto) it waits instead, for at most `max_wait` seconds in a row; then it walks on
+  /// (in a ward a person steps round a bed that stands for them; here the square passes through).
+  /// Returns whether it waited this step.
+  bool WalkOn(double dt, std::span<const controller::ConvexPolygon> robots, double max_wait = 5.0);
+  double waited() const { return waited_; }  ///< s, waiting in a row so far
   controller::Vec2 position() const { return position_; }
   double heading() const { return heading_; }
   double speed() const { return speed_; }
@@ -68,6 +74,8 @@ class Person {
   int from_ = -1, to_ = -1;
   controller::Vec2 position_ = controller::Vec2::Zero();
   double heading_ = 0.0, speed_ = 0.0;
+  double waited_ = 0.0;
+  bool passing_ = false;
 };
 
 }  // namespace wardfleet::sim
