@@ -107,6 +107,7 @@ void CoordinatorSettings::Validate() const {
           "[0, 5] m");
   Require(wall_guard_clearance >= 0.0 && wall_guard_clearance <= 0.5, "wall_guard_clearance",
           wall_guard_clearance, "[0, 0.5] m");
+  Require(max_replans_per_cycle >= 1, "max_replans_per_cycle", max_replans_per_cycle, ">= 1");
   Require(guard_hold >= mpc.sample_time - 1e-9 && guard_hold <= 2.0, "guard_hold", guard_hold,
           "[mpc.sample_time, 2] s");
   Require(robot_clearance >= mpc.obstacle_margin && robot_clearance <= 1.0, "robot_clearance",
@@ -181,6 +182,8 @@ class Coordinator::Impl {
     double retry_at = 0.0;
     int routes_planned = 0;
     int replans = 0;
+    /// Its route needs planning again, but this cycle's replans were spent (max_replans_per_cycle).
+    bool replan_due = false;
     int fallbacks = 0;
     int guard_stops = 0;
     MpcStatus last_status = MpcStatus::kOptimal;
@@ -240,6 +243,7 @@ class Coordinator::Impl {
   }
 
   planner::Route Plan(Entry& e, const Pose2& from) {
+    e.replan_due = false;
     planner::Route route = PlannerFor(e.model).Plan(from, *e.goal);
     ++e.routes_planned;
     e.settled_since = t_;
@@ -391,6 +395,9 @@ void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> o
   for (Obstacle& p : people_) p.id += kPeopleIdBase;
 
   const double horizon_time = s_.mpc.horizon_steps * s_.mpc.sample_time;
+  // Route planning runs in the cycle (it is what the cycle's start waits for): at most
+  // max_replans_per_cycle of them; the rest keep their routes until a later cycle's turn.
+  int replans_left = s_.max_replans_per_cycle;
   for (const RobotObservation& obs : observations) {
     auto it = robots_.find(obs.id);
     if (it == robots_.end()) {
@@ -400,14 +407,19 @@ void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> o
     Entry& e = it->second;
     const Pose2 pose = PoseOf(obs.state);
     if (e.activity == Activity::kDriving && obs.state.allFinite()) {
-      const auto replan =
-          e.follower->NeedsReplan(pose, PlannerFor(e.model), world_.grid(), s_.replan_offset);
-      if (replan != planner::RouteFollower::Replan::kNo) {
+      // (NeedsReplan looks at a changed map once: a deferred replan is remembered.)
+      if (e.follower->NeedsReplan(pose, PlannerFor(e.model), world_.grid(), s_.replan_offset) !=
+          planner::RouteFollower::Replan::kNo) {
+        e.replan_due = true;
+      }
+      if (e.replan_due && replans_left > 0) {
+        --replans_left;
         ++e.replans;
         Plan(e, pose);
       }
     } else if (e.activity == Activity::kDocking && e.dock_started && obs.state.allFinite() &&
-               DockStrayed(e, pose)) {
+               replans_left > 0 && DockStrayed(e, pose)) {
+      --replans_left;
       // Pushed or carried off the straight move (or its pose was reset): a route from here.
       ++e.replans;
       e.dock->Reset();
@@ -421,7 +433,9 @@ void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> o
       } else {
         Plan(e, pose);  // to the approach when it was to enter a place: it docks from there
       }
-    } else if (e.activity == Activity::kNoRoute && t >= e.retry_at && obs.state.allFinite()) {
+    } else if (e.activity == Activity::kNoRoute && t >= e.retry_at && obs.state.allFinite() &&
+               replans_left > 0) {
+      --replans_left;
       ++e.replans;
       Plan(e, e.leave_via.value_or(pose));
     }

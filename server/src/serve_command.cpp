@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cctype>
 #include <chrono>
@@ -70,6 +71,17 @@ constexpr double kFleetStatePeriod = 1.0;    // s
 constexpr double kWarnInterval = 1.0;        // s between repeats of one rate-limited warning
 constexpr double kRouteWindow = 5.0;         // s of route checked against the blind area
 constexpr int kStopCycles = 20;              // braking commands at shutdown, at most (2 s)
+// The stuck watch (docs/server.md, "Stuck robots"): a robot on its way that has not moved
+// kStuckDistance nor turned kStuckTurn for kStuckTime is stuck; another robot within kStuckRange
+// is what it waits for.
+constexpr double kStuckTime = 20.0;            // s
+constexpr double kStuckDistance = 0.3;         // m
+constexpr double kStuckTurn = 0.3;             // rad
+constexpr double kStuckRange = 5.0;            // m
+constexpr double kMakeWayDistance = 2.0;       // m, at most (then 1.5, 1)
+constexpr double kMakeWayWallClearance = 0.1;  // m, of the footprint swept
+constexpr double kMakeWayRobotClearance = 0.3; // m, from the other robots
+constexpr double kMakeWayWait = 20.0;          // s, at most, for the other to move on
 
 // The coordinator as the server runs it (docs/server.md, "Guard"): a command may be lost on its
 // way, and the robot then applies its last one for that one's validity before its watchdog brakes;
@@ -122,6 +134,18 @@ struct Robot {
   std::optional<HeadingProbe> probe;
   bool probe_gave_up = false;  // routed with the likelier heading
   double probe_started = 0.0;  // server s
+  // Stuck watch (robots with --goal or on the tour; the job manager watches its own): where and
+  // when it last made progress, and the straight move it makes to get out of another's way.
+  Pose2 progress_pose;
+  double progress_time = 0.0;
+  struct MakingWay {
+    std::string other;  // the robot it makes way for
+    Pose2 other_pose;   // where that one was when it began
+    double until = 0.0;  // server s
+  };
+  std::optional<MakingWay> making_way;
+  int stuck = 0;  // times it was stuck
+  int replans = 0;  // the coordinator's count, as last logged
   int heading_probes = 0;
   // Jobs: a robot without a --goal, when there is no --tour, is the job manager's (which adds it
   // to the coordinator when it is first localised and keeps it there; offline after 2 s).
@@ -244,6 +268,15 @@ class Server {
              double t);
   void Between(double deadline);
   void SendGoals();
+  // The stuck watch (docs/server.md, "Stuck robots"), before SendGoals.
+  void WatchProgress(double t);
+  // A straight move along `r`'s own axis away from `other`, 1 to 2 m, clear of the walls and the
+  // robots; nullopt when there is none.
+  std::optional<Pose2> MakeWayMove(const Robot& r, const Robot& other) const;
+  // Whether the rectangle (length x width on `centre`) keeps wall_clearance from the walls and
+  // fixtures (exact), touches nothing observed, and keeps others_clearance from `others`.
+  bool AreaClear(const Pose2& centre, double length, double width, double wall_clearance,
+                 std::span<const controller::Obstacle> others, double others_clearance) const;
   void PublishFleetState(double t);
   void PublishCommand(Robot& r, const controller::Input& u, std::span<const controller::State> horizon,
                       double t);
@@ -741,6 +774,7 @@ void Server::Cycle(double t0) {
           manager_->AddRobot(r.id, r.model, home);
           managed_kinds_[r.id] = r.model.kind;
           r.in_manager = r.in_coordinator = true;
+          r.replans = 0;
           spdlog::info("event=job_robot robot={} home={}", r.id, home);
         } catch (const std::invalid_argument& e) {
           WarnLimited(
@@ -755,6 +789,7 @@ void Server::Cycle(double t0) {
         HeadingKnown(r, it->second, t0)) {
       coordinator_.AddRobot(r.id, r.model);
       r.in_coordinator = true;
+      r.replans = 0;
       // Back after being lost with its goal not reached: the same goal again.
       r.resend_goal = r.goal && r.goals_reached < r.goals_sent;
       r.goal_pending = !r.resend_goal;
@@ -882,10 +917,16 @@ void Server::Cycle(double t0) {
     const auto it = observed.find(c.id);
     if (it == observed.end() || it->second.first == nullptr) continue;
     Robot& r = *it->second.first;
+    const auto view = coordinator_.Robot(c.id);
+    if (view && view->replans > r.replans) {
+      // Planned again by the coordinator (strayed from its route, the route blocked, a retry).
+      spdlog::info("event=replanned robot={} replans={} route_m={:.1f} begin_ms={:.1f}", r.id,
+                   view->replans, view->route_length, 1e3 * (t_solve - t_begin));
+      r.replans = view->replans;
+    }
     // The blind-area speed limit: the robot's position and its route over the next seconds.
     std::vector<Vec2> window;
     if (const planner::Trajectory* ref = coordinator_.Reference(c.id)) {
-      const auto view = coordinator_.Robot(c.id);
       const std::size_t from = view ? static_cast<std::size_t>(view->route_progress *
                                                               static_cast<double>(ref->points.size()))
                                     : 0;
@@ -922,8 +963,11 @@ void Server::Cycle(double t0) {
       spdlog::debug("event=fallback robot={} status={}", r.id, controller::ToString(c.status));
     }
     if (c.activity != r.activity) {
-      if (c.activity == fleet::Activity::kArrived && r.goal) {
-        ++r.goals_reached;
+      if (c.activity == fleet::Activity::kArrived && r.making_way) {
+        spdlog::info("event=made_way robot={} for={}", r.id, r.making_way->other);
+      } else if (c.activity == fleet::Activity::kArrived && r.goal) {
+        // (Once per goal: a robot that made way at its goal drives back to it.)
+        if (r.goals_reached < r.goals_sent) ++r.goals_reached;
         spdlog::info("event=arrived robot={} place={} t={:.1f}", r.id, *r.goal, t0);
         if (options_.tour) r.goal_pending = true;
       }
@@ -1019,6 +1063,27 @@ void Server::PublishFleetState(double t) {
 }
 
 // Goals and clouds, between cycles.
+bool Server::AreaClear(const Pose2& centre, double length, double width, double wall_clearance,
+                       std::span<const controller::Obstacle> others,
+                       double others_clearance) const {
+  const controller::ConvexPolygon area = controller::ConvexPolygon::Rectangle(centre, length, width);
+  if (solid_.At(area) < wall_clearance) return false;
+  const map::DistanceGrid& grid = world_.grid();
+  int cx0, cy0, cx1, cy1;
+  const double reach = 0.5 * (length + width) + 0.5;
+  grid.CellOf({centre.x - reach, centre.y - reach}, &cx0, &cy0);
+  grid.CellOf({centre.x + reach, centre.y + reach}, &cx1, &cy1);
+  if (grid.AnyObservedIn(cx0, cy0, cx1, cy1) && !grid.FootprintFree(centre, length, width, 0.0)) {
+    return false;
+  }
+  for (const controller::Obstacle& o : others) {
+    if (controller::Distance(area, o.shape.Transformed(o.pose)).distance < others_clearance) {
+      return false;
+    }
+  }
+  return true;
+}
+
 bool Server::HeadingKnown(Robot& r, const PoseEstimate& estimate, double t) {
   if (estimate.heading_ambiguous && !r.probe_gave_up) return false;
   if (r.probe) {
@@ -1045,27 +1110,15 @@ void Server::Probe(Robot& r, const PoseEstimate& estimate,
   }
   const controller::VehicleGeometry& g = r.model.geometry;
   const HeadingProbeSettings& ps = r.probe->settings();
-  // Clear: the footprint stretched both ways along the axis keeps wall_clearance from the walls
-  // (exact), touches nothing observed, and keeps others_clearance from the others.
-  const controller::ConvexPolygon sweep = ProbeSweep(estimate.pose, g.length, g.width, ps.distance);
-  bool clear = solid_.At(sweep) >= ps.wall_clearance;
-  const map::DistanceGrid& grid = world_.grid();
-  int cx0, cy0, cx1, cy1;
-  const double reach = 0.5 * (g.length + g.width) + ps.distance + 0.5;
-  grid.CellOf({estimate.pose.x - reach, estimate.pose.y - reach}, &cx0, &cy0);
-  grid.CellOf({estimate.pose.x + reach, estimate.pose.y + reach}, &cx1, &cy1);
-  if (clear && grid.AnyObservedIn(cx0, cy0, cx1, cy1)) {
-    clear = grid.FootprintFree(estimate.pose, g.length + 2.0 * ps.distance, g.width, 0.0);
-  }
-  for (const controller::Obstacle& o : others) {
-    if (!clear) break;
-    clear = controller::Distance(sweep, o.shape.Transformed(o.pose)).distance >= ps.others_clearance;
-  }
+  // Clear: the footprint stretched both ways along the axis (ProbeSweep).
+  const bool clear = AreaClear(estimate.pose, g.length + 2.0 * ps.distance, g.width,
+                               ps.wall_clearance, others, ps.others_clearance);
   const HeadingProbe::Phase before = r.probe->phase();
   const controller::Input u = r.probe->Command(t, kPeriod, estimate.wheels, clear);
   PublishCommand(r, u, {}, Now());
   r.fused_pose = estimate.pose;
   r.fused_speed = 0.5 * (estimate.wheels.v_f + estimate.wheels.v_r);
+  r.has_pose = true;  // its footprint is kept out of the clouds
   if (r.probe->phase() == HeadingProbe::Phase::kWaiting && before != HeadingProbe::Phase::kWaiting) {
     spdlog::info("event=heading_probe_waits robot={} reason=\"its axis is not clear\"", r.id);
   }
@@ -1078,6 +1131,7 @@ void Server::Probe(Robot& r, const PoseEstimate& estimate,
 }
 
 void Server::Between(double deadline) {
+  WatchProgress(Now());
   SendGoals();
   // ISN clouds into the world map, the least recently integrated ISN first, while time is left
   // (and within the budget): 48 ISNs at 2 Hz would cost more than a core.
@@ -1140,6 +1194,126 @@ void Server::Between(double deadline) {
       spdlog::warn("event=dropped type=IsnCloud isn={} reason=\"{}\"", isn, e.what());
     }
     integrated_at_[isn] = Now();
+  }
+}
+
+std::optional<Pose2> Server::MakeWayMove(const Robot& r, const Robot& other) const {
+  const Pose2& p = r.fused_pose;
+  const Vec2 axis(std::cos(p.heading), std::sin(p.heading));
+  const Vec2 away(p.x - other.fused_pose.x, p.y - other.fused_pose.y);
+  const double sign = axis.dot(away) >= 0.0 ? 1.0 : -1.0;
+  std::vector<controller::Obstacle> robots;
+  for (const Robot* o : view_) {
+    if (o == &r || !o->has_pose) continue;
+    robots.push_back(controller::Obstacle::Box(0, o->fused_pose, o->model.geometry.length,
+                                               o->model.geometry.width));
+  }
+  for (const double d : {kMakeWayDistance, 0.75 * kMakeWayDistance, 0.5 * kMakeWayDistance}) {
+    const Pose2 to{p.x + sign * d * axis.x(), p.y + sign * d * axis.y(), p.heading};
+    const Pose2 middle{0.5 * (p.x + to.x), 0.5 * (p.y + to.y), p.heading};
+    // The footprint swept from here to there.
+    if (AreaClear(middle, r.model.geometry.length + d, r.model.geometry.width, kMakeWayWallClearance,
+                  robots, kMakeWayRobotClearance)) {
+      return to;
+    }
+  }
+  return std::nullopt;
+}
+
+void Server::WatchProgress(double t) {
+  auto find = [&](const std::string& id) -> Robot* {
+    for (Robot* o : view_) {
+      if (o->id == id) return o;
+    }
+    return nullptr;
+  };
+  for (Robot* rp : view_) {
+    Robot& r = *rp;
+    if (r.managed || !r.in_coordinator || !r.has_pose) continue;
+    if (r.making_way) {
+      // Until the other has moved on 1 m (or time is up): then its own goal again, from here.
+      const Robot* o = find(r.making_way->other);
+      const bool other_moved =
+          o == nullptr || !o->online ||
+          std::hypot(o->fused_pose.x - r.making_way->other_pose.x,
+                     o->fused_pose.y - r.making_way->other_pose.y) > 1.0;
+      if ((r.activity == fleet::Activity::kArrived && other_moved) || t >= r.making_way->until) {
+        spdlog::info("event=resumes robot={} place={} after=\"made way for {}\"", r.id,
+                     r.goal.value_or("-"), r.making_way->other);
+        r.making_way.reset();
+        r.resend_goal = r.goal.has_value();
+        r.progress_pose = r.fused_pose;
+        r.progress_time = t;
+      }
+      continue;
+    }
+    const bool driving = r.activity == fleet::Activity::kDriving ||
+                         r.activity == fleet::Activity::kTurning ||
+                         r.activity == fleet::Activity::kDocking;
+    if (!driving ||
+        std::hypot(r.fused_pose.x - r.progress_pose.x, r.fused_pose.y - r.progress_pose.y) >
+            kStuckDistance ||
+        std::abs(controller::WrapAngle(r.fused_pose.heading - r.progress_pose.heading)) >
+            kStuckTurn) {
+      r.progress_pose = r.fused_pose;
+      r.progress_time = t;
+      continue;
+    }
+    if (t - r.progress_time < kStuckTime) continue;
+    r.progress_pose = r.fused_pose;
+    r.progress_time = t;
+    ++r.stuck;
+    // What does it wait for? The nearest other robot within kStuckRange.
+    Robot* other = nullptr;
+    double nearest = kStuckRange;
+    for (Robot* o : view_) {
+      if (o == rp || !o->has_pose || !o->online) continue;
+      const double d = std::hypot(o->fused_pose.x - r.fused_pose.x, o->fused_pose.y - r.fused_pose.y);
+      if (d < nearest) {
+        nearest = d;
+        other = o;
+      }
+    }
+    if (other == nullptr) {
+      spdlog::warn("event=stuck robot={} s={:.0f} action=replan", r.id, kStuckTime);
+      r.resend_goal = r.goal.has_value();
+      continue;
+    }
+    // One of the two makes way, by a straight move away from the other along its own axis: the
+    // cart for a bed, else the later id (the coordinator's right of way lets the bed, then the
+    // smaller id, go first); the other one if that one cannot (or is not this server's to move).
+    auto movable = [&](const Robot& x) {
+      return !x.managed && x.in_coordinator && !x.making_way && x.goal.has_value();
+    };
+    const bool r_first = r.model.kind != other->model.kind ? r.model.kind == fleet::RobotKind::kCart
+                                                           : r.id > other->id;
+    Robot* yielder = nullptr;
+    std::optional<Pose2> to;
+    for (Robot* y : r_first ? std::array<Robot*, 2>{rp, other} : std::array<Robot*, 2>{other, rp}) {
+      Robot& x = *y;
+      if (!movable(x)) continue;
+      to = MakeWayMove(x, x.id == r.id ? *other : r);
+      if (to) {
+        yielder = y;
+        break;
+      }
+    }
+    if (yielder == nullptr) {
+      spdlog::warn("event=stuck robot={} s={:.0f} waiting_for={} action=replan "
+                   "reason=\"no straight move clear of the walls\"",
+                   r.id, kStuckTime, other->id);
+      r.resend_goal = r.goal.has_value();
+      continue;
+    }
+    Robot& y = *yielder;
+    const Robot& for_robot = yielder == rp ? *other : r;
+    coordinator_.SendTo(y.id, y.fused_pose, *to, fleet::RouteEnds{*to, *to});
+    y.making_way = Robot::MakingWay{for_robot.id, for_robot.fused_pose, t + kMakeWayWait};
+    y.activity = fleet::Activity::kDocking;
+    fleet_changed_ = true;
+    spdlog::warn("event=stuck robot={} s={:.0f} waiting_for={} action=make_way by={} to=[{:.2f}, "
+                 "{:.2f}]",
+                 r.id, kStuckTime, other->id, y.id, to->x, to->y);
   }
 }
 
@@ -1413,7 +1587,9 @@ void Server::WriteStats() {
                                                                  r.fused_pose.heading}
                                                 : nlohmann::json(nullptr)},
                       {"slowed_cycles", r.slowed_cycles},
-                      {"heading_probes", r.heading_probes}});
+                      {"heading_probes", r.heading_probes},
+                      {"stuck", r.stuck},
+                      {"replans", r.replans}});
   }
   j["jobs"] = {{"store", options_.store},
                {"store_error", store_error_},

@@ -152,6 +152,41 @@ TEST_F(CoordinatorApi, TheWallGuardBrakesACommandThatCouldNotStopClearOfAWall) {
   EXPECT_THROW(Coordinator(*world_, bad), std::invalid_argument);
 }
 
+// Two carts pushed 2 m off their routes in the same cycle: the cycle plans one route again, the
+// next cycle the other (max_replans_per_cycle 1: every command waits for the cycle's plans).
+TEST_F(CoordinatorApi, OneRouteIsPlannedAgainPerCycleTheRestInTheNextCycles) {
+  Coordinator c(*world_);
+  for (const char* id : {"cart_1", "cart_2"}) c.AddRobot(id, RobotModel::Cart());
+  // Pushed south into the nurse station's opening (x 24.4 to 31.7, open to the corridor).
+  ASSERT_TRUE(c.SendTo("cart_1", Pose2{26.0, 17.45, 0.0}, Pose2{40.0, 17.45, 0.0}).ok());
+  ASSERT_TRUE(c.SendTo("cart_2", Pose2{31.0, 17.45, M_PI}, Pose2{18.0, 17.45, M_PI}).ok());
+  const auto cycle = [&](double t, double offset) {
+    RobotObservation a{"cart_1", controller::State::Zero(), controller::Input::Zero()};
+    RobotObservation b{"cart_2", controller::State::Zero(), controller::Input::Zero()};
+    a.state << 26.0, 17.45 - offset, 0.0, 0.0, 0.0;
+    b.state << 31.0, 17.45 - offset, M_PI, 0.0, 0.0;
+    const RobotObservation obs[] = {a, b};
+    c.BeginCycle(t, obs, {});
+    for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
+    c.EndCycle();
+  };
+  cycle(0.0, 0.0);
+  EXPECT_EQ(c.Robot("cart_1")->replans, 0);
+  EXPECT_EQ(c.Robot("cart_2")->replans, 0);
+  cycle(0.1, 1.3);  // both 1.3 m off: within replan_offset (1.5 m) of their progress points
+  cycle(0.2, 1.3);
+  EXPECT_EQ(c.Robot("cart_1")->replans + c.Robot("cart_2")->replans, 0);
+  cycle(0.3, 1.8);  // 1.8 m: both strayed
+  EXPECT_EQ(c.Robot("cart_1")->replans, 1);
+  EXPECT_EQ(c.Robot("cart_2")->replans, 0);
+  cycle(0.4, 1.8);
+  EXPECT_EQ(c.Robot("cart_1")->replans, 1);  // its new route starts where it is
+  EXPECT_EQ(c.Robot("cart_2")->replans, 1);
+  CoordinatorSettings bad;
+  bad.max_replans_per_cycle = 0;
+  EXPECT_THROW(Coordinator(*world_, bad), std::invalid_argument);
+}
+
 // guard_hold: where the next commands may be lost (the server), the guard rolls the robot forward
 // with the command for its validity, not one period, before braking. The same cart rolling at
 // 1.2 m/s towards the north wall, at 5 cm steps from 1.3 m to 0.2 m away: every command braked

@@ -104,6 +104,10 @@ struct CoordinatorSettings {
   double replan_offset = 1.5;
   /// s; after a failed plan the robot holds still and tries again this much later.
   double replan_retry = 2.0;
+  /// Routes planned again in one BeginCycle at most (strayed, blocked, retried): each is tens of
+  /// milliseconds (a search that fails, more), which every robot's command waits for. The others
+  /// keep their routes until a later cycle. >= 1.
+  int max_replans_per_cycle = 1;
   /// Traffic rule "keep right" (docs/fleet.md): when another robot comes towards this one within
   /// keep_right_range (m), this robot's reference moves up to keep_right_offset (m) to its right,
   /// as far as the planner's margin to walls allows.
