@@ -50,7 +50,8 @@ std::vector<ExtraPlace> TestPlaces() {
 }
 
 // Where the robots start and stop, people do not walk (rooms; see ExtraRoom): the simulator's
-// people do not avoid robots, and would walk into one standing at its start or goal. Between these
+// people give way to a robot for at most 5 s and then walk on through it (Person::WalkOn), so they
+// would walk into one standing at its start or goal. Between these
 // stretches (x 20.5 to 42 of the main corridor, the side corridor, the rest of the cross
 // corridor) they walk where the robots drive.
 std::vector<ExtraRoom> TestAreas() {
@@ -210,8 +211,8 @@ std::map<std::string, double> CommandGaps(const std::vector<sim::TruthSample>& t
   return gap;
 }
 
-// The simulator's people do not avoid robots (docs/sim.md): one may walk into a robot that has
-// stopped for it, or run into the back of a robot going its way more slowly. A robot-person
+// The simulator's people give way to a robot for at most 5 s (docs/sim.md): one may then walk into a
+// robot that has stopped for it. A robot-person
 // contact is the robot's when the robot was moving towards the person as the contact began: its
 // velocity (from the truth samples 0.1 s before the contact) along the direction from its closest
 // point to the person's exceeds 0.05 m/s. Robot to robot and robot to wall contacts always are the
@@ -299,14 +300,14 @@ void RunCrossing(const std::string& name, int domain, int people) {
 // did not arrive, before the docking, exact tracking and guard of issue 5).
 TEST(E2E, ThreeRobotsOnCrossingRoutes) { RunCrossing("crossing_empty", 6, 0); }
 
-// With 2 people walking the corridors: about 110 s. The robots keep
-// CoordinatorSettings::robot_clearance from each other (0.17 m before it).
-// DISABLED again at the end of session 7: it passed in two runs (a9438cb, a clean clone of
-// 9a218b7) and failed in a clean clone of 37e33c7: robot_2 touched a wall at 67.9 s, every robot
-// had a 0.42 s command gap (a server stall: route planning still runs on the cycle thread), and
-// 2 of 3 goals were reached in 240 s. The wall guard's 3 cm, exact since session 7, is too thin
-// for the fused pose's error (as in the packet-loss test below).
-TEST(E2E, DISABLED_ThreeRobotsOnCrossingRoutesWithPeople) { RunCrossing("crossing", 0, 2); }
+// With 2 people walking the corridors (they give way to robots, Person::WalkOn): 50 to 110 s. The
+// robots keep CoordinatorSettings::robot_clearance from each other (0.17 m before it). Enabled
+// again in session 8 after 6 passes of 6 with the guard's hold (0.3 s, ServeCoordinatorSettings),
+// people who give way and the server's stuck watch (one run of the 6 made way once). Before, it
+// failed with a person running into the back of a cart, a wall contact, a 0.42 s command gap
+// (several replans in one cycle: one per cycle since), and robots standing for minutes in each
+// other's way.
+TEST(E2E, ThreeRobotsOnCrossingRoutesWithPeople) { RunCrossing("crossing", 0, 2); }
 
 // The server is killed (SIGKILL, no goodbye): each robot's watchdog brakes within 0.4 s and it
 // stops within its emergency braking distance; a new server takes over and the robots drive on.
@@ -436,16 +437,12 @@ TEST(E2E, IsnSilentServerReportsTheBlindAreaAndSlowsRobotsThere) {
 
 // 20 % of the packets every process sends are dropped (Cyclone's XmitLossiness): the robots keep
 // moving, with no collision and no robot closer than 0.2 m to another.
-// DISABLED, the reproduction for issue 4's packet-loss must-show. Session 7's runs on this code:
-// - person 1, walking west at 1.3 m/s, ran into the back of the westbound cart braking for the
-//   oncoming bed (3 runs of 3); since then a contact counts as the robot's only when the robot
-//   moved towards the person (RobotCollisions);
-// - the cart from the cross corridor never moved: its RobotInfo was lost, the ISN clouds put its
-//   own returns into the map, and its start overlapped them (fixed: unannounced robots' boxes are
-//   kept out of the clouds, serve_command.cpp);
-// - then 1 run of 2 passed, the other had robot_2 touch a wall at 37 s: with lost commands and
-//   3 cm of localisation noise the guard's 3 cm (exact since session 7) is too thin.
-TEST(E2E, DISABLED_TwentyPercentPacketLossRobotsKeepMovingSafely) {
+// Session 7's failures: person 1, walking west at 1.3 m/s, ran into the back of the westbound cart
+// braking for the oncoming bed (people give way since session 8); the cart from the cross corridor
+// never moved (its RobotInfo was lost, the ISN clouds put its own returns into the map: unannounced
+// robots' boxes are kept out of the clouds since); robot_2 touched a wall at 37 s with lost commands
+// (the guard rolls a command forward for its 0.3 s validity since session 8, and keeps 5 cm).
+TEST(E2E, TwentyPercentPacketLossRobotsKeepMovingSafely) {
   Ward ward("loss", Domain(3), 200);
   ward.StartServe(kCrossingGoals);
   ward.StartSim(kCrossingRobots, 2);
