@@ -131,15 +131,20 @@ bool Person::WalkOn(double dt, std::span<const controller::ConvexPolygon> robots
                     double max_wait) {
   if (!WouldWalkInto(robots)) {
     waited_ = 0.0;
-    passing_ = false;
-  } else if (!passing_ && waited_ < max_wait - 1e-9) {
+    Advance(dt);
+    return false;
+  }
+  if (waited_ < max_wait - 1e-9) {
     waited_ += dt;
     return true;
-  } else {
-    passing_ = true;  // waited long enough: on past it, until the way ahead is clear again
   }
-  Advance(dt);
-  return false;
+  // Waited long enough: back the way it came (to the waypoint it last left).
+  waited_ = 0.0;
+  std::swap(from_, to_);
+  const Vec2 d = walkways_->waypoints()[static_cast<std::size_t>(to_)] - position_;
+  if (d.norm() > 1e-9) heading_ = std::atan2(d.y(), d.x());
+  ++turned_back_;
+  return true;
 }
 
 void Person::Advance(double dt) {

@@ -50,8 +50,8 @@ std::vector<ExtraPlace> TestPlaces() {
 }
 
 // Where the robots start and stop, people do not walk (rooms; see ExtraRoom): the simulator's
-// people give way to a robot for at most 5 s and then walk on through it (Person::WalkOn), so they
-// would walk into one standing at its start or goal. Between these
+// people give way to a robot for at most 5 s and then turn back (Person::WalkOn), and one standing
+// at its start or goal would turn them back all the time. Between these
 // stretches (x 20.5 to 42 of the main corridor, the side corridor, the rest of the cross
 // corridor) they walk where the robots drive.
 std::vector<ExtraRoom> TestAreas() {
@@ -211,8 +211,8 @@ std::map<std::string, double> CommandGaps(const std::vector<sim::TruthSample>& t
   return gap;
 }
 
-// The simulator's people give way to a robot for at most 5 s (docs/sim.md): one may then walk into a
-// robot that has stopped for it. A robot-person
+// The simulator's people give way to a robot in their way (docs/sim.md), but one may still come
+// into contact with a robot from the side, or while a robot turns. A robot-person
 // contact is the robot's when the robot was moving towards the person as the contact began: its
 // velocity (from the truth samples 0.1 s before the contact) along the direction from its closest
 // point to the person's exceeds 0.05 m/s. Robot to robot and robot to wall contacts always are the

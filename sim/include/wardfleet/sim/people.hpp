@@ -56,11 +56,12 @@ class Person {
   bool WouldWalkInto(std::span<const controller::ConvexPolygon> outlines, double look_ahead = 0.5,
                      double clearance = 0.2) const;
   /// Walks on for dt seconds, giving way: while walking on would take it into one of `robots`
-  /// (WouldWalkInto) it waits instead, for at most `max_wait` seconds in a row; then it walks on
-  /// (in a ward a person steps round a bed that stands for them; here the square passes through).
-  /// Returns whether it waited this step.
+  /// (WouldWalkInto) it waits instead, for at most `max_wait` seconds in a row; then it turns back
+  /// the way it came (towards the waypoint it last left), as a person does whose way a standing bed
+  /// blocks. Returns whether it waited (or turned) this step rather than walked.
   bool WalkOn(double dt, std::span<const controller::ConvexPolygon> robots, double max_wait = 5.0);
   double waited() const { return waited_; }  ///< s, waiting in a row so far
+  int turned_back() const { return turned_back_; }
   controller::Vec2 position() const { return position_; }
   double heading() const { return heading_; }
   double speed() const { return speed_; }
@@ -75,7 +76,7 @@ class Person {
   controller::Vec2 position_ = controller::Vec2::Zero();
   double heading_ = 0.0, speed_ = 0.0;
   double waited_ = 0.0;
-  bool passing_ = false;
+  int turned_back_ = 0;
 };
 
 }  // namespace wardfleet::sim
