@@ -9,6 +9,7 @@ wardfleet_module(server
     src/validation.cpp
     src/localisation.cpp
     src/heading_probe.cpp
+    src/stuck_watch.cpp
     src/delay.cpp
     src/isn_health.cpp
     src/speed_limit.cpp

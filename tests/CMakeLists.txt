@@ -84,6 +84,7 @@ wardfleet_tests(server_units
     server/validation_test.cpp
     server/localisation_test.cpp
     server/heading_probe_test.cpp
+    server/stuck_watch_test.cpp
     server/delay_test.cpp
     server/isn_health_test.cpp
   LIBRARIES wardfleet::server)

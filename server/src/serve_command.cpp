@@ -54,6 +54,7 @@
 #include "wardfleet/server/localisation.hpp"
 #include "wardfleet/server/run_stats.hpp"
 #include "wardfleet/server/speed_limit.hpp"
+#include "wardfleet/server/stuck_watch.hpp"
 #include "wardfleet/server/validation.hpp"
 #include "worker_pool.hpp"
 
@@ -71,17 +72,7 @@ constexpr double kFleetStatePeriod = 1.0;    // s
 constexpr double kWarnInterval = 1.0;        // s between repeats of one rate-limited warning
 constexpr double kRouteWindow = 5.0;         // s of route checked against the blind area
 constexpr int kStopCycles = 20;              // braking commands at shutdown, at most (2 s)
-// The stuck watch (docs/server.md, "Stuck robots"): a robot on its way that has not moved
-// kStuckDistance nor turned kStuckTurn for kStuckTime is stuck; another robot within kStuckRange
-// is what it waits for.
-constexpr double kStuckTime = 20.0;            // s
-constexpr double kStuckDistance = 0.3;         // m
-constexpr double kStuckTurn = 0.3;             // rad
-constexpr double kStuckRange = 5.0;            // m
-constexpr double kMakeWayDistance = 2.0;       // m, at most (then 1.5, 1)
-constexpr double kMakeWayWallClearance = 0.1;  // m, of the footprint swept
-constexpr double kMakeWayRobotClearance = 0.3; // m, from the other robots
-constexpr double kMakeWayWait = 20.0;          // s, at most, for the other to move on
+constexpr double kMakeWayWallClearance = 0.1;  // m, of the footprint a robot making way sweeps
 
 // The coordinator as the server runs it (docs/server.md, "Guard"): a command may be lost on its
 // way, and the robot then applies its last one for that one's validity before its watchdog brakes;
@@ -134,17 +125,6 @@ struct Robot {
   std::optional<HeadingProbe> probe;
   bool probe_gave_up = false;  // routed with the likelier heading
   double probe_started = 0.0;  // server s
-  // Stuck watch (robots with --goal or on the tour; the job manager watches its own): where and
-  // when it last made progress, and the straight move it makes to get out of another's way.
-  Pose2 progress_pose;
-  double progress_time = 0.0;
-  struct MakingWay {
-    std::string other;  // the robot it makes way for
-    Pose2 other_pose;   // where that one was when it began
-    double until = 0.0;  // server s
-  };
-  std::optional<MakingWay> making_way;
-  int stuck = 0;  // times it was stuck
   int replans = 0;  // the coordinator's count, as last logged
   int heading_probes = 0;
   // Jobs: a robot without a --goal, when there is no --tour, is the job manager's (which adds it
@@ -268,11 +248,9 @@ class Server {
              double t);
   void Between(double deadline);
   void SendGoals();
-  // The stuck watch (docs/server.md, "Stuck robots"), before SendGoals.
+  // The stuck watch (stuck_watch.hpp) for the robots with a --goal or on the tour, before
+  // SendGoals.
   void WatchProgress(double t);
-  // A straight move along `r`'s own axis away from `other`, 1 to 2 m, clear of the walls and the
-  // robots; nullopt when there is none.
-  std::optional<Pose2> MakeWayMove(const Robot& r, const Robot& other) const;
   // Whether the rectangle (length x width on `centre`) keeps wall_clearance from the walls and
   // fixtures (exact), touches nothing observed, and keeps others_clearance from `others`.
   bool AreaClear(const Pose2& centre, double length, double width, double wall_clearance,
@@ -296,6 +274,7 @@ class Server {
   std::map<std::string, std::string> homes_;  // --home: job robot -> place
   map::WorldMap world_;
   map::ExactClearance solid_;  // the facility's walls and fixtures, exact (the heading probe's)
+  StuckWatch stuck_watch_;
   fleet::Coordinator coordinator_;
 
   // Shared between the receiver and the cycle.
@@ -963,8 +942,8 @@ void Server::Cycle(double t0) {
       spdlog::debug("event=fallback robot={} status={}", r.id, controller::ToString(c.status));
     }
     if (c.activity != r.activity) {
-      if (c.activity == fleet::Activity::kArrived && r.making_way) {
-        spdlog::info("event=made_way robot={} for={}", r.id, r.making_way->other);
+      if (c.activity == fleet::Activity::kArrived && stuck_watch_.making_way(r.id)) {
+        spdlog::info("event=made_way robot={}", r.id);
       } else if (c.activity == fleet::Activity::kArrived && r.goal) {
         // (Once per goal: a robot that made way at its goal drives back to it.)
         if (r.goals_reached < r.goals_sent) ++r.goals_reached;
@@ -1197,123 +1176,60 @@ void Server::Between(double deadline) {
   }
 }
 
-std::optional<Pose2> Server::MakeWayMove(const Robot& r, const Robot& other) const {
-  const Pose2& p = r.fused_pose;
-  const Vec2 axis(std::cos(p.heading), std::sin(p.heading));
-  const Vec2 away(p.x - other.fused_pose.x, p.y - other.fused_pose.y);
-  const double sign = axis.dot(away) >= 0.0 ? 1.0 : -1.0;
-  std::vector<controller::Obstacle> robots;
-  for (const Robot* o : view_) {
-    if (o == &r || !o->has_pose) continue;
-    robots.push_back(controller::Obstacle::Box(0, o->fused_pose, o->model.geometry.length,
-                                               o->model.geometry.width));
-  }
-  for (const double d : {kMakeWayDistance, 0.75 * kMakeWayDistance, 0.5 * kMakeWayDistance}) {
-    const Pose2 to{p.x + sign * d * axis.x(), p.y + sign * d * axis.y(), p.heading};
-    const Pose2 middle{0.5 * (p.x + to.x), 0.5 * (p.y + to.y), p.heading};
-    // The footprint swept from here to there.
-    if (AreaClear(middle, r.model.geometry.length + d, r.model.geometry.width, kMakeWayWallClearance,
-                  robots, kMakeWayRobotClearance)) {
-      return to;
-    }
-  }
-  return std::nullopt;
-}
-
 void Server::WatchProgress(double t) {
-  auto find = [&](const std::string& id) -> Robot* {
-    for (Robot* o : view_) {
-      if (o->id == id) return o;
-    }
-    return nullptr;
-  };
+  std::vector<WatchedRobot> robots;
+  std::map<std::string, Robot*> by_id;
   for (Robot* rp : view_) {
-    Robot& r = *rp;
-    if (r.managed || !r.in_coordinator || !r.has_pose) continue;
-    if (r.making_way) {
-      // Until the other has moved on 1 m (or time is up): then its own goal again, from here.
-      const Robot* o = find(r.making_way->other);
-      const bool other_moved =
-          o == nullptr || !o->online ||
-          std::hypot(o->fused_pose.x - r.making_way->other_pose.x,
-                     o->fused_pose.y - r.making_way->other_pose.y) > 1.0;
-      if ((r.activity == fleet::Activity::kArrived && other_moved) || t >= r.making_way->until) {
-        spdlog::info("event=resumes robot={} place={} after=\"made way for {}\"", r.id,
-                     r.goal.value_or("-"), r.making_way->other);
-        r.making_way.reset();
+    const Robot& r = *rp;
+    if (!r.online || !r.has_pose) {
+      stuck_watch_.Forget(r.id);
+      continue;
+    }
+    // Every robot the server localises is one the others may wait for; only its own (--goal, tour)
+    // are watched and moved.
+    const bool own = !r.managed && r.in_coordinator;
+    WatchedRobot w;
+    w.id = r.id;
+    w.kind = r.model.kind;
+    w.length = r.model.geometry.length;
+    w.width = r.model.geometry.width;
+    w.pose = r.fused_pose;
+    w.on_its_way = own && (r.activity == fleet::Activity::kDriving ||
+                           r.activity == fleet::Activity::kTurning ||
+                           r.activity == fleet::Activity::kDocking);
+    w.arrived = r.activity == fleet::Activity::kArrived;
+    w.movable = own && r.goal.has_value();
+    robots.push_back(w);
+    by_id[r.id] = rp;
+  }
+  const auto clear = [&](const Pose2& centre, double length, double width) {
+    return AreaClear(centre, length, width, kMakeWayWallClearance, {}, 0.0);
+  };
+  const double stuck_s = stuck_watch_.settings().stuck_time;
+  for (const StuckAction& a : stuck_watch_.Update(t, robots, clear)) {
+    Robot& r = *by_id.at(a.robot);
+    switch (a.kind) {
+      case StuckAction::Kind::kReplan:
+        spdlog::warn("event=stuck robot={} s={:.0f} action=replan{}", a.stuck, stuck_s,
+                     a.other.empty() ? std::string()
+                                     : fmt::format(" waiting_for={} reason=\"no straight move "
+                                                   "clear of the walls and robots\"",
+                                                   a.other));
         r.resend_goal = r.goal.has_value();
-        r.progress_pose = r.fused_pose;
-        r.progress_time = t;
-      }
-      continue;
-    }
-    const bool driving = r.activity == fleet::Activity::kDriving ||
-                         r.activity == fleet::Activity::kTurning ||
-                         r.activity == fleet::Activity::kDocking;
-    if (!driving ||
-        std::hypot(r.fused_pose.x - r.progress_pose.x, r.fused_pose.y - r.progress_pose.y) >
-            kStuckDistance ||
-        std::abs(controller::WrapAngle(r.fused_pose.heading - r.progress_pose.heading)) >
-            kStuckTurn) {
-      r.progress_pose = r.fused_pose;
-      r.progress_time = t;
-      continue;
-    }
-    if (t - r.progress_time < kStuckTime) continue;
-    r.progress_pose = r.fused_pose;
-    r.progress_time = t;
-    ++r.stuck;
-    // What does it wait for? The nearest other robot within kStuckRange.
-    Robot* other = nullptr;
-    double nearest = kStuckRange;
-    for (Robot* o : view_) {
-      if (o == rp || !o->has_pose || !o->online) continue;
-      const double d = std::hypot(o->fused_pose.x - r.fused_pose.x, o->fused_pose.y - r.fused_pose.y);
-      if (d < nearest) {
-        nearest = d;
-        other = o;
-      }
-    }
-    if (other == nullptr) {
-      spdlog::warn("event=stuck robot={} s={:.0f} action=replan", r.id, kStuckTime);
-      r.resend_goal = r.goal.has_value();
-      continue;
-    }
-    // One of the two makes way, by a straight move away from the other along its own axis: the
-    // cart for a bed, else the later id (the coordinator's right of way lets the bed, then the
-    // smaller id, go first); the other one if that one cannot (or is not this server's to move).
-    auto movable = [&](const Robot& x) {
-      return !x.managed && x.in_coordinator && !x.making_way && x.goal.has_value();
-    };
-    const bool r_first = r.model.kind != other->model.kind ? r.model.kind == fleet::RobotKind::kCart
-                                                           : r.id > other->id;
-    Robot* yielder = nullptr;
-    std::optional<Pose2> to;
-    for (Robot* y : r_first ? std::array<Robot*, 2>{rp, other} : std::array<Robot*, 2>{other, rp}) {
-      Robot& x = *y;
-      if (!movable(x)) continue;
-      to = MakeWayMove(x, x.id == r.id ? *other : r);
-      if (to) {
-        yielder = y;
         break;
-      }
+      case StuckAction::Kind::kMakeWay:
+        coordinator_.SendTo(r.id, r.fused_pose, a.to, fleet::RouteEnds{a.to, a.to});
+        r.activity = fleet::Activity::kDocking;
+        fleet_changed_ = true;
+        spdlog::warn("event=stuck robot={} s={:.0f} action=make_way by={} for={} to=[{:.2f}, {:.2f}]",
+                     a.stuck, stuck_s, a.robot, a.other, a.to.x, a.to.y);
+        break;
+      case StuckAction::Kind::kResume:
+        spdlog::info("event=resumes robot={} place={} after=\"made way for {}\"", r.id,
+                     r.goal.value_or("-"), a.other);
+        r.resend_goal = r.goal.has_value();
+        break;
     }
-    if (yielder == nullptr) {
-      spdlog::warn("event=stuck robot={} s={:.0f} waiting_for={} action=replan "
-                   "reason=\"no straight move clear of the walls\"",
-                   r.id, kStuckTime, other->id);
-      r.resend_goal = r.goal.has_value();
-      continue;
-    }
-    Robot& y = *yielder;
-    const Robot& for_robot = yielder == rp ? *other : r;
-    coordinator_.SendTo(y.id, y.fused_pose, *to, fleet::RouteEnds{*to, *to});
-    y.making_way = Robot::MakingWay{for_robot.id, for_robot.fused_pose, t + kMakeWayWait};
-    y.activity = fleet::Activity::kDocking;
-    fleet_changed_ = true;
-    spdlog::warn("event=stuck robot={} s={:.0f} waiting_for={} action=make_way by={} to=[{:.2f}, "
-                 "{:.2f}]",
-                 r.id, kStuckTime, other->id, y.id, to->x, to->y);
   }
 }
 
@@ -1588,7 +1504,7 @@ void Server::WriteStats() {
                                                 : nlohmann::json(nullptr)},
                       {"slowed_cycles", r.slowed_cycles},
                       {"heading_probes", r.heading_probes},
-                      {"stuck", r.stuck},
+                      {"stuck", stuck_watch_.times_stuck(r.id)},
                       {"replans", r.replans}});
   }
   j["jobs"] = {{"store", options_.store},
