@@ -814,7 +814,9 @@ void Server::Cycle(double t0) {
   }
   // Robots not yet routed because their heading is ambiguous probe it; the routed robots avoid
   // them as standing boxes (they move a few centimetres at walking pace).
-  {
+  const bool any_unrouted = std::any_of(live.begin(), live.end(),
+                                        [](const Snapshot& s) { return !s.robot->in_coordinator; });
+  if (any_unrouted) {  // (rare: not every cycle's work)
     std::vector<controller::Obstacle> boxes;  // every localised robot
     for (const Snapshot& s : live) {
       const auto& g = s.robot->model.geometry;
