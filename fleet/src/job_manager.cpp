@@ -51,9 +51,24 @@ controller::Pose2 PoseAlong(const std::vector<controller::Pose2>& route,
   return route.back();
 }
 
+// Section names for events; a run of one corridor's segments as one: corridor_side/3-9.
 std::string Names(const std::vector<Passage>& passages) {
   std::string out;
-  for (const Passage& p : passages) out += (out.empty() ? "" : ", ") + p.section;
+  for (std::size_t i = 0; i < passages.size();) {
+    const std::string& name = passages[i].section;
+    const std::size_t slash = name.rfind('/');
+    std::size_t j = i + 1;
+    if (slash != std::string::npos) {
+      const std::string stem = name.substr(0, slash + 1);
+      while (j < passages.size() && passages[j].section.rfind(stem, 0) == 0 &&
+             passages[j].section.find('/', stem.size()) == std::string::npos) {
+        ++j;
+      }
+    }
+    out += (out.empty() ? "" : ", ") + name;
+    if (j > i + 1) out += "-" + passages[j - 1].section.substr(slash + 1);
+    i = j;
+  }
   return out;
 }
 
@@ -67,6 +82,12 @@ constexpr double kShuntWait = 15.0;
 constexpr double kShuntLengths[] = {1.0, 1.5, 2.0, 2.5, 3.0};
 constexpr double kShuntWallClearance = 0.1;
 constexpr double kShuntRobotClearance = 0.3;
+// Backing out of a squeeze (a robot stuck with no robot near): tried when it stands closer than
+// kBackOutNearWall m to a wall; m, the straight moves tried; m, how much farther from the walls
+// it must end.
+constexpr double kBackOutNearWall = 0.15;
+constexpr double kBackOutLengths[] = {0.5, 0.8, 1.2};
+constexpr double kBackOutGain = 0.05;
 constexpr double kShuntGain = 0.8;
 
 // m; a robot waiting for a chain keeps its footprint this far from the chain's sections, and a
@@ -74,6 +95,20 @@ constexpr double kShuntGain = 0.8;
 // waiting at the corner of the cross corridor's mouth (its centre 0.4 m outside) stood in the way
 // of the cart it waited for, which had to turn out past it (30 jobs, seed 1).
 constexpr double kWaitClearance = 0.1;
+// m; a robot this close to a place's pose stands at it.
+constexpr double kStandingAt = 1.0;
+// m along a stuck robot's route, and m from the footprint swept along it: a robot there is what it
+// waits for.
+constexpr double kBlockerLookahead = 4.0;
+constexpr double kBlockerClearance = 0.2;
+// m; a robot stands in a door (SectionReservations::SetOccupied) when its footprint reaches this
+// close to the door's wall line within the opening.
+constexpr double kOpeningDepth = 0.3;
+// A wait pose keeps this far (m) from the swept path of the next kWaitSweep m of the routes of the
+// robots it waits for, on its route or beside it by one of kWaitOffsets (m, to its left).
+constexpr double kWaitSweepClearance = 0.3;
+constexpr double kWaitSweep = 25.0;
+constexpr double kWaitOffsets[] = {0.0, -0.3, 0.3, -0.6, 0.6, -0.9, 0.9};
 constexpr double kMouthDepth = 1.5;
 
 // The area a robot waiting for `section` keeps out of (a corridor's polygon lengthened by
@@ -227,6 +262,25 @@ Job& JobManager::Apply(const std::string& job_id, JobState to, double now,
   return job;
 }
 
+const map::Place* JobManager::StandingAt(const ManagedRobot& r) const {
+  if (r.mode == RobotMode::kOffline && r.leg == Leg::kNone) return nullptr;  // out of the fleet
+  for (const map::Place& p : facility_.places) {
+    if (Distance(r.pose, p.pose) < kStandingAt) return &p;
+  }
+  return nullptr;
+}
+
+bool JobManager::InRoomOf(const ManagedRobot& r, const std::string& place) const {
+  if (r.mode == RobotMode::kOffline && r.leg == Leg::kNone) return false;
+  const map::Place* p = facility_.FindPlace(place);
+  if (p == nullptr || p->room.empty()) return false;
+  int places = 0;
+  for (const map::Place& q : facility_.places) places += q.room == p->room ? 1 : 0;
+  if (places != 1) return false;  // a supply room with two pickups takes two robots
+  const map::Area* room = facility_.FindRoom(p->room);
+  return room != nullptr && map::PolygonContains(room->polygon, {r.pose.x, r.pose.y});
+}
+
 void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
   if (r.mode == mode) return;
   if (r.mode == RobotMode::kWorking && r.working_since >= 0.0) {
@@ -241,13 +295,21 @@ void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
 void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, double now) {
   r.shunt.reset();  // a leg to a place ends any straight back-off
   r.shunt_until = -1.0;
+  if (leg != Leg::kBackOff) r.yield_for.clear();
   r.leg = leg;
   r.destination = place;
   r.progress_pose = r.pose;
   r.progress_time = now;
-  // A destination another robot is going to or standing at waits (a bay holds one bed).
+  // A destination another robot is going to or standing at waits (a bay holds one bed; a bed
+  // sent to the bay a bed with its patient was leaving stood in the door, neither getting by).
+  // One that waits for it too is not going there: two robots waiting for bay_01, each for the
+  // other, stood for an hour, and every robot needing the door one of them stood in with them.
   for (const auto& [id, other] : robots_) {
-    if (id == r.id || other.destination != place) continue;
+    const map::Place* at = StandingAt(other);
+    const bool going = other.destination == place && !other.pending;
+    if (id == r.id || (!going && (at == nullptr || at->name != place) && !InRoomOf(other, place))) {
+      continue;
+    }
     if (other.mode == RobotMode::kOffline && other.leg == Leg::kNone) continue;
     if (!r.pending) Event(now, r.id, r.job_id, "waits: " + place + " is taken by " + id);
     r.pending = true;
@@ -407,34 +469,16 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
           "reserves " + Names(c.passages) + " (" + Fmt(c.entry_s - r.route_progress) + " m ahead)");
     return;
   }
-  // Not granted: it waits on its route before the chain's entry, its half length and 0.6 m short
-  // of it or more: its centre outside every section and its footprint clear of the chain's
-  // sections and their mouths (KeepOutArea), at the last such point ahead of it; or where it
-  // stands.
+  // Not granted: it waits on or beside its route before the chain's entry, its half length and
+  // 0.6 m short of it or more: its centre outside every section, its footprint clear of the
+  // chain's sections and their mouths (KeepOutArea) and off the way of the robots it waits for
+  // (WaitPose); or where it stands.
   std::vector<controller::ConvexPolygon> keep_out;
   for (const Passage& p : c.passages) {
     if (const NarrowSection* n = reservations_.Find(p.section)) keep_out.push_back(KeepOutArea(*n));
   }
   const double stop_s = c.entry_s - (0.5 * r.length + kSectionClearance);
-  std::optional<controller::Pose2> wait;
-  for (double s = stop_s; s > r.route_progress + 0.5; s -= 0.25) {
-    const controller::Pose2 q = PoseAlong(r.route, r.route_s, s);
-    bool inside = false;
-    for (const NarrowSection& n : reservations_.sections()) {
-      inside = inside || map::PolygonContains(n.polygon, {q.x, q.y});
-    }
-    const controller::ConvexPolygon footprint =
-        controller::ConvexPolygon::Rectangle(q, r.length, r.width);
-    for (const controller::ConvexPolygon& area : keep_out) {
-      if (inside) break;
-      const controller::DistanceResult d = controller::Distance(footprint, area);
-      inside = d.overlap || d.distance < kWaitClearance;
-    }
-    if (!inside) {
-      wait = q;
-      break;
-    }
-  }
+  const std::optional<controller::Pose2> wait = WaitPose(r, c, keep_out, stop_s);
   r.section_wait = true;
   const std::string by = reservations_.BlockedBy(r.id);
   Event(now, r.id, r.job_id,
@@ -445,6 +489,72 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
   } else {
     coordinator_.Stop(r.id);
   }
+}
+
+std::optional<controller::Pose2> JobManager::WaitPose(
+    const ManagedRobot& r, const SectionChain& chain,
+    const std::vector<controller::ConvexPolygon>& keep_out, double stop_s) const {
+  // What the robots it waits for will sweep: the rest of the route of every other robot that holds
+  // or asked for a section of the chain, kWaitSweep m of it. A wait pose on it makes the robot it
+  // waits for stop for it (a cart waiting at the cross corridor's mouth for the cart coming up it,
+  // which had to turn out past it; a bed waiting before the lobby door for the bed coming out).
+  std::vector<controller::ConvexPolygon> sweep;
+  for (const auto& [id, o] : robots_) {
+    if (id == r.id || o.route.size() < 2) continue;
+    bool claims = false;
+    for (const Passage& mine : chain.passages) {
+      for (const Passage& theirs : reservations_.Claimed(id)) {
+        claims = claims || theirs.section == mine.section;
+      }
+    }
+    if (!claims) continue;
+    const double end = std::min(o.route_s.back(), o.route_progress + kWaitSweep);
+    for (double s = o.route_progress; s <= end; s += 0.5) {
+      sweep.push_back(
+          controller::ConvexPolygon::Rectangle(PoseAlong(o.route, o.route_s, s), o.length, o.width));
+    }
+  }
+  // Candidates on its route from stop_s back towards it, on the route or beside it (to its right
+  // first: the side the traffic rules keep to), each with its centre outside every section, its
+  // footprint kWaitClearance clear of the chain's keep-out areas and of the walls. The best: clear
+  // of the sweep by kWaitSweepClearance, nearest the entry, least offset; when none is clear, the
+  // one farthest from the sweep.
+  std::optional<controller::Pose2> best;
+  double best_cost = kInf;
+  for (double s = stop_s; s > r.route_progress + 0.5; s -= 0.25) {
+    if (stop_s - s > best_cost) break;  // farther back cannot beat what was found
+    const controller::Pose2 q = PoseAlong(r.route, r.route_s, s);
+    for (const double offset : kWaitOffsets) {
+      if (offset != 0.0 && sweep.empty()) break;
+      const controller::Pose2 p{q.x - offset * std::sin(q.heading),
+                                q.y + offset * std::cos(q.heading), q.heading};
+      bool ok = true;
+      for (const NarrowSection& n : reservations_.sections()) {
+        ok = ok && !map::PolygonContains(n.polygon, {p.x, p.y});
+      }
+      if (!ok) continue;
+      const controller::ConvexPolygon footprint =
+          controller::ConvexPolygon::Rectangle(p, r.length, r.width);
+      for (const controller::ConvexPolygon& area : keep_out) {
+        const controller::DistanceResult d = controller::Distance(footprint, area);
+        ok = ok && !d.overlap && d.distance >= kWaitClearance;
+      }
+      if (!ok || (offset != 0.0 && solid_.At(p, r.length, r.width) < kWaitClearance)) continue;
+      double clearance = kWaitSweepClearance;
+      for (const controller::ConvexPolygon& o : sweep) {
+        const controller::DistanceResult d = controller::Distance(footprint, o);
+        clearance = std::min(clearance, d.overlap ? 0.0 : d.distance);
+      }
+      const double cost = clearance >= kWaitSweepClearance
+                              ? (stop_s - s) + 3.0 * std::abs(offset)
+                              : 1000.0 - 100.0 * clearance + (stop_s - s);
+      if (cost < best_cost) {
+        best_cost = cost;
+        best = p;
+      }
+    }
+  }
+  return best;
 }
 
 void JobManager::TrackProgress(ManagedRobot& r) {
@@ -501,11 +611,19 @@ void JobManager::ReleaseLeft(ManagedRobot& r) {
     const bool entered = r.sections_entered.count(p.section) > 0;
     // Left for good: out of it after being inside, near the end of its passage (a route that
     // leaves a section and comes back into it keeps it), or well past its end along the route
-    // even if its centre never was inside (its rear is out too).
-    const bool left =
+    // even if its centre never was inside (its rear is out too). A corridor's segment is given up
+    // only once the whole footprint is out: the next segment is no wall between it and a robot
+    // granted the one behind.
+    bool left =
         r.route.empty() ? entered
                         : (entered && r.route_progress >= p.exit_s - 1.0) ||
                               r.route_progress > p.exit_s + 0.5 * r.length + 0.5;
+    if (left && n != nullptr && n->segment > 0) {
+      const controller::DistanceResult d =
+          controller::Distance(controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width),
+                               controller::ConvexPolygon::FromVertices(n->polygon));
+      left = !d.overlap && d.distance >= kWaitClearance;
+    }
     if (left) {
       reservations_.Release(r.id, p.section);
       r.sections_entered.erase(p.section);
@@ -518,6 +636,44 @@ void JobManager::ReleaseLeft(ManagedRobot& r) {
 }
 
 void JobManager::WatchSections(double now) {
+  // Where every robot stands, whatever its mode: a section is granted to nobody else while a robot
+  // that does not hold it stands in it (a bed sent back down the side corridor was granted the
+  // segment the bed behind it stood in, and both stood for the rest of the run).
+  if (section_shapes_.size() != reservations_.sections().size()) {
+    // A door's section reaches 1.5 m either side, across half the 3 m main corridor: a robot
+    // driving or waiting along the corridor in front of a door is not in it. Only its opening
+    // counts (0.3 m either side of the wall).
+    section_shapes_.clear();
+    for (const NarrowSection& n : reservations_.sections()) {
+      if (!n.door) {
+        section_shapes_.push_back(controller::ConvexPolygon::FromVertices(n.polygon));
+        continue;
+      }
+      const controller::Vec2 along(-n.axis.y(), n.axis.x());
+      const controller::Vec2 a = 0.5 * n.width * along, d = kOpeningDepth * n.axis;
+      const std::vector<controller::Vec2> opening{n.center - a - d, n.center + a - d,
+                                                  n.center + a + d, n.center - a + d};
+      section_shapes_.push_back(controller::ConvexPolygon::FromVertices(opening));
+    }
+  }
+  for (const auto& [id, r] : robots_) {
+    std::vector<std::string> in;
+    const controller::ConvexPolygon footprint =
+        controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width);
+    const double reach = 0.5 * std::hypot(r.length, r.width);
+    for (std::size_t i = 0; i < section_shapes_.size(); ++i) {
+      const NarrowSection& n = reservations_.sections()[i];
+      bool near = false;
+      for (std::size_t k = 0; k < n.polygon.size() && !near; ++k) {
+        const controller::Vec2& a = n.polygon[k];
+        const controller::Vec2& b = n.polygon[(k + 1) % n.polygon.size()];
+        near = controller::PointSegmentDistance({r.pose.x, r.pose.y}, {a, b}) < reach;
+      }
+      near = near || map::PolygonContains(n.polygon, {r.pose.x, r.pose.y});
+      if (near && controller::Distance(footprint, section_shapes_[i]).overlap) in.push_back(n.name);
+    }
+    reservations_.SetOccupied(id, r.width, std::move(in));
+  }
   for (auto& [id, r] : robots_) {
     if (r.mode == RobotMode::kOffline || r.mode == RobotMode::kError) continue;
     const bool on_leg = Driving(r.leg) && !r.pending && r.mode != RobotMode::kPaused;
@@ -543,9 +699,13 @@ void JobManager::WatchSections(double now) {
     ReleaseLeft(r);
     if (on_leg) AskForChain(r, now);
   }
-  for (const std::string& id : reservations_.GrantWaiting()) {
-    ManagedRobot& r = robots_.at(id);
-    if (!r.section_wait) continue;
+  // Every waiting robot granted since it asked: here, or in another robot's Request (which grants
+  // what it can too: a cart granted that way stood waiting for the rest of the run, holding what
+  // it had been granted).
+  reservations_.GrantWaiting();
+  BreakWaitCycles(now);
+  for (auto& [id, r] : robots_) {
+    if (!r.section_wait || reservations_.Claimed(id).empty() || !reservations_.Granted(id)) continue;
     r.section_wait = false;
     if (r.mode == RobotMode::kPaused || r.mode == RobotMode::kOffline ||
         r.mode == RobotMode::kError || r.destination.empty()) {
@@ -859,8 +1019,8 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
           return;
         }
         Event(now, r.id, r.job_id,
-              "made way for " + r.shunt_for + ": resumes " + ToString(r.resume_leg) + " " +
-                  r.resume_destination);
+              (r.shunt_for.empty() ? std::string("backed out") : "made way for " + r.shunt_for) +
+                  ": resumes " + ToString(r.resume_leg) + " " + r.resume_destination);
         r.shunt.reset();
         r.shunt_for.clear();
         r.shunt_until = -1.0;
@@ -920,7 +1080,16 @@ void JobManager::AllocateJobs(double now) {
     return a->id() < b->id();
   });
   std::set<std::string> pickups;
-  for (const auto& [rid, r] : robots_) pickups.insert(r.destination);
+  for (const auto& [rid, r] : robots_) {
+    pickups.insert(r.destination);
+    // Where a working robot stands (an idle one may take the job there itself, and is sent away
+    // otherwise: the robot sent there waits for it in SendRobot).
+    if (r.mode == RobotMode::kIdle) continue;
+    if (const map::Place* at = StandingAt(r)) pickups.insert(at->name);
+    for (const map::Place& p : facility_.places) {
+      if (InRoomOf(r, p.name)) pickups.insert(p.name);
+    }
+  }
   std::vector<Job> queued;
   for (const Job* job : waiting) {
     if (pickups.insert(job->request.pickup).second) queued.push_back(*job);
@@ -953,9 +1122,13 @@ void JobManager::AllocateJobs(double now) {
 std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
                                                      const ManagedRobot& other) const {
   // Not while it is inside a narrow section it holds (a move would leave it unannounced), nor
-  // while it waits for a place or a chain. A chain it holds but has not entered it gives up
+  // while it waits for a place. A chain it holds but has not entered, or waits for, it gives up
   // (FollowRoute) and asks for again when it resumes.
-  if (!r.sections_entered.empty() || r.pending || r.section_wait) return std::nullopt;
+  if (!r.sections_entered.empty() || r.pending) return std::nullopt;
+  // A robot waiting for a chain holds nothing of it: it may make way (it asks again after).
+  if (r.section_wait && reservations_.Granted(r.id) && !reservations_.Claimed(r.id).empty()) {
+    return std::nullopt;
+  }
   const controller::Vec2 here(r.pose.x, r.pose.y), them(other.pose.x, other.pose.y);
   const controller::Vec2 axis(std::cos(r.pose.heading), std::sin(r.pose.heading));
   const double now_apart = (here - them).norm();
@@ -983,14 +1156,7 @@ std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
       const controller::Pose2 to{end.x(), end.y(), r.pose.heading};
       // Nor through a door (a bed made way 3 m ahead into a patient room, and stuck in it).
       ok = ok && Passages(reservations_.sections(), {r.pose, to}).empty();
-      const controller::ConvexPolygon footprint =
-          controller::ConvexPolygon::Rectangle(to, r.length, r.width);
-      for (const auto& [id, o] : robots_) {
-        if (!ok || id == r.id) continue;
-        const controller::DistanceResult dr = controller::Distance(
-            footprint, controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
-        ok = !dr.overlap && dr.distance >= kShuntRobotClearance;
-      }
+      ok = ok && ClearOfRobots(r, to, kShuntRobotClearance);
       if (!ok) continue;
       best = to;
       best_gain = gain;
@@ -1024,6 +1190,143 @@ void JobManager::Shunt(ManagedRobot& r, const ManagedRobot& other, const control
   FollowRoute(r, {from, to}, now);
 }
 
+void JobManager::BreakWaitCycles(double now) {
+  for (auto& [id, r] : robots_) {
+    if (!r.section_wait) {
+      r.section_wait_since = -1.0;
+    } else if (r.section_wait_since < 0.0) {
+      r.section_wait_since = now;
+    }
+  }
+  auto weight = [&](const ManagedRobot& x) {
+    auto it = jobs_.find(x.job_id);
+    return it == jobs_.end() || IsFinal(it->second.state) ? 0.0 : Weight(it->second);
+  };
+  for (auto& [id, r] : robots_) {
+    if (!r.section_wait || now - r.section_wait_since < s_.stuck_time) continue;
+    // Follow who keeps it out; a cycle comes back to it.
+    std::vector<ManagedRobot*> cycle{&r};
+    for (std::size_t k = 0; k < robots_.size(); ++k) {
+      auto next = robots_.find(reservations_.BlockedBy(cycle.back()->id));
+      if (next == robots_.end() || !next->second.section_wait) {
+        cycle.clear();
+        break;
+      }
+      if (&next->second == &r) break;
+      if (std::find(cycle.begin(), cycle.end(), &next->second) != cycle.end()) {
+        cycle.clear();  // a cycle, but not through r: found from one of its own
+        break;
+      }
+      cycle.push_back(&next->second);
+    }
+    if (cycle.size() < 2) continue;
+    ManagedRobot* first = cycle.front();
+    for (ManagedRobot* m : cycle) {
+      if (weight(*m) > weight(*first) ||
+          (weight(*m) == weight(*first) && m->chain_rank < first->chain_rank)) {
+        first = m;
+      }
+    }
+    std::string others;
+    for (ManagedRobot* m : cycle) {
+      if (m != first) others += (others.empty() ? "" : ", ") + m->id;
+      m->section_wait_since = now;
+    }
+    if (!reservations_.GrantFirst(first->id)) continue;
+    ++deadlocks_resolved_;
+    Event(now, first->id, first->job_id, "waits in a cycle with " + others + ": goes first");
+  }
+}
+
+bool JobManager::WaitsFor(const ManagedRobot& waiter, const std::string& holder) const {
+  if (!waiter.section_wait || reservations_.Granted(waiter.id)) return false;
+  if (reservations_.BlockedBy(waiter.id) == holder) return true;
+  for (const Passage& p : reservations_.Claimed(waiter.id)) {
+    for (const std::string& h : reservations_.Holders(p.section)) {
+      if (h == holder) return true;
+    }
+  }
+  return false;
+}
+
+bool JobManager::ClearOfRobots(const ManagedRobot& r, const controller::Pose2& at,
+                               double clearance) const {
+  const controller::ConvexPolygon footprint =
+      controller::ConvexPolygon::Rectangle(at, r.length, r.width);
+  for (const auto& [id, o] : robots_) {
+    if (id == r.id) continue;
+    const controller::DistanceResult d = controller::Distance(
+        footprint, controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
+    if (d.overlap || d.distance < clearance) return false;
+  }
+  return true;
+}
+
+std::optional<controller::Pose2> JobManager::BackOut(const ManagedRobot& r) const {
+  if (r.pending || r.section_wait || r.shunt) return std::nullopt;
+  const double here_clear = solid_.At(r.pose, r.length, r.width);
+  if (here_clear >= kBackOutNearWall) return std::nullopt;
+  const controller::Vec2 axis(std::cos(r.pose.heading), std::sin(r.pose.heading));
+  // The way it was going: along its route from where it is.
+  double ahead = 1.0;
+  if (r.route.size() >= 2) {
+    const controller::Pose2 next = PoseAlong(r.route, r.route_s, r.route_progress + 0.5);
+    ahead = (next.x - r.pose.x) * axis.x() + (next.y - r.pose.y) * axis.y() >= 0.0 ? 1.0 : -1.0;
+  }
+  for (const double sign : {-ahead, ahead}) {
+    for (const double length : kBackOutLengths) {
+      bool ok = true;
+      controller::Pose2 end = r.pose;
+      for (int i = 1; ok; ++i) {
+        const double d = std::min(0.1 * i, length);
+        end = {r.pose.x + sign * d * axis.x(), r.pose.y + sign * d * axis.y(), r.pose.heading};
+        ok = solid_.At(end, r.length, r.width) > 0.0;
+        if (d >= length) break;
+      }
+      // Out of the squeeze: clearly farther from the walls where it ends, and clear of robots.
+      ok = ok && solid_.At(end, r.length, r.width) >= here_clear + kBackOutGain;
+      if (ok && ClearOfRobots(r, end, kShuntRobotClearance)) return end;
+    }
+  }
+  return std::nullopt;
+}
+
+void JobManager::Unstick(ManagedRobot& r, const controller::Pose2& to, double now) {
+  if (r.leg != Leg::kBackOff) {
+    r.resume_leg = r.leg;
+    r.resume_destination = r.destination;
+  }
+  Event(now, r.id, r.job_id,
+        "stuck for " + Fmt(s_.stuck_time) + " s against a wall: backs out " +
+            Fmt(Distance(r.pose, to)) + " m straight, then replans");
+  r.leg = Leg::kBackOff;
+  r.destination.clear();
+  r.shunt = to;
+  r.shunt_for.clear();  // nobody to wait for at its end: it resumes at once
+  r.shunt_until = -1.0;
+  r.progress_pose = r.pose;
+  r.progress_time = now;
+  const controller::Pose2 from = r.pose;
+  coordinator_.SendTo(r.id, from, to, RouteEnds{to, to});
+  FollowRoute(r, {from, to}, now);
+}
+
+ManagedRobot* JobManager::FirstOnRoute(const ManagedRobot& r) {
+  if (r.route.size() < 2) return nullptr;
+  const double end = std::min(r.route_s.back(), r.route_progress + kBlockerLookahead);
+  for (double s = r.route_progress; s <= end; s += 0.25) {
+    const controller::ConvexPolygon swept =
+        controller::ConvexPolygon::Rectangle(PoseAlong(r.route, r.route_s, s), r.length, r.width);
+    for (auto& [oid, o] : robots_) {
+      if (oid == r.id || Distance(r.pose, o.pose) > s_.wait_for_range) continue;
+      const controller::DistanceResult d = controller::Distance(
+          swept, controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
+      if (d.overlap || d.distance < kBlockerClearance) return &o;
+    }
+  }
+  return nullptr;
+}
+
 void JobManager::WatchProgress(double now) {
   for (auto& [id, r] : robots_) {
     if (!Driving(r.leg) || r.pending || r.section_wait || r.mode == RobotMode::kPaused ||
@@ -1040,7 +1343,9 @@ void JobManager::WatchProgress(double now) {
       continue;
     }
     if (now - r.progress_time < s_.stuck_time) continue;
-    // Stuck. What does it wait for? The nearest other robot within wait_for_range.
+    // Stuck. What does it wait for? The first robot within wait_for_range on the next metres of
+    // its route (a bed granted the lobby door stood before the bed in it, and backed off for a
+    // cart beside it, the nearest, every 20 s); else the nearest.
     ManagedRobot* blocker = nullptr;
     double nearest = s_.wait_for_range;
     for (auto& [oid, o] : robots_) {
@@ -1051,9 +1356,17 @@ void JobManager::WatchProgress(double now) {
         blocker = &o;
       }
     }
+    if (ManagedRobot* ahead = FirstOnRoute(r)) blocker = ahead;
     r.progress_pose = r.pose;
     r.progress_time = now;
     if (blocker == nullptr) {
+      // Against a wall (the guard holds it): a replan from there begins with the same squeeze
+      // (a bed leaving room_11 turned early and stood in the door for an hour, replanned every
+      // 20 s). It first backs straight out, away from the way it was going, then replans.
+      if (const std::optional<controller::Pose2> out = BackOut(r)) {
+        Unstick(r, *out, now);
+        continue;
+      }
       Event(now, id, r.job_id, "stuck for " + Fmt(s_.stuck_time) + " s with no robot near: replans");
       SendRobot(r, r.leg, r.destination, now);
       continue;
@@ -1067,17 +1380,40 @@ void JobManager::WatchProgress(double now) {
       return Weight(it->second);
     };
     ManagedRobot* yielder = &r;
-    // A blocker waiting for a place or for a section (perhaps the one r holds) is waiting already:
-    // r yields, which also frees what r holds. A robot whose back-off got it nowhere (stuck again
-    // in it) hands the yield to the other: the same robot was sent to the same refuge every 20 s
-    // for an hour while the other stood in its way (30 jobs, seed 1).
+    // A blocker waiting for a place, or for a section r does not hold, is waiting already: r
+    // yields. A robot whose back-off got it nowhere (stuck again in it) hands the yield to the
+    // other: the same robot was sent to the same refuge every 20 s for an hour while the other
+    // stood in its way (30 jobs, seed 1). So does a blocker still standing where it was sent
+    // back from for r: r's own watch, firing first, sent a bed back again every 20 s for an hour
+    // (seed 1, the lobby door), and the bed's own watch never came.
     const bool can_yield = Driving(blocker->leg) && !blocker->pending && !blocker->section_wait &&
                            blocker->mode != RobotMode::kPaused;
-    const bool failed_back_off = r.leg == Leg::kBackOff && blocker->leg != Leg::kBackOff;
-    if (can_yield && (weight(*blocker) < weight(r) || failed_back_off)) {
+    const bool r_back_off_failed = r.leg == Leg::kBackOff && blocker->leg != Leg::kBackOff;
+    const bool blocker_back_off_failed =
+        blocker->leg == Leg::kBackOff && blocker->yield_for == r.id &&
+        Distance(blocker->pose, blocker->yield_pose) < s_.stuck_distance;
+    if (!blocker_back_off_failed && can_yield &&
+        (weight(*blocker) < weight(r) || r_back_off_failed)) {
       yielder = blocker;
     }
+    // A blocker waiting for a section that r holds or stands in is in the way of the robot it waits
+    // for: it makes way, whatever its job (it holds nothing to give up; r yielding would still
+    // stand in the section). A cart waiting at the cross corridor's mouth held a bed coming up it
+    // for ten minutes, the bed backing off to the same charger behind the cart every 20 s.
+    if (blocker->section_wait && !blocker->pending && Driving(blocker->leg) &&
+        blocker->mode != RobotMode::kPaused && WaitsFor(*blocker, r.id)) {
+      yielder = blocker;
+    }
+    if (yielder == &r && blocker_back_off_failed) {
+      // r takes its turn: the blocker goes back to what it was doing.
+      Event(now, blocker->id, blocker->job_id,
+            "resumes " + std::string(ToString(blocker->resume_leg)) + " " +
+                blocker->resume_destination + " while " + r.id + " yields");
+      SendRobot(*blocker, blocker->resume_leg, blocker->resume_destination, now);
+    }
     const ManagedRobot& other = yielder == &r ? *blocker : r;
+    yielder->yield_for = other.id;
+    yielder->yield_pose = yielder->pose;
     // Make way by a straight move where one does (no turn, which the other may stand in the way
     // of: beds sent to a parking place behind them stood for an hour, each in the other's sweep).
     if (const std::optional<controller::Pose2> to = ShuntFor(*yielder, other)) {
@@ -1103,7 +1439,12 @@ void JobManager::WatchProgress(double now) {
         }
       }
       if (taken || Distance(p.pose, other.pose) < 4.0) continue;
-      const double d = Distance(p.pose, yielder->pose);
+      // Away from the other, not past it: a bed backing off to the parking place behind the bed
+      // it faced in the lobby door was sent there every 20 s for an hour. A place on the other's
+      // side of it counts as 100 m farther.
+      const double toward = (p.pose.x - yielder->pose.x) * (other.pose.x - yielder->pose.x) +
+                            (p.pose.y - yielder->pose.y) * (other.pose.y - yielder->pose.y);
+      const double d = Distance(p.pose, yielder->pose) + (toward > 0.0 ? 100.0 : 0.0);
       if (d < best) {
         best = d;
         refuge = p.name;

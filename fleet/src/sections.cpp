@@ -41,9 +41,37 @@ DensePath Densified(const std::vector<Pose2>& route) {
   return d;
 }
 
+NarrowSection Section(std::string name, std::vector<Vec2> polygon, const Vec2& axis, double width) {
+  NarrowSection n;
+  n.name = std::move(name);
+  n.polygon = std::move(polygon);
+  n.axis = axis;
+  n.width = width;
+  return n;
+}
+
 bool InsideAny(const std::vector<NarrowSection>& sections, const Vec2& p) {
   for (const NarrowSection& n : sections) {
     if (map::PolygonContains(n.polygon, p)) return true;
+  }
+  return false;
+}
+
+// Whether the route between points first and last turns more than kTurnInside away from the
+// section's axis while inside it (the way it moves, over 0.5 m steps).
+bool TurnsInside(const NarrowSection& section, const std::vector<Vec2>& points, int first,
+                 int last) {
+  constexpr double kTurnInside = 0.6;  // rad, about 35 degrees
+  const double cos_max = std::cos(kTurnInside);
+  for (int i = first; i + 2 <= last; ++i) {
+    const Vec2& a = points[static_cast<std::size_t>(i)];
+    const Vec2& b = points[static_cast<std::size_t>(i + 2)];
+    if (!map::PolygonContains(section.polygon, a) || !map::PolygonContains(section.polygon, b)) {
+      continue;
+    }
+    const Vec2 d = b - a;
+    if (d.norm() < 0.2) continue;  // a turn in place: no motion to judge by
+    if (std::abs(section.axis.dot(d)) < cos_max * d.norm()) return true;
   }
   return false;
 }
@@ -65,8 +93,8 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
         max_y = std::max(max_y, p.y());
       }
       const bool along_x = max_x - min_x >= max_y - min_y;
-      NarrowSection n{zone.name, zone.polygon, along_x ? Vec2::UnitX() : Vec2::UnitY(),
-                      along_x ? max_y - min_y : max_x - min_x};
+      NarrowSection n = Section(zone.name, zone.polygon, along_x ? Vec2::UnitX() : Vec2::UnitY(),
+                                along_x ? max_y - min_y : max_x - min_x);
       n.junction = true;
       out.push_back(std::move(n));
       continue;
@@ -79,7 +107,31 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
     const bool first_long = e0.norm() >= e1.norm();
     const double width = first_long ? e1.norm() : e0.norm();
     if (width >= passing) continue;
-    out.push_back({zone.name, zone.polygon, (first_long ? e0 : e1).normalized(), width});
+    // The corner the rectangle starts at, its axis along the long side and across the short.
+    const Vec2 origin = first_long ? zone.polygon[0] : zone.polygon[1];
+    const Vec2 along = first_long ? e0 : e1;
+    const Vec2 across = first_long ? e1 : -e0;
+    const double length = along.norm();
+    const int segments = s.segment_length > 0.0 && length > 1.5 * s.segment_length
+                             ? static_cast<int>(std::lround(length / s.segment_length))
+                             : 1;
+    if (segments == 1) {
+      out.push_back(Section(zone.name, zone.polygon, along.normalized(), width));
+      continue;
+    }
+    for (int k = 0; k < segments; ++k) {
+      const Vec2 a = origin + along * (static_cast<double>(k) / segments);
+      const Vec2 b = origin + along * (static_cast<double>(k + 1) / segments);
+      std::vector<Vec2> polygon{a, b, b + across, a + across};
+      if ((b - a).x() * across.y() - (b - a).y() * across.x() < 0.0) {
+        std::reverse(polygon.begin(), polygon.end());  // counter-clockwise
+      }
+      NarrowSection n = Section(zone.name + "/" + std::to_string(k + 1), std::move(polygon),
+                                along.normalized(), width);
+      n.corridor = zone.name;
+      n.segment = k + 1;
+      out.push_back(std::move(n));
+    }
   }
   for (const map::Door& door : facility.doors) {
     if (!door.open || door.width >= passing) continue;
@@ -87,13 +139,13 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
     const Vec2 normal(-along.y(), along.x());
     const Vec2 a = 0.5 * door.width * along;
     const Vec2 n = s.door_depth * normal;
-    out.push_back({door.name,
-                   {door.position - a - n, door.position + a - n, door.position + a + n,
-                    door.position - a + n},
-                   normal,
-                   door.width,
-                   true,
-                   door.position});
+    NarrowSection section = Section(door.name,
+                                    {door.position - a - n, door.position + a - n,
+                                     door.position + a + n, door.position - a + n},
+                                    normal, door.width);
+    section.door = true;
+    section.center = door.position;
+    out.push_back(std::move(section));
   }
   return out;
 }
@@ -131,6 +183,13 @@ std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
     Passage p;
     p.section = section.name;
     p.direction = along > 1.0 ? 1 : along < -1.0 ? -1 : 0;
+    // A route that turns inside a corridor (out of a door into it, or from it into a door or a
+    // crossing corridor) sweeps it across: no robot can follow it through there. A bed turning
+    // into room_18 from the side corridor stood with a bed granted the corridor right behind it.
+    if (!section.door && !section.junction && p.direction != 0 &&
+        TurnsInside(section, points, first, last)) {
+      p.direction = 0;
+    }
     p.entry_s = arc[static_cast<std::size_t>(first)];
     p.exit_s = arc[static_cast<std::size_t>(last)];
     out.push_back(p);
@@ -244,9 +303,62 @@ void SectionReservations::Release(const std::string& robot, const std::string& s
 
 void SectionReservations::ReleaseAll(const std::string& robot) { claims_.erase(robot); }
 
+void SectionReservations::SetOccupied(const std::string& robot, double width,
+                                      std::vector<std::string> sections) {
+  if (sections.empty()) {
+    occupied_.erase(robot);
+  } else {
+    occupied_[robot] = {width, std::move(sections)};
+  }
+}
+
+bool SectionReservations::GrantFirst(const std::string& robot) {
+  auto it = claims_.find(robot);
+  if (it == claims_.end()) return false;
+  if (it->second.granted) return true;
+  for (const auto& [id, c] : claims_) {
+    if (id != robot && c.granted && Conflict(it->second, c)) return false;
+  }
+  it->second.granted = true;
+  return true;
+}
+
+std::vector<std::string> SectionReservations::Occupied(const std::string& robot) const {
+  auto it = occupied_.find(robot);
+  return it == occupied_.end() ? std::vector<std::string>{} : it->second.sections;
+}
+
+std::string SectionReservations::Occupant(const std::string& robot, const Claim& claim) const {
+  const std::vector<std::string> mine = Occupied(robot);
+  for (const auto& [id, occupancy] : occupied_) {
+    if (id == robot) continue;
+    auto held = claims_.find(id);
+    const double width = occupancy.width;
+    for (const std::string& name : occupancy.sections) {
+      // Both in it already: keeping either out is no longer possible; the ranks decide.
+      if (std::find(mine.begin(), mine.end(), name) != mine.end()) continue;
+      // Holding it, the occupant is a holder like any other (Conflict).
+      if (held != claims_.end() && held->second.granted &&
+          std::any_of(held->second.passages.begin(), held->second.passages.end(),
+                      [&](const Passage& p) { return p.section == name; })) {
+        continue;
+      }
+      for (const Passage& p : claim.passages) {
+        if (p.section != name) continue;
+        const NarrowSection* section = Find(name);
+        const bool pass = section != nullptr && !section->junction &&
+                          claim.width + width + 3.0 * s_.passing_margin <= section->width;
+        if (!pass) return id;
+      }
+    }
+  }
+  return {};
+}
+
 std::string SectionReservations::BlockedBy(const std::string& robot) const {
   auto it = claims_.find(robot);
   if (it == claims_.end() || it->second.granted) return {};
+  if (std::string o = Occupant(robot, it->second); !o.empty()) return o;
   for (const auto& [id, c] : claims_) {
     if (id != robot && c.granted && Conflict(it->second, c)) return id;
   }
@@ -266,7 +378,8 @@ std::vector<std::string> SectionReservations::GrantWaiting() {
   std::vector<const Claim*> ahead;  // better-ranked requests still waiting
   for (const auto& [rank, id] : waiting) {
     Claim& c = claims_.at(id);
-    bool free = true;
+    const std::string occupant = Occupant(id, c);
+    bool free = occupant.empty();
     for (const auto& [other, o] : claims_) {
       if (other != id && o.granted && Conflict(c, o)) free = false;
     }
@@ -276,9 +389,14 @@ std::vector<std::string> SectionReservations::GrantWaiting() {
     if (free) {
       c.granted = true;
       granted.push_back(id);
-    } else {
-      ahead.push_back(&c);
+      continue;
     }
+    // Kept out by a robot standing in its way that waits to leave: that robot must not wait for it
+    // in turn (a bed inside the lift lobby and a bed in the radiology link, both waiting for the
+    // lobby, stood for an hour, each ahead of the other).
+    auto occupant_claim = claims_.find(occupant);
+    const bool occupant_waits = occupant_claim != claims_.end() && !occupant_claim->second.granted;
+    if (!occupant_waits) ahead.push_back(&c);
   }
   return granted;
 }

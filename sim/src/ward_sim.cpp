@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -410,6 +411,37 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       }
     }
     const double t_next = (cycle + 1) * kTs;
+    // Who each queued robot waits for: the robot it is refused a section for (a holder, a
+    // better-ranked waiter, or one standing in it), or the one going to or standing at its place.
+    std::map<std::string, std::string> waits_for;
+    for (const SimRobot& r : robots) {
+      const fleet::ManagedRobot& m = manager.Robot(r.id);
+      if (m.section_wait) {
+        waits_for[r.id] = manager.reservations().BlockedBy(r.id);
+      } else if (m.pending) {
+        for (const SimRobot& o : robots) {
+          if (o.id == r.id) continue;
+          const fleet::ManagedRobot& om = manager.Robot(o.id);
+          const map::Place* at = manager.StandingAt(om);
+          if ((om.destination == m.destination && !om.pending) ||
+              (at != nullptr && at->name == m.destination)) {
+            waits_for[r.id] = o.id;
+            break;
+          }
+        }
+      }
+    }
+    // A queued robot whose waits lead back to itself waits for ever: a deadlock like any other.
+    auto in_cycle = [&](const std::string& id) {
+      std::string at = id;
+      for (std::size_t k = 0; k <= robots.size(); ++k) {
+        auto it = waits_for.find(at);
+        if (it == waits_for.end() || it->second.empty()) return false;
+        at = it->second;
+        if (at == id) return true;
+      }
+      return false;
+    };
     // Charging, and the deadlock watch (a robot meant to drive that has not moved).
     for (SimRobot& r : robots) {
       const fleet::ManagedRobot& m = manager.Robot(r.id);
@@ -423,9 +455,10 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       // longer than deadlock_time is counted as a long wait.
       const std::optional<fleet::RobotView> view = coordinator.Robot(r.id);
       const bool queued =
-          !r.offline && (m.pending || (m.section_wait && view &&
-                                       (view->activity == fleet::Activity::kArrived ||
-                                        view->activity == fleet::Activity::kIdle)));
+          !r.offline && !in_cycle(r.id) &&
+          (m.pending || (m.section_wait && view &&
+                         (view->activity == fleet::Activity::kArrived ||
+                          view->activity == fleet::Activity::kIdle)));
       if (!queued) {
         r.queued_since = -1.0;
       } else if (r.queued_since < 0.0) {

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -146,8 +147,14 @@ class JobManagerTest : public ::testing::Test {
     return bed;
   }
 
+  // The holders of a section, or of any segment of a corridor cut into segments (NAME/k).
   std::vector<std::string> Holders(const std::string& section) {
-    return manager_->reservations().Holders(section);
+    std::set<std::string> out;
+    for (const NarrowSection& n : manager_->reservations().sections()) {
+      if (n.name != section && n.corridor != section) continue;
+      for (const std::string& id : manager_->reservations().Holders(n.name)) out.insert(id);
+    }
+    return {out.begin(), out.end()};
   }
 
   static map::WorldMap* world_;
@@ -587,7 +594,7 @@ TEST_F(JobManagerTest, ARobotRefusedACorridorWaitsClearOfItsMouth) {
   ASSERT_FALSE(bed.empty());
   const ManagedRobot& b = manager_->Robot(bed);
   ASSERT_FALSE(b.chains.empty());
-  ASSERT_EQ(b.chains[0].passages.front().section, "corridor_cross_middle");
+  ASSERT_EQ(b.chains[0].passages.front().section, "corridor_cross_middle/3");  // its north end
   poses_[bed] = Along(b, b.chains[0].entry_s - 6.0);
   Cycle(t += 0.1);
   ASSERT_TRUE(manager_->Robot(bed).section_wait);

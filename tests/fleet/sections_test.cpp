@@ -19,8 +19,17 @@ bool Has(const std::vector<NarrowSection>& v, const std::string& name) {
   return std::any_of(v.begin(), v.end(), [&](const NarrowSection& s) { return s.name == name; });
 }
 
+// Corridors whole, not cut into segments: the reservation rules on the sections as they are.
+SectionSettings Whole() {
+  SectionSettings s;
+  s.segment_length = 0.0;
+  return s;
+}
+
+std::vector<NarrowSection> WholeSections() { return NarrowSections(map::DefaultFacility(), Whole()); }
+
 TEST(NarrowSections, TheDefaultWardsNarrowCorridorsAndDoors) {
-  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  const std::vector<NarrowSection> s = WholeSections();
   // 2.4 m: a bed pair needs 2 x 1.0 + 3 x 0.15 = 2.45 m.
   EXPECT_TRUE(Has(s, "corridor_side"));
   EXPECT_TRUE(Has(s, "corridor_cross_middle"));
@@ -35,13 +44,13 @@ TEST(NarrowSections, TheDefaultWardsNarrowCorridorsAndDoors) {
       EXPECT_NEAR(std::abs(n.axis.x()), 1.0, 1e-9);  // along x
     }
   }
-  SectionSettings carts;
+  SectionSettings carts = Whole();
   carts.widest_pair = 1.4;  // a fleet of carts only: 1.85 m, the 2.4 m corridors are not narrow
   EXPECT_FALSE(Has(NarrowSections(map::DefaultFacility(), carts), "corridor_side"));
 }
 
 TEST(NarrowSections, PassagesSayWhichWayARouteGoesThrough) {
-  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  const std::vector<NarrowSection> s = WholeSections();
   // Along the side corridor westwards, past ten room doors but through none.
   const std::vector<Pose2> west{{50.0, 7.25, 3.14}, {20.0, 7.25, 3.14}};
   const std::vector<Passage> p = Passages(s, west);
@@ -67,12 +76,124 @@ TEST(NarrowSections, PassagesSayWhichWayARouteGoesThrough) {
   EXPECT_EQ(o[1].section, "corridor_side");
 }
 
+TEST(NarrowSections, LongNarrowCorridorsAreCutIntoSegments) {
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  EXPECT_FALSE(Has(s, "corridor_side"));
+  // 50.55 m in 17 segments of 2.97 m; the 7.5 m cross corridors in 3 of 2.5 m, numbered from
+  // their first vertex's end (the middle cross corridor's south end).
+  double area = 0.0;
+  int side = 0;
+  for (const NarrowSection& n : s) {
+    if (n.corridor != "corridor_side") continue;
+    ++side;
+    EXPECT_EQ(n.name, "corridor_side/" + std::to_string(n.segment));
+    EXPECT_NEAR(n.width, 2.4, 1e-9);
+    EXPECT_NEAR(std::abs(n.axis.x()), 1.0, 1e-9);
+    double a = 0.0;  // shoelace: positive when counter-clockwise
+    for (std::size_t i = 0; i < n.polygon.size(); ++i) {
+      const controller::Vec2& p = n.polygon[i];
+      const controller::Vec2& q = n.polygon[(i + 1) % n.polygon.size()];
+      a += 0.5 * (p.x() * q.y() - q.x() * p.y());
+    }
+    EXPECT_GT(a, 0.0) << n.name;
+    area += a;
+  }
+  EXPECT_EQ(side, 17);
+  EXPECT_NEAR(area, 50.55 * 2.4, 1e-6);
+  for (const char* name : {"corridor_cross_middle/1", "corridor_cross_middle/3",
+                           "corridor_cross_east/2", "corridor_radiology_link/4"}) {
+    EXPECT_TRUE(Has(s, name)) << name;
+  }
+  const std::vector<Passage> up = Passages(s, {{33.0, 9.0, 1.57}, {33.0, 15.0, 1.57}});
+  ASSERT_EQ(up.size(), 3u);
+  EXPECT_EQ(up[0].section, "corridor_cross_middle/1");
+  EXPECT_EQ(up[2].section, "corridor_cross_middle/3");
+  for (const Passage& p : up) EXPECT_EQ(p.direction, +1) << p.section;
+  EXPECT_FALSE(Has(s, "room_05_door/1"));  // doors are never cut
+}
+
+// Out of room_15 through its door and west along the side corridor: in the segment where it turns
+// out of the door nobody can follow it (direction 0); the segments after go west (-1).
+TEST(NarrowSections, ARouteThatTurnsInsideACorridorSegmentGoesNeitherWayThere) {
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  const std::vector<Pose2> out{{31.89, 2.3, 1.57}, {31.89, 7.25, 1.57}, {25.0, 7.25, 3.14}};
+  const std::vector<Passage> p = Passages(s, out);
+  ASSERT_EQ(p.size(), 4u);
+  EXPECT_EQ(p[0].section, "room_15_door");
+  EXPECT_EQ(p[1].section, "corridor_side/8");  // 29.96 m to 32.93 m
+  EXPECT_EQ(p[1].direction, 0);
+  EXPECT_EQ(p[2].section, "corridor_side/7");
+  EXPECT_EQ(p[2].direction, -1);
+  EXPECT_EQ(p[3].section, "corridor_side/6");
+  EXPECT_EQ(p[3].direction, -1);
+  // Straight along it: no turn, the way it goes.
+  for (const Passage& q : Passages(s, {{50.0, 7.25, 3.14}, {19.5, 7.25, 3.14}})) {
+    EXPECT_EQ(q.direction, -1) << q.section;
+  }
+  // A route that turns into the corridor is one chain with the door, and a follower along the
+  // corridor behind it is refused the segment it turns in.
+  EXPECT_EQ(Chains(s, out, p, 2.6).size(), 1u);
+  SectionReservations r(s);
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, p));
+  EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, Passages(s, {{40.0, 7.25, 3.14}, {20.0, 7.25, 3.14}})));
+  EXPECT_EQ(r.BlockedBy("bed_2"), "bed_1");
+}
+
+// A bed driving west along the segmented side corridor gives up each segment behind it; a bed
+// coming east into the part already passed is granted it then, not when the first reaches the end.
+TEST(SectionReservations, ASegmentGivenUpBehindARobotCanBeGrantedAgainstItsWay) {
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  SectionReservations r(s);
+  const std::vector<Passage> west = Passages(s, {{56.0, 7.25, 3.14}, {10.0, 7.25, 3.14}});
+  const std::vector<Passage> east = Passages(s, {{48.0, 7.25, 0.0}, {56.0, 7.25, 0.0}});
+  ASSERT_GE(west.size(), 16u);
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, west));
+  EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, east));
+  // bed_2 needs corridor_side/14 to /16 (47.8 m to 56.7 m). bed_1 has passed those east of 50.8 m:
+  // bed_2 still waits for /14; once bed_1 is past it too, bed_2 goes.
+  auto release_from = [&](int segment) {
+    for (const Passage& p : west) {
+      const NarrowSection* n = r.Find(p.section);
+      ASSERT_NE(n, nullptr);
+      if (n->segment >= segment) r.Release("bed_1", p.section);
+    }
+  };
+  release_from(15);
+  EXPECT_TRUE(r.GrantWaiting().empty());
+  EXPECT_EQ(r.BlockedBy("bed_2"), "bed_1");
+  release_from(14);
+  EXPECT_EQ(r.GrantWaiting(), std::vector<std::string>{"bed_2"});
+  EXPECT_FALSE(r.Holders("corridor_side/13").empty());  // bed_1 holds the rest of its way
+}
+
+// A robot that stands in a section without holding it (it waits there, or was sent back from
+// inside it) keeps everyone it could not pass out of it: the grant would drive them into it.
+TEST(SectionReservations, NobodyIsGrantedASectionAnotherStandsInWithoutHoldingIt) {
+  SectionReservations r(WholeSections());
+  const Passage side_west{"corridor_side", -1, 2.0, 30.0};
+  r.SetOccupied("bed_2", 1.0, {"corridor_side"});
+  EXPECT_FALSE(r.Request("bed_1", 1.0, 1.0, {side_west}));
+  EXPECT_EQ(r.BlockedBy("bed_1"), "bed_2");
+  // A cart would pass it with thin margins.
+  SectionSettings thin = Whole();
+  thin.passing_margin = 0.15;
+  SectionReservations q(WholeSections(), thin);
+  q.SetOccupied("cart_2", 0.7, {"corridor_side"});
+  EXPECT_TRUE(q.Request("bed_1", 1.0, 1.0, {side_west}));
+  // Once it is out, the waiting bed goes.
+  r.SetOccupied("bed_2", 1.0, {});
+  EXPECT_EQ(r.GrantWaiting(), std::vector<std::string>{"bed_1"});
+  // An occupant that holds the section is a holder like any other: a follower goes.
+  r.SetOccupied("bed_1", 1.0, {"corridor_side"});
+  EXPECT_TRUE(r.Request("bed_3", 1.0, 3.0, {side_west}));
+}
+
 TEST(SectionReservations, OppositeBedsWaitFollowersAndPassingCartsGo) {
   // With passing margins of 0.15 m a bed and a cart (1.0 + 0.7 + 0.45 m) pass in the 2.4 m side
   // corridor; the default 0.4 m lets nothing pass there (next test).
-  SectionSettings thin;
+  SectionSettings thin = Whole();
   thin.passing_margin = 0.15;
-  SectionReservations r(NarrowSections(map::DefaultFacility()), thin);
+  SectionReservations r(NarrowSections(map::DefaultFacility(), thin), thin);
   const Passage west{"corridor_side", -1, 2.0, 30.0};
   const Passage east{"corridor_side", +1, 2.0, 30.0};
   EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {west}));
@@ -89,7 +210,7 @@ TEST(SectionReservations, OppositeBedsWaitFollowersAndPassingCartsGo) {
 }
 
 TEST(SectionReservations, ByDefaultABedAndACartDoNotMeetInATwoFourMetreCorridor) {
-  SectionReservations r(NarrowSections(map::DefaultFacility()));
+  SectionReservations r(WholeSections());
   const Passage down{"corridor_cross_middle", -1, 2.0, 9.0};
   const Passage up{"corridor_cross_middle", +1, 2.0, 9.0};
   EXPECT_TRUE(r.Request("cart_1", 0.7, 1.0, {up}));
@@ -105,7 +226,7 @@ TEST(SectionReservations, ByDefaultABedAndACartDoNotMeetInATwoFourMetreCorridor)
 }
 
 TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
-  SectionReservations r(NarrowSections(map::DefaultFacility()));
+  SectionReservations r(WholeSections());
   const Passage side_west{"corridor_side", -1, 2.0, 30.0};
   const Passage side_east{"corridor_side", +1, 2.0, 30.0};
   const Passage cross_down{"corridor_cross_middle", -1, 1.0, 8.0};
@@ -124,7 +245,7 @@ TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
 }
 
 TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsThem) {
-  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  const std::vector<NarrowSection> s = WholeSections();
   // From bay_01 out through room_01_door, along the 3 m main corridor (not narrow) and in through
   // room_10_door: two chains, 40 m of free corridor between them.
   const std::vector<Pose2> across{{11.61, 22.7, -1.57}, {11.61, 17.45, -1.57},
@@ -158,7 +279,7 @@ TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsTh
 }
 
 TEST(SectionReservations, AGrantIsRetainedAcrossAReplanThatNeedsNothingMore) {
-  SectionReservations r(NarrowSections(map::DefaultFacility()));
+  SectionReservations r(WholeSections());
   const Passage cross_down{"corridor_cross_middle", -1, 1.0, 8.0};
   const Passage side_east{"corridor_side", +1, 8.0, 20.0};
   const Passage side_west{"corridor_side", -1, 3.0, 30.0};

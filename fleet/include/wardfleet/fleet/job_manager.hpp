@@ -129,6 +129,7 @@ struct ManagedRobot {
   /// It asked for the next chain of narrow sections on its route and has not been granted it: it
   /// waits before the chain's entry (or where it stands), holding no section.
   bool section_wait = false;
+  double section_wait_since = -1.0;  ///< s; when it began waiting for its chain (-1: not waiting)
   /// The narrow sections it holds and has entered (released when it leaves them).
   std::set<std::string> sections_entered;
   /// The current leg's route as the section reservations follow it (docs/lifecycle.md, "Narrow
@@ -155,6 +156,9 @@ struct ManagedRobot {
   /// than to a place: where it ends, the robot it makes way for, where that robot stood when it
   /// began, and until when it waits at its end (-1: not there yet).
   std::optional<controller::Pose2> shunt;
+  /// The robot it last yielded to (made way or backed off for) and where it stood then.
+  std::string yield_for;
+  controller::Pose2 yield_pose;
   std::string shunt_for;
   controller::Pose2 shunt_other_pose;
   double shunt_until = -1.0;
@@ -238,6 +242,8 @@ class JobManager {
   /// one that does not move) and resolved so far.
   int deadlocks_resolved() const { return deadlocks_resolved_; }
   const JobManagerSettings& settings() const { return s_; }
+  /// The place the robot stands at (its centre within 1 m of the place's pose), if any.
+  const map::Place* StandingAt(const ManagedRobot& r) const;
   const SectionReservations& reservations() const { return reservations_; }
 
  private:
@@ -271,6 +277,24 @@ class JobManager {
   /// `keep_inside`, a granted section it stands in is kept (it holds still there).
   void DropRoute(ManagedRobot& r, bool keep_inside = false);
   /// Projects the robot's pose onto its route, forward from its last progress.
+  /// Where a robot refused `chain` waits: on or beside its route before stop_s (m along it),
+  /// outside every section and `keep_out`, and off the way of the robots it waits for; std::nullopt
+  /// when there is no such place ahead of it (it waits where it stands).
+  std::optional<controller::Pose2> WaitPose(const ManagedRobot& r, const SectionChain& chain,
+                                            const std::vector<controller::ConvexPolygon>& keep_out,
+                                            double stop_s) const;
+  /// Whether `waiter` waits for a chain of sections that `holder` holds or is in the way of.
+  bool WaitsFor(const ManagedRobot& waiter, const std::string& holder) const;
+  /// Whether the robot is in the room of `place` and that room holds no other place (a patient
+  /// room with its one bay): a robot sent there would meet it in the room or its door.
+  bool InRoomOf(const ManagedRobot& r, const std::string& place) const;
+  /// Robots that wait for chains of sections in a cycle (each kept out by the next, holding or
+  /// standing in what it needs) for stuck_time: the one whose job weighs most goes first.
+  void BreakWaitCycles(double now);
+  /// The first other robot within wait_for_range in the way of the next metres of its route.
+  ManagedRobot* FirstOnRoute(const ManagedRobot& r);
+  /// Whether the robot's footprint at `at` keeps `clearance` m from every other robot.
+  bool ClearOfRobots(const ManagedRobot& r, const controller::Pose2& at, double clearance) const;
   void TrackProgress(ManagedRobot& r);
   /// Releases the sections of its chain it has left for good; once all are, the chain is done.
   void ReleaseLeft(ManagedRobot& r);
@@ -285,6 +309,12 @@ class JobManager {
   std::optional<controller::Pose2> ShuntFor(const ManagedRobot& r, const ManagedRobot& other) const;
   /// Sends `r` on a shunt to `to` (Leg::kBackOff), making way for `other`.
   void Shunt(ManagedRobot& r, const ManagedRobot& other, const controller::Pose2& to, double now);
+  /// A robot stuck near a wall with no robot near: a straight move (away from the way it was
+  /// going first) that ends clearly farther from the walls and clear of every robot; std::nullopt
+  /// when it is not near a wall or none fits.
+  std::optional<controller::Pose2> BackOut(const ManagedRobot& r) const;
+  /// Makes that move (as a shunt with nobody to wait for), then resumes its leg.
+  void Unstick(ManagedRobot& r, const controller::Pose2& to, double now);
 
   const map::Facility& facility_;
   map::ExactClearance solid_;  ///< the facility's walls and fixtures, for shunts
@@ -296,6 +326,7 @@ class JobManager {
   std::map<std::string, Job> jobs_;
   std::set<std::string> open_;  ///< ids of unfinished jobs
   SectionReservations reservations_;
+  std::vector<controller::ConvexPolygon> section_shapes_;  ///< reservations_.sections(), as shapes
   std::vector<std::string> unknown_reports_;
   std::vector<FleetEvent> events_;
   double first_update_ = -1.0;

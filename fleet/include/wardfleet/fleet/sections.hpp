@@ -32,6 +32,10 @@ struct NarrowSection {
   /// A junction zone (map::Area::junction): robots turn inside and cannot keep out of each
   /// other's way, so it is granted to one robot at a time, whatever its width.
   bool junction = false;
+  /// A segment of a long narrow corridor (SectionSettings::segment_length): the corridor's name,
+  /// and the segment's 1-based index from the corridor's first vertex; empty and 0 otherwise.
+  std::string corridor;
+  int segment = 0;
 };
 
 struct SectionSettings {
@@ -47,10 +51,18 @@ struct SectionSettings {
   double passing_margin = 0.4;
   /// m; a door's section reaches this far either side of the door.
   double door_depth = 1.5;
+  /// m; a narrow corridor longer than this is cut across its axis into segments about this long
+  /// (NAME/1, NAME/2, ... from its first vertex), each a section of its own. A route through the
+  /// corridor still asks for all its segments at once (they touch: one chain), but gives each up
+  /// as soon as its footprint has left it, so a robot coming the other way into a part of the
+  /// corridor already passed need not wait for the far end. 0: whole corridors (before: a bed
+  /// driving the 50 m side corridor held all of it for minutes, and the ward queued behind it).
+  double segment_length = 3.0;
 };
 
 /// The narrow sections of a facility: every rectangular zone narrower than
-/// widest_pair + 3 * margin, every open door narrower than that, and every junction zone.
+/// widest_pair + 3 * margin (cut into segments, SectionSettings::segment_length), every open door
+/// narrower than that, and every junction zone.
 std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
                                           const SectionSettings& settings = {});
 
@@ -114,6 +126,16 @@ class SectionReservations {
   /// Gives up one section (the robot left it for good) or all (job done, robot offline).
   void Release(const std::string& robot, const std::string& section);
   void ReleaseAll(const std::string& robot);
+  /// The sections the robot (width m) has its footprint in now, whether it holds them or
+  /// not. A section that a robot stands in without holding it (it waits there, or was sent back
+  /// from inside it) is granted to nobody else whom it could not pass: the grant would send them
+  /// into it.
+  void SetOccupied(const std::string& robot, double width, std::vector<std::string> sections);
+  /// Grants the robot's waiting request when no holder conflicts with it, whoever stands in its
+  /// way or waits ahead of it (a cycle of waits broken by the caller); returns whether it holds it.
+  bool GrantFirst(const std::string& robot);
+  /// The sections SetOccupied last gave for the robot.
+  std::vector<std::string> Occupied(const std::string& robot) const;
   /// Grants waiting requests that can go now, best rank first; returns the robots granted.
   std::vector<std::string> GrantWaiting();
   /// The robots holding a section, and the robot a waiting robot waits for (empty when none).
@@ -130,10 +152,18 @@ class SectionReservations {
     bool granted = false;
   };
   bool Conflict(const Claim& a, const Claim& b) const;
+  /// The first other robot standing in a section of `claim` without holding it, whom the claimant
+  /// could not pass there; empty when none.
+  std::string Occupant(const std::string& robot, const Claim& claim) const;
 
   std::vector<NarrowSection> sections_;
   SectionSettings s_;
   std::map<std::string, Claim> claims_;
+  struct Occupancy {
+    double width = 0.0;
+    std::vector<std::string> sections;
+  };
+  std::map<std::string, Occupancy> occupied_;  ///< robot -> the sections it stands in
 };
 
 }  // namespace wardfleet::fleet
