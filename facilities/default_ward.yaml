@@ -183,6 +183,9 @@ zones:
   # the lift lobby: beds turn in it between its two doors, the lifts and the radiology link, so
   # the fleet lets one robot at a time drive through it
   - {name: junction_lift_lobby, polygon: [[3.05, 6.05], [9, 6.05], [9, 18.95], [3.05, 18.95]], junction: true}
+  # the main corridor's west end: the lobby door, room_01's and clean supply's doors within 3.5 m,
+  # where robots turning in and out of all three knotted (30 jobs, seed 4): one robot at a time
+  - {name: junction_main_west, polygon: [[9.15, 15.95], [14.5, 15.95], [14.5, 18.95], [9.15, 18.95]], junction: true}
 
 # Fixtures: solid at robot height (counters, shelving).
 fixtures:

@@ -240,13 +240,22 @@ Trajectory TimeParameterise(const std::vector<Pose2>& poses,
   for (std::size_t i = n - 1; i-- > 0;) {
     w[i] = std::min(w[i], std::sqrt(w[i + 1] * w[i + 1] + 2.0 * settings.acceleration * du[i]));
   }
-  // Times of the samples: constant acceleration in u over each step.
+  // Times of the samples: constant acceleration in u over each step. A step at rest at both ends
+  // (between two steering stops, or a route of one short step that begins with one) accelerates
+  // over its first half and brakes over its second: 2 sqrt(du / a), or slower under the step's
+  // speed limit. As du / mean it took
+  // du / 1e-6 s: a bed 3.5 cm beside its bay was given a reference 35 000 s long, and the
+  // turn-in-place checks that scan it took most of a simulation's time.
   std::vector<double> t(n, 0.0);
+  std::vector<bool> rest_to_rest(n - 1, false);
   for (std::size_t i = 0; i + 1 < n; ++i) {
     const double mean = 0.5 * (w[i] + w[i + 1]);
-    t[i + 1] = t[i] + (dwell[i]         ? settings.steering_stop_dwell
-                       : du[i] <= 1e-12 ? 0.0
-                                        : du[i] / std::max(mean, 1e-6));
+    rest_to_rest[i] = !dwell[i] && du[i] > 1e-12 && mean < 1e-9;
+    t[i + 1] = t[i] + (dwell[i]          ? settings.steering_stop_dwell
+                       : du[i] <= 1e-12  ? 0.0
+                       : rest_to_rest[i] ? std::max(2.0 * std::sqrt(du[i] / settings.acceleration),
+                                                    2.0 * du[i] / std::max(cap[i], 1e-6))
+                                         : du[i] / mean);
   }
 
   const double ts = settings.sample_time;
@@ -258,10 +267,16 @@ Trajectory TimeParameterise(const std::vector<Pose2>& poses,
     while (i + 2 < n && t[i + 1] <= tk) ++i;
     const double span = t[i + 1] - t[i];
     const double tau = span > 1e-12 ? std::clamp((tk - t[i]) / span, 0.0, 1.0) : 1.0;
-    const double speed = w[i] + tau * (w[i + 1] - w[i]);  // du/dt
+    double speed = w[i] + tau * (w[i + 1] - w[i]);  // du/dt
     // Position along the step under constant acceleration in u.
     const double travelled = (w[i] * tau * span + 0.5 * (w[i + 1] - w[i]) * tau * tau * span);
-    const double f = du[i] > 1e-12 ? std::clamp(travelled / du[i], 0.0, 1.0) : 1.0;
+    double f = du[i] > 1e-12 ? std::clamp(travelled / du[i], 0.0, 1.0) : 1.0;
+    if (rest_to_rest[i]) {
+      // Accelerating over the first half, braking over the second (at most settings.acceleration,
+      // the peak at most the step's speed limit).
+      f = tau <= 0.5 ? 2.0 * tau * tau : 1.0 - 2.0 * (1.0 - tau) * (1.0 - tau);
+      speed = 4.0 * du[i] / span * (tau <= 0.5 ? tau : 1.0 - tau);
+    }
     ReferencePoint r;
     r.x = p[i].x + f * (p[i + 1].x - p[i].x);
     r.y = p[i].y + f * (p[i + 1].y - p[i].y);

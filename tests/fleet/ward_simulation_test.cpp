@@ -1,8 +1,8 @@
 // `wardfleet simulate` (sim/ward_sim.hpp) through the command line, a process per run (OMPL's seed
 // is per process): the JSON that outside checks read, determinism for a seed, a robot taken offline
 // mid-job, and the options' errors. The must-show (6 robots, 30 jobs, every job completes
-// on 3 seeds) is the DISABLED test at the end: robots still stall in doors and alcoves (docs/jobs.md,
-// "Limits").
+// on 3 seeds) is the DISABLED test at the end: robots still knot in the main corridor and at doors
+// (docs/lifecycle.md, "Limits").
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -117,6 +117,17 @@ TEST(WardSimulation, SixRobotsFinishSixJobsWithoutCollisionOrDeadlockOnSeedOne) 
   EXPECT_EQ(s["jobs_unfinished"], 0);
   EXPECT_EQ(s["collisions"], 0) << s["collision_events"];
   EXPECT_EQ(s["deadlocks"], 0);
+  EXPECT_EQ(s["jobs_lost"], 0);
+}
+
+// What holds of the must-show today (session 9): on seed 2 the 30 jobs all complete, with no
+// collision and nothing lost (robots still stand for 60 s at times: deadlocks is not 0).
+TEST(WardSimulation, SixRobotsFinishThirtyJobsWithoutCollisionOnSeedTwo) {
+  const nlohmann::json s = Json("--robots 6 --jobs 30 --seed 2 --duration 7200");
+  ASSERT_TRUE(s.is_object());
+  EXPECT_EQ(s["jobs_completed"], 30);
+  EXPECT_EQ(s["jobs_unfinished"], 0);
+  EXPECT_EQ(s["collisions"], 0) << s["collision_events"];
   EXPECT_EQ(s["jobs_lost"], 0);
 }
 

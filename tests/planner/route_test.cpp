@@ -174,6 +174,28 @@ TEST_F(DefaultWard, TheRouteBecomesTheControllersReference) {
   }
 }
 
+// A bed 3.5 cm beside its bay, sent to it: a route of one short crab step that begins with a
+// steering stop. Its reference takes seconds (it took 35 000 s: the step had no speed at either
+// end, and its time was its length over 1e-6 m/s).
+TEST(Trajectory, AShortStepBetweenRestsTakesSecondsNotHours) {
+  const controller::VehicleGeometry bed;
+  const SpeedSettings speed;
+  const double half = 0.5 * std::numbers::pi;
+  const Trajectory t = TimeParameterise({{11.6103, 22.7349, half}, {11.61, 22.7, half}}, bed, speed);
+  ASSERT_FALSE(t.points.empty());
+  EXPECT_LT(t.duration(), speed.steering_stop_dwell + 5.0);
+  EXPECT_NEAR(t.points.back().x, 11.61, 1e-9);
+  EXPECT_NEAR(t.points.back().y, 22.7, 1e-9);
+  // It moves monotonically from start to end, never faster than the speed limit allows.
+  double last = 0.0;
+  for (const ReferencePoint& r : t.points) {
+    const double along = std::hypot(r.x - 11.6103, r.y - 22.7349);
+    EXPECT_GE(along, last - 1e-9);
+    last = along;
+    EXPECT_LE(std::abs(r.v_f), speed.cruise_speed + 1e-9);
+  }
+}
+
 // A corner from driving ahead into a crab (east 3 m, then 1.6 m south with the heading kept, as
 // into a parking alcove): the reference rests at the corner for steering_stop_dwell, so that the
 // wheels can be steered there at rest; a gentle curve and a turn in place get no such stop.
