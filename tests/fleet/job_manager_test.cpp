@@ -510,12 +510,13 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   EXPECT_EQ(Holders("soiled_utility_door"), std::vector<std::string>{"cart_1"});
 }
 
-// Out of room_01 and along the 3 m main corridor into room_10: two chains (each door), reserved
-// one after the other, never both at once.
+// Out of room_02 and along the 3 m main corridor into room_10: two chains (each door), reserved
+// one after the other, never both at once (room_01's door is in the junction at the corridor's
+// west end: that route has one more section).
 TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-21", "bay_01", "bay_10"), t);
+  manager_->Submit(Transfer("t-21", "bay_02", "bay_10"), t);
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-21").robot_id;
   ASSERT_FALSE(bed.empty());
@@ -525,9 +526,9 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   ASSERT_EQ(b.chains.size(), 2u);
   ASSERT_EQ(b.chains[0].passages.size(), 1u);
   ASSERT_EQ(b.chains[1].passages.size(), 1u);
-  EXPECT_EQ(b.chains[0].passages[0].section, "room_01_door");
+  EXPECT_EQ(b.chains[0].passages[0].section, "room_02_door");
   EXPECT_EQ(b.chains[1].passages[0].section, "room_10_door");
-  EXPECT_EQ(Holders("room_01_door"), std::vector<std::string>{bed});
+  EXPECT_EQ(Holders("room_02_door"), std::vector<std::string>{bed});
   EXPECT_TRUE(Holders("room_10_door").empty());
   const Passage first = b.chains[0].passages[0];
   const double second_entry = b.chains[1].entry_s;
@@ -535,12 +536,12 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   // still far ahead, is not asked for yet.
   poses_[bed] = Along(b, 0.5 * (first.entry_s + first.exit_s));
   Cycle(t += 0.1);
-  EXPECT_EQ(Holders("room_01_door"), std::vector<std::string>{bed});
+  EXPECT_EQ(Holders("room_02_door"), std::vector<std::string>{bed});
   EXPECT_TRUE(Holders("room_10_door").empty());
-  poses_[bed] = {20.0, 17.45, 0.0};  // the main corridor, 8 m east of room_01_door
+  poses_[bed] = {22.0, 17.45, 0.0};  // the main corridor, 5 m east of room_02_door
   Cycle(t += 0.1);
   Cycle(t += 0.1);
-  EXPECT_TRUE(Holders("room_01_door").empty());
+  EXPECT_TRUE(Holders("room_02_door").empty());
   EXPECT_TRUE(Holders("room_10_door").empty());
   EXPECT_TRUE(manager_->reservations().Claimed(bed).empty());
   EXPECT_FALSE(manager_->Robot(bed).section_wait);
@@ -549,7 +550,7 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   Cycle(t += 0.1);
   Cycle(t += 0.1);
   EXPECT_EQ(Holders("room_10_door"), std::vector<std::string>{bed});
-  EXPECT_TRUE(Holders("room_01_door").empty());
+  EXPECT_TRUE(Holders("room_02_door").empty());
   EXPECT_FALSE(manager_->Robot(bed).section_wait);
   EXPECT_GT(second_entry, first.exit_s + 30.0);
 }
