@@ -1167,21 +1167,27 @@ std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
 
 void JobManager::Shunt(ManagedRobot& r, const ManagedRobot& other, const controller::Pose2& to,
                        double now) {
-  if (r.leg != Leg::kBackOff) {
-    r.resume_leg = r.leg;
-    r.resume_destination = r.destination;
-  }
   const double along = (to.x - r.pose.x) * std::cos(r.pose.heading) +
                        (to.y - r.pose.y) * std::sin(r.pose.heading);
   Event(now, r.id, r.job_id,
         "deadlock with " + other.id + ": makes way, " + Fmt(std::abs(along)) + " m " +
             (along >= 0.0 ? "ahead" : "back"));
+  MoveStraight(r, to, other.id, other.pose, now);
+}
+
+void JobManager::MoveStraight(ManagedRobot& r, const controller::Pose2& to,
+                              const std::string& for_id, const controller::Pose2& for_pose,
+                              double now) {
+  if (r.leg != Leg::kBackOff) {
+    r.resume_leg = r.leg;
+    r.resume_destination = r.destination;
+  }
   r.leg = Leg::kBackOff;
   r.destination.clear();
   r.pending = false;
   r.shunt = to;
-  r.shunt_for = other.id;
-  r.shunt_other_pose = other.pose;
+  r.shunt_for = for_id;  // empty: nobody to wait for at its end, it resumes at once
+  r.shunt_other_pose = for_pose;
   r.shunt_until = -1.0;
   r.progress_pose = r.pose;
   r.progress_time = now;
@@ -1292,23 +1298,10 @@ std::optional<controller::Pose2> JobManager::BackOut(const ManagedRobot& r) cons
 }
 
 void JobManager::Unstick(ManagedRobot& r, const controller::Pose2& to, double now) {
-  if (r.leg != Leg::kBackOff) {
-    r.resume_leg = r.leg;
-    r.resume_destination = r.destination;
-  }
   Event(now, r.id, r.job_id,
         "stuck for " + Fmt(s_.stuck_time) + " s against a wall: backs out " +
             Fmt(Distance(r.pose, to)) + " m straight, then replans");
-  r.leg = Leg::kBackOff;
-  r.destination.clear();
-  r.shunt = to;
-  r.shunt_for.clear();  // nobody to wait for at its end: it resumes at once
-  r.shunt_until = -1.0;
-  r.progress_pose = r.pose;
-  r.progress_time = now;
-  const controller::Pose2 from = r.pose;
-  coordinator_.SendTo(r.id, from, to, RouteEnds{to, to});
-  FollowRoute(r, {from, to}, now);
+  MoveStraight(r, to, "", r.shunt_other_pose, now);
 }
 
 ManagedRobot* JobManager::FirstOnRoute(const ManagedRobot& r) {

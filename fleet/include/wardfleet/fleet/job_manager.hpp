@@ -315,6 +315,10 @@ class JobManager {
   std::optional<controller::Pose2> BackOut(const ManagedRobot& r) const;
   /// Makes that move (as a shunt with nobody to wait for), then resumes its leg.
   void Unstick(ManagedRobot& r, const controller::Pose2& to, double now);
+  /// The straight move both make: a back_off leg to `to` (a dock move), waiting at its end for
+  /// robot `for_id` to move 1 m from `for_pose` (none when empty), then resuming its leg.
+  void MoveStraight(ManagedRobot& r, const controller::Pose2& to, const std::string& for_id,
+                    const controller::Pose2& for_pose, double now);
 
   const map::Facility& facility_;
   map::ExactClearance solid_;  ///< the facility's walls and fixtures, for shunts
