@@ -3,7 +3,7 @@
 #   make test       install what is missing, build (Release), run the whole suite
 #   make test-asan  the suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/),
 #                   without the real-time end-to-end tests (label e2e: the cycle cannot keep its
-#                   period there)
+#                   period there) and the 30-job wards (label long: past the timeout there)
 
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
@@ -32,7 +32,7 @@ test-asan: deps
 	cmake --build build-asan -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
-	  ctest --test-dir build-asan --output-on-failure -j $(JOBS) -LE e2e
+	  ctest --test-dir build-asan --output-on-failure -j $(JOBS) -LE "e2e|long"
 
 bench: build
 	./build/bench/bench_controller

@@ -57,6 +57,14 @@ wardfleet_tests(fleet
 # The fleet scenarios run through the built binary (a process each: coordinator_test.cpp).
 add_dependencies(tests_fleet wardfleet)
 
+# The 30-job wards (6 robots, up to 2 simulated hours each). LABELS long: minutes in Release, past
+# the timeout under the sanitizers, so `make test-asan` leaves them out (ctest -LE "e2e|long").
+add_executable(tests_ward_long fleet/ward_long_test.cpp)
+target_link_libraries(tests_ward_long PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(tests_ward_long PRIVATE WARDFLEET_BINARY="$<TARGET_FILE:wardfleet>")
+add_dependencies(tests_ward_long wardfleet)
+gtest_discover_tests(tests_ward_long DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS long)
+
 wardfleet_tests(proto
   SOURCES proto/dds_test.cpp proto/topics_test.cpp
   LIBRARIES wardfleet::proto)

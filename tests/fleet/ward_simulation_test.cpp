@@ -1,48 +1,25 @@
 // `wardfleet simulate` (sim/ward_sim.hpp) through the command line, a process per run (OMPL's seed
 // is per process): the JSON that outside checks read, determinism for a seed, a robot taken offline
-// mid-job, and the options' errors. The must-show (6 robots, 30 jobs, every job completes
-// on 3 seeds) is the DISABLED test at the end: robots still knot in the main corridor and at doors
-// (docs/lifecycle.md, "Limits").
+// mid-job, and the options' errors. The 30-job wards of the must-show are in
+// ward_long_test.cpp (label long: left out of the sanitizer suite).
 
-#include <gtest/gtest.h>
-#include <sys/wait.h>
-
-#include <array>
-#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "simulate_cli.hpp"
+
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string out;  // stdout and stderr
-};
-
-CliRun Simulate(const std::string& args) {
-  const std::string cmd = std::string(WARDFLEET_BINARY) + " simulate " + args + " 2>&1";
-  CliRun run;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return run;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p) != nullptr) run.out += buf.data();
-  const int raw = pclose(p);
-  run.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return run;
-}
-
-nlohmann::json Json(const std::string& args) {
-  const CliRun run = Simulate(args + " --json");
-  EXPECT_EQ(run.status, 0) << run.out;
-  return nlohmann::json::parse(run.out, nullptr, false);
-}
+using wardfleet::testing::CliRun;
+using wardfleet::testing::Simulate;
+using wardfleet::testing::SimulateJson;
 
 TEST(WardSimulation, TheSummaryHasWhatOutsideChecksReadAndLosesNothing) {
-  const nlohmann::json s = Json("--robots 6 --jobs 5 --seed 1 --duration 600");
+  const nlohmann::json s = SimulateJson("--robots 6 --jobs 5 --seed 1 --duration 600");
   ASSERT_TRUE(s.is_object());
-  for (const char* key : {"jobs_total", "jobs_completed", "jobs_failed", "jobs_unfinished",
-                          "jobs_lost", "deadlocks", "collisions", "completion_time_s",
-                          "utilisation", "sim_time_s", "wall_time_s"}) {
+  for (const char* key :
+       {"jobs_total", "jobs_completed", "jobs_failed", "jobs_unfinished", "jobs_lost", "deadlocks",
+        "collisions", "completion_time_s", "utilisation", "sim_time_s", "wall_time_s"}) {
     EXPECT_TRUE(s.contains(key)) << key;
   }
   EXPECT_EQ(s["jobs_total"], 5);  // seed 1 requests its 5th job at 590 s
@@ -64,13 +41,13 @@ TEST(WardSimulation, TheSummaryHasWhatOutsideChecksReadAndLosesNothing) {
 }
 
 TEST(WardSimulation, ASeedGivesTheSameRunEveryTime) {
-  nlohmann::json a = Json("--robots 3 --jobs 2 --seed 5 --duration 200 --jobs-detail");
-  nlohmann::json b = Json("--robots 3 --jobs 2 --seed 5 --duration 200 --jobs-detail");
+  nlohmann::json a = SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --jobs-detail");
+  nlohmann::json b = SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --jobs-detail");
   ASSERT_TRUE(a.is_object() && b.is_object());
   a.erase("wall_time_s");
   b.erase("wall_time_s");
   EXPECT_EQ(a, b);
-  nlohmann::json g = Json("--robots 3 --jobs 2 --seed 5 --duration 200 --greedy");
+  nlohmann::json g = SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --greedy");
   EXPECT_EQ(g["allocation"], "greedy");
 }
 
@@ -78,7 +55,7 @@ TEST(WardSimulation, ASeedGivesTheSameRunEveryTime) {
 // pickup: the job goes back to the queue and another bed takes it (it is not lost, not failed).
 TEST(WardSimulation, ARobotTakenOfflineMidJobHasItsJobReassigned) {
   const nlohmann::json s =
-      Json("--robots 6 --jobs 1 --seed 1 --duration 120 --offline bed_3@30 --jobs-detail");
+      SimulateJson("--robots 6 --jobs 1 --seed 1 --duration 120 --offline bed_3@30 --jobs-detail");
   ASSERT_TRUE(s.is_object());
   ASSERT_EQ(s["jobs"].size(), 1u);
   const auto& job = s["jobs"][0];
@@ -111,38 +88,13 @@ TEST(WardSimulation, BadOptionsAreNamed) {
 // collision and no robot standing still for 60 s, leaving and entering the parking and charging
 // alcoves by their approaches and taking the room doors with the tracker.
 TEST(WardSimulation, SixRobotsFinishSixJobsWithoutCollisionOrDeadlockOnSeedOne) {
-  const nlohmann::json s = Json("--robots 6 --jobs 6 --seed 1 --duration 1500");
+  const nlohmann::json s = SimulateJson("--robots 6 --jobs 6 --seed 1 --duration 1500");
   ASSERT_TRUE(s.is_object());
   EXPECT_EQ(s["jobs_completed"], 6);
   EXPECT_EQ(s["jobs_unfinished"], 0);
   EXPECT_EQ(s["collisions"], 0) << s["collision_events"];
   EXPECT_EQ(s["deadlocks"], 0);
   EXPECT_EQ(s["jobs_lost"], 0);
-}
-
-// What holds of the must-show today (session 9): on seed 2 the 30 jobs all complete, with no
-// collision and nothing lost (robots still stand for 60 s at times: deadlocks is not 0).
-TEST(WardSimulation, SixRobotsFinishThirtyJobsWithoutCollisionOnSeedTwo) {
-  const nlohmann::json s = Json("--robots 6 --jobs 30 --seed 2 --duration 7200");
-  ASSERT_TRUE(s.is_object());
-  EXPECT_EQ(s["jobs_completed"], 30);
-  EXPECT_EQ(s["jobs_unfinished"], 0);
-  EXPECT_EQ(s["collisions"], 0) << s["collision_events"];
-  EXPECT_EQ(s["jobs_lost"], 0);
-}
-
-// The must-show, kept as the reproduction while it does not hold: with 6 robots and 30
-// jobs every job completes, nothing collides and no robot stands still for 60 s, on 3 seeds.
-TEST(WardSimulation, DISABLED_SixRobotsThirtyJobsEveryJobCompletesOnThreeSeeds) {
-  for (const char* seed : {"1", "2", "3"}) {
-    const nlohmann::json s =
-        Json(std::string("--robots 6 --jobs 30 --seed ") + seed + " --duration 7200");
-    ASSERT_TRUE(s.is_object());
-    EXPECT_EQ(s["jobs_completed"], 30) << "seed " << seed;
-    EXPECT_EQ(s["collisions"], 0) << "seed " << seed;
-    EXPECT_EQ(s["deadlocks"], 0) << "seed " << seed;
-    EXPECT_EQ(s["jobs_lost"], 0) << "seed " << seed;
-  }
 }
 
 }  // namespace
