@@ -186,6 +186,12 @@ zones:
   # the main corridor's west end: the lobby door, room_01's and clean supply's doors within 3.5 m,
   # where robots turning in and out of all three knotted (30 jobs, seed 4): one robot at a time
   - {name: junction_main_west, polygon: [[9.15, 15.95], [14.5, 15.95], [14.5, 18.95], [9.15, 18.95]], junction: true}
+  # east of it, the main corridor before the parking alcoves and rooms 02 and 03: robots docking in
+  # and out of parking_01 and parking_02 and turning into the two doors, with every cart's way to
+  # clean supply and every bed's to the lobby, knotted there (30 jobs, seeds 5 and 8, session 10):
+  # one robot at a time in each half, given up behind it as in a corridor cut into segments
+  - {name: junction_main_parking_01, polygon: [[14.5, 15.95], [19.5, 15.95], [19.5, 18.95], [14.5, 18.95]], junction: true}
+  - {name: junction_main_parking_02, polygon: [[19.5, 15.95], [24.5, 15.95], [24.5, 18.95], [19.5, 18.95]], junction: true}
 
 # Fixtures: solid at robot height (counters, shelving).
 fixtures:

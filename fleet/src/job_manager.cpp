@@ -80,8 +80,14 @@ constexpr double kInsideRank = -1e300;
 // m, how much farther from the other it must end.
 constexpr double kShuntWait = 15.0;
 constexpr double kShuntLengths[] = {1.0, 1.5, 2.0, 2.5, 3.0};
+// Making way clear of the other's next kShuntSweep m of route, by kShuntSweepClearance m: first
+// sideways by one of kSidestepLengths m (the dock's sideways leg), else along its axis.
+constexpr double kSidestepLengths[] = {0.3, 0.5, 0.7, 0.9, 1.2};
+constexpr double kShuntSweep = 6.0;
+constexpr double kShuntSweepClearance = 0.15;
 constexpr double kShuntWallClearance = 0.1;
 constexpr double kShuntRobotClearance = 0.3;
+constexpr double kShuntPathClearance = 0.2;  // above the coordinator's dock_clearance (0.15 m)
 // Backing out of a squeeze (a robot stuck with no robot near): tried when it stands closer than
 // kBackOutNearWall m to a wall; m, the straight moves tried; m, how much farther from the walls
 // it must end.
@@ -95,6 +101,9 @@ constexpr double kShuntGain = 0.8;
 // waiting at the corner of the cross corridor's mouth (its centre 0.4 m outside) stood in the way
 // of the cart it waited for, which had to turn out past it (30 jobs, seed 1).
 constexpr double kWaitClearance = 0.1;
+// m and rad; a robot sent to a place this close to its pose (and heading) is there already.
+constexpr double kAlreadyThere = 0.1;
+constexpr double kAlreadyThereTurn = 0.1;
 // m; a robot this close to a place's pose stands at it.
 constexpr double kStandingAt = 1.0;
 // m along a stuck robot's route, and m from the footprint swept along it: a robot there is what it
@@ -105,11 +114,17 @@ constexpr double kBlockerClearance = 0.2;
 // close to the door's wall line within the opening.
 constexpr double kOpeningDepth = 0.3;
 // A wait pose keeps this far (m) from the swept path of the next kWaitSweep m of the routes of the
-// robots it waits for, on its route or beside it by one of kWaitOffsets (m, to its left).
+// robots it waits for (of those within kWaitSweepRange m that pass by, the part within that range)
+// and from the robots standing there, on its route or beside it by one of kWaitOffsets (m, to
+// its left).
 constexpr double kWaitSweepClearance = 0.3;
 constexpr double kWaitSweep = 25.0;
-constexpr double kWaitOffsets[] = {0.0, -0.3, 0.3, -0.6, 0.6, -0.9, 0.9};
+constexpr double kWaitSweepRange = 15.0;
+constexpr double kWaitOffsets[] = {0.0, -0.3, 0.3, -0.6, 0.6, -0.9, 0.9, -1.05, 1.05};
 constexpr double kMouthDepth = 1.5;
+// m; a waiting robot in the way picks another wait pose only when it keeps this much farther from
+// the others' way.
+constexpr double kWaitRepickGain = 0.1;
 
 // The area a robot waiting for `section` keeps out of (a corridor's polygon lengthened by
 // kMouthDepth at both ends along its axis; a door's or a junction's polygon as it is).
@@ -128,6 +143,17 @@ controller::ConvexPolygon KeepOutArea(const NarrowSection& section) {
     }
   }
   return controller::ConvexPolygon::FromVertices(v);
+}
+
+// How far (m) `footprint` keeps from the nearest of `sweep`, at most `cap` (0 where they overlap).
+double ClearanceTo(const controller::ConvexPolygon& footprint,
+                   const std::vector<controller::ConvexPolygon>& sweep, double cap) {
+  double c = cap;
+  for (const controller::ConvexPolygon& o : sweep) {
+    const controller::DistanceResult d = controller::Distance(footprint, o);
+    c = std::min(c, d.overlap ? 0.0 : d.distance);
+  }
+  return c;
 }
 
 }  // namespace
@@ -293,6 +319,7 @@ void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
 }
 
 void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, double now) {
+  r.there_already = false;
   r.shunt.reset();  // a leg to a place ends any straight back-off
   r.shunt_until = -1.0;
   if (leg != Leg::kBackOff) r.yield_for.clear();
@@ -304,14 +331,29 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
   // sent to the bay a bed with its patient was leaving stood in the door, neither getting by).
   // One that waits for it too is not going there: two robots waiting for bay_01, each for the
   // other, stood for an hour, and every robot needing the door one of them stood in with them.
-  for (const auto& [id, other] : robots_) {
-    const map::Place* at = StandingAt(other);
-    const bool going = other.destination == place && !other.pending;
-    if (id == r.id || (!going && (at == nullptr || at->name != place) && !InRoomOf(other, place))) {
-      continue;
+  if (const ManagedRobot* other = PlaceTakenBy(r, place); other != nullptr && leg == Leg::kHome) {
+    // Home is only where it parks: another free parking or charging place will do. A cart
+    // standing in bay_06 waited for its home charger, where the bed waiting for bay_06 stood
+    // (30 jobs, seed 8).
+    const map::Place* nearest = nullptr;
+    for (const map::Place& p : facility_.places) {
+      if ((p.kind != map::PlaceKind::kParking && p.kind != map::PlaceKind::kCharger) ||
+          PlaceTakenBy(r, p.name) != nullptr) {
+        continue;
+      }
+      if (nearest == nullptr || Distance(p.pose, r.pose) < Distance(nearest->pose, r.pose)) {
+        nearest = &p;
+      }
     }
-    if (other.mode == RobotMode::kOffline && other.leg == Leg::kNone) continue;
-    if (!r.pending) Event(now, r.id, r.job_id, "waits: " + place + " is taken by " + id);
+    if (nearest != nullptr) {
+      Event(now, r.id, r.job_id,
+            "home " + place + " is taken by " + other->id + ": parks at " + nearest->name);
+      SendRobot(r, Leg::kHome, nearest->name, now);
+      return;
+    }
+  }
+  if (const ManagedRobot* other = PlaceTakenBy(r, place)) {
+    if (!r.pending) Event(now, r.id, r.job_id, "waits: " + place + " is taken by " + other->id);
     r.pending = true;
     coordinator_.Stop(r.id);
     DropRoute(r, /*keep_inside=*/true);  // it holds still: only a section it stands in is its own
@@ -319,6 +361,17 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
   }
   r.pending = false;
   const map::Place& p = map::RequirePlace(facility_, place);
+  // Already there (a cart given a job whose pickup is the bay it has just unloaded at): arrived.
+  // A route of 0 m was never seen arrived, and the cart stood "driving" for 90 minutes (30 jobs,
+  // seed 6).
+  if (leg != Leg::kBackOff && Distance(r.pose, p.pose) < kAlreadyThere &&
+      std::abs(controller::WrapAngle(r.pose.heading - p.pose.heading)) < kAlreadyThereTurn) {
+    Event(now, r.id, r.job_id, std::string(ToString(leg)) + " " + place + " (there already)");
+    coordinator_.Stop(r.id);
+    DropRoute(r);
+    r.there_already = true;  // arrives in the next Update (the caller may still move its job on)
+    return;
+  }
   const planner::Route route = Drive(r, p.pose, place);
   Event(now, r.id, r.job_id,
         std::string(ToString(leg)) + " " + place +
@@ -326,6 +379,30 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
                         : std::string(": no route yet (") + planner::ToString(route.status) +
                               "), retrying"));
   FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
+}
+
+const ManagedRobot* JobManager::PlaceTakenBy(const ManagedRobot& r, const std::string& place) const {
+  if (place.empty()) return nullptr;
+  for (const auto& [id, other] : robots_) {
+    const map::Place* at = StandingAt(other);
+    const bool going = other.destination == place && !other.pending;
+    if (id == r.id || (!going && (at == nullptr || at->name != place) && !InRoomOf(other, place))) {
+      continue;
+    }
+    if (other.mode == RobotMode::kOffline && other.leg == Leg::kNone) continue;
+    return &other;
+  }
+  return nullptr;
+}
+
+void JobManager::Replan(ManagedRobot& r, double now) {
+  // A straight move (a shunt, a back-out) has no place to plan to again: the leg it came from.
+  if (r.leg == Leg::kBackOff && r.destination.empty()) {
+    r.shunt.reset();
+    SendRobot(r, r.resume_leg, r.resume_destination, now);
+    return;
+  }
+  SendRobot(r, r.leg, r.destination, now);
 }
 
 RouteEnds JobManager::EndsFor(const ManagedRobot& r, const std::string& place) const {
@@ -473,12 +550,7 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
   // 0.6 m short of it or more: its centre outside every section, its footprint clear of the
   // chain's sections and their mouths (KeepOutArea) and off the way of the robots it waits for
   // (WaitPose); or where it stands.
-  std::vector<controller::ConvexPolygon> keep_out;
-  for (const Passage& p : c.passages) {
-    if (const NarrowSection* n = reservations_.Find(p.section)) keep_out.push_back(KeepOutArea(*n));
-  }
-  const double stop_s = c.entry_s - (0.5 * r.length + kSectionClearance);
-  const std::optional<controller::Pose2> wait = WaitPose(r, c, keep_out, stop_s);
+  const std::optional<controller::Pose2> wait = ChainWaitPose(r);
   r.section_wait = true;
   const std::string by = reservations_.BlockedBy(r.id);
   Event(now, r.id, r.job_id,
@@ -491,41 +563,88 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
   }
 }
 
-std::optional<controller::Pose2> JobManager::WaitPose(
-    const ManagedRobot& r, const SectionChain& chain,
-    const std::vector<controller::ConvexPolygon>& keep_out, double stop_s) const {
-  // What the robots it waits for will sweep: the rest of the route of every other robot that holds
-  // or asked for a section of the chain, kWaitSweep m of it. A wait pose on it makes the robot it
-  // waits for stop for it (a cart waiting at the cross corridor's mouth for the cart coming up it,
-  // which had to turn out past it; a bed waiting before the lobby door for the bed coming out).
+std::optional<controller::Pose2> JobManager::ChainWaitPose(const ManagedRobot& r,
+                                                          double* sweep_clearance) const {
+  if (r.chain >= r.chains.size()) return std::nullopt;
+  const SectionChain& c = r.chains[r.chain];
+  std::vector<controller::ConvexPolygon> keep_out;
+  for (const Passage& p : c.passages) {
+    if (const NarrowSection* n = reservations_.Find(p.section)) keep_out.push_back(KeepOutArea(*n));
+  }
+  // And every corridor's mouth and junction near it, not only the chain's: a bed that had just
+  // come out of the middle cross corridor waited mid-turn in its mouth, across the main corridor,
+  // for the junctions ahead (30 jobs, seed 8).
+  for (const NarrowSection& n : reservations_.sections()) {
+    if (n.door) continue;
+    bool near = false;
+    for (const controller::Vec2& v : n.polygon) {
+      near = near || std::hypot(v.x() - r.pose.x, v.y() - r.pose.y) < kWaitSweepRange;
+    }
+    if (near) keep_out.push_back(KeepOutArea(n));
+  }
+  const double stop_s = c.entry_s - (0.5 * r.length + kSectionClearance);
+  return WaitPose(r, c, keep_out, stop_s, sweep_clearance);
+}
+
+std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot& r,
+                                                             const SectionChain& chain) const {
+  // What it must keep off: the next kWaitSweep m of the route of every other robot within
+  // kWaitSweepRange that drives on (it holds or asks for a section of the chain, or it passes by),
+  // and the footprint of every other robot that stands (waiting for a section or a place, at a
+  // place, idle). A wait pose on a route makes its robot
+  // stop for the waiter (a cart waiting at the cross corridor's mouth for the cart coming up it,
+  // which had to turn out past it; a bed waiting before the lobby door for the bed coming out);
+  // two waiters side by side in the 3 m corridor closed it to the bed coming out of the junction
+  // they waited for (30 jobs, seed 5).
   std::vector<controller::ConvexPolygon> sweep;
   for (const auto& [id, o] : robots_) {
-    if (id == r.id || o.route.size() < 2) continue;
+    if (id == r.id || Distance(o.pose, r.pose) > kWaitSweepRange) continue;
+    const bool stands = !Driving(o.leg) || o.pending || o.section_wait || o.route.size() < 2;
+    if (stands) {
+      sweep.push_back(controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
+      continue;
+    }
     bool claims = false;
     for (const Passage& mine : chain.passages) {
       for (const Passage& theirs : reservations_.Claimed(id)) {
         claims = claims || theirs.section == mine.section;
       }
     }
-    if (!claims) continue;
     const double end = std::min(o.route_s.back(), o.route_progress + kWaitSweep);
     for (double s = o.route_progress; s <= end; s += 0.5) {
-      sweep.push_back(
-          controller::ConvexPolygon::Rectangle(PoseAlong(o.route, o.route_s, s), o.length, o.width));
+      const controller::Pose2 q = PoseAlong(o.route, o.route_s, s);
+      // A passer-by's route counts near the wait (where it could meet the waiter), a holder's all.
+      if (!claims && Distance(q, r.pose) > kWaitSweepRange) continue;
+      sweep.push_back(controller::ConvexPolygon::Rectangle(q, o.length, o.width));
     }
   }
-  // Candidates on its route from stop_s back towards it, on the route or beside it (to its right
-  // first: the side the traffic rules keep to), each with its centre outside every section, its
-  // footprint kWaitClearance clear of the chain's keep-out areas and of the walls. The best: clear
-  // of the sweep by kWaitSweepClearance, nearest the entry, least offset; when none is clear, the
-  // one farthest from the sweep.
+  return sweep;
+}
+
+double JobManager::WaitClearance(const ManagedRobot& r, const controller::Pose2& at) const {
+  if (r.chain >= r.chains.size()) return kWaitSweepClearance;
+  return ClearanceTo(controller::ConvexPolygon::Rectangle(at, r.length, r.width),
+                     WaitSweep(r, r.chains[r.chain]), kWaitSweepClearance);
+}
+
+std::optional<controller::Pose2> JobManager::WaitPose(
+    const ManagedRobot& r, const SectionChain& chain,
+    const std::vector<controller::ConvexPolygon>& keep_out, double stop_s,
+    double* sweep_clearance) const {
+  const std::vector<controller::ConvexPolygon> sweep = WaitSweep(r, chain);
+  // Candidates on its route from stop_s back towards it, on the route or beside it, each with its
+  // centre outside every section, its footprint kWaitClearance clear of the chain's keep-out
+  // areas and of the walls. The best: clear of the above by kWaitSweepClearance, nearest the
+  // entry and to its right (the side the traffic rules keep to: 1 m farther back counts as much
+  // as 1 m farther right, so that a wide corridor keeps a lane free beside it); when none is
+  // clear, the one farthest from the above.
   std::optional<controller::Pose2> best;
-  double best_cost = kInf;
+  double best_cost = kInf, best_clearance = 0.0;
+  const double rightmost = *std::min_element(std::begin(kWaitOffsets), std::end(kWaitOffsets));
   for (double s = stop_s; s > r.route_progress + 0.5; s -= 0.25) {
     if (stop_s - s > best_cost) break;  // farther back cannot beat what was found
     const controller::Pose2 q = PoseAlong(r.route, r.route_s, s);
     for (const double offset : kWaitOffsets) {
-      if (offset != 0.0 && sweep.empty()) break;
       const controller::Pose2 p{q.x - offset * std::sin(q.heading),
                                 q.y + offset * std::cos(q.heading), q.heading};
       bool ok = true;
@@ -540,20 +659,18 @@ std::optional<controller::Pose2> JobManager::WaitPose(
         ok = ok && !d.overlap && d.distance >= kWaitClearance;
       }
       if (!ok || (offset != 0.0 && solid_.At(p, r.length, r.width) < kWaitClearance)) continue;
-      double clearance = kWaitSweepClearance;
-      for (const controller::ConvexPolygon& o : sweep) {
-        const controller::DistanceResult d = controller::Distance(footprint, o);
-        clearance = std::min(clearance, d.overlap ? 0.0 : d.distance);
-      }
+      const double clearance = ClearanceTo(footprint, sweep, kWaitSweepClearance);
       const double cost = clearance >= kWaitSweepClearance
-                              ? (stop_s - s) + 3.0 * std::abs(offset)
-                              : 1000.0 - 100.0 * clearance + (stop_s - s);
+                              ? (stop_s - s) + (offset - rightmost)
+                              : 1000.0 - 100.0 * clearance + (stop_s - s) + (offset - rightmost);
       if (cost < best_cost) {
         best_cost = cost;
         best = p;
+        best_clearance = clearance;
       }
     }
   }
+  if (sweep_clearance != nullptr) *sweep_clearance = best ? best_clearance : 0.0;
   return best;
 }
 
@@ -983,6 +1100,7 @@ std::vector<std::string> JobManager::ReleaseEmergency(double now) {
 
 void JobManager::OnArrival(ManagedRobot& r, double now) {
   if (r.section_wait) return;  // at its waiting pose, not at its destination
+  r.there_already = false;
   DropRoute(r);
   switch (r.leg) {
     case Leg::kToPickup:
@@ -1129,36 +1247,78 @@ std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
   if (r.section_wait && reservations_.Granted(r.id) && !reservations_.Claimed(r.id).empty()) {
     return std::nullopt;
   }
+  // What the other will sweep next: kShuntSweep m of its route from where it is (nothing when it
+  // has no route).
+  std::vector<controller::ConvexPolygon> sweep;
+  if (other.route.size() >= 2) {
+    const double end = std::min(other.route_s.back(), other.route_progress + kShuntSweep);
+    for (double s = other.route_progress; s <= end; s += 0.25) {
+      sweep.push_back(controller::ConvexPolygon::Rectangle(PoseAlong(other.route, other.route_s, s),
+                                                           other.length, other.width));
+    }
+  }
+  auto sweep_clearance = [&](const controller::Pose2& at) {
+    return ClearanceTo(controller::ConvexPolygon::Rectangle(at, r.length, r.width), sweep, kInf);
+  };
   const controller::Vec2 here(r.pose.x, r.pose.y), them(other.pose.x, other.pose.y);
   const controller::Vec2 axis(std::cos(r.pose.heading), std::sin(r.pose.heading));
+  const controller::Vec2 side(-axis.y(), axis.x());
   const double now_apart = (here - them).norm();
-  std::optional<controller::Pose2> best;
-  double best_gain = kShuntGain;
-  for (const double sign : {1.0, -1.0}) {
-    for (const double length : kShuntLengths) {
-      const controller::Vec2 end = here + sign * length * axis;
-      const double gain = (end - them).norm() - now_apart;
-      if (gain <= best_gain + 1e-9) continue;
-      // Clear of the walls all the way, outside every narrow corridor and junction (a door's
-      // section reaches 1.5 m into the corridor it opens onto: driving along it is no passage,
-      // through the door is), and clear of every other robot where it ends.
-      bool ok = true;
-      for (int i = 1; ok; ++i) {
-        const double d = std::min(0.2 * i, length);
-        const controller::Vec2 q = here + sign * d * axis;
-        const controller::Pose2 pose{q.x(), q.y(), r.pose.heading};
-        ok = solid_.At(pose, r.length, r.width) >= kShuntWallClearance;
-        for (const NarrowSection& n : reservations_.sections()) {
-          ok = ok && (n.door || !map::PolygonContains(n.polygon, q));
-        }
-        if (d >= length) break;
+  // A straight move along `dir` (a unit vector: its own axis, or across it, sideways) of
+  // `length`: clear of the walls all the way, outside every narrow corridor and junction (a door's
+  // section reaches 1.5 m into the corridor it opens onto: driving along it is no passage, through
+  // the door is), through no door (a bed made way 3 m ahead into a patient room, and stuck in it),
+  // clear of every other robot all the way (the coordinator holds a dock move while a robot is
+  // in its way: a cart sent 3 m back past a bed's corner stood in its move for an hour, 30 jobs,
+  // seed 8) and by kShuntRobotClearance where it ends.
+  auto feasible = [&](const controller::Vec2& dir, double length) {
+    for (int i = 1;; ++i) {
+      const double d = std::min(0.2 * i, length);
+      const controller::Vec2 q = here + d * dir;
+      const controller::Pose2 pose{q.x(), q.y(), r.pose.heading};
+      if (solid_.At(pose, r.length, r.width) < kShuntWallClearance ||
+          !ClearOfRobots(r, pose, kShuntPathClearance)) {
+        return false;
       }
-      const controller::Pose2 to{end.x(), end.y(), r.pose.heading};
-      // Nor through a door (a bed made way 3 m ahead into a patient room, and stuck in it).
-      ok = ok && Passages(reservations_.sections(), {r.pose, to}).empty();
-      ok = ok && ClearOfRobots(r, to, kShuntRobotClearance);
-      if (!ok) continue;
-      best = to;
+      for (const NarrowSection& n : reservations_.sections()) {
+        if (!n.door && map::PolygonContains(n.polygon, q)) return false;
+      }
+      if (d >= length) break;
+    }
+    const controller::Vec2 end = here + length * dir;
+    const controller::Pose2 to{end.x(), end.y(), r.pose.heading};
+    return Passages(reservations_.sections(), {r.pose, to}).empty() &&
+           ClearOfRobots(r, to, kShuntRobotClearance);
+  };
+  // Best: the shortest move that takes its footprint kShuntSweepClearance clear of the other's
+  // way, sideways (pulling over to a wall of a wide corridor: a move along its axis only shifts a
+  // head-on meeting by metres) or along its axis. Where none does, the move along its axis that
+  // takes it farthest from the other, by kShuntGain at least.
+  std::optional<controller::Pose2> best;
+  double best_length = kInf;
+  if (!sweep.empty() && sweep_clearance(r.pose) < kShuntSweepClearance) {
+    for (const controller::Vec2& dir : {side, controller::Vec2(-side), axis, controller::Vec2(-axis)}) {
+      const bool across = dir.dot(axis) == 0.0;
+      for (const double length : across ? std::span<const double>(kSidestepLengths)
+                                        : std::span<const double>(kShuntLengths)) {
+        if (length >= best_length) break;
+        const controller::Vec2 end = here + length * dir;
+        const controller::Pose2 to{end.x(), end.y(), r.pose.heading};
+        if (sweep_clearance(to) < kShuntSweepClearance || !feasible(dir, length)) continue;
+        best = to;
+        best_length = length;
+        break;
+      }
+    }
+    if (best) return best;
+  }
+  double best_gain = kShuntGain;
+  for (const controller::Vec2& dir : {axis, controller::Vec2(-axis)}) {
+    for (const double length : kShuntLengths) {
+      const controller::Vec2 end = here + length * dir;
+      const double gain = (end - them).norm() - now_apart;
+      if (gain <= best_gain + 1e-9 || !feasible(dir, length)) continue;
+      best = controller::Pose2{end.x(), end.y(), r.pose.heading};
       best_gain = gain;
     }
   }
@@ -1167,11 +1327,15 @@ std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
 
 void JobManager::Shunt(ManagedRobot& r, const ManagedRobot& other, const controller::Pose2& to,
                        double now) {
-  const double along = (to.x - r.pose.x) * std::cos(r.pose.heading) +
-                       (to.y - r.pose.y) * std::sin(r.pose.heading);
+  const double c = std::cos(r.pose.heading), s = std::sin(r.pose.heading);
+  const double along = (to.x - r.pose.x) * c + (to.y - r.pose.y) * s;
+  const double left = -(to.x - r.pose.x) * s + (to.y - r.pose.y) * c;
+  const bool sideways = std::abs(left) > std::abs(along);
+  const double by = sideways ? left : along;
   Event(now, r.id, r.job_id,
-        "deadlock with " + other.id + ": makes way, " + Fmt(std::abs(along)) + " m " +
-            (along >= 0.0 ? "ahead" : "back"));
+        "deadlock with " + other.id + ": makes way, " + Fmt(std::abs(by)) + " m " +
+            (sideways ? (by >= 0.0 ? "to its left" : "to its right")
+                      : (by >= 0.0 ? "ahead" : "back")));
   MoveStraight(r, to, other.id, other.pose, now);
 }
 
@@ -1197,11 +1361,28 @@ void JobManager::MoveStraight(ManagedRobot& r, const controller::Pose2& to,
 }
 
 void JobManager::BreakWaitCycles(double now) {
+  // Waiting: for a chain of sections (kept out by BlockedBy) or for a place (kept out by the robot
+  // that takes it, PlaceTakenBy). A cart waiting for clean_pickup_02 stood with its corner in the
+  // junction that the cart going there waited for (30 jobs, seed 9, with the main corridor's
+  // parking junctions): a cycle through a place.
+  auto waiting = [&](const ManagedRobot& x) {
+    return x.section_wait || (x.pending && Driving(x.leg));
+  };
+  auto keeper = [&](const ManagedRobot& x) -> ManagedRobot* {
+    std::string id;
+    if (x.section_wait) {
+      id = reservations_.BlockedBy(x.id);
+    } else if (const ManagedRobot* o = PlaceTakenBy(x, x.destination)) {
+      id = o->id;
+    }
+    auto it = robots_.find(id);
+    return it == robots_.end() ? nullptr : &it->second;
+  };
   for (auto& [id, r] : robots_) {
-    if (!r.section_wait) {
-      r.section_wait_since = -1.0;
-    } else if (r.section_wait_since < 0.0) {
-      r.section_wait_since = now;
+    if (!waiting(r)) {
+      r.wait_since = -1.0;
+    } else if (r.wait_since < 0.0) {
+      r.wait_since = now;
     }
   }
   auto weight = [&](const ManagedRobot& x) {
@@ -1209,26 +1390,29 @@ void JobManager::BreakWaitCycles(double now) {
     return it == jobs_.end() || IsFinal(it->second.state) ? 0.0 : Weight(it->second);
   };
   for (auto& [id, r] : robots_) {
-    if (!r.section_wait || now - r.section_wait_since < s_.stuck_time) continue;
+    if (!r.section_wait || now - r.wait_since < s_.stuck_time) continue;
     // Follow who keeps it out; a cycle comes back to it.
     std::vector<ManagedRobot*> cycle{&r};
     for (std::size_t k = 0; k < robots_.size(); ++k) {
-      auto next = robots_.find(reservations_.BlockedBy(cycle.back()->id));
-      if (next == robots_.end() || !next->second.section_wait) {
+      ManagedRobot* next = keeper(*cycle.back());
+      if (next == nullptr || !waiting(*next)) {
         cycle.clear();
         break;
       }
-      if (&next->second == &r) break;
-      if (std::find(cycle.begin(), cycle.end(), &next->second) != cycle.end()) {
+      if (next == &r) break;
+      if (std::find(cycle.begin(), cycle.end(), next) != cycle.end()) {
         cycle.clear();  // a cycle, but not through r: found from one of its own
         break;
       }
-      cycle.push_back(&next->second);
+      cycle.push_back(next);
     }
     if (cycle.size() < 2) continue;
-    ManagedRobot* first = cycle.front();
+    // The robot of the cycle waiting for sections whose job weighs most (then the best rank)
+    // goes first; one waiting for a place cannot (its place is another's).
+    ManagedRobot* first = nullptr;
     for (ManagedRobot* m : cycle) {
-      if (weight(*m) > weight(*first) ||
+      if (!m->section_wait) continue;
+      if (first == nullptr || weight(*m) > weight(*first) ||
           (weight(*m) == weight(*first) && m->chain_rank < first->chain_rank)) {
         first = m;
       }
@@ -1236,9 +1420,9 @@ void JobManager::BreakWaitCycles(double now) {
     std::string others;
     for (ManagedRobot* m : cycle) {
       if (m != first) others += (others.empty() ? "" : ", ") + m->id;
-      m->section_wait_since = now;
+      m->wait_since = now;
     }
-    if (!reservations_.GrantFirst(first->id)) continue;
+    if (first == nullptr || !reservations_.GrantFirst(first->id)) continue;
     ++deadlocks_resolved_;
     Event(now, first->id, first->job_id, "waits in a cycle with " + others + ": goes first");
   }
@@ -1322,6 +1506,37 @@ ManagedRobot* JobManager::FirstOnRoute(const ManagedRobot& r) {
 
 void JobManager::WatchProgress(double now) {
   for (auto& [id, r] : robots_) {
+    // A robot on its way to its wait pose that does not get there (a robot stands in its way)
+    // stands wherever it stopped: in the 3 m corridor's middle, a cart stood where the bed it
+    // waited for had to come out (30 jobs, seed 8). It picks its wait pose again, off the robots
+    // standing now.
+    if (r.section_wait && !r.pending && Driving(r.leg) && r.mode != RobotMode::kPaused &&
+        r.mode != RobotMode::kOffline && r.mode != RobotMode::kError) {
+      const std::optional<RobotView> view = coordinator_.Robot(id);
+      const bool on_way = view && (view->activity == Activity::kDriving ||
+                                   view->activity == Activity::kTurning ||
+                                   view->activity == Activity::kNoRoute);
+      if (!on_way || Distance(r.pose, r.progress_pose) > s_.stuck_distance) {
+        r.progress_pose = r.pose;
+        r.progress_time = now;
+        continue;
+      }
+      if (now - r.progress_time < s_.stuck_time) continue;
+      r.progress_pose = r.pose;
+      r.progress_time = now;
+      double clearance = 0.0;
+      const std::optional<controller::Pose2> wait = ChainWaitPose(r, &clearance);
+      if (wait && clearance >= WaitClearance(r, r.pose) + kWaitRepickGain &&
+          Distance(*wait, r.pose) > s_.stuck_distance) {
+        Event(now, id, r.job_id,
+              "does not get to its wait pose: waits for " +
+                  r.chains[r.chain].passages.front().section + " elsewhere");
+        Drive(r, *wait, "");
+      } else {
+        coordinator_.Stop(id);  // waits where it stands
+      }
+      continue;
+    }
     if (!Driving(r.leg) || r.pending || r.section_wait || r.mode == RobotMode::kPaused ||
         r.mode == RobotMode::kOffline || r.mode == RobotMode::kError) {
       r.progress_pose = r.pose;
@@ -1336,6 +1551,28 @@ void JobManager::WatchProgress(double now) {
       continue;
     }
     if (now - r.progress_time < s_.stuck_time) continue;
+    // Stuck while it has no job, at a parking or charging place: it stays there, out of the way
+    // (an idle bed docking out of charger_01 to back off, and the bed with a patient in front of
+    // the alcove, held each other for an hour: 30 jobs, seed 4).
+    if (const map::Place* at = StandingAt(r);
+        at != nullptr && r.job_id.empty() &&
+        (at->kind == map::PlaceKind::kParking || at->kind == map::PlaceKind::kCharger)) {
+      bool free = true;
+      for (const auto& [oid, o] : robots_) {
+        free = free && (oid == id || (o.destination != at->name && StandingAt(o) != at));
+      }
+      if (free) {
+        Event(now, id, "", "stuck: stays at " + at->name + ", out of the way");
+        coordinator_.Stop(id);
+        DropRoute(r);
+        r.shunt.reset();
+        r.leg = Leg::kNone;
+        r.destination = at->name;
+        r.progress_pose = r.pose;
+        r.progress_time = now;
+        continue;
+      }
+    }
     // Stuck. What does it wait for? The first robot within wait_for_range on the next metres of
     // its route (a bed granted the lobby door stood before the bed in it, and backed off for a
     // cart beside it, the nearest, every 20 s); else the nearest.
@@ -1361,7 +1598,7 @@ void JobManager::WatchProgress(double now) {
         continue;
       }
       Event(now, id, r.job_id, "stuck for " + Fmt(s_.stuck_time) + " s with no robot near: replans");
-      SendRobot(r, r.leg, r.destination, now);
+      Replan(r, now);
       continue;
     }
     // A wait-for edge r -> blocker. The one of the two whose job matters less backs off; a
@@ -1396,6 +1633,59 @@ void JobManager::WatchProgress(double now) {
     if (blocker->section_wait && !blocker->pending && Driving(blocker->leg) &&
         blocker->mode != RobotMode::kPaused && WaitsFor(*blocker, r.id)) {
       yielder = blocker;
+    }
+    // r holds a chain it has not entered, and a robot waiting for that chain stands between r and
+    // its entry: r lets it go first (it gives up its grant and asks again; the other is granted
+    // its chain whoever waits ahead). A bed with its patient, granted the main corridor's parking
+    // junctions, stood behind two carts waiting for them, the carts backing off every 20 s for
+    // an hour to a parking place beyond the junctions (30 jobs, seed 8).
+    if (r.chain_asked && r.chain < r.chains.size() && reservations_.Granted(r.id) &&
+        !reservations_.Claimed(r.id).empty() && r.sections_entered.empty() &&
+        !InsideChain(r, r.chain) && blocker->section_wait && !blocker->pending &&
+        WaitsFor(*blocker, r.id)) {
+      reservations_.ReleaseAll(r.id);
+      r.chain_asked = false;
+      if (reservations_.GrantFirst(blocker->id)) {
+        ++deadlocks_resolved_;
+        Event(now, id, r.job_id,
+              "stuck behind " + blocker->id + ", which waits for " +
+                  Names(r.chains[r.chain].passages) + ": lets it go first");
+        continue;
+      }
+    }
+    // A blocker that waits (for a section or a place) and stands in r's way makes way where a
+    // straight move takes it off r's way: it makes no progress where it stands anyway. A cart
+    // waiting for the junction before parking_01 held the bed docking out of it for an hour, the
+    // bed "backing off" every 20 s from inside the alcove (30 jobs, seed 5).
+    const bool blocker_waits = (blocker->section_wait || blocker->pending) &&
+                               Driving(blocker->leg) && blocker->mode != RobotMode::kPaused;
+    if (yielder == &r && blocker_waits && !blocker_back_off_failed) {
+      ManagedRobot& w = *blocker;
+      const bool was_pending = w.pending;
+      w.pending = false;  // ShuntFor refuses a robot waiting for a place: this one may move
+      const std::optional<controller::Pose2> to = ShuntFor(w, r);
+      w.pending = was_pending;
+      if (to) {
+        ++deadlocks_resolved_;
+        w.yield_for = r.id;
+        w.yield_pose = w.pose;
+        Shunt(w, r, *to, now);
+        continue;
+      }
+      // No straight move does: a robot waiting for a chain picks its wait pose again, now off r's
+      // way too (its pose was picked before r drove here), and goes there when one is clear.
+      double clearance = 0.0;
+      const std::optional<controller::Pose2> wait =
+          w.section_wait && !w.pending ? ChainWaitPose(w, &clearance) : std::nullopt;
+      if (wait && clearance >= WaitClearance(w, w.pose) + kWaitRepickGain &&
+          Distance(*wait, w.pose) > s_.stuck_distance) {
+        ++deadlocks_resolved_;
+        Event(now, w.id, w.job_id,
+              "deadlock with " + r.id + ": waits for " + w.chains[w.chain].passages.front().section +
+                  " off its way");
+        Drive(w, *wait, "");
+        continue;
+      }
     }
     if (yielder == &r && blocker_back_off_failed) {
       // r takes its turn: the blocker goes back to what it was doing.
@@ -1432,12 +1722,22 @@ void JobManager::WatchProgress(double now) {
         }
       }
       if (taken || Distance(p.pose, other.pose) < 4.0) continue;
+      // Nor one that lies beyond a narrow section (its approach in one: parking_02 off the main
+      // corridor's parking junction): the robot would wait for that section on its way there,
+      // where it stands (30 jobs, seed 8, with those junctions).
+      std::vector<controller::Pose2> line{yielder->pose};
+      if (p.approach) line.push_back({p.approach->x(), p.approach->y(), p.pose.heading});
+      line.push_back(p.pose);
+      if (!Passages(reservations_.sections(), line).empty()) continue;
       // Away from the other, not past it: a bed backing off to the parking place behind the bed
-      // it faced in the lobby door was sent there every 20 s for an hour. A place on the other's
-      // side of it counts as 100 m farther.
+      // it faced in the lobby door was sent there every 20 s for an hour, and a bed sent to a
+      // charger past the bed it faced tried again every 20 s for 80 minutes (30 jobs, seed 6).
+      // None on the other's side of it, nor the one it is stuck backing off to already.
+      if (yielder->leg == Leg::kBackOff && yielder->destination == p.name) continue;
       const double toward = (p.pose.x - yielder->pose.x) * (other.pose.x - yielder->pose.x) +
                             (p.pose.y - yielder->pose.y) * (other.pose.y - yielder->pose.y);
-      const double d = Distance(p.pose, yielder->pose) + (toward > 0.0 ? 100.0 : 0.0);
+      if (toward > 0.0) continue;
+      const double d = Distance(p.pose, yielder->pose);
       if (d < best) {
         best = d;
         refuge = p.name;
@@ -1447,7 +1747,7 @@ void JobManager::WatchProgress(double now) {
     if (!refuge) {
       Event(now, yielder->id, yielder->job_id,
             "deadlock with " + other.id + ": no free place to back off to, replans");
-      SendRobot(*yielder, yielder->leg, yielder->destination, now);
+      Replan(*yielder, now);
       continue;
     }
     Event(now, yielder->id, yielder->job_id,
@@ -1512,12 +1812,12 @@ void JobManager::Update(double now, std::span<const RobotReport> reports) {
       continue;
     }
     if (r.pending) {
-      SendRobot(r, r.leg, r.destination, now);
+      Replan(r, now);
       continue;
     }
     if (!Driving(r.leg)) continue;
     const std::optional<RobotView> view = coordinator_.Robot(id);
-    if (view && view->activity == Activity::kArrived) OnArrival(r, now);
+    if (r.there_already || (view && view->activity == Activity::kArrived)) OnArrival(r, now);
   }
   // Charging: leave when charged; idle robots low on battery go to a charger.
   for (auto& [id, r] : robots_) {

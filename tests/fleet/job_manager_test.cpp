@@ -81,12 +81,19 @@ class JobManagerTest : public ::testing::Test {
       reports.push_back({id, pose, 0.0, soc_.count(id) ? soc_[id] : 1.0, false});
       controller::State x;
       x << pose.x, pose.y, pose.heading, 0.0, 0.0;
-      observations.push_back({id, x, controller::Input::Zero()});
+      // The steering angles are inputs of the model (u = (a_f, a_r, delta_f, delta_r)): they
+      // stay as last commanded (a dock's sideways leg steers first); the pose is the test's.
+      controller::Input u = controller::Input::Zero();
+      if (auto it = inputs_.find(id); it != inputs_.end()) {
+        u[controller::kDeltaF] = it->second[controller::kDeltaF];
+        u[controller::kDeltaR] = it->second[controller::kDeltaR];
+      }
+      observations.push_back({id, x, u});
     }
     manager_->Update(t, reports);
     coordinator_->BeginCycle(t, observations, {});
     for (std::size_t k = 0; k < coordinator_->num_solves(); ++k) coordinator_->SolveOne(k);
-    coordinator_->EndCycle();
+    for (const RobotCommand& c : coordinator_->EndCycle()) inputs_[c.id] = c.input;
   }
 
   // The robot is put at its destination; two cycles let the coordinator see it arrive and the
@@ -135,16 +142,27 @@ class JobManagerTest : public ::testing::Test {
   // with a failure, when the jobs did not go to a bed and cart_1).
   std::string FaceOff(const std::string& n, double& t) {
     Cycle(t);
-    manager_->Submit(Transfer("t-" + n, "bay_04", "bay_05"), t);
+    manager_->Submit(Transfer("t-" + n, "bay_08", "bay_09"), t);
     manager_->Submit(Material("m-" + n, "clean_pickup_01", "bay_02"), t);
     Cycle(t += 0.1);
     const std::string bed = JobOf("t-" + n).robot_id;
     EXPECT_FALSE(bed.empty());
     EXPECT_EQ(JobOf("m-" + n).robot_id, "cart_1");
     if (bed.empty() || JobOf("m-" + n).robot_id != "cart_1") return {};
-    poses_[bed] = {25.0, 17.45, 0.0};
-    poses_["cart_1"] = {28.0, 17.45, M_PI};
+    poses_[bed] = {45.3, 17.45, 0.0};  // room_08's door 1.8 m ahead
+    poses_["cart_1"] = {48.3, 17.45, M_PI};
     return bed;
+  }
+
+  // The index of the robot's first chain that passes `section` (or a segment of it), or
+  // chains.size() when none does.
+  static std::size_t ChainWith(const ManagedRobot& r, const std::string& section) {
+    for (std::size_t k = 0; k < r.chains.size(); ++k) {
+      for (const Passage& p : r.chains[k].passages) {
+        if (p.section == section || p.section.rfind(section + "/", 0) == 0) return k;
+      }
+    }
+    return r.chains.size();
   }
 
   // The holders of a section, or of any segment of a corridor cut into segments (NAME/k).
@@ -163,6 +181,7 @@ class JobManagerTest : public ::testing::Test {
   std::unique_ptr<JobStore> store_;
   std::unique_ptr<JobManager> manager_;
   std::map<std::string, Pose2> poses_;
+  std::map<std::string, controller::Input> inputs_;  // each robot's last command
   std::map<std::string, double> soc_;
 };
 map::WorldMap* JobManagerTest::world_ = nullptr;
@@ -477,14 +496,16 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-20").robot_id;
   ASSERT_FALSE(bed.empty());
+  // (Its route begins with the main corridor's parking junctions, in front of its alcove: it holds
+  // those at once.)
+  const std::size_t door_chain = ChainWith(manager_->Robot(bed), "soiled_utility_door");
   {
     const ManagedRobot& b = manager_->Robot(bed);
-    ASSERT_EQ(b.chains.size(), 1u);
-    std::vector<std::string> names;
-    for (const Passage& p : b.chains[0].passages) names.push_back(p.section);
-    EXPECT_NE(std::find(names.begin(), names.end(), "soiled_utility_door"), names.end());
-    EXPECT_GT(b.chains[0].entry_s, manager_->settings().section_lookahead);
-    EXPECT_TRUE(manager_->reservations().Claimed(bed).empty());  // holds nothing yet
+    ASSERT_LT(door_chain, b.chains.size());
+    EXPECT_GT(b.chains[door_chain].entry_s, manager_->settings().section_lookahead);
+    for (const Passage& p : manager_->reservations().Claimed(bed)) {
+      EXPECT_NE(p.section, "soiled_utility_door");  // not the door's chain yet
+    }
     EXPECT_FALSE(b.section_wait);
   }
   // The cart is loaded where it stands and leaves through the door: granted at once.
@@ -501,8 +522,9 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   EXPECT_FALSE(manager_->Robot("cart_1").section_wait);
   // The bed comes within section_lookahead of its chain: it asks, and waits for the cart, before
   // the chain's entry and holding nothing.
-  const double entry = manager_->Robot(bed).chains[0].entry_s;
+  const double entry = manager_->Robot(bed).chains[door_chain].entry_s;
   poses_[bed] = Along(manager_->Robot(bed), entry - 5.0);
+  Cycle(t += 0.1);
   Cycle(t += 0.1);
   EXPECT_TRUE(manager_->Robot(bed).section_wait);
   EXPECT_EQ(manager_->reservations().BlockedBy(bed), "cart_1");
@@ -510,13 +532,13 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   EXPECT_EQ(Holders("soiled_utility_door"), std::vector<std::string>{"cart_1"});
 }
 
-// Out of room_02 and along the 3 m main corridor into room_10: two chains (each door), reserved
-// one after the other, never both at once (room_01's door is in the junction at the corridor's
-// west end: that route has one more section).
+// Out of room_06 and along the 3 m main corridor into room_10: two chains (each door), reserved
+// one after the other, never both at once (the doors of rooms 01 to 03 are in the junctions at the
+// corridor's west end: their routes have more sections).
 TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-21", "bay_02", "bay_10"), t);
+  manager_->Submit(Transfer("t-21", "bay_06", "bay_10"), t);
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-21").robot_id;
   ASSERT_FALSE(bed.empty());
@@ -526,9 +548,9 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   ASSERT_EQ(b.chains.size(), 2u);
   ASSERT_EQ(b.chains[0].passages.size(), 1u);
   ASSERT_EQ(b.chains[1].passages.size(), 1u);
-  EXPECT_EQ(b.chains[0].passages[0].section, "room_02_door");
+  EXPECT_EQ(b.chains[0].passages[0].section, "room_06_door");
   EXPECT_EQ(b.chains[1].passages[0].section, "room_10_door");
-  EXPECT_EQ(Holders("room_02_door"), std::vector<std::string>{bed});
+  EXPECT_EQ(Holders("room_06_door"), std::vector<std::string>{bed});
   EXPECT_TRUE(Holders("room_10_door").empty());
   const Passage first = b.chains[0].passages[0];
   const double second_entry = b.chains[1].entry_s;
@@ -536,12 +558,12 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   // still far ahead, is not asked for yet.
   poses_[bed] = Along(b, 0.5 * (first.entry_s + first.exit_s));
   Cycle(t += 0.1);
-  EXPECT_EQ(Holders("room_02_door"), std::vector<std::string>{bed});
+  EXPECT_EQ(Holders("room_06_door"), std::vector<std::string>{bed});
   EXPECT_TRUE(Holders("room_10_door").empty());
-  poses_[bed] = {22.0, 17.45, 0.0};  // the main corridor, 5 m east of room_02_door
+  poses_[bed] = {42.0, 17.45, 0.0};  // the main corridor, 5 m east of room_06_door
   Cycle(t += 0.1);
   Cycle(t += 0.1);
-  EXPECT_TRUE(Holders("room_02_door").empty());
+  EXPECT_TRUE(Holders("room_06_door").empty());
   EXPECT_TRUE(Holders("room_10_door").empty());
   EXPECT_TRUE(manager_->reservations().Claimed(bed).empty());
   EXPECT_FALSE(manager_->Robot(bed).section_wait);
@@ -550,9 +572,9 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   Cycle(t += 0.1);
   Cycle(t += 0.1);
   EXPECT_EQ(Holders("room_10_door"), std::vector<std::string>{bed});
-  EXPECT_TRUE(Holders("room_02_door").empty());
+  EXPECT_TRUE(Holders("room_06_door").empty());
   EXPECT_FALSE(manager_->Robot(bed).section_wait);
-  EXPECT_GT(second_entry, first.exit_s + 30.0);
+  EXPECT_GT(second_entry, first.exit_s + 15.0);
 }
 
 // A bed standing in the side corridor when its leg starts is inside its first chain: it is granted
@@ -594,9 +616,12 @@ TEST_F(JobManagerTest, ARobotRefusedACorridorWaitsClearOfItsMouth) {
   const std::string bed = JobOf("t-30").robot_id;
   ASSERT_FALSE(bed.empty());
   const ManagedRobot& b = manager_->Robot(bed);
-  ASSERT_FALSE(b.chains.empty());
-  ASSERT_EQ(b.chains[0].passages.front().section, "corridor_cross_middle/3");  // its north end
-  poses_[bed] = Along(b, b.chains[0].entry_s - 6.0);
+  // (Its route from its alcove begins with the main corridor's parking junctions.)
+  const std::size_t cross = ChainWith(b, "corridor_cross_middle");
+  ASSERT_LT(cross, b.chains.size());
+  ASSERT_EQ(b.chains[cross].passages.front().section, "corridor_cross_middle/3");  // north end
+  poses_[bed] = Along(b, b.chains[cross].entry_s - 6.0);
+  Cycle(t += 0.1);
   Cycle(t += 0.1);
   ASSERT_TRUE(manager_->Robot(bed).section_wait);
   const std::optional<RobotView> view = coordinator_->Robot(bed);
@@ -636,20 +661,38 @@ TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
   const Pose2 from = poses_[yielder];
   const std::optional<RobotView> view = coordinator_->Robot(yielder);
   ASSERT_TRUE(view && view->goal);
-  // Along its own axis, 1 to 3 m, same heading, and farther from the other robot.
+  // Straight, with the same heading: sideways by 0.3 to 1.2 m (the bed turns into room_08's door
+  // 1.8 m ahead of it: the cart pulls off its way, or the bed off the cart's), or along its own
+  // axis by 1 to 3 m; either way where it ends its footprint is off the other's next metres.
   const double dx = view->goal->x - from.x, dy = view->goal->y - from.y;
   const double along = dx * std::cos(from.heading) + dy * std::sin(from.heading);
-  EXPECT_NEAR(-dx * std::sin(from.heading) + dy * std::cos(from.heading), 0.0, 1e-6);
-  EXPECT_GE(std::abs(along), 1.0 - 1e-9);
-  EXPECT_LE(std::abs(along), 3.0 + 1e-9);
+  const double across = -dx * std::sin(from.heading) + dy * std::cos(from.heading);
   EXPECT_NEAR(view->goal->heading, from.heading, 1e-9);
+  if (std::abs(across) > 1e-6) {
+    EXPECT_NEAR(along, 0.0, 1e-6);
+    EXPECT_GE(std::abs(across), 0.3 - 1e-9);
+    EXPECT_LE(std::abs(across), 1.2 + 1e-9);
+  } else {
+    EXPECT_GE(std::abs(along), 1.0 - 1e-9);
+    EXPECT_LE(std::abs(along), 3.0 + 1e-9);
+  }
+  const ManagedRobot& o_robot = manager_->Robot(other);
+  ASSERT_GE(o_robot.route.size(), 2u);
+  const controller::ConvexPolygon end =
+      controller::ConvexPolygon::Rectangle(*view->goal, y.length, y.width);
+  for (std::size_t i = 0; i < o_robot.route.size(); ++i) {
+    const double s = o_robot.route_s[i];
+    if (s < o_robot.route_progress || s > o_robot.route_progress + 4.0) continue;
+    const controller::ConvexPolygon theirs =
+        controller::ConvexPolygon::Rectangle(o_robot.route[i], o_robot.length, o_robot.width);
+    EXPECT_FALSE(controller::Distance(end, theirs).overlap) << "at " << s << " m of " << other;
+  }
   const Pose2 o = poses_[other];
-  EXPECT_GT(std::hypot(view->goal->x - o.x, view->goal->y - o.y),
-            std::hypot(from.x - o.x, from.y - o.y) + 0.8);
-  // There: it waits while the other stands, and resumes once the other has moved on.
+  // There (5 s: a sideways move steers its wheels across first): it waits while the other
+  // stands, and resumes once the other has moved on.
   poses_[yielder] = *view->goal;
-  Cycle(t += 0.1);
-  Cycle(t += 0.1);
+  for (int k = 0; k < 50; ++k) Cycle(t += 0.1);
+  EXPECT_EQ(coordinator_->Robot(yielder)->activity, Activity::kArrived);
   EXPECT_EQ(manager_->Robot(yielder).leg, Leg::kBackOff);
   poses_[other] = {o.x + 1.5 * std::cos(o.heading), o.y + 1.5 * std::sin(o.heading), o.heading};
   Cycle(t += 0.1);

@@ -246,17 +246,17 @@ TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
 
 TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsThem) {
   const std::vector<NarrowSection> s = WholeSections();
-  // From bay_02 out through room_02_door, along the 3 m main corridor (not narrow) and in through
-  // room_10_door: two chains, 40 m of free corridor between them.
-  const std::vector<Pose2> across{{16.68, 22.7, -1.57}, {16.68, 17.45, -1.57},
+  // From bay_06 out through room_06_door, along the 3 m main corridor (not narrow) and in through
+  // room_10_door: two chains, 20 m of free corridor between them.
+  const std::vector<Pose2> across{{36.96, 22.7, -1.57}, {36.96, 17.45, -1.57},
                                   {57.24, 17.45, 0.0}, {57.24, 22.7, 1.57}};
   const std::vector<SectionChain> c = Chains(s, across, Passages(s, across), 2.6);
   ASSERT_EQ(c.size(), 2u);
   ASSERT_EQ(c[0].passages.size(), 1u);
-  EXPECT_EQ(c[0].passages[0].section, "room_02_door");
+  EXPECT_EQ(c[0].passages[0].section, "room_06_door");
   ASSERT_EQ(c[1].passages.size(), 1u);
   EXPECT_EQ(c[1].passages[0].section, "room_10_door");
-  EXPECT_GT(c[1].entry_s - c[0].exit_s, 40.0);
+  EXPECT_GT(c[1].entry_s - c[0].exit_s, 15.0);
   // Out of room_05 into the main corridor and at once down the middle cross corridor: the gap
   // (about 2.7 m) is shorter than a bed plus 2 x 0.6 m, so a bed must hold both together; a
   // 1.2 m cart fits between them (1.2 + 1.2 = 2.4 m) and asks for them one after the other.

@@ -129,7 +129,8 @@ struct ManagedRobot {
   /// It asked for the next chain of narrow sections on its route and has not been granted it: it
   /// waits before the chain's entry (or where it stands), holding no section.
   bool section_wait = false;
-  double section_wait_since = -1.0;  ///< s; when it began waiting for its chain (-1: not waiting)
+  /// s; when it began waiting for its chain or (pending) its place (-1: not waiting)
+  double wait_since = -1.0;
   /// The narrow sections it holds and has entered (released when it leaves them).
   std::set<std::string> sections_entered;
   /// The current leg's route as the section reservations follow it (docs/lifecycle.md, "Narrow
@@ -168,6 +169,8 @@ struct ManagedRobot {
   std::string resume_destination;
   bool paused_by_emergency = false;
   bool comfort = false;  ///< driving with the comfort limits (a patient aboard)
+  /// Sent to the place it stands at: it arrives in the next Update, with no route.
+  bool there_already = false;
   double last_report = -1.0;  ///< s; -1: never
   /// Progress watch: where it was when it last moved stuck_distance, and when.
   controller::Pose2 progress_pose;
@@ -280,9 +283,26 @@ class JobManager {
   /// Where a robot refused `chain` waits: on or beside its route before stop_s (m along it),
   /// outside every section and `keep_out`, and off the way of the robots it waits for; std::nullopt
   /// when there is no such place ahead of it (it waits where it stands).
+  /// `sweep_clearance` (when given) is set to how far the place keeps from the others' way (m, at
+  /// most kWaitSweepClearance: clear).
   std::optional<controller::Pose2> WaitPose(const ManagedRobot& r, const SectionChain& chain,
                                             const std::vector<controller::ConvexPolygon>& keep_out,
-                                            double stop_s) const;
+                                            double stop_s, double* sweep_clearance = nullptr) const;
+  /// What a robot waiting for `chain` keeps off (WaitPose): the others' next metres and the
+  /// robots standing near it, as footprints.
+  std::vector<controller::ConvexPolygon> WaitSweep(const ManagedRobot& r,
+                                                   const SectionChain& chain) const;
+  /// How far its footprint at `at` keeps from WaitSweep of its next chain (m, capped as WaitPose).
+  double WaitClearance(const ManagedRobot& r, const controller::Pose2& at) const;
+  /// WaitPose for the chain the robot asks for next (its keep-out areas and stop point).
+  std::optional<controller::Pose2> ChainWaitPose(const ManagedRobot& r,
+                                                 double* sweep_clearance = nullptr) const;
+  /// Plans the robot's leg again from where it is; a robot in a straight move (no place to go to)
+  /// resumes the leg it made the move from.
+  void Replan(ManagedRobot& r, double now);
+  /// The robot that takes `place` from r (going there, standing at it, or in its one-place
+  /// room), or nullptr when it is free for r.
+  const ManagedRobot* PlaceTakenBy(const ManagedRobot& r, const std::string& place) const;
   /// Whether `waiter` waits for a chain of sections that `holder` holds or is in the way of.
   bool WaitsFor(const ManagedRobot& waiter, const std::string& holder) const;
   /// Whether the robot is in the room of `place` and that room holds no other place (a patient
