@@ -1239,10 +1239,10 @@ void JobManager::AllocateJobs(double now) {
 
 std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
                                                      const ManagedRobot& other) const {
-  // Not while it is inside a narrow section it holds (a move would leave it unannounced), nor
-  // while it waits for a place. A chain it holds but has not entered, or waits for, it gives up
-  // (FollowRoute) and asks for again when it resumes.
-  if (!r.sections_entered.empty() || r.pending) return std::nullopt;
+  // Not while it is inside a narrow section it holds (a move would leave it unannounced). A chain
+  // it holds but has not entered, or waits for, it gives up (FollowRoute) and asks for again when
+  // it resumes; a robot waiting for a place is sent to it again when it resumes.
+  if (!r.sections_entered.empty()) return std::nullopt;
   // A robot waiting for a chain holds nothing of it: it may make way (it asks again after).
   if (r.section_wait && reservations_.Granted(r.id) && !reservations_.Claimed(r.id).empty()) {
     return std::nullopt;
@@ -1661,10 +1661,7 @@ void JobManager::WatchProgress(double now) {
                                Driving(blocker->leg) && blocker->mode != RobotMode::kPaused;
     if (yielder == &r && blocker_waits && !blocker_back_off_failed) {
       ManagedRobot& w = *blocker;
-      const bool was_pending = w.pending;
-      w.pending = false;  // ShuntFor refuses a robot waiting for a place: this one may move
       const std::optional<controller::Pose2> to = ShuntFor(w, r);
-      w.pending = was_pending;
       if (to) {
         ++deadlocks_resolved_;
         w.yield_for = r.id;
