@@ -192,6 +192,11 @@ zones:
   # one robot at a time in each half, given up behind it as in a corridor cut into segments
   - {name: junction_main_parking_01, polygon: [[14.5, 15.95], [19.5, 15.95], [19.5, 18.95], [14.5, 18.95]], junction: true}
   - {name: junction_main_parking_02, polygon: [[19.5, 15.95], [24.5, 15.95], [24.5, 18.95], [19.5, 18.95]], junction: true}
+  # the rest of the main corridor: 3 m is room for two robots driving straight, but not for a bed
+  # turning into a door or out of an alcove while another passes, and robots meeting head-on there
+  # stood for the rest of the run (30 jobs, 9 of 20 seeds, session 10). One lane: robots follow
+  # each other through it, and one going the other way waits in a room, an alcove or at a mouth
+  - {name: corridor_main_east, polygon: [[24.5, 15.95], [59.7, 15.95], [59.7, 18.95], [24.5, 18.95]], one_lane: true}
 
 # Fixtures: solid at robot height (counters, shelving).
 fixtures:

@@ -84,7 +84,10 @@ constexpr double kShuntLengths[] = {1.0, 1.5, 2.0, 2.5, 3.0};
 // sideways by one of kSidestepLengths m (the dock's sideways leg), else along its axis.
 constexpr double kSidestepLengths[] = {0.3, 0.5, 0.7, 0.9, 1.2};
 constexpr double kShuntSweep = 6.0;
-constexpr double kShuntSweepClearance = 0.15;
+// Above the coordinator's robot_clearance (0.2 m), which the other's MPC keeps from it: a cart
+// that made way by 0.15 m in soiled utility stood where the cart coming in still could not pass
+// (one-lane main corridor, seed 12).
+constexpr double kShuntSweepClearance = 0.35;
 constexpr double kShuntWallClearance = 0.1;
 constexpr double kShuntRobotClearance = 0.3;
 constexpr double kShuntPathClearance = 0.2;  // above the coordinator's dock_clearance (0.15 m)
@@ -113,12 +116,11 @@ constexpr double kBlockerClearance = 0.2;
 // m; a robot stands in a door (SectionReservations::SetOccupied) when its footprint reaches this
 // close to the door's wall line within the opening.
 constexpr double kOpeningDepth = 0.3;
-// A wait pose keeps this far (m) from the swept path of the next kWaitSweep m of the routes of the
-// robots it waits for (of those within kWaitSweepRange m that pass by, the part within that range)
-// and from the robots standing there, on its route or beside it by one of kWaitOffsets (m, to
-// its left).
+// A wait pose keeps this far (m) from the swept path of the routes of the robots it waits for
+// and of those within kWaitSweepRange m that pass by (of either, the part within that range) and
+// from the robots standing there, on its route or beside it by one of kWaitOffsets (m, to its
+// left).
 constexpr double kWaitSweepClearance = 0.3;
-constexpr double kWaitSweep = 25.0;
 constexpr double kWaitSweepRange = 15.0;
 constexpr double kWaitOffsets[] = {0.0, -0.3, 0.3, -0.6, 0.6, -0.9, 0.9, -1.05, 1.05};
 constexpr double kMouthDepth = 1.5;
@@ -323,6 +325,7 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
   r.shunt.reset();  // a leg to a place ends any straight back-off
   r.shunt_until = -1.0;
   if (leg != Leg::kBackOff) r.yield_for.clear();
+  if (leg != Leg::kBackOff && (leg != r.leg || place != r.destination)) r.let_first.clear();
   r.leg = leg;
   r.destination = place;
   r.progress_pose = r.pose;
@@ -385,7 +388,12 @@ const ManagedRobot* JobManager::PlaceTakenBy(const ManagedRobot& r, const std::s
   if (place.empty()) return nullptr;
   for (const auto& [id, other] : robots_) {
     const map::Place* at = StandingAt(other);
-    const bool going = other.destination == place && !other.pending;
+    // A robot backing off (to a refuge, or by a straight move) keeps the place it goes back to: a
+    // bed backing out of a squeeze on its way to radiology came back to find it given to a bed
+    // in room 17, and the two stood (one-lane main corridor, seed 2).
+    const bool returning =
+        other.leg == Leg::kBackOff && other.resume_destination == place && !other.resume_pending;
+    const bool going = (other.destination == place && !other.pending) || returning;
     if (id == r.id || (!going && (at == nullptr || at->name != place) && !InRoomOf(other, place))) {
       continue;
     }
@@ -588,20 +596,24 @@ std::optional<controller::Pose2> JobManager::ChainWaitPose(const ManagedRobot& r
 
 std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot& r,
                                                              const SectionChain& chain) const {
-  // What it must keep off: the next kWaitSweep m of the route of every other robot within
-  // kWaitSweepRange that drives on (it holds or asks for a section of the chain, or it passes by),
-  // and the footprint of every other robot that stands (waiting for a section or a place, at a
-  // place, idle). A wait pose on a route makes its robot
+  // What it must keep off: the rest of the route, where it comes within kWaitSweepRange, of every
+  // other robot that holds or asks for a section of the chain, however far it is now (a cart
+  // waiting in clean supply for its door stood right where the cart coming in through it, 40 m
+  // away when the pose was picked, had to go: one-lane main corridor, seed 18), and of every
+  // other robot within kWaitSweepRange that drives by; and the footprint of every other robot
+  // within that range that stands (waiting for a section or a place, at a place, idle). A wait
+  // pose on a route makes its robot
   // stop for the waiter (a cart waiting at the cross corridor's mouth for the cart coming up it,
   // which had to turn out past it; a bed waiting before the lobby door for the bed coming out);
   // two waiters side by side in the 3 m corridor closed it to the bed coming out of the junction
   // they waited for (30 jobs, seed 5).
   std::vector<controller::ConvexPolygon> sweep;
   for (const auto& [id, o] : robots_) {
-    if (id == r.id || Distance(o.pose, r.pose) > kWaitSweepRange) continue;
+    if (id == r.id) continue;
+    const bool near = Distance(o.pose, r.pose) <= kWaitSweepRange;
     const bool stands = !Driving(o.leg) || o.pending || o.section_wait || o.route.size() < 2;
     if (stands) {
-      sweep.push_back(controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
+      if (near) sweep.push_back(controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
       continue;
     }
     bool claims = false;
@@ -610,11 +622,10 @@ std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot&
         claims = claims || theirs.section == mine.section;
       }
     }
-    const double end = std::min(o.route_s.back(), o.route_progress + kWaitSweep);
-    for (double s = o.route_progress; s <= end; s += 0.5) {
+    if (!near && !claims) continue;
+    for (double s = o.route_progress; s <= o.route_s.back(); s += 0.5) {
       const controller::Pose2 q = PoseAlong(o.route, o.route_s, s);
-      // A passer-by's route counts near the wait (where it could meet the waiter), a holder's all.
-      if (!claims && Distance(q, r.pose) > kWaitSweepRange) continue;
+      if (Distance(q, r.pose) > kWaitSweepRange) continue;  // where it could meet the waiter
       sweep.push_back(controller::ConvexPolygon::Rectangle(q, o.length, o.width));
     }
   }
@@ -1345,6 +1356,7 @@ void JobManager::MoveStraight(ManagedRobot& r, const controller::Pose2& to,
   if (r.leg != Leg::kBackOff) {
     r.resume_leg = r.leg;
     r.resume_destination = r.destination;
+    r.resume_pending = r.pending;
   }
   r.leg = Leg::kBackOff;
   r.destination.clear();
@@ -1586,17 +1598,23 @@ void JobManager::WatchProgress(double now) {
         blocker = &o;
       }
     }
-    if (ManagedRobot* ahead = FirstOnRoute(r)) blocker = ahead;
+    ManagedRobot* ahead = FirstOnRoute(r);
+    if (ahead != nullptr) blocker = ahead;
     r.progress_pose = r.pose;
     r.progress_time = now;
-    if (blocker == nullptr) {
-      // Against a wall (the guard holds it): a replan from there begins with the same squeeze
-      // (a bed leaving room_11 turned early and stood in the door for an hour, replanned every
-      // 20 s). It first backs straight out, away from the way it was going, then replans.
+    // Against a wall (the guard holds it) with no robot in its way: the wall holds it, not the
+    // robot nearest, and a replan from there begins with the same squeeze (a bed leaving room_11
+    // turned early and stood in the door for an hour, replanned every 20 s; a bed turning into
+    // room_08 stood on the door's jamb for an hour, a cart waiting in the charger alcove behind
+    // it "the robot it waited for"). It first backs straight out, away from the way it was
+    // going, then replans.
+    if (ahead == nullptr) {
       if (const std::optional<controller::Pose2> out = BackOut(r)) {
         Unstick(r, *out, now);
         continue;
       }
+    }
+    if (blocker == nullptr) {
       Event(now, id, r.job_id, "stuck for " + Fmt(s_.stuck_time) + " s with no robot near: replans");
       Replan(r, now);
       continue;
@@ -1638,14 +1656,18 @@ void JobManager::WatchProgress(double now) {
     // its entry: r lets it go first (it gives up its grant and asks again; the other is granted
     // its chain whoever waits ahead). A bed with its patient, granted the main corridor's parking
     // junctions, stood behind two carts waiting for them, the carts backing off every 20 s for
-    // an hour to a parking place beyond the junctions (30 jobs, seed 8).
+    // an hour to a parking place beyond the junctions (30 jobs, seed 8). Not back to a robot that
+    // let r go first: two carts in soiled utility, each in the other's way out, handed the chain
+    // to and fro every 20 s for an hour (one-lane main corridor, seed 8); the waiter makes way
+    // instead (below).
     if (r.chain_asked && r.chain < r.chains.size() && reservations_.Granted(r.id) &&
         !reservations_.Claimed(r.id).empty() && r.sections_entered.empty() &&
         !InsideChain(r, r.chain) && blocker->section_wait && !blocker->pending &&
-        WaitsFor(*blocker, r.id)) {
+        WaitsFor(*blocker, r.id) && blocker->let_first != r.id) {
       reservations_.ReleaseAll(r.id);
       r.chain_asked = false;
       if (reservations_.GrantFirst(blocker->id)) {
+        r.let_first = blocker->id;
         ++deadlocks_resolved_;
         Event(now, id, r.job_id,
               "stuck behind " + blocker->id + ", which waits for " +
@@ -1752,6 +1774,7 @@ void JobManager::WatchProgress(double now) {
     if (yielder->leg != Leg::kBackOff) {
       yielder->resume_leg = yielder->leg;
       yielder->resume_destination = yielder->destination;
+      yielder->resume_pending = yielder->pending;
     }
     yielder->shunt.reset();
     SendRobot(*yielder, Leg::kBackOff, *refuge, now);

@@ -106,7 +106,7 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
     if (std::abs(e0.dot(e1)) > 1e-6 * e0.norm() * e1.norm()) continue;
     const bool first_long = e0.norm() >= e1.norm();
     const double width = first_long ? e1.norm() : e0.norm();
-    if (width >= passing) continue;
+    if (width >= passing && !zone.one_lane) continue;
     // The corner the rectangle starts at, its axis along the long side and across the short.
     const Vec2 origin = first_long ? zone.polygon[0] : zone.polygon[1];
     const Vec2 along = first_long ? e0 : e1;
@@ -116,7 +116,9 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
                              ? static_cast<int>(std::lround(length / s.segment_length))
                              : 1;
     if (segments == 1) {
-      out.push_back(Section(zone.name, zone.polygon, along.normalized(), width));
+      NarrowSection n = Section(zone.name, zone.polygon, along.normalized(), width);
+      n.one_lane = zone.one_lane;
+      out.push_back(std::move(n));
       continue;
     }
     for (int k = 0; k < segments; ++k) {
@@ -130,6 +132,7 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
                                 along.normalized(), width);
       n.corridor = zone.name;
       n.segment = k + 1;
+      n.one_lane = zone.one_lane;
       out.push_back(std::move(n));
     }
   }
@@ -246,7 +249,8 @@ bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
       const double width = section != nullptr ? section->width : 0.0;
       // A junction: one robot at a time (they turn inside and cannot keep out of each other's way).
       if (section != nullptr && section->junction) return true;
-      const bool pass = a.width + b.width + 3.0 * s_.passing_margin <= width;
+      const bool pass = !(section != nullptr && section->one_lane) &&
+                        a.width + b.width + 3.0 * s_.passing_margin <= width;
       const bool follow = pa.direction != 0 && pa.direction == pb.direction;
       if (!pass && !follow) return true;
     }
@@ -346,7 +350,7 @@ std::string SectionReservations::Occupant(const std::string& robot, const Claim&
       for (const Passage& p : claim.passages) {
         if (p.section != name) continue;
         const NarrowSection* section = Find(name);
-        const bool pass = section != nullptr && !section->junction &&
+        const bool pass = section != nullptr && !section->junction && !section->one_lane &&
                           claim.width + width + 3.0 * s_.passing_margin <= section->width;
         if (!pass) return id;
       }

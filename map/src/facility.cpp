@@ -119,6 +119,17 @@ bool StrictlyConvex(const std::vector<Vec2>& ccw) {
   return true;
 }
 
+// Four corners, adjacent edges perpendicular (as the fleet's corridor sections need).
+bool IsRectangle(const std::vector<Vec2>& poly) {
+  if (poly.size() != 4) return false;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const Vec2 e0 = poly[(i + 1) % 4] - poly[i];
+    const Vec2 e1 = poly[(i + 2) % 4] - poly[(i + 1) % 4];
+    if (std::abs(e0.dot(e1)) > 1e-6 * e0.norm() * e1.norm()) return false;
+  }
+  return true;
+}
+
 bool InTriangle(const Vec2& p, const Vec2& a, const Vec2& b, const Vec2& c) {
   return Orientation(a, b, p) >= 0 && Orientation(b, c, p) >= 0 && Orientation(c, a, p) >= 0;
 }
@@ -444,7 +455,7 @@ void Parser::ParseAreas(const MapReader& top, std::string_view key, std::string_
     const std::string where = name == fallback ? fallback : std::string(what) + " '" + name + "'";
     const MapReader m =
         zones ? MapReader(*this, element, "in " + where, where + ": ",
-                          {"name", "polygon", "speed_limit", "junction"})
+                          {"name", "polygon", "speed_limit", "junction", "one_lane"})
               : MapReader(*this, element, "in " + where, where + ": ", {"name", "polygon"});
     m.Require("name");
     Unique(&seen, name, element.line, std::string(what));
@@ -462,6 +473,15 @@ void Parser::ParseAreas(const MapReader& top, std::string_view key, std::string_
       area.junction = Bool(*v);
       if (area.junction && !StrictlyConvex(area.polygon)) {
         Fail(v->line, where + ": a junction must be convex (its polygon is not)");
+      }
+    }
+    if (auto v = m.Get("one_lane")) {
+      area.one_lane = Bool(*v);
+      if (area.one_lane && area.junction) {
+        Fail(v->line, where + ": a zone is a junction or one lane, not both");
+      }
+      if (area.one_lane && !IsRectangle(area.polygon)) {
+        Fail(v->line, where + ": a one-lane corridor must be a rectangle (its polygon is not)");
       }
     }
     out.push_back(std::move(area));

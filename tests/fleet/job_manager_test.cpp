@@ -62,13 +62,25 @@ class JobManagerTest : public ::testing::Test {
     store_.reset();
     coordinator_ = std::make_unique<Coordinator>(*world_);
     store_ = std::make_unique<JobStore>(path_);
-    manager_ = std::make_unique<JobManager>(map::DefaultFacility(), *coordinator_, *store_,
-                                            StraightLine, settings);
+    manager_ = std::make_unique<JobManager>(*facility_, *coordinator_, *store_, StraightLine,
+                                            settings);
     manager_->AddRobot("bed_1", RobotModel::Bed(), "parking_01");
     manager_->AddRobot("bed_2", RobotModel::Bed(), "parking_02");
     manager_->AddRobot("cart_1", RobotModel::Cart(), "parking_03");
     poses_.clear();
     for (const auto& [id, r] : manager_->robots()) poses_[id] = r.pose;
+  }
+
+  // The default ward without its one-lane main corridor (corridor_main_east): the rules for
+  // robots meeting in a wide corridor, which a facility without one-lane corridors has.
+  void UseFreeMainCorridor() {
+    static const map::Facility free = [] {
+      map::Facility f = map::DefaultFacility();
+      std::erase_if(f.zones, [](const map::Area& z) { return z.one_lane; });
+      return f;
+    }();
+    facility_ = &free;
+    Open();
   }
 
   // One cycle at time t: every robot (but `silent`) reports its pose, at rest; the coordinator
@@ -176,6 +188,7 @@ class JobManagerTest : public ::testing::Test {
   }
 
   static map::WorldMap* world_;
+  const map::Facility* facility_ = &map::DefaultFacility();  // the manager's
   std::string path_;
   std::unique_ptr<Coordinator> coordinator_;
   std::unique_ptr<JobStore> store_;
@@ -488,6 +501,7 @@ TEST_F(JobManagerTest, TheSectionLookaheadIsCheckedNamingTheField) {
 // from them, so the cart standing in the room by the door gets it and leaves first; the bed asks
 // only when it comes near and then waits for the cart.
 TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirst) {
+  UseFreeMainCorridor();
   double t = 0.0;
   const Pose2 dropoff = map::DefaultFacility().FindPlace("soiled_dropoff_01")->pose;
   poses_["cart_1"] = {dropoff.x, dropoff.y - 0.5, dropoff.heading};
@@ -536,6 +550,7 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
 // one after the other, never both at once (the doors of rooms 01 to 03 are in the junctions at the
 // corridor's west end: their routes have more sections).
 TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
+  UseFreeMainCorridor();
   double t = 0.0;
   Cycle(t);
   manager_->Submit(Transfer("t-21", "bay_06", "bay_10"), t);
@@ -604,6 +619,7 @@ TEST_F(JobManagerTest, ARobotInsideASectionWhenItsLegStartsGetsItsChainAtOnce) {
 // holds, waits with its footprint clear of the cross corridor's mouth (the corridor counted 1.5 m
 // longer, into the main corridor): not at the corner where the cart turns out (30 jobs, seed 1).
 TEST_F(JobManagerTest, ARobotRefusedACorridorWaitsClearOfItsMouth) {
+  UseFreeMainCorridor();
   poses_["cart_1"] = {33.0, 12.0, M_PI / 2};  // inside the middle cross corridor, facing north
   double t = 0.0;
   Cycle(t);
@@ -640,6 +656,7 @@ TEST_F(JobManagerTest, ARobotRefusedACorridorWaitsClearOfItsMouth) {
 // along its own axis, away from the other, with no turn; it waits at its end until the other has
 // moved on, then resumes its leg.
 TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
+  UseFreeMainCorridor();
   double t = 0.0;
   const std::string bed = FaceOff("40", t);
   ASSERT_FALSE(bed.empty());
@@ -704,6 +721,7 @@ TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
 // Paused while it makes way, a robot resumes the leg it made way from (not the shunt, which has
 // no place to go back to).
 TEST_F(JobManagerTest, ARobotPausedWhileMakingWayResumesItsLeg) {
+  UseFreeMainCorridor();
   double t = 0.0;
   const std::string bed = FaceOff("41", t);
   ASSERT_FALSE(bed.empty());

@@ -28,6 +28,14 @@ SectionSettings Whole() {
 
 std::vector<NarrowSection> WholeSections() { return NarrowSections(map::DefaultFacility(), Whole()); }
 
+// The default ward without its one-lane main corridor (corridor_main_east): the 3 m corridor as
+// free floor, for the rules on chains between sections.
+map::Facility WardWithAFreeMainCorridor() {
+  map::Facility f = map::DefaultFacility();
+  std::erase_if(f.zones, [](const map::Area& z) { return z.one_lane; });
+  return f;
+}
+
 TEST(NarrowSections, TheDefaultWardsNarrowCorridorsAndDoors) {
   const std::vector<NarrowSection> s = WholeSections();
   // 2.4 m: a bed pair needs 2 x 1.0 + 3 x 0.15 = 2.45 m.
@@ -59,14 +67,17 @@ TEST(NarrowSections, PassagesSayWhichWayARouteGoesThrough) {
   EXPECT_EQ(p[0].direction, -1);
   EXPECT_NEAR(p[0].entry_s, 0.0, 1e-9);
   EXPECT_NEAR(p[0].exit_s, 30.0, 0.3);
-  // From the main corridor down the middle cross corridor into the side corridor and east.
+  // From the one-lane main corridor down the middle cross corridor into the side corridor and
+  // east: out of the main corridor where it turns (direction 0), into the cross corridor.
   const std::vector<Pose2> down{{33.0, 17.45, -1.57}, {33.0, 7.25, -1.57}, {45.0, 7.25, 0.0}};
   const std::vector<Passage> q = Passages(s, down);
-  ASSERT_EQ(q.size(), 2u);
-  EXPECT_EQ(q[0].section, "corridor_cross_middle");
-  EXPECT_EQ(q[1].section, "corridor_side");
-  EXPECT_GT(q[0].entry_s, 1.0);
-  EXPECT_LT(q[0].entry_s, q[1].entry_s);
+  ASSERT_EQ(q.size(), 3u);
+  EXPECT_EQ(q[0].section, "corridor_main_east");
+  EXPECT_NEAR(q[0].entry_s, 0.0, 1e-9);
+  EXPECT_EQ(q[1].section, "corridor_cross_middle");
+  EXPECT_EQ(q[2].section, "corridor_side");
+  EXPECT_GT(q[1].entry_s, 1.0);
+  EXPECT_LT(q[1].entry_s, q[2].entry_s);
   // Out of room_15 through its door into the side corridor.
   const std::vector<Pose2> out{{31.89, 2.3, 1.57}, {31.89, 7.25, 1.57}, {25.0, 7.25, 3.14}};
   const std::vector<Passage> o = Passages(s, out);
@@ -245,9 +256,9 @@ TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
 }
 
 TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsThem) {
-  const std::vector<NarrowSection> s = WholeSections();
-  // From bay_06 out through room_06_door, along the 3 m main corridor (not narrow) and in through
-  // room_10_door: two chains, 20 m of free corridor between them.
+  const std::vector<NarrowSection> s = NarrowSections(WardWithAFreeMainCorridor(), Whole());
+  // From bay_06 out through room_06_door, along the 3 m main corridor (here not one lane) and in
+  // through room_10_door: two chains, 20 m of free corridor between them.
   const std::vector<Pose2> across{{36.96, 22.7, -1.57}, {36.96, 17.45, -1.57},
                                   {57.24, 17.45, 0.0}, {57.24, 22.7, 1.57}};
   const std::vector<SectionChain> c = Chains(s, across, Passages(s, across), 2.6);
@@ -322,6 +333,37 @@ TEST(SectionReservations, AJunctionIsOneRobotsAtATimeHoweverWideItIs) {
   r.Release("bed_1", "junction_lift_lobby");
   EXPECT_EQ(r.GrantWaiting(), std::vector<std::string>{"bed_2"});  // the better rank first
   EXPECT_FALSE(r.Granted("cart_1"));
+}
+
+// The 3 m main corridor east of its junctions is one lane (map::Area::one_lane): cut into
+// segments like a narrow corridor, and a bed and a cart, which would pass each other by width
+// (1.0 + 0.7 + 3 x 0.4 = 2.9 m), do not meet in it going opposite ways; followers still go.
+TEST(SectionReservations, NobodyPassesInAOneLaneCorridorHoweverWideItIs) {
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  int segments = 0;
+  for (const NarrowSection& n : s) {
+    if (n.corridor != "corridor_main_east") continue;
+    ++segments;
+    EXPECT_TRUE(n.one_lane) << n.name;
+    EXPECT_NEAR(n.width, 3.0, 1e-9);
+  }
+  EXPECT_EQ(segments, 12);  // 35.2 m in segments of about 3 m
+  EXPECT_FALSE(Has(s, "corridor_main"));  // the corridor's own zone stays free floor
+  const std::vector<Pose2> east{{28.0, 17.45, 0.0}, {41.5, 17.45, 0.0}};
+  const std::vector<Pose2> west{{41.5, 17.45, 3.14}, {28.0, 17.45, 3.14}};
+  const std::vector<Passage> pe = Passages(s, east);
+  const std::vector<Passage> pw = Passages(s, west);
+  ASSERT_FALSE(pe.empty());
+  ASSERT_FALSE(pw.empty());
+  for (const Passage& p : pe) EXPECT_EQ(p.direction, +1) << p.section;
+  SectionReservations r(s);
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, pe));
+  EXPECT_TRUE(r.Request("cart_2", 0.7, 2.0, pe));   // behind bed_1, the same way
+  EXPECT_FALSE(r.Request("cart_1", 0.7, 3.0, pw));  // head-on: waits
+  EXPECT_EQ(r.BlockedBy("cart_1"), "bed_1");
+  // In a wide corridor not marked one lane the same two would pass.
+  const std::vector<NarrowSection> free = NarrowSections(WardWithAFreeMainCorridor());
+  EXPECT_TRUE(Passages(free, east).empty());
 }
 
 }  // namespace

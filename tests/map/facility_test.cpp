@@ -961,6 +961,33 @@ TEST(FacilityErrors, AJunctionThatIsNotConvexOrNotABoolean) {
                        "ward.yaml:12"));
 }
 
+TEST(FacilityFile, AZoneMayBeAOneLaneCorridor) {
+  const Facility f = ParseFacility(
+      WithLine(12, "  - {name: hall, polygon: [[0, 0], [10, 0], [10, 2.9], [0, 2.9]], one_lane: true}"),
+      "ward.yaml");
+  const Area* hall = FindZone(f, "hall");
+  ASSERT_NE(hall, nullptr);
+  EXPECT_TRUE(hall->one_lane);
+  EXPECT_FALSE(hall->junction);
+  EXPECT_FALSE(FindZone(ParseFacility(kSmall, "small.yaml"), "slow")->one_lane);
+  // The built-in ward's main corridor east of its junctions is one.
+  const Area* east = FindZone(DefaultFacility(), "corridor_main_east");
+  ASSERT_NE(east, nullptr);
+  EXPECT_TRUE(east->one_lane);
+}
+
+TEST(FacilityErrors, AOneLaneCorridorThatIsNoRectangleOrAlsoAJunction) {
+  EXPECT_EQ(ErrorOf(WithLine(12,
+                             "  - {name: hall, polygon: [[0, 0], [10, 0], [10, 2.9], [5, 3.5], "
+                             "[0, 2.9]], one_lane: true}")),
+            "ward.yaml:12: zone 'hall': a one-lane corridor must be a rectangle (its polygon is "
+            "not)");
+  EXPECT_EQ(ErrorOf(WithLine(12,
+                             "  - {name: hall, polygon: [[0, 0], [10, 0], [10, 2.9], [0, 2.9]], "
+                             "junction: true, one_lane: true}")),
+            "ward.yaml:12: zone 'hall': a zone is a junction or one lane, not both");
+}
+
 TEST(FacilityErrors, UnknownKey) {
   EXPECT_EQ(ErrorOf(WithLine(16,
                              "  - {name: park, kind: parking, pose: {x: 2, y: 1.5, "

@@ -160,6 +160,9 @@ struct ManagedRobot {
   /// The robot it last yielded to (made way or backed off for) and where it stood then.
   std::string yield_for;
   controller::Pose2 yield_pose;
+  /// The robot it last let go first through a chain it held (stuck behind that robot, which
+  /// waited for the chain); cleared with a new leg. That robot does not hand the chain back.
+  std::string let_first;
   std::string shunt_for;
   controller::Pose2 shunt_other_pose;
   double shunt_until = -1.0;
@@ -167,6 +170,9 @@ struct ManagedRobot {
   RobotMode resume_mode = RobotMode::kIdle;
   Leg resume_leg = Leg::kNone;
   std::string resume_destination;
+  /// A back-off's: whether it was waiting for resume_destination when it began (if not, the
+  /// place stays its own meanwhile).
+  bool resume_pending = false;
   bool paused_by_emergency = false;
   bool comfort = false;  ///< driving with the comfort limits (a patient aboard)
   /// Sent to the place it stands at: it arrives in the next Update, with no route.

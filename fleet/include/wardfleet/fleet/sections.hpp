@@ -32,6 +32,9 @@ struct NarrowSection {
   /// A junction zone (map::Area::junction): robots turn inside and cannot keep out of each
   /// other's way, so it is granted to one robot at a time, whatever its width.
   bool junction = false;
+  /// A corridor marked one lane (map::Area::one_lane): robots may follow each other through it,
+  /// never pass, whatever its width.
+  bool one_lane = false;
   /// A segment of a long narrow corridor (SectionSettings::segment_length): the corridor's name,
   /// and the segment's 1-based index from the corridor's first vertex; empty and 0 otherwise.
   std::string corridor;

@@ -55,6 +55,10 @@ struct Area {
   /// out of each other's way: the fleet lets one robot at a time drive through it (docs/lifecycle.md,
   /// "Narrow sections"). Must be convex.
   bool junction = false;
+  /// Zones only: a corridor the fleet treats as one lane however wide it is (robots turning into
+  /// its doors sweep it whole): reserved in segments like a narrow corridor (docs/lifecycle.md,
+  /// "Narrow sections"). Must be a rectangle; not with `junction`.
+  bool one_lane = false;
 };
 
 /// A named pose a robot can be sent to.
