@@ -632,10 +632,15 @@ std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot&
   return sweep;
 }
 
-double JobManager::WaitClearance(const ManagedRobot& r, const controller::Pose2& at) const {
-  if (r.chain >= r.chains.size()) return kWaitSweepClearance;
-  return ClearanceTo(controller::ConvexPolygon::Rectangle(at, r.length, r.width),
-                     WaitSweep(r, r.chains[r.chain]), kWaitSweepClearance);
+std::optional<controller::Pose2> JobManager::BetterWaitPose(const ManagedRobot& r) const {
+  if (r.chain >= r.chains.size()) return std::nullopt;
+  double clearance = 0.0;
+  const std::optional<controller::Pose2> wait = ChainWaitPose(r, &clearance);
+  if (!wait || Distance(*wait, r.pose) <= s_.stuck_distance) return std::nullopt;
+  const double here = ClearanceTo(controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width),
+                                  WaitSweep(r, r.chains[r.chain]), kWaitSweepClearance);
+  if (clearance < here + kWaitRepickGain) return std::nullopt;
+  return wait;
 }
 
 std::optional<controller::Pose2> JobManager::WaitPose(
@@ -1434,6 +1439,13 @@ void JobManager::BreakWaitCycles(double now) {
       if (m != first) others += (others.empty() ? "" : ", ") + m->id;
       m->wait_since = now;
     }
+    // A robot of the cycle waiting for a place keeps the section it stands in (SendRobot): that
+    // grant is what keeps `first` out, so it goes (the robot stands still; the stuck watch moves
+    // it if it is in the way). A bed at lift_a in the lift lobby junction waited for bay_12, where
+    // the cart waiting for the lobby stood, for an hour (greedy, one-lane main corridor, seed 13).
+    for (ManagedRobot* m : cycle) {
+      if (m->pending && m != first) reservations_.ReleaseAll(m->id);
+    }
     if (first == nullptr || !reservations_.GrantFirst(first->id)) continue;
     ++deadlocks_resolved_;
     Event(now, first->id, first->job_id, "waits in a cycle with " + others + ": goes first");
@@ -1536,10 +1548,7 @@ void JobManager::WatchProgress(double now) {
       if (now - r.progress_time < s_.stuck_time) continue;
       r.progress_pose = r.pose;
       r.progress_time = now;
-      double clearance = 0.0;
-      const std::optional<controller::Pose2> wait = ChainWaitPose(r, &clearance);
-      if (wait && clearance >= WaitClearance(r, r.pose) + kWaitRepickGain &&
-          Distance(*wait, r.pose) > s_.stuck_distance) {
+      if (const std::optional<controller::Pose2> wait = BetterWaitPose(r)) {
         Event(now, id, r.job_id,
               "does not get to its wait pose: waits for " +
                   r.chains[r.chain].passages.front().section + " elsewhere");
@@ -1693,11 +1702,9 @@ void JobManager::WatchProgress(double now) {
       }
       // No straight move does: a robot waiting for a chain picks its wait pose again, now off r's
       // way too (its pose was picked before r drove here), and goes there when one is clear.
-      double clearance = 0.0;
       const std::optional<controller::Pose2> wait =
-          w.section_wait && !w.pending ? ChainWaitPose(w, &clearance) : std::nullopt;
-      if (wait && clearance >= WaitClearance(w, w.pose) + kWaitRepickGain &&
-          Distance(*wait, w.pose) > s_.stuck_distance) {
+          w.section_wait && !w.pending ? BetterWaitPose(w) : std::nullopt;
+      if (wait) {
         ++deadlocks_resolved_;
         Event(now, w.id, w.job_id,
               "deadlock with " + r.id + ": waits for " + w.chains[w.chain].passages.front().section +
@@ -1764,6 +1771,19 @@ void JobManager::WatchProgress(double now) {
     }
     ++deadlocks_resolved_;
     if (!refuge) {
+      // The yielder can go nowhere: the other makes way instead where a straight move does (two
+      // carts met in soiled utility, the one to yield hemmed in by the walls; it "replanned"
+      // every 20 s for the rest of the run while the other could have pulled over: greedy,
+      // one-lane main corridor, seed 12).
+      ManagedRobot& o = yielder == &r ? *blocker : r;
+      if (Driving(o.leg) && !o.pending && o.mode != RobotMode::kPaused) {
+        if (const std::optional<controller::Pose2> to = ShuntFor(o, *yielder)) {
+          o.yield_for = yielder->id;
+          o.yield_pose = o.pose;
+          Shunt(o, *yielder, *to, now);
+          continue;
+        }
+      }
       Event(now, yielder->id, yielder->job_id,
             "deadlock with " + other.id + ": no free place to back off to, replans");
       Replan(*yielder, now);

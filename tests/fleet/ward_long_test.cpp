@@ -13,41 +13,32 @@ namespace {
 
 using wardfleet::testing::SimulateJson;
 
-// What holds on these seeds: every job completes, nothing collides, nothing is lost. Not yet
-// asserted: no robot standing still for 60 s (`deadlocks` 0). The runs are deterministic for one
-// binary at one path, but the path changes them (docs/lifecycle.md, "Limits"): seed 2 gave 0
-// deadlocks from one path and 1 from another. The DISABLED test below is the must-show's
-// reproduction.
+// The must-show: every job completes, nothing collides, nothing is lost, and no robot meant to
+// drive stands still for 60 s of simulated time (`deadlocks` 0). 20 seeds hold it
+// (docs/lifecycle.md, "Limits"); three run here.
 nlohmann::json Ward(const char* seed) {
   return SimulateJson(std::string("--robots 6 --jobs 30 --seed ") + seed + " --duration 7200");
 }
 
-void ExpectEveryJobDone(const nlohmann::json& s) {
+void ExpectEveryJobDoneWithoutStandstill(const nlohmann::json& s) {
   ASSERT_TRUE(s.is_object());
   EXPECT_EQ(s["jobs_total"], 30);
   EXPECT_EQ(s["jobs_completed"], 30);
+  EXPECT_EQ(s["jobs_failed"], 0);
   EXPECT_EQ(s["jobs_unfinished"], 0);
   EXPECT_EQ(s["collisions"], 0) << s["collision_events"];
   EXPECT_EQ(s["jobs_lost"], 0);
+  EXPECT_EQ(s["deadlocks"], 0);
 }
 
-TEST(WardSimulation, SixRobotsThirtyJobsEveryJobCompletesOnSeedOne) {
-  ExpectEveryJobDone(Ward("1"));
+TEST(WardSimulation, SixRobotsThirtyJobsAllDoneNoRobotStandsStillOnSeedOne) {
+  ExpectEveryJobDoneWithoutStandstill(Ward("1"));
 }
-TEST(WardSimulation, SixRobotsThirtyJobsEveryJobCompletesOnSeedTwo) {
-  ExpectEveryJobDone(Ward("2"));
+TEST(WardSimulation, SixRobotsThirtyJobsAllDoneNoRobotStandsStillOnSeedTwo) {
+  ExpectEveryJobDoneWithoutStandstill(Ward("2"));
 }
-TEST(WardSimulation, SixRobotsThirtyJobsEveryJobCompletesOnSeedFive) {
-  ExpectEveryJobDone(Ward("5"));
-}
-
-// The must-show in full: no robot stands still for 60 s either.
-TEST(WardSimulation, DISABLED_SixRobotsThirtyJobsNoRobotStandsStillOnThreeSeeds) {
-  for (const char* seed : {"1", "2", "5"}) {
-    const nlohmann::json s = Ward(seed);
-    ExpectEveryJobDone(s);
-    EXPECT_EQ(s["deadlocks"], 0) << "seed " << seed;
-  }
+TEST(WardSimulation, SixRobotsThirtyJobsAllDoneNoRobotStandsStillOnSeedFive) {
+  ExpectEveryJobDoneWithoutStandstill(Ward("5"));
 }
 
 }  // namespace

@@ -298,8 +298,10 @@ class JobManager {
   /// robots standing near it, as footprints.
   std::vector<controller::ConvexPolygon> WaitSweep(const ManagedRobot& r,
                                                    const SectionChain& chain) const;
-  /// How far its footprint at `at` keeps from WaitSweep of its next chain (m, capped as WaitPose).
-  double WaitClearance(const ManagedRobot& r, const controller::Pose2& at) const;
+  /// A wait pose for its next chain that keeps kWaitRepickGain farther from WaitSweep than where
+  /// it stands (clearances capped as WaitPose's) and is worth the move; nullopt: it waits where
+  /// it is.
+  std::optional<controller::Pose2> BetterWaitPose(const ManagedRobot& r) const;
   /// WaitPose for the chain the robot asks for next (its keep-out areas and stop point).
   std::optional<controller::Pose2> ChainWaitPose(const ManagedRobot& r,
                                                  double* sweep_clearance = nullptr) const;
