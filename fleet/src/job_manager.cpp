@@ -805,7 +805,8 @@ void JobManager::WatchSections(double now) {
       near = near || map::PolygonContains(n.polygon, {r.pose.x, r.pose.y});
       if (near && controller::Distance(footprint, section_shapes_[i]).overlap) in.push_back(n.name);
     }
-    reservations_.SetOccupied(id, r.width, std::move(in));
+    reservations_.SetOccupied(id, r.width, std::move(in),
+                              r.mode == RobotMode::kOffline || r.mode == RobotMode::kError);
   }
   for (auto& [id, r] : robots_) {
     if (r.mode == RobotMode::kOffline || r.mode == RobotMode::kError) continue;

@@ -308,11 +308,11 @@ void SectionReservations::Release(const std::string& robot, const std::string& s
 void SectionReservations::ReleaseAll(const std::string& robot) { claims_.erase(robot); }
 
 void SectionReservations::SetOccupied(const std::string& robot, double width,
-                                      std::vector<std::string> sections) {
+                                      std::vector<std::string> sections, bool obstacle) {
   if (sections.empty()) {
     occupied_.erase(robot);
   } else {
-    occupied_[robot] = {width, std::move(sections)};
+    occupied_[robot] = {width, std::move(sections), obstacle};
   }
 }
 
@@ -350,8 +350,14 @@ std::string SectionReservations::Occupant(const std::string& robot, const Claim&
       for (const Passage& p : claim.passages) {
         if (p.section != name) continue;
         const NarrowSection* section = Find(name);
-        const bool pass = section != nullptr && !section->junction && !section->one_lane &&
-                          claim.width + width + 3.0 * s_.passing_margin <= section->width;
+        // A standing obstacle is passed with the margins a robot keeps to anything that stands
+        // (the MPC drives by it); robots meeting each other need the wider passing margins.
+        const bool pass =
+            section != nullptr &&
+            (occupancy.obstacle
+                 ? claim.width + width + 3.0 * s_.margin <= section->width
+                 : !section->junction && !section->one_lane &&
+                       claim.width + width + 3.0 * s_.passing_margin <= section->width);
         if (!pass) return id;
       }
     }

@@ -361,6 +361,14 @@ TEST(SectionReservations, NobodyPassesInAOneLaneCorridorHoweverWideItIs) {
   EXPECT_TRUE(r.Request("cart_2", 0.7, 2.0, pe));   // behind bed_1, the same way
   EXPECT_FALSE(r.Request("cart_1", 0.7, 3.0, pw));  // head-on: waits
   EXPECT_EQ(r.BlockedBy("cart_1"), "bed_1");
+  // A robot standing in it (waiting there) keeps a bed out; an offline one is an obstacle the bed
+  // drives by (1.0 + 1.0 + 3 x 0.15 m fit 3 m), as it would by a trolley left there.
+  SectionReservations q(s);
+  q.SetOccupied("bed_9", 1.0, {pe[1].section});
+  EXPECT_FALSE(q.Request("bed_1", 1.0, 1.0, pe));
+  EXPECT_EQ(q.BlockedBy("bed_1"), "bed_9");
+  q.SetOccupied("bed_9", 1.0, {pe[1].section}, /*obstacle=*/true);
+  EXPECT_EQ(q.GrantWaiting(), std::vector<std::string>{"bed_1"});
   // In a wide corridor not marked one lane the same two would pass.
   const std::vector<NarrowSection> free = NarrowSections(WardWithAFreeMainCorridor());
   EXPECT_TRUE(Passages(free, east).empty());

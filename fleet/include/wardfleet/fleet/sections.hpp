@@ -132,8 +132,12 @@ class SectionReservations {
   /// The sections the robot (width m) has its footprint in now, whether it holds them or
   /// not. A section that a robot stands in without holding it (it waits there, or was sent back
   /// from inside it) is granted to nobody else whom it could not pass: the grant would send them
-  /// into it.
-  void SetOccupied(const std::string& robot, double width, std::vector<std::string> sections);
+  /// into it. A robot out of the fleet's hands (`obstacle`: offline, or in error) is a standing
+  /// obstacle like a trolley left there: passed wherever the widths let, in a junction or a
+  /// one-lane corridor too (it neither turns nor meets anyone head-on); else a bed that went
+  /// offline in a junction kept every route through it waiting for as long as it stood there.
+  void SetOccupied(const std::string& robot, double width, std::vector<std::string> sections,
+                   bool obstacle = false);
   /// Grants the robot's waiting request when no holder conflicts with it, whoever stands in its
   /// way or waits ahead of it (a cycle of waits broken by the caller); returns whether it holds it.
   bool GrantFirst(const std::string& robot);
@@ -165,6 +169,7 @@ class SectionReservations {
   struct Occupancy {
     double width = 0.0;
     std::vector<std::string> sections;
+    bool obstacle = false;
   };
   std::map<std::string, Occupancy> occupied_;  ///< robot -> the sections it stands in
 };
