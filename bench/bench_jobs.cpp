@@ -66,7 +66,9 @@ void BM_JobRequestToAck(benchmark::State& state) {
   manager.AddRobot("cart_1", fleet::RobotModel::Cart(), "parking_01");
   manager.AddRobot("bed_1", fleet::RobotModel::Bed(), "parking_02");
 
-  const uint32_t external = 200 + static_cast<uint32_t>(getpid() % 50);
+  // Cyclone's default ports (7400 + 250 x domain + ...) stay below 65536 only up to domain 232:
+  // domain 235 failed to create its sockets.
+  const uint32_t external = 150 + static_cast<uint32_t>(getpid() % 80);
   proto::Participant server(1, proto::LoopbackConfig(4, 0, external));
   proto::Participant client(2, proto::LoopbackConfig(4, 0, external));
   server::JobDesk desk(server, "bench");
