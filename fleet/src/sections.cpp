@@ -241,18 +241,26 @@ const NarrowSection* SectionReservations::Find(const std::string& name) const {
   return nullptr;
 }
 
+bool SectionReservations::CanPass(const NarrowSection* section, double a, double b,
+                                  bool standing) const {
+  if (section == nullptr) return false;
+  // A standing obstacle is passed with the margins a robot keeps to anything that stands (the
+  // MPC drives by it); robots meeting each other need the wider passing margins, and never meet
+  // in a junction or a one-lane corridor.
+  if (standing) return a + b + 3.0 * s_.margin <= section->width;
+  return !section->junction && !section->one_lane &&
+         a + b + 3.0 * s_.passing_margin <= section->width;
+}
+
 bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
   for (const Passage& pa : a.passages) {
     for (const Passage& pb : b.passages) {
       if (pa.section != pb.section) continue;
       const NarrowSection* section = Find(pa.section);
-      const double width = section != nullptr ? section->width : 0.0;
       // A junction: one robot at a time (they turn inside and cannot keep out of each other's way).
       if (section != nullptr && section->junction) return true;
-      const bool pass = !(section != nullptr && section->one_lane) &&
-                        a.width + b.width + 3.0 * s_.passing_margin <= width;
       const bool follow = pa.direction != 0 && pa.direction == pb.direction;
-      if (!pass && !follow) return true;
+      if (!CanPass(section, a.width, b.width, false) && !follow) return true;
     }
   }
   return false;
@@ -349,16 +357,7 @@ std::string SectionReservations::Occupant(const std::string& robot, const Claim&
       }
       for (const Passage& p : claim.passages) {
         if (p.section != name) continue;
-        const NarrowSection* section = Find(name);
-        // A standing obstacle is passed with the margins a robot keeps to anything that stands
-        // (the MPC drives by it); robots meeting each other need the wider passing margins.
-        const bool pass =
-            section != nullptr &&
-            (occupancy.obstacle
-                 ? claim.width + width + 3.0 * s_.margin <= section->width
-                 : !section->junction && !section->one_lane &&
-                       claim.width + width + 3.0 * s_.passing_margin <= section->width);
-        if (!pass) return id;
+        if (!CanPass(Find(name), claim.width, width, occupancy.obstacle)) return id;
       }
     }
   }

@@ -166,6 +166,9 @@ class SectionReservations {
   std::vector<NarrowSection> sections_;
   SectionSettings s_;
   std::map<std::string, Claim> claims_;
+  /// Whether robots a and b m wide pass each other in `section` (nullptr: never); `standing`: b
+  /// stands there as an obstacle (SetOccupied).
+  bool CanPass(const NarrowSection* section, double a, double b, bool standing) const;
   struct Occupancy {
     double width = 0.0;
     std::vector<std::string> sections;
