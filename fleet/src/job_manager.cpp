@@ -291,7 +291,9 @@ Job& JobManager::Apply(const std::string& job_id, JobState to, double now,
 }
 
 const map::Place* JobManager::StandingAt(const ManagedRobot& r) const {
-  if (r.mode == RobotMode::kOffline && r.leg == Leg::kNone) return nullptr;  // out of the fleet
+  if (r.removed || (r.mode == RobotMode::kOffline && r.leg == Leg::kNone)) {
+    return nullptr;  // out of the fleet
+  }
   for (const map::Place& p : facility_.places) {
     if (Distance(r.pose, p.pose) < kStandingAt) return &p;
   }
@@ -299,7 +301,7 @@ const map::Place* JobManager::StandingAt(const ManagedRobot& r) const {
 }
 
 bool JobManager::InRoomOf(const ManagedRobot& r, const std::string& place) const {
-  if (r.mode == RobotMode::kOffline && r.leg == Leg::kNone) return false;
+  if (r.removed || (r.mode == RobotMode::kOffline && r.leg == Leg::kNone)) return false;
   const map::Place* p = facility_.FindPlace(place);
   if (p == nullptr || p->room.empty()) return false;
   int places = 0;
@@ -609,7 +611,7 @@ std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot&
   // they waited for (30 jobs, seed 5).
   std::vector<controller::ConvexPolygon> sweep;
   for (const auto& [id, o] : robots_) {
-    if (id == r.id) continue;
+    if (id == r.id || o.removed) continue;
     const bool near = Distance(o.pose, r.pose) <= kWaitSweepRange;
     const bool stands = !Driving(o.leg) || o.pending || o.section_wait || o.route.size() < 2;
     if (stands) {
@@ -794,7 +796,7 @@ void JobManager::WatchSections(double now) {
     const controller::ConvexPolygon footprint =
         controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width);
     const double reach = 0.5 * std::hypot(r.length, r.width);
-    for (std::size_t i = 0; i < section_shapes_.size(); ++i) {
+    for (std::size_t i = 0; i < section_shapes_.size() && !r.removed; ++i) {
       const NarrowSection& n = reservations_.sections()[i];
       bool near = false;
       for (std::size_t k = 0; k < n.polygon.size() && !near; ++k) {
@@ -906,6 +908,46 @@ void JobManager::TakeBack(ManagedRobot& r, const std::string& why, double now) {
   r.destination.clear();
   r.pending = false;
   DropRoute(r);
+  allocation_due_ = true;
+}
+
+void JobManager::AlarmIfInTheWay(ManagedRobot& r, const std::string& what, double now) {
+  for (const map::Place& p : facility_.places) {
+    const bool aside = p.kind == map::PlaceKind::kParking || p.kind == map::PlaceKind::kCharger;
+    if (aside && Distance(r.pose, p.pose) < kStandingAt) return;
+  }
+  // Where: the narrow sections it stands in (as the last cycle found them), else its zone or room.
+  std::string where;
+  for (const std::string& section : reservations_.Occupied(r.id)) {
+    where += (where.empty() ? " in " : ", ") + section;
+  }
+  const map::Area* zone = facility_.ZoneAt({r.pose.x, r.pose.y});
+  if (where.empty() && zone != nullptr) where = " in " + zone->name;
+  for (const map::Area& room : facility_.rooms) {
+    if (where.empty() && map::PolygonContains(room.polygon, {r.pose.x, r.pose.y})) {
+      where = " in " + room.name;
+    }
+  }
+  r.stranded_since = now;
+  Event(now, r.id, "",
+        "alarm: " + what + " at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) + ")" + where +
+            ", in the others' way: staff to move it off the floor, then confirm with "
+            "`wardfleet removed " + r.id + "`",
+        true);
+}
+
+void JobManager::Removed(const std::string& robot_id, const Actor& actor, double now) {
+  ManagedRobot& r = Find(robot_id);
+  if (r.mode != RobotMode::kOffline && r.mode != RobotMode::kError) {
+    throw std::invalid_argument("robot " + robot_id + " is " + ToString(r.mode) +
+                                ": only a robot offline or in error is removed from the floor");
+  }
+  if (r.removed) return;
+  r.removed = true;
+  r.stranded_since = -1.0;
+  Event(now, r.id, "",
+        "removed from the floor at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) + ") by " +
+            actor.name);
   allocation_due_ = true;
 }
 
@@ -1184,7 +1226,8 @@ std::optional<std::string> JobManager::FreeCharger(const ManagedRobot& r) const 
     // charger lends it while it is away; back home it waits until it is free again).
     bool taken = false;
     for (const auto& [id, other] : robots_) {
-      if (id != r.id && (other.destination == p.name || Distance(other.pose, p.pose) < 1.0)) {
+      if (id != r.id && !other.removed &&
+          (other.destination == p.name || Distance(other.pose, p.pose) < 1.0)) {
         taken = true;
       }
     }
@@ -1469,7 +1512,7 @@ bool JobManager::ClearOfRobots(const ManagedRobot& r, const controller::Pose2& a
   const controller::ConvexPolygon footprint =
       controller::ConvexPolygon::Rectangle(at, r.length, r.width);
   for (const auto& [id, o] : robots_) {
-    if (id == r.id) continue;
+    if (id == r.id || o.removed) continue;
     const controller::DistanceResult d = controller::Distance(
         footprint, controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
     if (d.overlap || d.distance < clearance) return false;
@@ -1520,7 +1563,7 @@ ManagedRobot* JobManager::FirstOnRoute(const ManagedRobot& r) {
     const controller::ConvexPolygon swept =
         controller::ConvexPolygon::Rectangle(PoseAlong(r.route, r.route_s, s), r.length, r.width);
     for (auto& [oid, o] : robots_) {
-      if (oid == r.id || Distance(r.pose, o.pose) > s_.wait_for_range) continue;
+      if (oid == r.id || o.removed || Distance(r.pose, o.pose) > s_.wait_for_range) continue;
       const controller::DistanceResult d = controller::Distance(
           swept, controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
       if (d.overlap || d.distance < kBlockerClearance) return &o;
@@ -1601,7 +1644,7 @@ void JobManager::WatchProgress(double now) {
     ManagedRobot* blocker = nullptr;
     double nearest = s_.wait_for_range;
     for (auto& [oid, o] : robots_) {
-      if (oid == id) continue;
+      if (oid == id || o.removed) continue;
       const double d = Distance(r.pose, o.pose);
       if (d < nearest) {
         nearest = d;
@@ -1744,7 +1787,8 @@ void JobManager::WatchProgress(double now) {
       if (p.kind != map::PlaceKind::kParking && p.kind != map::PlaceKind::kCharger) continue;
       bool taken = false;
       for (const auto& [oid, o] : robots_) {
-        if (oid != yielder->id && (o.destination == p.name || Distance(o.pose, p.pose) < 1.0)) {
+        if (oid != yielder->id && !o.removed &&
+            (o.destination == p.name || Distance(o.pose, p.pose) < 1.0)) {
           taken = true;
         }
       }
@@ -1824,6 +1868,8 @@ void JobManager::Update(double now, std::span<const RobotReport> reports) {
     r.last_report = now;
     if (r.mode == RobotMode::kOffline) {
       Event(now, r.id, "", "back online");
+      if (!report.fault) r.removed = false;
+      r.stranded_since = -1.0;
       SetMode(r, RobotMode::kIdle, now);
       Free(r, now);
     }
@@ -1831,8 +1877,11 @@ void JobManager::Update(double now, std::span<const RobotReport> reports) {
       coordinator_.Stop(r.id);
       TakeBack(r, "robot " + r.id + " reports a fault", now);
       SetMode(r, RobotMode::kError, now);
+      if (!r.removed) AlarmIfInTheWay(r, r.id + " reports a fault", now);
     } else if (!report.fault && r.mode == RobotMode::kError) {
       Event(now, r.id, "", "fault cleared");
+      r.removed = false;
+      r.stranded_since = -1.0;
       SetMode(r, RobotMode::kIdle, now);
       Free(r, now);
     }
@@ -1843,7 +1892,9 @@ void JobManager::Update(double now, std::span<const RobotReport> reports) {
     if (r.mode != RobotMode::kOffline && now - since > s_.offline_timeout) {
       coordinator_.Stop(id);
       TakeBack(r, "robot " + id + " offline (no report for " + Fmt(now - since) + " s)", now);
+      const bool was_error = r.mode == RobotMode::kError;
       SetMode(r, RobotMode::kOffline, now);
+      if (!was_error && !r.removed) AlarmIfInTheWay(r, id + " offline", now);
     }
   }
   // Arrivals, and sends that waited for their place.

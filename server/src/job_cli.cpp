@@ -301,8 +301,11 @@ int RunJobCommand(const JobCommandOptions& o) {
   proto::Sample<wardfleet_msg_JobCommand> msg(proto::Topic::kJobCommand);
   try {
     proto::SetId(msg->command_id, command_id);
-    msg->kind =
-        o.command == "cancel" ? wardfleet_msg_COMMAND_CANCEL : wardfleet_msg_COMMAND_CONFIRM;
+    const std::map<std::string, wardfleet_msg_JobCommandKind> kinds{
+        {"cancel", wardfleet_msg_COMMAND_CANCEL},   {"confirm", wardfleet_msg_COMMAND_CONFIRM},
+        {"pause", wardfleet_msg_COMMAND_PAUSE},     {"resume", wardfleet_msg_COMMAND_RESUME},
+        {"removed", wardfleet_msg_COMMAND_REMOVED}};
+    msg->kind = kinds.at(o.command);
     proto::SetId(msg->actor, WhoAmI(o.by));
     proto::SetId(msg->target, o.job);
   } catch (const std::invalid_argument& e) {
@@ -312,8 +315,12 @@ int RunJobCommand(const JobCommandOptions& o) {
   return AskAndReport(
       o.domain, proto::Topic::kJobCommand, *msg, command_id, o.timeout, o.json,
       o.command + " " + o.job + ": ", [&](const wardfleet_msg_JobReply& reply) {
-        std::printf("%s job %s: %s (%s)\n", o.command == "cancel" ? "cancelled" : "confirmed",
-                    o.job.c_str(), StateName(reply.state), TextOf(reply.reason).c_str());
+        if (o.command == "cancel" || o.command == "confirm") {
+          std::printf("%s job %s: %s (%s)\n", o.command == "cancel" ? "cancelled" : "confirmed",
+                      o.job.c_str(), StateName(reply.state), TextOf(reply.reason).c_str());
+        } else {
+          std::printf("%s\n", TextOf(reply.reason).c_str());
+        }
       });
 }
 
@@ -470,10 +477,15 @@ JobCli::JobCli(CLI::App& app) {
   jobs_->add_option("--timeout", jobs_options_.timeout, "seconds to wait for a server")
       ->capture_default_str();
 
-  auto add_command = [&](const char* name, const char* help, JobCommandOptions& c) {
+  auto add_command = [&](const char* name, const char* help, JobCommandOptions& c,
+                         bool robot = false) {
     CLI::App* a = app.add_subcommand(name, help);
     c.command = name;
-    a->add_option("JOB", c.job, "the job's id")->required();
+    if (robot) {
+      a->add_option("ROBOT", c.job, "the robot's id")->required();
+    } else {
+      a->add_option("JOB", c.job, "the job's id")->required();
+    }
     a->add_option("--by", c.by, "who (default: $USER)");
     a->add_option("--domain", c.domain, "DDS domain id")->capture_default_str();
     a->add_option("--timeout", c.timeout, "seconds to wait for the server's answer")
@@ -485,6 +497,12 @@ JobCli::JobCli(CLI::App& app) {
   confirm_ = add_command("confirm",
                          "confirm the step a job waits on (aboard/loaded, handed over/unloaded)",
                          confirm_options_);
+  pause_ = add_command("pause", "stop a robot where it is until resumed", pause_options_, true);
+  resume_ = add_command("resume", "let a paused robot go on", resume_options_, true);
+  removed_ = add_command("removed",
+                         "staff moved a robot that is offline or in error off the floor "
+                         "(docs/lifecycle.md)",
+                         removed_options_, true);
 }
 
 std::optional<int> JobCli::Run() const {
@@ -493,6 +511,9 @@ std::optional<int> JobCli::Run() const {
   if (jobs_->parsed()) return Jobs(jobs_options_);
   if (cancel_->parsed()) return RunJobCommand(cancel_options_);
   if (confirm_->parsed()) return RunJobCommand(confirm_options_);
+  if (pause_->parsed()) return RunJobCommand(pause_options_);
+  if (resume_->parsed()) return RunJobCommand(resume_options_);
+  if (removed_->parsed()) return RunJobCommand(removed_options_);
   return std::nullopt;
 }
 

@@ -41,8 +41,9 @@ struct JobsOptions {
 int Jobs(const JobsOptions& options);
 
 struct JobCommandOptions {
-  std::string command;  ///< "cancel" or "confirm"
-  std::string job;
+  /// "cancel" or "confirm" (target: a job), "pause", "resume" or "removed" (target: a robot)
+  std::string command;
+  std::string job;  ///< the target
   std::string by;  ///< empty: $USER, else "cli"
   std::uint32_t domain = 0;
   double timeout = 10.0;
@@ -50,7 +51,8 @@ struct JobCommandOptions {
 };
 int RunJobCommand(const JobCommandOptions& options);
 
-/// Adds `dispatch` (with `transfer` and `material`), `jobs`, `cancel` and `confirm` to the app.
+/// Adds `dispatch` (with `transfer` and `material`), `jobs`, `cancel`, `confirm`, `pause`,
+/// `resume` and `removed` to the app.
 class JobCli {
  public:
   explicit JobCli(CLI::App& app);
@@ -62,9 +64,13 @@ class JobCli {
   CLI::App* jobs_ = nullptr;
   CLI::App* cancel_ = nullptr;
   CLI::App* confirm_ = nullptr;
+  CLI::App* pause_ = nullptr;
+  CLI::App* resume_ = nullptr;
+  CLI::App* removed_ = nullptr;
   DispatchOptions transfer_options_, material_options_;
   JobsOptions jobs_options_;
-  JobCommandOptions cancel_options_, confirm_options_;
+  JobCommandOptions cancel_options_, confirm_options_, pause_options_, resume_options_,
+      removed_options_;
 };
 
 }  // namespace wardfleet::server

@@ -263,6 +263,10 @@ void JobDesk::OnCommand(const wardfleet_msg_JobCommand& m, double now) {
         manager_->Resume(target, now);
         what = "robot " + target + " resumed";
         break;
+      case wardfleet_msg_COMMAND_REMOVED:
+        manager_->Removed(target, actor, now);
+        what = "robot " + target + " removed from the floor";
+        break;
       case wardfleet_msg_COMMAND_EMERGENCY_STOP:
       case wardfleet_msg_COMMAND_RELEASE_EMERGENCY: {
         const bool stop = m.kind == wardfleet_msg_COMMAND_EMERGENCY_STOP;

@@ -157,6 +157,10 @@ void AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--offline", args->offline,
                   "take a robot offline: ROBOT@SECONDS, or ROBOT@SECONDS+SECONDS to bring it back")
       ->type_name("ROBOT@T[+D]");
+  cmd->add_option("--staff-response", s.staff_response,
+                  "seconds from the alarm for a robot dead in the way until staff have moved it "
+                  "off the floor (0: never)")
+      ->capture_default_str();
   cmd->add_option("--store", s.store_path, "the job store's file (default: a temporary file)");
   cmd->add_option("--events", args->events_path, "write every fleet event to this file");
   cmd->add_option("--trace", s.trace_path,

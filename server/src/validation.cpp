@@ -240,7 +240,7 @@ std::optional<Invalid> Check(const wardfleet_msg_JobCommand& m, const Validation
   WARDFLEET_CHECK(Id("command_id", m.command_id));
   const long long kind = Raw(m.kind);
   WARDFLEET_CHECK(Enum("kind", kind, wardfleet_msg_COMMAND_CANCEL,
-                       wardfleet_msg_COMMAND_RELEASE_EMERGENCY, "JobCommandKind"));
+                       wardfleet_msg_COMMAND_REMOVED, "JobCommandKind"));
   WARDFLEET_CHECK(Id("actor", m.actor));
   // A target names a job or a robot, except for the emergency stop (empty: the whole fleet) and
   // its release (none).

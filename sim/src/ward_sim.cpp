@@ -43,6 +43,8 @@ struct SimRobot {
   double soc = 1.0;
   double distance = 0.0;
   bool offline = false;
+  bool off_floor = false;  // staff moved it off the floor while it was offline
+  Pose2 home;
   Pose2 still_pose;      // deadlock watch: where it was when it last moved 0.3 m
   double still_since = 0.0;
   bool counted = false;  // this standstill counted as a deadlock already
@@ -56,6 +58,12 @@ struct Request {
 };
 
 Pose2 PoseOf(const State& x) { return Pose2{x[0], x[1], x[2]}; }
+
+std::string Seconds(double t) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g s", t);
+  return text;
+}
 
 std::vector<std::string> PlacesOf(const map::Facility& f, map::PlaceKind kind) {
   std::vector<std::string> out;
@@ -194,6 +202,7 @@ void WardSimSettings::Validate() const {
   if (!(initial_soc_min >= 0.0 && initial_soc_min <= 1.0)) fail("initial_soc_min outside [0, 1]");
   if (!(charge_time > 0.0)) fail("charge_time must be positive");
   if (!(deadlock_time > 0.0)) fail("deadlock_time must be positive");
+  if (std::isnan(staff_response)) fail("staff_response is not a number");
   manager.Validate();
 }
 
@@ -233,6 +242,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     r.x << home.x, home.y, home.heading, 0.0, 0.0;
     r.soc = s.initial_soc_min + (1.0 - s.initial_soc_min) * unit(rng);
     r.still_pose = home;
+    r.home = home;
     kind_of[r.id] = r.model.kind;
     manager.AddRobot(r.id, r.model, homes[static_cast<std::size_t>(i)]);
     robots.push_back(std::move(r));
@@ -315,16 +325,43 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
         manager.Confirm(id, staff, t);
       }
     }
-    // Offline robot.
+    // Offline robot, and the staff who move it off the floor when it stands in the way.
     for (SimRobot& r : robots) {
       const bool off = r.id == s.offline_robot && t >= s.offline_at &&
                        (s.offline_for <= 0.0 || t < s.offline_at + s.offline_for);
-      r.offline = off;
+      const fleet::ManagedRobot& m = manager.Robot(r.id);
+      if (off && !r.off_floor && s.staff_response > 0.0 && m.stranded_since >= 0.0 &&
+          t >= m.stranded_since + s.staff_response) {
+        r.off_floor = true;
+        r.x[3] = r.x[4] = 0.0;
+        r.u.setZero();
+        manager.Removed(r.id, staff, t);
+      }
+      if (!off && r.off_floor) {
+        // Back online: staff put it at its home first, once nothing stands there.
+        const ConvexPolygon at_home =
+            ConvexPolygon::Rectangle(r.home, r.model.geometry.length, r.model.geometry.width);
+        bool clear = true;
+        for (const SimRobot& o : robots) {
+          clear = clear && (&o == &r || o.off_floor ||
+                            controller::Distance(at_home, ConvexPolygon::Rectangle(
+                                                              PoseOf(o.x), o.model.geometry.length,
+                                                              o.model.geometry.width))
+                                    .distance > 0.3);
+        }
+        if (clear) {
+          r.x << r.home.x, r.home.y, r.home.heading, 0.0, 0.0;
+          r.u.setZero();
+          r.off_floor = false;
+        }
+      }
+      r.offline = off || r.off_floor;
     }
     reports.clear();
     observations.clear();
     seen.clear();
     for (const SimRobot& r : robots) {
+      if (r.off_floor) continue;
       if (r.offline) {
         seen.push_back(controller::Obstacle::Box(1000 + static_cast<int>(seen.size()), PoseOf(r.x),
                                                  r.model.geometry.length, r.model.geometry.width));
@@ -383,6 +420,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       }
       const double tc = t + (sub + 1) * h;
       for (std::size_t i = 0; i < robots.size(); ++i) {
+        if (robots[i].off_floor) continue;
         const bool wall = walls.At(outline[i]) <= 0.0;
         const std::pair<int, int> wkey{static_cast<int>(i), -1};
         if (wall && contacts.insert(wkey).second) {
@@ -395,6 +433,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
           contacts.erase(wkey);
         }
         for (std::size_t j = i + 1; j < robots.size(); ++j) {
+          if (robots[j].off_floor) continue;
           const controller::DistanceResult dr = controller::Distance(outline[i], outline[j]);
           out.min_clearance_robots = std::min(out.min_clearance_robots, dr.distance);
           const std::pair<int, int> key{static_cast<int>(i), static_cast<int>(j)};
@@ -482,8 +521,8 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
         r.counted = true;
         ++out.deadlocks;
         out.events.push_back({t_next, r.id, m.job_id,
-                              "deadlock: not moved for " + std::to_string(s.deadlock_time) +
-                                  " s while " + fleet::ToString(m.leg) + " " + m.destination,
+                              "deadlock: not moved for " + Seconds(s.deadlock_time) +
+                                  " while " + fleet::ToString(m.leg) + " " + m.destination,
                               true});
       }
     }

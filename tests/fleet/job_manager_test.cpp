@@ -741,5 +741,66 @@ TEST_F(JobManagerTest, ARobotPausedWhileMakingWayResumesItsLeg) {
   EXPECT_FALSE(manager_->Robot(yielder).shunt.has_value());
 }
 
+TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle) {
+  JobManagerSettings s;
+  s.offline_timeout = 1.0;
+  Open(s);
+  // bed_1 stands in the parking junction of the main corridor, docked halfway out of parking_01
+  // (30 jobs, seed 1, bed_1 offline at 900 s); cart_1 stands at its home, parking_03.
+  poses_["bed_1"] = {18.225, 16.77, 0.0};
+  double t = 0.0;
+  Cycle(t);
+  const std::vector<std::string> junctions{"junction_main_parking_01", "junction_main_parking_02"};
+  ASSERT_EQ(manager_->reservations().Occupied("bed_1"), junctions);
+  manager_->TakeEvents();
+  for (int k = 0; k < 15; ++k) Cycle(t += 0.1, {"bed_1", "cart_1"});
+  ASSERT_EQ(manager_->Robot("bed_1").mode, RobotMode::kOffline);
+  ASSERT_EQ(manager_->Robot("cart_1").mode, RobotMode::kOffline);
+  std::vector<std::string> alarms;
+  for (const FleetEvent& e : manager_->TakeEvents()) {
+    if (e.alarm) alarms.push_back(e.robot_id + ": " + e.what);
+  }
+  // One alarm, for bed_1: cart_1 is offline where it parks, out of the way.
+  ASSERT_EQ(alarms.size(), 1u) << ::testing::PrintToString(alarms);
+  EXPECT_EQ(alarms[0],
+            "bed_1: alarm: bed_1 offline at (18.2, 16.8) in junction_main_parking_01, "
+            "junction_main_parking_02, in the others' way: staff to move it off the floor, then confirm with `wardfleet removed "
+            "bed_1`");
+  EXPECT_GE(manager_->Robot("bed_1").stranded_since, 0.0);
+  EXPECT_LT(manager_->Robot("cart_1").stranded_since, 0.0);
+  // Standing dead in the junction, it is an obstacle there for the reservations.
+  EXPECT_EQ(manager_->reservations().Occupied("bed_1"), junctions);
+
+  auto message = [&](const std::string& robot) {
+    try {
+      manager_->Removed(robot, kNurse, t);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("removed");
+  };
+  EXPECT_EQ(message("bed_2"),
+            "robot bed_2 is idle: only a robot offline or in error is removed from the floor");
+  EXPECT_EQ(message("bed_9"), "unknown robot 'bed_9'");
+  EXPECT_EQ(message("bed_1"), "removed");
+  EXPECT_EQ(message("bed_1"), "removed");  // a repeat does nothing
+  std::vector<std::string> said;
+  for (const FleetEvent& e : manager_->TakeEvents()) said.push_back(e.what);
+  EXPECT_EQ(said, std::vector<std::string>{
+                      "removed from the floor at (18.2, 16.8) by nurse.kim"});
+  Cycle(t += 0.1, {"bed_1", "cart_1"});
+  EXPECT_TRUE(manager_->Robot("bed_1").removed);
+  EXPECT_TRUE(manager_->reservations().Occupied("bed_1").empty());
+  EXPECT_EQ(manager_->StandingAt(manager_->Robot("bed_1")), nullptr);
+
+  // Staff brought it back to parking_01 and it reports again: in the fleet, where it reports.
+  poses_["bed_1"] = map::DefaultFacility().FindPlace("parking_01")->pose;
+  Cycle(t += 0.1, {"cart_1"});
+  EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kIdle);
+  EXPECT_FALSE(manager_->Robot("bed_1").removed);
+  EXPECT_LT(manager_->Robot("bed_1").stranded_since, 0.0);
+  EXPECT_EQ(manager_->StandingAt(manager_->Robot("bed_1"))->name, "parking_01");
+}
+
 }  // namespace
 }  // namespace wardfleet::fleet

@@ -41,4 +41,23 @@ TEST(WardSimulation, SixRobotsThirtyJobsAllDoneNoRobotStandsStillOnSeedFive) {
   ExpectEveryJobDoneWithoutStandstill(Ward("5"));
 }
 
+// A robot taken offline mid-job, standing dead in the others' way: bed_1 goes offline at 900 s
+// while it docks out of parking_01, across the main corridor's parking junction, on its way to
+// bay_10 (job sim-1-008). Its job goes to another bed; the fleet raises an alarm; staff move
+// bed_1 off the floor 180 s later (--staff-response); every job completes. Before the alarm and
+// the removal, 9 of the 30 jobs were done and the junction stood blocked for the rest of the run.
+TEST(WardSimulation, ARobotDeadInTheWayIsRemovedByStaffAndEveryJobCompletesOnSeedOne) {
+  const nlohmann::json s = SimulateJson(
+      "--robots 6 --jobs 30 --seed 1 --duration 7200 --offline bed_1@900 --jobs-detail");
+  ExpectEveryJobDoneWithoutStandstill(s);
+  bool reassigned = false;
+  for (const auto& job : s["jobs"]) {
+    if (job["id"] == "sim-1-008") {
+      reassigned = job["robot"] != "bed_1" && job["state"] == "completed";
+    }
+  }
+  EXPECT_TRUE(reassigned) << s["jobs"];
+  EXPECT_LT(s["distance_m"]["bed_1"].get<double>(), 2.0);  // it moved no more after 900 s
+}
+
 }  // namespace

@@ -53,17 +53,17 @@ TEST(WardSimulation, ASeedGivesTheSameRunEveryTime) {
 
 // The first job of seed 1 goes to bed_3 at t = 5 s; bed_3 drops out at 30 s on its way to the
 // pickup: the job goes back to the queue and another bed takes it (it is not lost, not failed).
-TEST(WardSimulation, ARobotTakenOfflineMidJobHasItsJobReassigned) {
+TEST(WardSimulation, ARobotTakenOfflineMidJobHasItsJobReassignedAndItCompletes) {
   const nlohmann::json s =
-      SimulateJson("--robots 6 --jobs 1 --seed 1 --duration 120 --offline bed_3@30 --jobs-detail");
+      SimulateJson("--robots 6 --jobs 1 --seed 1 --duration 900 --offline bed_3@30 --jobs-detail");
   ASSERT_TRUE(s.is_object());
   ASSERT_EQ(s["jobs"].size(), 1u);
   const auto& job = s["jobs"][0];
   EXPECT_NE(job["robot"], "bed_3");
   EXPECT_EQ(job["robot"].get<std::string>().rfind("bed_", 0), 0u) << job;
-  EXPECT_NE(job["state"], "queued");
-  EXPECT_NE(job["state"], "failed");
+  EXPECT_EQ(job["state"], "completed") << job;
   EXPECT_EQ(s["jobs_lost"], 0);
+  EXPECT_EQ(s["collisions"], 0) << s["collision_events"];
 }
 
 TEST(WardSimulation, BadOptionsAreNamed) {

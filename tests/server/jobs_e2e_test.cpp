@@ -286,6 +286,22 @@ TEST(JobsE2e, RequestsRepliesCancelConfirmAndALateJoiner) {
   EXPECT_EQ(unknown_job.status, 2) << unknown_job.output;
   EXPECT_TRUE(Contains(unknown_job.output, "unknown job 'm-99'")) << unknown_job.output;
 
+  // Robot commands: pause and resume; `removed` only for a robot offline or in error.
+  Result busy = ward.Run({"removed", "cart_1", "--domain", domain});
+  EXPECT_EQ(busy.status, 2) << busy.output;
+  EXPECT_TRUE(Contains(busy.output, "robot cart_1 is working: only a robot offline or in error is "
+                                    "removed from the floor"))
+      << busy.output;
+  Result nobody = ward.Run({"pause", "cart_9", "--domain", domain});
+  EXPECT_EQ(nobody.status, 2) << nobody.output;
+  EXPECT_TRUE(Contains(nobody.output, "unknown robot 'cart_9'")) << nobody.output;
+  Result paused = ward.Run({"pause", "cart_1", "--by", "nurse.kim", "--domain", domain});
+  EXPECT_EQ(paused.status, 0) << paused.output;
+  EXPECT_TRUE(Contains(paused.output, "robot cart_1 paused")) << paused.output;
+  Result resumed = ward.Run({"resume", "cart_1", "--domain", domain});
+  EXPECT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_TRUE(Contains(resumed.output, "robot cart_1 resumed")) << resumed.output;
+
   // `jobs`, a late joiner: both jobs, m-2 cancelled by nurse.kim.
   std::map<std::string, json> jobs = ward.Jobs();
   ASSERT_EQ(jobs.count("m-1"), 1u);

@@ -178,6 +178,12 @@ struct ManagedRobot {
   /// Sent to the place it stands at: it arrives in the next Update, with no route.
   bool there_already = false;
   double last_report = -1.0;  ///< s; -1: never
+  /// s; since when it has stood offline or in error in the others' way (anywhere but a parking
+  /// place or a charger): staff were alarmed to move it off the floor. -1: not so.
+  double stranded_since = -1.0;
+  /// Staff moved it off the floor while it was offline or in error (JobManager::Removed): it is
+  /// no obstacle and stands nowhere until it reports again, online and without a fault.
+  bool removed = false;
   /// Progress watch: where it was when it last moved stuck_distance, and when.
   controller::Pose2 progress_pose;
   double progress_time = 0.0;
@@ -192,7 +198,7 @@ struct FleetEvent {
   std::string robot_id;  ///< may be empty
   std::string job_id;    ///< may be empty
   std::string what;      ///< "arrived at bay_03", "stuck: backs off to parking_02", "alarm: ..."
-  bool alarm = false;    ///< staff must act (a patient aboard a robot that failed)
+  bool alarm = false;    ///< staff must act (a patient aboard a robot that failed, a dead robot in the way)
 };
 
 class JobManager {
@@ -234,6 +240,11 @@ class JobManager {
   /// ReleaseEmergency resumes the robots it paused. Returns the robots stopped / released.
   std::vector<std::string> EmergencyStop(const std::string& zone, double now);
   std::vector<std::string> ReleaseEmergency(double now);
+  /// Staff have moved a robot that is offline or in error off the floor (pushed the bed into an
+  /// alcove, wheeled the cart out): from now on the others may drive where it stood
+  /// (docs/lifecycle.md, "A robot dead in the way"). A repeat does nothing. Throws
+  /// std::invalid_argument for an unknown robot, or one that is neither offline nor in error.
+  void Removed(const std::string& robot_id, const Actor& actor, double now);
 
   /// One cycle at time `now`, before the coordinator's: reads the reports (robots without one for
   /// offline_timeout go offline), notices arrivals, moves jobs on, allocates, charges, watches
@@ -261,6 +272,9 @@ class JobManager {
   void SendRobot(ManagedRobot& r, Leg leg, const std::string& place, double now);
   void Free(ManagedRobot& r, double now);
   void TakeBack(ManagedRobot& r, const std::string& why, double now);
+  /// A robot just gone offline or into error: when it stands in the others' way (not at a parking
+  /// place or a charger), an alarm asks staff to move it off the floor.
+  void AlarmIfInTheWay(ManagedRobot& r, const std::string& what, double now);
   void SetMode(ManagedRobot& r, RobotMode mode, double now);
   void OnArrival(ManagedRobot& r, double now);
   void AllocateJobs(double now);

@@ -48,6 +48,11 @@ struct WardSimSettings {
   std::string offline_robot;
   double offline_at = 0.0;
   double offline_for = 0.0;
+  /// s from the alarm for a robot dead in the others' way (offline or in error anywhere but a
+  /// parking place or a charger: fleet::JobManager) until staff have moved it off the floor and
+  /// said so (fleet::JobManager::Removed). Brought back online, it stands at its home then, as
+  /// soon as that is clear. <= 0: staff never come.
+  double staff_response = 180.0;
   /// A robot stuck (driving but not moving 0.3 m) for longer than this (s) counts as a deadlock.
   double deadlock_time = 60.0;
   /// The job store's file; empty: a fresh temporary file, removed afterwards.
