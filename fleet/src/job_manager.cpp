@@ -934,6 +934,7 @@ void JobManager::AlarmIfInTheWay(ManagedRobot& r, const std::string& what, doubl
             ", in the others' way: staff to move it off the floor, then confirm with "
             "`wardfleet removed " + r.id + "`",
         true);
+  events_.back().in_the_way = true;
 }
 
 void JobManager::Removed(const std::string& robot_id, const Actor& actor, double now) {

@@ -26,6 +26,8 @@ const TopicSpec kSpecs[] = {
     {"wardfleet/job/command", &wardfleet_msg_JobCommand_desc, true, 1, false, 0.0, 0.0, 0.0},
     {"wardfleet/job/reply", &wardfleet_msg_JobReply_desc, true, 1, false, 0.0, 0.0, 0.0},
     {"wardfleet/job/status", &wardfleet_msg_JobStatus_desc, true, 1, true, 0.0, 0.0, 0.0},
+    // Alarms keyed per alarm, transient local: a nurse station that joins late sees them all.
+    {"wardfleet/fleet/alarm", &wardfleet_msg_FleetAlarm_desc, true, 1, true, 0.0, 0.0, 0.0},
 };
 
 dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); }

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -366,42 +367,49 @@ void PrintHeader() {
 
 }  // namespace
 
-int Jobs(const JobsOptions& o) {
-  if (!(o.timeout > 0) || !std::isfinite(o.timeout)) {
-    Error("--timeout " + std::to_string(o.timeout) + ": must be positive");
+namespace {
+
+// Reads a transient-local topic the server writes: waits up to `timeout` for its writer (else
+// "no server answering"), reads its history until it has been quiet for 0.3 s (at least 0.5 s),
+// calls `list` once with every instance by key, and with `watch` calls `change` with every later
+// sample until Ctrl-C. A sample that `replaces` says is older than the one held is dropped.
+template <typename Msg>
+int ReadServerTopic(std::uint32_t domain, proto::Topic topic, double timeout, bool watch,
+                    const std::function<std::string(const Msg&)>& key,
+                    const std::function<bool(const Msg& sample, const Msg& held)>& replaces,
+                    const std::function<void(const std::map<std::string, Msg>&)>& list,
+                    const std::function<void(const Msg&)>& change) {
+  if (!(timeout > 0) || !std::isfinite(timeout)) {
+    Error("--timeout " + std::to_string(timeout) + ": must be positive");
     return kExitBadInput;
   }
   std::signal(SIGINT, OnJobsSignal);
   std::signal(SIGTERM, OnJobsSignal);
   try {
-    proto::Participant participant(o.domain);
-    proto::Reader<wardfleet_msg_JobStatus> reader(participant, proto::Topic::kJobStatus);
+    proto::Participant participant(domain);
+    proto::Reader<Msg> reader(participant, topic);
     proto::WaitSet waitset(participant);
     waitset.Attach(reader.ReadCondition(), 1);
-    std::map<std::string, wardfleet_msg_JobStatus> jobs;  // by id, in id order
-    auto take = [&](bool print) {
-      reader.Take([&](const wardfleet_msg_JobStatus& s, const dds_sample_info_t&) {
-        if (Check(s)) return;
-        const std::string id = TextOf(s.job_id);
-        const auto it = jobs.find(id);
-        if (it != jobs.end() && it->second.transitions > s.transitions) return;  // older
-        jobs[id] = s;
-        if (print) {
-          if (o.json) {
-            std::printf("%s\n", StatusJson(s).dump().c_str());
-          } else {
-            PrintRow(s);
-          }
+    std::map<std::string, Msg> held;  // by key, in key order
+    auto take = [&](bool report) {
+      reader.Take([&](const Msg& m, const dds_sample_info_t&) {
+        if (Check(m)) return;
+        const std::string k = key(m);
+        const auto it = held.find(k);
+        if (it != held.end() && !replaces(m, it->second)) return;
+        held[k] = m;
+        if (report) {
+          change(m);
           std::fflush(stdout);
         }
       });
     };
     const auto start = Clock::now();
     const auto end = start + std::chrono::duration_cast<Clock::duration>(
-                                 std::chrono::duration<double>(o.timeout));
+                                 std::chrono::duration<double>(timeout));
     while (reader.MatchedWriters() == 0) {
       if (Clock::now() > end || !Sleep(Clock::now() + std::chrono::milliseconds(10))) {
-        Error(NoServer(o.domain, o.timeout));
+        Error(NoServer(domain, timeout));
         return kExitNoServer;
       }
     }
@@ -414,25 +422,15 @@ int Jobs(const JobsOptions& o) {
            Clock::now() - matched < std::chrono::milliseconds(500)) {
       waitset.Wait(std::chrono::milliseconds(50));
       take(false);
-      if (jobs.size() != seen) {
-        seen = jobs.size();
+      if (held.size() != seen) {
+        seen = held.size();
         quiet_since = Clock::now();
       }
       if (g_jobs_stop.load()) break;
     }
-    if (o.json && !o.watch) {
-      nlohmann::ordered_json all = nlohmann::ordered_json::array();
-      for (const auto& [id, s] : jobs) all.push_back(StatusJson(s));
-      std::printf("%s\n", nlohmann::ordered_json{{"jobs", all}}.dump().c_str());
-    } else if (o.json) {
-      for (const auto& [id, s] : jobs) std::printf("%s\n", StatusJson(s).dump().c_str());
-    } else {
-      std::printf("%zu jobs on domain %u\n", jobs.size(), o.domain);
-      if (!jobs.empty()) PrintHeader();
-      for (const auto& [id, s] : jobs) PrintRow(s);
-    }
+    list(held);
     std::fflush(stdout);
-    if (!o.watch) return 0;
+    if (!watch) return 0;
     while (!g_jobs_stop.load()) {
       waitset.Wait(std::chrono::milliseconds(200));
       take(true);
@@ -442,6 +440,100 @@ int Jobs(const JobsOptions& o) {
     Error(std::string("DDS: ") + e.what());
     return 1;
   }
+}
+
+nlohmann::ordered_json AlarmJson(const wardfleet_msg_FleetAlarm& a) {
+  nlohmann::ordered_json j;
+  j["id"] = TextOf(a.alarm_id);
+  j["open"] = static_cast<bool>(a.open);
+  j["raised_at"] = FormatTime(a.raised_at);
+  j["robot"] = TextOf(a.robot_id);
+  j["job"] = TextOf(a.job_id);
+  j["what"] = TextOf(a.what);
+  j["closed_at"] = a.open ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(FormatTime(a.closed_at));
+  j["closed_by"] = TextOf(a.closed_by);
+  j["server_id"] = TextOf(a.server_id);
+  return j;
+}
+
+void PrintAlarm(const wardfleet_msg_FleetAlarm& a) {
+  std::printf("%-24s %-6s %-20s %-10s %-14s %s", TextOf(a.alarm_id).c_str(),
+              a.open ? "open" : "closed", FormatTime(a.raised_at).c_str(),
+              a.robot_id[0] ? TextOf(a.robot_id).c_str() : "-",
+              a.job_id[0] ? TextOf(a.job_id).c_str() : "-", TextOf(a.what).c_str());
+  if (!a.open) {
+    std::printf(" [closed %s: %s]", FormatTime(a.closed_at).c_str(), TextOf(a.closed_by).c_str());
+  }
+  std::printf("\n");
+}
+
+}  // namespace
+
+int Jobs(const JobsOptions& o) {
+  return ReadServerTopic<wardfleet_msg_JobStatus>(
+      o.domain, proto::Topic::kJobStatus, o.timeout, o.watch,
+      [](const wardfleet_msg_JobStatus& s) { return TextOf(s.job_id); },
+      [](const wardfleet_msg_JobStatus& s, const wardfleet_msg_JobStatus& held) {
+        return s.transitions >= held.transitions;
+      },
+      [&](const std::map<std::string, wardfleet_msg_JobStatus>& jobs) {
+        if (o.json && !o.watch) {
+          nlohmann::ordered_json all = nlohmann::ordered_json::array();
+          for (const auto& [id, s] : jobs) all.push_back(StatusJson(s));
+          std::printf("%s\n", nlohmann::ordered_json{{"jobs", all}}.dump().c_str());
+        } else if (o.json) {
+          for (const auto& [id, s] : jobs) std::printf("%s\n", StatusJson(s).dump().c_str());
+        } else {
+          std::printf("%zu jobs on domain %u\n", jobs.size(), o.domain);
+          if (!jobs.empty()) PrintHeader();
+          for (const auto& [id, s] : jobs) PrintRow(s);
+        }
+      },
+      [&](const wardfleet_msg_JobStatus& s) {
+        if (o.json) {
+          std::printf("%s\n", StatusJson(s).dump().c_str());
+        } else {
+          PrintRow(s);
+        }
+      });
+}
+
+int Alarms(const AlarmsOptions& o) {
+  return ReadServerTopic<wardfleet_msg_FleetAlarm>(
+      o.domain, proto::Topic::kFleetAlarm, o.timeout, o.watch,
+      [](const wardfleet_msg_FleetAlarm& a) { return TextOf(a.alarm_id); },
+      // An alarm is raised once and closed once: a closed one is never opened again.
+      [](const wardfleet_msg_FleetAlarm& a, const wardfleet_msg_FleetAlarm& held) {
+        return held.open || !a.open;
+      },
+      [&](const std::map<std::string, wardfleet_msg_FleetAlarm>& alarms) {
+        std::vector<const wardfleet_msg_FleetAlarm*> shown;
+        for (const auto& [id, a] : alarms) {
+          if (a.open || o.all) shown.push_back(&a);
+        }
+        // Oldest first (the ids sort "server/10" before "server/9").
+        std::stable_sort(shown.begin(), shown.end(), [](const auto* a, const auto* b) {
+          return a->raised_at < b->raised_at;
+        });
+        if (o.json && !o.watch) {
+          nlohmann::ordered_json all = nlohmann::ordered_json::array();
+          for (const auto* a : shown) all.push_back(AlarmJson(*a));
+          std::printf("%s\n", nlohmann::ordered_json{{"alarms", all}}.dump().c_str());
+        } else if (o.json) {
+          for (const auto* a : shown) std::printf("%s\n", AlarmJson(*a).dump().c_str());
+        } else {
+          std::printf("%zu %salarms on domain %u\n", shown.size(), o.all ? "" : "open ",
+                      o.domain);
+          for (const auto* a : shown) PrintAlarm(*a);
+        }
+      },
+      [&](const wardfleet_msg_FleetAlarm& a) {
+        if (o.json) {
+          std::printf("%s\n", AlarmJson(a).dump().c_str());
+        } else {
+          PrintAlarm(a);
+        }
+      });
 }
 
 JobCli::JobCli(CLI::App& app) {
@@ -477,6 +569,15 @@ JobCli::JobCli(CLI::App& app) {
   jobs_->add_option("--timeout", jobs_options_.timeout, "seconds to wait for a server")
       ->capture_default_str();
 
+  alarms_ = app.add_subcommand("alarms", "list the alarms for staff as the server publishes them");
+  alarms_->add_option("--domain", alarms_options_.domain, "DDS domain id")->capture_default_str();
+  alarms_->add_flag("--all", alarms_options_.all, "the closed alarms too");
+  alarms_->add_flag("--watch", alarms_options_.watch, "then print every new or closed alarm, until Ctrl-C");
+  alarms_->add_flag("--json", alarms_options_.json,
+                    "JSON: {\"alarms\": [...]} (with --watch: a line per alarm)");
+  alarms_->add_option("--timeout", alarms_options_.timeout, "seconds to wait for a server")
+      ->capture_default_str();
+
   auto add_command = [&](const char* name, const char* help, JobCommandOptions& c,
                          bool robot = false) {
     CLI::App* a = app.add_subcommand(name, help);
@@ -509,6 +610,7 @@ std::optional<int> JobCli::Run() const {
   if (transfer_->parsed()) return Dispatch(transfer_options_);
   if (material_->parsed()) return Dispatch(material_options_);
   if (jobs_->parsed()) return Jobs(jobs_options_);
+  if (alarms_->parsed()) return Alarms(alarms_options_);
   if (cancel_->parsed()) return RunJobCommand(cancel_options_);
   if (confirm_->parsed()) return RunJobCommand(confirm_options_);
   if (pause_->parsed()) return RunJobCommand(pause_options_);

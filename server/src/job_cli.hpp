@@ -40,6 +40,16 @@ struct JobsOptions {
 };
 int Jobs(const JobsOptions& options);
 
+struct AlarmsOptions {
+  std::uint32_t domain = 0;
+  bool all = false;  ///< the closed alarms too
+  bool watch = false;
+  bool json = false;
+  double timeout = 5.0;  ///< s to wait for a server's FleetAlarm writer
+};
+/// The server's alarms (FleetAlarm), oldest first: the open ones, with `all` every one.
+int Alarms(const AlarmsOptions& options);
+
 struct JobCommandOptions {
   /// "cancel" or "confirm" (target: a job), "pause", "resume" or "removed" (target: a robot)
   std::string command;
@@ -51,8 +61,8 @@ struct JobCommandOptions {
 };
 int RunJobCommand(const JobCommandOptions& options);
 
-/// Adds `dispatch` (with `transfer` and `material`), `jobs`, `cancel`, `confirm`, `pause`,
-/// `resume` and `removed` to the app.
+/// Adds `dispatch` (with `transfer` and `material`), `jobs`, `alarms`, `cancel`, `confirm`,
+/// `pause`, `resume` and `removed` to the app.
 class JobCli {
  public:
   explicit JobCli(CLI::App& app);
@@ -62,6 +72,7 @@ class JobCli {
   CLI::App* transfer_ = nullptr;
   CLI::App* material_ = nullptr;
   CLI::App* jobs_ = nullptr;
+  CLI::App* alarms_ = nullptr;
   CLI::App* cancel_ = nullptr;
   CLI::App* confirm_ = nullptr;
   CLI::App* pause_ = nullptr;
@@ -69,6 +80,7 @@ class JobCli {
   CLI::App* removed_ = nullptr;
   DispatchOptions transfer_options_, material_options_;
   JobsOptions jobs_options_;
+  AlarmsOptions alarms_options_;
   JobCommandOptions cancel_options_, confirm_options_, pause_options_, resume_options_,
       removed_options_;
 };

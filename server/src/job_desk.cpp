@@ -147,7 +147,8 @@ void FillStatus(const fleet::Job& job, const std::string& server_id, wardfleet_m
 JobDesk::JobDesk(proto::Participant& participant, std::string server_id)
     : server_id_(std::move(server_id)),
       reply_writer_(participant, proto::Topic::kJobReply),
-      status_writer_(participant, proto::Topic::kJobStatus) {}
+      status_writer_(participant, proto::Topic::kJobStatus),
+      alarm_writer_(participant, proto::Topic::kFleetAlarm) {}
 
 void JobDesk::SetManager(fleet::JobManager* manager, std::string refusal) {
   manager_ = manager;
@@ -304,6 +305,46 @@ void JobDesk::Publish(const fleet::Job& job) {
     return;
   }
   published_[job.id()] = job.history.size();
+}
+
+int JobDesk::PublishAlarms(const std::vector<fleet::FleetEvent>& events, double now) {
+  int written = 0;
+  auto write = [&](const wardfleet_msg_FleetAlarm& m) {
+    if (alarm_writer_.Write(m)) {
+      ++written;
+    } else {
+      spdlog::error("event=write_failed type=FleetAlarm alarm={}", TextOf(m.alarm_id));
+    }
+  };
+  for (const fleet::FleetEvent& e : events) {
+    if (!e.alarm) continue;
+    wardfleet_msg_FleetAlarm m{};
+    SetText(m.alarm_id, server_id_ + "/" + std::to_string(++alarms_raised_));
+    SetText(m.server_id, server_id_);
+    m.raised_at = now;
+    SetText(m.robot_id, e.robot_id);
+    SetText(m.job_id, e.job_id);
+    SetText(m.what, e.what);
+    m.open = true;
+    write(m);
+    if (e.in_the_way) in_the_way_[e.robot_id] = m;
+  }
+  if (manager_ == nullptr) return written;
+  for (auto it = in_the_way_.begin(); it != in_the_way_.end();) {
+    const auto robot = manager_->robots().find(it->first);
+    if (robot != manager_->robots().end() && robot->second.stranded_since >= 0.0) {
+      ++it;
+      continue;
+    }
+    wardfleet_msg_FleetAlarm& m = it->second;
+    m.open = false;
+    m.closed_at = now;
+    const bool removed = robot != manager_->robots().end() && robot->second.removed;
+    SetText(m.closed_by, removed ? "removed from the floor" : "the robot reports again");
+    write(m);
+    it = in_the_way_.erase(it);
+  }
+  return written;
 }
 
 int JobDesk::PublishChanged() {

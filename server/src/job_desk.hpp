@@ -79,6 +79,10 @@ class JobDesk {
   int PublishChanged();
   /// Publishes one job's status (e.g. the store's unfinished jobs at start).
   void Publish(const fleet::Job& job);
+  /// Publishes every alarm among the cycle's `events` as an open FleetAlarm at Unix time `now`,
+  /// and closes each open alarm for a robot dead in the others' way whose robot is no longer so
+  /// (removed from the floor, or reporting again). Returns how many samples it wrote.
+  int PublishAlarms(const std::vector<fleet::FleetEvent>& events, double now);
 
   long requests() const { return requests_; }
   long rejected() const { return rejected_; }
@@ -92,6 +96,10 @@ class JobDesk {
   std::string refusal_;
   proto::Writer<wardfleet_msg_JobReply> reply_writer_;
   proto::Writer<wardfleet_msg_JobStatus> status_writer_;
+  proto::Writer<wardfleet_msg_FleetAlarm> alarm_writer_;
+  long alarms_raised_ = 0;
+  /// The open alarms for robots dead in the others' way, by robot: the sample as published.
+  std::map<std::string, wardfleet_msg_FleetAlarm> in_the_way_;
   // Answers by request id, the newest kMaxRemembered (a retry after a lost reply).
   std::map<std::string, wardfleet_msg_JobReply> answered_;
   std::deque<std::string> answer_order_;

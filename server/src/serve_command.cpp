@@ -871,7 +871,8 @@ void Server::Cycle(double t0) {
         spdlog::error("event=jobs_failed what=\"{}\"", e.what());
       }
     }
-    for (const fleet::FleetEvent& e : manager_->TakeEvents()) {
+    const std::vector<fleet::FleetEvent> events = manager_->TakeEvents();
+    for (const fleet::FleetEvent& e : events) {
       if (e.alarm) {
         spdlog::warn("event=alarm robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
       } else {
@@ -879,6 +880,7 @@ void Server::Cycle(double t0) {
       }
     }
     desk_->PublishChanged();
+    desk_->PublishAlarms(events, job_now);
   }
 
   const double t_begin = Now();

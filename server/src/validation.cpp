@@ -288,4 +288,17 @@ std::optional<Invalid> Check(const wardfleet_msg_JobStatus& m, const ValidationL
   return std::nullopt;
 }
 
+std::optional<Invalid> Check(const wardfleet_msg_FleetAlarm& m, const ValidationLimits&) {
+  WARDFLEET_CHECK(Id("alarm_id", m.alarm_id));
+  WARDFLEET_CHECK(Text("server_id", m.server_id));
+  WARDFLEET_CHECK(Field("raised_at", Range(m.raised_at, 0.0, 1.0e11)));
+  WARDFLEET_CHECK(Text("robot_id", m.robot_id));
+  WARDFLEET_CHECK(Text("job_id", m.job_id));
+  WARDFLEET_CHECK(Text("what", m.what));
+  WARDFLEET_CHECK(Bool("open", m.open));
+  if (!m.open) WARDFLEET_CHECK(Field("closed_at", Range(m.closed_at, 0.0, 1.0e11)));
+  WARDFLEET_CHECK(Text("closed_by", m.closed_by));
+  return std::nullopt;
+}
+
 }  // namespace wardfleet::server

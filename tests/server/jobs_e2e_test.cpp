@@ -142,6 +142,11 @@ class JobWard {
     serve_->Signal(SIGKILL);
     serve_->Wait(10.0);
   }
+  // The simulated robots stop: for the server, every one of them goes silent where it stands.
+  void StopSim() {
+    sim_->Signal(SIGTERM);
+    sim_->Wait(10.0);
+  }
   void StopServe() {
     serve_->Signal(SIGTERM);
     serve_->Wait(15.0);
@@ -347,6 +352,57 @@ TEST(JobsE2e, AStoreThatCannotBeOpenedRefusesJobs) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_TRUE(Contains(r.output, "rejected: job store '" + missing.string() + "'")) << r.output;
   EXPECT_TRUE(Contains(ward.ServeLog(), "event=store_failed")) << ward.ServeLog();
+  ward.StopServe();
+}
+
+// A robot that goes offline where it is in the others' way: the server publishes an alarm
+// (FleetAlarm, transient local: `alarms` joins late and sees it), staff say they moved the robot
+// off the floor (`removed`), and the alarm is published again, closed, naming what ended it.
+TEST(JobsE2e, ARobotDeadInTheWayRaisesAnAlarmThatTheRemovalCloses) {
+  JobWard ward("alarm", Domain());
+  ward.StartSim({"cart_1=cart@home_cart"});
+  ward.StartServe({}, 1);
+  const std::string domain = std::to_string(ward.domain());
+  Result none = ward.Run({"alarms", "--domain", domain});
+  EXPECT_EQ(none.status, 0) << none.output;
+  EXPECT_TRUE(Contains(none.output, "0 open alarms on domain " + domain)) << none.output;
+
+  // The cart goes to c_16, in the main corridor's parking junction, and waits for "loaded".
+  ASSERT_EQ(ward.Dispatch("material", "c_16", "c_20", {"--id", "a-1"}).status, 0);
+  ASSERT_TRUE(
+      ward.WaitFor([&] { return ward.Jobs()["a-1"].value("state", "") == "at_pickup"; }, 90))
+      << ward.ServeLog();
+  ward.StopSim();  // the cart goes silent there
+  auto alarms = [&](bool all) {
+    std::vector<std::string> args{"alarms", "--json", "--domain", domain};
+    if (all) args.push_back("--all");
+    const Result r = ward.Run(args);
+    return r.status == 0 ? r.Json().at("alarms") : json::array();
+  };
+  ASSERT_TRUE(ward.WaitFor([&] { return alarms(false).size() == 1u; }, 30)) << ward.ServeLog();
+  const json open = alarms(false)[0];
+  EXPECT_EQ(open["robot"], "cart_1");
+  EXPECT_TRUE(open["open"].get<bool>());
+  const std::string what = open["what"];
+  EXPECT_TRUE(Contains(what, "alarm: cart_1 offline at (16.")) << what;  // a settle offset
+  EXPECT_TRUE(Contains(what, "in junction_main_parking_01")) << what;
+  EXPECT_TRUE(Contains(what, "then confirm with `wardfleet removed cart_1`")) << what;
+  // Nothing was aboard: the job went back to the queue, and there is no other cart to take it.
+  EXPECT_EQ(ward.Jobs()["a-1"]["state"], "queued");
+
+  Result removed = ward.Run({"removed", "cart_1", "--by", "nurse.kim", "--domain", domain});
+  EXPECT_EQ(removed.status, 0) << removed.output;
+  EXPECT_TRUE(Contains(removed.output, "robot cart_1 removed from the floor")) << removed.output;
+  ASSERT_TRUE(ward.WaitFor([&] { return alarms(false).empty(); }, 10)) << ward.ServeLog();
+  const json all = alarms(true);
+  ASSERT_EQ(all.size(), 1u) << all.dump();
+  EXPECT_FALSE(all[0]["open"].get<bool>());
+  EXPECT_EQ(all[0]["id"], open["id"]);
+  EXPECT_EQ(all[0]["closed_by"], "removed from the floor");
+  Result text = ward.Run({"alarms", "--all", "--domain", domain});
+  EXPECT_TRUE(Contains(text.output, "1 alarms on domain " + domain)) << text.output;
+  EXPECT_TRUE(Contains(text.output, "closed")) << text.output;
+  EXPECT_TRUE(Contains(ward.ServeLog(), "event=alarm robot=cart_1")) << ward.ServeLog();
   ward.StopServe();
 }
 

@@ -211,6 +211,30 @@ TEST(Validation, JobCommandFieldsAreNamed) {
   wardfleet_msg_JobCommand bad_kind = m;
   bad_kind.kind = static_cast<wardfleet_msg_JobCommandKind>(9);
   EXPECT_EQ(Check(bad_kind)->field, "kind");
+  wardfleet_msg_JobCommand removed = m;
+  removed.kind = wardfleet_msg_COMMAND_REMOVED;
+  EXPECT_FALSE(Check(removed).has_value());
+}
+
+TEST(Validation, FleetAlarmFieldsAreNamed) {
+  wardfleet_msg_FleetAlarm m{};
+  proto::SetId(m.alarm_id, "serve-a-1/1");
+  m.raised_at = 1.8e9;
+  proto::SetId(m.robot_id, "bed_1");
+  m.open = true;
+  m.closed_at = std::numeric_limits<double>::quiet_NaN();  // not read while open
+  EXPECT_FALSE(Check(m).has_value());
+  wardfleet_msg_FleetAlarm closed = m;
+  closed.open = false;
+  EXPECT_EQ(Check(closed)->field, "closed_at");
+  closed.closed_at = 1.8e9 + 60.0;
+  EXPECT_FALSE(Check(closed).has_value());
+  wardfleet_msg_FleetAlarm no_id = m;
+  no_id.alarm_id[0] = '\0';
+  EXPECT_EQ(Check(no_id)->field, "alarm_id");
+  wardfleet_msg_FleetAlarm bad_time = m;
+  bad_time.raised_at = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(Check(bad_time)->field, "raised_at");
 }
 
 }  // namespace

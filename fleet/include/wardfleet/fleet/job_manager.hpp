@@ -199,6 +199,9 @@ struct FleetEvent {
   std::string job_id;    ///< may be empty
   std::string what;      ///< "arrived at bay_03", "stuck: backs off to parking_02", "alarm: ..."
   bool alarm = false;    ///< staff must act (a patient aboard a robot that failed, a dead robot in the way)
+  /// The alarm is for a robot dead in the others' way (JobManager::AlarmIfInTheWay): it is over
+  /// when the robot's stranded_since is -1 again (removed from the floor, or reporting again).
+  bool in_the_way = false;
 };
 
 class JobManager {

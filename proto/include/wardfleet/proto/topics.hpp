@@ -26,11 +26,12 @@ enum class Topic {
   kJobCommand,
   kJobReply,
   kJobStatus,
+  kFleetAlarm,
 };
 inline constexpr std::array kAllTopics = {
     Topic::kIsnCloud,       Topic::kIsnDetections, Topic::kRobotInfo,  Topic::kRobotOdometry,
     Topic::kControlCommand, Topic::kRobotPlan,     Topic::kFleetState, Topic::kJobRequest,
-    Topic::kJobCommand,     Topic::kJobReply,      Topic::kJobStatus};
+    Topic::kJobCommand,     Topic::kJobReply,      Topic::kJobStatus,  Topic::kFleetAlarm};
 
 /// What docs/topics.md says about a topic, as code.
 struct TopicSpec {

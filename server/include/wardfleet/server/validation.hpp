@@ -53,5 +53,7 @@ std::optional<Invalid> Check(const wardfleet_msg_JobReply& msg,
                              const ValidationLimits& limits = {});
 std::optional<Invalid> Check(const wardfleet_msg_JobStatus& msg,
                              const ValidationLimits& limits = {});
+std::optional<Invalid> Check(const wardfleet_msg_FleetAlarm& msg,
+                             const ValidationLimits& limits = {});
 
 }  // namespace wardfleet::server
