@@ -305,7 +305,8 @@ int RunJobCommand(const JobCommandOptions& o) {
     const std::map<std::string, wardfleet_msg_JobCommandKind> kinds{
         {"cancel", wardfleet_msg_COMMAND_CANCEL},   {"confirm", wardfleet_msg_COMMAND_CONFIRM},
         {"pause", wardfleet_msg_COMMAND_PAUSE},     {"resume", wardfleet_msg_COMMAND_RESUME},
-        {"removed", wardfleet_msg_COMMAND_REMOVED}};
+        {"removed", wardfleet_msg_COMMAND_REMOVED}, {"estop", wardfleet_msg_COMMAND_EMERGENCY_STOP},
+        {"release", wardfleet_msg_COMMAND_RELEASE_EMERGENCY}};
     msg->kind = kinds.at(o.command);
     proto::SetId(msg->actor, WhoAmI(o.by));
     proto::SetId(msg->target, o.job);
@@ -315,7 +316,8 @@ int RunJobCommand(const JobCommandOptions& o) {
   }
   return AskAndReport(
       o.domain, proto::Topic::kJobCommand, *msg, command_id, o.timeout, o.json,
-      o.command + " " + o.job + ": ", [&](const wardfleet_msg_JobReply& reply) {
+      o.command + (o.job.empty() ? "" : " " + o.job) + ": ",
+      [&](const wardfleet_msg_JobReply& reply) {
         if (o.command == "cancel" || o.command == "confirm") {
           std::printf("%s job %s: %s (%s)\n", o.command == "cancel" ? "cancelled" : "confirmed",
                       o.job.c_str(), StateName(reply.state), TextOf(reply.reason).c_str());
@@ -578,14 +580,18 @@ JobCli::JobCli(CLI::App& app) {
   alarms_->add_option("--timeout", alarms_options_.timeout, "seconds to wait for a server")
       ->capture_default_str();
 
+  enum class Target { kJob, kRobot, kZone, kNone };
   auto add_command = [&](const char* name, const char* help, JobCommandOptions& c,
-                         bool robot = false) {
+                         Target target = Target::kJob) {
     CLI::App* a = app.add_subcommand(name, help);
     c.command = name;
-    if (robot) {
-      a->add_option("ROBOT", c.job, "the robot's id")->required();
-    } else {
-      a->add_option("JOB", c.job, "the job's id")->required();
+    switch (target) {
+      case Target::kJob: a->add_option("JOB", c.job, "the job's id")->required(); break;
+      case Target::kRobot: a->add_option("ROBOT", c.job, "the robot's id")->required(); break;
+      case Target::kZone:
+        a->add_option("ZONE", c.job, "a room or zone of the facility (default: the whole fleet)");
+        break;
+      case Target::kNone: break;
     }
     a->add_option("--by", c.by, "who (default: $USER)");
     a->add_option("--domain", c.domain, "DDS domain id")->capture_default_str();
@@ -598,12 +604,17 @@ JobCli::JobCli(CLI::App& app) {
   confirm_ = add_command("confirm",
                          "confirm the step a job waits on (aboard/loaded, handed over/unloaded)",
                          confirm_options_);
-  pause_ = add_command("pause", "stop a robot where it is until resumed", pause_options_, true);
-  resume_ = add_command("resume", "let a paused robot go on", resume_options_, true);
+  pause_ = add_command("pause", "stop a robot where it is until resumed", pause_options_,
+                       Target::kRobot);
+  resume_ = add_command("resume", "let a paused robot go on", resume_options_, Target::kRobot);
   removed_ = add_command("removed",
                          "staff moved a robot that is offline or in error off the floor "
                          "(docs/lifecycle.md)",
-                         removed_options_, true);
+                         removed_options_, Target::kRobot);
+  estop_ = add_command("estop", "emergency stop: every robot, or those in a room or zone",
+                       estop_options_, Target::kZone);
+  release_ = add_command("release", "release the emergency stop: the robots it stopped go on",
+                         release_options_, Target::kNone);
 }
 
 std::optional<int> JobCli::Run() const {
@@ -616,6 +627,8 @@ std::optional<int> JobCli::Run() const {
   if (pause_->parsed()) return RunJobCommand(pause_options_);
   if (resume_->parsed()) return RunJobCommand(resume_options_);
   if (removed_->parsed()) return RunJobCommand(removed_options_);
+  if (estop_->parsed()) return RunJobCommand(estop_options_);
+  if (release_->parsed()) return RunJobCommand(release_options_);
   return std::nullopt;
 }
 

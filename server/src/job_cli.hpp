@@ -51,7 +51,8 @@ struct AlarmsOptions {
 int Alarms(const AlarmsOptions& options);
 
 struct JobCommandOptions {
-  /// "cancel" or "confirm" (target: a job), "pause", "resume" or "removed" (target: a robot)
+  /// "cancel" or "confirm" (target: a job), "pause", "resume" or "removed" (target: a robot),
+  /// "estop" (target: a room or zone, empty: the whole fleet), "release" (no target)
   std::string command;
   std::string job;  ///< the target
   std::string by;  ///< empty: $USER, else "cli"
@@ -62,7 +63,7 @@ struct JobCommandOptions {
 int RunJobCommand(const JobCommandOptions& options);
 
 /// Adds `dispatch` (with `transfer` and `material`), `jobs`, `alarms`, `cancel`, `confirm`,
-/// `pause`, `resume` and `removed` to the app.
+/// `pause`, `resume`, `removed`, `estop` and `release` to the app.
 class JobCli {
  public:
   explicit JobCli(CLI::App& app);
@@ -78,11 +79,13 @@ class JobCli {
   CLI::App* pause_ = nullptr;
   CLI::App* resume_ = nullptr;
   CLI::App* removed_ = nullptr;
+  CLI::App* estop_ = nullptr;
+  CLI::App* release_ = nullptr;
   DispatchOptions transfer_options_, material_options_;
   JobsOptions jobs_options_;
   AlarmsOptions alarms_options_;
   JobCommandOptions cancel_options_, confirm_options_, pause_options_, resume_options_,
-      removed_options_;
+      removed_options_, estop_options_, release_options_;
 };
 
 }  // namespace wardfleet::server

@@ -306,6 +306,17 @@ TEST(JobsE2e, RequestsRepliesCancelConfirmAndALateJoiner) {
   Result resumed = ward.Run({"resume", "cart_1", "--domain", domain});
   EXPECT_EQ(resumed.status, 0) << resumed.output;
   EXPECT_TRUE(Contains(resumed.output, "robot cart_1 resumed")) << resumed.output;
+  Result no_zone = ward.Run({"estop", "room_99", "--domain", domain});
+  EXPECT_EQ(no_zone.status, 2) << no_zone.output;
+  EXPECT_TRUE(Contains(no_zone.output,
+                       "estop room_99: rejected: emergency stop: unknown room or zone 'room_99'"))
+      << no_zone.output;
+  Result stopped = ward.Run({"estop", "--domain", domain});
+  EXPECT_EQ(stopped.status, 0) << stopped.output;
+  EXPECT_TRUE(Contains(stopped.output, "stopped: cart_1")) << stopped.output;
+  Result released = ward.Run({"release", "--domain", domain});
+  EXPECT_EQ(released.status, 0) << released.output;
+  EXPECT_TRUE(Contains(released.output, "released: cart_1")) << released.output;
 
   // `jobs`, a late joiner: both jobs, m-2 cancelled by nurse.kim.
   std::map<std::string, json> jobs = ward.Jobs();
