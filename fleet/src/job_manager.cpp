@@ -1605,13 +1605,21 @@ void JobManager::WatchProgress(double now) {
     }
     if (!Driving(r.leg) || r.pending || r.section_wait || r.mode == RobotMode::kPaused ||
         r.mode == RobotMode::kOffline || r.mode == RobotMode::kError) {
-      r.progress_pose = r.pose;
-      r.progress_time = now;
+      r.progress_pose = r.moved_pose = r.pose;
+      r.progress_time = r.moved_time = now;
       continue;
     }
-    // Progress: it moved, or turned (a turn in place moves the C.G. by millimetres).
-    if (Distance(r.pose, r.progress_pose) > s_.stuck_distance ||
-        std::abs(controller::WrapAngle(r.pose.heading - r.progress_pose.heading)) > kStuckTurn) {
+    if (Distance(r.pose, r.moved_pose) > s_.stuck_distance) {
+      r.moved_pose = r.pose;
+      r.moved_time = now;
+    }
+    // Progress: it moved, or turned (a turn in place moves the C.G. by millimetres), but turning
+    // alone only for 2 stuck_time: a cart in clean supply swung +-35 degrees in place for the rest
+    // of the run, never stuck (greedy, 30 jobs, seed 17).
+    const bool turned =
+        std::abs(controller::WrapAngle(r.pose.heading - r.progress_pose.heading)) > kStuckTurn &&
+        now - r.moved_time < 2.0 * s_.stuck_time;
+    if (Distance(r.pose, r.progress_pose) > s_.stuck_distance || turned) {
       r.progress_pose = r.pose;
       r.progress_time = now;
       continue;

@@ -187,6 +187,10 @@ struct ManagedRobot {
   /// Progress watch: where it was when it last moved stuck_distance, and when.
   controller::Pose2 progress_pose;
   double progress_time = 0.0;
+  /// Where it was when it last moved stuck_distance, turns aside, and when: turning counts as
+  /// progress for 2 stuck_time after that, no longer.
+  controller::Pose2 moved_pose;
+  double moved_time = 0.0;
   /// s spent working (for utilisation) and the time the current working stretch began.
   double working_time = 0.0;
   double working_since = -1.0;
