@@ -21,6 +21,7 @@ wardfleet_module(server
     src/job_cli.cpp
     src/status_command.cpp
     src/demo_command.cpp
+    src/demo_jobs.cpp
     src/demo_facility.cpp
     src/child_process.cpp
   MODULES controller map planner fleet proto sim

@@ -105,4 +105,4 @@ target_link_libraries(tests_server_e2e PRIVATE wardfleet::server GTest::gtest_ma
 target_compile_definitions(tests_server_e2e PRIVATE WARDFLEET_BINARY="$<TARGET_FILE:wardfleet>")
 add_dependencies(tests_server_e2e wardfleet)
 gtest_discover_tests(tests_server_e2e DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 300 LABELS e2e RUN_SERIAL TRUE)
+  PROPERTIES TIMEOUT 420 LABELS e2e RUN_SERIAL TRUE)

@@ -1872,9 +1872,17 @@ void JobManager::Update(double now, std::span<const RobotReport> reports) {
       continue;
     }
     ManagedRobot& r = it->second;
+    const bool first_report = r.last_report < 0.0;
     r.pose = report.pose;
     r.state_of_charge = report.state_of_charge;
     r.last_report = now;
+    if (first_report && r.mode == RobotMode::kIdle && r.leg == Leg::kNone && r.job_id.empty() &&
+        !report.fault) {
+      // A robot that joins where it stands, not at its home (the server found it in a corridor):
+      // it goes home, out of the others' way. Idle in a one-lane corridor, it kept a cart from its
+      // first job for good (`wardfleet demo --jobs 1 --seed 7`).
+      Free(r, now);
+    }
     if (r.mode == RobotMode::kOffline) {
       Event(now, r.id, "", "back online");
       if (!report.fault) r.removed = false;

@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "demo_jobs.hpp"
 #include "fleet_commands.hpp"
 #include "map_commands.hpp"
 #include "wardfleet/map/facility.hpp"
@@ -130,6 +131,9 @@ draw(); requestAnimationFrame(tick);
 }  // namespace
 
 int Demo(const DemoOptions& o) {
+  const auto wall_start = Clock::now();
+  const bool with_jobs = o.jobs > 0;
+  const double duration = o.duration.value_or(with_jobs ? 1800.0 : 60.0);
   std::error_code ec;
   fs::create_directories(o.out, ec);
   const fs::path out = o.out;
@@ -172,12 +176,38 @@ int Demo(const DemoOptions& o) {
     std::fflush(to);
   };
   const std::string seed = std::to_string(o.seed);
-  // The demo's tour takes no jobs; its store is a fresh one in --out, not the working directory's.
+  // A fresh store in --out, not the working directory's. Without jobs the robots tour the ward;
+  // with jobs they are the job manager's, park at the facility's parking places and chargers,
+  // and the server confirms each waiting step after the dwell (what staff do).
   const fs::path store = fs::path(o.out) / "demo_jobs.sqlite";
   for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(store.string() + suffix, ec);
-  std::vector<std::string> serve_args{"serve", "--domain", std::to_string(domain), "--tour",
-                                      "--seed", seed, "--stats", stats.string(),
-                                      "--store", store.string()};
+  std::vector<std::string> serve_args{"serve", "--domain", std::to_string(domain), "--seed", seed,
+                                      "--stats", stats.string(), "--store", store.string()};
+  std::vector<sim::TimedRequest> stream;
+  if (with_jobs) {
+    sim::WardSimSettings ws;
+    ws.beds = (o.robots + 1) / 2;  // robot_1 a bed, robot_2 a cart, ...
+    ws.carts = o.robots / 2;
+    ws.jobs = o.jobs;
+    ws.seed = o.seed;
+    ws.mean_interarrival = o.interarrival;
+    try {
+      stream = sim::JobStream(facility, ws);
+      const std::vector<std::string> homes = sim::Homes(facility, o.robots);
+      for (int i = 0; i < o.robots; ++i) {
+        serve_args.insert(serve_args.end(),
+                          {"--home", "robot_" + std::to_string(i + 1) + "=" + homes[i]});
+      }
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "wardfleet: error: --jobs: %s\n", e.what());
+      return kExitBadInput;
+    }
+    char dwell[32];
+    std::snprintf(dwell, sizeof dwell, "%g", std::max(o.dwell, 0.1));
+    serve_args.insert(serve_args.end(), {"--auto-confirm", dwell});
+  } else {
+    serve_args.push_back("--tour");
+  }
   std::vector<std::string> sim_args{"sim", "--domain", std::to_string(domain), "--robots",
                                     std::to_string(o.robots), "--people", std::to_string(o.people),
                                     "--seed", seed, "--truth", truth.string()};
@@ -202,7 +232,11 @@ int Demo(const DemoOptions& o) {
     }
   }
   say("wardfleet demo: %d robots, %d people, %.0f s on domain %u (loopback); logs in %s/\n",
-      o.robots, o.people, o.duration, domain, o.out.c_str());
+      o.robots, o.people, duration, domain, o.out.c_str());
+  if (with_jobs) {
+    say("  %d jobs, one every %.0f s on average, confirmed by staff after %.0f s\n", o.jobs,
+        o.interarrival, o.dwell);
+  }
 
   std::optional<ChildProcess> serve, sim;
   try {
@@ -225,20 +259,52 @@ int Demo(const DemoOptions& o) {
   const auto start = Clock::now();
   auto next_report = start + std::chrono::seconds(5);
   bool failed = false;
-  while (Clock::now() - start < std::chrono::duration<double>(o.duration)) {
+  // The hospital system's side: requests as they fall due, once every robot is a job robot (the
+  // server adds one when it has localised it; before, a request would find no robot to serve it).
+  std::optional<proto::Participant> participant;
+  std::optional<DemoJobs> jobs;
+  std::optional<Clock::time_point> stream_start;
+  try {
+    if (with_jobs) {
+      participant.emplace(domain);
+      jobs.emplace(*participant, stream);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "wardfleet: error: DDS: %s\n", e.what());
+    return 1;
+  }
+  while (Clock::now() - start < std::chrono::duration<double>(duration)) {
     if (!serve->running() || !sim->running()) {
       failed = true;
       break;
     }
+    if (jobs) {
+      if (!stream_start &&
+          CountOccurrences(ReadText(serve_log), "event=job_robot ") >= o.robots) {
+        stream_start = Clock::now();
+      }
+      if (stream_start) {
+        jobs->Step(std::chrono::duration<double>(Clock::now() - *stream_start).count());
+        if (jobs->Done()) break;
+      }
+    }
     if (Clock::now() >= next_report) {
       const std::string log = ReadText(serve_log);
-      say("  t = %3.0f s: %ld goals sent, %ld reached, %ld overruns, %ld warnings\n",
-          std::chrono::duration<double>(Clock::now() - start).count(), CountOccurrences(log, "event=goal "),
-          CountOccurrences(log, "event=arrived"), CountOccurrences(log, "event=overrun"), CountOccurrences(log, " warning "));
+      const double t = std::chrono::duration<double>(Clock::now() - start).count();
+      if (jobs) {
+        say("  t = %4.0f s: %zu of %zu jobs accepted, %d done; %ld overruns, %ld warnings\n", t,
+            jobs->accepted().size(), jobs->requested(), jobs->finished(),
+            CountOccurrences(log, "event=overrun"), CountOccurrences(log, " warning "));
+      } else {
+        say("  t = %3.0f s: %ld goals sent, %ld reached, %ld overruns, %ld warnings\n", t,
+            CountOccurrences(log, "event=goal "), CountOccurrences(log, "event=arrived"),
+            CountOccurrences(log, "event=overrun"), CountOccurrences(log, " warning "));
+      }
       next_report += std::chrono::seconds(5);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
+
   // The server brakes every robot and writes its stats; then the simulator closes its truth log.
   const double stop_at = std::chrono::duration<double>(Clock::now() - start).count();
   serve->Signal(SIGTERM);
@@ -340,6 +406,18 @@ int Demo(const DemoOptions& o) {
        }()},
       {"robots", robots},
       {"replay", replay.string()}};
+  if (jobs) {
+    try {
+      summary.update(SummariseJobs(store.string(), *jobs, stop_at, server.value("jobs", json::object())));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "wardfleet: error: reading the job store %s: %s\n", store.c_str(),
+                   e.what());
+      return 1;
+    }
+    summary["sim_time_s"] = std::round(10.0 * stop_at) / 10.0;
+    summary["wall_time_s"] =
+        std::round(100.0 * std::chrono::duration<double>(Clock::now() - wall_start).count()) / 100.0;
+  }
   try {
     WriteReplay(replay, facility, samples, summary);
     std::ofstream(summary_path) << summary.dump(2) << '\n';
@@ -376,6 +454,28 @@ int Demo(const DemoOptions& o) {
               replay.c_str());
   for (const auto& c : t.collisions) {
     std::printf("  collision at %.1f s: %s %s / %s\n", c.t, c.kind.c_str(), c.a.c_str(), c.b.c_str());
+  }
+  if (jobs) {
+    auto figure = [&](const char* key, const char* stat) {
+      const json& v = summary[key][stat];
+      return v.is_number() ? v.get<double>() : -1.0;
+    };
+    std::printf("jobs: %d of %d completed, %d failed, %d unfinished, %d lost, %d rejected; "
+                "%d deadlocks; completion mean %.0f s, p95 %.0f s; waiting mean %.0f s; travel "
+                "mean %.0f s; %.1f jobs per hour\nutilisation:",
+                summary["jobs_completed"].get<int>(), summary["jobs_total"].get<int>(),
+                summary["jobs_failed"].get<int>(), summary["jobs_unfinished"].get<int>(),
+                summary["jobs_lost"].get<int>(), summary["jobs_rejected"].get<int>(),
+                summary["deadlocks"].get<int>(), figure("completion_time_s", "mean"),
+                figure("completion_time_s", "p95"), figure("waiting_time_s", "mean"),
+                figure("travel_time_s", "mean"), summary["jobs_per_hour"].get<double>());
+    for (const auto& [id, u] : summary["utilisation"].items()) {
+      std::printf(" %s %.2f", id.c_str(), u.get<double>());
+    }
+    std::printf("\n");
+    for (const auto& [request, reason] : summary["rejections"].items()) {
+      std::printf("  rejected %s: %s\n", request.c_str(), reason.get<std::string>().c_str());
+    }
   }
   return 0;
 }

@@ -57,7 +57,20 @@ FleetCli::FleetCli(CLI::App& app) : job_cli_(app) {
   demo_->add_option("--robots", d.robots, "robots (beds and carts, docs/server.md)")
       ->check(CLI::Range(1, 40))
       ->capture_default_str();
-  demo_->add_option("--duration", d.duration, "seconds")->check(CLI::PositiveNumber)
+  demo_->add_option("--duration", d.duration,
+                    "seconds (default 60; with --jobs 1800, or until every job is done)")
+      ->check(CLI::PositiveNumber);
+  demo_->add_option("--jobs", d.jobs,
+                    "job requests sent to the server as a hospital system would, with staff "
+                    "confirmations after --dwell (0: the robots tour the ward instead)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  demo_->add_option("--interarrival", d.interarrival, "with --jobs: mean seconds between requests")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  demo_->add_option("--dwell", d.dwell,
+                    "with --jobs: seconds before staff confirm a pickup or drop-off")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   demo_->add_option("--seed", d.seed, "seed of the simulation and the tour")->capture_default_str();
   demo_->add_option("--facility", d.facility_file, facility_help);

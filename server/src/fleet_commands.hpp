@@ -5,6 +5,7 @@
 // messages.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,7 +47,13 @@ int Status(const StatusOptions& options);
 
 struct DemoOptions {
   int robots = 4;
-  double duration = 60.0;
+  /// s of real time; std::nullopt: 60, or with jobs 1800 (the run ends sooner when every job is
+  /// done).
+  std::optional<double> duration;
+  /// Jobs (sim::JobStream) sent to the server as they fall due; 0: the tour of docs/server.md.
+  int jobs = 0;
+  double interarrival = 30.0;  ///< s, the mean time between job requests
+  double dwell = 20.0;         ///< s before the simulated staff confirm a waiting job step
   std::uint32_t seed = 1;
   std::string facility_file;
   bool json = false;

@@ -39,6 +39,7 @@
 #include "wardfleet/controller/model.hpp"
 #include "wardfleet/fleet/coordinator.hpp"
 #include "wardfleet/fleet/job_manager.hpp"
+#include "wardfleet/fleet/standstill_watch.hpp"
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/fleet/travel_times.hpp"
@@ -346,7 +347,11 @@ class Server {
   std::set<std::string> recover_robots_;         // robots of the store's unfinished jobs, at start
   std::map<std::string, double> waiting_since_;  // job -> job time it began to wait (auto-confirm)
   double last_job_now_ = 0.0;
+  double first_job_now_ = -1.0;  // job time of the manager's first cycle
   double last_store_warning_ = -1e9;
+  // The deadlock measure for the job robots (a robot meant to drive that has not moved
+  // 0.3 m for 60 s), on their reported poses, as `wardfleet simulate` counts it.
+  fleet::StandstillWatch standstills_;
 };
 
 // --- Start-up ------------------------------------------------------------------------------------
@@ -881,6 +886,20 @@ void Server::Cycle(double t0) {
     }
     desk_->PublishChanged();
     desk_->PublishAlarms(events, job_now);
+    if (recovered_) {
+      if (first_job_now_ < 0.0) first_job_now_ = job_now;
+      std::map<std::string, Pose2> poses;
+      std::set<std::string> offline;
+      for (const auto& [id, m] : manager_->robots()) {
+        poses[id] = m.pose;
+        if (m.mode == fleet::RobotMode::kOffline) offline.insert(id);
+      }
+      for (const fleet::Standstill& st :
+           standstills_.Update(job_now, *manager_, coordinator_, poses, offline)) {
+        spdlog::warn("event=standstill robot={} job={} what=\"{}\"", st.robot_id, st.job_id,
+                     st.what);
+      }
+    }
   }
 
   const double t_begin = Now();
@@ -1511,11 +1530,23 @@ void Server::WriteStats() {
                       {"stuck", stuck_watch_.times_stuck(r.id)},
                       {"replans", r.replans}});
   }
+  nlohmann::json utilisation = nlohmann::json::object();
+  if (manager_ && first_job_now_ >= 0.0 && last_job_now_ > first_job_now_) {
+    for (const auto& [id, m] : manager_->robots()) {
+      double working = m.working_time;
+      if (m.working_since >= 0.0) working += last_job_now_ - m.working_since;
+      utilisation[id] = working / (last_job_now_ - first_job_now_);
+    }
+  }
   j["jobs"] = {{"store", options_.store},
                {"store_error", store_error_},
                {"requests", desk_ ? desk_->requests() : 0},
                {"rejected", desk_ ? desk_->rejected() : 0},
-               {"known", manager_ ? manager_->jobs().size() : 0}};
+               {"known", manager_ ? manager_->jobs().size() : 0},
+               {"deadlocks", standstills_.standstills()},
+               {"long_waits", standstills_.long_waits()},
+               {"deadlocks_resolved", manager_ ? manager_->deadlocks_resolved() : 0},
+               {"utilisation", utilisation}};
   j["goals_reached"] = reached;
   j["goals_total"] = total;
   j["robots"] = robots;

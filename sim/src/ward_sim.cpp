@@ -15,6 +15,7 @@
 #include "wardfleet/controller/model.hpp"
 #include "wardfleet/fleet/coordinator.hpp"
 #include "wardfleet/fleet/job_store.hpp"
+#include "wardfleet/fleet/standstill_watch.hpp"
 #include "wardfleet/fleet/travel_times.hpp"
 #include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/world_map.hpp"
@@ -45,25 +46,10 @@ struct SimRobot {
   bool offline = false;
   bool off_floor = false;  // staff moved it off the floor while it was offline
   Pose2 home;
-  Pose2 still_pose;      // deadlock watch: where it was when it last moved 0.3 m
-  double still_since = 0.0;
-  bool counted = false;  // this standstill counted as a deadlock already
-  double queued_since = -1.0;  // s; waiting for a place or a section since (-1: not waiting)
-  bool wait_counted = false;   // this wait counted as a long wait already
-};
-
-struct Request {
-  double t = 0.0;
-  fleet::JobRequest request;
 };
 
 Pose2 PoseOf(const State& x) { return Pose2{x[0], x[1], x[2]}; }
 
-std::string Seconds(double t) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g s", t);
-  return text;
-}
 
 std::vector<std::string> PlacesOf(const map::Facility& f, map::PlaceKind kind) {
   std::vector<std::string> out;
@@ -73,9 +59,9 @@ std::vector<std::string> PlacesOf(const map::Facility& f, map::PlaceKind kind) {
   return out;
 }
 
-// The seeded stream of requests: transfers from a bay to radiology, a lift or another bay;
-// material from a clean pickup to a bay or from a bay to a soiled drop-off.
-std::vector<Request> MakeRequests(const map::Facility& f, const WardSimSettings& s) {
+}  // namespace
+
+std::vector<TimedRequest> JobStream(const map::Facility& f, const WardSimSettings& s) {
   const std::vector<std::string> bays = PlacesOf(f, map::PlaceKind::kBedBay);
   const std::vector<std::string> pickups = PlacesOf(f, map::PlaceKind::kPickup);
   const std::vector<std::string> dropoffs = PlacesOf(f, map::PlaceKind::kDropoff);
@@ -103,10 +89,10 @@ std::vector<Request> MakeRequests(const map::Facility& f, const WardSimSettings&
   auto pick = [&](const std::vector<std::string>& v) {
     return v[static_cast<std::size_t>(unit(rng) * static_cast<double>(v.size())) % v.size()];
   };
-  std::vector<Request> out;
+  std::vector<TimedRequest> out;
   double t = 5.0;
   for (int i = 0; i < s.jobs; ++i) {
-    Request r;
+    TimedRequest r;
     r.t = t;
     t += gap(rng);
     fleet::JobRequest& q = r.request;
@@ -141,8 +127,6 @@ std::vector<Request> MakeRequests(const map::Facility& f, const WardSimSettings&
   return out;
 }
 
-// Homes: parking places first, then chargers, then the rest of the free places that are not job
-// places (bays, pickups, drop-offs, lifts).
 std::vector<std::string> Homes(const map::Facility& f, int n) {
   std::vector<std::string> out = PlacesOf(f, map::PlaceKind::kParking);
   const std::vector<std::string> chargers = PlacesOf(f, map::PlaceKind::kCharger);
@@ -155,6 +139,8 @@ std::vector<std::string> Homes(const map::Facility& f, int n) {
   out.resize(static_cast<std::size_t>(n));
   return out;
 }
+
+namespace {
 
 class TempStore {
  public:
@@ -241,7 +227,6 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     const Pose2 home = facility.FindPlace(homes[static_cast<std::size_t>(i)])->pose;
     r.x << home.x, home.y, home.heading, 0.0, 0.0;
     r.soc = s.initial_soc_min + (1.0 - s.initial_soc_min) * unit(rng);
-    r.still_pose = home;
     r.home = home;
     kind_of[r.id] = r.model.kind;
     manager.AddRobot(r.id, r.model, homes[static_cast<std::size_t>(i)]);
@@ -251,7 +236,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     throw std::invalid_argument("simulate: unknown offline robot '" + s.offline_robot + "'");
   }
 
-  const std::vector<Request> requests = MakeRequests(facility, s);
+  const std::vector<TimedRequest> requests = JobStream(facility, s);
   std::size_t next_request = 0;
   std::set<std::string> accepted;
   WardSimResult out;
@@ -270,6 +255,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
   std::vector<fleet::RobotObservation> observations;
   std::vector<controller::Obstacle> seen;  // offline robots, as the ISNs would report them
   std::map<std::string, fleet::Leg> last_leg;
+  fleet::StandstillWatch standstills(s.deadlock_time);
   const double h = kTs / kSubsteps;
   const fleet::EnergyModel& energy = ms.allocation.energy;
 
@@ -450,38 +436,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       }
     }
     const double t_next = (cycle + 1) * kTs;
-    // Who each queued robot waits for: the robot it is refused a section for (a holder, a
-    // better-ranked waiter, or one standing in it), or the one going to or standing at its place.
-    std::map<std::string, std::string> waits_for;
-    for (const SimRobot& r : robots) {
-      const fleet::ManagedRobot& m = manager.Robot(r.id);
-      if (m.section_wait) {
-        waits_for[r.id] = manager.reservations().BlockedBy(r.id);
-      } else if (m.pending) {
-        for (const SimRobot& o : robots) {
-          if (o.id == r.id) continue;
-          const fleet::ManagedRobot& om = manager.Robot(o.id);
-          const map::Place* at = manager.StandingAt(om);
-          if ((om.destination == m.destination && !om.pending) ||
-              (at != nullptr && at->name == m.destination)) {
-            waits_for[r.id] = o.id;
-            break;
-          }
-        }
-      }
-    }
-    // A queued robot whose waits lead back to itself waits for ever: a deadlock like any other.
-    auto in_cycle = [&](const std::string& id) {
-      std::string at = id;
-      for (std::size_t k = 0; k <= robots.size(); ++k) {
-        auto it = waits_for.find(at);
-        if (it == waits_for.end() || it->second.empty()) return false;
-        at = it->second;
-        if (at == id) return true;
-      }
-      return false;
-    };
-    // Charging, and the deadlock watch (a robot meant to drive that has not moved).
+    // Charging.
     for (SimRobot& r : robots) {
       const fleet::ManagedRobot& m = manager.Robot(r.id);
       if (m.leg == fleet::Leg::kCharge) {
@@ -489,42 +444,16 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       }
       if (m.leg == fleet::Leg::kCharge && last_leg[r.id] != fleet::Leg::kCharge) ++out.charges;
       last_leg[r.id] = m.leg;
-      // Queued: waiting for its destination to be free, or at its wait pose for a chain of
-      // narrow sections (held by a robot that is watched itself): not a deadlock, but a wait
-      // longer than deadlock_time is counted as a long wait.
-      const std::optional<fleet::RobotView> view = coordinator.Robot(r.id);
-      const bool queued =
-          !r.offline && !in_cycle(r.id) &&
-          (m.pending || (m.section_wait && view &&
-                         (view->activity == fleet::Activity::kArrived ||
-                          view->activity == fleet::Activity::kIdle)));
-      if (!queued) {
-        r.queued_since = -1.0;
-      } else if (r.queued_since < 0.0) {
-        r.queued_since = t_next;
-      } else if (t_next - r.queued_since > s.deadlock_time && !r.wait_counted) {
-        r.wait_counted = true;
-        ++out.long_waits;
-      }
-      if (!queued) r.wait_counted = false;
-      const bool should_move =
-          !queued && !r.offline && m.mode != fleet::RobotMode::kPaused &&
-          (m.leg == fleet::Leg::kHome || m.leg == fleet::Leg::kToPickup ||
-           m.leg == fleet::Leg::kToDropoff || m.leg == fleet::Leg::kReturnLoad ||
-           m.leg == fleet::Leg::kToCharger || m.leg == fleet::Leg::kBackOff);
-      const Pose2 p = PoseOf(r.x);
-      if (!should_move || std::hypot(p.x - r.still_pose.x, p.y - r.still_pose.y) > 0.3) {
-        r.still_pose = p;
-        r.still_since = t_next;
-        r.counted = false;
-      } else if (!r.counted && t_next - r.still_since > s.deadlock_time) {
-        r.counted = true;
-        ++out.deadlocks;
-        out.events.push_back({t_next, r.id, m.job_id,
-                              "deadlock: not moved for " + Seconds(s.deadlock_time) +
-                                  " while " + fleet::ToString(m.leg) + " " + m.destination,
-                              true});
-      }
+    }
+    // The deadlock watch (a robot meant to drive that has not moved), on the true poses.
+    std::map<std::string, Pose2> poses;
+    std::set<std::string> offline;
+    for (const SimRobot& r : robots) {
+      poses[r.id] = PoseOf(r.x);
+      if (r.offline) offline.insert(r.id);
+    }
+    for (const fleet::Standstill& st : standstills.Update(t_next, manager, coordinator, poses, offline)) {
+      out.events.push_back({st.t, st.robot_id, st.job_id, st.what, true});
     }
     for (fleet::FleetEvent& e : manager.TakeEvents()) out.events.push_back(std::move(e));
     // Done when every request is in and every job is final.
@@ -591,6 +520,8 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     out.routes_planned[r.id] = coordinator.Robot(r.id)->routes_planned;
   }
   out.deadlocks_resolved = manager.deadlocks_resolved();
+  out.deadlocks = standstills.standstills();
+  out.long_waits = standstills.long_waits();
   out.jobs_per_hour = t > 0.0 ? out.jobs_completed * 3600.0 / t : 0.0;
   out.wall_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

@@ -802,5 +802,20 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
   EXPECT_EQ(manager_->StandingAt(manager_->Robot("bed_1"))->name, "parking_01");
 }
 
+TEST_F(JobManagerTest, AnIdleRobotThatJoinsAwayFromItsHomeGoesHome) {
+  // bed_1 joins in the main corridor, in a one-lane segment (the server adds a robot where it
+  // finds it); bed_2 joins at its home.
+  poses_["bed_1"] = {30.0, 17.45, 0.0};
+  double t = 0.0;
+  Cycle(t);
+  EXPECT_EQ(manager_->Robot("bed_1").leg, Leg::kHome);
+  EXPECT_EQ(manager_->Robot("bed_1").destination, "parking_01");
+  EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot("bed_2").leg, Leg::kNone);
+  // Later reports do not send it again: a job takes it from wherever it is.
+  Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot("bed_2").leg, Leg::kNone);
+}
+
 }  // namespace
 }  // namespace wardfleet::fleet

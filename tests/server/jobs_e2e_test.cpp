@@ -417,6 +417,49 @@ TEST(JobsE2e, ARobotDeadInTheWayRaisesAnAlarmThatTheRemovalCloses) {
   ward.StopServe();
 }
 
+// `wardfleet demo --jobs`: serve and sim as two processes, and the demo as the hospital system
+// that sends the jobs and staff that confirm them. Seed 7's one job is a cart's: clean supply to
+// bay_06. The summary has the fields outside checks read (issue 5, "Interfaces").
+TEST(JobsE2e, DemoWithJobsCompletesThemAndSummarisesThem) {
+  const fs::path out = fs::temp_directory_path() / ("wardfleet_demo_jobs_" + std::to_string(getpid()));
+  fs::remove_all(out);
+  const fs::path log = out.string() + ".log";
+  ChildProcess demo(WARDFLEET_BINARY,
+                    {"demo", "--robots", "2", "--jobs", "1", "--seed", "7", "--dwell", "2",
+                     "--people", "0", "--duration", "300", "--json", "--domain",
+                     std::to_string(Domain()), "--out", out.string()},
+                    log);
+  const std::optional<int> status = demo.Wait(380.0);
+  const std::string output = ReadText(log);
+  ASSERT_TRUE(status && WIFEXITED(*status) && WEXITSTATUS(*status) == 0) << output;
+  json s;
+  std::istringstream in(output);
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line[0] == '{') s = json::parse(line);
+  }
+  ASSERT_TRUE(s.is_object()) << output;
+  for (const char* key : {"jobs_total", "jobs_completed", "jobs_failed", "jobs_unfinished",
+                          "jobs_lost", "deadlocks", "collisions", "completion_time_s",
+                          "waiting_time_s", "travel_time_s", "utilisation", "jobs_per_hour",
+                          "sim_time_s", "wall_time_s"}) {
+    EXPECT_TRUE(s.contains(key)) << key << " missing: " << s.dump();
+  }
+  EXPECT_EQ(s["jobs_total"], 1);
+  EXPECT_EQ(s["jobs_completed"], 1) << ReadText(out / "demo_serve.log");
+  EXPECT_EQ(s["jobs_lost"], 0);
+  EXPECT_EQ(s["collisions"], 0) << s["collision_events"];
+  EXPECT_EQ(s["deadlocks"], 0);
+  EXPECT_GT(s["completion_time_s"]["mean"].get<double>(), 0.0);
+  EXPECT_EQ(s["utilisation"].size(), 2u);
+  EXPECT_GT(s["utilisation"]["robot_2"].get<double>(), 0.0);  // the cart did it
+  // It ends when the job is done, not at --duration.
+  EXPECT_LT(s["sim_time_s"].get<double>(), 300.0);
+  if (!::testing::Test::HasFailure()) {
+    fs::remove_all(out);
+    fs::remove(log);
+  }
+}
+
 // issue 5's must-show: kill -9 of the server in the middle of a run and a restart on the same
 // store. Every acknowledged job is still there, once, and completes; none is duplicated.
 TEST(JobsE2e, KillNineMidRunAndRestartLosesNothing) {

@@ -255,7 +255,8 @@ class JobManager {
 
   /// One cycle at time `now`, before the coordinator's: reads the reports (robots without one for
   /// offline_timeout go offline), notices arrivals, moves jobs on, allocates, charges, watches
-  /// progress. Reports of unknown robots are ignored (listed by unknown_reports()).
+  /// progress. An idle robot whose first report puts it away from its home is sent home. Reports
+  /// of unknown robots are ignored (listed by unknown_reports()).
   void Update(double now, std::span<const RobotReport> reports);
 
   const std::map<std::string, ManagedRobot>& robots() const { return robots_; }

@@ -68,6 +68,23 @@ struct WardSimSettings {
   void Validate() const;
 };
 
+/// A job request and when it is made (s from the start of the stream).
+struct TimedRequest {
+  double t = 0.0;
+  fleet::JobRequest request;
+};
+
+/// The seeded stream of s.jobs requests for a fleet of s.beds and s.carts (the first at 5 s, then
+/// exponential gaps of mean s.mean_interarrival, ids "sim-SEED-NNN"): transfers from a bay to
+/// radiology, a lift or another bay; material from a clean pickup to a bay or from a bay to a
+/// soiled drop-off. Throws std::invalid_argument when the facility has no places for the fleet's
+/// jobs.
+std::vector<TimedRequest> JobStream(const map::Facility& facility, const WardSimSettings& s);
+
+/// Homes for n robots: the facility's parking places first, then its chargers. Throws
+/// std::invalid_argument naming the facility when it has fewer.
+std::vector<std::string> Homes(const map::Facility& facility, int n);
+
 struct WardSimJob {
   std::string id;
   std::string kind;
