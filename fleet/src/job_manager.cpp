@@ -937,6 +937,13 @@ void JobManager::AlarmIfInTheWay(ManagedRobot& r, const std::string& what, doubl
   events_.back().in_the_way = true;
 }
 
+void JobManager::BackInTheFleet(ManagedRobot& r, bool on_floor, double now) {
+  if (on_floor) r.removed = false;
+  r.stranded_since = -1.0;
+  SetMode(r, RobotMode::kIdle, now);
+  Free(r, now);
+}
+
 void JobManager::Removed(const std::string& robot_id, const Actor& actor, double now) {
   ManagedRobot& r = Find(robot_id);
   if (r.mode != RobotMode::kOffline && r.mode != RobotMode::kError) {
@@ -1885,10 +1892,7 @@ void JobManager::Update(double now, std::span<const RobotReport> reports) {
     }
     if (r.mode == RobotMode::kOffline) {
       Event(now, r.id, "", "back online");
-      if (!report.fault) r.removed = false;
-      r.stranded_since = -1.0;
-      SetMode(r, RobotMode::kIdle, now);
-      Free(r, now);
+      BackInTheFleet(r, /*on_floor=*/!report.fault, now);
     }
     if (report.fault && r.mode != RobotMode::kError) {
       coordinator_.Stop(r.id);
@@ -1897,10 +1901,7 @@ void JobManager::Update(double now, std::span<const RobotReport> reports) {
       if (!r.removed) AlarmIfInTheWay(r, r.id + " reports a fault", now);
     } else if (!report.fault && r.mode == RobotMode::kError) {
       Event(now, r.id, "", "fault cleared");
-      r.removed = false;
-      r.stranded_since = -1.0;
-      SetMode(r, RobotMode::kIdle, now);
-      Free(r, now);
+      BackInTheFleet(r, /*on_floor=*/true, now);
     }
   }
   if (first_update_ < 0.0) first_update_ = now;

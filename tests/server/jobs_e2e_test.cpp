@@ -281,42 +281,27 @@ TEST(JobsE2e, RequestsRepliesCancelConfirmAndALateJoiner) {
                                 {"--id", "m-2", "--earliest", "2030-01-01T10:00:00+01:00",
                                  "--deadline", "2030-01-01T12:30:00Z"});
   ASSERT_EQ(second.status, 0) << second.output;
-  Result cancel = ward.Run({"cancel", "m-2", "--by", "nurse.kim", "--domain", domain});
-  EXPECT_EQ(cancel.status, 0) << cancel.output;
-  EXPECT_TRUE(Contains(cancel.output, "cancelled job m-2: cancelled")) << cancel.output;
-  Result again = ward.Run({"cancel", "m-2", "--domain", domain});
-  EXPECT_EQ(again.status, 2) << again.output;
-  EXPECT_TRUE(Contains(again.output, "job 'm-2' is cancelled already")) << again.output;
-  Result unknown_job = ward.Run({"confirm", "m-99", "--domain", domain});
-  EXPECT_EQ(unknown_job.status, 2) << unknown_job.output;
-  EXPECT_TRUE(Contains(unknown_job.output, "unknown job 'm-99'")) << unknown_job.output;
+  // A command's exit status and what it printed.
+  auto expect = [&](std::vector<std::string> args, int status, const std::string& text) {
+    args.insert(args.end(), {"--domain", domain});
+    const Result r = ward.Run(args);
+    EXPECT_EQ(r.status, status) << r.output;
+    EXPECT_TRUE(Contains(r.output, text)) << r.output;
+  };
+  expect({"cancel", "m-2", "--by", "nurse.kim"}, 0, "cancelled job m-2: cancelled");
+  expect({"cancel", "m-2"}, 2, "job 'm-2' is cancelled already");
+  expect({"confirm", "m-99"}, 2, "unknown job 'm-99'");
 
   // Robot commands: pause and resume; `removed` only for a robot offline or in error.
-  Result busy = ward.Run({"removed", "cart_1", "--domain", domain});
-  EXPECT_EQ(busy.status, 2) << busy.output;
-  EXPECT_TRUE(Contains(busy.output, "robot cart_1 is working: only a robot offline or in error is "
-                                    "removed from the floor"))
-      << busy.output;
-  Result nobody = ward.Run({"pause", "cart_9", "--domain", domain});
-  EXPECT_EQ(nobody.status, 2) << nobody.output;
-  EXPECT_TRUE(Contains(nobody.output, "unknown robot 'cart_9'")) << nobody.output;
-  Result paused = ward.Run({"pause", "cart_1", "--by", "nurse.kim", "--domain", domain});
-  EXPECT_EQ(paused.status, 0) << paused.output;
-  EXPECT_TRUE(Contains(paused.output, "robot cart_1 paused")) << paused.output;
-  Result resumed = ward.Run({"resume", "cart_1", "--domain", domain});
-  EXPECT_EQ(resumed.status, 0) << resumed.output;
-  EXPECT_TRUE(Contains(resumed.output, "robot cart_1 resumed")) << resumed.output;
-  Result no_zone = ward.Run({"estop", "room_99", "--domain", domain});
-  EXPECT_EQ(no_zone.status, 2) << no_zone.output;
-  EXPECT_TRUE(Contains(no_zone.output,
-                       "estop room_99: rejected: emergency stop: unknown room or zone 'room_99'"))
-      << no_zone.output;
-  Result stopped = ward.Run({"estop", "--domain", domain});
-  EXPECT_EQ(stopped.status, 0) << stopped.output;
-  EXPECT_TRUE(Contains(stopped.output, "stopped: cart_1")) << stopped.output;
-  Result released = ward.Run({"release", "--domain", domain});
-  EXPECT_EQ(released.status, 0) << released.output;
-  EXPECT_TRUE(Contains(released.output, "released: cart_1")) << released.output;
+  expect({"removed", "cart_1"}, 2,
+         "robot cart_1 is working: only a robot offline or in error is removed from the floor");
+  expect({"pause", "cart_9"}, 2, "unknown robot 'cart_9'");
+  expect({"pause", "cart_1", "--by", "nurse.kim"}, 0, "robot cart_1 paused");
+  expect({"resume", "cart_1"}, 0, "robot cart_1 resumed");
+  expect({"estop", "room_99"}, 2,
+         "estop room_99: rejected: emergency stop: unknown room or zone 'room_99'");
+  expect({"estop"}, 0, "stopped: cart_1");
+  expect({"release"}, 0, "released: cart_1");
 
   // `jobs`, a late joiner: both jobs, m-2 cancelled by nurse.kim.
   std::map<std::string, json> jobs = ward.Jobs();

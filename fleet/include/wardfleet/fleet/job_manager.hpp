@@ -283,6 +283,10 @@ class JobManager {
   /// A robot just gone offline or into error: when it stands in the others' way (not at a parking
   /// place or a charger), an alarm asks staff to move it off the floor.
   void AlarmIfInTheWay(ManagedRobot& r, const std::string& what, double now);
+  /// A robot that reports again (online, or its fault cleared): no longer in anyone's way
+  /// (stranded_since -1), on the floor again unless `on_floor` is false (it still reports a fault),
+  /// idle and sent home.
+  void BackInTheFleet(ManagedRobot& r, bool on_floor, double now);
   void SetMode(ManagedRobot& r, RobotMode mode, double now);
   void OnArrival(ManagedRobot& r, double now);
   void AllocateJobs(double now);
