@@ -7,7 +7,10 @@
 
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
-GENERATOR := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
+# configure DIR FLAGS: a new build tree gets Ninja (deps has installed it by the time the recipe
+# runs, which is why the choice is made in the recipe and not when make reads this file); a tree
+# already configured keeps the generator it has, since CMake refuses to change it.
+configure = cmake -S . -B $(1) $$([ -f $(1)/CMakeCache.txt ] || echo "-G Ninja") $(2)
 
 .PHONY: all deps build run test test-asan bench format clean
 
@@ -17,8 +20,10 @@ deps:
 	./scripts/install-deps.sh
 
 build: deps
-	cmake -S . -B build $(GENERATOR) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+	$(call configure,build,-DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS))
+	./scripts/check-deps.sh build
 	cmake --build build -j $(JOBS)
+	./scripts/check-deps.sh build --headers
 
 run: build
 	./build/wardfleet demo --duration 60 --out results
@@ -27,8 +32,8 @@ test: build
 	ctest --test-dir build --output-on-failure -j $(JOBS)
 
 test-asan: deps
-	cmake -S . -B build-asan $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DWARDFLEET_SANITIZE=ON \
-	  -DWARDFLEET_BUILD_BENCH=OFF $(CMAKE_FLAGS)
+	$(call configure,build-asan,-DCMAKE_BUILD_TYPE=RelWithDebInfo -DWARDFLEET_SANITIZE=ON \
+	  -DWARDFLEET_BUILD_BENCH=OFF $(CMAKE_FLAGS))
 	cmake --build build-asan -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \

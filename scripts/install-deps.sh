@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package wardfleet builds, tests and runs with, skipping those present.
 # Non-interactive (CI runs it as root with no standard input). Re-running it is cheap.
+#   scripts/install-deps.sh          install what is missing
+#   scripts/install-deps.sh --list   print the list (scripts/check-deps.sh reads it)
+# Adding a dependency: DEVELOPERS.md, "Adding a dependency".
 set -euo pipefail
 
 packages=(
@@ -13,8 +16,17 @@ packages=(
   libcairo2-dev
   libsqlite3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  coinor-libipopt-dev
+  # Ipopt's pkg-config file asks the linker for -llapack and -lblas; the -dev packages that hold
+  # those names are neither its dependencies nor installed with --no-install-recommends.
+  coinor-libipopt-dev liblapack-dev libblas-dev
+  # make package (CPack's DEB generator computes the runtime dependencies with dpkg-shlibdeps)
+  dpkg-dev file
 )
+
+if [ "${1:-}" = --list ]; then
+  printf '%s\n' "${packages[@]}"
+  exit 0
+fi
 
 missing=()
 for p in "${packages[@]}"; do
