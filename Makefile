@@ -1,6 +1,8 @@
 # wardfleet: the two commands of the README, and the developer targets of DEVELOPERS.md.
 #   make run        install what is missing, build (Release), run the main job (the fleet demo)
 #   make test       install what is missing, build (Release), run the whole suite
+#   make package    the Debian package build/wardfleet_<version>_amd64.deb (DEVELOPERS.md)
+#   make package-check  as root: install it on a bare Debian 12 root and check it there
 #   make test-asan  the suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/),
 #                   without the real-time end-to-end tests (label e2e: the cycle cannot keep its
 #                   period there) and the 30-job wards (label long: past the timeout there)
@@ -12,7 +14,7 @@ CMAKE_FLAGS ?=
 # already configured keeps the generator it has, since CMake refuses to change it.
 configure = cmake -S . -B $(1) $$([ -f $(1)/CMakeCache.txt ] || echo "-G Ninja") $(2)
 
-.PHONY: all deps build run test test-asan bench format clean
+.PHONY: all deps build run test test-asan bench package package-check format clean
 
 all: build
 
@@ -46,6 +48,15 @@ bench: build
 	./build/bench/bench_planner
 	./build/bench/bench_server
 	./build/bench/bench_jobs
+
+# The Debian package (README, "Install on a server"): build/wardfleet_<version>_amd64.deb.
+package: build
+	cd build && cpack -G DEB
+
+# As root: installs the package on a bare Debian 12 root of its own that has nothing else, checks
+# the configuration and the unit there (scripts/package-check.sh). Not part of `make test`.
+package-check: package
+	./scripts/package-check.sh build
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

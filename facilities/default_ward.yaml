@@ -254,15 +254,17 @@ places:
      approach: [55.025, 17.45]}
 
 # Ceiling ISNs, 2.9 m up, looking down: fov_x 90 deg along their yaw, fov_y 70 deg across;
-# on the floor each sees 5.8 m x 4.06 m. Range 6 m, detections 10 Hz, clouds 2 Hz.
+# on the floor each sees 5.8 m x 4.06 m. Range 6 m, detections 10 Hz, clouds 2 Hz. The six over
+# the parking and charger alcoves (isn_03, isn_04, isn_11 to isn_14) have 80 deg across (4.87 m):
+# the server localises a robot only where an ISN sees its centre, and robots start at their depot.
 isns:
   - {id: isn_01, position: [11.5, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
      range: 6, detection_rate: 10, cloud_rate: 2}
   - {id: isn_02, position: [14.821, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
      range: 6, detection_rate: 10, cloud_rate: 2}
-  - {id: isn_03, position: [18.143, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
+  - {id: isn_03, position: [18.143, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 80,
      range: 6, detection_rate: 10, cloud_rate: 2}
-  - {id: isn_04, position: [21.464, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
+  - {id: isn_04, position: [21.464, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 80,
      range: 6, detection_rate: 10, cloud_rate: 2}
   - {id: isn_05, position: [24.786, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
      range: 6, detection_rate: 10, cloud_rate: 2}
@@ -276,13 +278,13 @@ isns:
      range: 6, detection_rate: 10, cloud_rate: 2}
   - {id: isn_10, position: [41.393, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
      range: 6, detection_rate: 10, cloud_rate: 2}
-  - {id: isn_11, position: [44.714, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
+  - {id: isn_11, position: [44.714, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 80,
      range: 6, detection_rate: 10, cloud_rate: 2}
-  - {id: isn_12, position: [48.036, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
+  - {id: isn_12, position: [48.036, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 80,
      range: 6, detection_rate: 10, cloud_rate: 2}
-  - {id: isn_13, position: [51.357, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
+  - {id: isn_13, position: [51.357, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 80,
      range: 6, detection_rate: 10, cloud_rate: 2}
-  - {id: isn_14, position: [54.679, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
+  - {id: isn_14, position: [54.679, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 80,
      range: 6, detection_rate: 10, cloud_rate: 2}
   - {id: isn_15, position: [58, 17.45, 2.9], yaw_deg: 0, fov_x_deg: 90, fov_y_deg: 70,
      range: 6, detection_rate: 10, cloud_rate: 2}

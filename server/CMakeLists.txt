@@ -17,6 +17,7 @@ wardfleet_module(server
     src/worker_pool.cpp
     src/fleet_cli.cpp
     src/serve_command.cpp
+    src/serve_config.cpp
     src/job_desk.cpp
     src/job_cli.cpp
     src/status_command.cpp
@@ -26,7 +27,8 @@ wardfleet_module(server
     src/child_process.cpp
   MODULES controller map planner fleet proto sim
   LIBRARIES CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
-target_compile_definitions(wardfleet_server PRIVATE WARDFLEET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(wardfleet_server PRIVATE WARDFLEET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  WARDFLEET_VERSION="${PROJECT_VERSION}")
 
 add_executable(wardfleet src/main.cpp)
 target_link_libraries(wardfleet PRIVATE wardfleet::server)

@@ -1011,6 +1011,12 @@ int JobManager::Recover(double now) {
   return resumed;
 }
 
+std::optional<Job> JobManager::FindJob(const std::string& id) const {
+  if (id.empty()) return std::nullopt;
+  if (const auto it = jobs_.find(id); it != jobs_.end()) return it->second;
+  return store_.Find(id);
+}
+
 JobStore::SubmitResult JobManager::Submit(const JobRequest& request, double now) {
   std::vector<RobotKind> kinds;
   for (const auto& [id, r] : robots_) kinds.push_back(r.kind);

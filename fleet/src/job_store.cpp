@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 #include <utility>
 
@@ -395,6 +396,78 @@ std::int64_t JobStore::Count() const {
   Impl::Stmt q(*impl_, "SELECT COUNT(*) FROM jobs");
   q.Step("counting jobs");
   return q.Int(0);
+}
+
+std::int64_t BackupJobStore(const std::string& store, const std::string& to) {
+  namespace fs = std::filesystem;
+  if (!fs::is_regular_file(store)) {
+    throw JobStoreError("job store '" + store + "': no such file (is --store right?)");
+  }
+  if (fs::exists(to)) {
+    throw JobStoreError("backup '" + to + "': the file exists already (a backup never overwrites)");
+  }
+  const auto fail = [](const std::string& what, sqlite3* db) {
+    return JobStoreError(what + ": " + (db ? sqlite3_errmsg(db) : "out of memory"));
+  };
+  sqlite3* raw = nullptr;
+  int rc = sqlite3_open_v2(store.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr);
+  DbHandle from(raw);
+  if (rc != SQLITE_OK) throw fail("job store '" + store + "': opening failed", from.get());
+  sqlite3_busy_timeout(from.get(), 5000);
+  raw = nullptr;
+  rc = sqlite3_open_v2(to.c_str(), &raw, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+  DbHandle copy(raw);
+  const auto remove_copy = [&] {
+    copy.reset();
+    std::error_code ec;
+    fs::remove(to, ec);
+  };
+  if (rc != SQLITE_OK) {
+    JobStoreError e = fail("backup '" + to + "': creating failed", copy.get());
+    remove_copy();
+    throw e;
+  }
+  sqlite3_backup* backup = sqlite3_backup_init(copy.get(), "main", from.get(), "main");
+  if (backup == nullptr) {
+    JobStoreError e = fail("backup '" + to + "'", copy.get());
+    remove_copy();
+    throw e;
+  }
+  // All pages in one step: one consistent snapshot; a busy or locked source is waited for.
+  do {
+    rc = sqlite3_backup_step(backup, -1);
+    if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) sqlite3_sleep(20);
+  } while (rc == SQLITE_OK || rc == SQLITE_BUSY || rc == SQLITE_LOCKED);
+  sqlite3_backup_finish(backup);
+  if (rc != SQLITE_DONE) {
+    JobStoreError e("backup of '" + store + "' to '" + to + "' failed: " + sqlite3_errstr(rc));
+    remove_copy();
+    throw e;
+  }
+  from.reset();
+  std::string integrity;
+  {
+    sqlite3_stmt* raw_stmt = nullptr;
+    if (sqlite3_prepare_v2(copy.get(), "PRAGMA integrity_check", -1, &raw_stmt, nullptr) ==
+        SQLITE_OK) {
+      std::unique_ptr<sqlite3_stmt, StmtFinalizer> stmt(raw_stmt);
+      if (sqlite3_step(stmt.get()) == SQLITE_ROW) {
+        integrity = reinterpret_cast<const char*>(sqlite3_column_text(stmt.get(), 0));
+      }
+    }
+  }
+  if (integrity != "ok") {
+    remove_copy();
+    throw JobStoreError("backup '" + to + "' fails SQLite's integrity check: " + integrity);
+  }
+  copy.reset();
+  try {
+    JobStore check(to);  // a job store of this build's schema
+    return check.Count();
+  } catch (const JobStoreError&) {
+    remove_copy();
+    throw;
+  }
 }
 
 }  // namespace wardfleet::fleet

@@ -777,6 +777,11 @@ std::vector<Vec2> IsnMount::FloorCoverage(double z) const {
   return out;
 }
 
+bool Facility::SeenByIsn(const Vec2& p) const {
+  return std::any_of(isns.begin(), isns.end(),
+                     [&](const IsnMount& isn) { return isn.Sees(Eigen::Vector3d(p.x(), p.y(), 0.0)); });
+}
+
 bool IsnMount::Sees(const Eigen::Vector3d& point) const {
   const Eigen::Vector3d d = point - position;
   const double h = -d.z();  // depth below the sensor

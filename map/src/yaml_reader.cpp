@@ -189,6 +189,11 @@ std::optional<Item> Reader::Section(const MapReader& parent, std::string_view ke
 
 MapReader::MapReader(const Reader& reader, const Item& item, std::string where, std::string prefix,
                      std::initializer_list<std::string_view> allowed)
+    : MapReader(reader, item, std::move(where), std::move(prefix),
+                std::span<const std::string_view>(allowed.begin(), allowed.size())) {}
+
+MapReader::MapReader(const Reader& reader, const Item& item, std::string where, std::string prefix,
+                     std::span<const std::string_view> allowed)
     : reader_(reader), where_(std::move(where)), line_(item.line) {
   if (!item.node.IsDefined() || !item.node.IsMap()) {
     const std::string what = item.label.empty() ? reader_.document() : item.label;

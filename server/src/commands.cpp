@@ -11,6 +11,8 @@
 
 #include "fleet_cli.hpp"
 #include "map_commands.hpp"
+#include "serve_config.hpp"
+#include "wardfleet/fleet/job_store.hpp"
 #include "sim_command.hpp"
 #include "simulate_command.hpp"
 #include "wardfleet/planner/planner.hpp"
@@ -219,8 +221,37 @@ int Paper(const std::string& scenarios_dir, const std::string& out) {
 
 }  // namespace
 
+// Where the scenario and facility files are: the source tree the binary was built from, else
+// (an installed package) ../share/wardfleet next to the binary's folder.
+std::string DataDir() {
+  if (fs::is_directory(fs::path(WARDFLEET_SOURCE_DIR) / "scenarios")) return WARDFLEET_SOURCE_DIR;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  const fs::path installed = exe.parent_path().parent_path() / "share" / "wardfleet";
+  return !ec && fs::is_directory(installed) ? installed.string() : WARDFLEET_SOURCE_DIR;
+}
+
+// `wardfleet backup PATH`: fleet::BackupJobStore of the store (--store, or the one a serve
+// configuration names).
+int Backup(const std::string& to, std::string store, const std::string& config) {
+  try {
+    if (!config.empty()) store = LoadServeConfig(config).store;
+    const std::int64_t jobs = fleet::BackupJobStore(store, to);
+    std::printf("backed up %lld jobs from %s to %s\n", static_cast<long long>(jobs),
+                store.c_str(), to.c_str());
+    return kExitOk;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const fleet::JobStoreError& e) {
+    std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
+    return kExitOutputFailed;
+  }
+}
+
 int RunCommandLine(int argc, char** argv) {
   CLI::App app{"wardfleet: fleet coordination for hospital beds and material carts"};
+  app.set_version_flag("--version", std::string("wardfleet ") + WARDFLEET_VERSION);
   app.require_subcommand(1);
 
   auto* scenario = app.add_subcommand("scenario", "closed-loop scenarios of the controller");
@@ -235,7 +266,7 @@ int RunCommandLine(int argc, char** argv) {
   run->add_option("--dump-qp", dump_qp, "write every QP solved to this directory (JSON)");
 
   auto* paper = app.add_subcommand("paper", "run the paper's three scenarios with every variant");
-  std::string scenarios_dir = std::string(WARDFLEET_SOURCE_DIR) + "/scenarios";
+  std::string scenarios_dir = DataDir() + "/scenarios";
   std::string paper_out = "results";
   paper->add_option("--scenarios", scenarios_dir, "directory of the scenario files")
       ->capture_default_str();
@@ -281,16 +312,40 @@ int RunCommandLine(int argc, char** argv) {
       ->capture_default_str();
   route->add_flag("--json", route_options.json, "print the route as one JSON object");
 
+  auto* backup = app.add_subcommand(
+      "backup", "copy the job store to a new file, safely while the server runs (docs/cli.md)");
+  std::string backup_to, backup_store = ServeOptions{}.store, backup_config;
+  backup->add_option("PATH", backup_to, "the copy to write (must not exist)")->required();
+  backup->add_option("--store", backup_store, "the job store")->capture_default_str();
+  backup->add_option("--config", backup_config, "take the store from this serve configuration")
+      ->excludes("--store");
+
   AddSimCommand(app);       // sim_command.cpp
   AddSimulateCommand(app);  // simulate_command.cpp
   const FleetCli fleet_cli(app);  // serve, status, demo (fleet_cli.cpp)
 
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : kExitBadInput;
+    // CLI11's own message, in the one error format of every command (docs/cli.md).
+    std::string command = "wardfleet";
+    for (const CLI::App* sub = &app; sub != nullptr;) {
+      const auto parsed = sub->get_subcommands();
+      sub = parsed.empty() ? nullptr : parsed.front();
+      if (sub != nullptr) command += " " + sub->get_name();
+    }
+    std::fprintf(stderr, "wardfleet: error: %s (`%s --help` lists the options)\n", e.what(),
+                 command.c_str());
+    return kExitBadInput;
   }
   if (auto status = fleet_cli.Run()) return *status;
+  if (backup->parsed()) return Backup(backup_to, backup_store, backup_config);
   if (run->parsed()) return ScenarioRun(file, out, json, variant, dump_qp);
   if (paper->parsed()) return Paper(scenarios_dir, paper_out);
   if (places->parsed()) return MapPlaces(places_facility, places_json);

@@ -1,5 +1,11 @@
 #include "fleet_cli.hpp"
 
+#include <cstdio>
+#include <stdexcept>
+
+#include "exit_status.hpp"
+#include "serve_config.hpp"
+
 namespace wardfleet::server {
 
 FleetCli::FleetCli(CLI::App& app) : job_cli_(app) {
@@ -7,6 +13,10 @@ FleetCli::FleetCli(CLI::App& app) : job_cli_(app) {
       "facility file (docs/facility-format.md); default: the built-in ward";
   serve_ = app.add_subcommand("serve", "run the fleet server on a DDS domain (docs/server.md)");
   ServeOptions& s = serve_options_;
+  serve_->add_option("--config", serve_config_,
+                     "read the options from this YAML file (docs/cli.md); flags override it");
+  serve_->add_flag("--check", s.check,
+                   "check the options (and the configuration file and facility) and exit");
   serve_->add_option("--domain", s.domain, "DDS domain id")->capture_default_str();
   serve_->add_option("--facility", s.facility_file, facility_help);
   serve_->add_option("--goal", s.goals, "ROBOT=PLACE: send the robot there when it is discovered")
@@ -83,7 +93,18 @@ FleetCli::FleetCli(CLI::App& app) : job_cli_(app) {
 }
 
 std::optional<int> FleetCli::Run() const {
-  if (serve_->parsed()) return Serve(serve_options_);
+  if (serve_->parsed()) {
+    if (serve_config_.empty()) return Serve(serve_options_);
+    ServeOptions options;
+    try {
+      options = OverrideWithFlags(LoadServeConfig(serve_config_), serve_options_, *serve_);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
+      return kExitBadInput;
+    }
+    options.check = serve_options_.check;
+    return Serve(options);
+  }
   if (status_->parsed()) return Status(status_options_);
   if (demo_->parsed()) return Demo(demo_options_);
   return job_cli_.Run();

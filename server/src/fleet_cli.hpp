@@ -22,6 +22,7 @@ class FleetCli {
   CLI::App* status_ = nullptr;
   CLI::App* demo_ = nullptr;
   ServeOptions serve_options_;
+  std::string serve_config_;  // --config FILE
   StatusOptions status_options_;
   DemoOptions demo_options_;
   JobCli job_cli_;  // dispatch, jobs, cancel, confirm (job_cli.cpp)

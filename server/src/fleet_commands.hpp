@@ -34,6 +34,9 @@ struct ServeOptions {
   /// ROBOT=PLACE: a job robot's home (where it parks between jobs); without one, the nearest
   /// free parking or charger place an ISN sees, else the nearest free place an ISN sees.
   std::vector<std::string> homes;
+  /// Check the options (the facility loads, the places of --goal and --home exist, the store's
+  /// folder exists), print what would be served and exit 0, or exit 2 naming what is wrong.
+  bool check = false;
 };
 int Serve(const ServeOptions& options);
 

@@ -242,6 +242,7 @@ std::string FormatTime(double unix_seconds) { return FormatTimeUtc(unix_seconds)
 
 int Dispatch(const DispatchOptions& o) {
   fleet::JobRequest request;
+  RelativeTimes relative;
   const double now = UnixNow();
   try {
     request.kind =
@@ -255,16 +256,23 @@ int Dispatch(const DispatchOptions& o) {
     request.requester = WhoAmI(o.requester);
     request.pickup = o.from;
     request.dropoff = o.to;
+    // A relative time ("+45m") goes as an offset that the server resolves at the job's first
+    // submission, so that the same command sent again is a repeat (docs/jobs.md).
+    const auto is_relative = [](const std::string& t) {
+      return !t.empty() && (t[0] == '+' || t[0] == '-');
+    };
     if (!o.earliest.empty()) {
       try {
-        request.earliest_start = ParseTime(o.earliest, now);
+        relative.earliest_start = is_relative(o.earliest);
+        request.earliest_start = ParseTime(o.earliest, relative.earliest_start ? 0.0 : now);
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(std::string("--earliest ") + e.what());
       }
     }
     if (!o.deadline.empty()) {
       try {
-        request.deadline = ParseTime(o.deadline, now);
+        relative.deadline = is_relative(o.deadline);
+        request.deadline = ParseTime(o.deadline, relative.deadline ? 0.0 : now);
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(std::string("--deadline ") + e.what());
       }
@@ -280,7 +288,7 @@ int Dispatch(const DispatchOptions& o) {
   const std::string request_id = RequestId("req");
   proto::Sample<wardfleet_msg_JobRequest> msg(proto::Topic::kJobRequest);
   try {
-    FillRequest(request, request_id, *msg);
+    FillRequest(request, request_id, *msg, relative);
   } catch (const std::invalid_argument& e) {
     Error(e.what());
     return kExitBadInput;

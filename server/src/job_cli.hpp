@@ -1,16 +1,17 @@
 #pragma once
 // The job commands over DDS (docs/cli.md): `dispatch transfer|material`, `jobs`, `cancel` and
 // `confirm`, clients of the job topics `wardfleet serve` answers (docs/jobs.md, "The DDS
-// interface"). Exit status: 0 accepted / done, 2 bad input or rejected, 3 no server answering.
+// interface"). Exit status (exit_status.hpp): 0 accepted / done, 2 bad input or rejected, 4 no
+// server answering.
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <optional>
 #include <string>
 
-namespace wardfleet::server {
+#include "exit_status.hpp"
 
-inline constexpr int kExitNoServer = 3;
+namespace wardfleet::server {
 
 /// A time on the command line: ISO 8601 (2026-12-14T08:30:00Z, with an offset +01:00 or -0500,
 /// seconds and fractions optional) or relative to `now` (+30m, +2h, +90s, +1.5h; a leading '-'

@@ -1,5 +1,7 @@
 #include "job_desk.hpp"
 
+#include <algorithm>
+
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -71,7 +73,7 @@ static_assert(static_cast<int>(wardfleet_msg_JOB_CANCELLED) ==
 static_assert(static_cast<int>(wardfleet_msg_JOB_AT_DROPOFF) ==
               static_cast<int>(fleet::JobState::kAtDropoff));
 
-fleet::JobRequest RequestOf(const wardfleet_msg_JobRequest& m) {
+fleet::JobRequest RequestOf(const wardfleet_msg_JobRequest& m, double submitted_at) {
   fleet::JobRequest r;
   r.id = TextOf(m.job_id);
   r.kind = FromWire(m.kind);
@@ -79,8 +81,10 @@ fleet::JobRequest RequestOf(const wardfleet_msg_JobRequest& m) {
   r.requester = TextOf(m.requester);
   r.pickup = TextOf(m.pickup);
   r.dropoff = TextOf(m.dropoff);
-  if (m.has_earliest_start) r.earliest_start = m.earliest_start;
-  if (m.has_deadline) r.deadline = m.deadline;
+  if (m.has_earliest_start) {
+    r.earliest_start = m.earliest_start + (m.earliest_start_relative ? submitted_at : 0.0);
+  }
+  if (m.has_deadline) r.deadline = m.deadline + (m.deadline_relative ? submitted_at : 0.0);
   return r;
 }
 
@@ -102,7 +106,7 @@ std::string ActorText(const fleet::Actor& a) {
 }  // namespace
 
 void FillRequest(const fleet::JobRequest& r, const std::string& request_id,
-                 wardfleet_msg_JobRequest& m) {
+                 wardfleet_msg_JobRequest& m, RelativeTimes relative) {
   SetField(m.request_id, request_id, "request id");
   SetField(m.job_id, r.id, "--id");
   m.kind = ToWire(r.kind);
@@ -114,6 +118,8 @@ void FillRequest(const fleet::JobRequest& r, const std::string& request_id,
   m.earliest_start = r.earliest_start.value_or(0.0);
   m.has_deadline = r.deadline.has_value();
   m.deadline = r.deadline.value_or(0.0);
+  m.earliest_start_relative = relative.earliest_start && r.earliest_start.has_value();
+  m.deadline_relative = relative.deadline && r.deadline.has_value();
 }
 
 void FillStatus(const fleet::Job& job, const std::string& server_id, wardfleet_msg_JobStatus& m) {
@@ -187,7 +193,14 @@ void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, double now) {
   ++requests_;
   wardfleet_msg_JobReply reply{};
   SetText(reply.request_id, request_id);
-  const fleet::JobRequest request = RequestOf(m);
+  // Relative times count from the job's first submission: a retry resolves them alike.
+  double submitted_at = now;
+  if (manager_ != nullptr && (m.earliest_start_relative || m.deadline_relative)) {
+    if (const std::optional<fleet::Job> stored = manager_->FindJob(TextOf(m.job_id))) {
+      submitted_at = stored->submitted_at;
+    }
+  }
+  const fleet::JobRequest request = RequestOf(m, submitted_at);
   SetText(reply.job_id, request.id);
   if (manager_ == nullptr) {
     reply.accepted = false;
@@ -211,6 +224,18 @@ void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, double now) {
           why.find("has already passed") != std::string::npos) {
         why +=
             " [deadline " + FormatTimeUtc(*request.deadline) + ", now " + FormatTimeUtc(now) + "]";
+      }
+      // No robot of the kind in the fleet, but some online that are not yet localised: say so.
+      const fleet::RobotKind needed = fleet::ServingRobotKind(request.kind);
+      const bool in_fleet = std::any_of(manager_->robots().begin(), manager_->robots().end(),
+                                        [&](const auto& r) { return r.second.kind == needed; });
+      std::string waiting;
+      for (const Unlocalised& u : unlocalised_) {
+        if (u.kind != needed || in_fleet) continue;
+        waiting += (waiting.empty() ? "" : "; ") + u.id + ": " + u.reason;
+      }
+      if (!waiting.empty()) {
+        why += ". Robots of that kind are online but not localised yet (" + waiting + ")";
       }
       SetText(reply.reason, why);
     } catch (const fleet::JobStoreError& e) {

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "wardfleet/fleet/job.hpp"
 #include "wardfleet/fleet/job_manager.hpp"
@@ -50,12 +51,20 @@ fleet::JobKind FromWire(wardfleet_msg_JobKind kind);
 fleet::Priority FromWire(wardfleet_msg_JobPriority priority);
 fleet::JobState FromWire(wardfleet_msg_JobState state);
 
-/// The request a validated JobRequest carries.
-fleet::JobRequest RequestOf(const wardfleet_msg_JobRequest& m);
-/// Fills a JobRequest sample (request_id is the caller's). Throws std::invalid_argument naming
-/// a field longer than the IDL's 64 characters.
+/// Which times of a request are offsets from the job's submission ("+45m"), not Unix times.
+struct RelativeTimes {
+  bool earliest_start = false;
+  bool deadline = false;
+};
+
+/// The request a validated JobRequest carries; a relative time (earliest_start_relative,
+/// deadline_relative) is resolved against `submitted_at` (Unix s): the time the job was first
+/// submitted when its id is stored already, else now.
+fleet::JobRequest RequestOf(const wardfleet_msg_JobRequest& m, double submitted_at);
+/// Fills a JobRequest sample (request_id is the caller's); the times `relative` names are
+/// offsets in s. Throws std::invalid_argument naming a field longer than the IDL's 64 characters.
 void FillRequest(const fleet::JobRequest& request, const std::string& request_id,
-                 wardfleet_msg_JobRequest& m);
+                 wardfleet_msg_JobRequest& m, RelativeTimes relative = {});
 /// Fills a JobStatus sample from a job.
 void FillStatus(const fleet::Job& job, const std::string& server_id, wardfleet_msg_JobStatus& m);
 
@@ -66,6 +75,17 @@ class JobDesk {
   /// The manager that takes the jobs; nullptr: every request and command is refused with
   /// `refusal` (the store could not be opened, or the server has not recovered yet).
   void SetManager(fleet::JobManager* manager, std::string refusal = {});
+
+  /// A robot online that the server has not yet localised (so not yet in the manager's fleet).
+  struct Unlocalised {
+    std::string id;
+    fleet::RobotKind kind;
+    std::string reason;  ///< why, for people: "no ISN has detected it", ...
+  };
+  /// The robots online but not yet localised, as of the cycle: a request refused because no robot
+  /// of the fleet serves its kind names those of that kind, so that the refusal says robots
+  /// exist but are not localised.
+  void SetUnlocalised(std::vector<Unlocalised> robots) { unlocalised_ = std::move(robots); }
 
   /// Answers one validated request at job time `now` (Unix s).
   void OnRequest(const wardfleet_msg_JobRequest& m, double now);
@@ -94,6 +114,7 @@ class JobDesk {
   std::string server_id_;
   fleet::JobManager* manager_ = nullptr;
   std::string refusal_;
+  std::vector<Unlocalised> unlocalised_;
   proto::Writer<wardfleet_msg_JobReply> reply_writer_;
   proto::Writer<wardfleet_msg_JobStatus> status_writer_;
   proto::Writer<wardfleet_msg_FleetAlarm> alarm_writer_;

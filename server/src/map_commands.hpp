@@ -7,16 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "exit_status.hpp"
+
 namespace wardfleet::sim {
 struct FleetRunResult;
 }
 
 namespace wardfleet::server {
-
-// Exit statuses shared by every command (docs/cli.md).
-inline constexpr int kExitRouteNotOk = 1;  // a planning outcome other than ok
-inline constexpr int kExitBadInput = 2;    // bad arguments or input files
-inline constexpr int kExitOutputFailed = 3;
 
 /// `wardfleet map places`: the places of the facility (`facility_file` empty: the built-in ward),
 /// as a table or as {"places": [...]}.

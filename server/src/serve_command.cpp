@@ -64,10 +64,12 @@ namespace wardfleet::server {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+namespace fs = std::filesystem;
 using controller::Vec2;
 
 constexpr double kPeriod = 0.1;              // s, the control cycle (the MPC's T_s)
 constexpr double kOdometryTimeout = 1.0;     // s without odometry: the robot is lost
+constexpr double kUnlocalisedWarning = 5.0;  // s online and not localised: a warning in the log
 constexpr std::uint32_t kValidForMs = 300;   // a command's validity
 constexpr double kFleetStatePeriod = 1.0;    // s
 constexpr double kWarnInterval = 1.0;        // s between repeats of one rate-limited warning
@@ -106,6 +108,9 @@ struct Robot {
   // --- cycle thread ---
   bool in_coordinator = false;
   bool online = false;
+  double online_since = 0.0;  // server s
+  wardfleet_msg_Localisation localisation = wardfleet_msg_LOCALISATION_OFFLINE;
+  bool unlocalised_warned = false;  // this time online
   std::uint64_t next_seq = 0;  // 0: not yet started (from the robot's echo)
   controller::Input last_input = controller::Input::Zero();
   CommandStream stream;
@@ -191,10 +196,7 @@ std::optional<double> PlaceHeading(const map::Facility& facility, const Vec2& p)
 // cart reliably (docs/controller.md, change 8), and a robot stuck in a room ends a tour for good.
 bool TourPlace(const map::Facility& facility, const map::Place& place) {
   if (!place.room.empty() && place.kind != map::PlaceKind::kElevatorLobby) return false;
-  for (const map::IsnMount& isn : facility.isns) {
-    if (isn.Sees(Eigen::Vector3d(place.pose.x, place.pose.y, 0.0))) return true;
-  }
-  return false;
+  return facility.SeenByIsn(Vec2(place.pose.x, place.pose.y));
 }
 
 class Server {
@@ -240,6 +242,9 @@ class Server {
 
   void CycleLoop();
   void Cycle(double t0);
+  // Sets r.localisation and logs a robot online for kUnlocalisedWarning without being localised
+  // (once each time it comes online), and its localisation after such a warning.
+  void NoteLocalisation(Robot& r, double t);
   // Whether `r`, localised with `estimate`, may be routed: its heading is known (or the probe gave
   // up). Logs the end of its probe.
   bool HeadingKnown(Robot& r, const PoseEstimate& estimate, double t);
@@ -715,6 +720,8 @@ void Server::Cycle(double t0) {
         fleet_changed_ = true;
         if (online) {
           spdlog::info("event=online robot={}", id);
+          r.online_since = t0;
+          r.unlocalised_warned = false;
         } else {
           spdlog::warn("event=lost robot={} reason=\"no odometry for {:.1f} s\"", id,
                        kOdometryTimeout);
@@ -724,6 +731,7 @@ void Server::Cycle(double t0) {
       if (online && r.localiser.initialised()) {
         live.push_back({&r, r.localiser.EstimateAt(t0), r.delay.delay().value_or(0.0)});
       }
+      NoteLocalisation(r, t0);
     }
     if (newest_detection_ >= 0) isn_ages_.push_back(t0 - newest_detection_);
     for (auto& [isn, cloud] : clouds_in_) clouds_[isn] = std::move(cloud);
@@ -1057,6 +1065,10 @@ void Server::PublishFleetState(double t) {
       s.battery = r.battery;
       s.delay_ms = 1e3 * r.delay.delay().value_or(0.0);
       s.online = r.online && r.has_pose;
+      s.localisation = r.localisation;
+      s.unlocalised_s = r.online && r.localisation != wardfleet_msg_LOCALISATION_LOCALISED
+                            ? t - r.online_since
+                            : 0.0;
       robots.push_back(s);
     }
   }
@@ -1084,6 +1096,37 @@ bool Server::AreaClear(const Pose2& centre, double length, double width, double 
     }
   }
   return true;
+}
+
+void Server::NoteLocalisation(Robot& r, double t) {
+  wardfleet_msg_Localisation now = wardfleet_msg_LOCALISATION_LOCALISED;
+  if (!r.online) {
+    now = wardfleet_msg_LOCALISATION_OFFLINE;
+  } else if (!r.localiser.initialised()) {
+    now = wardfleet_msg_LOCALISATION_NOT_SEEN;
+  } else if (!r.in_coordinator) {
+    now = wardfleet_msg_LOCALISATION_HEADING_UNKNOWN;
+  }
+  if (now != r.localisation) fleet_changed_ = true;
+  if (now == wardfleet_msg_LOCALISATION_LOCALISED && r.unlocalised_warned &&
+      r.localisation != wardfleet_msg_LOCALISATION_LOCALISED) {
+    spdlog::info("event=localised robot={} after_s={:.1f}", r.id, t - r.online_since);
+  }
+  r.localisation = now;
+  if (r.unlocalised_warned || t - r.online_since < kUnlocalisedWarning) return;
+  if (now == wardfleet_msg_LOCALISATION_NOT_SEEN) {
+    r.unlocalised_warned = true;
+    spdlog::warn(
+        "event=not_localised robot={} online_s={:.1f} reason=\"{}\"", r.id, t - r.online_since,
+        "no ISN has detected it since it came online: it stands where no ISN sees it (move it "
+        "into an ISN's field of view; docs/server.md, Where robots can start)");
+  } else if (now == wardfleet_msg_LOCALISATION_HEADING_UNKNOWN) {
+    r.unlocalised_warned = true;
+    spdlog::warn("event=not_localised robot={} online_s={:.1f} reason=\"{}\"", r.id,
+                 t - r.online_since,
+                 "seen, but its heading is not yet known: the heading probe moves it along its "
+                 "axis until the detections tell which way it faces");
+  }
 }
 
 bool Server::HeadingKnown(Robot& r, const PoseEstimate& estimate, double t) {
@@ -1387,6 +1430,19 @@ void Server::ServeJobs() {
     }
   }
   for (const auto& [id, why] : invalid) desk_->Reject(id, why);
+  if (!in.empty()) {
+    std::vector<JobDesk::Unlocalised> unlocalised;
+    for (const Robot* r : view_) {
+      if (!r->online || r->in_manager || r->localisation == wardfleet_msg_LOCALISATION_LOCALISED) {
+        continue;
+      }
+      unlocalised.push_back({r->id, r->model.kind,
+                             r->localisation == wardfleet_msg_LOCALISATION_NOT_SEEN
+                                 ? "no ISN has detected it, it stands where no ISN sees it"
+                                 : "its heading is not yet known"});
+    }
+    desk_->SetUnlocalised(std::move(unlocalised));
+  }
   for (const JobMessage& m : in) {
     const double now = JobNow();
     if (const auto* r = std::get_if<wardfleet_msg_JobRequest>(&m)) {
@@ -1432,12 +1488,7 @@ std::string Server::HomeFor(const std::string& robot, const Pose2& pose) const {
   }
   const map::Place* best = nullptr;
   double best_d = std::numeric_limits<double>::infinity();
-  auto seen = [&](const map::Place& p) {
-    for (const map::IsnMount& isn : facility_.isns) {
-      if (isn.Sees(Eigen::Vector3d(p.pose.x, p.pose.y, 0.0))) return true;
-    }
-    return false;
-  };
+  auto seen = [&](const map::Place& p) { return facility_.SeenByIsn(Vec2(p.pose.x, p.pose.y)); };
   for (int pass = 0; pass < 3 && best == nullptr; ++pass) {
     for (const map::Place& p : facility_.places) {
       const bool parking = p.kind == map::PlaceKind::kParking || p.kind == map::PlaceKind::kCharger;
@@ -1631,6 +1682,32 @@ int Serve(const ServeOptions& options) {
       return kExitOutputFailed;
     }
   }
+  // Depot places no ISN sees: a robot parked there is not localised when the server starts.
+  std::vector<std::string> unseen;
+  for (const map::Place& p : facility.places) {
+    const bool depot = p.kind == map::PlaceKind::kParking || p.kind == map::PlaceKind::kCharger;
+    if (depot && !facility.SeenByIsn(Vec2(p.pose.x, p.pose.y))) unseen.push_back(p.name);
+  }
+  if (options.check) {
+    const fs::path store = fs::absolute(options.store);
+    if (!fs::is_directory(store.parent_path())) {
+      std::fprintf(stderr, "wardfleet: error: store '%s': its folder '%s' does not exist\n",
+                   options.store.c_str(), store.parent_path().c_str());
+      return kExitBadInput;
+    }
+    std::printf(
+        "serve: ok: domain %u, facility '%s' (%s: %zu places, %zu ISNs), store %s%s, %zu goals, "
+        "%zu homes, log level %s\n",
+        options.domain, facility.name.c_str(), facility.source.c_str(), facility.places.size(),
+        facility.isns.size(), store.c_str(), fs::exists(store) ? "" : " (created at start)",
+        goals->size(), homes->size(), options.log_level.c_str());
+    if (!unseen.empty()) {
+      std::printf("serve: warning: no ISN sees the parking or charger places %s: a robot parked "
+                  "there is not localised until it is moved where an ISN sees it\n",
+                  Join(unseen).c_str());
+    }
+    return kExitOk;
+  }
   auto logger = spdlog::stderr_color_mt("serve");
   spdlog::set_default_logger(logger);
   spdlog::set_level(level);
@@ -1639,6 +1716,12 @@ int Serve(const ServeOptions& options) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   planner::SeedOmpl(options.seed);
+  if (!unseen.empty()) {
+    spdlog::warn("event=unseen_places places={} reason=\"no ISN sees these parking or charger "
+                 "places: a robot parked there is not localised until it is moved where an ISN "
+                 "sees it\"",
+                 Join(unseen));
+  }
   try {
     Server server(options, std::move(facility), std::move(*goals), std::move(*homes));
     return server.Run();

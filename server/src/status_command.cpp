@@ -62,6 +62,40 @@ double Age(Clock::time_point then, Clock::time_point now) {
   return std::chrono::duration<double>(now - then).count();
 }
 
+const char* LocalisationName(wardfleet_msg_Localisation l) {
+  switch (l) {
+    case wardfleet_msg_LOCALISATION_OFFLINE: return "offline";
+    case wardfleet_msg_LOCALISATION_NOT_SEEN: return "not_seen";
+    case wardfleet_msg_LOCALISATION_HEADING_UNKNOWN: return "heading_unknown";
+    case wardfleet_msg_LOCALISATION_LOCALISED: return "localised";
+  }
+  return "unknown";
+}
+
+// Why a robot online is not localised, for people; nullptr when it is localised or offline.
+const char* UnlocalisedReason(wardfleet_msg_Localisation l) {
+  switch (l) {
+    case wardfleet_msg_LOCALISATION_NOT_SEEN:
+      return "no ISN has detected it; it stands where no ISN sees it (move it into an ISN's "
+             "field of view: docs/server.md, \"Where robots can start\")";
+    case wardfleet_msg_LOCALISATION_HEADING_UNKNOWN:
+      return "seen, its heading not yet known (the heading probe moves it along its axis)";
+    default:
+      return nullptr;
+  }
+}
+
+// The health column: ok, offline, or how the server has not localised a robot that is online.
+std::string HealthName(const wardfleet_msg_RobotState& r) {
+  switch (r.localisation) {
+    case wardfleet_msg_LOCALISATION_NOT_SEEN: return "not-seen";
+    case wardfleet_msg_LOCALISATION_HEADING_UNKNOWN: return "heading?";
+    case wardfleet_msg_LOCALISATION_OFFLINE: return "offline";
+    case wardfleet_msg_LOCALISATION_LOCALISED: return r.online ? "ok" : "offline";
+  }
+  return r.online ? "ok" : "offline";
+}
+
 void PrintTable(const Latest& s, const std::map<std::string, PlanSeen>& plans, Clock::time_point now) {
   std::printf("server %s, cycle %llu, fleet state %.1f s old, %zu robots\n", s.server_id.c_str(),
               static_cast<unsigned long long>(s.cycle), Age(s.at, now), s.robots.size());
@@ -76,14 +110,28 @@ void PrintTable(const Latest& s, const std::map<std::string, PlanSeen>& plans, C
                     it->second.end_y);
       age = Age(it->second.at, now);
     }
-    std::string health = r.online ? "ok" : "offline";
+    std::string health = HealthName(r);
     if (r.online && r.mode == wardfleet_msg_MODE_WATCHDOG_BRAKING) health = "watchdog";
     if (r.online && r.mode == wardfleet_msg_MODE_ERROR) health = "error";
     char delay[32];
     std::snprintf(delay, sizeof delay, " %.0fms", r.delay_ms);
-    std::printf("%-14s %-5s %-17s %8.2f %8.2f %7.1f %7.2f %-22s %-10s %7.1f\n", id.c_str(),
-                KindName(r.kind), ModeName(r.mode), r.x, r.y, r.heading * 180.0 / std::numbers::pi,
-                r.speed, plan, (health + delay).c_str(), age);
+    // A robot never seen has no pose to show (its fields are zero).
+    char x[16] = "-", y[16] = "-", heading[16] = "-";
+    if (r.localisation != wardfleet_msg_LOCALISATION_NOT_SEEN) {
+      std::snprintf(x, sizeof x, "%.2f", r.x);
+      std::snprintf(y, sizeof y, "%.2f", r.y);
+      std::snprintf(heading, sizeof heading, "%.1f", r.heading * 180.0 / std::numbers::pi);
+    }
+    std::printf("%-14s %-5s %-17s %8s %8s %7s %7.2f %-22s %-10s %7.1f\n", id.c_str(),
+                KindName(r.kind), ModeName(r.mode), x, y, heading, r.speed, plan,
+                (health + delay).c_str(), age);
+  }
+  // Why a robot online is not under control, under the table (a column would not hold it).
+  for (const auto& r : s.robots) {
+    if (const char* why = UnlocalisedReason(r.localisation)) {
+      std::printf("%s: online for %.0f s, not localised: %s\n",
+                  std::string(proto::IdView(r.robot_id)).c_str(), r.unlocalised_s, why);
+    }
   }
   std::fflush(stdout);
 }
@@ -100,7 +148,9 @@ nlohmann::json ToJson(const Latest& s, Clock::time_point now) {
                       {"speed", r.speed},
                       {"battery", r.battery},
                       {"delay_ms", r.delay_ms},
-                      {"online", static_cast<bool>(r.online)}});
+                      {"online", static_cast<bool>(r.online)},
+                      {"localisation", LocalisationName(r.localisation)},
+                      {"unlocalised_s", r.unlocalised_s}});
   }
   return {{"server_id", s.server_id}, {"cycle", s.cycle}, {"age_s", Age(s.at, now)},
           {"robots", robots}};
@@ -176,7 +226,7 @@ int Status(const StatusOptions& options) {
                      "wardfleet: error: no FleetState on domain %u within %.1f s (is `wardfleet "
                      "serve --domain %u` running?)\n",
                      options.domain, options.timeout, options.domain);
-        return 1;
+        return kExitNoServer;
       }
     }
   } catch (const std::runtime_error& e) {

@@ -146,6 +146,12 @@ int RunWardSim(const WardSimOptions& o, const std::atomic<bool>& stop) {
     robots.back().log->info("{} at {} ({:.2f}, {:.2f}, {:.0f} deg), clock offset {:+.3f} s",
                             ToString(r.params.kind), r.place, r.start.x, r.start.y,
                             r.start.heading * 180.0 / std::numbers::pi, clock_offset);
+    if (!r.seen) {
+      robots.back().log->warn(
+          "{} stands where no ISN sees it: a server cannot localise it until it is moved into "
+          "an ISN's field of view (docs/server.md, \"Where robots can start\")",
+          r.place);
+    }
   }
   std::map<std::string, std::size_t, std::less<>> robot_index;
   for (std::size_t i = 0; i < robots.size(); ++i) robot_index[robots[i].robot.id()] = i;

@@ -319,21 +319,28 @@ std::vector<RobotSetup> PlanRobots(const map::Facility& facility, int count,
       throw std::invalid_argument("robot '" + spec.id + "': place '" + place->name +
                                   "' already has a robot");
     }
-    robots.push_back({spec.id, RobotParams::Of(spec.kind), place->name, place->pose});
+    robots.push_back({spec.id, RobotParams::Of(spec.kind), place->name, place->pose,
+                      facility.SeenByIsn(controller::Vec2(place->pose.x, place->pose.y))});
   }
   const int wanted = count >= 0 ? count : (specs.empty() ? 3 : static_cast<int>(specs.size()));
   if (wanted < static_cast<int>(robots.size())) {
     throw std::invalid_argument("--robots " + std::to_string(count) + " is fewer than the " +
                                 std::to_string(robots.size()) + " robots given with --robot");
   }
-  // Free places: parking and chargers first, then the rest, each in file order.
+  // Free places, in tiers, each in file order: where an ISN sees the robot (the server localises
+  // a robot only from detections) before where none does; outside the rooms (or at a lift lobby)
+  // before inside them (a robot must leave a room first); parking and chargers before the rest.
+  const auto tier = [&](const map::Place& p) {
+    const bool depot = p.kind == map::PlaceKind::kParking || p.kind == map::PlaceKind::kCharger;
+    const bool outside = p.room.empty() || p.kind == map::PlaceKind::kElevatorLobby;
+    return (facility.SeenByIsn(controller::Vec2(p.pose.x, p.pose.y)) ? 0 : 4) + (outside ? 0 : 2) + (depot ? 0 : 1);
+  };
   std::vector<const map::Place*> free;
-  for (int pass = 0; pass < 2; ++pass) {
-    for (const map::Place& p : facility.places) {
-      const bool depot = p.kind == map::PlaceKind::kParking || p.kind == map::PlaceKind::kCharger;
-      if (depot == (pass == 0) && !places.count(p.name)) free.push_back(&p);
-    }
+  for (const map::Place& p : facility.places) {
+    if (!places.count(p.name)) free.push_back(&p);
   }
+  std::stable_sort(free.begin(), free.end(),
+                   [&](const map::Place* a, const map::Place* b) { return tier(*a) < tier(*b); });
   std::size_t next_place = 0;
   for (int n = 1; static_cast<int>(robots.size()) < wanted; ++n) {
     const std::string id = "robot_" + std::to_string(n);
@@ -346,7 +353,8 @@ std::vector<RobotSetup> PlanRobots(const map::Facility& facility, int count,
     const map::Place* place = free[next_place++];
     const RobotKind kind = (n - 1) % 3 == 1 ? RobotKind::kCart : RobotKind::kBed;
     ids.insert(id);
-    robots.push_back({id, RobotParams::Of(kind), place->name, place->pose});
+    robots.push_back({id, RobotParams::Of(kind), place->name, place->pose,
+                      facility.SeenByIsn(controller::Vec2(place->pose.x, place->pose.y))});
   }
   return robots;
 }

@@ -7,6 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+
 #include <chrono>
 #include <string>
 #include <thread>
@@ -60,6 +63,16 @@ int TakeUntil(Participant& participant, Reader<Msg>& reader, int count,
     got += reader.Take(f);
   }
   return got;
+}
+
+// The shipped loopback configuration (docs/sim.md: CYCLONEDDS_URI=file://.../cyclonedds-loopback.xml)
+// is LoopbackConfig(10): the same file the tests use, written down for people.
+TEST(Dds, TheShippedLoopbackXmlIsLoopbackConfigTen) {
+  std::ifstream in(std::string(WARDFLEET_SOURCE_DIR) + "/packaging/cyclonedds-loopback.xml");
+  ASSERT_TRUE(in) << "packaging/cyclonedds-loopback.xml is missing";
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  EXPECT_EQ(text, LoopbackConfig(10));
 }
 
 TEST(Dds, DetectionsRoundTripWithTheirSequence) {

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <set>
+#include <sstream>
 #include <string>
 
 namespace {
@@ -365,6 +366,77 @@ TEST(CliMap, RenderToAPathThatCannotBeWrittenIsAnOutputFailure) {
   EXPECT_EQ(o.status, 3) << o.all();
   EXPECT_NE(o.err.find(out.string()), std::string::npos) << o.all();
   EXPECT_FALSE(fs::exists(out));
+}
+
+// Issue 15: every error, CLI11's own included, is one line `wardfleet: error: ...`, exit 2.
+TEST(Cli, ParseErrorsFollowTheOneErrorFormat) {
+  const Output missing = RunWardfleet("route bay_03");
+  EXPECT_EQ(missing.status, 2) << missing.all();
+  EXPECT_EQ(missing.err.rfind("wardfleet: error: TO is required", 0), 0u) << missing.all();
+  EXPECT_NE(missing.err.find("`wardfleet route --help`"), std::string::npos) << missing.all();
+  const Output unknown = RunWardfleet("map places --jsn");
+  EXPECT_EQ(unknown.status, 2) << unknown.all();
+  EXPECT_EQ(unknown.err.rfind("wardfleet: error: ", 0), 0u) << unknown.all();
+  const Output version = RunWardfleet("--version");
+  EXPECT_EQ(version.status, 0) << version.all();
+  EXPECT_EQ(version.out.rfind("wardfleet ", 0), 0u) << version.all();
+}
+
+// With no server on the domain, every command that asks one exits 4 (exit_status.hpp).
+TEST(Cli, NoServerIsExitFourForEveryCommandThatAsksOne) {
+  for (const std::string& command :
+       {std::string("status"), std::string("jobs"), std::string("alarms"),
+        std::string("dispatch material --from clean_pickup_01 --to soiled_dropoff_01"),
+        std::string("cancel job-1"), std::string("pause robot_1")}) {
+    const Output o = RunWardfleet(command + " --domain 231 --timeout 1");
+    EXPECT_EQ(o.status, 4) << command << ": " << o.all();
+    EXPECT_EQ(o.err.rfind("wardfleet: error: ", 0), 0u) << command << ": " << o.all();
+  }
+}
+
+// `serve --config FILE --check`: the packaged configuration passes; a bad file is FILE:LINE and
+// exit 2, an unknown key names the closest one; a flag overrides the file.
+TEST(CliServeConfig, CheckPassesOnThePackagedFileAndNamesFileAndLineOtherwise) {
+  const fs::path dir = TempDir("serve_config");
+  const fs::path good = dir / "serve.yaml";
+  {
+    std::ifstream in(std::string(WARDFLEET_SOURCE_DIR) + "/packaging/serve.yaml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string yaml = text.str();
+    // The packaged store is in /var/lib/wardfleet; here a folder of the test's.
+    const std::string key = "store: /var/lib/wardfleet/jobs.sqlite";
+    ASSERT_NE(yaml.find(key), std::string::npos);
+    yaml.replace(yaml.find(key), key.size(), "store: jobs.sqlite\nhomes:\n  bed_1: parking_01");
+    std::ofstream(good) << yaml;
+  }
+  const Output ok = RunWardfleet("serve --config " + good.string() + " --check");
+  EXPECT_EQ(ok.status, 0) << ok.all();
+  EXPECT_NE(ok.out.find("serve: ok: domain 0"), std::string::npos) << ok.all();
+  EXPECT_NE(ok.out.find((dir / "jobs.sqlite").string()), std::string::npos) << ok.all();
+  EXPECT_NE(ok.out.find("1 homes"), std::string::npos) << ok.all();
+  const Output flag = RunWardfleet("serve --config " + good.string() + " --domain 17 --check");
+  EXPECT_NE(flag.out.find("serve: ok: domain 17"), std::string::npos) << flag.all();
+
+  const auto bad = [&](const std::string& name, const std::string& yaml) {
+    const fs::path f = dir / name;
+    std::ofstream(f) << yaml;
+    const Output o = RunWardfleet("serve --config " + f.string() + " --check");
+    EXPECT_EQ(o.status, 2) << name << ": " << o.all();
+    return o.err;
+  };
+  const std::string typo = bad("typo.yaml", "domain: 3\nstroe: x.sqlite\n");
+  EXPECT_NE(typo.find("typo.yaml:2: unknown key 'stroe'"), std::string::npos) << typo;
+  EXPECT_NE(typo.find("did you mean 'store'"), std::string::npos) << typo;
+  const std::string domain = bad("domain.yaml", "log_level: info\ndomain: 300\n");
+  EXPECT_NE(domain.find("domain.yaml:2:"), std::string::npos) << domain;
+  const std::string place = bad("place.yaml", "homes:\n  bed_1: parking_99\n");
+  EXPECT_NE(place.find("unknown place 'parking_99'"), std::string::npos) << place;
+  const std::string syntax = bad("syntax.yaml", "domain: [1,\n");
+  EXPECT_NE(syntax.find("syntax.yaml:"), std::string::npos) << syntax;
+  const Output missing = RunWardfleet("serve --config " + (dir / "nope.yaml").string() + " --check");
+  EXPECT_EQ(missing.status, 2) << missing.all();
+  EXPECT_NE(missing.err.find("nope.yaml: cannot open"), std::string::npos) << missing.all();
 }
 
 }  // namespace

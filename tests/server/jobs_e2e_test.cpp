@@ -271,7 +271,7 @@ TEST(JobsE2e, RequestsRepliesCancelConfirmAndALateJoiner) {
   // No server on that domain.
   Result none = ward.Run({"dispatch", "material", "--from", "c_16", "--to", "c_20", "--domain",
                           std::to_string(kEmptyDomain), "--timeout", "1"});
-  EXPECT_EQ(none.status, 3) << none.output;
+  EXPECT_EQ(none.status, 4) << none.output;  // no server answered (exit_status.hpp)
   EXPECT_TRUE(Contains(
       none.output, "no server answering on domain " + std::to_string(kEmptyDomain) + " within 1 s"))
       << none.output;
@@ -534,6 +534,105 @@ TEST(JobsE2e, KillNineMidRunAndRestartLosesNothing) {
   }
   ward.StopServe();
 }
+
+// A new user's first hour (issue 15): `serve` and `sim` started by hand with their defaults (the
+// built-in ward; sim's robots where ISNs see them), then the retried dispatch of docs/cli.md's
+// example, a backup while the server runs, and the transfer carried out with staff confirming.
+TEST(JobsE2e, ServeAndSimByHandWithDefaultsCompleteADispatchedTransfer) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("wardfleet_by_hand_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  setenv("CYCLONEDDS_URI", proto::LoopbackConfig(10).c_str(), 1);
+  const std::string domain = std::to_string(Domain());
+  const fs::path store = dir / "jobs.sqlite";
+  int commands = 0;
+  const auto run = [&](std::vector<std::string> args) {
+    const fs::path log = dir / ("cmd_" + std::to_string(++commands) + ".log");
+    ChildProcess p(WARDFLEET_BINARY, args, log);
+    const std::optional<int> status = p.Wait(60.0);
+    Result r;
+    r.output = ReadText(log);
+    if (status && WIFEXITED(*status)) r.status = WEXITSTATUS(*status);
+    return r;
+  };
+  const fs::path serve_log = dir / "serve.log";
+  {
+    ChildProcess serve(WARDFLEET_BINARY, {"serve", "--domain", domain, "--store", store.string()},
+                       serve_log);
+    ChildProcess sim(WARDFLEET_BINARY, {"sim", "--domain", domain, "--robots", "2", "--people", "0"},
+                     dir / "sim.log");
+    const auto wait_for = [&](const std::function<bool()>& pred, double seconds) {
+      const auto end = Clock::now() + std::chrono::duration<double>(seconds);
+      while (!pred()) {
+        if (Clock::now() > end || !serve.running()) return pred();
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      }
+      return true;
+    };
+    // Both robots localised: status shows them "ok", not "offline" or "not-seen".
+    ASSERT_TRUE(wait_for([&] { return CountOccurrences(ReadText(serve_log), "event=job_robot ") >= 2; },
+                         90))
+        << ReadText(serve_log) << ReadText(dir / "sim.log");
+    const Result status = run({"status", "--domain", domain, "--json"});
+    ASSERT_EQ(status.status, 0) << status.output;
+    for (const json& r : status.Json().at("robots")) {
+      EXPECT_EQ(r.at("localisation"), "localised") << r.dump();
+    }
+    EXPECT_FALSE(Contains(ReadText(serve_log), "event=not_localised")) << ReadText(serve_log);
+
+    // docs/cli.md's example, sent twice: the second is a repeat, not a conflict.
+    const std::vector<std::string> dispatch{"dispatch", "transfer",   "--from",     "bay_03",
+                                            "--to",     "radiology",  "--id",       "t-1",
+                                            "--deadline", "+45m",     "--domain",   domain,
+                                            "--timeout", "20"};
+    const Result first = run(dispatch);
+    ASSERT_EQ(first.status, 0) << first.output;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    const Result again = run(dispatch);
+    EXPECT_EQ(again.status, 0) << again.output;
+    EXPECT_TRUE(Contains(again.output, "t-1")) << again.output;
+
+    // A backup while the server runs holds every job acknowledged before it.
+    const fs::path copy = dir / "backup.sqlite";
+    const Result backup = run({"backup", copy.string(), "--store", store.string()});
+    ASSERT_EQ(backup.status, 0) << backup.output;
+    EXPECT_TRUE(Contains(backup.output, "backed up 1 jobs")) << backup.output;
+    {
+      const fleet::JobStore backed_up(copy.string());
+      ASSERT_TRUE(backed_up.Find("t-1").has_value());
+      EXPECT_EQ(backed_up.Find("t-1")->request.pickup, "bay_03");
+    }
+    // The backup never overwrites.
+    EXPECT_EQ(run({"backup", copy.string(), "--store", store.string()}).status, 3);
+
+    // Staff confirm each step the job waits on, until it is done.
+    std::string state;
+    const bool done = wait_for(
+        [&] {
+          const Result jobs = run({"jobs", "--json", "--domain", domain});
+          if (jobs.status != 0) return false;
+          const json all = jobs.Json();
+          for (const json& j : all.at("jobs")) {
+            if (j.at("id") != "t-1") continue;
+            state = j.at("state").get<std::string>();
+            if (state == "at_pickup" || state == "at_dropoff") {
+              run({"confirm", "t-1", "--by", "nurse_a", "--domain", domain, "--timeout", "20"});
+            }
+          }
+          return state == "completed" || state == "failed" || state == "cancelled";
+        },
+        300);
+    EXPECT_TRUE(done) << "last state " << state << "\n" << ReadText(serve_log);
+    EXPECT_EQ(state, "completed") << ReadText(serve_log);
+    serve.Signal(SIGTERM);
+    serve.Wait(15.0);
+    sim.Signal(SIGTERM);
+    sim.Wait(10.0);
+  }
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
 
 }  // namespace
 }  // namespace wardfleet::server

@@ -263,6 +263,9 @@ class JobManager {
   const ManagedRobot& Robot(const std::string& id) const;
   /// Every job this manager has seen, finished or not, as in the store.
   const std::map<std::string, Job>& jobs() const { return jobs_; }
+  /// The job called `id`: this manager's, else the store's (finished before it started); an
+  /// empty id or an unknown one: std::nullopt. Throws JobStoreError when the store cannot be read.
+  std::optional<Job> FindJob(const std::string& id) const;
   const std::vector<std::string>& unknown_reports() const { return unknown_reports_; }
   /// Events since the last call.
   std::vector<FleetEvent> TakeEvents();

@@ -90,4 +90,12 @@ class JobStore {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Copies the job store at `store` to a new file `to` with SQLite's online backup: safe while a
+/// server writes the store (the copy is one consistent snapshot, committed jobs only; the server's
+/// writes wait at most its busy timeout). The store is opened read-only and must exist; `to` must
+/// not (a backup never overwrites). The copy is then opened as a job store and checked
+/// (PRAGMA integrity_check). Returns the number of jobs in the copy. Throws JobStoreError naming
+/// the path and SQLite's message otherwise (a partial copy is removed).
+std::int64_t BackupJobStore(const std::string& store, const std::string& to);
+
 }  // namespace wardfleet::fleet

@@ -123,6 +123,10 @@ struct Facility {
   /// The first zone (file order) containing p, or nullptr. Files list specific zones (slow zones)
   /// before the areas they lie in (corridors), so this is the most specific one.
   const Area* ZoneAt(const Vec2& p) const;
+  /// Whether some ISN sees the floor point p (IsnMount::Sees at z = 0): the server localises a
+  /// robot only from the detections of its centre, so a robot standing where this is false is
+  /// never localised.
+  bool SeenByIsn(const Vec2& p) const;
 
   /// Everything that is solid at robot height as convex pieces: each wall polyline segment as a
   /// thickened rectangle with the open doors cut out (closed doors stay solid), and each fixture

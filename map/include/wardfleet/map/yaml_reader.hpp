@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <initializer_list>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -108,6 +109,9 @@ class MapReader {
   /// prepended to each key to form the entries' labels ("" at top level, "reference.").
   MapReader(const Reader& reader, const Item& item, std::string where, std::string prefix,
             std::initializer_list<std::string_view> allowed);
+  /// The same with the allowed keys from a table.
+  MapReader(const Reader& reader, const Item& item, std::string where, std::string prefix,
+            std::span<const std::string_view> allowed);
 
   std::optional<Item> Get(std::string_view key) const;
   /// Fails with "missing required key 'KEY' WHERE" at the mapping's line.

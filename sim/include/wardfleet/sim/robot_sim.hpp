@@ -238,12 +238,16 @@ struct RobotSetup {
   RobotParams params;
   std::string place;
   controller::Pose2 start;
+  /// Whether an ISN sees the start (Facility::SeenByIsn): a server localises no robot that
+  /// starts where none does.
+  bool seen = true;
 };
 /// The robots of a run: `specs` as given (each place must exist in the facility), then default
 /// robots up to `count` in all (count < 0: as many as specs, or 3 when there are none): ids
 /// robot_1, robot_2, ... not already taken, kinds bed, cart, bed, bed, cart, bed, ... (cart at
-/// every third from the second), each at a distinct place not yet taken: parking and chargers
-/// first, then the others, in file order. Throws std::invalid_argument naming an unknown place
+/// every third from the second), each at a distinct place not yet taken, chosen in this order:
+/// places an ISN sees before places none sees, then outside the rooms (or a lift lobby) before
+/// inside them, then parking and chargers before the rest, then file order. Throws std::invalid_argument naming an unknown place
 /// (with the closest names), a repeated id or place, or too few free places.
 std::vector<RobotSetup> PlanRobots(const map::Facility& facility, int count,
                                    std::span<const RobotSpec> specs);
