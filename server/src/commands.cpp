@@ -326,13 +326,12 @@ int RunCommandLine(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
+  } catch (const CLI::RuntimeError& e) {
+    // A command that ran inside the parse (sim, simulate) and failed: its message is written.
+    return e.get_exit_code();
   } catch (const CLI::ParseError& e) {
+    // --help, --version, and a command that ran inside the parse (CLI::Success): not errors.
+    if (e.get_exit_code() == 0) return app.exit(e);
     // CLI11's own message, in the one error format of every command (docs/cli.md).
     std::string command = "wardfleet";
     for (const CLI::App* sub = &app; sub != nullptr;) {

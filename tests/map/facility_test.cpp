@@ -411,7 +411,11 @@ TEST(DefaultWard, IsnsAreCeilingMountedAsSpecified) {
   for (const IsnMount& isn : f.isns) {
     EXPECT_NEAR(isn.position.z(), 2.9, 1e-9) << isn.id;
     EXPECT_NEAR(isn.fov_x, 90 * kDeg, 1e-9) << isn.id;
-    EXPECT_NEAR(isn.fov_y, 70 * kDeg, 1e-9) << isn.id;
+    // The six over the parking and charger alcoves see 80 degrees across, so that a robot
+    // parked there is localised (facilities/default_ward.yaml).
+    const bool over_depot = isn.id == "isn_03" || isn.id == "isn_04" ||
+                            (isn.id >= "isn_11" && isn.id <= "isn_14");
+    EXPECT_NEAR(isn.fov_y, (over_depot ? 80 : 70) * kDeg, 1e-9) << isn.id;
     EXPECT_NEAR(isn.range, 6.0, 1e-9) << isn.id;
     EXPECT_NEAR(isn.detection_rate, 10.0, 1e-9) << isn.id;
     EXPECT_NEAR(isn.cloud_rate, 2.0, 1e-9) << isn.id;

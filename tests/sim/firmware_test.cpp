@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -197,6 +198,35 @@ TEST(PlanRobots, DefaultsAndSpecsAndBadInput) {
   EXPECT_THROW(ParseRobotSpec("robot_1=boat@lift_a"), std::invalid_argument);
   EXPECT_THROW(ParseRobotSpec("robot_1@lift_a"), std::invalid_argument);
   EXPECT_THROW(ParseRobotSpec(std::string(65, 'r') + "=bed@lift_a"), std::invalid_argument);
+}
+
+// A server localises a robot only where an ISN sees it: by default sim starts its robots there,
+// before any place no ISN sees, whatever the place's kind (issue 15: on the ward of session 12 the
+// depot alcoves were seen by none, and robots started there were never localised).
+TEST(PlanRobots, DefaultPlacesAreSeenByAnIsnFirst) {
+  map::Facility ward = map::DefaultFacility();
+  for (map::IsnMount& isn : ward.isns) isn.fov_y = 70.0 * std::numbers::pi / 180.0;
+  const auto seen = [&](const RobotSetup& r) {
+    const map::Place* p = ward.FindPlace(r.place);
+    return ward.SeenByIsn(controller::Vec2(p->pose.x, p->pose.y));
+  };
+  const auto robots = PlanRobots(ward, 3, {});
+  ASSERT_EQ(robots.size(), 3u);
+  for (const RobotSetup& r : robots) {
+    EXPECT_TRUE(r.seen) << r.place;
+    EXPECT_TRUE(seen(r)) << r.place;
+    EXPECT_NE(ward.FindPlace(r.place)->kind, map::PlaceKind::kParking) << r.place;
+  }
+  // No ISN at all: every place is unseen, and the order is the depot first, as before.
+  ward.isns.clear();
+  const auto blind = PlanRobots(ward, 2, {});
+  for (const RobotSetup& r : blind) {
+    EXPECT_FALSE(r.seen) << r.place;
+    const map::PlaceKind kind = ward.FindPlace(r.place)->kind;
+    EXPECT_TRUE(kind == map::PlaceKind::kParking || kind == map::PlaceKind::kCharger) << r.place;
+  }
+  // On the built-in ward the depot alcoves are seen (isn_03, isn_04, isn_11 to isn_14).
+  for (const RobotSetup& r : PlanRobots(map::DefaultFacility(), 6, {})) EXPECT_TRUE(r.seen) << r.place;
 }
 
 }  // namespace
