@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string_view>
 #include <system_error>
@@ -143,17 +144,31 @@ double Descent(cairo_t* cr) {
 // Height a line of text occupies: cap height plus descenders.
 double TextHeight(cairo_t* cr) { return CapHeight(cr) + Descent(cr); }
 
-void DrawText(cairo_t* cr, const std::string& s, double x, double y, HAlign h, VAlign v,
-              double angle = 0.0) {
-  if (s.empty()) return;
-  const double w = Advance(cr, s);
-  const double cap = CapHeight(cr);
+// Where the text starts and where its baseline is, relative to the anchor, for a text `w` wide.
+Point TextOrigin(double w, double cap, HAlign h, VAlign v) {
   double dx = 0.0;
   if (h == HAlign::kCenter) dx = -w / 2;
   if (h == HAlign::kRight) dx = -w;
   double dy = 0.0;  // baseline relative to the anchor
   if (v == VAlign::kTop) dy = cap;
   if (v == VAlign::kMiddle) dy = cap / 2;
+  return {dx, dy};
+}
+
+// The box DrawText (unrotated) fills with `s`: from the cap height above the baseline to the
+// descent below it. The font must be set.
+Rect TextRect(cairo_t* cr, const std::string& s, double x, double y, HAlign h, VAlign v) {
+  const double w = Advance(cr, s);
+  const double cap = CapHeight(cr);
+  const Point o = TextOrigin(w, cap, h, v);
+  return {x + o[0], y + o[1] - cap, w, cap + Descent(cr)};
+}
+
+void DrawText(cairo_t* cr, const std::string& s, double x, double y, HAlign h, VAlign v,
+              double angle = 0.0) {
+  if (s.empty()) return;
+  const Point o = TextOrigin(Advance(cr, s), CapHeight(cr), h, v);
+  const double dx = o[0], dy = o[1];
   cairo_save(cr);
   cairo_translate(cr, x, y);
   cairo_rotate(cr, angle);
@@ -254,19 +269,23 @@ struct Extent {
   }
 };
 
-// 5% padding each side; a zero (or numerically hopeless) range is widened around its value so
-// that the transform and the ticks always have something to work with.
+// A zero (or numerically hopeless) range widened around its value, so that the transform and the
+// ticks always have something to work with; nullopt when the range is usable as it is.
+std::optional<Range> WidenedDegenerate(double lo, double hi) {
+  const double mag = std::max(std::abs(lo), std::abs(hi));
+  if (hi - lo > std::max(mag * 1e-12, 1e-200)) return std::nullopt;
+  const double c = 0.5 * (lo + hi);
+  const double half = std::abs(c) > 1e-12 ? 0.1 * std::abs(c) : 0.5;
+  return Range{c - half, c + half};
+}
+
+// 5% padding each side; a zero range is widened (WidenedDegenerate).
 Range AutoRange(const Extent& e) {
   if (!e.any) return {0.0, 1.0};
   // Keep clear of overflow in hi - lo and in the padding.
   const double lo = std::max(e.lo, -1e300);
   const double hi = std::min(e.hi, 1e300);
-  const double mag = std::max(std::abs(lo), std::abs(hi));
-  if (!(hi - lo > std::max(mag * 1e-12, 1e-200))) {
-    const double c = 0.5 * (lo + hi);
-    const double half = std::abs(c) > 1e-12 ? 0.1 * std::abs(c) : 0.5;
-    return {c - half, c + half};
-  }
+  if (const auto widened = WidenedDegenerate(lo, hi)) return *widened;
   const double pad = 0.05 * (hi - lo);
   return {lo - pad, hi + pad};
 }
@@ -308,20 +327,47 @@ bool NiceStep(double raw, double* m, int* e) {
   return true;
 }
 
+// The next smaller step of the 1, 2, 5 sequence: 5 -> 2 -> 1 -> 0.5.
+void SmallerNiceStep(double* m, int* e) {
+  if (*m > 5.0 + 1e-9) {
+    *m = 5.0;
+  } else if (*m > 2.0 + 1e-9) {
+    *m = 2.0;
+  } else if (*m > 1.0 + 1e-9) {
+    *m = 1.0;
+  } else {
+    *m = 5.0;
+    --*e;
+  }
+}
+
+// Fewer ticks than this and an axis can no longer be read: one tick says nothing about the scale,
+// two leave the reader to guess whether the values grow linearly.
+constexpr int kMinTicks = 3;
+
 std::vector<double> TicksWithStep(double lo, double hi, int max_count, double* step_out) {
   *step_out = 0.0;
   if (!std::isfinite(lo) || !std::isfinite(hi) || !(hi > lo)) return {};
   double m = 1.0;
   int e = 0;
   if (!NiceStep((hi - lo) / std::max(1, max_count), &m, &e)) return {};
-  const double step = m * std::pow(10.0, e);
-  // A step that vanishes next to the values (a tiny range far from 0) has no distinct multiples.
-  if (!(step > 0) || !std::isfinite(lo / step) || !std::isfinite(hi / step) ||
-      std::max(std::abs(lo), std::abs(hi)) / step > 1e13) {
-    return {};
+  // The step for max_count may leave fewer than kMinTicks multiples in the range (a range of 34
+  // with room for 2 ticks: a step of 20 and maybe one tick); smaller steps until there are enough,
+  // which takes at most a few, since a step of (hi - lo) / kMinTicks or less always has them.
+  double k0 = 0.0, k1 = -1.0;
+  double step = 0.0;
+  for (int guard = 0; guard < 64; ++guard) {
+    step = m * std::pow(10.0, e);
+    // A step that vanishes next to the values (a tiny range far from 0) has no distinct multiples.
+    if (!(step > 0) || !std::isfinite(lo / step) || !std::isfinite(hi / step) ||
+        std::max(std::abs(lo), std::abs(hi)) / step > 1e14) {
+      return {};
+    }
+    k0 = std::ceil(lo / step - 1e-9);
+    k1 = std::floor(hi / step + 1e-9);
+    if (k1 - k0 + 1.0 >= kMinTicks) break;
+    SmallerNiceStep(&m, &e);
   }
-  const double k0 = std::ceil(lo / step - 1e-9);
-  const double k1 = std::floor(hi / step + 1e-9);
   // For decimal steps, (k m) / 10^-e is the correctly rounded decimal (0.6, not 3 x 0.2 =
   // 0.6000000000000001), so tick values compare equal to the literals a caller would write.
   const double divisor = e < 0 && e > -23 ? std::pow(10.0, -e) : 0.0;
@@ -780,6 +826,55 @@ Point BestLegendOrigin(const AxesState& a, const LegendBox& lb, double inset,
 }
 
 // ---------------------------------------------------------------------------------------------
+// Annotations
+
+double AnnotationSize(const detail::TextItem& txt, const Theme& t) {
+  return txt.style.size > 0 && std::isfinite(txt.style.size) ? std::min(txt.style.size, 500.0)
+                                                             : t.text_font;
+}
+
+// The pixel the annotation's alignment point goes to: its data point moved by its offsets.
+Point AnnotationAnchor(const AxesState& a, const detail::TextItem& txt) {
+  const Point q = DataToPixel(a, txt.x, txt.y);
+  const double ox = std::isfinite(txt.style.offset_x) ? txt.style.offset_x : 0.0;
+  const double oy = std::isfinite(txt.style.offset_y) ? txt.style.offset_y : 0.0;
+  return {q[0] + ox, q[1] - oy};
+}
+
+bool Overlap(const Rect& p, const Rect& q) {
+  return p.x < q.x + q.width && q.x < p.x + p.width && p.y < q.y + q.height && q.y < p.y + p.height;
+}
+
+// Which annotations are drawn, and their boxes: those whose data point is in the plot (they may
+// run a little past it); of them every one that may not be skipped, then each one that may, in
+// the order added, if it keeps a small gap to every box drawn so far.
+void PlaceAnnotations(cairo_t* cr, const Theme& t, AxesState& a) {
+  const std::size_t n = a.texts.size();
+  a.text_boxes.assign(n, Rect{});
+  a.text_shown.assign(n, false);
+  std::vector<Rect> drawn;
+  const double gap = 0.4 * t.text_font;  // so that neighbours read as two labels
+  for (const bool skippable : {false, true}) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const detail::TextItem& txt = a.texts[i];
+      if (txt.style.skip_if_overlapping != skippable) continue;
+      const Point q = DataToPixel(a, txt.x, txt.y);
+      if (!Finite(q) || !Inside(Inflate(a.box, 1.0), q)) continue;
+      UseFont(cr, AnnotationSize(txt, t));
+      const Point at = AnnotationAnchor(a, txt);
+      const Rect box = TextRect(cr, txt.text, at[0], at[1], txt.style.halign, txt.style.valign);
+      if (skippable && std::any_of(drawn.begin(), drawn.end(),
+                                   [&](const Rect& d) { return Overlap(Inflate(box, gap), d); })) {
+        continue;
+      }
+      a.text_boxes[i] = box;
+      a.text_shown[i] = true;
+      drawn.push_back(box);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
 // Axes layout
 
 struct Blocks {  // text line heights of the current theme
@@ -797,8 +892,14 @@ Blocks MeasureBlocks(cairo_t* cr, const Theme& t) {
   return b;
 }
 
+// The title as drawn: the panel's letter, when the figure letters its panels, then the title.
+std::string ShownTitle(const AxesState& a) {
+  if (a.letter.empty()) return a.title;
+  return a.title.empty() ? a.letter : a.letter + " " + a.title;
+}
+
 double TopMargin(const AxesState& a, const Theme& t, const Blocks& b) {
-  double top = a.title.empty() ? t.pad : t.pad + b.title + 0.8 * t.pad;
+  double top = ShownTitle(a).empty() ? t.pad : t.pad + b.title + 0.8 * t.pad;
   if (a.legend_above_height > 0) top += a.legend_above_height + 0.6 * t.pad;
   return top;
 }
@@ -865,6 +966,7 @@ void LayoutAxes(cairo_t* cr, const Theme& t, AxesState& a, const Rect& cell) {
   // An equal-aspect box smaller than its space is centred in it.
   a.box = {cell.x + left + (avail_w - bw) / 2, cell.y + top + (avail_h - bh) / 2, bw, bh};
   a.needed_height = top + bh + bottom;
+  PlaceAnnotations(cr, t, a);
   a.laid_out = true;
 }
 
@@ -1002,17 +1104,13 @@ void RenderAxes(cairo_t* cr, const Theme& t, const AxesState& a) {
   cairo_save(cr);
   cairo_rectangle(cr, a.cell.x, a.cell.y, a.cell.width, a.cell.height);
   cairo_clip(cr);
-  for (const auto& txt : a.texts) {
-    const Point q = DataToPixel(a, txt.x, txt.y);
-    if (!Finite(q) || !Inside(Inflate(b, 1.0), q)) continue;
-    const double size = txt.style.size > 0 && std::isfinite(txt.style.size)
-                            ? std::min(txt.style.size, 500.0)
-                            : t.text_font;
-    UseFont(cr, size);
+  for (std::size_t i = 0; i < a.texts.size(); ++i) {
+    if (!a.text_shown[i]) continue;  // outside the plot, or skipped for an overlap
+    const detail::TextItem& txt = a.texts[i];
+    UseFont(cr, AnnotationSize(txt, t));
     SetColor(cr, txt.style.color);
-    const double ox = std::isfinite(txt.style.offset_x) ? txt.style.offset_x : 0.0;
-    const double oy = std::isfinite(txt.style.offset_y) ? txt.style.offset_y : 0.0;
-    DrawText(cr, txt.text, q[0] + ox, q[1] - oy, txt.style.halign, txt.style.valign);
+    const Point at = AnnotationAnchor(a, txt);
+    DrawText(cr, txt.text, at[0], at[1], txt.style.halign, txt.style.valign);
   }
   cairo_restore(cr);
 
@@ -1073,9 +1171,9 @@ void RenderAxes(cairo_t* cr, const Theme& t, const AxesState& a) {
     const double y = centre_in(b.y + b.height / 2, Advance(cr, s), a.cell.y, bottom);
     DrawText(cr, s, x, y, HAlign::kCenter, VAlign::kTop, -std::numbers::pi / 2);
   }
-  if (!a.title.empty()) {
+  if (const std::string title = ShownTitle(a); !title.empty()) {
     UseFont(cr, t.title_font, true);
-    const std::string s = Ellipsize(cr, a.title, a.cell.width);
+    const std::string s = Ellipsize(cr, title, a.cell.width);
     const double x =
         centre_in(b.x + b.width / 2, Advance(cr, s), a.cell.x, a.cell.x + a.cell.width);
     const double y = b.y - a.legend_above_height - (a.legend_above_height > 0 ? 0.6 * t.pad : 0) -
@@ -1180,6 +1278,15 @@ void CheckSizes(std::span<const double> xs, std::span<const double> ys, const ch
   }
 }
 
+// "(a)", "(b)", ..., "(z)", "(aa)", "(ab)", ...: the i-th panel's letter (bijective base 26).
+std::string PanelLetter(std::size_t i) {
+  std::string s;
+  for (std::size_t n = i + 1; n > 0; n = (n - 1) / 26) {
+    s.insert(s.begin(), static_cast<char>('a' + (n - 1) % 26));
+  }
+  return "(" + s + ")";
+}
+
 Range CheckedRange(double lo, double hi, const char* axis) {
   if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi)) {
     throw std::invalid_argument(std::string("plot: ") + axis + " limits need finite lo < hi, got " +
@@ -1194,8 +1301,12 @@ Range CheckedRange(double lo, double hi, const char* axis) {
 // Free functions
 
 std::vector<double> NiceTicks(double lo, double hi, int max_count) {
+  Range r{lo, hi};
+  if (std::isfinite(lo) && std::isfinite(hi) && hi >= lo) {
+    if (const auto widened = WidenedDegenerate(lo, hi)) r = *widened;
+  }
   double step = 0.0;
-  return TicksWithStep(lo, hi, max_count, &step);
+  return TicksWithStep(r.lo, r.hi, max_count, &step);
 }
 
 std::array<std::array<double, 2>, 4> OrientedRectangle(double cx, double cy, double heading,
@@ -1357,6 +1468,30 @@ std::array<double, 2> Axes::ToPixel(double x, double y) const {
   return DataToPixel(state_, x, y);
 }
 
+std::vector<double> Axes::XTicks() const {
+  if (!state_.laid_out) throw std::logic_error("plot: Axes::XTicks needs Figure::Layout first");
+  return state_.xticks.values;
+}
+
+std::vector<double> Axes::YTicks() const {
+  if (!state_.laid_out) throw std::logic_error("plot: Axes::YTicks needs Figure::Layout first");
+  return state_.yticks.values;
+}
+
+std::string Axes::DrawnTitle() const {
+  if (!state_.laid_out) throw std::logic_error("plot: Axes::DrawnTitle needs Figure::Layout first");
+  return ShownTitle(state_);
+}
+
+std::vector<Rect> Axes::TextBoxes() const {
+  if (!state_.laid_out) throw std::logic_error("plot: Axes::TextBoxes needs Figure::Layout first");
+  std::vector<Rect> out;
+  for (std::size_t i = 0; i < state_.texts.size(); ++i) {
+    if (state_.text_shown[i]) out.push_back(state_.text_boxes[i]);
+  }
+  return out;
+}
+
 // -----------------------------------------------------------------------------------------------
 // Figure
 
@@ -1390,6 +1525,8 @@ Axes& Figure::AddAxes(int row, int col, int rowspan, int colspan) {
 
 void Figure::SetTitle(std::string title) { title_ = SanitizeText(title); }
 
+void Figure::SetPanelLetters(bool on) { panel_letters_ = on; }
+
 void Figure::SetRowWeights(std::vector<double> weights) {
   CheckWeights(weights, rows_, "row");
   row_weights_ = std::move(weights);
@@ -1419,6 +1556,15 @@ std::vector<detail::AxesState*> Figure::States() {
 }
 
 void Figure::Layout() {
+  // Letters in reading order, whatever order the panels were added in.
+  std::vector<detail::AxesState*> order = States();
+  std::stable_sort(order.begin(), order.end(), [](const auto* p, const auto* q) {
+    return std::pair(p->row, p->col) < std::pair(q->row, q->col);
+  });
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    order[i]->letter = panel_letters_ ? PanelLetter(i) : std::string();
+  }
+
   const Theme t = MakeTheme(FontScale());
   SurfacePtr surface(cairo_image_surface_create(CAIRO_FORMAT_RGB24, 1, 1));
   ContextPtr cr(cairo_create(surface.get()));

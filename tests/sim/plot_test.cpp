@@ -423,11 +423,171 @@ TEST(PlotTicks, NiceTicksAreMultiplesOfOneTwoOrFive) {
     EXPECT_LE(v, 98765.4);
     EXPECT_EQ(std::fmod(v, 10000.0), 0.0) << v;
   }
-  EXPECT_TRUE(NiceTicks(1, 1, 5).empty());
+  EXPECT_TRUE(NiceTicks(2, 1, 5).empty());
   EXPECT_TRUE(NiceTicks(kNaN, 1, 5).empty());
   EXPECT_TRUE(NiceTicks(0, kInf, 5).empty());
-  // A range too narrow for distinct multiples far from zero yields no ticks rather than garbage.
-  EXPECT_LE(NiceTicks(1e16, 1e16 + 2, 5).size(), 3u);
+}
+
+// Ticks strictly increasing, distinct, at least 3 of them.
+void ExpectSeveralTicks(const std::vector<double>& t, const std::string& what) {
+  EXPECT_GE(t.size(), 3u) << what;
+  for (std::size_t i = 1; i < t.size(); ++i) EXPECT_LT(t[i - 1], t[i]) << what << " at " << i;
+}
+
+// Issue 15: the steering panel's axis had the one tick 0 (-25..30 deg with room for 2 ticks: a
+// step of 50). Whatever the range, an axis gets at least 3 ticks.
+TEST(PlotTicks, EveryRangeGetsAtLeastThreeTicks) {
+  // Normal ranges with little room.
+  ExpectSeveralTicks(NiceTicks(-25, 30, 2), "-25..30, room for 2");
+  EXPECT_EQ(NiceTicks(-25, 30, 2), (std::vector<double>{-20, 0, 20}));  // step 50 -> 20
+  ExpectSeveralTicks(NiceTicks(-12, 3, 1), "-12..3, room for 1");
+  ExpectSeveralTicks(NiceTicks(0, 1, 0), "0..1, no room");
+  ExpectSeveralTicks(NiceTicks(0.31, 0.52, 2), "0.31..0.52");
+  for (double v : NiceTicks(0.31, 0.52, 2)) {
+    EXPECT_GE(v, 0.31);
+    EXPECT_LE(v, 0.52);
+  }
+  // Zero ranges: widened as the automatic limits are (+-0.5 at 0, +-10% elsewhere).
+  ExpectSeveralTicks(NiceTicks(0, 0, 5), "0..0");
+  ExpectSeveralTicks(NiceTicks(0, 0, 2), "0..0, room for 2");
+  EXPECT_EQ(NiceTicks(0, 0, 2), (std::vector<double>{-0.5, 0, 0.5}));
+  ExpectSeveralTicks(NiceTicks(7, 7, 2), "7..7");
+  ExpectSeveralTicks(NiceTicks(-3e-20, -3e-20, 4), "-3e-20..-3e-20");
+  // Tiny ranges: resolvable ones keep their own range; one too narrow for distinct multiples far
+  // from zero is widened like a zero range rather than left without ticks.
+  ExpectSeveralTicks(NiceTicks(0, 1e-9, 2), "0..1e-9");
+  for (double v : NiceTicks(0, 1e-9, 2)) EXPECT_LE(v, 1e-9);
+  ExpectSeveralTicks(NiceTicks(1.0, 1.0 + 1e-9, 2), "1..1+1e-9");
+  ExpectSeveralTicks(NiceTicks(1.0, 1.0 + 1e-15, 5), "1..1+1e-15");
+  ExpectSeveralTicks(NiceTicks(1e16, 1e16 + 2, 5), "1e16..1e16+2");
+}
+
+// The same through a figure: short panels (the scenario figure's rows) with all-zero, tiny,
+// constant and ordinary data each get at least 3 ticks on both axes, inside their limits.
+TEST(PlotAxes, EveryPanelOfAFigureHasAtLeastThreeTicks) {
+  Figure fig(1800, 1500, 4, 2);
+  fig.SetRowWeights({1.6, 1.0, 1.0, 1.0});
+  const std::vector<double> t = {0, 10, 20, 30, 42};
+  const std::vector<std::vector<double>> data = {{0, 0, 0, 0, 0},                // zero
+                                                 {0, 1e-13, -2e-13, 0, 1e-13},   // tiny around 0
+                                                 {1, 1 + 1e-14, 1, 1, 1},        // tiny far from 0
+                                                 {7, 7, 7, 7, 7},                // constant
+                                                 {-25, 30, -10, 4, 0},           // steering [deg]
+                                                 {0.31, 0.52, 0.4, 0.5, 0.33},   // ordinary
+                                                 {-1e-6, 3e-6, 0, 1e-6, 2e-6}};  // small
+  // Rows 1 to 3 two panels each, the last one across row 0.
+  const std::array<std::array<int, 3>, 7> cells = {
+      {{1, 0, 1}, {1, 1, 1}, {2, 0, 1}, {2, 1, 1}, {3, 0, 1}, {3, 1, 1}, {0, 0, 2}}};
+  std::vector<Axes*> axes;
+  for (std::size_t i = 0; i < data.size(); ++i) {
+    Axes& ax = fig.AddAxes(cells[i][0], cells[i][1], 1, cells[i][2]);
+    ax.Line(t, data[i]);
+    ax.SetTitle("panel");
+    axes.push_back(&ax);
+  }
+  fig.Layout();
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    const std::string what = "panel " + std::to_string(i);
+    for (const bool y : {false, true}) {
+      const std::vector<double> ticks = y ? axes[i]->YTicks() : axes[i]->XTicks();
+      const Range lim = y ? axes[i]->YLimits() : axes[i]->XLimits();
+      ExpectSeveralTicks(ticks, what + (y ? " y" : " x"));
+      for (double v : ticks) {
+        EXPECT_GE(v, lim.lo - 1e-9 * (lim.hi - lim.lo)) << what;
+        EXPECT_LE(v, lim.hi + 1e-9 * (lim.hi - lim.lo)) << what;
+      }
+    }
+  }
+  EXPECT_NO_THROW(fig.SavePng(TempPath(".png")));
+}
+
+bool BoxesOverlap(const Rect& p, const Rect& q) {
+  return p.x < q.x + q.width && q.x < p.x + p.width && p.y < q.y + q.height && q.y < p.y + p.height;
+}
+
+// Issue 15: the time labels along a path printed over each other. Labels that may be skipped are
+// kept only where they are clear of every label drawn: the boxes drawn never overlap, the first
+// one is kept, and a label that may not be skipped is always drawn.
+TEST(PlotAxes, SkippableLabelsNeverOverlap) {
+  Figure fig(600, 300);
+  Axes& ax = fig.AddAxes();
+  ax.SetXLimits(0, 100);
+  ax.SetYLimits(-10, 10);
+  const std::vector<double> xs = {0, 100}, ys = {0, 0};
+  ax.Line(xs, ys);
+  // A robot at 1 m/s labelled every second: 100 labels in 600 px, a few px apart.
+  for (int i = 0; i < 100; ++i) {
+    ax.Text(i, 0.05 * (i % 3), std::to_string(i) + " s",
+            {.offset_y = -4.0, .skip_if_overlapping = true});
+  }
+  // And where it stopped, every label at the same point.
+  for (int i = 0; i < 20; ++i) {
+    ax.Text(80, 5, std::to_string(100 + i) + " s", {.skip_if_overlapping = true});
+  }
+  ax.Text(50, 0, "must show", {.halign = HAlign::kCenter});
+  fig.Layout();
+  const std::vector<Rect> boxes = ax.TextBoxes();
+  ASSERT_GE(boxes.size(), 4u);
+  EXPECT_LT(boxes.size(), 60u);
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    EXPECT_GT(boxes[i].width, 0.0);
+    EXPECT_GT(boxes[i].height, 0.0);
+    for (std::size_t j = i + 1; j < boxes.size(); ++j) {
+      EXPECT_FALSE(BoxesOverlap(boxes[i], boxes[j])) << "boxes " << i << " and " << j;
+    }
+  }
+  // The first label (0 s, at the left edge) and the one at the stop (100 s) are kept.
+  const auto p0 = ax.ToPixel(0, 0);
+  EXPECT_TRUE(std::any_of(boxes.begin(), boxes.end(),
+                          [&](const Rect& b) { return std::abs(b.x - p0[0]) < 1.0; }));
+  const auto stop = ax.ToPixel(80, 5);
+  EXPECT_EQ(std::count_if(boxes.begin(), boxes.end(),
+                          [&](const Rect& b) { return std::abs(b.x - stop[0]) < 1.0; }),
+            1);
+  // The one that may not be skipped: centred on x = 50.
+  const auto mid = ax.ToPixel(50, 0);
+  EXPECT_TRUE(std::any_of(boxes.begin(), boxes.end(), [&](const Rect& b) {
+    return std::abs(b.x + b.width / 2 - mid[0]) < 1.0;
+  }));
+  EXPECT_NO_THROW(fig.SavePng(TempPath(".png")));
+}
+
+TEST(PlotAxes, LabelsThatMayNotBeSkippedAreAllDrawn) {
+  Figure fig(400, 300);
+  Axes& ax = fig.AddAxes();
+  ax.SetXLimits(0, 10);
+  ax.SetYLimits(0, 10);
+  for (int i = 0; i < 5; ++i) ax.Text(5, 5, "same place");
+  ax.Text(50, 5, "outside the plot");
+  fig.Layout();
+  EXPECT_EQ(ax.TextBoxes().size(), 5u);
+}
+
+// Issue 15: two panels of the scenario figure were both "(d)". Lettered by the figure, panels get
+// (a), (b), ... in reading order whatever order they were added in, each letter once.
+TEST(PlotFigure, PanelLettersFollowTheReadingOrderAndAreUnique) {
+  Figure fig(800, 900, 3, 2);
+  fig.SetPanelLetters(true);
+  Axes& bottom_right = fig.AddAxes(2, 1);
+  Axes& top = fig.AddAxes(0, 0, 1, 2);
+  Axes& middle_left = fig.AddAxes(1, 0);
+  Axes& bottom_left = fig.AddAxes(2, 0);
+  Axes& middle_right = fig.AddAxes(1, 1);
+  top.SetTitle("motion");
+  middle_left.SetTitle("heading");
+  middle_right.SetTitle("speeds");
+  bottom_left.SetTitle("inputs");
+  // bottom_right has no title: the letter alone.
+  fig.Layout();
+  EXPECT_EQ(top.DrawnTitle(), "(a) motion");
+  EXPECT_EQ(middle_left.DrawnTitle(), "(b) heading");
+  EXPECT_EQ(middle_right.DrawnTitle(), "(c) speeds");
+  EXPECT_EQ(bottom_left.DrawnTitle(), "(d) inputs");
+  EXPECT_EQ(bottom_right.DrawnTitle(), "(e)");
+  fig.SetPanelLetters(false);
+  fig.Layout();
+  EXPECT_EQ(top.DrawnTitle(), "motion");
+  EXPECT_EQ(bottom_right.DrawnTitle(), "");
 }
 
 TEST(PlotGeometry, OrientedRectangleCornersAreCounterClockwise) {

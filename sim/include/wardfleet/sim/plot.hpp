@@ -106,6 +106,11 @@ struct TextStyle {
   VAlign valign = VAlign::kBottom;
   double offset_x = 0.0;  ///< px, +x right
   double offset_y = 0.0;  ///< px, +y up
+  /// Left out when its box would overlap the box of another annotation: of the axes' texts, every
+  /// one without this is drawn, then those with it in the order they were added, each only if it
+  /// is clear of all drawn so far. For labels that may be thinned out, such as time marks along a
+  /// path: the ones that fit are kept, the first ones first.
+  bool skip_if_overlapping = false;
 };
 
 /// Where the legend goes. kBest picks the inside position that covers the least data. The two
@@ -135,8 +140,11 @@ struct Rect {
   double height = 0.0;
 };
 
-/// Up to about `max_count` "nice" tick values (multiples of 1, 2 or 5 x 10^k) inside [lo, hi].
-/// Empty when lo, hi are not finite or hi <= lo.
+/// "Nice" tick values (multiples of 1, 2 or 5 x 10^k) inside [lo, hi]: up to about `max_count`
+/// of them, but never fewer than 3, so that every axis reads whatever its range. A zero or
+/// vanishing range (hi - lo below 1e-12 of the values) is first widened the way the automatic
+/// limits widen it: to the value +-10%, or +-0.5 around 0. Empty when lo, hi are not finite or
+/// hi < lo.
 std::vector<double> NiceTicks(double lo, double hi, int max_count);
 
 /// The four corners, counter-clockwise, of the rectangle centred at (cx, cy) with `length` along
@@ -176,6 +184,7 @@ struct AxesState {
   std::vector<Item> items;      // drawn in insertion order: the caller controls what is on top
   std::vector<TextItem> texts;  // drawn after all items, so labels stay readable
   std::string title, xlabel, ylabel;
+  std::string letter;  // "(c)", set by Figure::Layout when the figure letters its panels
   std::optional<Range> xlim, ylim;
   bool equal_aspect = false;
   bool grid = true;
@@ -192,6 +201,8 @@ struct AxesState {
   double ytick_label_width = 0.0;
   double needed_height = 0.0;  // of the cell, for an equal-aspect box
   double legend_outside_width = 0.0, legend_above_height = 0.0;
+  std::vector<bool> text_shown;  // per text: inside the plot and not skipped for an overlap
+  std::vector<Rect> text_boxes;  // per text: its box in pixels
 };
 }  // namespace detail
 
@@ -240,6 +251,15 @@ class Axes {
   /// the image pixel of a data point. Throw std::logic_error otherwise.
   Rect PlotArea() const;
   std::array<double, 2> ToPixel(double x, double y) const;
+  /// After Figure::Layout, as PlotArea: the tick values drawn on each axis.
+  std::vector<double> XTicks() const;
+  std::vector<double> YTicks() const;
+  /// After Figure::Layout, as PlotArea: the pixel boxes of the annotations that will be drawn, in
+  /// the order they were added (texts outside the plot, or skipped for an overlap, are not in it).
+  std::vector<Rect> TextBoxes() const;
+  /// After Figure::Layout, as PlotArea: the title as drawn, with the panel's letter when the
+  /// figure letters its panels ("(c) heading").
+  std::string DrawnTitle() const;
 
  private:
   friend class Figure;
@@ -265,6 +285,10 @@ class Figure {
   Axes& AddAxes(int row = 0, int col = 0, int rowspan = 1, int colspan = 1);
 
   void SetTitle(std::string title);
+  /// On: every panel's title starts with its letter, (a), (b), (c), ... in reading order (by the
+  /// row, then the column, of its top-left cell; panels in the same cell in the order added), so
+  /// that no two panels share a letter and none is skipped. Default off.
+  void SetPanelLetters(bool on);
   /// Relative row heights / column widths; default all 1. Throws std::invalid_argument unless
   /// there is one positive finite weight per row (column).
   void SetRowWeights(std::vector<double> weights);
@@ -291,6 +315,7 @@ class Figure {
 
   int width_ = 0, height_ = 0, rows_ = 1, cols_ = 1;
   std::string title_;
+  bool panel_letters_ = false;
   std::vector<double> row_weights_, col_weights_;
   std::optional<double> font_scale_;
   std::vector<std::unique_ptr<Axes>> axes_;  // unique_ptr: AddAxes hands out stable references
