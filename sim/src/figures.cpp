@@ -32,9 +32,17 @@ std::string Seconds(double t) {
   return buf;
 }
 
+// Where a moving obstacle was at time t.
+struct TimeMark {
+  double x = 0.0, y = 0.0;
+  double t = 0.0;
+};
+
 // Walls, the reference, obstacles (static once; moving ones at the footprint times with their
-// track) and the robot's path with footprints every kFootprintEvery seconds.
-void DrawWorld(plot::Axes& ax, const RunResult& run) {
+// track). Returns the moving obstacles' time marks, for LabelObstacles once the robots' own time
+// labels are in: where labels crowd, the robot's are the ones kept (plot::TextStyle,
+// skip_if_overlapping).
+std::vector<TimeMark> DrawWorld(plot::Axes& ax, const RunResult& run) {
   const Scenario& sc = run.scenario;
   for (const auto& wall : sc.walls) {
     std::vector<double> xs, ys;
@@ -54,6 +62,7 @@ void DrawWorld(plot::Axes& ax, const RunResult& run) {
       LineStyle{
           .color = Color::Grey(), .width = 1.0, .dash = plot::Dash::kDashed, .label = "reference"});
   const double t_end = run.steps.empty() ? 0.0 : run.steps.back().t;
+  std::vector<TimeMark> marks;
   bool labelled = false;
   for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
     const ObstacleSpec& o = sc.obstacles[i];
@@ -72,10 +81,7 @@ void DrawWorld(plot::Axes& ax, const RunResult& run) {
         std::vector<std::array<double, 2>> pts;
         for (const Vec2& v : poly.vertices()) pts.push_back({v.x(), v.y()});
         ax.Polygon(pts, style);
-        if (label_time) {
-          ax.Text(active[k].pose.x, active[k].pose.y, Seconds(t),
-                  plot::TextStyle{.color = Color::Green(), .offset_x = 8.0});
-        }
+        if (label_time) marks.push_back({active[k].pose.x, active[k].pose.y, t});
       }
     };
     if (!moving) {
@@ -99,6 +105,14 @@ void DrawWorld(plot::Axes& ax, const RunResult& run) {
       draw_at(t, true);
     }
   }
+  return marks;
+}
+
+void LabelObstacles(plot::Axes& ax, const std::vector<TimeMark>& marks) {
+  for (const TimeMark& m : marks) {
+    ax.Text(m.x, m.y, Seconds(m.t),
+            plot::TextStyle{.color = Color::Green(), .offset_x = 8.0, .skip_if_overlapping = true});
+  }
 }
 
 void DrawRobot(plot::Axes& ax, const RunResult& run, Color color, const std::string& label,
@@ -116,7 +130,8 @@ void DrawRobot(plot::Axes& ax, const RunResult& run, Color color, const std::str
                PolygonStyle{.fill = color.WithAlpha(0.08), .stroke = color, .stroke_width = 1.0});
     if (time_labels) {
       ax.Text(s.state[0], s.state[1], Seconds(s.t),
-              plot::TextStyle{.color = color, .size = 0.0, .offset_y = -4.0});
+              plot::TextStyle{
+                  .color = color, .size = 0.0, .offset_y = -4.0, .skip_if_overlapping = true});
     }
   }
   if (run.summary.collision) {
@@ -156,7 +171,7 @@ std::string MotionTitle(const RunResult& run) {
   const RunSummary& s = run.summary;
   char buf[192];
   std::snprintf(buf, sizeof buf,
-                "(a) motion, footprint every 2 s: clearance %.2f m to obstacles (green), %.2f m "
+                "motion, footprint every 2 s: clearance %.2f m to obstacles (green), %.2f m "
                 "to walls; max |speed difference| %.3f m/s",
                 s.min_clearance_obstacles, s.min_clearance_walls, s.max_speed_difference);
   return buf;
@@ -167,6 +182,7 @@ std::string MotionTitle(const RunResult& run) {
 void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
   plot::Figure fig(1800, 1500, 4, 2);
   fig.SetTitle(Title(run));
+  fig.SetPanelLetters(true);
   fig.SetRowWeights({1.6, 1.0, 1.0, 1.0});
   const auto t = Column(run, [](const StepLog& s) { return s.t; });
   const controller::MpcSettings& limits = run.scenario.controller;
@@ -176,19 +192,20 @@ void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
   world.SetXLabel("X [m]");
   world.SetYLabel("Y [m]");
   world.SetEqualAspect(true);
-  DrawWorld(world, run);
+  const std::vector<TimeMark> marks = DrawWorld(world, run);
   DrawRobot(world, run, Color::Blue(), "robot C.G.", true);
+  LabelObstacles(world, marks);
   world.SetLegend(true, plot::LegendPosition::kOutsideRight);
 
   plot::Axes& heading = fig.AddAxes(1, 0);
-  heading.SetTitle("(b) heading");
+  heading.SetTitle("heading");
   heading.SetXLabel("t [s]");
   heading.SetYLabel("theta [deg]");
   heading.Line(t, Column(run, [](const StepLog& s) { return s.state[2] * kDeg; }),
                LineStyle{.color = Color::Blue(), .label = "theta"});
 
   plot::Axes& speeds = fig.AddAxes(1, 1);
-  speeds.SetTitle("(c) wheel speeds");
+  speeds.SetTitle("wheel speeds");
   speeds.SetXLabel("t [s]");
   speeds.SetYLabel("[m/s]");
   speeds.Line(t, Column(run, [](const StepLog& s) { return s.state[3]; }),
@@ -202,7 +219,7 @@ void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
   speeds.SetLegend(true);
 
   plot::Axes& accel = fig.AddAxes(2, 0);
-  accel.SetTitle("(d) inputs: wheel accelerations");
+  accel.SetTitle("inputs: wheel accelerations");
   accel.SetXLabel("t [s]");
   accel.SetYLabel("[m/s^2]");
   accel.Line(t, Column(run, [](const StepLog& s) { return s.input[0]; }),
@@ -212,7 +229,7 @@ void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
   accel.SetLegend(true);
 
   plot::Axes& steer = fig.AddAxes(2, 1);
-  steer.SetTitle("(d) inputs: steering angles");
+  steer.SetTitle("inputs: steering angles");
   steer.SetXLabel("t [s]");
   steer.SetYLabel("[deg]");
   steer.Line(t, Column(run, [](const StepLog& s) { return s.input[2] * kDeg; }),
@@ -222,7 +239,7 @@ void WriteRunFigure(const RunResult& run, const std::filesystem::path& path) {
   steer.SetLegend(true);
 
   plot::Axes& diff = fig.AddAxes(3, 0);
-  diff.SetTitle("(e) wheel speed difference v_f cos(delta_f) - v_r cos(delta_r)");
+  diff.SetTitle("wheel speed difference v_f cos(delta_f) - v_r cos(delta_r)");
   diff.SetXLabel("t [s]");
   diff.SetYLabel("[m/s]");
   diff.Line(t, Column(run, [](const StepLog& s) { return s.speed_difference; }),
@@ -258,18 +275,19 @@ void WriteComparisonFigure(const std::vector<const RunResult*>& runs,
                ": the controller variants compared (the panels of "
                "the paper's Fig. 8)");
   fig.SetRowWeights({1.6, 1.0, 1.0});
+  fig.SetPanelLetters(true);
   plot::Axes& world = fig.AddAxes(0, 0);
-  world.SetTitle("(a) motion, footprints every 2 s");
+  world.SetTitle("motion, footprints every 2 s");
   world.SetXLabel("X [m]");
   world.SetYLabel("Y [m]");
   world.SetEqualAspect(true);
-  DrawWorld(world, *runs.front());
+  const std::vector<TimeMark> marks = DrawWorld(world, *runs.front());
   plot::Axes& diff = fig.AddAxes(1, 0);
-  diff.SetTitle("(b) wheel speed difference");
+  diff.SetTitle("wheel speed difference");
   diff.SetXLabel("t [s]");
   diff.SetYLabel("[m/s]");
   plot::Axes& heading = fig.AddAxes(2, 0);
-  heading.SetTitle("(c) heading");
+  heading.SetTitle("heading");
   heading.SetXLabel("t [s]");
   heading.SetYLabel("[deg]");
   const Color colors[] = {Color::Blue(), Color::Vermillion(), Color::Purple(), Color::Orange()};
@@ -286,6 +304,7 @@ void WriteComparisonFigure(const std::vector<const RunResult*>& runs,
     heading.Line(t, Column(run, [](const StepLog& s) { return s.state[2] * kDeg; }),
                  LineStyle{.color = c, .label = label});
   }
+  LabelObstacles(world, marks);
   DrawSpeedDifferenceBound(diff, runs.front()->scenario.controller.speed_difference_bound);
   world.SetLegend(true, plot::LegendPosition::kOutsideRight);
   diff.SetLegend(true);

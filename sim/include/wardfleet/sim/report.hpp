@@ -24,8 +24,9 @@ nlohmann::json Finite(double v);
 /// chosen_shift, qp_iterations. Throws std::runtime_error naming the path when it cannot write.
 void WriteCsv(const RunResult& run, const std::filesystem::path& path);
 
-/// The run's figure (Fig. 6/7 panels): (a) trajectory with footprints, obstacles and walls,
-/// (b) heading, (c) wheel speeds, (d) inputs, (e) wheel speed difference. PNG.
+/// The run's figure (Fig. 6/7 panels), lettered by the figure: (a) trajectory with footprints,
+/// obstacles and walls, (b) heading, (c) wheel speeds, (d) wheel accelerations, (e) steering
+/// angles, (f) wheel speed difference, (g) lateral deviation and the candidate in use. PNG.
 void WriteRunFigure(const RunResult& run, const std::filesystem::path& path);
 
 /// Fig. 8: several runs of one scenario overlaid (motion, speed difference, heading). PNG.
