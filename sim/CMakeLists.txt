@@ -4,6 +4,7 @@ wardfleet_module(sim
     src/fleet_runner.cpp
     src/dds_sim.cpp
     src/isn_sensor.cpp
+    src/json_output.cpp
     src/people.cpp
     src/plot.cpp
     src/reference_path.cpp

@@ -74,6 +74,7 @@ wardfleet_tests(sim
     sim/closed_loop_test.cpp
     sim/dds_sim_test.cpp
     sim/firmware_test.cpp
+    sim/json_output_test.cpp
     sim/people_test.cpp
     sim/plot_test.cpp
     sim/reference_path_test.cpp

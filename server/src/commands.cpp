@@ -15,6 +15,7 @@
 #include "simulate_command.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/sim/fleet_runner.hpp"
+#include "wardfleet/sim/json_output.hpp"
 #include "wardfleet/sim/report.hpp"
 #include "wardfleet/sim/runner.hpp"
 #include "wardfleet/sim/scenario.hpp"
@@ -59,7 +60,7 @@ sim::RunResult RunOne(const sim::Scenario& scenario, const fs::path& out_dir,
       sim::WriteCsv(run, out_dir / (stem + ".csv"));
       sim::WriteRunFigure(run, out_dir / (stem + ".png"));
       std::ofstream(out_dir / (stem + "_summary.json"))
-          << sim::SummaryJson(run.summary).dump(2) << '\n';
+          << sim::DumpJson(sim::SummaryJson(run.summary), 2) << '\n';
     }
   } catch (const std::runtime_error& e) {
     throw OutputError(e.what());
@@ -126,7 +127,7 @@ int FleetScenarioRun(const sim::Scenario& scenario, const std::string& out, bool
     fs::create_directories(out, ec);
     const fs::path path = fs::path(out) / (scenario.name + "_fleet_summary.json");
     std::ofstream file(path);
-    file << summary.dump(2) << '\n';
+    file << sim::DumpJson(summary, 2) << '\n';
     if (ec || !file) {
       std::fprintf(stderr, "wardfleet: error: cannot write %s\n", path.string().c_str());
       return kExitOutputFailed;
@@ -140,7 +141,7 @@ int FleetScenarioRun(const sim::Scenario& scenario, const std::string& out, bool
     }
   }
   if (json) {
-    std::cout << summary.dump() << std::endl;
+    std::cout << sim::DumpJson(summary) << std::endl;
   } else {
     PrintFleetTable(run.summary);
   }
@@ -164,7 +165,7 @@ int ScenarioRun(const std::string& file, const std::string& out, bool json,
   try {
     const sim::RunResult run = RunOne(scenario, out, dump_qp);
     if (json) {
-      std::cout << sim::SummaryJson(run.summary).dump() << std::endl;
+      std::cout << sim::DumpJson(sim::SummaryJson(run.summary)) << std::endl;
     } else {
       PrintTableHeader();
       PrintTableRow(run.summary);
@@ -208,7 +209,7 @@ int Paper(const std::string& scenarios_dir, const std::string& out) {
       for (const auto& r : runs) ptrs.push_back(&r);
       sim::WriteComparisonFigure(ptrs, fs::path(out) / (base.name + "_comparison.png"));
     }
-    std::ofstream(fs::path(out) / "summary.json") << all.dump(2) << '\n';
+    std::ofstream(fs::path(out) / "summary.json") << sim::DumpJson(all, 2) << '\n';
   } catch (const std::runtime_error& e) {
     std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
     return kExitOutputFailed;

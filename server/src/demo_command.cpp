@@ -29,6 +29,7 @@
 #include "wardfleet/server/child_process.hpp"
 #include "wardfleet/server/demo_facility.hpp"
 #include "wardfleet/server/run_stats.hpp"
+#include "wardfleet/sim/json_output.hpp"
 #include "wardfleet/sim/truth.hpp"
 
 namespace wardfleet::server {
@@ -85,7 +86,7 @@ void WriteReplay(const fs::path& path, const map::Facility& facility,
 <input id="slider" type="range" min="0" value="0" style="width:60%"> <span id="time"></span></div>
 <canvas id="c" width="1400" height="800"></canvas><div id="info"></div>
 <script>
-const D = )" << data.dump() << R"(;
+const D = )" << sim::DumpJson(data) << R"(;
 const cv = document.getElementById('c'), g = cv.getContext('2d');
 let minx=1e9,miny=1e9,maxx=-1e9,maxy=-1e9;
 for (const p of D.outline) {minx=Math.min(minx,p[0]);maxx=Math.max(maxx,p[0]);miny=Math.min(miny,p[1]);maxy=Math.max(maxy,p[1]);}
@@ -420,13 +421,13 @@ int Demo(const DemoOptions& o) {
   }
   try {
     WriteReplay(replay, facility, samples, summary);
-    std::ofstream(summary_path) << summary.dump(2) << '\n';
+    std::ofstream(summary_path) << sim::DumpJson(summary, 2) << '\n';
   } catch (const std::runtime_error& e) {
     std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
     return kExitOutputFailed;
   }
   if (o.json) {
-    std::printf("%s\n", summary.dump().c_str());
+    std::printf("%s\n", sim::DumpJson(summary).c_str());
     return 0;
   }
   std::printf("\n%-10s %-5s %9s %7s %9s %8s %8s %9s %9s\n", "robot", "kind", "dist_m", "goals",

@@ -23,6 +23,7 @@
 #include "wardfleet/fleet/job.hpp"
 #include "wardfleet/proto/dds.hpp"
 #include "wardfleet/server/validation.hpp"
+#include "wardfleet/sim/json_output.hpp"
 
 namespace wardfleet::server {
 
@@ -141,14 +142,14 @@ int AskAndReport(std::uint32_t domain, proto::Topic topic, const Msg& msg, const
   if (!reply) {
     if (json) {
       std::printf("%s\n",
-                  nlohmann::ordered_json{{"accepted", false}, {"reason", NoServer(domain, timeout)}}
-                      .dump()
+                  sim::DumpJson(nlohmann::ordered_json{{"accepted", false},
+                                                       {"reason", NoServer(domain, timeout)}})
                       .c_str());
     }
     Error(NoServer(domain, timeout));
     return kExitNoServer;
   }
-  if (json) std::printf("%s\n", ReplyJson(*reply).dump().c_str());
+  if (json) std::printf("%s\n", sim::DumpJson(ReplyJson(*reply)).c_str());
   if (!reply->accepted) {
     Error(rejected_prefix + "rejected: " + TextOf(reply->reason));
     return kExitBadInput;
@@ -482,9 +483,11 @@ int Jobs(const JobsOptions& o) {
         if (o.json && !o.watch) {
           nlohmann::ordered_json all = nlohmann::ordered_json::array();
           for (const auto& [id, s] : jobs) all.push_back(StatusJson(s));
-          std::printf("%s\n", nlohmann::ordered_json{{"jobs", all}}.dump().c_str());
+          std::printf("%s\n", sim::DumpJson(nlohmann::ordered_json{{"jobs", all}}).c_str());
         } else if (o.json) {
-          for (const auto& [id, s] : jobs) std::printf("%s\n", StatusJson(s).dump().c_str());
+          for (const auto& [id, s] : jobs) {
+            std::printf("%s\n", sim::DumpJson(StatusJson(s)).c_str());
+          }
         } else {
           std::printf("%zu jobs on domain %u\n", jobs.size(), o.domain);
           if (!jobs.empty()) PrintHeader();
@@ -493,7 +496,7 @@ int Jobs(const JobsOptions& o) {
       },
       [&](const wardfleet_msg_JobStatus& s) {
         if (o.json) {
-          std::printf("%s\n", StatusJson(s).dump().c_str());
+          std::printf("%s\n", sim::DumpJson(StatusJson(s)).c_str());
         } else {
           PrintRow(s);
         }
@@ -520,9 +523,9 @@ int Alarms(const AlarmsOptions& o) {
         if (o.json && !o.watch) {
           nlohmann::ordered_json all = nlohmann::ordered_json::array();
           for (const auto* a : shown) all.push_back(AlarmJson(*a));
-          std::printf("%s\n", nlohmann::ordered_json{{"alarms", all}}.dump().c_str());
+          std::printf("%s\n", sim::DumpJson(nlohmann::ordered_json{{"alarms", all}}).c_str());
         } else if (o.json) {
-          for (const auto* a : shown) std::printf("%s\n", AlarmJson(*a).dump().c_str());
+          for (const auto* a : shown) std::printf("%s\n", sim::DumpJson(AlarmJson(*a)).c_str());
         } else {
           std::printf("%zu %salarms on domain %u\n", shown.size(), o.all ? "" : "open ",
                       o.domain);
@@ -531,7 +534,7 @@ int Alarms(const AlarmsOptions& o) {
       },
       [&](const wardfleet_msg_FleetAlarm& a) {
         if (o.json) {
-          std::printf("%s\n", AlarmJson(a).dump().c_str());
+          std::printf("%s\n", sim::DumpJson(AlarmJson(a)).c_str());
         } else {
           PrintAlarm(a);
         }

@@ -40,6 +40,7 @@
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/planner/trajectory.hpp"
 #include "wardfleet/sim/fleet_runner.hpp"
+#include "wardfleet/sim/json_output.hpp"
 #include "wardfleet/sim/plot.hpp"
 
 namespace wardfleet::server {
@@ -910,7 +911,8 @@ int MapPlaces(const std::string& facility_file, bool json) {
                         {"heading", p.pose.heading},
                         {"room", p.room}});
     }
-    std::cout << nlohmann::ordered_json{{"facility", facility.name}, {"places", places}}.dump()
+    std::cout << sim::DumpJson(
+                     nlohmann::ordered_json{{"facility", facility.name}, {"places", places}})
               << '\n';
     return 0;
   }
@@ -977,7 +979,7 @@ int Route(const RouteOptions& options) {
     nlohmann::ordered_json path = nlohmann::ordered_json::array();
     for (const Pose2& p : r.poses) path.push_back(PoseJson(p));
     j["path"] = std::move(path);
-    std::cout << j.dump() << '\n';
+    std::cout << sim::DumpJson(j) << '\n';
   } else {
     std::printf("route %s -> %s: %s (%.1f x %.1f m), facility %s, seed %u\n", from.text.c_str(),
                 to.text.c_str(), options.robot.c_str(), footprint.length, footprint.width,

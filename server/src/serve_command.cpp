@@ -57,6 +57,7 @@
 #include "wardfleet/server/speed_limit.hpp"
 #include "wardfleet/server/stuck_watch.hpp"
 #include "wardfleet/server/validation.hpp"
+#include "wardfleet/sim/json_output.hpp"
 #include "worker_pool.hpp"
 
 namespace wardfleet::server {
@@ -1551,7 +1552,7 @@ void Server::WriteStats() {
   j["goals_total"] = total;
   j["robots"] = robots;
   std::ofstream f(options_.stats_file);
-  f << j.dump(2) << '\n';
+  f << sim::DumpJson(j, 2) << '\n';
   if (!f) spdlog::error("event=stats_failed path={}", options_.stats_file);
 }
 

@@ -11,6 +11,7 @@
 
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/planner/planner.hpp"
+#include "wardfleet/sim/json_output.hpp"
 #include "wardfleet/sim/ward_sim.hpp"
 
 namespace wardfleet::server {
@@ -111,7 +112,7 @@ int RunSimulate(SimulateArguments& a) {
     }
   }
   if (a.json) {
-    std::cout << sim::WardSimJson(r, a.with_jobs).dump(2) << '\n';
+    std::cout << sim::DumpJson(sim::WardSimJson(r, a.with_jobs), 2) << '\n';
     return 0;
   }
   std::printf("ward simulation: %s, seed %u, %d beds + %d carts, %s allocation\n",

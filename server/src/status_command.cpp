@@ -20,6 +20,7 @@
 #include "map_commands.hpp"
 #include "wardfleet/proto/dds.hpp"
 #include "wardfleet/server/validation.hpp"
+#include "wardfleet/sim/json_output.hpp"
 
 namespace wardfleet::server {
 
@@ -161,7 +162,9 @@ int Status(const StatusOptions& options) {
         if (options.json) {
           nlohmann::json all = nlohmann::json::array();
           for (const auto& [id, l] : latest) all.push_back(ToJson(l, now));
-          std::printf("%s\n", (all.size() == 1 ? all[0] : nlohmann::json{{"servers", all}}).dump().c_str());
+          std::printf(
+              "%s\n",
+              sim::DumpJson(all.size() == 1 ? all[0] : nlohmann::json{{"servers", all}}).c_str());
           std::fflush(stdout);
         } else {
           if (options.watch && printed) std::printf("\n");

@@ -131,7 +131,7 @@ void QpDumper::Flush() {
   j["step"] = step_;
   j["t"] = t_;
   j["qps"] = std::move(qps_);
-  out << j.dump() << '\n';
+  out << j.dump() << '\n';  // not DumpJson: full precision, to solve the same QP again
   if (!out) throw std::runtime_error("cannot write " + path.string());
   qps_ = nlohmann::json::array();
   step_ = -1;

@@ -277,7 +277,7 @@ TEST(CliRoute, TheSameRouteTwiceIsTheSamePath) {
   ASSERT_EQ(b.status, 0) << b.all();
   const nlohmann::json ja = ParseJson(a), jb = ParseJson(b);
   ASSERT_FALSE(ja["path"].empty());
-  EXPECT_EQ(ja["path"], jb["path"]);  // bit for bit: the JSON prints doubles round-trip exact
+  EXPECT_EQ(ja["path"], jb["path"]);  // digit for digit, as printed (13 significant digits)
   EXPECT_EQ(ja["length"], jb["length"]);
   EXPECT_EQ(ja["duration"], jb["duration"]);
 }
