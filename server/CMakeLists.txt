@@ -12,6 +12,7 @@ wardfleet_module(server
     src/stuck_watch.cpp
     src/delay.cpp
     src/isn_health.cpp
+    src/progress.cpp
     src/speed_limit.cpp
     src/run_stats.cpp
     src/worker_pool.cpp

@@ -96,6 +96,7 @@ wardfleet_tests(server_units
     server/stuck_watch_test.cpp
     server/delay_test.cpp
     server/isn_health_test.cpp
+    server/progress_test.cpp
   LIBRARIES wardfleet::server)
 
 # End to end: serve and sim as separate processes over loopback, in real time (docs/server.md).

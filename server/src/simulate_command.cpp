@@ -1,6 +1,7 @@
 #include "simulate_command.hpp"
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -11,6 +12,7 @@
 
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/planner/planner.hpp"
+#include "wardfleet/server/progress.hpp"
 #include "wardfleet/sim/json_output.hpp"
 #include "wardfleet/sim/ward_sim.hpp"
 
@@ -28,7 +30,22 @@ struct SimulateArguments {
   std::string events_path;
   bool json = false;
   bool with_jobs = false;
+  bool quiet = false;  // no progress lines on standard error
 };
+
+// Progress on standard error about every 5 s of wall time, for a run that takes a minute or
+// more. The clock for it is read here, at the command line: the simulation only calls this once
+// per simulated second and reads nothing back, so the run is the same with it or without
+// (--quiet).
+sim::WardSimProgressFn ProgressOnStandardError() {
+  using Clock = ProgressThrottle::Clock;
+  return [throttle = ProgressThrottle(Clock::now(), std::chrono::seconds(5))](
+             const sim::WardSimProgress& p) mutable {
+    if (!throttle.Due(Clock::now())) return;
+    std::fprintf(stderr, "%s\n", SimulateProgressLine(p).c_str());
+    std::fflush(stderr);
+  };
+}
 
 // "bed_2@300" or "bed_2@300+120": the robot goes offline at 300 s (for 120 s).
 void ParseOffline(const std::string& text, sim::WardSimSettings& s) {
@@ -93,7 +110,8 @@ int RunSimulate(SimulateArguments& a) {
   planner::SeedOmpl(s.seed);
   sim::WardSimResult r;
   try {
-    r = sim::SimulateWard(facility, s);
+    r = sim::SimulateWard(facility, s,
+                          a.quiet ? sim::WardSimProgressFn() : ProgressOnStandardError());
   } catch (const std::invalid_argument& e) {
     std::cerr << "wardfleet: error: " << e.what() << '\n';
     return 2;
@@ -168,6 +186,9 @@ void AddSimulateCommand(CLI::App& app) {
                   "write every robot's state once per simulated second to this CSV file");
   cmd->add_flag("--json", args->json, "print the summary as one JSON object");
   cmd->add_flag("--jobs-detail", args->with_jobs, "with --json: every job's outcome too");
+  cmd->add_flag("--quiet", args->quiet,
+                "no progress on standard error (by default a line about every 5 s of wall time: "
+                "the simulated time reached and the jobs completed)");
   cmd->callback([args] {
     const int status = RunSimulate(*args);
     if (status == 0) throw CLI::Success();

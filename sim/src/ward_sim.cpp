@@ -32,9 +32,10 @@ using controller::State;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kTs = 0.1;      // s, the coordinator's cycle
-constexpr int kSubsteps = 10;    // plant steps per cycle
-constexpr int kCheckEvery = 2;   // contacts every 20 ms
+constexpr double kTs = 0.1;           // s, the coordinator's cycle
+constexpr int kCyclesPerSecond = 10;  // of simulated time: 1 / kTs
+constexpr int kSubsteps = 10;         // plant steps per cycle
+constexpr int kCheckEvery = 2;        // contacts every 20 ms
 
 struct SimRobot {
   std::string id;
@@ -192,7 +193,8 @@ void WardSimSettings::Validate() const {
   manager.Validate();
 }
 
-WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings& s) {
+WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings& s,
+                           const WardSimProgressFn& progress) {
   s.Validate();
   const auto wall_start = std::chrono::steady_clock::now();
   const map::WorldMap world(facility);
@@ -456,6 +458,17 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       out.events.push_back({st.t, st.robot_id, st.job_id, st.what, true});
     }
     for (fleet::FleetEvent& e : manager.TakeEvents()) out.events.push_back(std::move(e));
+    if (progress && (cycle + 1) % kCyclesPerSecond == 0) {
+      WardSimProgress p{.t = t_next,
+                        .duration = s.duration,
+                        .jobs_requested = s.jobs,
+                        .jobs_submitted = static_cast<int>(next_request),
+                        .jobs_completed = 0};
+      for (const auto& [id, job] : manager.jobs()) {
+        if (job.state == fleet::JobState::kCompleted) ++p.jobs_completed;
+      }
+      progress(p);
+    }
     // Done when every request is in and every job is final.
     if (next_request == requests.size()) {
       bool open = false;

@@ -4,6 +4,7 @@
 // ward_long_test.cpp (label long: left out of the sanitizer suite).
 
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "simulate_cli.hpp"
@@ -66,22 +67,42 @@ TEST(WardSimulation, ARobotTakenOfflineMidJobHasItsJobReassignedAndItCompletes) 
   EXPECT_EQ(s["collisions"], 0) << s["collision_events"];
 }
 
+// Issue 15: progress goes to standard error (a line about every 5 s of wall time, so this short
+// run may have none), never to standard output, and changes nothing in the run; --quiet has none.
+TEST(WardSimulation, ProgressIsOnStandardErrorAndQuietHasNone) {
+  const CliRun plain = Simulate("--robots 2 --jobs 1 --seed 3 --duration 60 --json");
+  const CliRun quiet = Simulate("--robots 2 --jobs 1 --seed 3 --duration 60 --json --quiet");
+  ASSERT_EQ(plain.status, 0) << plain.all();
+  ASSERT_EQ(quiet.status, 0) << quiet.all();
+  EXPECT_EQ(quiet.err, "");
+  std::istringstream lines(plain.err);
+  for (std::string line; std::getline(lines, line);) {
+    EXPECT_EQ(line.rfind("simulate: t = ", 0), 0u) << line;  // progress lines and nothing else
+  }
+  nlohmann::json a = nlohmann::json::parse(plain.out, nullptr, false);
+  nlohmann::json b = nlohmann::json::parse(quiet.out, nullptr, false);
+  ASSERT_TRUE(a.is_object() && b.is_object()) << plain.all() << quiet.all();
+  a.erase("wall_time_s");
+  b.erase("wall_time_s");
+  EXPECT_EQ(a, b);
+}
+
 TEST(WardSimulation, BadOptionsAreNamed) {
   CliRun r = Simulate("--offline nobody@10 --jobs 1 --duration 10");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("unknown offline robot 'nobody'"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("unknown offline robot 'nobody'"), std::string::npos) << r.all();
   r = Simulate("--offline bed_1@soon");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("--offline 'bed_1@soon'"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("--offline 'bed_1@soon'"), std::string::npos) << r.all();
   r = Simulate("--robots 7 --beds 4 --carts 4");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("--robots 7 is not --beds 4 + --carts 4"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("--robots 7 is not --beds 4 + --carts 4"), std::string::npos) << r.all();
   r = Simulate("--robots 20 --jobs 1");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("fewer than the 20 robots"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("fewer than the 20 robots"), std::string::npos) << r.all();
   r = Simulate("--facility /nonexistent/ward.yaml");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("/nonexistent/ward.yaml"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("/nonexistent/ward.yaml"), std::string::npos) << r.all();
 }
 
 // What holds today (docs/lifecycle.md, "Limits"): on seed 1, 6 robots finish 6 jobs with no

@@ -7,6 +7,7 @@
 // confirm each pickup and drop-off after a seeded dwell. Deterministic for a seed (except the wall
 // time). docs/sim.md, "Ward simulation".
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -132,11 +133,26 @@ struct WardSimResult {
   std::vector<fleet::FleetEvent> events;
 };
 
+/// Where a run has got to, for a progress report.
+struct WardSimProgress {
+  double t = 0.0;          ///< s, the simulated time reached
+  double duration = 0.0;   ///< s, the time cap (WardSimSettings::duration)
+  int jobs_requested = 0;  ///< the stream's length (WardSimSettings::jobs)
+  int jobs_submitted = 0;  ///< requests made so far
+  int jobs_completed = 0;  ///< jobs completed so far
+};
+
+/// Called by SimulateWard once per simulated second. What it does cannot change the run: it gets
+/// a copy of the figures, and the run reads nothing back. A caller that reports on the wall clock
+/// reads the clock itself (the simulation reads none).
+using WardSimProgressFn = std::function<void(const WardSimProgress&)>;
+
 /// Runs the ward. The facility must have bed bays (for transfers) or pickups (for material),
-/// and a parking, charger or other free place per robot for its home. Throws
-/// std::invalid_argument for invalid settings or a facility that cannot host the fleet (naming
-/// what is missing).
-WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings& settings);
+/// and a parking, charger or other free place per robot for its home. `progress`, when set, is
+/// called once per simulated second. Throws std::invalid_argument for invalid settings or a
+/// facility that cannot host the fleet (naming what is missing).
+WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings& settings,
+                           const WardSimProgressFn& progress = {});
 
 /// The result as JSON: jobs_total, jobs_completed, jobs_failed, jobs_unfinished, jobs_lost,
 /// deadlocks, collisions, completion_time_s {mean, p95}, utilisation {id: 0..1}, sim_time_s,
