@@ -74,6 +74,7 @@ wardfleet_tests(sim
     sim/closed_loop_test.cpp
     sim/dds_sim_test.cpp
     sim/firmware_test.cpp
+    sim/json_output_test.cpp
     sim/people_test.cpp
     sim/plot_test.cpp
     sim/reference_path_test.cpp
@@ -95,6 +96,7 @@ wardfleet_tests(server_units
     server/stuck_watch_test.cpp
     server/delay_test.cpp
     server/isn_health_test.cpp
+    server/progress_test.cpp
   LIBRARIES wardfleet::server)
 
 # End to end: serve and sim as separate processes over loopback, in real time (docs/server.md).
