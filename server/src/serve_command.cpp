@@ -1206,10 +1206,14 @@ void Server::Between(double deadline) {
       const double half = 0.5 * std::max(tr.length, tr.width) + 0.3;
       keepouts.push_back({Pose2{tr.state(map::kTrackX), tr.state(map::kTrackY), 0.0}, half, half});
     }
-    // Robots seen but not announced within the last few seconds, likewise.
+    // Robots seen but not announced within the last few seconds, likewise, until they have a
+    // pose: a robot announced but not yet online has no pose and no keep-out of its own (in the
+    // clean-clone check under 20 % packet loss a cart's returns went into the map in the 67 ms
+    // between its RobotInfo and its first odometry, and it then stood inside an obstacle).
     const double now = Now();
     std::erase_if(unannounced_, [&](const auto& e) {
-      return robots_.count(e.first) > 0 || now - e.second.t > 5.0;
+      const auto it = robots_.find(e.first);
+      return (it != robots_.end() && it->second.has_pose) || now - e.second.t > 5.0;
     });
     for (const auto& [rid, box] : unannounced_) {
       keepouts.push_back({box.pose, 0.5 * box.length + 0.25, 0.5 * box.width + 0.25});

@@ -89,11 +89,21 @@ std::optional<Invalid> Enum(std::string field, long long value, long long lo, lo
 }
 
 // An optional time (Unix s): finite and within [0, 1e11] when present.
+// A Unix time in [0, 1e11] s, or with `relative` an offset from the job's submission in
+// [-1e9, 1e9] s (about 31 years either way).
 std::optional<Invalid> OptionalTime(const std::string& flag, const bool& has,
+                                    const std::string& relative_flag, const bool& relative,
                                     const std::string& field, double t) {
   if (auto b = Bool(flag, has)) return b;
+  if (auto b = Bool(relative_flag, relative)) return b;
   if (!has) return std::nullopt;
-  return Field(field, Range(t, 0.0, 1.0e11));
+  return relative ? Field(field, Range(t, -1.0e9, 1.0e9)) : Field(field, Range(t, 0.0, 1.0e11));
+}
+// A Unix time in [0, 1e11] s (a job's status: its times are resolved).
+std::optional<Invalid> OptionalTime(const std::string& flag, const bool& has,
+                                    const std::string& field, double t) {
+  static constexpr bool kAbsolute = false;
+  return OptionalTime(flag, has, flag, kAbsolute, field, t);
 }
 
 #define WARDFLEET_CHECK(expr)            \
@@ -230,9 +240,11 @@ std::optional<Invalid> Check(const wardfleet_msg_JobRequest& m, const Validation
   WARDFLEET_CHECK(Text("requester", m.requester));
   WARDFLEET_CHECK(Text("pickup", m.pickup));
   WARDFLEET_CHECK(Text("dropoff", m.dropoff));
-  WARDFLEET_CHECK(
-      OptionalTime("has_earliest_start", m.has_earliest_start, "earliest_start", m.earliest_start));
-  WARDFLEET_CHECK(OptionalTime("has_deadline", m.has_deadline, "deadline", m.deadline));
+  WARDFLEET_CHECK(OptionalTime("has_earliest_start", m.has_earliest_start,
+                               "earliest_start_relative", m.earliest_start_relative,
+                               "earliest_start", m.earliest_start));
+  WARDFLEET_CHECK(OptionalTime("has_deadline", m.has_deadline, "deadline_relative",
+                               m.deadline_relative, "deadline", m.deadline));
   return std::nullopt;
 }
 

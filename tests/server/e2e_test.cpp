@@ -318,8 +318,13 @@ TEST(E2E, ServerKilledRobotsBrakeThenResumeWithANewServer) {
   const std::vector<std::string> goals{"robot_1=e2e_w_goal", "robot_2=e2e_e_goal"};
   ward.StartServe(goals);
   ward.StartSim({"robot_1=bed@e2e_w", "robot_2=cart@e2e_e"}, 0);
-  // Kill it while both robots drive, each 1.5 m or more from its start (x 14 and 48): the new
-  // server finds them at no place, so that their headings are ambiguous (HeadingProbe).
+  // Kill it while both robots drive, each 1.5 m or more from its start (x 14 and 48), and where
+  // each will stop after its watchdog's braking is more than 1.2 m from every place: the new
+  // server then finds them at no place (the server takes a place's heading within 1 m of it), so
+  // that their headings are ambiguous (HeadingProbe). Without the second condition a run in the
+  // clean-clone check killed the bed 0.4 m short of e2e_e_goal, and it was routed with that
+  // place's heading, no probe.
+  const std::map<std::string, double> braking{{"robot_1", 1.5}, {"robot_2", 2.0}};  // RobotParams
   ASSERT_TRUE(ward.WaitFor(
       [&] {
         const auto t = ward.Truth();
@@ -327,6 +332,12 @@ TEST(E2E, ServerKilledRobotsBrakeThenResumeWithANewServer) {
         for (const auto& r : t.back().robots) {
           if (Speed(r) < 0.5 || std::abs(r.pose.x - (r.id == "robot_1" ? 14.0 : 48.0)) < 1.5) {
             return false;
+          }
+          const double stop = Speed(r) * Speed(r) / (2.0 * braking.at(r.id)) + Speed(r) * 0.4;
+          const double sx = r.pose.x + stop * std::cos(r.pose.heading);
+          const double sy = r.pose.y + stop * std::sin(r.pose.heading);
+          for (const map::Place& p : ward.facility().places) {
+            if (std::hypot(p.pose.x - sx, p.pose.y - sy) < 1.2) return false;
           }
         }
         return true;

@@ -158,6 +158,19 @@ TEST(Validation, GoodJobRequestPasses) {
   EXPECT_FALSE(Check(m).has_value());
 }
 
+// A relative time ("+45m", "-10m") is an offset from the job's submission: negative ones pass the
+// wire check (the job manager then says the deadline has passed), Unix times may not be negative.
+TEST(Validation, ARelativeTimeMayBeNegative) {
+  wardfleet_msg_JobRequest m = GoodJobRequest();
+  m.has_deadline = true;
+  m.deadline_relative = true;
+  m.deadline = -600.0;
+  EXPECT_FALSE(Check(m).has_value());
+  m.deadline_relative = false;
+  ASSERT_TRUE(Check(m).has_value());
+  EXPECT_EQ(Check(m)->field, "deadline");
+}
+
 TEST(Validation, JobRequestFieldsAreNamed) {
   struct Case {
     void (*corrupt)(wardfleet_msg_JobRequest&);
@@ -182,6 +195,11 @@ TEST(Validation, JobRequestFieldsAreNamed) {
          std::memcpy(&m.has_deadline, &two, 1);
        },
        "has_deadline", "not a boolean"},
+      {[](auto& m) {
+         m.deadline_relative = true;
+         m.deadline = -2e9;
+       },
+       "deadline", "outside"},
   };
   for (const Case& c : cases) {
     wardfleet_msg_JobRequest m = GoodJobRequest();
