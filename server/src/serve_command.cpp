@@ -1105,7 +1105,7 @@ void Server::NoteLocalisation(Robot& r, double t) {
     now = wardfleet_msg_LOCALISATION_OFFLINE;
   } else if (!r.localiser.initialised()) {
     now = wardfleet_msg_LOCALISATION_NOT_SEEN;
-  } else if (!r.in_coordinator) {
+  } else if (!r.in_coordinator && r.probe) {
     now = wardfleet_msg_LOCALISATION_HEADING_UNKNOWN;
   }
   if (now != r.localisation) fleet_changed_ = true;
