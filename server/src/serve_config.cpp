@@ -46,7 +46,12 @@ std::vector<std::string> Assignments(const Reader& r, const Item& item) {
   return out;
 }
 
-double NonNegative(const Reader& r, const Item& item) { return r.NonNegative(item); }
+
+// How a flag's value is taken over the file's: the one member it sets.
+template <auto Member>
+void Take(const ServeOptions& from, ServeOptions& to) {
+  to.*Member = from.*Member;
+}
 
 const std::vector<Setting>& Settings() {
   static const std::vector<Setting> settings = {
@@ -56,78 +61,78 @@ const std::vector<Setting>& Settings() {
          r.Require(d >= 0 && d <= 232, i, d, "a DDS domain id in [0, 232]");
          o.domain = static_cast<std::uint32_t>(d);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.domain = f.domain; }},
+       &Take<&ServeOptions::domain>},
       {"facility", "--facility",
        [](const Reader& r, const Item& i, const fs::path& dir, ServeOptions& o) {
          o.facility_file = PathFrom(dir, r.String(i));
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.facility_file = f.facility_file; }},
+       &Take<&ServeOptions::facility_file>},
       {"store", "--store",
        [](const Reader& r, const Item& i, const fs::path& dir, ServeOptions& o) {
          o.store = PathFrom(dir, r.String(i));
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.store = f.store; }},
+       &Take<&ServeOptions::store>},
       {"threads", "--threads",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
          o.threads = r.Integer(i);
          r.Require(o.threads >= 0, i, o.threads, ">= 0 (0: one per core)");
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.threads = f.threads; }},
+       &Take<&ServeOptions::threads>},
       {"log_level", "--log-level",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
          o.log_level = r.String(i);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.log_level = f.log_level; }},
+       &Take<&ServeOptions::log_level>},
       {"seed", "--seed",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
          const int s = r.Integer(i);
          r.Require(s >= 0, i, s, ">= 0");
          o.seed = static_cast<std::uint32_t>(s);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.seed = f.seed; }},
+       &Take<&ServeOptions::seed>},
       {"duration", "--duration",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
-         o.duration = NonNegative(r, i);
+         o.duration = r.NonNegative(i);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.duration = f.duration; }},
+       &Take<&ServeOptions::duration>},
       {"stats", "--stats",
        [](const Reader& r, const Item& i, const fs::path& dir, ServeOptions& o) {
          o.stats_file = PathFrom(dir, r.String(i));
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.stats_file = f.stats_file; }},
+       &Take<&ServeOptions::stats_file>},
       {"blind_speed", "--blind-speed",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
          o.blind_speed = r.Positive(i);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.blind_speed = f.blind_speed; }},
+       &Take<&ServeOptions::blind_speed>},
       {"cloud_budget_ms", "--cloud-budget-ms",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
-         o.cloud_budget_ms = NonNegative(r, i);
+         o.cloud_budget_ms = r.NonNegative(i);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.cloud_budget_ms = f.cloud_budget_ms; }},
+       &Take<&ServeOptions::cloud_budget_ms>},
       {"auto_confirm", "--auto-confirm",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
-         o.auto_confirm = NonNegative(r, i);
+         o.auto_confirm = r.NonNegative(i);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.auto_confirm = f.auto_confirm; }},
+       &Take<&ServeOptions::auto_confirm>},
       {"recover_wait", "--recover-wait",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
-         o.recover_wait = NonNegative(r, i);
+         o.recover_wait = r.NonNegative(i);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.recover_wait = f.recover_wait; }},
+       &Take<&ServeOptions::recover_wait>},
       {"homes", "--home",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
          o.homes = Assignments(r, i);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.homes = f.homes; }},
+       &Take<&ServeOptions::homes>},
       {"goals", "--goal",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
          o.goals = Assignments(r, i);
        },
-       [](const ServeOptions& f, ServeOptions& t) { t.goals = f.goals; }},
+       &Take<&ServeOptions::goals>},
       {"tour", "--tour",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) { o.tour = r.Bool(i); },
-       [](const ServeOptions& f, ServeOptions& t) { t.tour = f.tour; }},
+       &Take<&ServeOptions::tour>},
   };
   return settings;
 }

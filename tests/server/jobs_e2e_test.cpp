@@ -70,6 +70,17 @@ struct Result {
   }
 };
 
+// Runs `wardfleet ARGS...` to its end, its output in DIR/cmd_N.log.
+Result RunWardfleet(const fs::path& dir, int n, const std::vector<std::string>& args) {
+  const fs::path log = dir / ("cmd_" + std::to_string(n) + ".log");
+  ChildProcess p(WARDFLEET_BINARY, args, log);
+  const std::optional<int> status = p.Wait(60.0);
+  Result r;
+  r.output = ReadText(log);
+  if (status && WIFEXITED(*status)) r.status = WEXITSTATUS(*status);
+  return r;
+}
+
 class JobWard {
  public:
   JobWard(const std::string& name, std::uint32_t domain)
@@ -154,15 +165,7 @@ class JobWard {
   }
 
   // Runs `wardfleet ARGS...` to its end.
-  Result Run(std::vector<std::string> args) {
-    const fs::path log = dir_ / ("cmd_" + std::to_string(++commands_) + ".log");
-    ChildProcess p(WARDFLEET_BINARY, args, log);
-    const std::optional<int> status = p.Wait(60.0);
-    Result r;
-    r.output = ReadText(log);
-    if (status && WIFEXITED(*status)) r.status = WEXITSTATUS(*status);
-    return r;
-  }
+  Result Run(std::vector<std::string> args) { return RunWardfleet(dir_, ++commands_, args); }
   Result Dispatch(const std::string& kind, const std::string& from, const std::string& to,
                   std::vector<std::string> extra = {}) {
     std::vector<std::string> args{"dispatch",  kind, "--from",   from,
@@ -547,14 +550,8 @@ TEST(JobsE2e, ServeAndSimByHandWithDefaultsCompleteADispatchedTransfer) {
   const std::string domain = std::to_string(Domain());
   const fs::path store = dir / "jobs.sqlite";
   int commands = 0;
-  const auto run = [&](std::vector<std::string> args) {
-    const fs::path log = dir / ("cmd_" + std::to_string(++commands) + ".log");
-    ChildProcess p(WARDFLEET_BINARY, args, log);
-    const std::optional<int> status = p.Wait(60.0);
-    Result r;
-    r.output = ReadText(log);
-    if (status && WIFEXITED(*status)) r.status = WEXITSTATUS(*status);
-    return r;
+  const auto run = [&](const std::vector<std::string>& args) {
+    return RunWardfleet(dir, ++commands, args);
   };
   const fs::path serve_log = dir / "serve.log";
   {
