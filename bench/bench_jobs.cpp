@@ -1,6 +1,6 @@
 // Job request to acknowledgement over DDS (issue 5: p99 at most 50 ms on this machine). A client
 // writes a JobRequest and waits for its JobReply; the server side is the serve process's own
-// JobDesk around the real fleet::JobManager and fleet::JobStore (a temporary file, WAL with
+// JobDesk around the real fleet step (fleet::Fleet) and fleet::JobStore (a temporary file, WAL with
 // synchronous=FULL: every acknowledgement waits for its commit to be on disk). Each request is a
 // new job (a new id), so every one is a commit.
 //
@@ -34,10 +34,8 @@
 
 #include "bench_timing.hpp"
 #include "job_desk.hpp"
-#include "wardfleet/fleet/coordinator.hpp"
-#include "wardfleet/fleet/job_manager.hpp"
+#include "wardfleet/fleet/fleet.hpp"
 #include "wardfleet/fleet/job_store.hpp"
-#include "wardfleet/fleet/travel_times.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
@@ -53,18 +51,14 @@ using namespace wardfleet;
 void BM_JobRequestToAck(benchmark::State& state) {
   const map::Facility facility = map::DefaultFacility();
   const map::WorldMap world(facility);
-  fleet::Coordinator coordinator(world);
   const fs::path dir =
       fs::temp_directory_path() / ("wardfleet_bench_jobs_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   fleet::JobStore store((dir / "jobs.sqlite").string());
-  fleet::TravelTimes travel_times(world);
-  fleet::TravelTimeFn travel = [&](const std::string&, const controller::Pose2&,
-                                   const std::string&) -> std::optional<double> { return 60.0; };
-  fleet::JobManager manager(facility, coordinator, store, travel);
-  manager.AddRobot("cart_1", fleet::RobotModel::Cart(), "parking_01");
-  manager.AddRobot("bed_1", fleet::RobotModel::Bed(), "parking_02");
+  fleet::Fleet fleet(facility, world, &store);
+  fleet.AddJobRobot("cart_1", fleet::RobotModel::Cart(), "parking_01");
+  fleet.AddJobRobot("bed_1", fleet::RobotModel::Bed(), "parking_02");
 
   // Cyclone's default ports (7400 + 250 x domain + ...) stay below 65536 only up to domain 232:
   // domain 235 failed to create its sockets.
@@ -72,7 +66,7 @@ void BM_JobRequestToAck(benchmark::State& state) {
   proto::Participant server(1, proto::LoopbackConfig(4, 0, external));
   proto::Participant client(2, proto::LoopbackConfig(4, 0, external));
   server::JobDesk desk(server, "bench");
-  desk.SetManager(&manager);
+  desk.SetFleet(&fleet);
   proto::Reader<wardfleet_msg_JobRequest> requests(server, proto::Topic::kJobRequest);
   proto::WaitSet server_wait(server);
   server_wait.Attach(requests.ReadCondition(), 1);
@@ -82,7 +76,7 @@ void BM_JobRequestToAck(benchmark::State& state) {
       server_wait.Wait(std::chrono::milliseconds(200));
       requests.Take([&](const wardfleet_msg_JobRequest& m, const dds_sample_info_t&) {
         if (server::Check(m)) return;
-        desk.OnRequest(m, server::UnixNow());
+        desk.OnRequest(m, fleet::TimeAt(server::UnixNow()));
         desk.PublishChanged();
       });
     }

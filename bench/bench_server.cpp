@@ -121,7 +121,7 @@ void BM_ServerCycle(benchmark::State& state) {
   for (auto _ : state) {
     for (int i = 0; i < n; ++i) observations[i] = {fleet.ids[i], fleet.states[i], fleet.inputs[i]};
     const auto start = std::chrono::steady_clock::now();
-    coordinator.BeginCycle(t, observations, {});
+    coordinator.BeginCycle(wardfleet::fleet::TimeAt(t), observations, {});
     pool.Run(coordinator.num_solves(), [&](std::size_t k) { coordinator.SolveOne(k); });
     const std::vector<wardfleet::fleet::RobotCommand>& commands = coordinator.EndCycle();
     const auto stop = std::chrono::steady_clock::now();

@@ -48,6 +48,7 @@ wardfleet_tests(fleet
   SOURCES
     fleet/allocation_test.cpp
     fleet/coordinator_test.cpp
+    fleet/fleet_test.cpp
     fleet/job_manager_test.cpp
     fleet/job_store_test.cpp
     fleet/job_test.cpp

@@ -1261,9 +1261,9 @@ void Coordinator::Stop(const std::string& id) {
   e.activity = Activity::kIdle;
 }
 
-void Coordinator::BeginCycle(double t, std::span<const RobotObservation> observations,
+void Coordinator::BeginCycle(Time now, std::span<const RobotObservation> observations,
                              std::span<const Obstacle> people) {
-  impl_->BeginCycle(t, observations, people);
+  impl_->BeginCycle(Seconds(now), observations, people);
 }
 std::size_t Coordinator::num_solves() const { return impl_->solves_.size(); }
 void Coordinator::SolveOne(std::size_t k) { impl_->SolveOne(k); }

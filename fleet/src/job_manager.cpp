@@ -274,7 +274,7 @@ std::vector<FleetEvent> JobManager::TakeEvents() { return std::exchange(events_,
 
 void JobManager::Event(double now, const std::string& robot, const std::string& job,
                        std::string what, bool alarm) {
-  events_.push_back(FleetEvent{now, robot, job, std::move(what), alarm});
+  events_.push_back(FleetEvent{TimeAt(now), robot, job, std::move(what), alarm});
 }
 
 Job& JobManager::Apply(const std::string& job_id, JobState to, double now,
@@ -944,7 +944,8 @@ void JobManager::BackInTheFleet(ManagedRobot& r, bool on_floor, double now) {
   Free(r, now);
 }
 
-void JobManager::Removed(const std::string& robot_id, const Actor& actor, double now) {
+void JobManager::Removed(const std::string& robot_id, const Actor& actor, Time at) {
+  const double now = Seconds(at);
   ManagedRobot& r = Find(robot_id);
   if (r.mode != RobotMode::kOffline && r.mode != RobotMode::kError) {
     throw std::invalid_argument("robot " + robot_id + " is " + ToString(r.mode) +
@@ -959,7 +960,8 @@ void JobManager::Removed(const std::string& robot_id, const Actor& actor, double
   allocation_due_ = true;
 }
 
-int JobManager::Recover(double now) {
+int JobManager::Recover(Time at) {
+  const double now = Seconds(at);
   int resumed = 0;
   for (Job& stored : store_.LoadUnfinished()) {
     const std::string id = stored.id();
@@ -1017,7 +1019,8 @@ std::optional<Job> JobManager::FindJob(const std::string& id) const {
   return store_.Find(id);
 }
 
-JobStore::SubmitResult JobManager::Submit(const JobRequest& request, double now) {
+JobStore::SubmitResult JobManager::Submit(const JobRequest& request, Time at) {
+  const double now = Seconds(at);
   std::vector<RobotKind> kinds;
   for (const auto& [id, r] : robots_) kinds.push_back(r.kind);
   ValidateRequest(request, facility_, now, kinds);
@@ -1037,7 +1040,8 @@ JobStore::SubmitResult JobManager::Submit(const JobRequest& request, double now)
   return result;
 }
 
-Job JobManager::Cancel(const std::string& job_id, const Actor& actor, double now) {
+Job JobManager::Cancel(const std::string& job_id, const Actor& actor, Time at) {
+  const double now = Seconds(at);
   auto it = jobs_.find(job_id);
   if (it == jobs_.end()) throw std::invalid_argument("unknown job '" + job_id + "'");
   if (IsFinal(it->second.state)) {
@@ -1059,7 +1063,8 @@ Job JobManager::Cancel(const std::string& job_id, const Actor& actor, double now
   return job;
 }
 
-Job JobManager::Confirm(const std::string& job_id, const Actor& actor, double now) {
+Job JobManager::Confirm(const std::string& job_id, const Actor& actor, Time at) {
+  const double now = Seconds(at);
   auto it = jobs_.find(job_id);
   if (it == jobs_.end()) throw std::invalid_argument("unknown job '" + job_id + "'");
   const Job& job = it->second;
@@ -1101,7 +1106,8 @@ Job JobManager::Confirm(const std::string& job_id, const Actor& actor, double no
   throw std::invalid_argument("job '" + job_id + "' is " + ToString(job.state) + ": " + waiting);
 }
 
-void JobManager::Pause(const std::string& robot_id, double now) {
+void JobManager::Pause(const std::string& robot_id, Time at) {
+  const double now = Seconds(at);
   ManagedRobot& r = Find(robot_id);
   if (r.mode == RobotMode::kPaused) return;
   r.resume_mode = r.mode;
@@ -1117,7 +1123,8 @@ void JobManager::Pause(const std::string& robot_id, double now) {
   coordinator_.Stop(r.id);
 }
 
-void JobManager::Resume(const std::string& robot_id, double now) {
+void JobManager::Resume(const std::string& robot_id, Time at) {
+  const double now = Seconds(at);
   ManagedRobot& r = Find(robot_id);
   if (r.mode != RobotMode::kPaused) return;
   r.paused_by_emergency = false;
@@ -1131,7 +1138,8 @@ void JobManager::Resume(const std::string& robot_id, double now) {
   allocation_due_ = true;
 }
 
-std::vector<std::string> JobManager::EmergencyStop(const std::string& zone, double now) {
+std::vector<std::string> JobManager::EmergencyStop(const std::string& zone, Time at) {
+  const double now = Seconds(at);
   const map::Area* area = nullptr;
   if (!zone.empty()) {
     area = facility_.FindRoom(zone);
@@ -1149,7 +1157,7 @@ std::vector<std::string> JobManager::EmergencyStop(const std::string& zone, doub
   for (auto& [id, r] : robots_) {
     if (area != nullptr && !map::PolygonContains(area->polygon, {r.pose.x, r.pose.y})) continue;
     if (r.mode == RobotMode::kPaused || r.mode == RobotMode::kOffline) continue;
-    Pause(id, now);
+    Pause(id, at);
     r.paused_by_emergency = true;
     stopped.push_back(id);
   }
@@ -1160,11 +1168,11 @@ std::vector<std::string> JobManager::EmergencyStop(const std::string& zone, doub
   return stopped;
 }
 
-std::vector<std::string> JobManager::ReleaseEmergency(double now) {
+std::vector<std::string> JobManager::ReleaseEmergency(Time at) {
   std::vector<std::string> released;
   for (auto& [id, r] : robots_) {
     if (r.mode == RobotMode::kPaused && r.paused_by_emergency) {
-      Resume(id, now);
+      Resume(id, at);
       released.push_back(id);
     }
   }
@@ -1876,7 +1884,8 @@ void JobManager::WatchProgress(double now) {
   }
 }
 
-void JobManager::Update(double now, std::span<const RobotReport> reports) {
+void JobManager::Update(Time at, std::span<const RobotReport> reports) {
+  const double now = Seconds(at);
   unknown_reports_.clear();
   for (const RobotReport& report : reports) {
     auto it = robots_.find(report.id);

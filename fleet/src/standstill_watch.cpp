@@ -25,10 +25,11 @@ StandstillWatch::StandstillWatch(double deadlock_time) : deadlock_time_(deadlock
   }
 }
 
-std::vector<Standstill> StandstillWatch::Update(double t, const JobManager& manager,
+std::vector<Standstill> StandstillWatch::Update(Time now, const JobManager& manager,
                                                 const Coordinator& coordinator,
                                                 const std::map<std::string, controller::Pose2>& poses,
                                                 const std::set<std::string>& offline) {
+  const double t = Seconds(now);
   const std::map<std::string, ManagedRobot>& robots = manager.robots();
   // Who each queued robot waits for: the robot it is refused a section for (a holder, a
   // better-ranked waiter, or one standing in it), or the one going to or standing at its place.
@@ -99,7 +100,7 @@ std::vector<Standstill> StandstillWatch::Update(double t, const JobManager& mana
     } else if (!w.counted && t - w.still_since > deadlock_time_) {
       w.counted = true;
       ++standstills_;
-      out.push_back({t, id, m.job_id,
+      out.push_back({now, id, m.job_id,
                      "deadlock: not moved for " + Seconds(deadlock_time_) + " while " +
                          ToString(m.leg) + " " + m.destination});
     }

@@ -156,8 +156,8 @@ JobDesk::JobDesk(proto::Participant& participant, std::string server_id)
       status_writer_(participant, proto::Topic::kJobStatus),
       alarm_writer_(participant, proto::Topic::kFleetAlarm) {}
 
-void JobDesk::SetManager(fleet::JobManager* manager, std::string refusal) {
-  manager_ = manager;
+void JobDesk::SetFleet(fleet::Fleet* fleet, std::string refusal) {
+  fleet_ = fleet != nullptr && fleet->jobs() != nullptr ? fleet : nullptr;
   refusal_ = std::move(refusal);
 }
 
@@ -184,7 +184,8 @@ void JobDesk::Reject(const std::string& request_id, const std::string& reason) {
   Answer(reply);
 }
 
-void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, double now) {
+void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, fleet::Time at) {
+  const double now = fleet::Seconds(at);
   const std::string request_id = TextOf(m.request_id);
   if (const auto it = answered_.find(request_id); it != answered_.end()) {
     Answer(it->second);  // a retry: the first answer again
@@ -195,30 +196,29 @@ void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, double now) {
   SetText(reply.request_id, request_id);
   // Relative times count from the job's first submission: a retry resolves them alike.
   double submitted_at = now;
-  if (manager_ != nullptr && (m.earliest_start_relative || m.deadline_relative)) {
-    if (const std::optional<fleet::Job> stored = manager_->FindJob(TextOf(m.job_id))) {
+  if (fleet_ != nullptr && (m.earliest_start_relative || m.deadline_relative)) {
+    if (const std::optional<fleet::Job> stored = fleet_->jobs()->FindJob(TextOf(m.job_id))) {
       submitted_at = stored->submitted_at;
     }
   }
   const fleet::JobRequest request = RequestOf(m, submitted_at);
   SetText(reply.job_id, request.id);
-  if (manager_ == nullptr) {
+  if (fleet_ == nullptr) {
     reply.accepted = false;
     SetText(reply.reason, refusal_);
   } else {
-    try {
-      const fleet::JobStore::SubmitResult r = manager_->Submit(request, now);
-      reply.accepted = true;
+    const fleet::ActionResult r = fleet_->Apply(fleet::SubmitJob{request}, at);
+    reply.accepted = r.ok();
+    if (r.ok()) {
       reply.created = r.created;
-      SetText(reply.job_id, r.job.id());
-      reply.state = ToWire(r.job.state);
+      SetText(reply.job_id, r.job->id());
+      reply.state = ToWire(r.job->state);
       SetText(reply.reason, r.created ? "stored" : "a repeat of the stored job");
       spdlog::info("event=job_accepted job={} request={} created={} kind={} from={} to={}",
-                   r.job.id(), request_id, r.created, fleet::ToString(request.kind), request.pickup,
-                   request.dropoff);
-    } catch (const std::invalid_argument& e) {
-      reply.accepted = false;
-      std::string why = e.what();
+                   r.job->id(), request_id, r.created, fleet::ToString(request.kind),
+                   request.pickup, request.dropoff);
+    } else if (r.outcome == fleet::ActionResult::Outcome::kRefused) {
+      std::string why = r.error;
       // The job clock is Unix seconds: say the times of a passed deadline as people read them.
       if (request.deadline && *request.deadline <= now &&
           why.find("has already passed") != std::string::npos) {
@@ -227,8 +227,9 @@ void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, double now) {
       }
       // No robot of the kind in the fleet, but some online that are not yet localised: say so.
       const fleet::RobotKind needed = fleet::ServingRobotKind(request.kind);
-      const bool in_fleet = std::any_of(manager_->robots().begin(), manager_->robots().end(),
-                                        [&](const auto& r) { return r.second.kind == needed; });
+      const auto& robots = fleet_->jobs()->robots();
+      const bool in_fleet = std::any_of(robots.begin(), robots.end(),
+                                        [&](const auto& rb) { return rb.second.kind == needed; });
       std::string waiting;
       for (const Unlocalised& u : unlocalised_) {
         if (u.kind != needed || in_fleet) continue;
@@ -238,10 +239,9 @@ void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, double now) {
         why += ". Robots of that kind are online but not localised yet (" + waiting + ")";
       }
       SetText(reply.reason, why);
-    } catch (const fleet::JobStoreError& e) {
-      reply.accepted = false;
-      SetText(reply.reason, e.what());
-      spdlog::error("event=store_failed request={} what=\"{}\"", request_id, e.what());
+    } else {
+      SetText(reply.reason, r.error);
+      spdlog::error("event=store_failed request={} what=\"{}\"", request_id, r.error);
     }
   }
   if (!reply.accepted) {
@@ -249,11 +249,11 @@ void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, double now) {
     spdlog::info("event=job_rejected request={} reason=\"{}\"", request_id, TextOf(reply.reason));
   }
   // A refusal because the store failed is not remembered: a retry may find it writable.
-  if (reply.accepted || manager_ != nullptr) Remember(request_id, reply);
+  if (reply.accepted || fleet_ != nullptr) Remember(request_id, reply);
   Answer(reply);
 }
 
-void JobDesk::OnCommand(const wardfleet_msg_JobCommand& m, double now) {
+void JobDesk::OnCommand(const wardfleet_msg_JobCommand& m, fleet::Time at) {
   const std::string command_id = TextOf(m.command_id);
   if (const auto it = answered_.find(command_id); it != answered_.end()) {
     Answer(it->second);
@@ -263,60 +263,53 @@ void JobDesk::OnCommand(const wardfleet_msg_JobCommand& m, double now) {
   SetText(reply.request_id, command_id);
   const std::string target = TextOf(m.target);
   const fleet::Actor actor{fleet::ActorKind::kStaff, TextOf(m.actor)};
-  if (manager_ == nullptr) {
+  if (fleet_ == nullptr) {
     SetText(reply.reason, refusal_);
     Answer(reply);
     return;
   }
-  try {
+  fleet::FleetAction action;
+  switch (m.kind) {
+    case wardfleet_msg_COMMAND_CANCEL: action = fleet::CancelJob{target, actor}; break;
+    case wardfleet_msg_COMMAND_CONFIRM: action = fleet::ConfirmJob{target, actor}; break;
+    case wardfleet_msg_COMMAND_PAUSE: action = fleet::PauseRobot{target}; break;
+    case wardfleet_msg_COMMAND_RESUME: action = fleet::ResumeRobot{target}; break;
+    case wardfleet_msg_COMMAND_REMOVED: action = fleet::RemovedFromFloor{target, actor}; break;
+    case wardfleet_msg_COMMAND_EMERGENCY_STOP: action = fleet::StopRobots{target}; break;
+    case wardfleet_msg_COMMAND_RELEASE_EMERGENCY: action = fleet::ReleaseRobots{}; break;
+  }
+  const fleet::ActionResult r = fleet_->Apply(action, at);
+  if (r.ok()) {
     std::string what;
     switch (m.kind) {
       case wardfleet_msg_COMMAND_CANCEL:
-      case wardfleet_msg_COMMAND_CONFIRM: {
-        const bool cancel = m.kind == wardfleet_msg_COMMAND_CANCEL;
-        const fleet::Job job =
-            cancel ? manager_->Cancel(target, actor, now) : manager_->Confirm(target, actor, now);
-        SetText(reply.job_id, job.id());
-        reply.state = ToWire(job.state);
-        what = job.history.empty() ? fleet::ToString(job.state) : job.history.back().cause;
+      case wardfleet_msg_COMMAND_CONFIRM:
+        SetText(reply.job_id, r.job->id());
+        reply.state = ToWire(r.job->state);
+        what = r.job->history.empty() ? fleet::ToString(r.job->state) : r.job->history.back().cause;
         break;
-      }
-      case wardfleet_msg_COMMAND_PAUSE:
-        manager_->Pause(target, now);
-        what = "robot " + target + " paused";
-        break;
-      case wardfleet_msg_COMMAND_RESUME:
-        manager_->Resume(target, now);
-        what = "robot " + target + " resumed";
-        break;
-      case wardfleet_msg_COMMAND_REMOVED:
-        manager_->Removed(target, actor, now);
-        what = "robot " + target + " removed from the floor";
-        break;
+      case wardfleet_msg_COMMAND_PAUSE: what = "robot " + target + " paused"; break;
+      case wardfleet_msg_COMMAND_RESUME: what = "robot " + target + " resumed"; break;
+      case wardfleet_msg_COMMAND_REMOVED: what = "robot " + target + " removed from the floor"; break;
       case wardfleet_msg_COMMAND_EMERGENCY_STOP:
-      case wardfleet_msg_COMMAND_RELEASE_EMERGENCY: {
-        const bool stop = m.kind == wardfleet_msg_COMMAND_EMERGENCY_STOP;
-        const std::vector<std::string> robots =
-            stop ? manager_->EmergencyStop(target, now) : manager_->ReleaseEmergency(now);
-        what = std::string(stop ? "stopped" : "released") + ":";
-        for (const auto& r : robots) what += " " + r;
-        if (robots.empty()) what += " no robot";
+      case wardfleet_msg_COMMAND_RELEASE_EMERGENCY:
+        what = std::string(m.kind == wardfleet_msg_COMMAND_EMERGENCY_STOP ? "stopped" : "released") +
+               ":";
+        for (const auto& robot : r.robots) what += " " + robot;
+        if (r.robots.empty()) what += " no robot";
         break;
-      }
     }
     reply.accepted = true;
     SetText(reply.reason, what);
     spdlog::info("event=job_command command={} kind={} target={} actor={} result=\"{}\"",
                  command_id, static_cast<int>(m.kind), target, actor.name, what);
-  } catch (const std::invalid_argument& e) {
+  } else {
     reply.accepted = false;
     SetText(reply.job_id, target);
-    SetText(reply.reason, e.what());
-  } catch (const fleet::JobStoreError& e) {
-    reply.accepted = false;
-    SetText(reply.job_id, target);
-    SetText(reply.reason, e.what());
-    spdlog::error("event=store_failed command={} what=\"{}\"", command_id, e.what());
+    SetText(reply.reason, r.error);
+    if (r.outcome == fleet::ActionResult::Outcome::kStoreFailed) {
+      spdlog::error("event=store_failed command={} what=\"{}\"", command_id, r.error);
+    }
   }
   Remember(command_id, reply);
   Answer(reply);
@@ -332,7 +325,8 @@ void JobDesk::Publish(const fleet::Job& job) {
   published_[job.id()] = job.history.size();
 }
 
-int JobDesk::PublishAlarms(const std::vector<fleet::FleetEvent>& events, double now) {
+int JobDesk::PublishAlarms(const std::vector<fleet::FleetEvent>& events, fleet::Time at) {
+  const double now = fleet::Seconds(at);
   int written = 0;
   auto write = [&](const wardfleet_msg_FleetAlarm& m) {
     if (alarm_writer_.Write(m)) {
@@ -354,17 +348,18 @@ int JobDesk::PublishAlarms(const std::vector<fleet::FleetEvent>& events, double 
     write(m);
     if (e.in_the_way) in_the_way_[e.robot_id] = m;
   }
-  if (manager_ == nullptr) return written;
+  if (fleet_ == nullptr) return written;
+  const auto& robots = fleet_->jobs()->robots();
   for (auto it = in_the_way_.begin(); it != in_the_way_.end();) {
-    const auto robot = manager_->robots().find(it->first);
-    if (robot != manager_->robots().end() && robot->second.stranded_since >= 0.0) {
+    const auto robot = robots.find(it->first);
+    if (robot != robots.end() && robot->second.stranded_since >= 0.0) {
       ++it;
       continue;
     }
     wardfleet_msg_FleetAlarm& m = it->second;
     m.open = false;
     m.closed_at = now;
-    const bool removed = robot != manager_->robots().end() && robot->second.removed;
+    const bool removed = robot != robots.end() && robot->second.removed;
     SetText(m.closed_by, removed ? "removed from the floor" : "the robot reports again");
     write(m);
     it = in_the_way_.erase(it);
@@ -373,9 +368,9 @@ int JobDesk::PublishAlarms(const std::vector<fleet::FleetEvent>& events, double 
 }
 
 int JobDesk::PublishChanged() {
-  if (manager_ == nullptr) return 0;
+  if (fleet_ == nullptr) return 0;
   int n = 0;
-  for (const auto& [id, job] : manager_->jobs()) {
+  for (const auto& [id, job] : fleet_->jobs()->jobs()) {
     const auto it = published_.find(id);
     if (it != published_.end() && it->second == job.history.size()) continue;
     Publish(job);

@@ -1,9 +1,10 @@
 #pragma once
 // The server's side of the job topics (docs/jobs.md, "The DDS interface"): JobRequests and
-// JobCommands in, JobReplies and JobStatus out, around fleet::JobManager. Internal to server/
+// JobCommands in, JobReplies and JobStatus out, around the fleet step's job lifecycle
+// (fleet::Fleet::Apply). Internal to server/
 // (serve_command.cpp, and bench/bench_jobs.cpp measures it).
 //
-// Not thread-safe, like the job manager it calls: the serve process calls it on its cycle thread
+// Not thread-safe, like the fleet it calls: the serve process calls it on its cycle thread
 // only. A request is answered only after JobManager::Submit returned, i.e. after the job's commit
 // to the store; a repeat of a request id gets the first answer again (a client that retries after
 // a lost reply); a job id stored before gets the store's answer (JobStore::Submit's idempotency).
@@ -18,7 +19,7 @@
 #include <vector>
 
 #include "wardfleet/fleet/job.hpp"
-#include "wardfleet/fleet/job_manager.hpp"
+#include "wardfleet/fleet/fleet.hpp"
 #include "wardfleet/proto/dds.hpp"
 
 namespace wardfleet::server {
@@ -72,9 +73,10 @@ class JobDesk {
  public:
   JobDesk(proto::Participant& participant, std::string server_id);
 
-  /// The manager that takes the jobs; nullptr: every request and command is refused with
-  /// `refusal` (the store could not be opened, or the server has not recovered yet).
-  void SetManager(fleet::JobManager* manager, std::string refusal = {});
+  /// The fleet whose job lifecycle takes the jobs (it must have one: Fleet::jobs()); nullptr: every
+  /// request and command is refused with `refusal` (the store could not be opened, or the server
+  /// has not recovered yet).
+  void SetFleet(fleet::Fleet* fleet, std::string refusal = {});
 
   /// A robot online that the server has not yet localised (so not yet in the manager's fleet).
   struct Unlocalised {
@@ -87,10 +89,10 @@ class JobDesk {
   /// exist but are not localised.
   void SetUnlocalised(std::vector<Unlocalised> robots) { unlocalised_ = std::move(robots); }
 
-  /// Answers one validated request at job time `now` (Unix s).
-  void OnRequest(const wardfleet_msg_JobRequest& m, double now);
+  /// Answers one validated request at `now` (the fleet's clock: Unix time).
+  void OnRequest(const wardfleet_msg_JobRequest& m, fleet::Time now);
   /// Executes one validated command and answers it.
-  void OnCommand(const wardfleet_msg_JobCommand& m, double now);
+  void OnCommand(const wardfleet_msg_JobCommand& m, fleet::Time now);
   /// Answers a message that failed validation (whose request or command id was readable).
   void Reject(const std::string& request_id, const std::string& reason);
 
@@ -102,7 +104,7 @@ class JobDesk {
   /// Publishes every alarm among the cycle's `events` as an open FleetAlarm at Unix time `now`,
   /// and closes each open alarm for a robot dead in the others' way whose robot is no longer so
   /// (removed from the floor, or reporting again). Returns how many samples it wrote.
-  int PublishAlarms(const std::vector<fleet::FleetEvent>& events, double now);
+  int PublishAlarms(const std::vector<fleet::FleetEvent>& events, fleet::Time now);
 
   long requests() const { return requests_; }
   long rejected() const { return rejected_; }
@@ -112,7 +114,7 @@ class JobDesk {
   void Remember(const std::string& request_id, const wardfleet_msg_JobReply& reply);
 
   std::string server_id_;
-  fleet::JobManager* manager_ = nullptr;
+  fleet::Fleet* fleet_ = nullptr;
   std::string refusal_;
   std::vector<Unlocalised> unlocalised_;
   proto::Writer<wardfleet_msg_JobReply> reply_writer_;

@@ -37,12 +37,10 @@
 #include "job_desk.hpp"
 #include "map_commands.hpp"
 #include "wardfleet/controller/model.hpp"
-#include "wardfleet/fleet/coordinator.hpp"
-#include "wardfleet/fleet/job_manager.hpp"
-#include "wardfleet/fleet/standstill_watch.hpp"
+#include "wardfleet/fleet/fleet.hpp"
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/fleet/robot.hpp"
-#include "wardfleet/fleet/travel_times.hpp"
+#include "wardfleet/fleet/time.hpp"
 #include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/tracker.hpp"
@@ -210,7 +208,6 @@ class Server {
         homes_(std::move(homes)),
         world_(facility_),
         solid_(facility_),
-        coordinator_(world_, ServeCoordinatorSettings()),
         health_(facility_, 0.0),
         rng_(options.seed),
         start_(Clock::now()) {
@@ -269,10 +266,16 @@ class Server {
   void WriteStats();
   // Jobs (cycle thread): open the store, recover, serve requests and commands, publish status.
   void OpenStore();
-  void StartJobs(double job_now, std::span<const fleet::RobotReport> reports);
+  void PublishStored();
+  // Whether the store's unfinished jobs may be resumed now: their robots are back, or
+  // recover_wait has passed.
+  bool RecoveryDue();
   void ServeJobs();
-  void AutoConfirm(double job_now);
-  double JobNow();
+  // --auto-confirm: the confirmations due now.
+  std::vector<fleet::FleetAction> AutoConfirm(double t);
+  // The fleet's clock (fleet/time.hpp): Unix time at the start plus the steady time since.
+  fleet::Time FleetTime(double server_s) const { return fleet::TimeAt(epoch_unix_ + server_s); }
+  fleet::Time FleetNow() const { return FleetTime(Now()); }
   std::string HomeFor(const std::string& robot, const Pose2& pose) const;
 
   ServeOptions options_;
@@ -282,7 +285,9 @@ class Server {
   map::WorldMap world_;
   map::ExactClearance solid_;  // the facility's walls and fixtures, exact (the heading probe's)
   StuckWatch stuck_watch_;
-  fleet::Coordinator coordinator_;
+  // The fleet step (fleet/fleet.hpp): made once the store is open (or could not be).
+  std::optional<fleet::Fleet> fleet_;
+  double epoch_unix_ = 0.0;  // Unix s at start_
 
   // Shared between the receiver and the cycle.
   std::mutex mu_;
@@ -346,18 +351,14 @@ class Server {
   std::optional<JobDesk> desk_;
   std::optional<fleet::JobStore> store_;
   std::string store_error_;
-  std::unique_ptr<fleet::TravelTimes> travel_times_;
-  std::map<std::string, fleet::RobotKind> managed_kinds_;
-  std::unique_ptr<fleet::JobManager> manager_;
+  // Robots take jobs (the store opened): set before the receiver starts, read by it.
+  bool jobs_enabled_ = false;
   bool recovered_ = false;
   std::set<std::string> recover_robots_;         // robots of the store's unfinished jobs, at start
   std::map<std::string, double> waiting_since_;  // job -> job time it began to wait (auto-confirm)
-  double last_job_now_ = 0.0;
-  double first_job_now_ = -1.0;  // job time of the manager's first cycle
+  double last_step_s_ = 0.0;    // server s of the latest step
+  double first_jobs_s_ = -1.0;  // server s of the lifecycle's first cycle
   double last_store_warning_ = -1e9;
-  // The deadlock measure for the job robots (a robot meant to drive that has not moved
-  // 0.3 m for 60 s), on their reported poses, as `wardfleet simulate` counts it.
-  fleet::StandstillWatch standstills_;
 };
 
 // --- Start-up ------------------------------------------------------------------------------------
@@ -365,24 +366,22 @@ class Server {
 // The coordinator builds each kind's route planner (its roadmap: seconds) on first use. Doing that
 // before the cycle starts keeps the first goal from stalling every robot's command stream.
 void Server::Warm() {
-  if (facility_.places.size() < 2) return;
   const auto t0 = Clock::now();
-  for (fleet::RobotKind kind : {fleet::RobotKind::kBed, fleet::RobotKind::kCart}) {
-    const std::string id = std::string("__warm_up_") + fleet::ToString(kind);
-    coordinator_.AddRobot(id, fleet::RobotModel::Of(kind));
-    const planner::Route route =
-        coordinator_.SendTo(id, facility_.places[0].pose, facility_.places[1].pose);
-    coordinator_.RemoveRobot(id);
-    spdlog::debug("event=warm_up kind={} route={}", fleet::ToString(kind),
-                  planner::ToString(route.status));
-  }
+  fleet_->Warm();
   spdlog::info("event=ready planners_ms={:.0f} places={} isns={}",
                1e3 * Seconds(Clock::now(), t0), facility_.places.size(), facility_.isns.size());
 }
 
 int Server::Run() {
+  OpenStore();
+  fleet::FleetSettings fs;
+  fs.coordinator = ServeCoordinatorSettings();
+  fs.recover_first = true;
+  fleet_.emplace(facility_, world_, store_ ? &*store_ : nullptr, fs);
+  jobs_enabled_ = fleet_->jobs() != nullptr;
   Warm();
   start_ = Clock::now();
+  epoch_unix_ = UnixNow();
   health_ = IsnHealth(facility_, 0.0);
   participant_.emplace(options_.domain);
   command_writer_.emplace(*participant_, proto::Topic::kControlCommand);
@@ -395,7 +394,7 @@ int Server::Run() {
   job_request_reader_.emplace(*participant_, proto::Topic::kJobRequest);
   job_command_reader_.emplace(*participant_, proto::Topic::kJobCommand);
   desk_.emplace(*participant_, server_id_);
-  OpenStore();
+  PublishStored();
   waitset_.emplace(*participant_);
   waitset_->Attach(info_reader_->ReadCondition(), 1);
   waitset_->Attach(odometry_reader_->ReadCondition(), 2);
@@ -543,7 +542,7 @@ void Server::OnInfo(const wardfleet_msg_RobotInfo& m, double /*t*/) {
                       .emplace(std::piecewise_construct, std::forward_as_tuple(id),
                                std::forward_as_tuple(id, model, m.kind))
                       .first;
-  it->second.managed = manager_ != nullptr && !options_.tour && goals_.count(id) == 0;
+  it->second.managed = jobs_enabled_ && !options_.tour && goals_.count(id) == 0;
   spdlog::info("event=discovered robot={} kind={} length={} width={} l_f={} l_r={}", id,
                fleet::ToString(model.kind), m.length, m.width, m.l_f, m.l_r);
 }
@@ -761,11 +760,11 @@ void Server::Cycle(double t0) {
       // The job manager's robot: added (to the manager and the coordinator) once localised, and
       // kept; the manager takes it offline when its reports stop.
       const auto it = first_pose.find(rp);
-      if (!r.in_manager && manager_ && it != first_pose.end() && HeadingKnown(r, it->second, t0)) {
+      if (!r.in_manager && jobs_enabled_ && it != first_pose.end() &&
+          HeadingKnown(r, it->second, t0)) {
         const std::string home = HomeFor(r.id, it->second.pose);
         try {
-          manager_->AddRobot(r.id, r.model, home);
-          managed_kinds_[r.id] = r.model.kind;
+          fleet_->AddJobRobot(r.id, r.model, home);
           r.in_manager = r.in_coordinator = true;
           r.replans = 0;
           spdlog::info("event=job_robot robot={} home={}", r.id, home);
@@ -780,24 +779,27 @@ void Server::Cycle(double t0) {
     const auto it = first_pose.find(rp);
     if (r.online && !r.in_coordinator && it != first_pose.end() &&
         HeadingKnown(r, it->second, t0)) {
-      coordinator_.AddRobot(r.id, r.model);
+      fleet_->AddRobot(r.id, r.model);
       r.in_coordinator = true;
       r.replans = 0;
       // Back after being lost with its goal not reached: the same goal again.
       r.resend_goal = r.goal && r.goals_reached < r.goals_sent;
       r.goal_pending = !r.resend_goal;
     } else if (!r.online && r.in_coordinator) {
-      coordinator_.RemoveRobot(r.id);
+      fleet_->RemoveRobot(r.id);
       r.in_coordinator = false;
       r.has_pose = false;
     }
   }
 
-  // Each MPC starts from the fused state predicted to when its command takes effect.
-  std::vector<fleet::RobotObservation> observations;
+  // Each robot's report: where it is now for the lifecycle; for its MPC, the fused state predicted
+  // to when its command takes effect.
+  fleet::StepInput in;
+  in.now = FleetTime(t0);
+  std::vector<fleet::RobotInput>& observations = in.robots;
   double fleet_delay = 0.0;
   for (const Snapshot& s : live) fleet_delay = std::max(fleet_delay, s.delay);
-  const auto& mpc = coordinator_.settings().mpc;
+  const auto& mpc = fleet_->coordinator().settings().mpc;
   for (const Snapshot& s : live) {
     Robot& r = *s.robot;
     if (!r.in_coordinator) continue;
@@ -806,8 +808,15 @@ void Server::Cycle(double t0) {
         s.estimate.wheels.v_r;
     controller::Input in_force = r.last_input;
     const double ahead = work_estimate_ + s.delay;
-    fleet::RobotObservation o;
+    fleet::RobotInput o;
     o.id = r.id;
+    o.pose = s.estimate.pose;
+    o.speed = std::max(std::abs(s.estimate.wheels.v_f), std::abs(s.estimate.wheels.v_r));
+    {
+      std::lock_guard lk(mu_);
+      o.state_of_charge = r.battery;
+      o.fault = r.mode == wardfleet_msg_MODE_ERROR;
+    }
     o.state = PredictForward(r.model.geometry, x, in_force, ahead, mpc.wheel_speed_min,
                              mpc.wheel_speed_max);
     o.previous_input = in_force;
@@ -851,42 +860,46 @@ void Server::Cycle(double t0) {
     people.insert(people.end(), probing.begin(), probing.end());
   }
 
-  // Jobs: the manager's cycle, before the coordinator's (its sends and stops take effect now).
-  if (manager_) {
-    std::vector<fleet::RobotReport> reports;
-    for (const Snapshot& s : live) {
-      Robot& r = *s.robot;
-      if (!r.in_manager) continue;
-      double battery = 1.0;
-      bool fault = false;
-      {
-        std::lock_guard lk(mu_);
-        battery = r.battery;
-        fault = r.mode == wardfleet_msg_MODE_ERROR;
-      }
-      reports.push_back(fleet::RobotReport{
-          r.id, s.estimate.pose,
-          std::max(std::abs(s.estimate.wheels.v_f), std::abs(s.estimate.wheels.v_r)), battery,
-          fault});
+  // The fleet step: staff confirmations due (--auto-confirm), the stored jobs resumed once their
+  // robots are back, the lifecycle's cycle, then every robot's MPC on the worker pool.
+  in.seen = std::move(people);
+  in.actions = AutoConfirm(t0);
+  in.recover = jobs_enabled_ && !fleet_->jobs_running() && RecoveryDue();
+  const double t_begin = Now();
+  fleet_->Begin(in);
+  const double t_solve = Now();
+  pool_->Run(fleet_->num_solves(), [this](std::size_t k) { fleet_->SolveOne(k); });
+  const double t_end = Now();
+  const fleet::StepOutput& step = fleet_->End();
+  const std::span<const fleet::RobotCommand> commands = step.commands;
+  const double t_publish = Now();
+  last_step_s_ = t0;
+
+  if (step.jobs_error && t0 - last_store_warning_ > kWarnInterval) {
+    // The store could not be written (or a job could not move on): nothing unstored was acted
+    // on; the robots keep their commands and the cycle goes on.
+    last_store_warning_ = t0;
+    spdlog::error("event=jobs_failed what=\"{}\"", *step.jobs_error);
+  }
+  for (std::size_t a = 0; a < step.results.size(); ++a) {
+    const auto& confirm = std::get<fleet::ConfirmJob>(in.actions[a]);
+    const fleet::ActionResult& r = step.results[a];
+    if (r.ok()) {
+      spdlog::info("event=auto_confirmed job={} state={}", confirm.job_id,
+                   fleet::ToString(r.job->state));
+    } else {
+      spdlog::warn("event=auto_confirm_failed job={} what=\"{}\"", confirm.job_id, r.error);
     }
-    const double job_now = JobNow();
-    try {
-      if (!recovered_) {
-        StartJobs(job_now, reports);
-      } else {
-        manager_->Update(job_now, reports);
-        AutoConfirm(job_now);
-      }
-    } catch (const std::exception& e) {
-      // The store could not be written (or a job could not move on): nothing unstored was acted
-      // on; the robots keep their commands and the cycle goes on.
-      if (t0 - last_store_warning_ > kWarnInterval) {
-        last_store_warning_ = t0;
-        spdlog::error("event=jobs_failed what=\"{}\"", e.what());
-      }
-    }
-    const std::vector<fleet::FleetEvent> events = manager_->TakeEvents();
-    for (const fleet::FleetEvent& e : events) {
+  }
+  if (step.recovered) {
+    recovered_ = true;
+    desk_->SetFleet(&*fleet_);
+    spdlog::info("event=jobs_recovered resumed={} robots={} waited_s={:.1f}", *step.recovered,
+                 fleet_->jobs()->robots().size(), t0);
+  }
+  if (fleet_->jobs_running()) {
+    if (first_jobs_s_ < 0.0) first_jobs_s_ = t0;
+    for (const fleet::FleetEvent& e : step.events) {
       if (e.alarm) {
         spdlog::warn("event=alarm robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
       } else {
@@ -894,33 +907,15 @@ void Server::Cycle(double t0) {
       }
     }
     desk_->PublishChanged();
-    desk_->PublishAlarms(events, job_now);
-    if (recovered_) {
-      if (first_job_now_ < 0.0) first_job_now_ = job_now;
-      std::map<std::string, Pose2> poses;
-      std::set<std::string> offline;
-      for (const auto& [id, m] : manager_->robots()) {
-        poses[id] = m.pose;
-        if (m.mode == fleet::RobotMode::kOffline) offline.insert(id);
-      }
-      for (const fleet::Standstill& st :
-           standstills_.Update(job_now, *manager_, coordinator_, poses, offline)) {
-        spdlog::warn("event=standstill robot={} job={} what=\"{}\"", st.robot_id, st.job_id,
-                     st.what);
-      }
+    desk_->PublishAlarms(step.events, in.now);
+    for (const fleet::Standstill& st : step.standstills) {
+      spdlog::warn("event=standstill robot={} job={} what=\"{}\"", st.robot_id, st.job_id,
+                   st.what);
     }
   }
 
-  const double t_begin = Now();
-  coordinator_.BeginCycle(t0, observations, people);
-  const double t_solve = Now();
-  pool_->Run(coordinator_.num_solves(), [this](std::size_t k) { coordinator_.SolveOne(k); });
-  const double t_end = Now();
-  const std::vector<fleet::RobotCommand>& commands = coordinator_.EndCycle();
-  const double t_publish = Now();
-
-  std::map<std::string, std::pair<Robot*, const fleet::RobotObservation*>> observed;
-  for (const fleet::RobotObservation& o : observations) observed[o.id].second = &o;
+  std::map<std::string, std::pair<Robot*, const fleet::RobotInput*>> observed;
+  for (const fleet::RobotInput& o : observations) observed[o.id].second = &o;
   for (Robot* r : view_) {
     if (auto it = observed.find(r->id); it != observed.end()) it->second.first = r;
   }
@@ -928,7 +923,7 @@ void Server::Cycle(double t0) {
     const auto it = observed.find(c.id);
     if (it == observed.end() || it->second.first == nullptr) continue;
     Robot& r = *it->second.first;
-    const auto view = coordinator_.Robot(c.id);
+    const auto view = fleet_->coordinator().Robot(c.id);
     if (view && view->replans > r.replans) {
       // Planned again by the coordinator (strayed from its route, the route blocked, a retry).
       spdlog::info("event=replanned robot={} replans={} route_m={:.1f} begin_ms={:.1f}", r.id,
@@ -937,7 +932,7 @@ void Server::Cycle(double t0) {
     }
     // The blind-area speed limit: the robot's position and its route over the next seconds.
     std::vector<Vec2> window;
-    if (const planner::Trajectory* ref = coordinator_.Reference(c.id)) {
+    if (const planner::Trajectory* ref = fleet_->coordinator().Reference(c.id)) {
       const std::size_t from = view ? static_cast<std::size_t>(view->route_progress *
                                                               static_cast<double>(ref->points.size()))
                                     : 0;
@@ -1289,7 +1284,7 @@ void Server::WatchProgress(double t) {
         r.resend_goal = r.goal.has_value();
         break;
       case StuckAction::Kind::kMakeWay:
-        coordinator_.SendTo(r.id, r.fused_pose, a.to, fleet::RouteEnds{a.to, a.to});
+        fleet_->Apply(fleet::GoTo{r.id, r.fused_pose, a.to, fleet::RouteEnds{a.to, a.to}}, FleetNow());
         r.activity = fleet::Activity::kDocking;
         fleet_changed_ = true;
         spdlog::warn("event=stuck robot={} s={:.0f} action=make_way by={} for={} to=[{:.2f}, {:.2f}]",
@@ -1341,7 +1336,12 @@ void Server::SendGoals() {
     if (!place) continue;
     const map::Place* target = facility_.FindPlace(*place);
     const auto t0 = Clock::now();
-    const planner::Route route = coordinator_.SendTo(id, r.fused_pose, target->pose);
+    const fleet::ActionResult sent = fleet_->Apply(fleet::GoTo{id, r.fused_pose, target->pose, {}}, FleetNow());
+    if (!sent.ok()) {
+      spdlog::error("event=goal_failed robot={} place={} what=\"{}\"", id, *place, sent.error);
+      continue;
+    }
+    const planner::Route& route = *sent.route;
     r.goal = *place;
     if (!again) ++r.goals_sent;
     fleet_changed_ = true;
@@ -1354,54 +1354,35 @@ void Server::SendGoals() {
 
 // --- Jobs ----------------------------------------------------------------------------------------
 
-// The job clock: Unix seconds (a restarted server continues the stored histories' times), never
-// going back within this process even if the wall clock is set back.
-double Server::JobNow() {
-  last_job_now_ = std::max(last_job_now_, UnixNow());
-  return last_job_now_;
-}
-
-// Opens the store and makes the job manager. When the store cannot be opened, every request is
-// refused with the error and the robots are driven as without jobs (they stand still).
+// Opens the store. When it cannot be opened, every request is refused with the error and the
+// robots are driven as without jobs (they stand still).
 void Server::OpenStore() {
   try {
     store_.emplace(options_.store);
   } catch (const std::exception& e) {
     store_error_ = e.what();
     spdlog::error("event=store_failed path={} what=\"{}\" jobs=refused", options_.store, e.what());
-    desk_->SetManager(nullptr, store_error_);
+  }
+}
+
+// Every unfinished job as the store has it, at once (a late joiner of JobStatus sees them); the
+// desk refuses requests until they are resumed.
+void Server::PublishStored() {
+  if (!store_) {
+    desk_->SetFleet(nullptr, store_error_);
     return;
   }
-  travel_times_ = std::make_unique<fleet::TravelTimes>(world_, coordinator_.settings().planner,
-                                                       coordinator_.settings().speed);
-  fleet::TravelTimeFn travel = [this](const std::string& robot, const Pose2& from,
-                                      const std::string& place) -> std::optional<double> {
-    const auto it = managed_kinds_.find(robot);
-    if (it == managed_kinds_.end()) return std::nullopt;
-    return travel_times_->Estimate(it->second, from, place);
-  };
-  manager_ = std::make_unique<fleet::JobManager>(facility_, coordinator_, *store_, travel);
-  // The travel times' planners (their roadmaps: seconds) before the first cycle, not in it. With
-  // --tour no robot takes jobs: they are never needed.
-  if (!options_.tour && facility_.places.size() >= 2) {
-    for (fleet::RobotKind kind : {fleet::RobotKind::kBed, fleet::RobotKind::kCart}) {
-      travel_times_->Estimate(kind, facility_.places[0].pose, facility_.places[1].name);
-    }
-  }
-  // Every unfinished job as the store has it, at once (a late joiner of JobStatus sees them).
   const std::vector<fleet::Job> open = store_->LoadUnfinished();
   for (const fleet::Job& job : open) {
     desk_->Publish(job);
     if (!job.robot_id.empty()) recover_robots_.insert(job.robot_id);
   }
-  desk_->SetManager(nullptr, "the server is resuming the stored jobs; try again in a few seconds");
+  desk_->SetFleet(nullptr, "the server is resuming the stored jobs; try again in a few seconds");
   spdlog::info("event=store_opened path={} jobs={} unfinished={} robots_to_wait_for={}",
                options_.store, store_->Count(), open.size(), recover_robots_.size());
 }
 
-// Resumes the store's unfinished jobs once the robots they name are back (or recover_wait has
-// passed): the job manager's Recover, after a first Update has given it the robots' poses.
-void Server::StartJobs(double job_now, std::span<const fleet::RobotReport> reports) {
+bool Server::RecoveryDue() {
   bool all_back = true;
   {
     std::lock_guard lk(mu_);  // the receiver inserts robots
@@ -1410,13 +1391,7 @@ void Server::StartJobs(double job_now, std::span<const fleet::RobotReport> repor
       all_back = all_back && it != robots_.end() && it->second.in_manager;
     }
   }
-  if (!all_back && Now() < options_.recover_wait) return;
-  manager_->Update(job_now, reports);
-  const int resumed = manager_->Recover(job_now);
-  recovered_ = true;
-  desk_->SetManager(manager_.get());
-  spdlog::info("event=jobs_recovered resumed={} robots={} waited_s={:.1f}", resumed,
-               manager_->robots().size(), Now());
+  return all_back || Now() >= options_.recover_wait;
 }
 
 // Answers the queued job requests and commands (cycle thread, between cycles).
@@ -1425,7 +1400,7 @@ void Server::ServeJobs() {
   std::vector<std::pair<std::string, std::string>> invalid;
   {
     std::lock_guard lk(job_mu_);
-    if (!recovered_ && manager_) {
+    if (!recovered_ && jobs_enabled_) {
       // Held until the stored jobs are resumed, so that nothing new races the recovery.
       if (job_invalid_.empty()) return;
       invalid.swap(job_invalid_);
@@ -1449,7 +1424,7 @@ void Server::ServeJobs() {
     desk_->SetUnlocalised(std::move(unlocalised));
   }
   for (const JobMessage& m : in) {
-    const double now = JobNow();
+    const fleet::Time now = FleetNow();
     if (const auto* r = std::get_if<wardfleet_msg_JobRequest>(&m)) {
       desk_->OnRequest(*r, now);
     } else {
@@ -1463,22 +1438,19 @@ void Server::ServeJobs() {
 }
 
 // --auto-confirm: staff confirm every step a job waits on that long after it began to wait.
-void Server::AutoConfirm(double job_now) {
-  if (options_.auto_confirm <= 0.0 || !manager_) return;
+std::vector<fleet::FleetAction> Server::AutoConfirm(double t) {
+  std::vector<fleet::FleetAction> due;
+  if (options_.auto_confirm <= 0.0 || !fleet_->jobs_running()) return due;
   const fleet::Actor kAuto{fleet::ActorKind::kStaff, "auto-confirm"};
-  std::vector<std::string> due;
-  for (const auto& [id, job] : manager_->jobs()) {
+  for (const auto& [id, job] : fleet_->jobs()->jobs()) {
     const bool waiting =
         job.state == fleet::JobState::kAtPickup || job.state == fleet::JobState::kAtDropoff;
     const std::string key = id + "/" + fleet::ToString(job.state);
     if (!waiting) continue;
-    const auto [it, fresh] = waiting_since_.emplace(key, job_now);
-    if (!fresh && job_now - it->second >= options_.auto_confirm) due.push_back(id);
+    const auto [it, fresh] = waiting_since_.emplace(key, t);
+    if (!fresh && t - it->second >= options_.auto_confirm) due.push_back(fleet::ConfirmJob{id, kAuto});
   }
-  for (const std::string& id : due) {
-    const fleet::Job job = manager_->Confirm(id, kAuto, job_now);
-    spdlog::info("event=auto_confirmed job={} state={}", id, fleet::ToString(job.state));
-  }
+  return due;
 }
 
 // A home for a job robot first seen at `pose`: its --home, else the nearest parking or charger
@@ -1488,8 +1460,8 @@ std::string Server::HomeFor(const std::string& robot, const Pose2& pose) const {
   if (const auto it = homes_.find(robot); it != homes_.end()) return it->second;
   std::set<std::string> taken;
   for (const auto& [id, place] : homes_) taken.insert(place);
-  if (manager_) {
-    for (const auto& [id, r] : manager_->robots()) taken.insert(r.home);
+  if (const fleet::JobManager* jobs = fleet_->jobs()) {
+    for (const auto& [id, r] : jobs->robots()) taken.insert(r.home);
   }
   const map::Place* best = nullptr;
   double best_d = std::numeric_limits<double>::infinity();
@@ -1514,7 +1486,7 @@ std::string Server::HomeFor(const std::string& robot, const Pose2& pose) const {
 // watchdog would do it too, 0.3 s later and at its emergency deceleration).
 void Server::BrakeAll() {
   spdlog::info("event=stopping robots={}", robots_.size());
-  const double a_max = coordinator_.settings().mpc.u_max(controller::kAf);
+  const double a_max = fleet_->coordinator().settings().mpc.u_max(controller::kAf);
   auto next = Clock::now();
   for (int k = 0; k < kStopCycles; ++k) {
     bool all_still = true;
@@ -1587,21 +1559,23 @@ void Server::WriteStats() {
                       {"replans", r.replans}});
   }
   nlohmann::json utilisation = nlohmann::json::object();
-  if (manager_ && first_job_now_ >= 0.0 && last_job_now_ > first_job_now_) {
-    for (const auto& [id, m] : manager_->robots()) {
+  const fleet::JobManager* jobs = fleet_->jobs();
+  if (jobs && first_jobs_s_ >= 0.0 && last_step_s_ > first_jobs_s_) {
+    const double last = fleet::Seconds(FleetTime(last_step_s_));
+    for (const auto& [id, m] : jobs->robots()) {
       double working = m.working_time;
-      if (m.working_since >= 0.0) working += last_job_now_ - m.working_since;
-      utilisation[id] = working / (last_job_now_ - first_job_now_);
+      if (m.working_since >= 0.0) working += last - m.working_since;
+      utilisation[id] = working / (last_step_s_ - first_jobs_s_);
     }
   }
   j["jobs"] = {{"store", options_.store},
                {"store_error", store_error_},
                {"requests", desk_ ? desk_->requests() : 0},
                {"rejected", desk_ ? desk_->rejected() : 0},
-               {"known", manager_ ? manager_->jobs().size() : 0},
-               {"deadlocks", standstills_.standstills()},
-               {"long_waits", standstills_.long_waits()},
-               {"deadlocks_resolved", manager_ ? manager_->deadlocks_resolved() : 0},
+               {"known", jobs ? jobs->jobs().size() : 0},
+               {"deadlocks", fleet_->standstills().standstills()},
+               {"long_waits", fleet_->standstills().long_waits()},
+               {"deadlocks_resolved", jobs ? jobs->deadlocks_resolved() : 0},
                {"utilisation", utilisation}};
   j["goals_reached"] = reached;
   j["goals_total"] = total;

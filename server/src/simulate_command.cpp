@@ -120,7 +120,7 @@ int RunSimulate(SimulateArguments& a) {
     std::ofstream out(a.events_path);
     for (const fleet::FleetEvent& e : r.events) {
       char t[32];
-      std::snprintf(t, sizeof t, "%9.1f", e.t);
+      std::snprintf(t, sizeof t, "%9.1f", fleet::Seconds(e.t));
       out << t << (e.alarm ? " ALARM " : " ") << (e.robot_id.empty() ? "-" : e.robot_id) << ' '
           << (e.job_id.empty() ? "-" : e.job_id) << ' ' << e.what << '\n';
     }

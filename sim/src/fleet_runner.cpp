@@ -10,7 +10,7 @@
 #include <utility>
 
 #include "wardfleet/controller/model.hpp"
-#include "wardfleet/fleet/coordinator.hpp"
+#include "wardfleet/fleet/fleet.hpp"
 #include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
@@ -88,10 +88,10 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
   const map::WorldMap world(facility);
   const map::ExactClearance walls(facility);
 
-  fleet::CoordinatorSettings settings;
-  settings.mpc = scenario.controller;
-  settings.speed.sample_time = scenario.controller.sample_time;
-  fleet::Coordinator coordinator(world, settings);
+  fleet::FleetSettings settings;
+  settings.coordinator.mpc = scenario.controller;
+  settings.coordinator.speed.sample_time = scenario.controller.sample_time;
+  fleet::Fleet fleet(facility, world, /*store=*/nullptr, settings);
 
   FleetRunResult result;
   result.scenario = scenario;
@@ -110,7 +110,7 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
     r.summary.kind = spec.kind;
     r.summary.min_clearance_robots = r.summary.min_clearance_people = kInf;
     r.summary.min_clearance_walls = kInf;
-    coordinator.AddRobot(spec.id, r.model);
+    fleet.AddRobot(spec.id, r.model);
     robots.push_back(std::move(r));
   }
   sum.goals_total = static_cast<int>(robots.size());
@@ -121,7 +121,8 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
   const int check_every = std::max(1, static_cast<int>(std::lround(0.01 / h)));  // every 10 ms
   ContactLog contacts;
   std::vector<double> cycle_us;
-  std::vector<fleet::RobotObservation> observations(robots.size());
+  fleet::StepInput in;
+  in.robots.resize(robots.size());
 
   auto measure = [&](double t) {
     std::vector<ConvexPolygon> outline(robots.size());
@@ -165,25 +166,38 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
   const int max_cycles = static_cast<int>(std::ceil(scenario.end.max_time / ts));
   for (int cycle = 0; cycle < max_cycles; ++cycle) {
     t = cycle * ts;
+    in.now = fleet::TimeAt(t);
+    in.actions.clear();
     // Departures: each robot is sent from where it stands at its depart time.
+    std::vector<Robot*> departing;
     for (Robot& r : robots) {
       if (r.departed || t + 1e-9 < r.spec->depart_time) continue;
       r.departed = true;
-      const planner::Route route = coordinator.SendTo(r.spec->id, PoseOf(r.x), r.spec->goal);
-      r.summary.route_status = planner::ToString(route.status);
-      r.summary.route_length = route.length;
+      in.actions.push_back(fleet::GoTo{r.spec->id, PoseOf(r.x), r.spec->goal, {}});
+      departing.push_back(&r);
     }
     for (std::size_t i = 0; i < robots.size(); ++i) {
-      observations[i] = {robots[i].spec->id, robots[i].x, robots[i].u};
+      const Robot& r = robots[i];
+      in.robots[i] = fleet::RobotInput{.id = r.spec->id,
+                                       .pose = PoseOf(r.x),
+                                       .speed = std::max(std::abs(r.x[3]), std::abs(r.x[4])),
+                                       .state = r.x,
+                                       .previous_input = r.u};
     }
     const std::vector<Obstacle> people = ObstaclesAt(scenario, t);
+    in.seen = people;
 
     const auto start = std::chrono::steady_clock::now();
-    coordinator.BeginCycle(t, observations, people);
-    for (std::size_t k = 0; k < coordinator.num_solves(); ++k) coordinator.SolveOne(k);
-    const std::vector<fleet::RobotCommand>& commands = coordinator.EndCycle();
+    const fleet::StepOutput& step = fleet.Step(in);
     const auto stop = std::chrono::steady_clock::now();
     cycle_us.push_back(std::chrono::duration<double, std::micro>(stop - start).count());
+    for (std::size_t a = 0; a < departing.size(); ++a) {
+      const fleet::ActionResult& sent = step.results[a];
+      if (!sent.ok()) throw std::invalid_argument("scenario '" + scenario.name + "': " + sent.error);
+      departing[a]->summary.route_status = planner::ToString(sent.route->status);
+      departing[a]->summary.route_length = sent.route->length;
+    }
+    const std::span<const fleet::RobotCommand> commands = step.commands;
 
     FleetFrame frame;
     frame.t = t;
@@ -220,7 +234,7 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
 
     bool all_arrived = true;
     for (Robot& r : robots) {
-      const std::optional<fleet::RobotView> view = coordinator.Robot(r.spec->id);
+      const std::optional<fleet::RobotView> view = fleet.coordinator().Robot(r.spec->id);
       if (view->activity == fleet::Activity::kArrived && !r.summary.reached) {
         r.summary.reached = true;
         r.summary.time_to_goal = t - r.spec->depart_time;
@@ -233,7 +247,7 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
   sum.time = t;
   sum.cycle_time_us = Stats(cycle_us);
   for (Robot& r : robots) {
-    const std::optional<fleet::RobotView> view = coordinator.Robot(r.spec->id);
+    const std::optional<fleet::RobotView> view = fleet.coordinator().Robot(r.spec->id);
     r.summary.replans = view->replans;
     if (!r.summary.reached) r.summary.time_to_goal = t - r.spec->depart_time;
     sum.goals_reached += r.summary.reached ? 1 : 0;

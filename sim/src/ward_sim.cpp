@@ -13,10 +13,8 @@
 #include <unistd.h>
 
 #include "wardfleet/controller/model.hpp"
-#include "wardfleet/fleet/coordinator.hpp"
+#include "wardfleet/fleet/fleet.hpp"
 #include "wardfleet/fleet/job_store.hpp"
-#include "wardfleet/fleet/standstill_watch.hpp"
-#include "wardfleet/fleet/travel_times.hpp"
 #include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/sim/report.hpp"
@@ -199,19 +197,14 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
   const auto wall_start = std::chrono::steady_clock::now();
   const map::WorldMap world(facility);
   const map::ExactClearance walls(facility);
-  fleet::CoordinatorSettings cs;
-  fleet::Coordinator coordinator(world, cs);
   TempStore store_file(s.store_path);
   fleet::JobStore store(store_file.path());
-  fleet::TravelTimes travel_times(world, cs.planner, cs.speed);
-  std::map<std::string, fleet::RobotKind> kind_of;
-  fleet::TravelTimeFn travel = [&](const std::string& robot, const Pose2& from,
-                                   const std::string& place) {
-    return travel_times.Estimate(kind_of.at(robot), from, place);
-  };
-  fleet::JobManagerSettings ms = s.manager;
-  ms.greedy = s.greedy;
-  fleet::JobManager manager(facility, coordinator, store, travel, ms);
+  fleet::FleetSettings fs;
+  fs.jobs = s.manager;
+  fs.jobs.greedy = s.greedy;
+  fs.deadlock_time = s.deadlock_time;
+  fleet::Fleet fleet(facility, world, &store, fs);
+  const fleet::JobManager& manager = *fleet.jobs();
 
   // The fleet.
   const int n = s.beds + s.carts;
@@ -230,11 +223,10 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     r.x << home.x, home.y, home.heading, 0.0, 0.0;
     r.soc = s.initial_soc_min + (1.0 - s.initial_soc_min) * unit(rng);
     r.home = home;
-    kind_of[r.id] = r.model.kind;
-    manager.AddRobot(r.id, r.model, homes[static_cast<std::size_t>(i)]);
+    fleet.AddJobRobot(r.id, r.model, homes[static_cast<std::size_t>(i)]);
     robots.push_back(std::move(r));
   }
-  if (!s.offline_robot.empty() && kind_of.count(s.offline_robot) == 0) {
+  if (!s.offline_robot.empty() && manager.robots().count(s.offline_robot) == 0) {
     throw std::invalid_argument("simulate: unknown offline robot '" + s.offline_robot + "'");
   }
 
@@ -253,13 +245,11 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
 
   std::set<std::pair<int, int>> contacts;
   out.min_clearance_robots = kInf;
-  std::vector<fleet::RobotReport> reports;
-  std::vector<fleet::RobotObservation> observations;
-  std::vector<controller::Obstacle> seen;  // offline robots, as the ISNs would report them
+  fleet::StepInput in;
+  std::vector<std::string> submitted;  // the request ids of in.actions' SubmitJobs
   std::map<std::string, fleet::Leg> last_leg;
-  fleet::StandstillWatch standstills(s.deadlock_time);
   const double h = kTs / kSubsteps;
-  const fleet::EnergyModel& energy = ms.allocation.energy;
+  const fleet::EnergyModel& energy = fs.jobs.allocation.energy;
 
   std::FILE* trace = nullptr;
   if (!s.trace_path.empty()) {
@@ -279,16 +269,15 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
   int cycle = 0;
   for (; cycle < max_cycles; ++cycle) {
     t = cycle * kTs;
+    in.now = fleet::TimeAt(t);
+    in.actions.clear();
+    in.robots.clear();
+    in.seen.clear();
+    submitted.clear();
     // Requests due.
     while (next_request < requests.size() && requests[next_request].t <= t + 1e-9) {
-      try {
-        const auto r = manager.Submit(requests[next_request].request, t);
-        accepted.insert(r.job.id());
-      } catch (const std::invalid_argument& e) {
-        ++out.jobs_rejected;
-        out.events.push_back({t, "", requests[next_request].request.id,
-                              std::string("rejected: ") + e.what(), false});
-      }
+      in.actions.push_back(fleet::SubmitJob{requests[next_request].request});
+      submitted.push_back(requests[next_request].request.id);
       ++next_request;
     }
     // Staff: a confirmation a dwell after the robot arrived.
@@ -310,7 +299,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       it = confirm_at.erase(it);
       const fleet::Job& job = manager.jobs().at(id);
       if (job.state == fleet::JobState::kAtPickup || job.state == fleet::JobState::kAtDropoff) {
-        manager.Confirm(id, staff, t);
+        in.actions.push_back(fleet::ConfirmJob{id, staff});
       }
     }
     // Offline robot, and the staff who move it off the floor when it stands in the way.
@@ -323,7 +312,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
         r.off_floor = true;
         r.x[3] = r.x[4] = 0.0;
         r.u.setZero();
-        manager.Removed(r.id, staff, t);
+        in.actions.push_back(fleet::RemovedFromFloor{r.id, staff});
       }
       if (!off && r.off_floor) {
         // Back online: staff put it at its home first, once nothing stands there.
@@ -345,25 +334,40 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       }
       r.offline = off || r.off_floor;
     }
-    reports.clear();
-    observations.clear();
-    seen.clear();
     for (const SimRobot& r : robots) {
       if (r.off_floor) continue;
       if (r.offline) {
-        seen.push_back(controller::Obstacle::Box(1000 + static_cast<int>(seen.size()), PoseOf(r.x),
-                                                 r.model.geometry.length, r.model.geometry.width));
+        in.seen.push_back(controller::Obstacle::Box(1000 + static_cast<int>(in.seen.size()),
+                                                    PoseOf(r.x), r.model.geometry.length,
+                                                    r.model.geometry.width));
         continue;
       }
-      reports.push_back(fleet::RobotReport{r.id, PoseOf(r.x),
-                                           std::max(std::abs(r.x[3]), std::abs(r.x[4])), r.soc,
-                                           false});
-      observations.push_back(fleet::RobotObservation{r.id, r.x, r.u});
+      in.robots.push_back(fleet::RobotInput{.id = r.id,
+                                            .pose = PoseOf(r.x),
+                                            .speed = std::max(std::abs(r.x[3]), std::abs(r.x[4])),
+                                            .state_of_charge = r.soc,
+                                            .fault = false,
+                                            .state = r.x,
+                                            .previous_input = r.u});
     }
-    manager.Update(t, reports);
-    coordinator.BeginCycle(t, observations, seen);
-    for (std::size_t k = 0; k < coordinator.num_solves(); ++k) coordinator.SolveOne(k);
-    const std::vector<fleet::RobotCommand>& commands = coordinator.EndCycle();
+    const fleet::StepOutput& step = fleet.Step(in);
+    if (step.jobs_error) throw std::runtime_error("simulate: the job lifecycle failed: " + *step.jobs_error);
+    // The simulated staff's actions: submissions first, in the order made.
+    for (std::size_t a = 0; a < submitted.size(); ++a) {
+      const fleet::ActionResult& r = step.results[a];
+      if (r.ok()) {
+        accepted.insert(r.job->id());
+      } else {
+        ++out.jobs_rejected;
+        out.events.push_back({in.now, "", submitted[a], "rejected: " + r.error, false});
+      }
+    }
+    for (std::size_t a = submitted.size(); a < step.results.size(); ++a) {
+      if (!step.results[a].ok()) {
+        throw std::runtime_error("simulate: staff action refused: " + step.results[a].error);
+      }
+    }
+    const std::span<const fleet::RobotCommand> commands = step.commands;
     std::size_t c = 0;
     const bool traced = trace != nullptr && cycle % 10 == 0;
     for (SimRobot& r : robots) {
@@ -447,17 +451,10 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       if (m.leg == fleet::Leg::kCharge && last_leg[r.id] != fleet::Leg::kCharge) ++out.charges;
       last_leg[r.id] = m.leg;
     }
-    // The deadlock watch (a robot meant to drive that has not moved), on the true poses.
-    std::map<std::string, Pose2> poses;
-    std::set<std::string> offline;
-    for (const SimRobot& r : robots) {
-      poses[r.id] = PoseOf(r.x);
-      if (r.offline) offline.insert(r.id);
-    }
-    for (const fleet::Standstill& st : standstills.Update(t_next, manager, coordinator, poses, offline)) {
+    for (const fleet::Standstill& st : step.standstills) {
       out.events.push_back({st.t, st.robot_id, st.job_id, st.what, true});
     }
-    for (fleet::FleetEvent& e : manager.TakeEvents()) out.events.push_back(std::move(e));
+    out.events.insert(out.events.end(), step.events.begin(), step.events.end());
     if (progress && (cycle + 1) % kCyclesPerSecond == 0) {
       WardSimProgress p{.t = t_next,
                         .duration = s.duration,
@@ -530,11 +527,11 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     out.utilisation[r.id] = t > 0.0 ? working / t : 0.0;
     out.distance[r.id] = r.distance;
     out.final_soc[r.id] = r.soc;
-    out.routes_planned[r.id] = coordinator.Robot(r.id)->routes_planned;
+    out.routes_planned[r.id] = fleet.coordinator().Robot(r.id)->routes_planned;
   }
   out.deadlocks_resolved = manager.deadlocks_resolved();
-  out.deadlocks = standstills.standstills();
-  out.long_waits = standstills.long_waits();
+  out.deadlocks = fleet.standstills().standstills();
+  out.long_waits = fleet.standstills().long_waits();
   out.jobs_per_hour = t > 0.0 ? out.jobs_completed * 3600.0 / t : 0.0;
   out.wall_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

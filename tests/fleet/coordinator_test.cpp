@@ -96,7 +96,7 @@ TEST_F(CoordinatorApi, ObservationsOfUnknownRobotsAreListedAndGetNoCommand) {
   RobotObservation stranger = known;
   stranger.id = "stranger";
   const RobotObservation obs[] = {known, stranger};
-  c.BeginCycle(0.0, obs, {});
+  c.BeginCycle(TimeAt(0.0), obs, {});
   ASSERT_EQ(c.num_solves(), 1u);
   c.SolveOne(0);
   const std::vector<RobotCommand>& commands = c.EndCycle();
@@ -112,7 +112,7 @@ TEST_F(CoordinatorApi, ARobotWithoutARouteBrakesToAStandstill) {
   RobotObservation o{"bed_1", controller::State::Zero(), controller::Input::Zero()};
   o.state << 20.0, 17.45, 0.0, 0.8, 0.8;  // rolling, with no route
   const RobotObservation obs[] = {o};
-  c.BeginCycle(0.0, obs, {});
+  c.BeginCycle(TimeAt(0.0), obs, {});
   c.SolveOne(0);
   const RobotCommand cmd = c.EndCycle().at(0);
   EXPECT_EQ(cmd.activity, Activity::kIdle);
@@ -135,7 +135,7 @@ TEST_F(CoordinatorApi, TheWallGuardBrakesACommandThatCouldNotStopClearOfAWall) {
     RobotObservation o{"cart_1", controller::State::Zero(), controller::Input::Zero()};
     o.state << 20.0, y, M_PI / 2.0, 1.2, 1.2;
     const RobotObservation obs[] = {o};
-    c.BeginCycle(0.0, obs, {});
+    c.BeginCycle(TimeAt(0.0), obs, {});
     c.SolveOne(0);
     const RobotCommand cmd = c.EndCycle().at(0);
     const bool near = y > 18.0;
@@ -166,7 +166,7 @@ TEST_F(CoordinatorApi, OneRouteIsPlannedAgainPerCycleTheRestInTheNextCycles) {
     a.state << 26.0, 17.45 - offset, 0.0, 0.0, 0.0;
     b.state << 31.0, 17.45 - offset, M_PI, 0.0, 0.0;
     const RobotObservation obs[] = {a, b};
-    c.BeginCycle(t, obs, {});
+    c.BeginCycle(TimeAt(t), obs, {});
     for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
     c.EndCycle();
   };
@@ -205,7 +205,7 @@ TEST_F(CoordinatorApi, TheGuardRollsTheCommandForwardForGuardHold) {
     RobotObservation o{"cart_1", controller::State::Zero(), controller::Input::Zero()};
     o.state << 20.0, y, M_PI / 2.0, 1.2, 1.2;
     const RobotObservation obs[] = {o};
-    c.BeginCycle(0.0, obs, {});
+    c.BeginCycle(TimeAt(0.0), obs, {});
     c.SolveOne(0);
     return c.EndCycle().at(0).guarded;
   };
@@ -241,7 +241,7 @@ TEST_F(CoordinatorApi, TheGuardBrakesACommandThatCouldNotStopShortOfAnotherRobot
   a.state << 20.0, 17.45, 0.0, 1.2, 1.2;
   b.state << 21.7, 17.45, 0.0, 0.0, 0.0;  // 1.7 m centre to centre: 0.5 m between them
   const RobotObservation obs[] = {a, b};
-  c.BeginCycle(0.0, obs, {});
+  c.BeginCycle(TimeAt(0.0), obs, {});
   for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
   const RobotCommand cmd = c.EndCycle().at(0);
   EXPECT_TRUE(cmd.guarded);
@@ -264,7 +264,7 @@ TEST_F(CoordinatorApi, TheGuardKeepsTheRobotClearanceWhenPassingAStandingRobot) 
     a.state << 20.0, 17.1, 0.0, 1.2, 1.2;
     b.state << 21.5, 17.1 + 0.7 + gap, 0.0, 0.0, 0.0;
     const RobotObservation obs[] = {a, b};
-    c.BeginCycle(0.0, obs, {});
+    c.BeginCycle(TimeAt(0.0), obs, {});
     for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
     return c.EndCycle().at(0).guarded;
   };
@@ -291,7 +291,7 @@ TEST_F(CoordinatorApi, RobotsWhosePlansStayApartAreNotEachOthersConcern) {
   b.id = "b";
   b.state[controller::kX] = 20.0;  // 6 m away, both at rest with no route
   const RobotObservation obs[] = {a, b};
-  c.BeginCycle(0.0, obs, {});
+  c.BeginCycle(TimeAt(0.0), obs, {});
   for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
   for (const RobotCommand& cmd : c.EndCycle()) EXPECT_EQ(cmd.neighbours, 0) << cmd.id;
 }
@@ -308,7 +308,7 @@ TEST_F(CoordinatorApi, EachRobotSeesTheOtherAlongItsPlan) {
   b.state << 18.0, 17.45, M_PI, 1.0, 1.0;
   const RobotObservation obs[] = {a, b};
   for (int cycle = 0; cycle < 2; ++cycle) {
-    c.BeginCycle(0.1 * cycle, obs, {});
+    c.BeginCycle(TimeAt(0.1 * cycle), obs, {});
     for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
     const std::vector<RobotCommand>& commands = c.EndCycle();
     ASSERT_EQ(commands.size(), 2u);
@@ -350,7 +350,7 @@ OutOfTheRoom DriveOutOfBay05(const map::WorldMap& world, bool turn_in_place) {
   controller::State turn_start = obs.state;
   bool was_turning = false;
   for (int cycle = 0; cycle < 900; ++cycle) {
-    c.BeginCycle(0.1 * cycle, std::span(&obs, 1), {});
+    c.BeginCycle(TimeAt(0.1 * cycle), std::span(&obs, 1), {});
     for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
     const RobotCommand cmd = c.EndCycle().at(0);
     EXPECT_EQ(cmd.predicted.size(), 20u);

@@ -102,8 +102,8 @@ class JobManagerTest : public ::testing::Test {
       }
       observations.push_back({id, x, u});
     }
-    manager_->Update(t, reports);
-    coordinator_->BeginCycle(t, observations, {});
+    manager_->Update(TimeAt(t), reports);
+    coordinator_->BeginCycle(TimeAt(t), observations, {});
     for (std::size_t k = 0; k < coordinator_->num_solves(); ++k) coordinator_->SolveOne(k);
     for (const RobotCommand& c : coordinator_->EndCycle()) inputs_[c.id] = c.input;
   }
@@ -154,8 +154,8 @@ class JobManagerTest : public ::testing::Test {
   // with a failure, when the jobs did not go to a bed and cart_1).
   std::string FaceOff(const std::string& n, double& t) {
     Cycle(t);
-    manager_->Submit(Transfer("t-" + n, "bay_08", "bay_09"), t);
-    manager_->Submit(Material("m-" + n, "clean_pickup_01", "bay_02"), t);
+    manager_->Submit(Transfer("t-" + n, "bay_08", "bay_09"), TimeAt(t));
+    manager_->Submit(Material("m-" + n, "clean_pickup_01", "bay_02"), TimeAt(t));
     Cycle(t += 0.1);
     const std::string bed = JobOf("t-" + n).robot_id;
     EXPECT_FALSE(bed.empty());
@@ -202,18 +202,18 @@ map::WorldMap* JobManagerTest::world_ = nullptr;
 TEST_F(JobManagerTest, APatientTransferGoesThroughEveryStateWithWhoAndWhen) {
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-1", "bay_03", "radiology"), t);
+  manager_->Submit(Transfer("t-1", "bay_03", "radiology"), TimeAt(t));
   Cycle(t += 0.1);
   ASSERT_EQ(JobOf("t-1").state, JobState::kToPickup);
   const std::string bed = JobOf("t-1").robot_id;
   EXPECT_TRUE(bed == "bed_1" || bed == "bed_2") << bed;  // never the cart
   EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
   EXPECT_EQ(manager_->Robot(bed).destination, "bay_03");
-  EXPECT_THROW(manager_->Confirm("t-1", kNurse, t), std::invalid_argument);
+  EXPECT_THROW(manager_->Confirm("t-1", kNurse, TimeAt(t)), std::invalid_argument);
 
   Arrive(bed, t);
   ASSERT_EQ(JobOf("t-1").state, JobState::kAtPickup);
-  manager_->Confirm("t-1", kNurse, t += 30.0);
+  manager_->Confirm("t-1", kNurse, TimeAt(t += 30.0));
   EXPECT_EQ(JobOf("t-1").state, JobState::kToDropoff);
   EXPECT_EQ(manager_->Robot(bed).destination, "radiology");
   // With the patient aboard the bed drives with the comfort limits: its reference never exceeds
@@ -227,7 +227,7 @@ TEST_F(JobManagerTest, APatientTransferGoesThroughEveryStateWithWhoAndWhen) {
   EXPECT_LE(fastest, 0.6 + 0.35 * 1.2 + 1e-6);  // C.G. at 0.6 m/s, a wheel faster in turns
   Arrive(bed, t);
   ASSERT_EQ(JobOf("t-1").state, JobState::kAtDropoff);
-  manager_->Confirm("t-1", Actor{ActorKind::kStaff, "radiographer.li"}, t += 20.0);
+  manager_->Confirm("t-1", Actor{ActorKind::kStaff, "radiographer.li"}, TimeAt(t += 20.0));
   EXPECT_EQ(JobOf("t-1").state, JobState::kCompleted);
   EXPECT_FALSE(manager_->Robot(bed).comfort);
   // The robot is free and goes home.
@@ -265,16 +265,16 @@ TEST_F(JobManagerTest, DriveLimitsAreCheckedNamingTheField) {
 TEST_F(JobManagerTest, AConfirmationNobodyWaitsForNamesTheJobAndItsState) {
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-2", "bay_04", "lift_a"), t);
+  manager_->Submit(Transfer("t-2", "bay_04", "lift_a"), TimeAt(t));
   Cycle(t += 0.1);
   try {
-    manager_->Confirm("t-2", kNurse, t);
+    manager_->Confirm("t-2", kNurse, TimeAt(t));
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "job 't-2' is to_pickup: the robot is not at the pickup yet");
   }
   try {
-    manager_->Confirm("t-99", kNurse, t);
+    manager_->Confirm("t-99", kNurse, TimeAt(t));
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "unknown job 't-99'");
@@ -284,29 +284,29 @@ TEST_F(JobManagerTest, AConfirmationNobodyWaitsForNamesTheJobAndItsState) {
 TEST_F(JobManagerTest, CancelledWithThePatientAboardTheBedTakesThemBack) {
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-3", "bay_05", "radiology"), t);
+  manager_->Submit(Transfer("t-3", "bay_05", "radiology"), TimeAt(t));
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-3").robot_id;
   Arrive(bed, t);
-  manager_->Confirm("t-3", kNurse, t += 10.0);
+  manager_->Confirm("t-3", kNurse, TimeAt(t += 10.0));
   Cycle(t += 0.1);
-  manager_->Cancel("t-3", kRequester, t += 5.0);
+  manager_->Cancel("t-3", kRequester, TimeAt(t += 5.0));
   EXPECT_EQ(JobOf("t-3").state, JobState::kCancelled);
   EXPECT_EQ(manager_->Robot(bed).leg, Leg::kReturnLoad);
   EXPECT_EQ(manager_->Robot(bed).destination, "bay_05");
   EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
   Arrive(bed, t);
   EXPECT_EQ(manager_->Robot(bed).leg, Leg::kAtReturn);
-  manager_->Confirm("t-3", kNurse, t += 10.0);  // the patient is back in the bay
+  manager_->Confirm("t-3", kNurse, TimeAt(t += 10.0));  // the patient is back in the bay
   EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kIdle);
-  EXPECT_THROW(manager_->Cancel("t-3", kRequester, t), std::invalid_argument);
+  EXPECT_THROW(manager_->Cancel("t-3", kRequester, TimeAt(t)), std::invalid_argument);
 
   // Cancelled before anything is aboard: the robot is free at once.
-  manager_->Submit(Transfer("t-4", "bay_06", "lift_b"), t);
+  manager_->Submit(Transfer("t-4", "bay_06", "lift_b"), TimeAt(t));
   Cycle(t += 0.1);
   const std::string other = JobOf("t-4").robot_id;
   ASSERT_FALSE(other.empty());
-  manager_->Cancel("t-4", kRequester, t += 1.0);
+  manager_->Cancel("t-4", kRequester, TimeAt(t += 1.0));
   EXPECT_EQ(manager_->Robot(other).mode, RobotMode::kIdle);
   EXPECT_TRUE(manager_->Robot(other).job_id.empty());
 }
@@ -317,7 +317,7 @@ TEST_F(JobManagerTest, ARobotThatGoesOfflineHasItsJobReassigned) {
   Open(s);
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-5", "bay_07", "lift_a"), t);
+  manager_->Submit(Transfer("t-5", "bay_07", "lift_a"), TimeAt(t));
   Cycle(t += 0.1);
   const std::string first = JobOf("t-5").robot_id;
   const std::string second = first == "bed_1" ? "bed_2" : "bed_1";
@@ -343,11 +343,11 @@ TEST_F(JobManagerTest, ARobotLostWithThePatientAboardRaisesAnAlarm) {
   Open(s);
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-6", "bay_08", "lift_b"), t);
+  manager_->Submit(Transfer("t-6", "bay_08", "lift_b"), TimeAt(t));
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-6").robot_id;
   Arrive(bed, t);
-  manager_->Confirm("t-6", kNurse, t += 5.0);
+  manager_->Confirm("t-6", kNurse, TimeAt(t += 5.0));
   manager_->TakeEvents();
   for (int k = 0; k < 15; ++k) Cycle(t += 0.1, {bed});
   EXPECT_EQ(JobOf("t-6").state, JobState::kFailed);
@@ -361,11 +361,11 @@ TEST_F(JobManagerTest, ARobotLostWithThePatientAboardRaisesAnAlarm) {
 TEST_F(JobManagerTest, ARestartResumesEveryAcknowledgedJobWithoutDuplicates) {
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-7", "bay_09", "lift_a"), t);
+  manager_->Submit(Transfer("t-7", "bay_09", "lift_a"), TimeAt(t));
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-7").robot_id;
   Arrive(bed, t);
-  manager_->Confirm("t-7", kNurse, t += 5.0);  // to_dropoff, the patient aboard
+  manager_->Confirm("t-7", kNurse, TimeAt(t += 5.0));  // to_dropoff, the patient aboard
   JobRequest material;
   material.id = "m-1";
   material.kind = JobKind::kMaterial;
@@ -373,25 +373,25 @@ TEST_F(JobManagerTest, ARestartResumesEveryAcknowledgedJobWithoutDuplicates) {
   material.pickup = "clean_pickup_01";
   material.dropoff = "bay_02";
   material.earliest_start = t + 3600.0;  // stays queued
-  manager_->Submit(material, t);
+  manager_->Submit(material, TimeAt(t));
   const Pose2 where = poses_[bed];
 
   // The server dies here; a new one opens the same store.
   Open();
   poses_[bed] = where;
-  EXPECT_EQ(manager_->Recover(t += 10.0), 2);
+  EXPECT_EQ(manager_->Recover(TimeAt(t += 10.0)), 2);
   EXPECT_EQ(JobOf("t-7").state, JobState::kToDropoff);
   EXPECT_EQ(JobOf("t-7").robot_id, bed);
   EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToDropoff);
   EXPECT_EQ(manager_->Robot(bed).destination, "lift_a");
   EXPECT_EQ(JobOf("m-1").state, JobState::kQueued);
   // A client retrying its request gets the original answer, not a second job.
-  const JobStore::SubmitResult again = manager_->Submit(material, t);
+  const JobStore::SubmitResult again = manager_->Submit(material, TimeAt(t));
   EXPECT_FALSE(again.created);
   EXPECT_EQ(store_->Count(), 2);
   Cycle(t += 0.1);
   Arrive(bed, t);
-  manager_->Confirm("t-7", kNurse, t += 5.0);
+  manager_->Confirm("t-7", kNurse, TimeAt(t += 5.0));
   EXPECT_EQ(JobOf("t-7").state, JobState::kCompleted);
 }
 
@@ -400,7 +400,7 @@ TEST_F(JobManagerTest, BadRequestsAreRefusedWithWhatIsWrong) {
   Cycle(t);
   auto message = [&](const JobRequest& q) {
     try {
-      manager_->Submit(q, t);
+      manager_->Submit(q, TimeAt(t));
     } catch (const std::invalid_argument& e) {
       return std::string(e.what());
     }
@@ -411,7 +411,7 @@ TEST_F(JobManagerTest, BadRequestsAreRefusedWithWhatIsWrong) {
   JobRequest late = Transfer("b-2", "bay_01", "lift_a");
   late.deadline = 50.0;
   EXPECT_NE(message(late).find("has already passed"), std::string::npos) << message(late);
-  manager_->Submit(Transfer("b-3", "bay_01", "lift_a"), t);
+  manager_->Submit(Transfer("b-3", "bay_01", "lift_a"), TimeAt(t));
   EXPECT_NE(message(Transfer("b-3", "bay_02", "lift_a")).find("different content"),
             std::string::npos);
   EXPECT_EQ(store_->Count(), 1);  // nothing refused was stored
@@ -424,7 +424,7 @@ TEST_F(JobManagerTest, ALowBatteryRobotChargesAndIsNotGivenAJobItCannotFinish) {
   Cycle(t);
   EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kCharging);
   EXPECT_EQ(manager_->Robot("bed_1").leg, Leg::kToCharger);
-  manager_->Submit(Transfer("t-8", "bay_01", "radiology"), t);
+  manager_->Submit(Transfer("t-8", "bay_01", "radiology"), TimeAt(t));
   Cycle(t += 0.1);
   EXPECT_EQ(JobOf("t-8").robot_id, "bed_2");
   Arrive("bed_1", t);
@@ -438,37 +438,37 @@ TEST_F(JobManagerTest, ALowBatteryRobotChargesAndIsNotGivenAJobItCannotFinish) {
 TEST_F(JobManagerTest, PauseResumeAndEmergencyStop) {
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-9", "bay_10", "lift_a"), t);
+  manager_->Submit(Transfer("t-9", "bay_10", "lift_a"), TimeAt(t));
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-9").robot_id;
-  manager_->Pause(bed, t);
+  manager_->Pause(bed, TimeAt(t));
   EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kPaused);
   EXPECT_EQ(coordinator_->Robot(bed)->activity, Activity::kIdle);
-  manager_->Resume(bed, t += 1.0);
+  manager_->Resume(bed, TimeAt(t += 1.0));
   EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
   EXPECT_EQ(manager_->Robot(bed).destination, "bay_10");
   EXPECT_NE(coordinator_->Robot(bed)->activity, Activity::kIdle);  // driving (or turning) again
 
-  const std::vector<std::string> stopped = manager_->EmergencyStop("", t);
+  const std::vector<std::string> stopped = manager_->EmergencyStop("", TimeAt(t));
   EXPECT_EQ(stopped.size(), 3u);
   for (const auto& [id, r] : manager_->robots()) EXPECT_EQ(r.mode, RobotMode::kPaused) << id;
-  EXPECT_EQ(manager_->ReleaseEmergency(t += 1.0).size(), 3u);
+  EXPECT_EQ(manager_->ReleaseEmergency(TimeAt(t += 1.0)).size(), 3u);
   EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
   try {
-    manager_->EmergencyStop("room_99", t);
+    manager_->EmergencyStop("room_99", TimeAt(t));
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("unknown room or zone 'room_99'"), std::string::npos)
         << e.what();
   }
-  EXPECT_THROW(manager_->Pause("bed_9", t), std::invalid_argument);
+  EXPECT_THROW(manager_->Pause("bed_9", TimeAt(t)), std::invalid_argument);
 }
 
 TEST_F(JobManagerTest, TwoJobsForOneBayDoNotSendTwoRobotsThere) {
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-10", "bay_11", "lift_a"), t);
-  manager_->Submit(Transfer("t-11", "bay_11", "lift_b"), t);
+  manager_->Submit(Transfer("t-10", "bay_11", "lift_a"), TimeAt(t));
+  manager_->Submit(Transfer("t-11", "bay_11", "lift_b"), TimeAt(t));
   Cycle(t += 0.1);
   int going = 0;
   for (const auto& [id, r] : manager_->robots()) going += r.destination == "bay_11" ? 1 : 0;
@@ -506,7 +506,7 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   const Pose2 dropoff = map::DefaultFacility().FindPlace("soiled_dropoff_01")->pose;
   poses_["cart_1"] = {dropoff.x, dropoff.y - 0.5, dropoff.heading};
   Cycle(t);
-  manager_->Submit(Transfer("t-20", "soiled_dropoff_02", "bay_12"), t);
+  manager_->Submit(Transfer("t-20", "soiled_dropoff_02", "bay_12"), TimeAt(t));
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-20").robot_id;
   ASSERT_FALSE(bed.empty());
@@ -523,14 +523,14 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
     EXPECT_FALSE(b.section_wait);
   }
   // The cart is loaded where it stands and leaves through the door: granted at once.
-  manager_->Submit(Material("m-1", "soiled_dropoff_01", "bay_17"), t);
+  manager_->Submit(Material("m-1", "soiled_dropoff_01", "bay_17"), TimeAt(t));
   Cycle(t += 0.1);
   ASSERT_EQ(JobOf("m-1").robot_id, "cart_1");
   Arrive("cart_1", t);
   // The 0.5 m leg is seen arrived a cycle later than Arrive allows for.
   for (int k = 0; k < 5 && JobOf("m-1").state != JobState::kAtPickup; ++k) Cycle(t += 0.1);
   ASSERT_EQ(JobOf("m-1").state, JobState::kAtPickup);
-  manager_->Confirm("m-1", kNurse, t);
+  manager_->Confirm("m-1", kNurse, TimeAt(t));
   Cycle(t += 0.1);
   EXPECT_EQ(Holders("soiled_utility_door"), std::vector<std::string>{"cart_1"});
   EXPECT_FALSE(manager_->Robot("cart_1").section_wait);
@@ -553,12 +553,12 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   UseFreeMainCorridor();
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-21", "bay_06", "bay_10"), t);
+  manager_->Submit(Transfer("t-21", "bay_06", "bay_10"), TimeAt(t));
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-21").robot_id;
   ASSERT_FALSE(bed.empty());
   Arrive(bed, t);
-  manager_->Confirm("t-21", kNurse, t);
+  manager_->Confirm("t-21", kNurse, TimeAt(t));
   const ManagedRobot& b = manager_->Robot(bed);
   ASSERT_EQ(b.chains.size(), 2u);
   ASSERT_EQ(b.chains[0].passages.size(), 1u);
@@ -602,7 +602,7 @@ TEST_F(JobManagerTest, ARobotInsideASectionWhenItsLegStartsGetsItsChainAtOnce) {
   poses_["bed_1"] = {20.0, 7.25, 0.0};
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Transfer("t-22", "bay_14", "lift_b"), t);
+  manager_->Submit(Transfer("t-22", "bay_14", "lift_b"), TimeAt(t));
   Cycle(t += 0.1);
   ASSERT_EQ(JobOf("t-22").robot_id, "bed_1");
   const ManagedRobot& b = manager_->Robot("bed_1");
@@ -623,11 +623,11 @@ TEST_F(JobManagerTest, ARobotRefusedACorridorWaitsClearOfItsMouth) {
   poses_["cart_1"] = {33.0, 12.0, M_PI / 2};  // inside the middle cross corridor, facing north
   double t = 0.0;
   Cycle(t);
-  manager_->Submit(Material("m-30", "bay_05", "bay_06"), t);
+  manager_->Submit(Material("m-30", "bay_05", "bay_06"), TimeAt(t));
   Cycle(t += 0.1);
   ASSERT_EQ(JobOf("m-30").robot_id, "cart_1");
   EXPECT_EQ(Holders("corridor_cross_middle"), std::vector<std::string>{"cart_1"});
-  manager_->Submit(Transfer("t-30", "bay_16", "bay_14"), t);
+  manager_->Submit(Transfer("t-30", "bay_16", "bay_14"), TimeAt(t));
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-30").robot_id;
   ASSERT_FALSE(bed.empty());
@@ -735,8 +735,8 @@ TEST_F(JobManagerTest, ARobotPausedWhileMakingWayResumesItsLeg) {
   ASSERT_FALSE(yielder.empty()) << "nobody made way";
   const Leg before = manager_->Robot(yielder).resume_leg;
   EXPECT_NE(before, Leg::kBackOff);
-  manager_->Pause(yielder, t);
-  EXPECT_NO_THROW(manager_->Resume(yielder, t += 0.1));
+  manager_->Pause(yielder, TimeAt(t));
+  EXPECT_NO_THROW(manager_->Resume(yielder, TimeAt(t += 0.1)));
   EXPECT_EQ(manager_->Robot(yielder).leg, before);
   EXPECT_FALSE(manager_->Robot(yielder).shunt.has_value());
 }
@@ -773,7 +773,7 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
 
   auto message = [&](const std::string& robot) {
     try {
-      manager_->Removed(robot, kNurse, t);
+      manager_->Removed(robot, kNurse, TimeAt(t));
     } catch (const std::invalid_argument& e) {
       return std::string(e.what());
     }

@@ -27,6 +27,7 @@
 #include "wardfleet/controller/path_tracker.hpp"
 #include "wardfleet/controller/turn_in_place.hpp"
 #include "wardfleet/fleet/robot.hpp"
+#include "wardfleet/fleet/time.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/planner/trajectory.hpp"
@@ -242,10 +243,10 @@ class Coordinator {
   /// an unknown robot or invalid limits.
   void SetDriveLimits(const std::string& id, const std::optional<DriveLimits>& limits);
 
-  /// Starts a cycle at time t (s): the robots' observations (robots without one this cycle get no
+  /// Starts a cycle at time `now`: the robots' observations (robots without one this cycle get no
   /// command; ids the coordinator does not know are listed in unknown_ids()) and the people and
   /// objects the tracker sees (CVTR). Replans robots that strayed or whose route became blocked.
-  void BeginCycle(double t, std::span<const RobotObservation> observations,
+  void BeginCycle(Time now, std::span<const RobotObservation> observations,
                   std::span<const controller::Obstacle> people);
   /// The independent solves of this cycle, one per observed robot.
   std::size_t num_solves() const;

@@ -28,6 +28,7 @@
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/fleet/sections.hpp"
+#include "wardfleet/fleet/time.hpp"
 #include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/facility.hpp"
 
@@ -198,7 +199,7 @@ struct ManagedRobot {
 
 /// Something that happened, for logs, status topics and summaries.
 struct FleetEvent {
-  double t = 0.0;
+  Time t;
   std::string robot_id;  ///< may be empty
   std::string job_id;    ///< may be empty
   std::string what;      ///< "arrived at bay_03", "stuck: backs off to parking_02", "alarm: ..."
@@ -222,42 +223,42 @@ class JobManager {
   /// with nothing aboard whose robot is not (yet) reporting goes back to the queue; a job whose
   /// robot is known continues with that robot from where it stands (to its pickup, or waiting
   /// there; to the drop-off, or waiting there). Returns the number of jobs resumed.
-  int Recover(double now);
+  int Recover(Time now);
 
   /// Validates (ValidateRequest against the fleet's kinds), stores (JobStore::Submit: committed
   /// before it returns) and queues a request. Throws std::invalid_argument for a bad request (the
   /// message names what is wrong) and JobStoreError when the store cannot be written.
-  JobStore::SubmitResult Submit(const JobRequest& request, double now);
+  JobStore::SubmitResult Submit(const JobRequest& request, Time now);
 
   /// Cancels a job (docs/jobs.md, "Cancel"). Throws std::invalid_argument for an unknown or
   /// finished job.
-  Job Cancel(const std::string& job_id, const Actor& actor, double now);
+  Job Cancel(const std::string& job_id, const Actor& actor, Time now);
 
   /// Confirms the step the job waits on: aboard / loaded at the pickup, handed over / unloaded at
   /// the drop-off; for a cancelled job whose load went back, that it was taken off. Returns the
   /// job after the change. Throws std::invalid_argument naming the job and its state when it is
   /// not waiting for a confirmation.
-  Job Confirm(const std::string& job_id, const Actor& actor, double now);
+  Job Confirm(const std::string& job_id, const Actor& actor, Time now);
 
   /// Pauses a robot where it is (it comes to a standstill) and resumes it. Throws
   /// std::invalid_argument for an unknown robot.
-  void Pause(const std::string& robot_id, double now);
-  void Resume(const std::string& robot_id, double now);
+  void Pause(const std::string& robot_id, Time now);
+  void Resume(const std::string& robot_id, Time now);
   /// Emergency stop of every robot (zone empty) or of those inside the room or zone `zone`;
   /// ReleaseEmergency resumes the robots it paused. Returns the robots stopped / released.
-  std::vector<std::string> EmergencyStop(const std::string& zone, double now);
-  std::vector<std::string> ReleaseEmergency(double now);
+  std::vector<std::string> EmergencyStop(const std::string& zone, Time now);
+  std::vector<std::string> ReleaseEmergency(Time now);
   /// Staff have moved a robot that is offline or in error off the floor (pushed the bed into an
   /// alcove, wheeled the cart out): from now on the others may drive where it stood
   /// (docs/lifecycle.md, "A robot dead in the way"). A repeat does nothing. Throws
   /// std::invalid_argument for an unknown robot, or one that is neither offline nor in error.
-  void Removed(const std::string& robot_id, const Actor& actor, double now);
+  void Removed(const std::string& robot_id, const Actor& actor, Time now);
 
   /// One cycle at time `now`, before the coordinator's: reads the reports (robots without one for
   /// offline_timeout go offline), notices arrivals, moves jobs on, allocates, charges, watches
   /// progress. An idle robot whose first report puts it away from its home is sent home. Reports
   /// of unknown robots are ignored (listed by unknown_reports()).
-  void Update(double now, std::span<const RobotReport> reports);
+  void Update(Time now, std::span<const RobotReport> reports);
 
   const std::map<std::string, ManagedRobot>& robots() const { return robots_; }
   const ManagedRobot& Robot(const std::string& id) const;

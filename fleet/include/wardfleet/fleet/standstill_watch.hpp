@@ -18,7 +18,7 @@ namespace wardfleet::fleet {
 
 /// A standstill as it is counted.
 struct Standstill {
-  double t = 0.0;
+  Time t;
   std::string robot_id;
   std::string job_id;  ///< may be empty
   std::string what;    ///< "deadlock: not moved for 60 s while to_pickup bay_10"
@@ -29,10 +29,10 @@ class StandstillWatch {
   /// Throws std::invalid_argument unless deadlock_time (s) is positive and finite.
   explicit StandstillWatch(double deadlock_time = 60.0);
 
-  /// At time t, after a cycle of the manager and the coordinator: every robot of the manager that
+  /// At time `now`, after a cycle of the manager and the coordinator: every robot of the manager that
   /// has a pose in `poses` (its true or its reported pose) and is not in `offline`. Returns the
   /// standstills counted now.
-  std::vector<Standstill> Update(double t, const JobManager& manager,
+  std::vector<Standstill> Update(Time now, const JobManager& manager,
                                  const Coordinator& coordinator,
                                  const std::map<std::string, controller::Pose2>& poses,
                                  const std::set<std::string>& offline);
