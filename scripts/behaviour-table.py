@@ -70,19 +70,23 @@ for f in sorted(os.listdir(before)):
         differs = True
     print(f"| {f[5:-5]} | {g} | {pair('collisions')} | {pair('min_clearance_robots')} | {pair('min_clearance_walls')} | {pair('time')} | {t} |")
 
-pa, pb = os.path.join(before, "paper", "summary.json"), os.path.join(after, "paper", "summary.json")
-if os.path.exists(pa) and os.path.exists(pb):
-    sa, sb = json.load(open(pa)), json.load(open(pb))
-    def strip(x):
-        if isinstance(x, dict):
-            return {k: strip(v) for k, v in x.items() if "time_us" not in k and "solve_time" not in k and "wall" not in k}
-        if isinstance(x, list):
-            return [strip(v) for v in x]
-        return x
-    same = strip(sa) == strip(sb)
+def strip(x):
+    # Timings are the machine's, not the run's behaviour.
+    if isinstance(x, dict):
+        return {k: strip(v) for k, v in x.items() if "time_us" not in k and "solve_time" not in k and "wall" not in k}
+    if isinstance(x, list):
+        return [strip(v) for v in x]
+    return x
+
+pa, pb = os.path.join(before, "paper"), os.path.join(after, "paper")
+if os.path.isdir(pa) and os.path.isdir(pb):
+    names = sorted(f for f in os.listdir(pa) if f.endswith("_summary.json"))
+    diff = [f for f in names if not os.path.exists(os.path.join(pb, f))
+            or strip(json.load(open(os.path.join(pa, f)))) != strip(json.load(open(os.path.join(pb, f))))]
     print()
-    print(f"paper scenarios (every variant, results/summary.json without timings): {'identical' if same else 'DIFFER'}")
-    differs = differs or not same
+    print(f"paper scenarios, {len(names)} runs (scenario x variant summaries without timings): "
+          f"{'identical' if not diff else 'differ: ' + ', '.join(diff)}")
+    differs = differs or bool(diff)
 
 if notes:
     print()
