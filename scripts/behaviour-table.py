@@ -43,7 +43,7 @@ for s in range(1, 21):
           f"{mean} | {p95} | {len(changed)} |")
 
 print()
-print("| scenario | goals | collisions | min clearance robots m | walls m | time s | robots' time to goal s |")
+print("| scenario | goals | collisions | min clearance robots (paper: obstacles) m | walls m | time s | robots' time to goal s |")
 print("| --- | --- | --- | --- | --- | --- | --- |")
 for f in sorted(os.listdir(before)):
     if not (f.startswith("scen_") and f.endswith(".json")):
@@ -53,6 +53,12 @@ for f in sorted(os.listdir(before)):
         print(f"| {f[5:-5]} | missing | | | | | |")
         differs = True
         continue
+    for d in (a, b):  # a one-robot scenario (the paper's): its summary's own names
+        if "robots" not in d:
+            d.setdefault("goals_reached", 1 if d.get("reached_end") else 0)
+            d.setdefault("collisions", 1 if d.get("collision") else 0)
+            d.setdefault("time", d.get("time_to_end"))
+            d.setdefault("min_clearance_robots", d.get("min_clearance_obstacles"))
     def pair(k):
         return f"{a.get(k)}" if a.get(k) == b.get(k) else f"{a.get(k)} -> {b.get(k)}"
     def ttg(d):

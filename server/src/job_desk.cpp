@@ -277,6 +277,10 @@ void JobDesk::OnCommand(const wardfleet_msg_JobCommand& m, fleet::Time at) {
     case wardfleet_msg_COMMAND_REMOVED: action = fleet::RemovedFromFloor{target, actor}; break;
     case wardfleet_msg_COMMAND_EMERGENCY_STOP: action = fleet::StopRobots{target}; break;
     case wardfleet_msg_COMMAND_RELEASE_EMERGENCY: action = fleet::ReleaseRobots{}; break;
+    default:  // (Check refuses it before: an IDL value this server does not know)
+      SetText(reply.reason, "unknown command kind " + std::to_string(static_cast<int>(m.kind)));
+      Answer(reply);
+      return;
   }
   const fleet::ActionResult r = fleet_->Apply(action, at);
   if (r.ok()) {
