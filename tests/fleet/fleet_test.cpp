@@ -54,6 +54,17 @@ class FleetTest : public ::testing::Test {
     return in;
   }
 
+  // A material job from the clean pickup to bay_02.
+  static JobRequest Material(const std::string& id) {
+    JobRequest q;
+    q.id = id;
+    q.kind = JobKind::kMaterial;
+    q.requester = "supply desk";
+    q.pickup = "clean_pickup_01";
+    q.dropoff = "bay_02";
+    return q;
+  }
+
   static map::Facility* facility_;
   static map::WorldMap* world_;
   std::string path_;
@@ -138,12 +149,7 @@ TEST_F(FleetTest, ASubmittedJobIsStoredBeforeItsResultAndABadOneNamesTheFault) {
   JobStore store(path_);
   Fleet fleet(*facility_, *world_, &store);
   fleet.AddJobRobot("cart_1", RobotModel::Cart(), "parking_03");
-  JobRequest good;
-  good.id = "t-1";
-  good.kind = JobKind::kMaterial;
-  good.requester = "supply desk";
-  good.pickup = "clean_pickup_01";
-  good.dropoff = "bay_02";
+  const JobRequest good = Material("t-1");
   JobRequest bad = good;
   bad.id = "t-2";
   bad.dropoff = "bay_999";
@@ -167,13 +173,7 @@ TEST_F(FleetTest, ASubmittedJobIsStoredBeforeItsResultAndABadOneNamesTheFault) {
 TEST_F(FleetTest, WithRecoverFirstTheLifecycleWaitsForTheRecoveringStep) {
   {
     JobStore store(path_);
-    JobRequest q;
-    q.id = "t-1";
-    q.kind = JobKind::kMaterial;
-    q.requester = "supply desk";
-    q.pickup = "clean_pickup_01";
-    q.dropoff = "bay_02";
-    store.Submit(q, 1.0);
+    store.Submit(Material("t-1"), 1.0);
   }
   JobStore store(path_);
   FleetSettings s;
