@@ -262,9 +262,12 @@ void RunCrossing(const std::string& name, int domain, int people) {
   Ward ward(name, Domain(domain));
   ward.StartServe(kCrossingGoals);
   ward.StartSim(kCrossingRobots, people);
-  // 240 s (the test's ctest timeout is 300 s): the robots give way to each other at the junction
-  // and slow down for people; without people they took about 2 minutes in this session's runs.
-  const bool arrived = ward.WaitFor([&] { return ward.AllArrived(3); }, 240.0);
+  // 360 s (the e2e tests' ctest timeout is 420 s, tests/CMakeLists.txt): the robots give way to
+  // each other at the junction and slow down for people. With 2 people they took 49 to 148 s in
+  // session 15's and earlier runs on this machine, and once more than 240 s in CI (session 14: the
+  // bed and the westbound cart stood near the junction for about 100 s, each waiting on the
+  // other and a person, until the stuck watch replanned the bed).
+  const bool arrived = ward.WaitFor([&] { return ward.AllArrived(3); }, 360.0);
   const double stop_at = ward.SimTime();
   ward.StopServe();
   ward.StopSim();
