@@ -478,26 +478,66 @@ TEST_F(JobManagerTest, TwoJobsForOneBayDoNotSendTwoRobotsThere) {
 
 TEST_F(JobManagerTest, TheSectionLookaheadIsCheckedNamingTheField) {
   JobManagerSettings s;
-  s.section_lookahead = 0.0;
+  s.section_use.lookahead = 0.0;
   try {
     Open(s);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("section_lookahead"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("section use settings: lookahead"), std::string::npos) << e.what();
   }
   // Too short for a 2.6 m bed to stop at its wait pose (1.3 + 0.6 + 1 m = 2.9 m).
-  s.section_lookahead = 2.5;
+  s.section_use.lookahead = 2.5;
   try {
     Open(s);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("section_lookahead"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("section use settings: lookahead"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("bed_1"), std::string::npos) << e.what();
   }
 }
 
+// Each deadlock and section-use setting is checked, the message naming the settings and the field.
+TEST(JobManagerSettingsTest, DeadlockAndSectionUseSettingsAreCheckedNamingTheField) {
+  auto message = [](const JobManagerSettings& s) {
+    try {
+      s.Validate();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("valid");
+  };
+  EXPECT_EQ(message(JobManagerSettings{}), "valid");
+  JobManagerSettings s;
+  s.deadlock.stuck_time = 0.0;
+  EXPECT_EQ(message(s), "deadlock settings: stuck_time = 0.000000 must be positive and finite");
+  s = {};
+  s.deadlock.shunt_wait = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(message(s), "deadlock settings: shunt_wait = inf must be positive and finite");
+  s = {};
+  s.deadlock.shunt_lengths = {1.0, 0.5};
+  EXPECT_EQ(message(s), "deadlock settings: shunt_lengths must be ascending (1.000000 then 0.500000)");
+  s = {};
+  s.deadlock.back_out_lengths.clear();
+  EXPECT_EQ(message(s), "deadlock settings: back_out_lengths is empty");
+  s = {};
+  s.deadlock.sidestep_lengths = {-0.3, 0.5};
+  EXPECT_EQ(message(s), "deadlock settings: sidestep_lengths = -0.300000 must be positive and finite");
+  s = {};
+  s.section_use.mouth_depth = -1.0;
+  EXPECT_EQ(message(s), "section use settings: mouth_depth = -1.000000 must be positive and finite");
+  s = {};
+  s.section_use.wait_offsets = {0.0, std::nan("")};
+  EXPECT_EQ(message(s), "section use settings: wait_offsets has nan, not finite");
+  s = {};
+  s.section_use.wait_offsets.clear();
+  EXPECT_EQ(message(s), "section use settings: wait_offsets is empty");
+  s = {};
+  s.standing_at = 0.0;
+  EXPECT_EQ(message(s), "job manager settings: standing_at = 0.000000 must be positive and finite");
+}
+
 // The soiled utility room's door: a bed sent to a pickup inside the room from the main corridor
-// does not hold the door (nor the corridors before it) while it is more than section_lookahead
+// does not hold the door (nor the corridors before it) while it is more than section_use.lookahead
 // from them, so the cart standing in the room by the door gets it and leaves first; the bed asks
 // only when it comes near and then waits for the cart.
 TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirst) {
@@ -516,7 +556,7 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   {
     const ManagedRobot& b = manager_->Robot(bed);
     ASSERT_LT(door_chain, b.chains.size());
-    EXPECT_GT(b.chains[door_chain].entry_s, manager_->settings().section_lookahead);
+    EXPECT_GT(b.chains[door_chain].entry_s, manager_->settings().section_use.lookahead);
     for (const Passage& p : manager_->reservations().Claimed(bed)) {
       EXPECT_NE(p.section, "soiled_utility_door");  // not the door's chain yet
     }
@@ -534,7 +574,7 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   Cycle(t += 0.1);
   EXPECT_EQ(Holders("soiled_utility_door"), std::vector<std::string>{"cart_1"});
   EXPECT_FALSE(manager_->Robot("cart_1").section_wait);
-  // The bed comes within section_lookahead of its chain: it asks, and waits for the cart, before
+  // The bed comes within section_use.lookahead of its chain: it asks, and waits for the cart, before
   // the chain's entry and holding nothing.
   const double entry = manager_->Robot(bed).chains[door_chain].entry_s;
   poses_[bed] = Along(manager_->Robot(bed), entry - 5.0);
@@ -582,7 +622,7 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   EXPECT_TRUE(Holders("room_10_door").empty());
   EXPECT_TRUE(manager_->reservations().Claimed(bed).empty());
   EXPECT_FALSE(manager_->Robot(bed).section_wait);
-  // Within section_lookahead of the second door: it holds that one alone.
+  // Within section_use.lookahead of the second door: it holds that one alone.
   poses_[bed] = {map::DefaultFacility().FindPlace("bay_10")->pose.x - 5.0, 17.45, 0.0};
   Cycle(t += 0.1);
   Cycle(t += 0.1);
@@ -594,10 +634,10 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
 
 // A bed standing in the side corridor when its leg starts is inside its first chain: it is granted
 // the whole chain at once (the corridor and the door of the room it goes to, 6 m ahead, beyond a
-// section_lookahead of 3 m), ranked ahead of every waiting robot.
+// section_use.lookahead of 3 m), ranked ahead of every waiting robot.
 TEST_F(JobManagerTest, ARobotInsideASectionWhenItsLegStartsGetsItsChainAtOnce) {
   JobManagerSettings s;
-  s.section_lookahead = 3.0;
+  s.section_use.lookahead = 3.0;
   Open(s);
   poses_["bed_1"] = {20.0, 7.25, 0.0};
   double t = 0.0;
@@ -768,8 +808,18 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
             "bed_1`");
   EXPECT_GE(manager_->Robot("bed_1").stranded_since, 0.0);
   EXPECT_LT(manager_->Robot("cart_1").stranded_since, 0.0);
-  // Standing dead in the junction, it is an obstacle there for the reservations.
+  // Standing dead in the junction, it is an obstacle there for the reservations, and on the floor
+  // for every other robot.
   EXPECT_EQ(manager_->reservations().Occupied("bed_1"), junctions);
+  auto others_on_floor = [&](const std::string& id) {
+    std::vector<std::string> out;
+    const JobManager& manager = *manager_;
+    for (const ManagedRobot& o : manager.OthersOnFloor(id)) out.push_back(o.id);
+    return out;
+  };
+  EXPECT_EQ(others_on_floor("cart_1"), (std::vector<std::string>{"bed_1", "bed_2"}));
+  EXPECT_TRUE(manager_->Robot("bed_1").out_of_service());
+  EXPECT_TRUE(manager_->Robot("bed_1").on_floor());
 
   auto message = [&](const std::string& robot) {
     try {
@@ -792,6 +842,10 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
   EXPECT_TRUE(manager_->Robot("bed_1").removed);
   EXPECT_TRUE(manager_->reservations().Occupied("bed_1").empty());
   EXPECT_EQ(manager_->StandingAt(manager_->Robot("bed_1")), nullptr);
+  EXPECT_FALSE(manager_->Robot("bed_1").on_floor());
+  EXPECT_TRUE(manager_->Robot("bed_1").takes_no_place());
+  EXPECT_EQ(others_on_floor("cart_1"), (std::vector<std::string>{"bed_2"}));
+  EXPECT_EQ(others_on_floor("bed_1"), (std::vector<std::string>{"bed_2", "cart_1"}));
 
   // Staff brought it back to parking_01 and it reports again: in the fleet, where it reports.
   poses_["bed_1"] = map::DefaultFacility().FindPlace("parking_01")->pose;

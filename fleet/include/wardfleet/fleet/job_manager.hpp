@@ -17,6 +17,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <ranges>
 #include <set>
 #include <span>
 #include <string>
@@ -64,6 +65,87 @@ enum class Leg {
 /// "at_return", "to_charger", "charge", "back_off".
 const char* ToString(Leg leg);
 
+/// How the job manager tells that robots are stuck and resolves it (docs/lifecycle.md,
+/// "Deadlocks"): the progress watch, who a stuck robot waits for, and the straight moves that make
+/// way (shunts and sidesteps) or get a robot out of a squeeze (back-outs). Every length is in m,
+/// every time in s. The defaults are the values the 20-seed runs of docs/fleet.md were made with.
+struct DeadlockSettings {
+  /// A driving robot that has not moved `stuck_distance` for `stuck_time` is stuck: the
+  /// wait-for graph decides which robot of a deadlock backs off. > 0 each.
+  double stuck_time = 20.0;
+  double stuck_distance = 0.3;
+  /// rad; a robot whose heading changed this much since its last progress has made progress (for
+  /// 2 stuck_time, no longer). > 0.
+  double stuck_turn = 0.3;
+  /// A robot within this of a stuck robot's route ahead is what it waits for. > 0.
+  double wait_for_range = 4.0;
+  /// Along a stuck robot's route, and from the footprint swept along it: a robot there is what it
+  /// waits for (when none is within wait_for_range of its route ahead). > 0 each.
+  double blocker_lookahead = 4.0;
+  double blocker_clearance = 0.2;
+  /// A robot that made way by a straight move waits this long at its end for the other to move
+  /// on. > 0.
+  double shunt_wait = 15.0;
+  /// The lengths of the straight moves along the robot's axis that are tried (shortest first).
+  /// Positive, ascending, not empty.
+  std::vector<double> shunt_lengths{1.0, 1.5, 2.0, 2.5, 3.0};
+  /// Sideways first, by one of these (the dock's sideways leg). Positive, ascending, not empty.
+  std::vector<double> sidestep_lengths{0.3, 0.5, 0.7, 0.9, 1.2};
+  /// A move that makes way keeps shunt_sweep_clearance from the other's next shunt_sweep of
+  /// route. Above the coordinator's robot_clearance (0.2 m), which the other's MPC keeps from it:
+  /// a cart that made way by 0.15 m in soiled utility stood where the cart coming in still could
+  /// not pass (one-lane main corridor, seed 12). > 0 each.
+  double shunt_sweep = 6.0;
+  double shunt_sweep_clearance = 0.35;
+  /// What a shunt keeps from the walls on the way, from the other robots at its end, and from its
+  /// own swept path (above the coordinator's dock_clearance, 0.15 m). > 0 each.
+  double shunt_wall_clearance = 0.1;
+  double shunt_robot_clearance = 0.3;
+  double shunt_path_clearance = 0.2;
+  /// How much farther from the other robot a shunt must end. > 0.
+  double shunt_gain = 0.8;
+  /// A robot stuck with no robot near backs out of the squeeze when it stands closer than
+  /// back_out_near_wall to a wall, by one of back_out_lengths (positive, ascending, not empty),
+  /// ending back_out_gain farther from the walls. > 0 each.
+  double back_out_near_wall = 0.15;
+  std::vector<double> back_out_lengths{0.5, 0.8, 1.2};
+  double back_out_gain = 0.05;
+  /// Throws std::invalid_argument naming the field and value.
+  void Validate() const;
+};
+
+/// How a robot uses the narrow sections' reservations (sections.hpp has the reservations
+/// themselves; docs/lifecycle.md, "Narrow sections"): when it asks for the next chain and where it
+/// waits when it is refused. Lengths in m.
+struct SectionUseSettings {
+  /// Along its route: a robot asks for the next chain of narrow sections (SectionChain) when it is
+  /// this close to the chain's entry (at once when it is inside one of them). It must leave room
+  /// to stop at the wait pose, half the robot's length plus 0.6 m before the entry: AddRobot
+  /// refuses a robot longer than 2 * (lookahead - 0.6 m - 1 m). > 0.
+  double lookahead = 8.0;
+  /// A robot waiting for a chain keeps its footprint this far from the chain's sections, and a
+  /// corridor section counts mouth_depth longer at each end: a robot leaving it turns there. A cart
+  /// waiting at the corner of the cross corridor's mouth (its centre 0.4 m outside) stood in the
+  /// way of the cart it waited for, which had to turn out past it (30 jobs, seed 1). > 0 each.
+  double wait_clearance = 0.1;
+  double mouth_depth = 1.5;
+  /// A wait pose keeps wait_sweep_clearance from the swept path of the routes of the robots it
+  /// waits for and of those within wait_sweep_range that pass by (of either, the part within that
+  /// range) and from the robots standing there, on its route or beside it by one of wait_offsets
+  /// (to its left; finite, not empty). > 0 each.
+  double wait_sweep_clearance = 0.3;
+  double wait_sweep_range = 15.0;
+  std::vector<double> wait_offsets{0.0, -0.3, 0.3, -0.6, 0.6, -0.9, 0.9, -1.05, 1.05};
+  /// A waiting robot in the way picks another wait pose only when it keeps this much farther from
+  /// the others' way. > 0.
+  double wait_repick_gain = 0.1;
+  /// A robot stands in a door (SectionReservations::SetOccupied) when its footprint reaches this
+  /// close to the door's wall line within the opening. > 0.
+  double opening_depth = 0.3;
+  /// Throws std::invalid_argument naming the field and value.
+  void Validate() const;
+};
+
 struct JobManagerSettings {
   AllocationSettings allocation;
   /// The baseline (AllocateGreedy: first come first served, nearest idle robot) instead of the
@@ -78,12 +160,12 @@ struct JobManagerSettings {
   double charge_target = 0.9;
   /// s without a report after which a robot is offline. > 0.
   double offline_timeout = 2.0;
-  /// A driving robot that has not moved `stuck_distance` (m) for `stuck_time` (s) is stuck: the
-  /// wait-for graph decides which robot of a deadlock backs off (docs/jobs.md). > 0 each.
-  double stuck_time = 20.0;
-  double stuck_distance = 0.3;
-  /// m: a robot within this of a stuck robot's route ahead is what it waits for. > 0.
-  double wait_for_range = 4.0;
+  /// m and rad: a robot sent to a place this close to its pose (and heading) is there already
+  /// (it arrives with no route). > 0 each.
+  double already_there = 0.1;
+  double already_there_turn = 0.1;
+  /// m: a robot whose centre is this close to a place's pose stands at it. > 0.
+  double standing_at = 1.0;
   /// The limits a bed drives with while a patient is aboard (to the drop-off, and back to the bay
   /// after a cancel): lower speed, acceleration and steering rate than empty
   /// (Coordinator::SetDriveLimits; defaults 0.6 m/s, 0.2 m/s^2, 0.35 rad/s). std::nullopt: none.
@@ -92,12 +174,10 @@ struct JobManagerSettings {
   /// sent without reservations (the MPC and the traffic rules alone).
   bool reserve_sections = true;
   SectionSettings sections;
-  /// m along its route: a robot asks for the next chain of narrow sections (SectionChain) when it
-  /// is this close to the chain's entry (at once when it is inside one of them). It must leave
-  /// room to stop at the wait pose, half the robot's length plus 0.6 m before the entry: AddRobot
-  /// refuses a robot longer than 2 * (section_lookahead - 0.6 m - 1 m). > 0.
-  double section_lookahead = 8.0;
-  /// Throws std::invalid_argument naming the field and value.
+  SectionUseSettings section_use;
+  DeadlockSettings deadlock;
+  /// Throws std::invalid_argument naming the field and value (of this struct or of the nested
+  /// ones).
   void Validate() const;
 };
 
@@ -195,6 +275,17 @@ struct ManagedRobot {
   /// s spent working (for utilisation) and the time the current working stretch began.
   double working_time = 0.0;
   double working_since = -1.0;
+
+  /// On the floor: every robot but one staff have removed (JobManager::Removed) stands or drives
+  /// where its pose says, and the others keep clear of it (JobManager::OthersOnFloor).
+  bool on_floor() const { return !removed; }
+  /// Offline or in error: it does not drive, has no job and asks for no section.
+  bool out_of_service() const { return mode == RobotMode::kOffline || mode == RobotMode::kError; }
+  /// It takes no place from the others (StandingAt, PlaceTakenBy): removed from the floor, or
+  /// offline with no leg (its pose is its last report).
+  bool takes_no_place() const {
+    return removed || (mode == RobotMode::kOffline && leg == Leg::kNone);
+  }
 };
 
 /// Something that happened, for logs, status topics and summaries.
@@ -277,6 +368,13 @@ class JobManager {
   /// The place the robot stands at (its centre within 1 m of the place's pose), if any.
   const map::Place* StandingAt(const ManagedRobot& r) const;
   const SectionReservations& reservations() const { return reservations_; }
+  /// The robots on the floor (ManagedRobot::on_floor) but `id`, in id order: the one view every
+  /// "who else is there" question of the lifecycle, the sections and the deadlock resolution asks.
+  auto OthersOnFloor(const std::string& id) const {
+    return robots_ | std::views::values | std::views::filter([&id](const ManagedRobot& o) {
+             return o.id != id && o.on_floor();
+           });
+  }
 
  private:
   Job& Apply(const std::string& job_id, JobState to, double now, const std::string& cause,
@@ -299,6 +397,14 @@ class JobManager {
              bool alarm = false);
   std::optional<std::string> FreeCharger(const ManagedRobot& r) const;
   ManagedRobot& Find(const std::string& id);
+  auto OthersOnFloor(const std::string& id) {
+    return robots_ | std::views::values | std::views::filter([&id](const ManagedRobot& o) {
+             return o.id != id && o.on_floor();
+           });
+  }
+  /// Whether another robot on the floor than `id` goes to `place` or stands within 1 m of it
+  /// (a charger or a refuge is free otherwise).
+  bool ClaimedByOthers(const std::string& id, const map::Place& place) const;
   /// A job's priority weight (AllocationSettings::Weight), 0.5 more with a load aboard.
   double Weight(const Job& job) const;
   double Rank(const ManagedRobot& r, double now) const;
@@ -320,7 +426,7 @@ class JobManager {
   /// outside every section and `keep_out`, and off the way of the robots it waits for; std::nullopt
   /// when there is no such place ahead of it (it waits where it stands).
   /// `sweep_clearance` (when given) is set to how far the place keeps from the others' way (m, at
-  /// most kWaitSweepClearance: clear).
+  /// most section_use.wait_sweep_clearance: clear).
   std::optional<controller::Pose2> WaitPose(const ManagedRobot& r, const SectionChain& chain,
                                             const std::vector<controller::ConvexPolygon>& keep_out,
                                             double stop_s, double* sweep_clearance = nullptr) const;
@@ -328,7 +434,7 @@ class JobManager {
   /// robots standing near it, as footprints.
   std::vector<controller::ConvexPolygon> WaitSweep(const ManagedRobot& r,
                                                    const SectionChain& chain) const;
-  /// A wait pose for its next chain that keeps kWaitRepickGain farther from WaitSweep than where
+  /// A wait pose for its next chain that keeps section_use.wait_repick_gain farther from WaitSweep than where
   /// it stands (clearances capped as WaitPose's) and is worth the move; nullopt: it waits where
   /// it is.
   std::optional<controller::Pose2> BetterWaitPose(const ManagedRobot& r) const;
@@ -356,7 +462,7 @@ class JobManager {
   void TrackProgress(ManagedRobot& r);
   /// Releases the sections of its chain it has left for good; once all are, the chain is done.
   void ReleaseLeft(ManagedRobot& r);
-  /// Asks for the next chain when the robot is within section_lookahead of its entry (or inside
+  /// Asks for the next chain when the robot is within section_use.lookahead of its entry (or inside
   /// one of its sections) and holds nothing; not granted, it is sent to its wait pose.
   void AskForChain(ManagedRobot& r, double now, std::optional<double> rank = std::nullopt);
   bool ChainDue(const ManagedRobot& r, std::size_t chain) const;

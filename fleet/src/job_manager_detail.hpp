@@ -1,0 +1,133 @@
+#pragma once
+// Internal to the job manager's three sources (job_manager.cpp: the robot lifecycle;
+// job_sections.cpp: the client of the section reservations; job_deadlock.cpp: deadlock
+// resolution): the small helpers they share. Not installed.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "wardfleet/fleet/job_manager.hpp"
+
+namespace wardfleet::fleet::job_detail {
+
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+inline const Actor kSystem{ActorKind::kSystem, "wardfleet"};
+
+inline bool Driving(Leg leg) {
+  return leg == Leg::kHome || leg == Leg::kToPickup || leg == Leg::kToDropoff ||
+         leg == Leg::kReturnLoad || leg == Leg::kToCharger || leg == Leg::kBackOff;
+}
+
+inline double Distance(const controller::Pose2& a, const controller::Pose2& b) {
+  return std::hypot(a.x - b.x, a.y - b.y);
+}
+
+inline std::string Fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", v);
+  return buf;
+}
+
+// The pose `s` m along a route whose arc length at each pose is `arc`: linear in (x, y), the
+// shortest rotation in heading, as the planner validated it.
+inline controller::Pose2 PoseAlong(const std::vector<controller::Pose2>& route,
+                            const std::vector<double>& arc, double s) {
+  if (s <= 0.0 || route.size() < 2) return route.front();
+  for (std::size_t i = 0; i + 1 < route.size(); ++i) {
+    if (s > arc[i + 1]) continue;
+    const double len = arc[i + 1] - arc[i];
+    const double t = len > 1e-9 ? (s - arc[i]) / len : 0.0;
+    const controller::Pose2& a = route[i];
+    const controller::Pose2& b = route[i + 1];
+    return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y),
+            controller::WrapAngle(a.heading + t * controller::WrapAngle(b.heading - a.heading))};
+  }
+  return route.back();
+}
+
+// Section names for events; a run of one corridor's segments as one: corridor_side/3-9.
+inline std::string Names(const std::vector<Passage>& passages) {
+  std::string out;
+  for (std::size_t i = 0; i < passages.size();) {
+    const std::string& name = passages[i].section;
+    const std::size_t slash = name.rfind('/');
+    std::size_t j = i + 1;
+    if (slash != std::string::npos) {
+      const std::string stem = name.substr(0, slash + 1);
+      while (j < passages.size() && passages[j].section.rfind(stem, 0) == 0 &&
+             passages[j].section.find('/', stem.size()) == std::string::npos) {
+        ++j;
+      }
+    }
+    out += (out.empty() ? "" : ", ") + name;
+    if (j > i + 1) out += "-" + passages[j - 1].section.substr(slash + 1);
+    i = j;
+  }
+  return out;
+}
+
+// Rank of a robot already inside a section it asks for: ahead of every waiting robot.
+inline constexpr double kInsideRank = -1e300;
+
+// The area a robot waiting for `section` keeps out of (a corridor's polygon lengthened by
+// `mouth_depth` at both ends along its axis; a door's or a junction's polygon as it is).
+inline controller::ConvexPolygon KeepOutArea(const NarrowSection& section, double mouth_depth) {
+  std::vector<controller::Vec2> v = section.polygon;
+  if (!section.door && !section.junction) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const controller::Vec2& p : v) {
+      lo = std::min(lo, section.axis.dot(p));
+      hi = std::max(hi, section.axis.dot(p));
+    }
+    for (controller::Vec2& p : v) {
+      const double a = section.axis.dot(p);
+      if (a < 0.5 * (lo + hi)) p -= mouth_depth * section.axis;
+      else p += mouth_depth * section.axis;
+    }
+  }
+  return controller::ConvexPolygon::FromVertices(v);
+}
+
+// How far (m) `footprint` keeps from the nearest of `sweep`, at most `cap` (0 where they overlap).
+inline double ClearanceTo(const controller::ConvexPolygon& footprint,
+                   const std::vector<controller::ConvexPolygon>& sweep, double cap) {
+  double c = cap;
+  for (const controller::ConvexPolygon& o : sweep) {
+    const controller::DistanceResult d = controller::Distance(footprint, o);
+    c = std::min(c, d.overlap ? 0.0 : d.distance);
+  }
+  return c;
+}
+
+
+
+// Throws std::invalid_argument naming `what`.`name` unless v is positive and finite.
+inline void RequirePositive(const char* what, const char* name, double v) {
+  if (!(v > 0.0) || !std::isfinite(v)) {
+    throw std::invalid_argument(std::string(what) + ": " + name + " = " + std::to_string(v) +
+                                " must be positive and finite");
+  }
+}
+
+// Throws std::invalid_argument naming `what`.`name` unless the lengths are positive, finite,
+// ascending and not empty.
+inline void RequireLengths(const char* what, const char* name, const std::vector<double>& lengths) {
+  if (lengths.empty()) {
+    throw std::invalid_argument(std::string(what) + ": " + name + " is empty");
+  }
+  for (std::size_t i = 0; i < lengths.size(); ++i) {
+    RequirePositive(what, name, lengths[i]);
+    if (i > 0 && !(lengths[i] > lengths[i - 1])) {
+      throw std::invalid_argument(std::string(what) + ": " + name + " must be ascending (" +
+                                  std::to_string(lengths[i - 1]) + " then " +
+                                  std::to_string(lengths[i]) + ")");
+    }
+  }
+}
+
+}  // namespace wardfleet::fleet::job_detail
