@@ -37,6 +37,17 @@ const char* ToString(Activity activity) {
   return "unknown";
 }
 
+const char* ToString(CommandSource source) {
+  switch (source) {
+    case CommandSource::kDock: return "dock";
+    case CommandSource::kHold: return "hold";
+    case CommandSource::kTurnInPlace: return "turn_in_place";
+    case CommandSource::kTracker: return "tracker";
+    case CommandSource::kMpc: return "mpc";
+  }
+  return "unknown";
+}
+
 namespace {
 
 void Require(bool ok, const char* field, double value, const char* range) {
@@ -193,6 +204,7 @@ class Coordinator::Impl {
     bool keeping_right = false;
     double settled_since = 0.0;   // s: since when it has been at rest near its goal
     double arrival_offset = 0.0;  // m: from the goal when it arrived
+    CommandSource source = CommandSource::kHold;  // which part made its last command
   };
 
   // A robot as the others see it this cycle.
@@ -219,12 +231,38 @@ class Coordinator::Impl {
     bool keeping_right = false;
     double stop_distance = std::numeric_limits<double>::infinity();  // yield: stop by here (m)
     std::string yielding_to;
+    // Perceive's: whether it ran, and the walls near (the MPC's constraints).
+    bool perceived = false;
+    std::vector<controller::Segment> walls;
+    const Snapshot* snapshot = nullptr;  // the robot's own, as the others see it
   };
+
+  // A command source (docs/fleet.md, "Command sources"): one way of making a robot's command.
+  // Command writes this cycle's command into solve.command and returns true, or returns false
+  // when the robot is not its to drive now, and the policy asks the next part.
+  class CommandPart {
+   public:
+    explicit CommandPart(Impl& c) : c_(c) {}
+    virtual ~CommandPart() = default;
+    virtual CommandSource source() const = 0;
+    virtual bool Command(Solve& solve) = 0;
+
+   protected:
+    Impl& c_;
+  };
+  class DockPart;
+  class HoldPart;
+  class TurnPart;
+  class TrackerPart;
+  class MpcPart;
 
   Impl(const map::WorldMap& world, CoordinatorSettings settings)
       : world_(world), solid_(world.facility()), s_(std::move(settings)) {
     s_.Validate();
+    MakeParts();
   }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
 
   planner::RoutePlanner& PlannerFor(const RobotModel& model) {
     auto& p = planners_[model.kind];
@@ -273,8 +311,14 @@ class Coordinator::Impl {
   void BeginCycle(double t, std::span<const RobotObservation> observations,
                   std::span<const Obstacle> people);
   void SolveOne(std::size_t k);
-  /// SolveOne's command before the wall guard.
+  /// SolveOne's command before the wall guard: the policy asks the command parts in order
+  /// (parts_) and the first that takes the robot makes it.
   void SolveCommand(std::size_t k);
+  /// The command parts in the order the policy asks them (CommandSource).
+  void MakeParts();
+  /// The robots, people and observed regions near the robot that its command must avoid, into
+  /// solve.obstacles (once per solve; the turn, the tracker and the MPC ask for them).
+  void Perceive(Solve& solve);
   /// The wall guard (CoordinatorSettings::wall_guard).
   void GuardWalls(Solve& solve);
   const std::vector<RobotCommand>& EndCycle();
@@ -297,6 +341,7 @@ class Coordinator::Impl {
     v.fallbacks = e.fallbacks;
     v.guard_stops = e.guard_stops;
     v.arrival_offset = e.arrival_offset;
+    v.source = e.source;
     return v;
   }
 
@@ -314,6 +359,7 @@ class Coordinator::Impl {
   std::vector<Solve> solves_;
   std::vector<RobotCommand> commands_;
   std::vector<std::string> unknown_;
+  std::vector<std::unique_ptr<CommandPart>> parts_;
 
  private:
   Obstacle AsObstacle(const Entry& e, const State& x, const Input& u) const;
@@ -981,25 +1027,150 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
   }
 }
 
-void Coordinator::Impl::SolveCommand(std::size_t k) {
-  Solve& solve = solves_.at(k);
-  Entry& e = *solve.entry;
+// Docking (Activity::kDocking): the dock's straight moves make the command.
+class Coordinator::Impl::DockPart : public CommandPart {
+ public:
+  using CommandPart::CommandPart;
+  CommandSource source() const override { return CommandSource::kDock; }
+  bool Command(Solve& solve) override {
+    const Entry& e = *solve.entry;
+    if (e.activity != Activity::kDocking || !e.dock) return false;
+    c_.SolveDocking(solve);
+    return true;
+  }
+};
+
+// Not driving (idle, arrived, no route, or held by the traffic rules): brakes, steering held; a
+// turn in place it was making is given up.
+class Coordinator::Impl::HoldPart : public CommandPart {
+ public:
+  using CommandPart::CommandPart;
+  CommandSource source() const override { return CommandSource::kHold; }
+  bool Command(Solve& solve) override {
+    if (solve.driving) return false;
+    Entry& e = *solve.entry;
+    if (e.turn) e.turn->Reset();
+    c_.HoldStill(solve);
+    return true;
+  }
+};
+
+// A turn in place the MPC cannot see how to make (docs/controller.md): detected on the whole
+// route ahead (the window holds only part of a long turn). Not started while the robot yields (its
+// reference is held) or while another robot or a person is within the circle it would sweep: it
+// holds still meanwhile. Once started it runs to its end, the others seeing it along its plan.
+class Coordinator::Impl::TurnPart : public CommandPart {
+ public:
+  using CommandPart::CommandPart;
+  CommandSource source() const override { return CommandSource::kTurnInPlace; }
+  bool Command(Solve& solve) override {
+    Entry& e = *solve.entry;
+    if (!e.turn) return false;
+    c_.Perceive(solve);
+    RobotCommand& cmd = solve.command;
+    const State& x = solve.observation.state;
+    std::span<const ReferencePoint> ahead;
+    const std::span<const ReferencePoint> route_ahead =
+        std::span(e.follower->trajectory().points).subspan(e.follower->progress());
+    if (e.turn->active() || (!std::isfinite(solve.stop_distance) && c_.SweepIsClear(solve))) {
+      ahead = route_ahead;
+    } else if (e.turn->Detect(x, route_ahead)) {
+      // The route begins with a turn in place it may not make now (it yields, or someone is
+      // within its sweep): it waits. The MPC cannot make the turn and would move it sideways (a
+      // bed crabbed 2 m across its room into the wall, seed 2 of the ward simulation).
+      c_.HoldStill(solve);
+      cmd.activity = Activity::kDriving;
+      return true;
+    }
+    const bool was_turning = e.turn->active();
+    controller::TurnStep turn = e.turn->Step(x, solve.observation.previous_input, ahead);
+    if (turn.active && !was_turning && !c_.TurnSweepFree(e, x)) {
+      // The robot is not where the planner validated the turn (it stopped short of or past the
+      // route's turning point): turning here would sweep its corners into a wall. The MPC drives.
+      e.turn->Reset();
+      turn = controller::TurnStep{};
+    }
+    if (turn.active) {
+      const controller::MpcSettings& ms = e.mpc->settings();
+      cmd.activity = Activity::kTurning;
+      cmd.input = turn.command;
+      cmd.status = MpcStatus::kOptimal;
+      cmd.predicted = e.turn->Predict(x, turn.command, ms.horizon_steps);
+      e.last_status = cmd.status;
+      return true;
+    }
+    if (turn.ended) e.mpc->Reset();  // it starts from the input the robot was actually given
+    return false;
+  }
+};
+
+// A tight stretch: the route exactly (docs/fleet.md), held while anything is in the way or the
+// robot yields close to where it must stop.
+class Coordinator::Impl::TrackerPart : public CommandPart {
+ public:
+  using CommandPart::CommandPart;
+  CommandSource source() const override { return CommandSource::kTracker; }
+  bool Command(Solve& solve) override {
+    Entry& e = *solve.entry;
+    if (!c_.TightNear(e)) return false;
+    c_.Perceive(solve);
+    RobotCommand& cmd = solve.command;
+    const State& x = solve.observation.state;
+    const controller::MpcSettings& ms = e.mpc->settings();
+    const std::span<const ReferencePoint> ahead =
+        std::span(e.follower->trajectory().points).subspan(e.follower->progress());
+    const bool hold = solve.stop_distance < 0.5 || c_.TrackBlocked(solve, ahead);
+    e.tracking = true;
+    cmd.input = e.tracker->Command(x, solve.observation.previous_input, ahead, hold);
+    cmd.status = MpcStatus::kOptimal;
+    cmd.predicted = e.tracker->Predict(x, cmd.input, ahead, ms.horizon_steps, hold);
+    e.last_status = cmd.status;
+    return true;
+  }
+};
+
+// Everywhere else: the APF-augmented MPC over the reference window, with the robots, people and
+// observed regions near as obstacles and the walls near as constraints. Taking over from the
+// tracker, it starts from the input the robot was actually given.
+class Coordinator::Impl::MpcPart : public CommandPart {
+ public:
+  using CommandPart::CommandPart;
+  CommandSource source() const override { return CommandSource::kMpc; }
+  bool Command(Solve& solve) override {
+    Entry& e = *solve.entry;
+    c_.Perceive(solve);
+    RobotCommand& cmd = solve.command;
+    if (e.tracking) {
+      e.tracking = false;
+      e.mpc->Reset();
+    }
+    const controller::MpcResult& r = e.mpc->Step({solve.observation.state,
+                                                 solve.observation.previous_input, solve.window,
+                                                 solve.obstacles, solve.walls});
+    cmd.input = r.command;
+    cmd.status = r.status;
+    cmd.predicted = r.predicted_states;
+    e.last_status = r.status;
+    if (controller::IsFallback(r.status)) ++e.fallbacks;
+    return true;
+  }
+};
+
+void Coordinator::Impl::MakeParts() {
+  parts_.push_back(std::make_unique<DockPart>(*this));
+  parts_.push_back(std::make_unique<HoldPart>(*this));
+  parts_.push_back(std::make_unique<TurnPart>(*this));
+  parts_.push_back(std::make_unique<TrackerPart>(*this));
+  parts_.push_back(std::make_unique<MpcPart>(*this));
+}
+
+void Coordinator::Impl::Perceive(Solve& solve) {
+  if (solve.perceived) return;
+  solve.perceived = true;
+  const Entry& e = *solve.entry;
   RobotCommand& cmd = solve.command;
-  cmd.id = e.id;
   const State& x = solve.observation.state;
   const Pose2 pose = PoseOf(x);
-
-  cmd.activity = e.activity;
-  if (e.activity == Activity::kDocking && e.dock) {
-    SolveDocking(solve);
-    return;
-  }
-  if (!solve.driving) {
-    if (e.turn) e.turn->Reset();
-    HoldStill(solve);
-    return;
-  }
-
   const controller::MpcSettings& ms = e.mpc->settings();
   const double horizon_time = ms.horizon_steps * ms.sample_time;
   const double my_reach = e.model.circumradius() + Speed(x) * horizon_time;
@@ -1011,7 +1182,7 @@ void Coordinator::Impl::SolveCommand(std::size_t k) {
   // own last plan and the other's), sampled every kInteractionStep over the horizon and the
   // candidates' lookahead: a robot whose plan keeps interaction_margin away from this one's at
   // every instant is no concern of this cycle's MPC.
-  const Snapshot& mine = snapshots_.at(k);
+  const Snapshot& mine = *solve.snapshot;
   const double lookahead_time = (ms.horizon_steps + ms.lookahead_steps) * ms.sample_time;
   for (const Snapshot& other : snapshots_) {
     if (other.entry == &e) continue;
@@ -1043,78 +1214,31 @@ void Coordinator::Impl::SolveCommand(std::size_t k) {
       solve.obstacles.push_back(p);
     }
   }
-  const map::WorldMap::Nearby near = world_.NearbyGeometry(here, s_.geometry_radius);
+  map::WorldMap::Nearby near = world_.NearbyGeometry(here, s_.geometry_radius);
   for (const controller::ConvexPolygon& poly : near.obstacles) {
     Obstacle o;
     o.id = -static_cast<int>(solve.obstacles.size()) - 1;  // observed regions: still
     o.shape = poly;
     solve.obstacles.push_back(std::move(o));
   }
+  solve.walls = std::move(near.walls);
   cmd.obstacles = static_cast<int>(solve.obstacles.size());
-
   cmd.keeping_right = solve.keeping_right;
   cmd.yielding_to = solve.yielding_to;
+}
 
-  if (e.turn) {
-    // A turn in place the MPC cannot see how to make (docs/controller.md): detected on the whole
-    // route ahead (the window holds only part of a long turn). Not started while the robot
-    // yields (its reference is held) or while another robot or a person is within the circle
-    // it would sweep; once started it runs to its end, the others seeing it along its plan.
-    std::span<const ReferencePoint> ahead;
-    const std::span<const ReferencePoint> route_ahead =
-        std::span(e.follower->trajectory().points).subspan(e.follower->progress());
-    if (e.turn->active() || (!std::isfinite(solve.stop_distance) && SweepIsClear(solve))) {
-      ahead = route_ahead;
-    } else if (e.turn->Detect(x, route_ahead)) {
-      // The route begins with a turn in place it may not make now (it yields, or someone is
-      // within its sweep): it waits. The MPC cannot make the turn and would move it sideways (a
-      // bed crabbed 2 m across its room into the wall, seed 2 of the ward simulation).
-      HoldStill(solve);
-      cmd.activity = Activity::kDriving;
+void Coordinator::Impl::SolveCommand(std::size_t k) {
+  Solve& solve = solves_.at(k);
+  solve.snapshot = &snapshots_.at(k);
+  RobotCommand& cmd = solve.command;
+  cmd.id = solve.entry->id;
+  cmd.activity = solve.entry->activity;
+  for (const std::unique_ptr<CommandPart>& part : parts_) {
+    if (part->Command(solve)) {
+      cmd.source = part->source();
       return;
     }
-    const bool was_turning = e.turn->active();
-    controller::TurnStep turn = e.turn->Step(x, solve.observation.previous_input, ahead);
-    if (turn.active && !was_turning && !TurnSweepFree(e, x)) {
-      // The robot is not where the planner validated the turn (it stopped short of or past the
-      // route's turning point): turning here would sweep its corners into a wall. The MPC drives.
-      e.turn->Reset();
-      turn = controller::TurnStep{};
-    }
-    if (turn.active) {
-      cmd.activity = Activity::kTurning;
-      cmd.input = turn.command;
-      cmd.status = MpcStatus::kOptimal;
-      cmd.predicted = e.turn->Predict(x, turn.command, ms.horizon_steps);
-      e.last_status = cmd.status;
-      return;
-    }
-    if (turn.ended) e.mpc->Reset();  // it starts from the input the robot was actually given
   }
-  if (TightNear(e)) {
-    // A tight stretch: the route exactly (docs/fleet.md), held while anything is in the way or
-    // the robot yields close to where it must stop.
-    const std::span<const ReferencePoint> ahead =
-        std::span(e.follower->trajectory().points).subspan(e.follower->progress());
-    const bool hold = solve.stop_distance < 0.5 || TrackBlocked(solve, ahead);
-    e.tracking = true;
-    cmd.input = e.tracker->Command(x, solve.observation.previous_input, ahead, hold);
-    cmd.status = MpcStatus::kOptimal;
-    cmd.predicted = e.tracker->Predict(x, cmd.input, ahead, ms.horizon_steps, hold);
-    e.last_status = cmd.status;
-    return;
-  }
-  if (e.tracking) {
-    e.tracking = false;
-    e.mpc->Reset();
-  }
-  const controller::MpcResult& r =
-      e.mpc->Step({x, solve.observation.previous_input, solve.window, solve.obstacles, near.walls});
-  cmd.input = r.command;
-  cmd.status = r.status;
-  cmd.predicted = r.predicted_states;
-  e.last_status = r.status;
-  if (controller::IsFallback(r.status)) ++e.fallbacks;
 }
 
 const std::vector<RobotCommand>& Coordinator::Impl::EndCycle() {
@@ -1127,6 +1251,7 @@ const std::vector<RobotCommand>& Coordinator::Impl::EndCycle() {
     }
     e.plan = solve.command.predicted;
     e.plan_time = t_;
+    e.source = solve.command.source;
     commands_.push_back(std::move(solve.command));
   }
   solves_.clear();

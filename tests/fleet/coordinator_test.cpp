@@ -106,6 +106,14 @@ TEST_F(CoordinatorApi, ObservationsOfUnknownRobotsAreListedAndGetNoCommand) {
   EXPECT_EQ(c.unknown_ids()[0], "stranger");
 }
 
+TEST(CommandSource, EachHasItsName) {
+  EXPECT_STREQ(ToString(CommandSource::kDock), "dock");
+  EXPECT_STREQ(ToString(CommandSource::kHold), "hold");
+  EXPECT_STREQ(ToString(CommandSource::kTurnInPlace), "turn_in_place");
+  EXPECT_STREQ(ToString(CommandSource::kTracker), "tracker");
+  EXPECT_STREQ(ToString(CommandSource::kMpc), "mpc");
+}
+
 TEST_F(CoordinatorApi, ARobotWithoutARouteBrakesToAStandstill) {
   Coordinator c(*world_);
   c.AddRobot("bed_1", RobotModel::Bed());
@@ -116,6 +124,7 @@ TEST_F(CoordinatorApi, ARobotWithoutARouteBrakesToAStandstill) {
   c.SolveOne(0);
   const RobotCommand cmd = c.EndCycle().at(0);
   EXPECT_EQ(cmd.activity, Activity::kIdle);
+  EXPECT_EQ(cmd.source, CommandSource::kHold);
   EXPECT_LT(cmd.input[controller::kAf], 0.0);
   EXPECT_LT(cmd.input[controller::kAr], 0.0);
   ASSERT_FALSE(cmd.predicted.empty());
@@ -332,6 +341,7 @@ struct OutOfTheRoom {
   double turn_translation = 0.0;  // m, the C.G.'s largest distance from where the turn began
   int replans = 0;
   double max_offset = 0.0;  // m, of the C.G. from the bay in the first 10 s
+  std::vector<CommandSource> sources;  // the part that made the commands, each change once
 };
 
 OutOfTheRoom DriveOutOfBay05(const map::WorldMap& world, bool turn_in_place) {
@@ -355,7 +365,10 @@ OutOfTheRoom DriveOutOfBay05(const map::WorldMap& world, bool turn_in_place) {
     const RobotCommand cmd = c.EndCycle().at(0);
     EXPECT_EQ(cmd.predicted.size(), 20u);
     const bool turning = cmd.activity == Activity::kTurning;
+    if (out.sources.empty() || out.sources.back() != cmd.source) out.sources.push_back(cmd.source);
+    EXPECT_EQ(c.Robot("bed")->source, cmd.source);  // the robot's view reports it too
     if (turning) {
+      EXPECT_EQ(cmd.source, CommandSource::kTurnInPlace);
       ++out.turning_cycles;
       if (!was_turning) turn_start = obs.state;
       out.turn_translation =
@@ -395,6 +408,19 @@ TEST_F(CoordinatorApi, ABedTurnsInPlaceInItsBayAndLeavesTheRoom) {
   EXPECT_GT(out.turning_cycles, 80);
   EXPECT_LT(out.turning_cycles, 130);
   EXPECT_LT(out.turn_translation, 0.05);
+  // The policy's parts in turn: the turn in the bay, the tracker through the door's tight
+  // stretch, the MPC along the corridor; then it holds at its goal.
+  std::vector<std::string> names;
+  for (const CommandSource s : out.sources) names.push_back(ToString(s));
+  const auto at = [&](const char* name) {
+    return std::find(names.begin(), names.end(), name) - names.begin();
+  };
+  ASSERT_LT(at("turn_in_place"), static_cast<long>(names.size())) << ::testing::PrintToString(names);
+  ASSERT_LT(at("tracker"), static_cast<long>(names.size())) << ::testing::PrintToString(names);
+  ASSERT_LT(at("mpc"), static_cast<long>(names.size())) << ::testing::PrintToString(names);
+  EXPECT_LT(at("turn_in_place"), at("tracker")) << ::testing::PrintToString(names);
+  EXPECT_LT(at("tracker"), at("mpc")) << ::testing::PrintToString(names);
+  EXPECT_EQ(names.back(), "hold") << ::testing::PrintToString(names);
 }
 
 // Without the manoeuvre (the MPC alone) the bed crabs off its route in the bay (1.8 m within
@@ -407,6 +433,10 @@ TEST_F(CoordinatorApi, WithoutTheTurnInPlaceTheBedCrabsOffItsRoute) {
   EXPECT_EQ(out.turning_cycles, 0);
   EXPECT_GE(out.replans, 1);
   EXPECT_GT(out.max_offset, 1.0);
+  // Neither the turn nor the tracker: the MPC made every command while it drove.
+  for (const CommandSource s : out.sources) {
+    EXPECT_TRUE(s == CommandSource::kMpc || s == CommandSource::kHold) << ToString(s);
+  }
 }
 
 // --- The multi-robot scenarios, closed loop -----------------------------------------

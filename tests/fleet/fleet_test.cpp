@@ -223,6 +223,7 @@ TEST_F(FleetTest, SplitStepAndWholeStepGiveTheSameCommands) {
       }
       for (const RobotCommand& c : out->commands) {
         EXPECT_EQ(c.activity, Activity::kDocking) << c.id;
+        EXPECT_EQ(c.source, CommandSource::kDock) << c.id;
         inputs.push_back(c.input);
       }
     }

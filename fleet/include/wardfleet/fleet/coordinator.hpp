@@ -179,6 +179,19 @@ enum class Activity {
 };
 const char* ToString(Activity activity);
 
+/// The part of the coordinator that made a robot's command of a cycle (docs/fleet.md, "Command
+/// sources"). Each is one command source with one interface; the policy asks them in this order
+/// and the first that takes the robot makes its command.
+enum class CommandSource {
+  kDock,         ///< the straight moves out of and into a place's approach (controller::Dock)
+  kHold,         ///< not driving (idle, arrived, no route, yielding at a stop): brakes, steering held
+  kTurnInPlace,  ///< a turn in place on the route, or holding still until it may make it
+  kTracker,      ///< a tight stretch: the route exactly (controller::PathTracker)
+  kMpc,          ///< the APF-augmented linear MPC, the paper's controller
+};
+/// "dock", "hold", "turn_in_place", "tracker", "mpc".
+const char* ToString(CommandSource source);
+
 struct RobotCommand {
   std::string id;
   controller::Input input = controller::Input::Zero();  ///< u(k): a_f, a_r, delta_f, delta_r
@@ -192,6 +205,7 @@ struct RobotCommand {
   bool keeping_right = false;
   std::string yielding_to;  ///< the robot it gives way to this cycle, empty when none
   bool guarded = false;     ///< the wall guard replaced the command by braking
+  CommandSource source = CommandSource::kHold;  ///< which part made it (before the wall guard)
 };
 
 /// What the coordinator knows about one robot, for status displays and summaries.
@@ -208,6 +222,8 @@ struct RobotView {
   int fallbacks = 0;  ///< cycles whose MPC fell back
   int guard_stops = 0;  ///< cycles whose command the wall guard replaced by braking
   double arrival_offset = 0.0;  ///< m, from the goal when it last arrived
+  /// The part that made its last command (RobotCommand::source); kHold before its first.
+  CommandSource source = CommandSource::kHold;
 };
 
 class Coordinator {
