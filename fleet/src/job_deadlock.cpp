@@ -154,9 +154,9 @@ void JobManager::MoveStraight(ManagedRobot& r, const controller::Pose2& to,
   r.shunt = to;
   r.shunt_for = for_id;  // empty: nobody to wait for at its end, it resumes at once
   r.shunt_other_pose = for_pose;
-  r.shunt_until = -1.0;
+  r.shunt_until.reset();
   r.progress_pose = r.pose;
-  r.progress_time = now;
+  r.progress_time = TimeAt(now);
   const controller::Pose2 from = r.pose;
   coordinator_.SendTo(r.id, from, to, RouteEnds{to, to});
   FollowRoute(r, {from, to}, now);
@@ -182,9 +182,9 @@ void JobManager::BreakWaitCycles(double now) {
   };
   for (auto& [id, r] : robots_) {
     if (!waiting(r)) {
-      r.wait_since = -1.0;
-    } else if (r.wait_since < 0.0) {
-      r.wait_since = now;
+      r.wait_since.reset();
+    } else if (!r.wait_since) {
+      r.wait_since = TimeAt(now);
     }
   }
   auto weight = [&](const ManagedRobot& x) {
@@ -192,7 +192,8 @@ void JobManager::BreakWaitCycles(double now) {
     return it == jobs_.end() || IsFinal(it->second.state) ? 0.0 : Weight(it->second);
   };
   for (auto& [id, r] : robots_) {
-    if (!r.section_wait || now - r.wait_since < s_.deadlock.stuck_time) continue;
+    // (Every robot waiting for a section has its wait_since: waiting(r), above.)
+    if (!r.section_wait || now - Seconds(*r.wait_since) < s_.deadlock.stuck_time) continue;
     // Follow who keeps it out; a cycle comes back to it.
     std::vector<ManagedRobot*> cycle{&r};
     for (std::size_t k = 0; k < robots_.size(); ++k) {
@@ -222,7 +223,7 @@ void JobManager::BreakWaitCycles(double now) {
     std::string others;
     for (ManagedRobot* m : cycle) {
       if (m != first) others += (others.empty() ? "" : ", ") + m->id;
-      m->wait_since = now;
+      m->wait_since = TimeAt(now);
     }
     // A robot of the cycle waiting for a place keeps the section it stands in (SendRobot): that
     // grant is what keeps `first` out, so it goes (the robot stands still; the stuck watch moves
@@ -326,12 +327,12 @@ void JobManager::WatchProgress(double now) {
                                    view->activity == Activity::kNoRoute);
       if (!on_way || Distance(r.pose, r.progress_pose) > s_.deadlock.stuck_distance) {
         r.progress_pose = r.pose;
-        r.progress_time = now;
+        r.progress_time = TimeAt(now);
         continue;
       }
-      if (now - r.progress_time < s_.deadlock.stuck_time) continue;
+      if (now - Seconds(r.progress_time) < s_.deadlock.stuck_time) continue;
       r.progress_pose = r.pose;
-      r.progress_time = now;
+      r.progress_time = TimeAt(now);
       if (const std::optional<controller::Pose2> wait = BetterWaitPose(r)) {
         Event(now, id, r.job_id,
               "does not get to its wait pose: waits for " +
@@ -345,25 +346,25 @@ void JobManager::WatchProgress(double now) {
     if (!Driving(r.leg) || r.pending || r.section_wait || r.mode == RobotMode::kPaused ||
         r.out_of_service()) {
       r.progress_pose = r.moved_pose = r.pose;
-      r.progress_time = r.moved_time = now;
+      r.progress_time = r.moved_time = TimeAt(now);
       continue;
     }
     if (Distance(r.pose, r.moved_pose) > s_.deadlock.stuck_distance) {
       r.moved_pose = r.pose;
-      r.moved_time = now;
+      r.moved_time = TimeAt(now);
     }
     // Progress: it moved, or turned (a turn in place moves the C.G. by millimetres), but turning
     // alone only for 2 stuck_time: a cart in clean supply swung +-35 degrees in place for the rest
     // of the run, never stuck (greedy, 30 jobs, seed 17).
     const bool turned =
         std::abs(controller::WrapAngle(r.pose.heading - r.progress_pose.heading)) > s_.deadlock.stuck_turn &&
-        now - r.moved_time < 2.0 * s_.deadlock.stuck_time;
+        now - Seconds(r.moved_time) < 2.0 * s_.deadlock.stuck_time;
     if (Distance(r.pose, r.progress_pose) > s_.deadlock.stuck_distance || turned) {
       r.progress_pose = r.pose;
-      r.progress_time = now;
+      r.progress_time = TimeAt(now);
       continue;
     }
-    if (now - r.progress_time < s_.deadlock.stuck_time) continue;
+    if (now - Seconds(r.progress_time) < s_.deadlock.stuck_time) continue;
     // Stuck while it has no job, at a parking or charging place: it stays there, out of the way
     // (an idle bed docking out of charger_01 to back off, and the bed with a patient in front of
     // the alcove, held each other for an hour: 30 jobs, seed 4).
@@ -382,7 +383,7 @@ void JobManager::WatchProgress(double now) {
         r.leg = Leg::kNone;
         r.destination = at->name;
         r.progress_pose = r.pose;
-        r.progress_time = now;
+        r.progress_time = TimeAt(now);
         continue;
       }
     }
@@ -401,7 +402,7 @@ void JobManager::WatchProgress(double now) {
     ManagedRobot* ahead = FirstOnRoute(r);
     if (ahead != nullptr) blocker = ahead;
     r.progress_pose = r.pose;
-    r.progress_time = now;
+    r.progress_time = TimeAt(now);
     // Against a wall (the guard holds it) with no robot in its way: the wall holds it, not the
     // robot nearest, and a replan from there begins with the same squeeze (a bed leaving room_11
     // turned early and stood in the door for an hour, replanned every 20 s; a bed turning into
@@ -583,7 +584,7 @@ void JobManager::WatchProgress(double now) {
     }
     yielder->shunt.reset();
     SendRobot(*yielder, Leg::kBackOff, *refuge, now);
-    yielder->progress_time = now;
+    yielder->progress_time = TimeAt(now);
     if (yielder != &r && r.leg == Leg::kBackOff) {
       // The other backs off now: r goes back to what it was doing.
       Event(now, r.id, r.job_id, "resumes " + std::string(ToString(r.resume_leg)) + " " +

@@ -170,11 +170,11 @@ bool JobManager::InRoomOf(const ManagedRobot& r, const std::string& place) const
 
 void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
   if (r.mode == mode) return;
-  if (r.mode == RobotMode::kWorking && r.working_since >= 0.0) {
-    r.working_time += now - r.working_since;
-    r.working_since = -1.0;
+  if (r.mode == RobotMode::kWorking && r.working_since) {
+    r.working_time += now - Seconds(*r.working_since);
+    r.working_since.reset();
   }
-  if (mode == RobotMode::kWorking) r.working_since = now;
+  if (mode == RobotMode::kWorking) r.working_since = TimeAt(now);
   Event(now, r.id, r.job_id, std::string("mode ") + ToString(r.mode) + " -> " + ToString(mode));
   r.mode = mode;
 }
@@ -182,13 +182,13 @@ void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
 void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, double now) {
   r.there_already = false;
   r.shunt.reset();  // a leg to a place ends any straight back-off
-  r.shunt_until = -1.0;
+  r.shunt_until.reset();
   if (leg != Leg::kBackOff) r.yield_for.clear();
   if (leg != Leg::kBackOff && (leg != r.leg || place != r.destination)) r.let_first.clear();
   r.leg = leg;
   r.destination = place;
   r.progress_pose = r.pose;
-  r.progress_time = now;
+  r.progress_time = TimeAt(now);
   // A destination another robot is going to or standing at waits (a bay holds one bed; a bed
   // sent to the bay a bed with its patient was leaving stood in the door, neither getting by).
   // One that waits for it too is not going there: two robots waiting for bay_01, each for the
@@ -385,7 +385,7 @@ void JobManager::AlarmIfInTheWay(ManagedRobot& r, const std::string& what, doubl
       where = " in " + room.name;
     }
   }
-  r.stranded_since = now;
+  r.stranded_since = TimeAt(now);
   Event(now, r.id, "",
         "alarm: " + what + " at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) + ")" + where +
             ", in the others' way: staff to move it off the floor, then confirm with "
@@ -396,7 +396,7 @@ void JobManager::AlarmIfInTheWay(ManagedRobot& r, const std::string& what, doubl
 
 void JobManager::BackInTheFleet(ManagedRobot& r, bool on_floor, double now) {
   if (on_floor) r.removed = false;
-  r.stranded_since = -1.0;
+  r.stranded_since.reset();
   SetMode(r, RobotMode::kIdle, now);
   Free(r, now);
 }
@@ -410,7 +410,7 @@ void JobManager::Removed(const std::string& robot_id, const Actor& actor, Time a
   }
   if (r.removed) return;
   r.removed = true;
-  r.stranded_since = -1.0;
+  r.stranded_since.reset();
   Event(now, r.id, "",
         "removed from the floor at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) + ") by " +
             actor.name);
@@ -668,10 +668,10 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
         // most s_.deadlock.shunt_wait, then resumes.
         auto it = robots_.find(r.shunt_for);
         const bool moved = it == robots_.end() || Distance(it->second.pose, r.shunt_other_pose) > 1.0;
-        if (r.shunt_until < 0.0) r.shunt_until = now + s_.deadlock.shunt_wait;
-        if (!moved && now < r.shunt_until) {
+        if (!r.shunt_until) r.shunt_until = TimeAt(now + s_.deadlock.shunt_wait);
+        if (!moved && now < Seconds(*r.shunt_until)) {
           r.progress_pose = r.pose;  // waiting, not stuck
-          r.progress_time = now;
+          r.progress_time = TimeAt(now);
           return;
         }
         Event(now, r.id, r.job_id,
@@ -679,7 +679,7 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
                   ": resumes " + ToString(r.resume_leg) + " " + r.resume_destination);
         r.shunt.reset();
         r.shunt_for.clear();
-        r.shunt_until = -1.0;
+        r.shunt_until.reset();
         SendRobot(r, r.resume_leg, r.resume_destination, now);
         break;
       }
@@ -779,10 +779,10 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
       continue;
     }
     ManagedRobot& r = it->second;
-    const bool first_report = r.last_report < 0.0;
+    const bool first_report = !r.last_report;
     r.pose = report.pose;
     r.state_of_charge = report.state_of_charge;
-    r.last_report = now;
+    r.last_report = TimeAt(now);
     if (first_report && r.mode == RobotMode::kIdle && r.leg == Leg::kNone && r.job_id.empty() &&
         !report.fault) {
       // A robot that joins where it stands, not at its home (the server found it in a corridor):
@@ -806,7 +806,7 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
   }
   if (first_update_ < 0.0) first_update_ = now;
   for (auto& [id, r] : robots_) {
-    const double since = r.last_report >= 0.0 ? r.last_report : first_update_;
+    const double since = r.last_report ? Seconds(*r.last_report) : first_update_;
     if (r.mode != RobotMode::kOffline && now - since > s_.offline_timeout) {
       coordinator_.Stop(id);
       TakeBack(r, "robot " + id + " offline (no report for " + Fmt(now - since) + " s)", now);

@@ -426,7 +426,7 @@ void JobManager::WatchSections(double now) {
     Event(now, id, r.job_id, "granted " + names + ": on to " + r.destination);
     FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
     r.progress_pose = r.pose;
-    r.progress_time = now;
+    r.progress_time = TimeAt(now);
   }
 }
 

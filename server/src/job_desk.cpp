@@ -356,7 +356,7 @@ int JobDesk::PublishAlarms(const std::vector<fleet::FleetEvent>& events, fleet::
   const auto& robots = fleet_->jobs()->robots();
   for (auto it = in_the_way_.begin(); it != in_the_way_.end();) {
     const auto robot = robots.find(it->first);
-    if (robot != robots.end() && robot->second.stranded_since >= 0.0) {
+    if (robot != robots.end() && robot->second.stranded_since) {
       ++it;
       continue;
     }

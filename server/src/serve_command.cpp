@@ -1564,7 +1564,7 @@ void Server::WriteStats() {
     const double last = fleet::Seconds(FleetTime(last_step_s_));
     for (const auto& [id, m] : jobs->robots()) {
       double working = m.working_time;
-      if (m.working_since >= 0.0) working += last - m.working_since;
+      if (m.working_since) working += last - fleet::Seconds(*m.working_since);
       utilisation[id] = working / (last_step_s_ - first_jobs_s_);
     }
   }

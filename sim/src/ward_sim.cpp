@@ -307,8 +307,8 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       const bool off = r.id == s.offline_robot && t >= s.offline_at &&
                        (s.offline_for <= 0.0 || t < s.offline_at + s.offline_for);
       const fleet::ManagedRobot& m = manager.Robot(r.id);
-      if (off && !r.off_floor && s.staff_response > 0.0 && m.stranded_since >= 0.0 &&
-          t >= m.stranded_since + s.staff_response) {
+      if (off && !r.off_floor && s.staff_response > 0.0 && m.stranded_since &&
+          t >= fleet::Seconds(*m.stranded_since) + s.staff_response) {
         r.off_floor = true;
         r.x[3] = r.x[4] = 0.0;
         r.u.setZero();
@@ -523,7 +523,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
   for (const SimRobot& r : robots) {
     const fleet::ManagedRobot& m = manager.Robot(r.id);
     double working = m.working_time;
-    if (m.working_since >= 0.0) working += t - m.working_since;
+    if (m.working_since) working += t - fleet::Seconds(*m.working_since);
     out.utilisation[r.id] = t > 0.0 ? working / t : 0.0;
     out.distance[r.id] = r.distance;
     out.final_soc[r.id] = r.soc;

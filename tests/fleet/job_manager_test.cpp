@@ -806,8 +806,8 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
             "bed_1: alarm: bed_1 offline at (18.2, 16.8) in junction_main_parking_01, "
             "junction_main_parking_02, in the others' way: staff to move it off the floor, then confirm with `wardfleet removed "
             "bed_1`");
-  EXPECT_GE(manager_->Robot("bed_1").stranded_since, 0.0);
-  EXPECT_LT(manager_->Robot("cart_1").stranded_since, 0.0);
+  EXPECT_TRUE(manager_->Robot("bed_1").stranded_since.has_value());
+  EXPECT_FALSE(manager_->Robot("cart_1").stranded_since.has_value());
   // Standing dead in the junction, it is an obstacle there for the reservations, and on the floor
   // for every other robot.
   EXPECT_EQ(manager_->reservations().Occupied("bed_1"), junctions);
@@ -852,7 +852,7 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
   Cycle(t += 0.1, {"cart_1"});
   EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kIdle);
   EXPECT_FALSE(manager_->Robot("bed_1").removed);
-  EXPECT_LT(manager_->Robot("bed_1").stranded_since, 0.0);
+  EXPECT_FALSE(manager_->Robot("bed_1").stranded_since.has_value());
   EXPECT_EQ(manager_->StandingAt(manager_->Robot("bed_1"))->name, "parking_01");
 }
 

@@ -210,8 +210,8 @@ struct ManagedRobot {
   /// It asked for the next chain of narrow sections on its route and has not been granted it: it
   /// waits before the chain's entry (or where it stands), holding no section.
   bool section_wait = false;
-  /// s; when it began waiting for its chain or (pending) its place (-1: not waiting)
-  double wait_since = -1.0;
+  /// When it began waiting for its chain or (pending) its place; none while not waiting.
+  std::optional<Time> wait_since;
   /// The narrow sections it holds and has entered (released when it leaves them).
   std::set<std::string> sections_entered;
   /// The current leg's route as the section reservations follow it (docs/lifecycle.md, "Narrow
@@ -246,7 +246,8 @@ struct ManagedRobot {
   std::string let_first;
   std::string shunt_for;
   controller::Pose2 shunt_other_pose;
-  double shunt_until = -1.0;
+  /// Until when it waits at a shunt's end; none until it is there.
+  std::optional<Time> shunt_until;
   /// Where a pause or a back-off returns to.
   RobotMode resume_mode = RobotMode::kIdle;
   Leg resume_leg = Leg::kNone;
@@ -258,23 +259,24 @@ struct ManagedRobot {
   bool comfort = false;  ///< driving with the comfort limits (a patient aboard)
   /// Sent to the place it stands at: it arrives in the next Update, with no route.
   bool there_already = false;
-  double last_report = -1.0;  ///< s; -1: never
-  /// s; since when it has stood offline or in error in the others' way (anywhere but a parking
-  /// place or a charger): staff were alarmed to move it off the floor. -1: not so.
-  double stranded_since = -1.0;
+  std::optional<Time> last_report;  ///< none: it never reported
+  /// Since when it has stood offline or in error in the others' way (anywhere but a parking place
+  /// or a charger): staff were alarmed to move it off the floor. None: not so.
+  std::optional<Time> stranded_since;
   /// Staff moved it off the floor while it was offline or in error (JobManager::Removed): it is
   /// no obstacle and stands nowhere until it reports again, online and without a fault.
   bool removed = false;
   /// Progress watch: where it was when it last moved stuck_distance, and when.
   controller::Pose2 progress_pose;
-  double progress_time = 0.0;
+  Time progress_time;
   /// Where it was when it last moved stuck_distance, turns aside, and when: turning counts as
   /// progress for 2 stuck_time after that, no longer.
   controller::Pose2 moved_pose;
-  double moved_time = 0.0;
-  /// s spent working (for utilisation) and the time the current working stretch began.
+  Time moved_time;
+  /// s spent working (for utilisation), and when the current working stretch began (none while it
+  /// does not work).
   double working_time = 0.0;
-  double working_since = -1.0;
+  std::optional<Time> working_since;
 
   /// On the floor: every robot but one staff have removed (JobManager::Removed) stands or drives
   /// where its pose says, and the others keep clear of it (JobManager::OthersOnFloor).
@@ -296,7 +298,7 @@ struct FleetEvent {
   std::string what;      ///< "arrived at bay_03", "stuck: backs off to parking_02", "alarm: ..."
   bool alarm = false;    ///< staff must act (a patient aboard a robot that failed, a dead robot in the way)
   /// The alarm is for a robot dead in the others' way (JobManager::AlarmIfInTheWay): it is over
-  /// when the robot's stranded_since is -1 again (removed from the floor, or reporting again).
+  /// when the robot's stranded_since is empty again (removed from the floor, or reporting again).
   bool in_the_way = false;
 };
 
@@ -386,7 +388,7 @@ class JobManager {
   /// place or a charger), an alarm asks staff to move it off the floor.
   void AlarmIfInTheWay(ManagedRobot& r, const std::string& what, double now);
   /// A robot that reports again (online, or its fault cleared): no longer in anyone's way
-  /// (stranded_since -1), on the floor again unless `on_floor` is false (it still reports a fault),
+  /// (no stranded_since), on the floor again unless `on_floor` is false (it still reports a fault),
   /// idle and sent home.
   void BackInTheFleet(ManagedRobot& r, bool on_floor, double now);
   void SetMode(ManagedRobot& r, RobotMode mode, double now);
