@@ -491,11 +491,11 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     const fleet::Job& job = *stored;
     WardSimJob j;
     j.id = id;
-    j.kind = fleet::ToString(job.request.kind);
-    j.priority = fleet::ToString(job.request.priority);
+    j.kind = job.request.kind;
+    j.priority = job.request.priority;
     j.pickup = job.request.pickup;
     j.dropoff = job.request.dropoff;
-    j.state = fleet::ToString(job.state);
+    j.state = job.state;
     j.submitted = job.submitted_at;
     for (const fleet::Transition& tr : job.history) {
       if (!tr.robot_id.empty()) j.robot = tr.robot_id;
@@ -504,7 +504,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     switch (job.state) {
       case fleet::JobState::kCompleted:
         ++out.jobs_completed;
-        completion.push_back(j.finished - j.submitted);
+        completion.push_back(*j.finished - j.submitted);
         break;
       case fleet::JobState::kFailed: ++out.jobs_failed; break;
       case fleet::JobState::kCancelled: ++out.jobs_cancelled; break;
@@ -579,10 +579,16 @@ nlohmann::json WardSimJson(const WardSimResult& r, bool with_jobs) {
   if (with_jobs) {
     nlohmann::json jobs = nlohmann::json::array();
     for (const WardSimJob& job : r.jobs) {
-      jobs.push_back({{"id", job.id}, {"kind", job.kind}, {"priority", job.priority},
-                      {"pickup", job.pickup}, {"dropoff", job.dropoff}, {"robot", job.robot},
-                      {"state", job.state}, {"submitted_s", round(job.submitted, 0.1)},
-                      {"finished_s", job.finished < 0.0 ? nlohmann::json() : nlohmann::json(round(job.finished, 0.1))}});
+      jobs.push_back({{"id", job.id},
+                      {"kind", fleet::ToString(job.kind)},
+                      {"priority", fleet::ToString(job.priority)},
+                      {"pickup", job.pickup},
+                      {"dropoff", job.dropoff},
+                      {"robot", job.robot},
+                      {"state", fleet::ToString(job.state)},
+                      {"submitted_s", round(job.submitted, 0.1)},
+                      {"finished_s", job.finished ? nlohmann::json(round(*job.finished, 0.1))
+                                                  : nlohmann::json()}});
     }
     j["jobs"] = jobs;
   }

@@ -86,16 +86,18 @@ std::vector<TimedRequest> JobStream(const map::Facility& facility, const WardSim
 /// std::invalid_argument naming the facility when it has fewer.
 std::vector<std::string> Homes(const map::Facility& facility, int n);
 
+/// One job of the run as the store has it at the end (the strings are made where the summary is
+/// written, WardSimJson).
 struct WardSimJob {
   std::string id;
-  std::string kind;
-  std::string priority;
+  fleet::JobKind kind = fleet::JobKind::kPatientTransfer;
+  fleet::Priority priority = fleet::Priority::kRoutine;
   std::string pickup;
   std::string dropoff;
-  std::string robot;   ///< the robot that did it last
-  std::string state;   ///< final (or last) state
-  double submitted = 0.0;
-  double finished = -1.0;  ///< s, when it reached a final state; -1: not
+  std::string robot;  ///< the robot that did it last
+  fleet::JobState state = fleet::JobState::kQueued;  ///< final (or last) state
+  double submitted = 0.0;           ///< s
+  std::optional<double> finished;  ///< s, when it reached a final state; none: it did not
 };
 
 struct WardSimResult {
