@@ -39,7 +39,7 @@ void DeadlockSettings::Validate() const {
 }
 
 std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
-                                                     const ManagedRobot& other) const {
+                                                      const ManagedRobot& other) const {
   // Not while it is inside a narrow section it holds (a move would leave it unannounced). A chain
   // it holds but has not entered, or waits for, it gives up (FollowRoute) and asks for again when
   // it resumes; a robot waiting for a place is sent to it again when it resumes.
@@ -48,11 +48,12 @@ std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
   if (r.section_wait && reservations_.Granted(r.id) && !reservations_.Claimed(r.id).empty()) {
     return std::nullopt;
   }
-  // What the other will sweep next: s_.deadlock.shunt_sweep m of its route from where it is (nothing when it
-  // has no route).
+  // What the other will sweep next: deadlock.shunt_sweep m of its route from where it is (nothing
+  // when it has no route).
   std::vector<controller::ConvexPolygon> sweep;
   if (other.route.size() >= 2) {
-    const double end = std::min(other.route_s.back(), other.route_progress + s_.deadlock.shunt_sweep);
+    const double end =
+        std::min(other.route_s.back(), other.route_progress + s_.deadlock.shunt_sweep);
     for (double s = other.route_progress; s <= end; s += 0.25) {
       sweep.push_back(controller::ConvexPolygon::Rectangle(PoseAlong(other.route, other.route_s, s),
                                                            other.length, other.width));
@@ -71,7 +72,7 @@ std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
   // the door is), through no door (a bed made way 3 m ahead into a patient room, and stuck in it),
   // clear of every other robot all the way (the coordinator holds a dock move while a robot is
   // in its way: a cart sent 3 m back past a bed's corner stood in its move for an hour, 30 jobs,
-  // seed 8) and by s_.deadlock.shunt_robot_clearance where it ends.
+  // seed 8) and by deadlock.shunt_robot_clearance where it ends.
   auto feasible = [&](const controller::Vec2& dir, double length) {
     for (int i = 1;; ++i) {
       const double d = std::min(0.2 * i, length);
@@ -91,21 +92,23 @@ std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,
     return Passages(reservations_.sections(), {r.pose, to}).empty() &&
            ClearOfRobots(r, to, s_.deadlock.shunt_robot_clearance);
   };
-  // Best: the shortest move that takes its footprint s_.deadlock.shunt_sweep_clearance clear of the other's
-  // way, sideways (pulling over to a wall of a wide corridor: a move along its axis only shifts a
-  // head-on meeting by metres) or along its axis. Where none does, the move along its axis that
-  // takes it farthest from the other, by s_.deadlock.shunt_gain at least.
+  // Best: the shortest move that takes its footprint deadlock.shunt_sweep_clearance clear of the
+  // other's way, sideways (pulling over to a wall of a wide corridor: a move along its axis only
+  // shifts a head-on meeting by metres) or along its axis. Where none does, the move along its axis
+  // that takes it farthest from the other, by deadlock.shunt_gain at least.
   std::optional<controller::Pose2> best;
   double best_length = kInf;
   if (!sweep.empty() && sweep_clearance(r.pose) < s_.deadlock.shunt_sweep_clearance) {
-    for (const controller::Vec2& dir : {side, controller::Vec2(-side), axis, controller::Vec2(-axis)}) {
+    for (const controller::Vec2& dir :
+         {side, controller::Vec2(-side), axis, controller::Vec2(-axis)}) {
       const bool across = dir.dot(axis) == 0.0;
       for (const double length : across ? std::span<const double>(s_.deadlock.sidestep_lengths)
                                         : std::span<const double>(s_.deadlock.shunt_lengths)) {
         if (length >= best_length) break;
         const controller::Vec2 end = here + length * dir;
         const controller::Pose2 to{end.x(), end.y(), r.pose.heading};
-        if (sweep_clearance(to) < s_.deadlock.shunt_sweep_clearance || !feasible(dir, length)) continue;
+        if (sweep_clearance(to) < s_.deadlock.shunt_sweep_clearance || !feasible(dir, length))
+          continue;
         best = to;
         best_length = length;
         break;
@@ -322,9 +325,9 @@ void JobManager::WatchProgress(double now) {
     if (r.section_wait && !r.pending && Driving(r.leg) && r.mode != RobotMode::kPaused &&
         !r.out_of_service()) {
       const std::optional<RobotView> view = coordinator_.Robot(id);
-      const bool on_way = view && (view->activity == Activity::kDriving ||
-                                   view->activity == Activity::kTurning ||
-                                   view->activity == Activity::kNoRoute);
+      const bool on_way =
+          view && (view->activity == Activity::kDriving || view->activity == Activity::kTurning ||
+                   view->activity == Activity::kNoRoute);
       if (!on_way || Distance(r.pose, r.progress_pose) > s_.deadlock.stuck_distance) {
         r.progress_pose = r.pose;
         r.progress_time = TimeAt(now);
@@ -356,9 +359,9 @@ void JobManager::WatchProgress(double now) {
     // Progress: it moved, or turned (a turn in place moves the C.G. by millimetres), but turning
     // alone only for 2 stuck_time: a cart in clean supply swung +-35 degrees in place for the rest
     // of the run, never stuck (greedy, 30 jobs, seed 17).
-    const bool turned =
-        std::abs(controller::WrapAngle(r.pose.heading - r.progress_pose.heading)) > s_.deadlock.stuck_turn &&
-        now - Seconds(r.moved_time) < 2.0 * s_.deadlock.stuck_time;
+    const bool turned = std::abs(controller::WrapAngle(r.pose.heading - r.progress_pose.heading)) >
+                            s_.deadlock.stuck_turn &&
+                        now - Seconds(r.moved_time) < 2.0 * s_.deadlock.stuck_time;
     if (Distance(r.pose, r.progress_pose) > s_.deadlock.stuck_distance || turned) {
       r.progress_pose = r.pose;
       r.progress_time = TimeAt(now);
@@ -416,7 +419,8 @@ void JobManager::WatchProgress(double now) {
       }
     }
     if (blocker == nullptr) {
-      Event(now, id, r.job_id, "stuck for " + Fmt(s_.deadlock.stuck_time) + " s with no robot near: replans");
+      Event(now, id, r.job_id,
+            "stuck for " + Fmt(s_.deadlock.stuck_time) + " s with no robot near: replans");
       Replan(r, now);
       continue;
     }
@@ -499,8 +503,8 @@ void JobManager::WatchProgress(double now) {
       if (wait) {
         ++deadlocks_resolved_;
         Event(now, w.id, w.job_id,
-              "deadlock with " + r.id + ": waits for " + w.chains[w.chain].passages.front().section +
-                  " off its way");
+              "deadlock with " + r.id + ": waits for " +
+                  w.chains[w.chain].passages.front().section + " off its way");
         Drive(w, *wait, "");
         continue;
       }
@@ -521,8 +525,9 @@ void JobManager::WatchProgress(double now) {
       ++deadlocks_resolved_;
       Shunt(*yielder, other, *to, now);
       if (yielder != &r && r.leg == Leg::kBackOff) {
-        Event(now, r.id, r.job_id, "resumes " + std::string(ToString(r.resume_leg)) + " " +
-                                       r.resume_destination + " while " + yielder->id + " makes way");
+        Event(now, r.id, r.job_id,
+              "resumes " + std::string(ToString(r.resume_leg)) + " " + r.resume_destination +
+                  " while " + yielder->id + " makes way");
         r.shunt.reset();
         SendRobot(r, r.resume_leg, r.resume_destination, now);
       }
@@ -587,8 +592,9 @@ void JobManager::WatchProgress(double now) {
     yielder->progress_time = TimeAt(now);
     if (yielder != &r && r.leg == Leg::kBackOff) {
       // The other backs off now: r goes back to what it was doing.
-      Event(now, r.id, r.job_id, "resumes " + std::string(ToString(r.resume_leg)) + " " +
-                                     r.resume_destination + " while " + yielder->id + " backs off");
+      Event(now, r.id, r.job_id,
+            "resumes " + std::string(ToString(r.resume_leg)) + " " + r.resume_destination +
+                " while " + yielder->id + " backs off");
       r.shunt.reset();
       SendRobot(r, r.resume_leg, r.resume_destination, now);
     }

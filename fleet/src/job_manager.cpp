@@ -18,29 +18,46 @@ using namespace job_detail;
 
 const char* ToString(RobotMode mode) {
   switch (mode) {
-    case RobotMode::kIdle: return "idle";
-    case RobotMode::kWorking: return "working";
-    case RobotMode::kCharging: return "charging";
-    case RobotMode::kPaused: return "paused";
-    case RobotMode::kError: return "error";
-    case RobotMode::kOffline: return "offline";
+    case RobotMode::kIdle:
+      return "idle";
+    case RobotMode::kWorking:
+      return "working";
+    case RobotMode::kCharging:
+      return "charging";
+    case RobotMode::kPaused:
+      return "paused";
+    case RobotMode::kError:
+      return "error";
+    case RobotMode::kOffline:
+      return "offline";
   }
   return "?";
 }
 
 const char* ToString(Leg leg) {
   switch (leg) {
-    case Leg::kNone: return "none";
-    case Leg::kHome: return "home";
-    case Leg::kToPickup: return "to_pickup";
-    case Leg::kAtPickup: return "at_pickup";
-    case Leg::kToDropoff: return "to_dropoff";
-    case Leg::kAtDropoff: return "at_dropoff";
-    case Leg::kReturnLoad: return "return_load";
-    case Leg::kAtReturn: return "at_return";
-    case Leg::kToCharger: return "to_charger";
-    case Leg::kCharge: return "charge";
-    case Leg::kBackOff: return "back_off";
+    case Leg::kNone:
+      return "none";
+    case Leg::kHome:
+      return "home";
+    case Leg::kToPickup:
+      return "to_pickup";
+    case Leg::kAtPickup:
+      return "at_pickup";
+    case Leg::kToDropoff:
+      return "to_dropoff";
+    case Leg::kAtDropoff:
+      return "at_dropoff";
+    case Leg::kReturnLoad:
+      return "return_load";
+    case Leg::kAtReturn:
+      return "at_return";
+    case Leg::kToCharger:
+      return "to_charger";
+    case Leg::kCharge:
+      return "charge";
+    case Leg::kBackOff:
+      return "back_off";
   }
   return "?";
 }
@@ -57,10 +74,10 @@ void JobManagerSettings::Validate() const {
   deadlock.Validate();
   if (comfort) comfort->Validate();
   if (!(charge_threshold >= 0.0 && charge_threshold < charge_target && charge_target <= 1.0)) {
-    throw std::invalid_argument("job manager settings: charge_threshold = " +
-                                std::to_string(charge_threshold) + " and charge_target = " +
-                                std::to_string(charge_target) +
-                                " must satisfy 0 <= threshold < target <= 1");
+    throw std::invalid_argument(
+        "job manager settings: charge_threshold = " + std::to_string(charge_threshold) +
+        " and charge_target = " + std::to_string(charge_target) +
+        " must satisfy 0 <= threshold < target <= 1");
   }
 }
 
@@ -79,8 +96,7 @@ JobManager::JobManager(const map::Facility& facility, Coordinator& coordinator, 
   if (!travel_) throw std::invalid_argument("job manager: no travel time function");
 }
 
-void JobManager::AddRobot(const std::string& id, const RobotModel& model,
-                          const std::string& home) {
+void JobManager::AddRobot(const std::string& id, const RobotModel& model, const std::string& home) {
   if (robots_.count(id) > 0) throw std::invalid_argument("robot '" + id + "' is added twice");
   const map::Place& place = map::RequirePlace(facility_, home);
   for (const auto& [other, r] : robots_) {
@@ -89,15 +105,16 @@ void JobManager::AddRobot(const std::string& id, const RobotModel& model,
                                   "''s home already");
     }
   }
-  // Asked for section_use.lookahead before a chain, a robot refused it must still be able to stop at
-  // its wait pose (half its length plus kSectionClearance before the entry) with a metre to spare.
+  // Asked for section_use.lookahead before a chain, a robot refused it must still be able to stop
+  // at its wait pose (half its length plus kSectionClearance before the entry) with a metre to
+  // spare.
   const double needed = 0.5 * model.geometry.length + kSectionClearance + 1.0;
   if (s_.reserve_sections && s_.section_use.lookahead < needed) {
-    throw std::invalid_argument("section use settings: lookahead = " +
-                                std::to_string(s_.section_use.lookahead) + " m is too short for robot '" +
-                                id + "' (" + std::to_string(model.geometry.length) +
-                                " m long): at least " + std::to_string(needed) +
-                                " m (half its length + 0.6 m + 1 m to stop)");
+    throw std::invalid_argument(
+        "section use settings: lookahead = " + std::to_string(s_.section_use.lookahead) +
+        " m is too short for robot '" + id + "' (" + std::to_string(model.geometry.length) +
+        " m long): at least " + std::to_string(needed) +
+        " m (half its length + 0.6 m + 1 m to stop)");
   }
   coordinator_.AddRobot(id, model);
   ManagedRobot r;
@@ -136,9 +153,8 @@ void JobManager::Event(double now, const std::string& robot, const std::string& 
   events_.push_back(FleetEvent{TimeAt(now), robot, job, std::move(what), alarm});
 }
 
-Job& JobManager::Apply(const std::string& job_id, JobState to, double now,
-                       const std::string& cause, const Actor& actor,
-                       const std::string& robot_id) {
+Job& JobManager::Apply(const std::string& job_id, JobState to, double now, const std::string& cause,
+                       const Actor& actor, const std::string& robot_id) {
   // The store first: only a committed change is acted on.
   Job stored = store_.Apply(job_id, to, now, cause, actor, robot_id);
   Job& job = jobs_[job_id];
@@ -243,7 +259,8 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
   FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
 }
 
-const ManagedRobot* JobManager::PlaceTakenBy(const ManagedRobot& r, const std::string& place) const {
+const ManagedRobot* JobManager::PlaceTakenBy(const ManagedRobot& r,
+                                             const std::string& place) const {
   if (place.empty()) return nullptr;
   for (const auto& [id, other] : robots_) {
     const map::Place* at = StandingAt(other);
@@ -276,7 +293,8 @@ RouteEnds JobManager::EndsFor(const ManagedRobot& r, const std::string& place) c
   RouteEnds ends;
   if (!place.empty()) {
     const map::Place& p = map::RequirePlace(facility_, place);
-    if (p.approach) ends.enter_via = controller::Pose2{p.approach->x(), p.approach->y(), p.pose.heading};
+    if (p.approach)
+      ends.enter_via = controller::Pose2{p.approach->x(), p.approach->y(), p.pose.heading};
   }
   // Standing in a place with an approach: on the straight line between the two (within a few
   // decimetres and degrees), and not at the approach already.
@@ -343,19 +361,21 @@ void JobManager::TakeBack(ManagedRobot& r, const std::string& why, double now) {
     if (it != jobs_.end() && !IsFinal(it->second.state)) {
       const Job& job = it->second;
       if (LoadAboard(job)) {
-        const std::string what = why + (job.request.kind == JobKind::kPatientTransfer
-                                            ? " with the patient aboard"
-                                            : " with the load aboard");
+        const std::string what =
+            why + (job.request.kind == JobKind::kPatientTransfer ? " with the patient aboard"
+                                                                 : " with the load aboard");
         Apply(job.id(), JobState::kFailed, now, what, kSystem);
-        Event(now, r.id, job.id(), "alarm: " + what + " at (" + Fmt(r.pose.x) + ", " +
-                                       Fmt(r.pose.y) + "): staff must take over",
+        Event(now, r.id, job.id(),
+              "alarm: " + what + " at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) +
+                  "): staff must take over",
               true);
       } else {
         Apply(job.id(), JobState::kQueued, now, why, kSystem);
       }
     } else if (r.leg == Leg::kReturnLoad || r.leg == Leg::kAtReturn) {
       Event(now, r.id, r.job_id,
-            "alarm: " + why + " returning cancelled job " + r.job_id + "'s load: staff must take over",
+            "alarm: " + why + " returning cancelled job " + r.job_id +
+                "'s load: staff must take over",
             true);
     }
   }
@@ -389,7 +409,8 @@ void JobManager::AlarmIfInTheWay(ManagedRobot& r, const std::string& what, doubl
   Event(now, r.id, "",
         "alarm: " + what + " at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) + ")" + where +
             ", in the others' way: staff to move it off the floor, then confirm with "
-            "`wardfleet removed " + r.id + "`",
+            "`wardfleet removed " +
+            r.id + "`",
         true);
   events_.back().in_the_way = true;
 }
@@ -411,9 +432,9 @@ void JobManager::Removed(const std::string& robot_id, const Actor& actor, Time a
   if (r.removed) return;
   r.removed = true;
   r.stranded_since.reset();
-  Event(now, r.id, "",
-        "removed from the floor at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) + ") by " +
-            actor.name);
+  Event(
+      now, r.id, "",
+      "removed from the floor at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) + ") by " + actor.name);
   allocation_due_ = true;
 }
 
@@ -529,19 +550,18 @@ Job JobManager::Confirm(const std::string& job_id, const Actor& actor, Time at) 
   auto rit = robots_.find(job.robot_id);
   ManagedRobot* r = rit != robots_.end() && rit->second.job_id == job_id ? &rit->second : nullptr;
   if (job.state == JobState::kAtPickup && r != nullptr) {
-    Job done = Apply(job_id, JobState::kToDropoff, now,
-                     std::string(transfer ? "patient aboard" : "loaded") + ", confirmed by " +
-                         actor.name,
-                     actor);
+    Job done =
+        Apply(job_id, JobState::kToDropoff, now,
+              std::string(transfer ? "patient aboard" : "loaded") + ", confirmed by " + actor.name,
+              actor);
     SetComfort(*r, transfer);  // the patient is aboard
     SendRobot(*r, Leg::kToDropoff, done.request.dropoff, now);
     return done;
   }
   if (job.state == JobState::kAtDropoff && r != nullptr) {
-    Job done = Apply(job_id, JobState::kCompleted, now,
-                     std::string(transfer ? "handed over" : "unloaded") + ", confirmed by " +
-                         actor.name,
-                     actor);
+    Job done = Apply(
+        job_id, JobState::kCompleted, now,
+        std::string(transfer ? "handed over" : "unloaded") + ", confirmed by " + actor.name, actor);
     Free(*r, now);
     return done;
   }
@@ -651,8 +671,9 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
       break;
     case Leg::kReturnLoad:
       r.leg = Leg::kAtReturn;
-      Event(now, r.id, r.job_id, "back at " + r.destination + " with cancelled job " + r.job_id +
-                                     "'s load: waiting for staff to take it off");
+      Event(now, r.id, r.job_id,
+            "back at " + r.destination + " with cancelled job " + r.job_id +
+                "'s load: waiting for staff to take it off");
       break;
     case Leg::kHome:
       r.leg = Leg::kNone;
@@ -665,9 +686,10 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
     case Leg::kBackOff: {
       if (r.shunt) {
         // At the shunt's end: it waits until the robot it made way for has moved on (1 m), at
-        // most s_.deadlock.shunt_wait, then resumes.
+        // most deadlock.shunt_wait, then resumes.
         auto it = robots_.find(r.shunt_for);
-        const bool moved = it == robots_.end() || Distance(it->second.pose, r.shunt_other_pose) > 1.0;
+        const bool moved =
+            it == robots_.end() || Distance(it->second.pose, r.shunt_other_pose) > 1.0;
         if (!r.shunt_until) r.shunt_until = TimeAt(now + s_.deadlock.shunt_wait);
         if (!moved && now < Seconds(*r.shunt_until)) {
           r.progress_pose = r.pose;  // waiting, not stuck
@@ -683,8 +705,9 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
         SendRobot(r, r.resume_leg, r.resume_destination, now);
         break;
       }
-      Event(now, r.id, r.job_id, "backed off to " + r.destination + ": resumes " +
-                                     ToString(r.resume_leg) + " " + r.resume_destination);
+      Event(now, r.id, r.job_id,
+            "backed off to " + r.destination + ": resumes " + ToString(r.resume_leg) + " " +
+                r.resume_destination);
       const Leg leg = r.resume_leg;
       const std::string place = r.resume_destination;
       r.destination.clear();  // the back-off place is free again
@@ -725,7 +748,8 @@ void JobManager::AllocateJobs(double now) {
   // A pickup another robot is at or going to waits until it is free, and of several jobs from one
   // pickup only the first (priority, then submission) is offered.
   std::stable_sort(waiting.begin(), waiting.end(), [](const Job* a, const Job* b) {
-    if (a->request.priority != b->request.priority) return a->request.priority > b->request.priority;
+    if (a->request.priority != b->request.priority)
+      return a->request.priority > b->request.priority;
     if (a->submitted_at != b->submitted_at) return a->submitted_at < b->submitted_at;
     return a->id() < b->id();
   });

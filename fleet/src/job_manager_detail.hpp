@@ -36,7 +36,7 @@ inline std::string Fmt(double v) {
 // The pose `s` m along a route whose arc length at each pose is `arc`: linear in (x, y), the
 // shortest rotation in heading, as the planner validated it.
 inline controller::Pose2 PoseAlong(const std::vector<controller::Pose2>& route,
-                            const std::vector<double>& arc, double s) {
+                                   const std::vector<double>& arc, double s) {
   if (s <= 0.0 || route.size() < 2) return route.front();
   for (std::size_t i = 0; i + 1 < route.size(); ++i) {
     if (s > arc[i + 1]) continue;
@@ -86,8 +86,10 @@ inline controller::ConvexPolygon KeepOutArea(const NarrowSection& section, doubl
     }
     for (controller::Vec2& p : v) {
       const double a = section.axis.dot(p);
-      if (a < 0.5 * (lo + hi)) p -= mouth_depth * section.axis;
-      else p += mouth_depth * section.axis;
+      if (a < 0.5 * (lo + hi))
+        p -= mouth_depth * section.axis;
+      else
+        p += mouth_depth * section.axis;
     }
   }
   return controller::ConvexPolygon::FromVertices(v);
@@ -95,7 +97,7 @@ inline controller::ConvexPolygon KeepOutArea(const NarrowSection& section, doubl
 
 // How far (m) `footprint` keeps from the nearest of `sweep`, at most `cap` (0 where they overlap).
 inline double ClearanceTo(const controller::ConvexPolygon& footprint,
-                   const std::vector<controller::ConvexPolygon>& sweep, double cap) {
+                          const std::vector<controller::ConvexPolygon>& sweep, double cap) {
   double c = cap;
   for (const controller::ConvexPolygon& o : sweep) {
     const controller::DistanceResult d = controller::Distance(footprint, o);
@@ -103,8 +105,6 @@ inline double ClearanceTo(const controller::ConvexPolygon& footprint,
   }
   return c;
 }
-
-
 
 // Throws std::invalid_argument naming `what`.`name` unless v is positive and finite.
 inline void RequirePositive(const char* what, const char* name, double v) {

@@ -23,7 +23,8 @@ void SectionUseSettings::Validate() const {
   RequirePositive(kWhat, "mouth_depth", mouth_depth);
   RequirePositive(kWhat, "wait_sweep_clearance", wait_sweep_clearance);
   RequirePositive(kWhat, "wait_sweep_range", wait_sweep_range);
-  if (wait_offsets.empty()) throw std::invalid_argument("section use settings: wait_offsets is empty");
+  if (wait_offsets.empty())
+    throw std::invalid_argument("section use settings: wait_offsets is empty");
   for (const double offset : wait_offsets) {
     if (!std::isfinite(offset)) {
       throw std::invalid_argument("section use settings: wait_offsets has " +
@@ -77,8 +78,8 @@ void JobManager::FollowRoute(ManagedRobot& r, const std::vector<controller::Pose
   r.route_pose = r.pose;
   r.chains = reservations_.sections().empty()
                  ? std::vector<SectionChain>{}
-                 : Chains(reservations_.sections(), poses, Passages(reservations_.sections(), poses),
-                          r.length);
+                 : Chains(reservations_.sections(), poses,
+                          Passages(reservations_.sections(), poses), r.length);
   r.chain = 0;
   r.chain_asked = false;
   // What it held or waited for on its last route: a grant is kept when the new route's first chain
@@ -151,12 +152,13 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
 }
 
 std::optional<controller::Pose2> JobManager::ChainWaitPose(const ManagedRobot& r,
-                                                          double* sweep_clearance) const {
+                                                           double* sweep_clearance) const {
   if (r.chain >= r.chains.size()) return std::nullopt;
   const SectionChain& c = r.chains[r.chain];
   std::vector<controller::ConvexPolygon> keep_out;
   for (const Passage& p : c.passages) {
-    if (const NarrowSection* n = reservations_.Find(p.section)) keep_out.push_back(KeepOutArea(*n, s_.section_use.mouth_depth));
+    if (const NarrowSection* n = reservations_.Find(p.section))
+      keep_out.push_back(KeepOutArea(*n, s_.section_use.mouth_depth));
   }
   // And every corridor's mouth and junction near it, not only the chain's: a bed that had just
   // come out of the middle cross corridor waited mid-turn in its mouth, across the main corridor,
@@ -165,7 +167,8 @@ std::optional<controller::Pose2> JobManager::ChainWaitPose(const ManagedRobot& r
     if (n.door) continue;
     bool near = false;
     for (const controller::Vec2& v : n.polygon) {
-      near = near || std::hypot(v.x() - r.pose.x, v.y() - r.pose.y) < s_.section_use.wait_sweep_range;
+      near =
+          near || std::hypot(v.x() - r.pose.x, v.y() - r.pose.y) < s_.section_use.wait_sweep_range;
     }
     if (near) keep_out.push_back(KeepOutArea(n, s_.section_use.mouth_depth));
   }
@@ -175,17 +178,17 @@ std::optional<controller::Pose2> JobManager::ChainWaitPose(const ManagedRobot& r
 
 std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot& r,
                                                              const SectionChain& chain) const {
-  // What it must keep off: the rest of the route, where it comes within s_.section_use.wait_sweep_range, of every
-  // other robot that holds or asks for a section of the chain, however far it is now (a cart
-  // waiting in clean supply for its door stood right where the cart coming in through it, 40 m
-  // away when the pose was picked, had to go: one-lane main corridor, seed 18), and of every
-  // other robot within s_.section_use.wait_sweep_range that drives by; and the footprint of every other robot
-  // within that range that stands (waiting for a section or a place, at a place, idle). A wait
-  // pose on a route makes its robot
-  // stop for the waiter (a cart waiting at the cross corridor's mouth for the cart coming up it,
-  // which had to turn out past it; a bed waiting before the lobby door for the bed coming out);
-  // two waiters side by side in the 3 m corridor closed it to the bed coming out of the junction
-  // they waited for (30 jobs, seed 5).
+  // What it must keep off: the rest of the route, where it comes within
+  // section_use.wait_sweep_range, of every other robot that holds or asks for a section of the
+  // chain, however far it is now (a cart waiting in clean supply for its door stood right where the
+  // cart coming in through it, 40 m away when the pose was picked, had to go: one-lane main
+  // corridor, seed 18), and of every other robot within section_use.wait_sweep_range that drives
+  // by; and the footprint of every other robot within that range that stands (waiting for a section
+  // or a place, at a place, idle). A wait pose on a route makes its robot stop for the waiter (a
+  // cart waiting at the cross corridor's mouth for the cart coming up it, which had to turn out
+  // past it; a bed waiting before the lobby door for the bed coming out); two waiters side by side
+  // in the 3 m corridor closed it to the bed coming out of the junction they waited for (30 jobs,
+  // seed 5).
   std::vector<controller::ConvexPolygon> sweep;
   for (const ManagedRobot& o : OthersOnFloor(r.id)) {
     const bool near = Distance(o.pose, r.pose) <= s_.section_use.wait_sweep_range;
@@ -203,7 +206,8 @@ std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot&
     if (!near && !claims) continue;
     for (double s = o.route_progress; s <= o.route_s.back(); s += 0.5) {
       const controller::Pose2 q = PoseAlong(o.route, o.route_s, s);
-      if (Distance(q, r.pose) > s_.section_use.wait_sweep_range) continue;  // where it could meet the waiter
+      if (Distance(q, r.pose) > s_.section_use.wait_sweep_range)
+        continue;  // where it could meet the waiter
       sweep.push_back(controller::ConvexPolygon::Rectangle(q, o.length, o.width));
     }
   }
@@ -215,8 +219,9 @@ std::optional<controller::Pose2> JobManager::BetterWaitPose(const ManagedRobot& 
   double clearance = 0.0;
   const std::optional<controller::Pose2> wait = ChainWaitPose(r, &clearance);
   if (!wait || Distance(*wait, r.pose) <= s_.deadlock.stuck_distance) return std::nullopt;
-  const double here = ClearanceTo(controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width),
-                                  WaitSweep(r, r.chains[r.chain]), s_.section_use.wait_sweep_clearance);
+  const double here =
+      ClearanceTo(controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width),
+                  WaitSweep(r, r.chains[r.chain]), s_.section_use.wait_sweep_clearance);
   if (clearance < here + s_.section_use.wait_repick_gain) return std::nullopt;
   return wait;
 }
@@ -227,15 +232,15 @@ std::optional<controller::Pose2> JobManager::WaitPose(
     double* sweep_clearance) const {
   const std::vector<controller::ConvexPolygon> sweep = WaitSweep(r, chain);
   // Candidates on its route from stop_s back towards it, on the route or beside it, each with its
-  // centre outside every section, its footprint s_.section_use.wait_clearance clear of the chain's keep-out
-  // areas and of the walls. The best: clear of the above by s_.section_use.wait_sweep_clearance, nearest the
-  // entry and to its right (the side the traffic rules keep to: 1 m farther back counts as much
-  // as 1 m farther right, so that a wide corridor keeps a lane free beside it); when none is
-  // clear, the one farthest from the above.
+  // centre outside every section, its footprint section_use.wait_clearance clear of the chain's
+  // keep-out areas and of the walls. The best: clear of the above by
+  // section_use.wait_sweep_clearance, nearest the entry and to its right (the side the traffic
+  // rules keep to: 1 m farther back counts as much as 1 m farther right, so that a wide corridor
+  // keeps a lane free beside it); when none is clear, the one farthest from the above.
   std::optional<controller::Pose2> best;
   double best_cost = kInf, best_clearance = 0.0;
-  const double rightmost = *std::min_element(s_.section_use.wait_offsets.begin(),
-                                             s_.section_use.wait_offsets.end());
+  const double rightmost =
+      *std::min_element(s_.section_use.wait_offsets.begin(), s_.section_use.wait_offsets.end());
   for (double s = stop_s; s > r.route_progress + 0.5; s -= 0.25) {
     if (stop_s - s > best_cost) break;  // farther back cannot beat what was found
     const controller::Pose2 q = PoseAlong(r.route, r.route_s, s);
@@ -253,7 +258,8 @@ std::optional<controller::Pose2> JobManager::WaitPose(
         const controller::DistanceResult d = controller::Distance(footprint, area);
         ok = ok && !d.overlap && d.distance >= s_.section_use.wait_clearance;
       }
-      if (!ok || (offset != 0.0 && solid_.At(p, r.length, r.width) < s_.section_use.wait_clearance)) continue;
+      if (!ok || (offset != 0.0 && solid_.At(p, r.length, r.width) < s_.section_use.wait_clearance))
+        continue;
       const double clearance = ClearanceTo(footprint, sweep, s_.section_use.wait_sweep_clearance);
       const double cost = clearance >= s_.section_use.wait_sweep_clearance
                               ? (stop_s - s) + (offset - rightmost)
@@ -295,7 +301,8 @@ void JobManager::TrackProgress(ManagedRobot& r) {
         at = r.route_progress;
         t = len > 1e-9 ? (at - r.route_s[i]) / len : 0.0;
       }
-      const double d = std::hypot(a.x + t * (b.x - a.x) - r.pose.x, a.y + t * (b.y - a.y) - r.pose.y);
+      const double d =
+          std::hypot(a.x + t * (b.x - a.x) - r.pose.x, a.y + t * (b.y - a.y) - r.pose.y);
       if (d < best) {
         best = d;
         index = i;
@@ -326,10 +333,9 @@ void JobManager::ReleaseLeft(ManagedRobot& r) {
     // even if its centre never was inside (its rear is out too). A corridor's segment is given up
     // only once the whole footprint is out: the next segment is no wall between it and a robot
     // granted the one behind.
-    bool left =
-        r.route.empty() ? entered
-                        : (entered && r.route_progress >= p.exit_s - 1.0) ||
-                              r.route_progress > p.exit_s + 0.5 * r.length + 0.5;
+    bool left = r.route.empty() ? entered
+                                : (entered && r.route_progress >= p.exit_s - 1.0) ||
+                                      r.route_progress > p.exit_s + 0.5 * r.length + 0.5;
     if (left && n != nullptr && n->segment > 0) {
       const controller::DistanceResult d =
           controller::Distance(controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width),
@@ -403,7 +409,8 @@ void JobManager::WatchSections(double now) {
             }
           }
         }
-        Event(now, id, r.job_id, "replanned by the coordinator: narrow sections follow the new route");
+        Event(now, id, r.job_id,
+              "replanned by the coordinator: narrow sections follow the new route");
         FollowRoute(r, poses, now);
       }
     }
@@ -417,7 +424,8 @@ void JobManager::WatchSections(double now) {
   reservations_.GrantWaiting();
   BreakWaitCycles(now);
   for (auto& [id, r] : robots_) {
-    if (!r.section_wait || reservations_.Claimed(id).empty() || !reservations_.Granted(id)) continue;
+    if (!r.section_wait || reservations_.Claimed(id).empty() || !reservations_.Granted(id))
+      continue;
     r.section_wait = false;
     if (r.mode == RobotMode::kPaused || r.out_of_service() || r.destination.empty()) continue;
     const std::string names = Names(reservations_.Claimed(id));

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "wardfleet/controller/types.hpp"
 #include "wardfleet/map/assignment.hpp"
 
 namespace wardfleet::map {
@@ -25,11 +26,6 @@ enum FilterIndex : int { kFx = 0, kFy = 1, kFvx = 2, kFvy = 3, kFw = 4 };
 
 using Vec5 = Eigen::Matrix<double, 5, 1>;
 using Mat5 = Eigen::Matrix<double, 5, 5>;
-
-double Wrap(double angle) {
-  angle = std::remainder(angle, 2.0 * kPi);  // [-pi, pi]
-  return angle <= -kPi ? angle + 2.0 * kPi : angle;
-}
 
 // An angle difference taken modulo pi, in [-pi/2, pi/2]: the box heading's ambiguity resolved to
 // the nearer of the two directions.
@@ -483,10 +479,11 @@ void Tracker::Update(TrackData& track, const Prediction& prediction, const Detec
       track.body_heading += gain * WrapHalf(detection.heading - track.body_heading);
       track.body_heading_variance *= 1.0 - gain;
     }
-    if (moving && std::abs(Wrap(track.body_heading - std::atan2(x[kFvy], x[kFvx]))) > kPi / 2) {
+    if (moving && std::abs(controller::WrapAngle(track.body_heading -
+                                                 std::atan2(x[kFvy], x[kFvx]))) > kPi / 2) {
       track.body_heading += kPi;
     }
-    track.body_heading = Wrap(track.body_heading);
+    track.body_heading = controller::WrapAngle(track.body_heading);
   }
   if (moving) {
     track.held_heading = std::atan2(x[kFvy], x[kFvx]);
@@ -532,7 +529,7 @@ Tracker::TrackData Tracker::NewTrack(const Detection& detection, double stamp) c
   t.width = detection.width;
   if (settings_.box_heading_valid[static_cast<std::size_t>(detection.object_class)]) {
     t.has_body_heading = true;
-    t.body_heading = Wrap(detection.heading);
+    t.body_heading = controller::WrapAngle(detection.heading);
     t.body_heading_variance = settings_.box_heading_sigma * settings_.box_heading_sigma;
     t.held_heading = t.body_heading;
   }
@@ -728,8 +725,9 @@ Track Tracker::Report(const TrackData& track, const Prediction& prediction, doub
   if (!moving) out.covariance(kTrackHeading, kTrackHeading) = kUnobservableHeadingVariance;
   out.velocity = Vec2(x[kFvx], x[kFvy]);
   const double dt = std::max(0.0, stamp - track.stamp);
-  out.body_heading =
-      track.has_body_heading ? Wrap(track.body_heading + (moving ? x[kFw] * dt : 0.0)) : heading;
+  out.body_heading = track.has_body_heading
+                         ? controller::WrapAngle(track.body_heading + (moving ? x[kFw] * dt : 0.0))
+                         : heading;
   out.length = track.length;
   out.width = track.width;
   out.stamp = std::max(stamp, track.stamp);
