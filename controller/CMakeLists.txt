@@ -1,6 +1,7 @@
 wardfleet_module(controller
   SOURCES
     src/apf.cpp
+    src/checks.cpp
     src/candidates.cpp
     src/dock.cpp
     src/geometry.cpp

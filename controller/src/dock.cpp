@@ -5,20 +5,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/model.hpp"
 
 namespace wardfleet::controller {
 
 namespace {
-
-void RequireIn(const char* field, double value, double lo, double hi, bool lo_open) {
-  const bool ok = std::isfinite(value) && (lo_open ? value > lo : value >= lo) && value <= hi;
-  if (ok) return;
-  std::ostringstream os;
-  os << "DockSettings." << field << " = " << value << " is out of range: expected "
-     << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
-  throw std::invalid_argument(os.str());
-}
 
 // The share of the acceleration the speed profile plans its stop with, so that the discrete
 // steps (the speed is reached one step late) still stop within the tolerance.
@@ -41,20 +33,23 @@ const char* ToString(DockPhase phase) {
 }
 
 void DockSettings::Validate() const {
-  RequireIn("speed", speed, 0.0, 1.0, true);
-  RequireIn("acceleration", acceleration, 0.0, 10.0, true);
-  RequireIn("position_tolerance", position_tolerance, 0.0, 0.5, true);
-  RequireIn("turn_threshold", turn_threshold, 0.005, M_PI, false);
-  RequireIn("heading_gain", heading_gain, 0.0, 10.0, false);
-  RequireIn("stop_speed", stop_speed, 0.0, 0.1, true);
-  RequireIn("steering_tolerance", steering_tolerance, 0.0, 0.1, true);
-  RequireIn("max_rounds", max_rounds, 1.0, 10.0, false);
-  RequireIn("extra_steps", extra_steps, 0.0, 10000.0, false);
+  constexpr const char* kOwner = "DockSettings";
+  RequireIn(kOwner, "speed", speed, 0.0, 1.0, true);
+  RequireIn(kOwner, "acceleration", acceleration, 0.0, 10.0, true);
+  RequireIn(kOwner, "position_tolerance", position_tolerance, 0.0, 0.5, true);
+  RequireIn(kOwner, "turn_threshold", turn_threshold, 0.005, M_PI, false);
+  RequireIn(kOwner, "heading_gain", heading_gain, 0.0, 10.0, false);
+  RequireIn(kOwner, "stop_speed", stop_speed, 0.0, 0.1, true);
+  RequireIn(kOwner, "steering_tolerance", steering_tolerance, 0.0, 0.1, true);
+  RequireIn(kOwner, "max_rounds", max_rounds, 1.0, 10.0, false);
+  RequireIn(kOwner, "extra_steps", extra_steps, 0.0, 10000.0, false);
   turn.Validate();
 }
 
 Dock::Dock(VehicleGeometry geometry, const MpcSettings& mpc, DockSettings settings)
-    : g_(geometry), s_(settings), turn_(geometry, mpc, settings.turn),
+    : g_(geometry),
+      s_(settings),
+      turn_(geometry, mpc, settings.turn),
       lim_(mpc, settings.acceleration) {
   s_.Validate();
   // A sideways leg steers both wheels to +-pi/2: the bounds must allow it.
@@ -87,8 +82,9 @@ void Dock::Start(const State& x, const Pose2& target, DockOrder order, bool may_
   // of up to pi at the rate limit.
   const Eigen::Vector3d e = Error(x);
   const double steer_rate = std::min(lim_.du_max[kDeltaF], -lim_.du_min[kDeltaF]) / lim_.ts;
-  const double nominal = (std::abs(e.x()) + std::abs(e.y())) / s_.speed + 4.0 * s_.speed / lim_.accel +
-                         std::abs(e.z()) / s_.turn.turn_rate + 4.0 * M_PI / steer_rate + 2.0;
+  const double nominal = (std::abs(e.x()) + std::abs(e.y())) / s_.speed +
+                         4.0 * s_.speed / lim_.accel + std::abs(e.z()) / s_.turn.turn_rate +
+                         4.0 * M_PI / steer_rate + 2.0;
   max_steps_ = static_cast<int>(std::ceil(2.0 * nominal / lim_.ts)) + s_.extra_steps;
   BeginRound(x);
 }
@@ -119,8 +115,8 @@ void Dock::BeginLeg(const State& x, int leg) {
     return;
   }
   // Both legs done: within the tolerances, or another round.
-  const bool in_place = std::abs(e.x()) <= s_.position_tolerance &&
-                        std::abs(e.y()) <= s_.position_tolerance;
+  const bool in_place =
+      std::abs(e.x()) <= s_.position_tolerance && std::abs(e.y()) <= s_.position_tolerance;
   if (in_place && std::abs(e.z()) <= s_.turn_threshold) {
     finished_ = true;
     reached_ = true;
@@ -156,7 +152,8 @@ Input Dock::Command(const State& x, const Input& previous_input, bool hold) {
       bool steered = true;
       for (int w = 0; w < 2; ++w) {
         const int k = kDeltaF + w;
-        const double change = std::clamp(targets[w] - previous_input[k], lim_.du_min[k], lim_.du_max[k]);
+        const double change =
+            std::clamp(targets[w] - previous_input[k], lim_.du_min[k], lim_.du_max[k]);
         u[k] = std::clamp(previous_input[k] + change, lim_.u_min[k], lim_.u_max[k]);
         steered = steered && std::abs(targets[w] - u[k]) <= s_.steering_tolerance;
       }
@@ -175,7 +172,8 @@ Input Dock::Command(const State& x, const Input& previous_input, bool hold) {
       // The speed along the axis from which the rest can still be stopped, forward-rolling up to
       // `speed`, backwards (an overshoot) only at the creep Eq. (25) allows.
       const double dir = d > 0.0 ? 1.0 : -1.0;
-      const double top = dir == sign_ ? std::min(s_.speed, lim_.v_max) : std::min(s_.speed, -lim_.v_min);
+      const double top =
+          dir == sign_ ? std::min(s_.speed, lim_.v_max) : std::min(s_.speed, -lim_.v_min);
       double v = 0.0;
       if (std::abs(d) > s_.position_tolerance) {
         const double room = std::max(std::abs(d) - 0.5 * s_.position_tolerance, 0.0);
@@ -189,7 +187,9 @@ Input Dock::Command(const State& x, const Input& previous_input, bool hold) {
         for (int i = 0; i < 12; ++i) {
           want_f = sign_ * (v + w * g_.l_f);
           want_r = sign_ * (v - w * g_.l_r);
-          if (want_f >= lim_.v_min && want_f <= lim_.v_max && want_r >= lim_.v_min && want_r <= lim_.v_max) break;
+          if (want_f >= lim_.v_min && want_f <= lim_.v_max && want_r >= lim_.v_min &&
+              want_r <= lim_.v_max)
+            break;
           w *= 0.5;
           if (i == 11) want_f = want_r = sign_ * v;
         }

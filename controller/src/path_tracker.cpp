@@ -6,19 +6,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/model.hpp"
 
 namespace wardfleet::controller {
 
 namespace {
-
-void RequireIn(const char* field, double value, double lo, double hi) {
-  if (std::isfinite(value) && value > lo && value <= hi) return;
-  std::ostringstream os;
-  os << "TrackSettings." << field << " = " << value << " is out of range: expected (" << lo << ", "
-     << hi << "]";
-  throw std::invalid_argument(os.str());
-}
 
 // rad; a wheel velocity this far beyond the steering bounds is steered to the bound (rolling
 // forward) rather than flipped round to roll backwards.
@@ -29,11 +22,12 @@ constexpr double kStill = 1e-4;
 }  // namespace
 
 void TrackSettings::Validate() const {
-  RequireIn("speed", speed, 0.0, 1.0);
-  RequireIn("acceleration", acceleration, 0.0, 10.0);
-  RequireIn("lookahead", lookahead, 0.0, 2.0);
-  RequireIn("gain", gain, 0.0, 10.0);
-  RequireIn("steer_slowdown", steer_slowdown, 0.0, M_PI);
+  constexpr const char* kOwner = "TrackSettings";
+  RequireIn(kOwner, "speed", speed, 0.0, 1.0, true);
+  RequireIn(kOwner, "acceleration", acceleration, 0.0, 10.0, true);
+  RequireIn(kOwner, "lookahead", lookahead, 0.0, 2.0, true);
+  RequireIn(kOwner, "gain", gain, 0.0, 10.0, true);
+  RequireIn(kOwner, "steer_slowdown", steer_slowdown, 0.0, M_PI, true);
 }
 
 PathTracker::PathTracker(VehicleGeometry geometry, const MpcSettings& mpc, TrackSettings settings)
@@ -79,7 +73,7 @@ Input PathTracker::CommandFrom(const State& x, const Input& previous_input,
   const ReferencePoint& c = path[j];
   const double th = x[kTheta], cs = std::cos(th), sn = std::sin(th);
   const double ex = c.x - x[kX], ey = c.y - x[kY];
-  const double vx = s_.gain * (cs * ex + sn * ey);   // body frame
+  const double vx = s_.gain * (cs * ex + sn * ey);  // body frame
   const double vy = s_.gain * (-sn * ex + cs * ey);
   const double w = s_.gain * WrapAngle(c.heading - th);
   // Each wheel's velocity in the body frame: front v + w x (l_f, 0), rear v + w x (-l_r, 0).
@@ -112,7 +106,8 @@ Input PathTracker::CommandFrom(const State& x, const Input& previous_input,
   // the wheel speed bound), a wheel rolling backwards at Eq. (25)'s creep at most.
   double scale = 1.0;
   for (int k = 0; k < 2; ++k) {
-    const double cap = dir[k] > 0.0 ? std::min(s_.speed, lim_.v_max) : std::min(s_.speed, -lim_.v_min);
+    const double cap =
+        dir[k] > 0.0 ? std::min(s_.speed, lim_.v_max) : std::min(s_.speed, -lim_.v_min);
     if (norm[k] * scale > cap) scale = norm[k] > 0.0 ? cap / norm[k] : scale;
   }
   Input u = previous_input;

@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "wardfleet/controller/checks.hpp"
+
 namespace wardfleet::controller {
 
 const char* ToString(Variant variant) {
@@ -26,37 +28,6 @@ Variant ParseVariant(std::string_view text) {
                               "' (expected proposed, plain or paper)");
 }
 
-namespace {
-
-// Throws "<struct>.<field> = <value> is out of range: <rule>" unless `ok`.
-void Require(bool ok, const char* owner, const char* field, double value, const char* rule) {
-  if (ok) return;
-  std::ostringstream os;
-  os << owner << "." << field << " = " << value << " is out of range: " << rule;
-  throw std::invalid_argument(os.str());
-}
-
-void RequireIn(const char* owner, const char* field, double value, double lo, double hi,
-               bool lo_open, bool hi_open) {
-  const bool ok = std::isfinite(value) && (lo_open ? value > lo : value >= lo) &&
-                  (hi_open ? value < hi : value <= hi);
-  if (ok) return;
-  std::ostringstream os;
-  os << owner << "." << field << " = " << value << " is out of range: expected "
-     << (lo_open ? "(" : "[") << lo << ", " << hi << (hi_open ? ")" : "]");
-  throw std::invalid_argument(os.str());
-}
-
-void RequireVector(const char* owner, const char* field, const Eigen::VectorXd& v, double lo,
-                   double hi, bool lo_open) {
-  for (int i = 0; i < v.size(); ++i) {
-    const std::string name = std::string(field) + "[" + std::to_string(i) + "]";
-    RequireIn(owner, name.c_str(), v[i], lo, hi, lo_open, false);
-  }
-}
-
-}  // namespace
-
 void VehicleGeometry::Validate() const {
   constexpr const char* kOwner = "VehicleGeometry";
   RequireIn(kOwner, "l_f", l_f, 0.0, 10.0, true, false);
@@ -70,8 +41,12 @@ void MpcSettings::Validate() const {
   RequireIn(kOwner, "horizon_steps", horizon_steps, 1, 100, false, false);
   RequireIn(kOwner, "control_steps", control_steps, 1, horizon_steps, false, false);
   RequireIn(kOwner, "sample_time", sample_time, 0.0, 1.0, true, false);
-  RequireVector(kOwner, "q_diag", q_diag, 0.0, 1e9, false);
-  RequireVector(kOwner, "r_diag", r_diag, 0.0, 1e9, true);
+  RequireEachIn(kOwner, "q_diag",
+                std::span<const double>(q_diag.data(), static_cast<std::size_t>(q_diag.size())),
+                0.0, 1e9, false);
+  RequireEachIn(kOwner, "r_diag",
+                std::span<const double>(r_diag.data(), static_cast<std::size_t>(r_diag.size())),
+                0.0, 1e9, true);
   constexpr double kHalfPi = 1.5707963267948966;
   for (int i = 0; i < kNumInputs; ++i) {
     const double limit = i < 2 ? 10.0 : kHalfPi + 1e-12;

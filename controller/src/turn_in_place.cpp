@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/model.hpp"
 
 namespace wardfleet::controller {
@@ -14,15 +15,6 @@ namespace {
 // rad; a wheel motion this far beyond the steering bounds is still steered to the bound and
 // rolled forward.
 constexpr double kSteerSlack = 0.2;
-
-void RequireIn(const char* field, double value, double lo, double hi, bool lo_open) {
-  const bool ok = std::isfinite(value) && (lo_open ? value > lo : value >= lo) && value <= hi;
-  if (ok) return;
-  std::ostringstream os;
-  os << "TurnInPlaceSettings." << field << " = " << value << " is out of range: expected "
-     << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
-  throw std::invalid_argument(os.str());
-}
 
 }  // namespace
 
@@ -43,18 +35,19 @@ const char* ToString(TurnPhase phase) {
 }
 
 void TurnInPlaceSettings::Validate() const {
-  RequireIn("min_turn", min_turn, 0.0, 2.0 * M_PI, true);
-  RequireIn("max_translation", max_translation, 0.0, 1.0, true);
-  RequireIn("rest_speed", rest_speed, 0.0, 0.5, true);
-  RequireIn("turn_rate", turn_rate, 0.0, 2.0, true);
-  RequireIn("wheel_acceleration", wheel_acceleration, 0.0, 10.0, true);
-  RequireIn("steering_angle", steering_angle, M_PI / 4.0, M_PI / 2.0, false);
-  RequireIn("heading_tolerance", heading_tolerance, 0.0, 0.2, true);
-  RequireIn("stop_speed", stop_speed, 0.0, rest_speed, true);
-  RequireIn("steering_tolerance", steering_tolerance, 0.0, 0.1, true);
-  RequireIn("align_angle", align_angle, 0.0, M_PI, true);
-  RequireIn("align_distance", align_distance, 0.0, 1.0, true);
-  RequireIn("extra_steps", extra_steps, 0.0, 10000.0, false);
+  constexpr const char* kOwner = "TurnInPlaceSettings";
+  RequireIn(kOwner, "min_turn", min_turn, 0.0, 2.0 * M_PI, true);
+  RequireIn(kOwner, "max_translation", max_translation, 0.0, 1.0, true);
+  RequireIn(kOwner, "rest_speed", rest_speed, 0.0, 0.5, true);
+  RequireIn(kOwner, "turn_rate", turn_rate, 0.0, 2.0, true);
+  RequireIn(kOwner, "wheel_acceleration", wheel_acceleration, 0.0, 10.0, true);
+  RequireIn(kOwner, "steering_angle", steering_angle, M_PI / 4.0, M_PI / 2.0, false);
+  RequireIn(kOwner, "heading_tolerance", heading_tolerance, 0.0, 0.2, true);
+  RequireIn(kOwner, "stop_speed", stop_speed, 0.0, rest_speed, true);
+  RequireIn(kOwner, "steering_tolerance", steering_tolerance, 0.0, 0.1, true);
+  RequireIn(kOwner, "align_angle", align_angle, 0.0, M_PI, true);
+  RequireIn(kOwner, "align_distance", align_distance, 0.0, 1.0, true);
+  RequireIn(kOwner, "extra_steps", extra_steps, 0.0, 10000.0, false);
 }
 
 TurnInPlace::TurnInPlace(VehicleGeometry geometry, const MpcSettings& mpc,

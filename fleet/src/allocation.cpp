@@ -7,18 +7,14 @@
 #include <set>
 #include <stdexcept>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/map/assignment.hpp"
 
 namespace wardfleet::fleet {
-namespace {
 
-void RequireRange(const char* field, double value, double lo, double hi, bool lo_open = false) {
-  if (!std::isfinite(value) || value < lo || value > hi || (lo_open && value == lo)) {
-    throw std::invalid_argument(std::string(field) + " = " + std::to_string(value) + " (expected " +
-                                (lo_open ? "(" : "[") + std::to_string(lo) + ", " +
-                                std::to_string(hi) + "])");
-  }
-}
+using controller::RequireIn;
+
+namespace {
 
 double TravelOrThrow(const std::optional<double>& t, const std::string& robot_id,
                      const std::string& place) {
@@ -157,11 +153,10 @@ double EnergyModel::Consumption(double travel_time, double dwell_time) const {
 }
 
 void EnergyModel::Validate() const {
-  RequireRange("EnergyModel.per_metre", per_metre, 0.0, 1.0);
-  RequireRange("EnergyModel.per_second", per_second, 0.0, 1.0);
-  RequireRange("EnergyModel.reserve", reserve, 0.0, 1.0);
-  if (reserve == 1.0) throw std::invalid_argument("EnergyModel.reserve = 1 (expected [0, 1))");
-  RequireRange("EnergyModel.mean_speed", mean_speed, 0.0, 3.0, /*lo_open=*/true);
+  RequireIn("EnergyModel", "per_metre", per_metre, 0.0, 1.0);
+  RequireIn("EnergyModel", "per_second", per_second, 0.0, 1.0);
+  RequireIn("EnergyModel", "reserve", reserve, 0.0, 1.0, false, true);
+  RequireIn("EnergyModel", "mean_speed", mean_speed, 0.0, 3.0, true);
 }
 
 double AllocationSettings::Weight(Priority priority) const {
@@ -178,12 +173,12 @@ double AllocationSettings::Weight(Priority priority) const {
 
 void AllocationSettings::Validate() const {
   constexpr double kBig = 1e6;
-  RequireRange("AllocationSettings.weight_routine", weight_routine, 0.0, kBig, true);
-  RequireRange("AllocationSettings.weight_urgent", weight_urgent, weight_routine, kBig);
-  RequireRange("AllocationSettings.weight_stat", weight_stat, weight_urgent, kBig);
-  RequireRange("AllocationSettings.pickup_dwell", pickup_dwell, 0.0, kBig);
-  RequireRange("AllocationSettings.dropoff_dwell", dropoff_dwell, 0.0, kBig);
-  RequireRange("AllocationSettings.max_early_wait", max_early_wait, 0.0, kBig);
+  RequireIn("AllocationSettings", "weight_routine", weight_routine, 0.0, kBig, true);
+  RequireIn("AllocationSettings", "weight_urgent", weight_urgent, weight_routine, kBig);
+  RequireIn("AllocationSettings", "weight_stat", weight_stat, weight_urgent, kBig);
+  RequireIn("AllocationSettings", "pickup_dwell", pickup_dwell, 0.0, kBig);
+  RequireIn("AllocationSettings", "dropoff_dwell", dropoff_dwell, 0.0, kBig);
+  RequireIn("AllocationSettings", "max_early_wait", max_early_wait, 0.0, kBig);
   energy.Validate();
 }
 

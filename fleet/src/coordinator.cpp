@@ -7,10 +7,13 @@
 #include <stdexcept>
 #include <utility>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/model.hpp"
 #include "wardfleet/map/clearance.hpp"
 
 namespace wardfleet::fleet {
+
+using controller::Require;
 
 using controller::Input;
 using controller::MpcStatus;
@@ -39,23 +42,21 @@ const char* ToString(Activity activity) {
 
 const char* ToString(CommandSource source) {
   switch (source) {
-    case CommandSource::kDock: return "dock";
-    case CommandSource::kHold: return "hold";
-    case CommandSource::kTurnInPlace: return "turn_in_place";
-    case CommandSource::kTracker: return "tracker";
-    case CommandSource::kMpc: return "mpc";
+    case CommandSource::kDock:
+      return "dock";
+    case CommandSource::kHold:
+      return "hold";
+    case CommandSource::kTurnInPlace:
+      return "turn_in_place";
+    case CommandSource::kTracker:
+      return "tracker";
+    case CommandSource::kMpc:
+      return "mpc";
   }
   return "unknown";
 }
 
 namespace {
-
-void Require(bool ok, const char* field, double value, const char* range) {
-  if (!ok) {
-    throw std::invalid_argument("CoordinatorSettings." + std::string(field) + " = " +
-                                std::to_string(value) + " is out of range (" + range + ")");
-  }
-}
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -85,8 +86,9 @@ constexpr double kOnDockLine = 0.35;
 // Obstacle ids: robots by their coordinator number, people and objects after them.
 constexpr int kPeopleIdBase = 1'000'000;
 
-Pose2 PoseOf(const State& x) { return Pose2{x[controller::kX], x[controller::kY],
-                                            x[controller::kTheta]}; }
+Pose2 PoseOf(const State& x) {
+  return Pose2{x[controller::kX], x[controller::kY], x[controller::kTheta]};
+}
 
 double Speed(const State& x) {
   return 0.5 * (std::abs(x[controller::kVf]) + std::abs(x[controller::kVr]));
@@ -103,62 +105,64 @@ Vec2 WorldVelocity(const RobotModel& model, const State& x, const Input& u) {
 }  // namespace
 
 void CoordinatorSettings::Validate() const {
+  constexpr const char* kOwner = "CoordinatorSettings";
   mpc.Validate();
   turn.Validate();
   dock.Validate();
   speed.Validate();
-  Require(dock_clearance >= 0.0 && dock_clearance <= 2.0, "dock_clearance", dock_clearance,
+  Require(dock_clearance >= 0.0 && dock_clearance <= 2.0, kOwner, "dock_clearance", dock_clearance,
           "[0, 2] m");
-  Require(dock_lookahead >= 0.0 && dock_lookahead <= 5.0, "dock_lookahead", dock_lookahead,
+  Require(dock_lookahead >= 0.0 && dock_lookahead <= 5.0, kOwner, "dock_lookahead", dock_lookahead,
           "[0, 5] m");
   track.Validate();
-  Require(tight_clearance >= 0.0 && tight_clearance <= 1.0, "tight_clearance", tight_clearance,
-          "[0, 1] m");
-  Require(tight_lookahead >= 0.0 && tight_lookahead <= 5.0, "tight_lookahead", tight_lookahead,
-          "[0, 5] m");
-  Require(wall_guard_clearance >= 0.0 && wall_guard_clearance <= 0.5, "wall_guard_clearance",
-          wall_guard_clearance, "[0, 0.5] m");
-  Require(max_replans_per_cycle >= 1, "max_replans_per_cycle", max_replans_per_cycle, ">= 1");
-  Require(guard_hold >= mpc.sample_time - 1e-9 && guard_hold <= 2.0, "guard_hold", guard_hold,
-          "[mpc.sample_time, 2] s");
-  Require(robot_clearance >= mpc.obstacle_margin && robot_clearance <= 1.0, "robot_clearance",
-          robot_clearance, "[mpc.obstacle_margin, 1] m");
-  Require(robot_guard_clearance >= 0.0 && robot_guard_clearance <= robot_clearance,
+  Require(tight_clearance >= 0.0 && tight_clearance <= 1.0, kOwner, "tight_clearance",
+          tight_clearance, "[0, 1] m");
+  Require(tight_lookahead >= 0.0 && tight_lookahead <= 5.0, kOwner, "tight_lookahead",
+          tight_lookahead, "[0, 5] m");
+  Require(wall_guard_clearance >= 0.0 && wall_guard_clearance <= 0.5, kOwner,
+          "wall_guard_clearance", wall_guard_clearance, "[0, 0.5] m");
+  Require(max_replans_per_cycle >= 1, kOwner, "max_replans_per_cycle", max_replans_per_cycle,
+          ">= 1");
+  Require(guard_hold >= mpc.sample_time - 1e-9 && guard_hold <= 2.0, kOwner, "guard_hold",
+          guard_hold, "[mpc.sample_time, 2] s");
+  Require(robot_clearance >= mpc.obstacle_margin && robot_clearance <= 1.0, kOwner,
+          "robot_clearance", robot_clearance, "[mpc.obstacle_margin, 1] m");
+  Require(robot_guard_clearance >= 0.0 && robot_guard_clearance <= robot_clearance, kOwner,
           "robot_guard_clearance", robot_guard_clearance, "[0, robot_clearance] m");
-  Require(goal_position_tolerance > 0.0 && goal_position_tolerance <= 2.0,
+  Require(goal_position_tolerance > 0.0 && goal_position_tolerance <= 2.0, kOwner,
           "goal_position_tolerance", goal_position_tolerance, "(0, 2] m");
-  Require(goal_heading_tolerance > 0.0 && goal_heading_tolerance <= 3.2, "goal_heading_tolerance",
-          goal_heading_tolerance, "(0, pi] rad");
-  Require(arrival_speed > 0.0 && arrival_speed <= 0.5, "arrival_speed", arrival_speed,
+  Require(goal_heading_tolerance > 0.0 && goal_heading_tolerance <= 3.2, kOwner,
+          "goal_heading_tolerance", goal_heading_tolerance, "(0, pi] rad");
+  Require(arrival_speed > 0.0 && arrival_speed <= 0.5, kOwner, "arrival_speed", arrival_speed,
           "(0, 0.5] m/s");
-  Require(settle_radius >= goal_position_tolerance && settle_radius <= 5.0, "settle_radius",
+  Require(settle_radius >= goal_position_tolerance && settle_radius <= 5.0, kOwner, "settle_radius",
           settle_radius, "[goal_position_tolerance, 5] m");
-  Require(settle_heading >= goal_heading_tolerance && settle_heading <= 3.2, "settle_heading",
-          settle_heading, "[goal_heading_tolerance, pi] rad");
-  Require(settle_time > 0.0 && settle_time <= 60.0, "settle_time", settle_time, "(0, 60] s");
-  Require(replan_offset > 0.0 && replan_offset <= 10.0, "replan_offset", replan_offset,
+  Require(settle_heading >= goal_heading_tolerance && settle_heading <= 3.2, kOwner,
+          "settle_heading", settle_heading, "[goal_heading_tolerance, pi] rad");
+  Require(settle_time > 0.0 && settle_time <= 60.0, kOwner, "settle_time", settle_time,
+          "(0, 60] s");
+  Require(replan_offset > 0.0 && replan_offset <= 10.0, kOwner, "replan_offset", replan_offset,
           "(0, 10] m");
-  Require(replan_retry > 0.0 && replan_retry <= 600.0, "replan_retry", replan_retry,
+  Require(replan_retry > 0.0 && replan_retry <= 600.0, kOwner, "replan_retry", replan_retry,
           "(0, 600] s");
-  Require(keep_right_offset >= 0.0 && keep_right_offset <= 2.0, "keep_right_offset",
+  Require(keep_right_offset >= 0.0 && keep_right_offset <= 2.0, kOwner, "keep_right_offset",
           keep_right_offset, "[0, 2] m");
-  Require(keep_right_range >= 0.0 && keep_right_range <= 100.0, "keep_right_range",
+  Require(keep_right_range >= 0.0 && keep_right_range <= 100.0, kOwner, "keep_right_range",
           keep_right_range, "[0, 100] m");
-  Require(right_of_way_lookahead >= 0.0 && right_of_way_lookahead <= 50.0,
+  Require(right_of_way_lookahead >= 0.0 && right_of_way_lookahead <= 50.0, kOwner,
           "right_of_way_lookahead", right_of_way_lookahead, "[0, 50] m");
-  Require(right_of_way_margin >= 0.0 && right_of_way_margin <= 2.0, "right_of_way_margin",
+  Require(right_of_way_margin >= 0.0 && right_of_way_margin <= 2.0, kOwner, "right_of_way_margin",
           right_of_way_margin, "[0, 2] m");
-  Require(yield_stop_margin >= 0.0 && yield_stop_margin <= 5.0, "yield_stop_margin",
+  Require(yield_stop_margin >= 0.0 && yield_stop_margin <= 5.0, kOwner, "yield_stop_margin",
           yield_stop_margin, "[0, 5] m");
-  Require(interaction_margin >= 0.0 && interaction_margin <= 20.0, "interaction_margin",
+  Require(interaction_margin >= 0.0 && interaction_margin <= 20.0, kOwner, "interaction_margin",
           interaction_margin, "[0, 20] m");
-  Require(geometry_radius > 0.0 && geometry_radius <= 50.0, "geometry_radius", geometry_radius,
-          "(0, 50] m");
+  Require(geometry_radius > 0.0 && geometry_radius <= 50.0, kOwner, "geometry_radius",
+          geometry_radius, "(0, 50] m");
   if (std::abs(speed.sample_time - mpc.sample_time) > 1e-12) {
-    throw std::invalid_argument("CoordinatorSettings: speed.sample_time = " +
-                                std::to_string(speed.sample_time) +
-                                " s differs from mpc.sample_time = " +
-                                std::to_string(mpc.sample_time) + " s");
+    throw std::invalid_argument(
+        "CoordinatorSettings: speed.sample_time = " + std::to_string(speed.sample_time) +
+        " s differs from mpc.sample_time = " + std::to_string(mpc.sample_time) + " s");
   }
 }
 
@@ -177,8 +181,8 @@ class Coordinator::Impl {
     std::optional<controller::Dock> dock;
     DockStage dock_stage = DockStage::kNone;
     bool dock_started = false;
-    bool dock_may_turn = false;      // kIn: it may turn in place where it stands (on the approach)
-    Pose2 dock_start;                // where the straight move began
+    bool dock_may_turn = false;  // kIn: it may turn in place where it stands (on the approach)
+    Pose2 dock_start;            // where the straight move began
     // Tight stretches: the tracker (when settings.tight_tracking), which trajectory points are
     // tight, and whether it tracks now.
     std::optional<controller::PathTracker> tracker;
@@ -202,8 +206,8 @@ class Coordinator::Impl {
     std::vector<State> plan;
     double plan_time = -std::numeric_limits<double>::infinity();
     bool keeping_right = false;
-    double settled_since = 0.0;   // s: since when it has been at rest near its goal
-    double arrival_offset = 0.0;  // m: from the goal when it arrived
+    double settled_since = 0.0;                   // s: since when it has been at rest near its goal
+    double arrival_offset = 0.0;                  // m: from the goal when it arrived
     CommandSource source = CommandSource::kHold;  // which part made its last command
   };
 
@@ -293,8 +297,9 @@ class Coordinator::Impl {
         speed.acceleration = std::min(speed.acceleration, e.limits->acceleration);
         speed.turn_rate = std::min(speed.turn_rate, e.limits->steering_rate);
       }
-      planner::Trajectory trajectory = planner::TimeParameterise(
-          route.poses, e.model.geometry, speed, planner::FacilitySpeedLimit(world_.facility(), speed));
+      planner::Trajectory trajectory =
+          planner::TimeParameterise(route.poses, e.model.geometry, speed,
+                                    planner::FacilitySpeedLimit(world_.facility(), speed));
       e.follower.emplace(std::move(trajectory), e.model.circumradius());
       e.route_length = route.length;
       MarkTight(e);
@@ -489,8 +494,7 @@ void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> o
     solve.entry = &e;
     solve.observation = obs;
     solves_.push_back(std::move(solve));
-    const double reach = e.model.circumradius() +
-                         s_.mpc.wheel_speed_max * horizon_time;
+    const double reach = e.model.circumradius() + s_.mpc.wheel_speed_max * horizon_time;
     snapshots_.push_back({&e, obs.state, AsObstacle(e, obs.state, obs.previous_input), reach});
   }
   PrepareReferences();
@@ -529,8 +533,8 @@ void Coordinator::Impl::PrepareReferences() {
         route_done && std::hypot(end.x - pose.x, end.y - pose.y) <= s_.settle_radius &&
         std::abs(controller::WrapAngle(end.heading - pose.heading)) <= s_.settle_heading;
     if (!(near_goal && at_rest)) e.settled_since = t_;
-    if ((at_rest && e.follower->Finished(pose, s_.goal_position_tolerance,
-                                         s_.goal_heading_tolerance)) ||
+    if ((at_rest &&
+         e.follower->Finished(pose, s_.goal_position_tolerance, s_.goal_heading_tolerance)) ||
         (near_goal && at_rest && t_ - e.settled_since >= s_.settle_time)) {
       if (e.dock_goal) {  // at the approach pose: the straight move into the place
         e.activity = Activity::kDocking;
@@ -556,7 +560,8 @@ void Coordinator::Impl::PrepareReferences() {
     solve.path_station.assign(1, 0.0);
     double station = 0.0, since = 0.0;
     for (std::size_t k = e.follower->progress() + 1; k < pts.size(); ++k) {
-      const ReferencePoint& prev = k == e.follower->progress() + 1 ? solve.path.front() : pts[k - 1];
+      const ReferencePoint& prev =
+          k == e.follower->progress() + 1 ? solve.path.front() : pts[k - 1];
       const double step = std::hypot(pts[k].x - prev.x, pts[k].y - prev.y);
       station += step;
       since += step;
@@ -587,8 +592,8 @@ void Coordinator::Impl::ApplyRightOfWay() {
     for (const ReferencePoint& p : solve.path) {
       const Pose2 pose{p.x, p.y, p.heading};
       solve.path_outline.push_back(controller::ConvexPolygon::Rectangle(pose, g.length, g.width));
-      solve.path_grown.push_back(controller::ConvexPolygon::Rectangle(
-          pose, g.length + 2.0 * margin, g.width + 2.0 * margin));
+      solve.path_grown.push_back(controller::ConvexPolygon::Rectangle(pose, g.length + 2.0 * margin,
+                                                                      g.width + 2.0 * margin));
       solve.path_box = {std::min(solve.path_box[0], p.x), std::min(solve.path_box[1], p.y),
                         std::max(solve.path_box[2], p.x), std::max(solve.path_box[3], p.y)};
     }
@@ -627,8 +632,8 @@ void Coordinator::Impl::ApplyRightOfWay() {
       Solve& b = solves_[j];
       if (!b.driving) continue;
       // Paths whose boxes (grown by both robots' reach) do not meet cannot conflict.
-      const double reach = a.entry->model.circumradius() + b.entry->model.circumradius() +
-                           2.0 * margin;
+      const double reach =
+          a.entry->model.circumradius() + b.entry->model.circumradius() + 2.0 * margin;
       if (a.path_box[0] > b.path_box[2] + reach || b.path_box[0] > a.path_box[2] + reach ||
           a.path_box[1] > b.path_box[3] + reach || b.path_box[1] > a.path_box[3] + reach) {
         continue;
@@ -705,7 +710,7 @@ bool Coordinator::Impl::TurnSweepFree(const Entry& e, const State& x) const {
 }
 
 bool Coordinator::Impl::MeetsOthers(const Entry& e, const controller::ConvexPolygon& area,
-                                     double horizon) const {
+                                    double horizon) const {
   // Where each is now and where it will be every half second up to `horizon` (another robot
   // along its own plan, a person with CVTR): a robot coming into the area holds this one too.
   for (const Snapshot& other : snapshots_) {
@@ -858,8 +863,8 @@ void Coordinator::Impl::SolveDocking(Solve& solve) {
       }
     } else {  // in: arrived (arrival_offset says how well when it gave up)
       e.activity = Activity::kArrived;
-      e.arrival_offset = std::hypot(e.dock_goal->x - x[controller::kX],
-                                    e.dock_goal->y - x[controller::kY]);
+      e.arrival_offset =
+          std::hypot(e.dock_goal->x - x[controller::kX], e.dock_goal->y - x[controller::kY]);
       e.goal = e.dock_goal;
       e.dock_goal.reset();
     }
@@ -981,7 +986,8 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
                     : 0.0;
   const auto hits_map = [&](const State& xs) {
     if (solid_.At(PoseOf(xs), g.length, g.width) < limit) return true;
-    return observed_limit > 0.0 && !grid.FootprintFree(PoseOf(xs), g.length, g.width, observed_limit);
+    return observed_limit > 0.0 &&
+           !grid.FootprintFree(PoseOf(xs), g.length, g.width, observed_limit);
   };
   // The other robots it does not overlap already, each along its own plan, with the clearance
   // to keep from each: robot_guard_clearance, or what it has now when it is closer already.
@@ -1144,9 +1150,9 @@ class Coordinator::Impl::MpcPart : public CommandPart {
       e.tracking = false;
       e.mpc->Reset();
     }
-    const controller::MpcResult& r = e.mpc->Step({solve.observation.state,
-                                                 solve.observation.previous_input, solve.window,
-                                                 solve.obstacles, solve.walls});
+    const controller::MpcResult& r =
+        e.mpc->Step({solve.observation.state, solve.observation.previous_input, solve.window,
+                     solve.obstacles, solve.walls});
     cmd.input = r.command;
     cmd.status = r.status;
     cmd.predicted = r.predicted_states;
@@ -1188,8 +1194,8 @@ void Coordinator::Impl::Perceive(Solve& solve) {
     if (other.entry == &e) continue;
     const Vec2 rel(other.obstacle.pose.x - here.x(), other.obstacle.pose.y - here.y());
     if (rel.norm() > my_reach + other.reach + s_.interaction_margin) continue;
-    const double near = e.model.circumradius() + other.entry->model.circumradius() +
-                        s_.interaction_margin;
+    const double near =
+        e.model.circumradius() + other.entry->model.circumradius() + s_.interaction_margin;
     bool interacts = false;
     for (double t = 0.0; t <= lookahead_time + 1e-9 && !interacts; t += kInteractionStep) {
       const Pose2 p = controller::PredictPose(mine.obstacle, t);
@@ -1209,8 +1215,8 @@ void Coordinator::Impl::Perceive(Solve& solve) {
     const Vec2 rel(p.pose.x - here.x(), p.pose.y - here.y());
     double extent = 0.0;
     for (int i = 0; i < p.shape.size(); ++i) extent = std::max(extent, p.shape.vertex(i).norm());
-    if (rel.norm() <= my_reach + extent + p.velocity.norm() * horizon_time +
-                          s_.interaction_margin) {
+    if (rel.norm() <=
+        my_reach + extent + p.velocity.norm() * horizon_time + s_.interaction_margin) {
       solve.obstacles.push_back(p);
     }
   }
@@ -1336,8 +1342,8 @@ planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, con
 void DriveLimits::Validate() const {
   auto positive = [](const char* name, double v) {
     if (!(v > 0.0) || !std::isfinite(v)) {
-      throw std::invalid_argument(std::string("DriveLimits.") + name + " must be positive and finite, got " +
-                                  std::to_string(v));
+      throw std::invalid_argument(std::string("DriveLimits.") + name +
+                                  " must be positive and finite, got " + std::to_string(v));
     }
   };
   positive("speed", speed);
@@ -1360,8 +1366,8 @@ void Coordinator::SetDriveLimits(const std::string& id, const std::optional<Driv
       ms.du_max[w] = std::min(ms.du_max[w], limits->steering_rate * ts);
       ms.du_min[w] = std::max(ms.du_min[w], -limits->steering_rate * ts);
     }
-    ms.wheel_speed_max = std::max(std::min(ms.wheel_speed_max, limits->speed),
-                                  ms.wheel_speed_min + 1e-3);
+    ms.wheel_speed_max =
+        std::max(std::min(ms.wheel_speed_max, limits->speed), ms.wheel_speed_min + 1e-3);
   }
   e.mpc = std::make_unique<controller::MpcController>(e.model.geometry, ms);
   // The manoeuvres beside the MPC drive within the same limits.

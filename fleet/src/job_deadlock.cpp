@@ -11,31 +11,32 @@
 #include <utility>
 
 #include "job_manager_detail.hpp"
+#include "wardfleet/controller/checks.hpp"
 
 namespace wardfleet::fleet {
 
 using namespace job_detail;
 
 void DeadlockSettings::Validate() const {
-  constexpr const char* kWhat = "deadlock settings";
-  RequirePositive(kWhat, "stuck_time", stuck_time);
-  RequirePositive(kWhat, "stuck_distance", stuck_distance);
-  RequirePositive(kWhat, "stuck_turn", stuck_turn);
-  RequirePositive(kWhat, "wait_for_range", wait_for_range);
-  RequirePositive(kWhat, "blocker_lookahead", blocker_lookahead);
-  RequirePositive(kWhat, "blocker_clearance", blocker_clearance);
-  RequirePositive(kWhat, "shunt_wait", shunt_wait);
-  RequireLengths(kWhat, "shunt_lengths", shunt_lengths);
-  RequireLengths(kWhat, "sidestep_lengths", sidestep_lengths);
-  RequirePositive(kWhat, "shunt_sweep", shunt_sweep);
-  RequirePositive(kWhat, "shunt_sweep_clearance", shunt_sweep_clearance);
-  RequirePositive(kWhat, "shunt_wall_clearance", shunt_wall_clearance);
-  RequirePositive(kWhat, "shunt_robot_clearance", shunt_robot_clearance);
-  RequirePositive(kWhat, "shunt_path_clearance", shunt_path_clearance);
-  RequirePositive(kWhat, "shunt_gain", shunt_gain);
-  RequirePositive(kWhat, "back_out_near_wall", back_out_near_wall);
-  RequireLengths(kWhat, "back_out_lengths", back_out_lengths);
-  RequirePositive(kWhat, "back_out_gain", back_out_gain);
+  constexpr const char* kOwner = "DeadlockSettings";
+  controller::RequirePositive(kOwner, "stuck_time", stuck_time);
+  controller::RequirePositive(kOwner, "stuck_distance", stuck_distance);
+  controller::RequirePositive(kOwner, "stuck_turn", stuck_turn);
+  controller::RequirePositive(kOwner, "wait_for_range", wait_for_range);
+  controller::RequirePositive(kOwner, "blocker_lookahead", blocker_lookahead);
+  controller::RequirePositive(kOwner, "blocker_clearance", blocker_clearance);
+  controller::RequirePositive(kOwner, "shunt_wait", shunt_wait);
+  controller::RequireAscendingLengths(kOwner, "shunt_lengths", shunt_lengths);
+  controller::RequireAscendingLengths(kOwner, "sidestep_lengths", sidestep_lengths);
+  controller::RequirePositive(kOwner, "shunt_sweep", shunt_sweep);
+  controller::RequirePositive(kOwner, "shunt_sweep_clearance", shunt_sweep_clearance);
+  controller::RequirePositive(kOwner, "shunt_wall_clearance", shunt_wall_clearance);
+  controller::RequirePositive(kOwner, "shunt_robot_clearance", shunt_robot_clearance);
+  controller::RequirePositive(kOwner, "shunt_path_clearance", shunt_path_clearance);
+  controller::RequirePositive(kOwner, "shunt_gain", shunt_gain);
+  controller::RequirePositive(kOwner, "back_out_near_wall", back_out_near_wall);
+  controller::RequireAscendingLengths(kOwner, "back_out_lengths", back_out_lengths);
+  controller::RequirePositive(kOwner, "back_out_gain", back_out_gain);
 }
 
 std::optional<controller::Pose2> JobManager::ShuntFor(const ManagedRobot& r,

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "job_manager_detail.hpp"
+#include "wardfleet/controller/checks.hpp"
 
 namespace wardfleet::fleet {
 
@@ -64,12 +65,12 @@ const char* ToString(Leg leg) {
 
 void JobManagerSettings::Validate() const {
   allocation.Validate();
-  constexpr const char* kWhat = "job manager settings";
-  RequirePositive(kWhat, "allocation_period", allocation_period);
-  RequirePositive(kWhat, "offline_timeout", offline_timeout);
-  RequirePositive(kWhat, "already_there", already_there);
-  RequirePositive(kWhat, "already_there_turn", already_there_turn);
-  RequirePositive(kWhat, "standing_at", standing_at);
+  constexpr const char* kOwner = "JobManagerSettings";
+  controller::RequirePositive(kOwner, "allocation_period", allocation_period);
+  controller::RequirePositive(kOwner, "offline_timeout", offline_timeout);
+  controller::RequirePositive(kOwner, "already_there", already_there);
+  controller::RequirePositive(kOwner, "already_there_turn", already_there_turn);
+  controller::RequirePositive(kOwner, "standing_at", standing_at);
   section_use.Validate();
   deadlock.Validate();
   if (comfort) comfort->Validate();
@@ -111,10 +112,10 @@ void JobManager::AddRobot(const std::string& id, const RobotModel& model, const 
   const double needed = 0.5 * model.geometry.length + kSectionClearance + 1.0;
   if (s_.reserve_sections && s_.section_use.lookahead < needed) {
     throw std::invalid_argument(
-        "section use settings: lookahead = " + std::to_string(s_.section_use.lookahead) +
-        " m is too short for robot '" + id + "' (" + std::to_string(model.geometry.length) +
-        " m long): at least " + std::to_string(needed) +
-        " m (half its length + 0.6 m + 1 m to stop)");
+        "SectionUseSettings.lookahead = " + controller::FormatNumber(s_.section_use.lookahead) +
+        " m is too short for robot '" + id + "' (" +
+        controller::FormatNumber(model.geometry.length) + " m long): at least " +
+        controller::FormatNumber(needed) + " m (half its length + 0.6 m + 1 m to stop)");
   }
   coordinator_.AddRobot(id, model);
   ManagedRobot r;

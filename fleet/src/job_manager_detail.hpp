@@ -106,28 +106,4 @@ inline double ClearanceTo(const controller::ConvexPolygon& footprint,
   return c;
 }
 
-// Throws std::invalid_argument naming `what`.`name` unless v is positive and finite.
-inline void RequirePositive(const char* what, const char* name, double v) {
-  if (!(v > 0.0) || !std::isfinite(v)) {
-    throw std::invalid_argument(std::string(what) + ": " + name + " = " + std::to_string(v) +
-                                " must be positive and finite");
-  }
-}
-
-// Throws std::invalid_argument naming `what`.`name` unless the lengths are positive, finite,
-// ascending and not empty.
-inline void RequireLengths(const char* what, const char* name, const std::vector<double>& lengths) {
-  if (lengths.empty()) {
-    throw std::invalid_argument(std::string(what) + ": " + name + " is empty");
-  }
-  for (std::size_t i = 0; i < lengths.size(); ++i) {
-    RequirePositive(what, name, lengths[i]);
-    if (i > 0 && !(lengths[i] > lengths[i - 1])) {
-      throw std::invalid_argument(std::string(what) + ": " + name + " must be ascending (" +
-                                  std::to_string(lengths[i - 1]) + " then " +
-                                  std::to_string(lengths[i]) + ")");
-    }
-  }
-}
-
 }  // namespace wardfleet::fleet::job_detail

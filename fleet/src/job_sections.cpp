@@ -11,28 +11,25 @@
 #include <utility>
 
 #include "job_manager_detail.hpp"
+#include "wardfleet/controller/checks.hpp"
 
 namespace wardfleet::fleet {
 
 using namespace job_detail;
 
 void SectionUseSettings::Validate() const {
-  constexpr const char* kWhat = "section use settings";
-  RequirePositive(kWhat, "lookahead", lookahead);
-  RequirePositive(kWhat, "wait_clearance", wait_clearance);
-  RequirePositive(kWhat, "mouth_depth", mouth_depth);
-  RequirePositive(kWhat, "wait_sweep_clearance", wait_sweep_clearance);
-  RequirePositive(kWhat, "wait_sweep_range", wait_sweep_range);
-  if (wait_offsets.empty())
-    throw std::invalid_argument("section use settings: wait_offsets is empty");
-  for (const double offset : wait_offsets) {
-    if (!std::isfinite(offset)) {
-      throw std::invalid_argument("section use settings: wait_offsets has " +
-                                  std::to_string(offset) + ", not finite");
-    }
+  constexpr const char* kOwner = "SectionUseSettings";
+  controller::RequirePositive(kOwner, "lookahead", lookahead);
+  controller::RequirePositive(kOwner, "wait_clearance", wait_clearance);
+  controller::RequirePositive(kOwner, "mouth_depth", mouth_depth);
+  controller::RequirePositive(kOwner, "wait_sweep_clearance", wait_sweep_clearance);
+  controller::RequirePositive(kOwner, "wait_sweep_range", wait_sweep_range);
+  if (wait_offsets.empty()) {
+    throw std::invalid_argument("SectionUseSettings.wait_offsets is empty: expected one or more");
   }
-  RequirePositive(kWhat, "wait_repick_gain", wait_repick_gain);
-  RequirePositive(kWhat, "opening_depth", opening_depth);
+  controller::RequireEachIn(kOwner, "wait_offsets", wait_offsets, -10.0, 10.0);
+  controller::RequirePositive(kOwner, "wait_repick_gain", wait_repick_gain);
+  controller::RequirePositive(kOwner, "opening_depth", opening_depth);
 }
 
 void JobManager::DropRoute(ManagedRobot& r, bool keep_inside) {

@@ -9,10 +9,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/types.hpp"
 #include "wardfleet/map/assignment.hpp"
 
 namespace wardfleet::map {
+
+using controller::RequireIn;
 
 namespace {
 
@@ -30,19 +33,6 @@ using Mat5 = Eigen::Matrix<double, 5, 5>;
 // An angle difference taken modulo pi, in [-pi/2, pi/2]: the box heading's ambiguity resolved to
 // the nearer of the two directions.
 double WrapHalf(double angle) { return std::remainder(angle, kPi); }
-
-// --- Settings checks (the wording of controller/settings.cpp) ---------------------------------
-
-void RequireIn(std::string_view owner, const char* field, double value, double lo, double hi,
-               bool lo_open, bool hi_open) {
-  const bool ok = std::isfinite(value) && (lo_open ? value > lo : value >= lo) &&
-                  (hi_open ? value < hi : value <= hi);
-  if (ok) return;
-  std::ostringstream os;
-  os << owner << "." << field << " = " << value << " is out of range: expected "
-     << (lo_open ? "(" : "[") << lo << ", " << hi << (hi_open ? ")" : "]");
-  throw std::invalid_argument(os.str());
-}
 
 // --- CVTR in closed form ----------------------------------------------------------------------
 //

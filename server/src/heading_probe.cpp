@@ -5,15 +5,12 @@
 #include <stdexcept>
 #include <string>
 
-namespace wardfleet::server {
-namespace {
+#include "wardfleet/controller/checks.hpp"
 
-void Require(bool ok, const char* field, double value) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("HeadingProbeSettings.") + field + " = " +
-                                std::to_string(value) + " is out of range");
-  }
-}
+namespace wardfleet::server {
+
+using controller::Require;
+namespace {
 
 // The acceleration that takes wheel speed v towards `target` within one period, at most `a_max`.
 double Towards(double v, double target, double period, double a_max) {
@@ -23,13 +20,16 @@ double Towards(double v, double target, double period, double a_max) {
 }  // namespace
 
 void HeadingProbeSettings::Validate() const {
-  Require(distance > 0 && distance <= 0.5, "distance", distance);
-  Require(speed > 0 && speed <= 0.3, "speed", speed);
-  Require(acceleration > 0 && acceleration <= 1.0, "acceleration", acceleration);
-  Require(wall_clearance >= 0 && std::isfinite(wall_clearance), "wall_clearance", wall_clearance);
-  Require(others_clearance >= 0 && std::isfinite(others_clearance), "others_clearance",
-          others_clearance);
-  Require(max_wait > 0 && std::isfinite(max_wait), "max_wait", max_wait);
+  constexpr const char* kOwner = "HeadingProbeSettings";
+  Require(distance > 0 && distance <= 0.5, kOwner, "distance", distance, "expected (0, 0.5] m");
+  Require(speed > 0 && speed <= 0.3, kOwner, "speed", speed, "expected (0, 0.3] m/s");
+  Require(acceleration > 0 && acceleration <= 1.0, kOwner, "acceleration", acceleration,
+          "expected (0, 1] m/s^2");
+  Require(wall_clearance >= 0 && std::isfinite(wall_clearance), kOwner, "wall_clearance",
+          wall_clearance, "expected >= 0 m");
+  Require(others_clearance >= 0 && std::isfinite(others_clearance), kOwner, "others_clearance",
+          others_clearance, "expected >= 0 m");
+  Require(max_wait > 0 && std::isfinite(max_wait), kOwner, "max_wait", max_wait, "expected > 0 s");
 }
 
 controller::ConvexPolygon ProbeSweep(const controller::Pose2& pose, double length, double width,

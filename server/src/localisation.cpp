@@ -8,20 +8,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/model.hpp"
 
 namespace wardfleet::server {
 
+using controller::Require;
+
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-
-void Require(bool ok, const char* field, double value) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("LocaliserSettings.") + field + " = " +
-                                std::to_string(value) + " is out of range");
-  }
-}
 
 // `measured` + k pi nearest to `reference`.
 double NearestModPi(double measured, double reference) {
@@ -49,22 +45,27 @@ double ClockOffset::ToServer(std::int64_t stamp_ns) const {
 // --- Settings ------------------------------------------------------------------------------------
 
 void LocaliserSettings::Validate() const {
-  Require(heading_sigma > 0 && heading_sigma <= kPi, "heading_sigma", heading_sigma);
-  Require(speed_noise >= 0 && std::isfinite(speed_noise), "speed_noise", speed_noise);
-  Require(speed_noise_fraction >= 0 && speed_noise_fraction <= 1, "speed_noise_fraction",
-          speed_noise_fraction);
-  Require(yaw_rate_noise >= 0 && std::isfinite(yaw_rate_noise), "yaw_rate_noise", yaw_rate_noise);
-  Require(gate_chi2 > 0 && gate_chi2 <= 1000, "gate_chi2", gate_chi2);
-  Require(max_rejections >= 1, "max_rejections", max_rejections);
-  Require(resolve_log_ratio > 0 && std::isfinite(resolve_log_ratio), "resolve_log_ratio",
-          resolve_log_ratio);
-  Require(prior_log_bonus >= 0 && std::isfinite(prior_log_bonus), "prior_log_bonus",
-          prior_log_bonus);
-  Require(reorder_window >= 0 && reorder_window <= 1, "reorder_window", reorder_window);
-  Require(odometry_history > reorder_window && std::isfinite(odometry_history), "odometry_history",
-          odometry_history);
-  Require(max_extrapolation > 0 && std::isfinite(max_extrapolation), "max_extrapolation",
-          max_extrapolation);
+  constexpr const char* kOwner = "LocaliserSettings";
+  Require(heading_sigma > 0 && heading_sigma <= kPi, kOwner, "heading_sigma", heading_sigma,
+          "expected (0, pi] rad");
+  Require(speed_noise >= 0 && std::isfinite(speed_noise), kOwner, "speed_noise", speed_noise,
+          "expected >= 0 m/s");
+  Require(speed_noise_fraction >= 0 && speed_noise_fraction <= 1, kOwner, "speed_noise_fraction",
+          speed_noise_fraction, "expected [0, 1]");
+  Require(yaw_rate_noise >= 0 && std::isfinite(yaw_rate_noise), kOwner, "yaw_rate_noise",
+          yaw_rate_noise, "expected >= 0 rad/s");
+  Require(gate_chi2 > 0 && gate_chi2 <= 1000, kOwner, "gate_chi2", gate_chi2, "expected (0, 1000]");
+  Require(max_rejections >= 1, kOwner, "max_rejections", max_rejections, "expected >= 1");
+  Require(resolve_log_ratio > 0 && std::isfinite(resolve_log_ratio), kOwner, "resolve_log_ratio",
+          resolve_log_ratio, "expected > 0");
+  Require(prior_log_bonus >= 0 && std::isfinite(prior_log_bonus), kOwner, "prior_log_bonus",
+          prior_log_bonus, "expected >= 0");
+  Require(reorder_window >= 0 && reorder_window <= 1, kOwner, "reorder_window", reorder_window,
+          "expected [0, 1] s");
+  Require(odometry_history > reorder_window && std::isfinite(odometry_history), kOwner,
+          "odometry_history", odometry_history, "expected > reorder_window s");
+  Require(max_extrapolation > 0 && std::isfinite(max_extrapolation), kOwner, "max_extrapolation",
+          max_extrapolation, "expected > 0 s");
 }
 
 // --- RobotLocaliser ------------------------------------------------------------------------------
@@ -83,9 +84,8 @@ void RobotLocaliser::AddOdometry(double t, const WheelState& wheels) {
   odometry_.insert(it, Odo{t, wheels});
   const double latest = odometry_.back().t;
   // Keep the sample in force at the posterior's time and everything after it, within the history.
-  while (odometry_.size() >= 2 &&
-         ((initialised() && odometry_[1].t <= posterior_t_) ||
-          odometry_.front().t < latest - settings_.odometry_history)) {
+  while (odometry_.size() >= 2 && ((initialised() && odometry_[1].t <= posterior_t_) ||
+                                   odometry_.front().t < latest - settings_.odometry_history)) {
     odometry_.pop_front();
   }
 }
@@ -95,9 +95,8 @@ std::optional<double> RobotLocaliser::last_odometry() const {
   return odometry_.back().t;
 }
 
-void RobotLocaliser::AddDetection(double t, const Vec2& position,
-                                  const Eigen::Matrix2d& covariance, double box_heading,
-                                  std::optional<double> heading_prior) {
+void RobotLocaliser::AddDetection(double t, const Vec2& position, const Eigen::Matrix2d& covariance,
+                                  double box_heading, std::optional<double> heading_prior) {
   Fix fix{t, position, covariance, box_heading, heading_prior};
   auto it = std::upper_bound(pending_.begin(), pending_.end(), t,
                              [](double v, const Fix& f) { return v < f.t; });
@@ -124,8 +123,7 @@ void RobotLocaliser::Start(const Fix& fix) {
   hypotheses_.clear();
   for (int k = 0; k < 2; ++k) {
     Hypothesis h;
-    h.x << fix.position.x(), fix.position.y(),
-        controller::WrapAngle(fix.box_heading + k * kPi);
+    h.x << fix.position.x(), fix.position.y(), controller::WrapAngle(fix.box_heading + k * kPi);
     h.P.setZero();
     h.P.topLeftCorner<2, 2>() = fix.covariance;
     h.P(2, 2) = settings_.heading_sigma * settings_.heading_sigma;
@@ -280,10 +278,9 @@ void RobotLocaliser::Apply(const Fix& fix) {
 
 PoseEstimate RobotLocaliser::EstimateAt(double t) const {
   if (!initialised()) throw std::logic_error("RobotLocaliser::EstimateAt before any detection");
-  Hypothesis h = *std::max_element(hypotheses_.begin(), hypotheses_.end(),
-                                   [](const Hypothesis& a, const Hypothesis& b) {
-                                     return a.log_likelihood < b.log_likelihood;
-                                   });
+  Hypothesis h = *std::max_element(
+      hypotheses_.begin(), hypotheses_.end(),
+      [](const Hypothesis& a, const Hypothesis& b) { return a.log_likelihood < b.log_likelihood; });
   Predict(h, posterior_t_, t);
   PoseEstimate e;
   e.t = std::max(t, posterior_t_);

@@ -4,33 +4,35 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/types.hpp"
 
 namespace wardfleet::server {
-namespace {
 
-void Require(bool ok, const char* field, double value) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("StuckWatchSettings.") + field + " = " +
-                                std::to_string(value) + " is out of range");
-  }
-}
+using controller::Require;
+namespace {
 
 double Distance(const Pose2& a, const Pose2& b) { return std::hypot(a.x - b.x, a.y - b.y); }
 
 }  // namespace
 
 void StuckWatchSettings::Validate() const {
-  Require(stuck_time > 0 && std::isfinite(stuck_time), "stuck_time", stuck_time);
-  Require(stuck_distance > 0 && std::isfinite(stuck_distance), "stuck_distance", stuck_distance);
-  Require(stuck_turn > 0 && std::isfinite(stuck_turn), "stuck_turn", stuck_turn);
-  Require(range >= 0 && std::isfinite(range), "range", range);
-  Require(make_way_distance > 0 && make_way_distance <= 10, "make_way_distance",
-          make_way_distance);
-  Require(robot_clearance >= 0 && std::isfinite(robot_clearance), "robot_clearance",
-          robot_clearance);
-  Require(other_moved >= 0 && std::isfinite(other_moved), "other_moved", other_moved);
-  Require(make_way_wait > 0 && std::isfinite(make_way_wait), "make_way_wait", make_way_wait);
+  constexpr const char* kOwner = "StuckWatchSettings";
+  Require(stuck_time > 0 && std::isfinite(stuck_time), kOwner, "stuck_time", stuck_time,
+          "expected > 0 s");
+  Require(stuck_distance > 0 && std::isfinite(stuck_distance), kOwner, "stuck_distance",
+          stuck_distance, "expected > 0 m");
+  Require(stuck_turn > 0 && std::isfinite(stuck_turn), kOwner, "stuck_turn", stuck_turn,
+          "expected > 0 rad");
+  Require(range >= 0 && std::isfinite(range), kOwner, "range", range, "expected >= 0 m");
+  Require(make_way_distance > 0 && make_way_distance <= 10, kOwner, "make_way_distance",
+          make_way_distance, "expected (0, 10] m");
+  Require(robot_clearance >= 0 && std::isfinite(robot_clearance), kOwner, "robot_clearance",
+          robot_clearance, "expected >= 0 m");
+  Require(other_moved >= 0 && std::isfinite(other_moved), kOwner, "other_moved", other_moved,
+          "expected >= 0 m");
+  Require(make_way_wait > 0 && std::isfinite(make_way_wait), kOwner, "make_way_wait", make_way_wait,
+          "expected > 0 s");
 }
 
 const char* ToString(StuckAction::Kind kind) {
@@ -74,8 +76,8 @@ std::optional<Pose2> StuckWatch::MakeWayMove(const WatchedRobot& r, const Watche
     for (const WatchedRobot& o : robots) {
       if (!ok) break;
       if (o.id == r.id) continue;
-      ok = controller::Distance(swept, controller::ConvexPolygon::Rectangle(o.pose, o.length,
-                                                                            o.width))
+      ok = controller::Distance(swept,
+                                controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width))
                .distance >= s_.robot_clearance;
     }
     if (ok) return to;

@@ -6,9 +6,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/model.hpp"
 
 namespace wardfleet::sim {
+
+using controller::Require;
 
 namespace {
 
@@ -16,13 +19,6 @@ std::string Fmt(double v) {
   std::ostringstream os;
   os << v;
   return os.str();
-}
-
-void Require(bool ok, const char* field, double value, const char* range) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("RobotParams.") + field + " = " + Fmt(value) +
-                                " is outside " + range);
-  }
 }
 
 // The firmware's range check of one command field; empty when fine.
@@ -84,26 +80,27 @@ RobotParams RobotParams::Cart() {
 RobotParams RobotParams::Of(RobotKind kind) { return kind == RobotKind::kBed ? Bed() : Cart(); }
 
 void RobotParams::Validate() const {
+  constexpr const char* kOwner = "RobotParams";
   geometry.Validate();
-  Require(emergency_deceleration > 0 && std::isfinite(emergency_deceleration),
+  Require(emergency_deceleration > 0 && std::isfinite(emergency_deceleration), kOwner,
           "emergency_deceleration", emergency_deceleration, "(0, inf)");
-  Require(max_acceleration > 0 && std::isfinite(max_acceleration), "max_acceleration",
+  Require(max_acceleration > 0 && std::isfinite(max_acceleration), kOwner, "max_acceleration",
           max_acceleration, "(0, inf)");
-  Require(reject_acceleration >= max_acceleration && std::isfinite(reject_acceleration),
+  Require(reject_acceleration >= max_acceleration && std::isfinite(reject_acceleration), kOwner,
           "reject_acceleration", reject_acceleration, "[max_acceleration, inf)");
-  Require(steering_rate > 0 && std::isfinite(steering_rate), "steering_rate", steering_rate,
+  Require(steering_rate > 0 && std::isfinite(steering_rate), kOwner, "steering_rate", steering_rate,
           "(0, inf)");
-  Require(max_steering > 0 && max_steering <= 1.5707963267948966, "max_steering", max_steering,
-          "(0, pi/2]");
-  Require(min_wheel_speed <= 0 && std::isfinite(min_wheel_speed), "min_wheel_speed",
+  Require(max_steering > 0 && max_steering <= 1.5707963267948966, kOwner, "max_steering",
+          max_steering, "(0, pi/2]");
+  Require(min_wheel_speed <= 0 && std::isfinite(min_wheel_speed), kOwner, "min_wheel_speed",
           min_wheel_speed, "(-inf, 0]");
-  Require(max_wheel_speed > 0 && std::isfinite(max_wheel_speed), "max_wheel_speed", max_wheel_speed,
-          "(0, inf)");
-  Require(encoder_noise >= 0 && std::isfinite(encoder_noise), "encoder_noise", encoder_noise,
-          "[0, inf)");
-  Require(watchdog_timeout > 0 && std::isfinite(watchdog_timeout), "watchdog_timeout",
+  Require(max_wheel_speed > 0 && std::isfinite(max_wheel_speed), kOwner, "max_wheel_speed",
+          max_wheel_speed, "(0, inf)");
+  Require(encoder_noise >= 0 && std::isfinite(encoder_noise), kOwner, "encoder_noise",
+          encoder_noise, "[0, inf)");
+  Require(watchdog_timeout > 0 && std::isfinite(watchdog_timeout), kOwner, "watchdog_timeout",
           watchdog_timeout, "(0, inf)");
-  Require(max_valid_for_ms >= 1, "max_valid_for_ms", max_valid_for_ms, "[1, 2^32)");
+  Require(max_valid_for_ms >= 1, kOwner, "max_valid_for_ms", max_valid_for_ms, "[1, 2^32)");
 }
 
 Firmware::Firmware(const RobotParams& params) : params_(params) { params_.Validate(); }
@@ -333,7 +330,8 @@ std::vector<RobotSetup> PlanRobots(const map::Facility& facility, int count,
   const auto tier = [&](const map::Place& p) {
     const bool depot = p.kind == map::PlaceKind::kParking || p.kind == map::PlaceKind::kCharger;
     const bool outside = p.room.empty() || p.kind == map::PlaceKind::kElevatorLobby;
-    return (facility.SeenByIsn(controller::Vec2(p.pose.x, p.pose.y)) ? 0 : 4) + (outside ? 0 : 2) + (depot ? 0 : 1);
+    return (facility.SeenByIsn(controller::Vec2(p.pose.x, p.pose.y)) ? 0 : 4) + (outside ? 0 : 2) +
+           (depot ? 0 : 1);
   };
   std::vector<const map::Place*> free;
   for (const map::Place& p : facility.places) {

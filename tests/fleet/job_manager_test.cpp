@@ -483,7 +483,7 @@ TEST_F(JobManagerTest, TheSectionLookaheadIsCheckedNamingTheField) {
     Open(s);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("section use settings: lookahead"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("SectionUseSettings.lookahead"), std::string::npos) << e.what();
   }
   // Too short for a 2.6 m bed to stop at its wait pose (1.3 + 0.6 + 1 m = 2.9 m).
   s.section_use.lookahead = 2.5;
@@ -491,7 +491,7 @@ TEST_F(JobManagerTest, TheSectionLookaheadIsCheckedNamingTheField) {
     Open(s);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("section use settings: lookahead"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("SectionUseSettings.lookahead"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("bed_1"), std::string::npos) << e.what();
   }
 }
@@ -509,31 +509,31 @@ TEST(JobManagerSettingsTest, DeadlockAndSectionUseSettingsAreCheckedNamingTheFie
   EXPECT_EQ(message(JobManagerSettings{}), "valid");
   JobManagerSettings s;
   s.deadlock.stuck_time = 0.0;
-  EXPECT_EQ(message(s), "deadlock settings: stuck_time = 0.000000 must be positive and finite");
+  EXPECT_EQ(message(s), "DeadlockSettings.stuck_time = 0 is out of range: expected a positive, finite value");
   s = {};
   s.deadlock.shunt_wait = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(message(s), "deadlock settings: shunt_wait = inf must be positive and finite");
+  EXPECT_EQ(message(s), "DeadlockSettings.shunt_wait = inf is out of range: expected a positive, finite value");
   s = {};
   s.deadlock.shunt_lengths = {1.0, 0.5};
-  EXPECT_EQ(message(s), "deadlock settings: shunt_lengths must be ascending (1.000000 then 0.500000)");
+  EXPECT_EQ(message(s), "DeadlockSettings.shunt_lengths[1] = 0.5 is out of range: expected more than shunt_lengths[0] = 1");
   s = {};
   s.deadlock.back_out_lengths.clear();
-  EXPECT_EQ(message(s), "deadlock settings: back_out_lengths is empty");
+  EXPECT_EQ(message(s), "DeadlockSettings.back_out_lengths is empty: expected one length or more");
   s = {};
   s.deadlock.sidestep_lengths = {-0.3, 0.5};
-  EXPECT_EQ(message(s), "deadlock settings: sidestep_lengths = -0.300000 must be positive and finite");
+  EXPECT_EQ(message(s), "DeadlockSettings.sidestep_lengths[0] = -0.3 is out of range: expected a positive, finite value");
   s = {};
   s.section_use.mouth_depth = -1.0;
-  EXPECT_EQ(message(s), "section use settings: mouth_depth = -1.000000 must be positive and finite");
+  EXPECT_EQ(message(s), "SectionUseSettings.mouth_depth = -1 is out of range: expected a positive, finite value");
   s = {};
   s.section_use.wait_offsets = {0.0, std::nan("")};
-  EXPECT_EQ(message(s), "section use settings: wait_offsets has nan, not finite");
+  EXPECT_EQ(message(s), "SectionUseSettings.wait_offsets[1] = nan is out of range: expected [-10, 10]");
   s = {};
   s.section_use.wait_offsets.clear();
-  EXPECT_EQ(message(s), "section use settings: wait_offsets is empty");
+  EXPECT_EQ(message(s), "SectionUseSettings.wait_offsets is empty: expected one or more");
   s = {};
   s.standing_at = 0.0;
-  EXPECT_EQ(message(s), "job manager settings: standing_at = 0.000000 must be positive and finite");
+  EXPECT_EQ(message(s), "JobManagerSettings.standing_at = 0 is out of range: expected a positive, finite value");
 }
 
 // The soiled utility room's door: a bed sent to a pickup inside the room from the main corridor

@@ -104,7 +104,7 @@ TEST(HeadingProbe, InvalidSettingsAreNamed) {
     HeadingProbe probe(0.0, s);
     FAIL() << "accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "HeadingProbeSettings.distance = 0.000000 is out of range");
+    EXPECT_STREQ(e.what(), "HeadingProbeSettings.distance = 0 is out of range: expected (0, 0.5] m");
   }
   s = {};
   s.max_wait = std::nan("");

@@ -183,7 +183,7 @@ TEST(StuckWatch, InvalidSettingsAreNamed) {
     StuckWatch w(s);
     FAIL() << "accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "StuckWatchSettings.stuck_time = 0.000000 is out of range");
+    EXPECT_STREQ(e.what(), "StuckWatchSettings.stuck_time = 0 is out of range: expected > 0 s");
   }
 }
 

@@ -132,7 +132,7 @@ struct SectionUseSettings {
   /// A wait pose keeps wait_sweep_clearance from the swept path of the routes of the robots it
   /// waits for and of those within wait_sweep_range that pass by (of either, the part within that
   /// range) and from the robots standing there, on its route or beside it by one of wait_offsets
-  /// (to its left; finite, not empty). > 0 each.
+  /// (to its left; each in [-10, 10] m, not empty). The two lengths > 0.
   double wait_sweep_clearance = 0.3;
   double wait_sweep_range = 15.0;
   std::vector<double> wait_offsets{0.0, -0.3, 0.3, -0.6, 0.6, -0.9, 0.9, -1.05, 1.05};
