@@ -138,7 +138,7 @@ void JobManager::Shunt(ManagedRobot& r, const ManagedRobot& other, const control
   const bool sideways = std::abs(left) > std::abs(along);
   const double by = sideways ? left : along;
   Event(now, r.id, r.job_id,
-        "deadlock with " + other.id + ": makes way, " + Fmt(std::abs(by)) + " m " +
+        "deadlock with " + other.id + ": makes way, " + FormatFixed(std::abs(by), 1) + " m " +
             (sideways ? (by >= 0.0 ? "to its left" : "to its right")
                       : (by >= 0.0 ? "ahead" : "back")));
   MoveStraight(r, to, other.id, other.pose, now);
@@ -296,8 +296,8 @@ std::optional<controller::Pose2> JobManager::BackOut(const ManagedRobot& r) cons
 
 void JobManager::Unstick(ManagedRobot& r, const controller::Pose2& to, double now) {
   Event(now, r.id, r.job_id,
-        "stuck for " + Fmt(s_.deadlock.stuck_time) + " s against a wall: backs out " +
-            Fmt(Distance(r.pose, to)) + " m straight, then replans");
+        "stuck for " + FormatFixed(s_.deadlock.stuck_time, 1) + " s against a wall: backs out " +
+            FormatFixed(Distance(r.pose, to), 1) + " m straight, then replans");
   MoveStraight(r, to, "", r.shunt_other_pose, now);
 }
 
@@ -420,8 +420,9 @@ void JobManager::WatchProgress(double now) {
       }
     }
     if (blocker == nullptr) {
-      Event(now, id, r.job_id,
-            "stuck for " + Fmt(s_.deadlock.stuck_time) + " s with no robot near: replans");
+      Event(
+          now, id, r.job_id,
+          "stuck for " + FormatFixed(s_.deadlock.stuck_time, 1) + " s with no robot near: replans");
       Replan(r, now);
       continue;
     }

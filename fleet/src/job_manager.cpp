@@ -254,7 +254,7 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
   const planner::Route route = Drive(r, p.pose, place);
   Event(now, r.id, r.job_id,
         std::string(ToString(leg)) + " " + place +
-            (route.ok() ? " (" + Fmt(route.length) + " m)"
+            (route.ok() ? " (" + FormatFixed(route.length, 1) + " m)"
                         : std::string(": no route yet (") + planner::ToString(route.status) +
                               "), retrying"));
   FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
@@ -367,8 +367,8 @@ void JobManager::TakeBack(ManagedRobot& r, const std::string& why, double now) {
                                                                  : " with the load aboard");
         Apply(job.id(), JobState::kFailed, now, what, kSystem);
         Event(now, r.id, job.id(),
-              "alarm: " + what + " at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) +
-                  "): staff must take over",
+              "alarm: " + what + " at (" + FormatFixed(r.pose.x, 1) + ", " +
+                  FormatFixed(r.pose.y, 1) + "): staff must take over",
               true);
       } else {
         Apply(job.id(), JobState::kQueued, now, why, kSystem);
@@ -408,7 +408,8 @@ void JobManager::AlarmIfInTheWay(ManagedRobot& r, const std::string& what, doubl
   }
   r.stranded_since = TimeAt(now);
   Event(now, r.id, "",
-        "alarm: " + what + " at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) + ")" + where +
+        "alarm: " + what + " at (" + FormatFixed(r.pose.x, 1) + ", " + FormatFixed(r.pose.y, 1) +
+            ")" + where +
             ", in the others' way: staff to move it off the floor, then confirm with "
             "`wardfleet removed " +
             r.id + "`",
@@ -433,9 +434,9 @@ void JobManager::Removed(const std::string& robot_id, const Actor& actor, Time a
   if (r.removed) return;
   r.removed = true;
   r.stranded_since.reset();
-  Event(
-      now, r.id, "",
-      "removed from the floor at (" + Fmt(r.pose.x) + ", " + Fmt(r.pose.y) + ") by " + actor.name);
+  Event(now, r.id, "",
+        "removed from the floor at (" + FormatFixed(r.pose.x, 1) + ", " + FormatFixed(r.pose.y, 1) +
+            ") by " + actor.name);
   allocation_due_ = true;
 }
 
@@ -783,8 +784,8 @@ void JobManager::AllocateJobs(double now) {
     ManagedRobot& r = robots_.at(a.robot_id);
     const Job& job = jobs_.at(a.job_id);
     Apply(a.job_id, JobState::kAssigned, now,
-          "allocated (pickup in " + Fmt(a.estimate.to_pickup) + " s, done in " +
-              Fmt(a.estimate.completion - now) + " s)",
+          "allocated (pickup in " + FormatFixed(a.estimate.to_pickup, 1) + " s, done in " +
+              FormatFixed(a.estimate.completion - now, 1) + " s)",
           Actor{ActorKind::kSystem, "allocator"}, a.robot_id);
     r.job_id = a.job_id;
     SetMode(r, RobotMode::kWorking, now);
@@ -834,7 +835,8 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
     const double since = r.last_report ? Seconds(*r.last_report) : first_update_;
     if (r.mode != RobotMode::kOffline && now - since > s_.offline_timeout) {
       coordinator_.Stop(id);
-      TakeBack(r, "robot " + id + " offline (no report for " + Fmt(now - since) + " s)", now);
+      TakeBack(r, "robot " + id + " offline (no report for " + FormatFixed(now - since, 1) + " s)",
+               now);
       const bool was_error = r.mode == RobotMode::kError;
       SetMode(r, RobotMode::kOffline, now);
       if (!was_error && !r.removed) AlarmIfInTheWay(r, id + " offline", now);
@@ -854,7 +856,7 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
   // Charging: leave when charged; idle robots low on battery go to a charger.
   for (auto& [id, r] : robots_) {
     if (r.leg == Leg::kCharge && r.state_of_charge >= s_.charge_target) {
-      Event(now, id, "", "charged (" + Fmt(100.0 * r.state_of_charge) + " %)");
+      Event(now, id, "", "charged (" + FormatFixed(100.0 * r.state_of_charge, 1) + " %)");
       Free(r, now);
     } else if (r.mode == RobotMode::kIdle && (r.leg == Leg::kNone || r.leg == Leg::kHome) &&
                r.state_of_charge < s_.charge_threshold) {

@@ -10,9 +10,12 @@
 #include <string>
 #include <vector>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/fleet/job_manager.hpp"
 
 namespace wardfleet::fleet::job_detail {
+
+using controller::FormatFixed;
 
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -25,12 +28,6 @@ inline bool Driving(Leg leg) {
 
 inline double Distance(const controller::Pose2& a, const controller::Pose2& b) {
   return std::hypot(a.x - b.x, a.y - b.y);
-}
-
-inline std::string Fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", v);
-  return buf;
 }
 
 // The pose `s` m along a route whose arc length at each pose is `arc`: linear in (x, y), the

@@ -128,7 +128,8 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
   r.chain_asked = true;
   if (reservations_.Request(r.id, r.width, r.chain_rank, c.passages)) {
     Event(now, r.id, r.job_id,
-          "reserves " + Names(c.passages) + " (" + Fmt(c.entry_s - r.route_progress) + " m ahead)");
+          "reserves " + Names(c.passages) + " (" + FormatFixed(c.entry_s - r.route_progress, 1) +
+              " m ahead)");
     return;
   }
   // Not granted: it waits on or beside its route before the chain's entry, its half length and

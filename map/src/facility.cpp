@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/map/yaml_reader.hpp"
 
 // The format is docs/facility-format.md; keep the two in step. Like the scenario reader, the parser
@@ -28,7 +29,7 @@ extern const std::string_view kDefaultWardYaml;  // generated from facilities/de
 
 namespace {
 
-using yaml::Fmt;
+using controller::FormatNumber;
 using yaml::FmtPoint;
 using yaml::Item;
 using yaml::LineOf;
@@ -415,22 +416,22 @@ void Parser::ParseDoors(const MapReader& top, Facility* f) const {
     if (site->distance > half + 1e-6) {
       Fail(position.line, where + " at " + FmtPoint(door.position) +
                               " is on no wall: the nearest, " +
-                              WallSegmentName(wall, site->segment) + ", is " + Fmt(site->distance) +
+                              WallSegmentName(wall, site->segment) + ", is " + FormatNumber(site->distance, 10) +
                               " m from it (a door must lie within half the wall's thickness, " +
-                              Fmt(half) + " m, of the wall's centre line)");
+                              FormatNumber(half, 10) + " m, of the wall's centre line)");
     }
     if (door.width > site->length + 1e-6) {
-      Fail(position.line, where + " is " + Fmt(door.width) + " m wide, wider than the " +
-                              Fmt(site->length) + " m long " +
+      Fail(position.line, where + " is " + FormatNumber(door.width, 10) + " m wide, wider than the " +
+                              FormatNumber(site->length, 10) + " m long " +
                               WallSegmentName(wall, site->segment) + " it is in");
     }
     const double from = site->along - 0.5 * door.width;
     const double to = site->along + 0.5 * door.width;
     if (from < -1e-6 || to > site->length + 1e-6) {
       Fail(position.line, where + " at " + FmtPoint(door.position) + " does not fit in " +
-                              WallSegmentName(wall, site->segment) + ": its " + Fmt(door.width) +
-                              " m opening runs from " + Fmt(from) + " to " + Fmt(to) +
-                              " m along the " + Fmt(site->length) + " m segment");
+                              WallSegmentName(wall, site->segment) + ": its " + FormatNumber(door.width, 10) +
+                              " m opening runs from " + FormatNumber(from, 10) + " to " + FormatNumber(to, 10) +
+                              " m along the " + FormatNumber(site->length, 10) + " m segment");
     }
     for (const Gap& g : gaps) {
       if (g.wall == site->wall && g.segment == site->segment && from < g.to - 1e-6 &&
@@ -605,8 +606,8 @@ void Parser::ParsePlaces(const MapReader& top, Facility* f) const {
       }
       const double d = (q - p).norm();
       if (d < 0.1 || d > kMaxApproach) {
-        Fail(v->line, where + ": approach " + FmtPoint(q) + " is " + Fmt(std::round(d * 100.0) / 100.0) +
-                          " m from the place (expected 0.1 to " + Fmt(kMaxApproach) + " m)");
+        Fail(v->line, where + ": approach " + FmtPoint(q) + " is " + FormatNumber(std::round(d * 100.0) / 100.0, 10) +
+                          " m from the place (expected 0.1 to " + FormatNumber(kMaxApproach, 10) + " m)");
       }
       place.approach = q;
     }
@@ -639,7 +640,7 @@ void Parser::ParseIsns(const MapReader& top, Facility* f) const {
     }
     if (!(isn.position.z() > 0.0)) {
       Fail(position.line,
-           where + ": mounting height (position z) must be > 0, got " + Fmt(isn.position.z()));
+           where + ": mounting height (position z) must be > 0, got " + FormatNumber(isn.position.z(), 10));
     }
     if (auto v = m.Get("yaw_deg")) isn.yaw = Number(*v) * kDegToRad;
     for (auto [key, field] :
@@ -673,10 +674,10 @@ Facility Parser::Parse(const YAML::Node& root) const {
   if (auto v = top.Get("band_min")) f.band_min = NonNegative(*v);
   if (auto v = top.Get("band_max")) {
     f.band_max = Number(*v);
-    Require(f.band_max > f.band_min, *v, f.band_max, "> band_min (" + Fmt(f.band_min) + " m)");
+    Require(f.band_max > f.band_min, *v, f.band_max, "> band_min (" + FormatNumber(f.band_min, 10) + " m)");
   } else if (!(f.band_max > f.band_min)) {
     Fail(top.KeyLine("band_min"),
-         "band_min must be < band_max (" + Fmt(f.band_max) + " m), got " + Fmt(f.band_min));
+         "band_min must be < band_max (" + FormatNumber(f.band_max, 10) + " m), got " + FormatNumber(f.band_min, 10));
   }
   f.outline = Polygon(top.Require("outline"), "outline");
   ParseWalls(top, &f);

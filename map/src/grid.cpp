@@ -8,13 +8,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "wardfleet/controller/checks.hpp"
+
 namespace wardfleet::map {
 
 namespace {
 
 constexpr float kFar = std::numeric_limits<float>::max() / 4.0f;
-
-std::string Fmt(double v) { return std::to_string(v); }
 
 // Squared 1D distance transform of f (Felzenszwalb & Huttenlocher, "Distance Transforms of
 // Sampled Functions", 2012): d[q] = min_p (q - p)^2 + f[p]. v, z are scratch of size n and n + 1.
@@ -116,7 +116,7 @@ DistanceGrid::DistanceGrid(Vec2 origin, double resolution, int size_x, int size_
       max_distance_(max_distance) {
   if (!(resolution > 0.0) || !std::isfinite(resolution)) {
     throw std::invalid_argument("DistanceGrid: resolution must be positive, got " +
-                                Fmt(resolution));
+                                controller::FormatFixed(resolution, 6));
   }
   if (size_x <= 0 || size_y <= 0 || static_cast<long long>(size_x) * size_y > (1LL << 28)) {
     throw std::invalid_argument("DistanceGrid: size " + std::to_string(size_x) + " x " +
@@ -124,7 +124,7 @@ DistanceGrid::DistanceGrid(Vec2 origin, double resolution, int size_x, int size_
   }
   if (!(max_distance > 0.0) || !std::isfinite(max_distance)) {
     throw std::invalid_argument("DistanceGrid: max_distance must be positive, got " +
-                                Fmt(max_distance));
+                                controller::FormatFixed(max_distance, 6));
   }
   if (!origin.allFinite()) throw std::invalid_argument("DistanceGrid: origin is not finite");
   const std::size_t cells = static_cast<std::size_t>(size_x) * static_cast<std::size_t>(size_y);
@@ -180,8 +180,9 @@ void DistanceGrid::SetObserved(int ix, int iy, bool occupied) {
   const std::uint8_t value = occupied ? 1 : 0;
   if (observed_[i] == value) return;
   observed_[i] = value;
-  std::uint32_t& block = observed_blocks_[static_cast<std::size_t>(iy / kObservedBlock) * blocks_x_ +
-                                          ix / kObservedBlock];
+  std::uint32_t& block =
+      observed_blocks_[static_cast<std::size_t>(iy / kObservedBlock) * blocks_x_ +
+                       ix / kObservedBlock];
   block = occupied ? block + 1 : block - 1;
   if (!static_[i]) Grow(&dirty_, ix, iy);
 }

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "wardfleet/controller/checks.hpp"
+
 namespace wardfleet::map {
 
 namespace {
@@ -21,14 +23,9 @@ constexpr float kStatic = std::numeric_limits<float>::infinity();
 constexpr std::uint8_t kMarkFree = 1;
 constexpr std::uint8_t kMarkHit = 2;
 
-std::string Fmt(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
 [[noreturn]] void Bad(const std::string& field, double value, const std::string& want) {
-  throw std::invalid_argument("MapSettings: " + field + " = " + Fmt(value) + ": " + want);
+  throw std::invalid_argument("MapSettings: " + field + " = " + controller::FormatNumber(value) +
+                              ": " + want);
 }
 
 float LogOdds(double p) { return static_cast<float>(std::log(p / (1.0 - p))); }
@@ -61,7 +58,8 @@ Region ComputeRegion(const Facility& f, const MapSettings& s) {
   }
   if (!(f.band_min >= 0.0) || !(f.band_max > f.band_min) || !std::isfinite(f.band_max)) {
     throw std::invalid_argument("WorldMap: facility '" + f.name + "' has a bad height band [" +
-                                Fmt(f.band_min) + ", " + Fmt(f.band_max) + "]");
+                                controller::FormatNumber(f.band_min) + ", " +
+                                controller::FormatNumber(f.band_max) + "]");
   }
   const double inv = 1.0 / s.octree_resolution;
   // A bound within rounding of a lattice line does not take in the column beyond it.
@@ -82,7 +80,7 @@ Region ComputeRegion(const Facility& f, const MapSettings& s) {
       r.nz > 250) {
     throw std::invalid_argument("WorldMap: facility '" + f.name +
                                 "' does not fit the octree at resolution " +
-                                Fmt(s.octree_resolution));
+                                controller::FormatNumber(s.octree_resolution));
   }
   return r;
 }
@@ -598,15 +596,18 @@ IntegrationStats WorldMap::Integrate(const PointCloud& cloud) {
   }
   if (!cloud.origin.allFinite()) {
     throw std::invalid_argument("WorldMap::Integrate: ISN '" + cloud.isn_id +
-                                "': non-finite origin (" + Fmt(cloud.origin.x()) + ", " +
-                                Fmt(cloud.origin.y()) + ", " + Fmt(cloud.origin.z()) + ")");
+                                "': non-finite origin (" +
+                                controller::FormatNumber(cloud.origin.x()) + ", " +
+                                controller::FormatNumber(cloud.origin.y()) + ", " +
+                                controller::FormatNumber(cloud.origin.z()) + ")");
   }
   for (std::size_t i = 0; i < cloud.points.size(); ++i) {
     const Eigen::Vector3f& p = cloud.points[i];
     if (!p.allFinite()) {
-      throw std::invalid_argument("WorldMap::Integrate: ISN '" + cloud.isn_id + "': point " +
-                                  std::to_string(i) + " is not finite (" + Fmt(p.x()) + ", " +
-                                  Fmt(p.y()) + ", " + Fmt(p.z()) + ")");
+      throw std::invalid_argument(
+          "WorldMap::Integrate: ISN '" + cloud.isn_id + "': point " + std::to_string(i) +
+          " is not finite (" + controller::FormatNumber(p.x()) + ", " +
+          controller::FormatNumber(p.y()) + ", " + controller::FormatNumber(p.z()) + ")");
     }
   }
   return impl_->Integrate(cloud, grid_);

@@ -14,15 +14,14 @@
 #include <system_error>
 #include <utility>
 
+#include "wardfleet/controller/checks.hpp"
+
 namespace wardfleet::map::yaml {
 
-std::string Fmt(double value) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.10g", value);
-  return buffer;
+std::string FmtPoint(const Vec2& p) {
+  return "(" + controller::FormatNumber(p.x(), 10) + ", " + controller::FormatNumber(p.y(), 10) +
+         ")";
 }
-
-std::string FmtPoint(const Vec2& p) { return "(" + Fmt(p.x()) + ", " + Fmt(p.y()) + ")"; }
 
 std::size_t EditDistance(std::string_view a, std::string_view b) {
   std::vector<std::size_t> row(b.size() + 1);
@@ -164,7 +163,9 @@ std::vector<Vec2> Reader::Polyline(const Item& item, std::size_t min_points) con
 }
 
 void Reader::Require(bool ok, const Item& item, double value, const std::string& rule) const {
-  if (!ok) Fail(item.line, item.label + " must be " + rule + ", got " + Fmt(value));
+  if (!ok)
+    Fail(item.line,
+         item.label + " must be " + rule + ", got " + controller::FormatNumber(value, 10));
 }
 
 double Reader::Positive(const Item& item) const {

@@ -1,7 +1,5 @@
 #include "wardfleet/planner/planner.hpp"
 
-#include <optional>
-
 #include <ompl/base/DiscreteMotionValidator.h>
 #include <ompl/base/OptimizationObjective.h>
 #include <ompl/base/PlannerTerminationCondition.h>
@@ -19,11 +17,13 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <queue>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/types.hpp"
 
 namespace wardfleet::planner {
@@ -41,14 +41,9 @@ double Wrap(double a) {
   return r >= kPi ? -kPi : r;
 }
 
-std::string Fmt(double v, int digits = 2) {
-  char buffer[48];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, v);
-  return buffer;
-}
-
 std::string FmtPose(const Pose2& p) {
-  return "(" + Fmt(p.x) + ", " + Fmt(p.y) + ", " + Fmt(p.heading * 180.0 / kPi, 1) + " deg)";
+  return "(" + controller::FormatFixed(p.x, 2) + ", " + controller::FormatFixed(p.y, 2) + ", " +
+         controller::FormatFixed(p.heading * 180.0 / kPi, 1) + " deg)";
 }
 
 Pose2 ToPose(const ob::State* s) {
@@ -646,7 +641,8 @@ class RoutePlanner::Impl {
     const std::vector<Vec2> corridor = reach_.PathFrom({start.x, start.y}, {goal.x, goal.y});
     if (corridor.empty()) {
       route.status = RouteStatus::kNoRoute;
-      route.reason = "no passage at least " + Fmt(footprint_.width + 2.0 * settings_.margin) +
+      route.reason = "no passage at least " +
+                     controller::FormatFixed(footprint_.width + 2.0 * settings_.margin, 2) +
                      " m wide (the footprint's width and the margin both sides) connects " +
                      FmtPose(start) + " and " + FmtPose(goal);
       return route;
@@ -767,11 +763,13 @@ class RoutePlanner::Impl {
       return std::string(which) + " " + FmtPose(pose) + " is outside the map";
     }
     const double c = grid_.FootprintClearance(pose, footprint_.length, footprint_.width);
-    return std::string(which) + " " + FmtPose(pose) + ": the " + Fmt(footprint_.length, 1) + " x " +
-           Fmt(footprint_.width, 1) + " m footprint " +
+    return std::string(which) + " " + FmtPose(pose) + ": the " +
+           controller::FormatFixed(footprint_.length, 1) + " x " +
+           controller::FormatFixed(footprint_.width, 1) + " m footprint " +
            (c <= 0.0 ? std::string("overlaps an obstacle")
-                     : "is " + Fmt(c) + " m from an obstacle, less than the margin " +
-                           Fmt(settings_.margin) + " m");
+                     : "is " + controller::FormatFixed(c, 2) +
+                           " m from an obstacle, less than the margin " +
+                           controller::FormatFixed(settings_.margin, 2) + " m");
   }
 
   void AddIfValid(const Pose2& pose) {

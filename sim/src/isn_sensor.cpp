@@ -7,15 +7,11 @@
 #include <stdexcept>
 #include <utility>
 
+#include "wardfleet/controller/checks.hpp"
+
 namespace wardfleet::sim {
 
 namespace {
-
-std::string Fmt(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 // First entry of the ray o + t d (t in [0, t_best)) into the prism base x [0, height]
 // (Cyrus-Beck); updates t_best when it hits nearer.
@@ -71,7 +67,8 @@ bool BoxesMeet(const Eigen::Vector2d& lo_a, const Eigen::Vector2d& hi_a,
 
 void IsnSensorSettings::Validate() const {
   auto bad = [](const std::string& field, double value, const std::string& want) {
-    throw std::invalid_argument("IsnSensorSettings: " + field + " = " + Fmt(value) + ": " + want);
+    throw std::invalid_argument("IsnSensorSettings: " + field + " = " +
+                                controller::FormatNumber(value) + ": " + want);
   };
   if (pixels_x < 1 || pixels_x > 2000) bad("pixels_x", pixels_x, "must be in [1, 2000]");
   if (pixels_y < 1 || pixels_y > 2000) bad("pixels_y", pixels_y, "must be in [1, 2000]");
@@ -134,8 +131,8 @@ IsnSensor::IsnSensor(const map::Facility& facility, const map::IsnMount& mount,
   }
   for (const double fov : {mount_.fov_x, mount_.fov_y}) {
     if (!(fov > 0.0 && fov < M_PI)) {
-      throw std::invalid_argument("IsnSensor: ISN '" + mount_.id + "' field of view " + Fmt(fov) +
-                                  " rad is outside (0, pi)");
+      throw std::invalid_argument("IsnSensor: ISN '" + mount_.id + "' field of view " +
+                                  controller::FormatNumber(fov) + " rad is outside (0, pi)");
     }
   }
   const double tx = std::tan(0.5 * mount_.fov_x), ty = std::tan(0.5 * mount_.fov_y);

@@ -15,17 +15,12 @@ using controller::Require;
 
 namespace {
 
-std::string Fmt(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
 // The firmware's range check of one command field; empty when fine.
 std::string CheckField(const char* name, double value, double limit) {
-  if (!std::isfinite(value)) return std::string(name) + " is " + Fmt(value);
+  if (!std::isfinite(value)) return std::string(name) + " is " + controller::FormatNumber(value);
   if (std::abs(value) > limit) {
-    return std::string(name) + " = " + Fmt(value) + " is beyond +-" + Fmt(limit);
+    return std::string(name) + " = " + controller::FormatNumber(value) + " is beyond +-" +
+           controller::FormatNumber(limit);
   }
   return {};
 }

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/yaml_reader.hpp"
 
@@ -28,7 +29,7 @@ namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 
-using map::yaml::Fmt;
+using controller::FormatNumber;
 using map::yaml::FmtPoint;
 using map::yaml::Item;
 using map::yaml::LineOf;
@@ -203,10 +204,10 @@ void Parser::CheckFillets(const Item& fillet_item, const ReferenceSpec& ref) con
     const double leg = (p[k + 1] - p[k]).norm();
     const double needed = tangent[k] + tangent[k + 1];
     if (needed <= leg * (1.0 + 1e-9)) continue;
-    std::string what = "reference.fillet_radius = " + Fmt(ref.fillet_radius) + " does not fit: ";
+    std::string what = "reference.fillet_radius = " + FormatNumber(ref.fillet_radius, 10) + " does not fit: ";
     auto corner = [&](std::size_t i) {
       return "the fillet at point " + std::to_string(i) + " " + FmtPoint(p[i]) + " (turn " +
-             Fmt(turn[i] / kDegToRad) + " deg) needs " + Fmt(tangent[i]) + " m";
+             FormatNumber(turn[i] / kDegToRad, 10) + " deg) needs " + FormatNumber(tangent[i], 10) + " m";
     };
     if (tangent[k] > 0.0 && tangent[k + 1] > 0.0) {
       what += corner(k) + " and " + corner(k + 1) + " of the leg between them";
@@ -214,7 +215,7 @@ void Parser::CheckFillets(const Item& fillet_item, const ReferenceSpec& ref) con
       what += corner(tangent[k] > 0.0 ? k : k + 1) + " of the leg from point " + std::to_string(k) +
               " to point " + std::to_string(k + 1);
     }
-    what += ", which is only " + Fmt(leg) + " m long";
+    what += ", which is only " + FormatNumber(leg, 10) + " m long";
     Fail(fillet_item.line, what);
   }
 }
@@ -305,9 +306,9 @@ void Parser::ParseStart(const MapReader& top, Scenario* s) const {
         *angle = deg * kDegToRad;
         const double lo = c.u_min[index], hi = c.u_max[index];
         if (*angle < lo - 1e-12 || *angle > hi + 1e-12) {
-          Fail(v->line, v->label + " = " + Fmt(deg) +
-                            " is outside the controller's steering limits [" + Fmt(lo / kDegToRad) +
-                            ", " + Fmt(hi / kDegToRad) + "] deg (controller.u_min/u_max, radians)");
+          Fail(v->line, v->label + " = " + FormatNumber(deg, 10) +
+                            " is outside the controller's steering limits [" + FormatNumber(lo / kDegToRad, 10) +
+                            ", " + FormatNumber(hi / kDegToRad, 10) + "] deg (controller.u_min/u_max, radians)");
         }
       }
     }
@@ -379,8 +380,8 @@ void Parser::ParseObstacles(const MapReader& top, Scenario* s) const {
     if (auto v = m.Get("disappear")) {
       spec.disappear_time = Number(*v);
       if (!(spec.disappear_time > spec.appear_time)) {
-        Fail(v->line, where + ": disappear (" + Fmt(spec.disappear_time) +
-                          " s) must be after appear (" + Fmt(spec.appear_time) + " s)");
+        Fail(v->line, where + ": disappear (" + FormatNumber(spec.disappear_time, 10) +
+                          " s) must be after appear (" + FormatNumber(spec.appear_time, 10) + " s)");
       }
     }
     s->obstacles.push_back(std::move(spec));

@@ -20,9 +20,7 @@ namespace wardfleet::map::yaml {
 
 using Vec2 = Eigen::Vector2d;
 
-/// "%.10g": how numbers appear in messages.
-std::string Fmt(double value);
-/// "(x, y)".
+/// "(x, y)", each as messages write numbers (controller::FormatNumber with 10 digits).
 std::string FmtPoint(const Vec2& p);
 /// Levenshtein distance, for "did you mean" hints.
 std::size_t EditDistance(std::string_view a, std::string_view b);
