@@ -9,6 +9,7 @@ wardfleet_module(controller
     src/mpc.cpp
     src/obstacle.cpp
     src/path_tracker.cpp
+    src/robot_catalogue.cpp
     src/qp_solver.cpp
     src/settings.cpp
     src/turn_in_place.cpp

@@ -18,6 +18,7 @@ wardfleet_tests(controller
   SOURCES
     controller/apf_test.cpp
     controller/candidates_test.cpp
+    controller/checks_test.cpp
     controller/dock_test.cpp
     controller/geometry_test.cpp
     controller/model_test.cpp

@@ -64,6 +64,12 @@ Pose2 Interpolate(const Pose2& a, const Pose2& b, double t) {
 
 }  // namespace
 
+Footprint Footprint::Of(controller::RobotKind kind) {
+  const controller::RobotSpec& spec = controller::Spec(kind);
+  return {spec.geometry.length, spec.geometry.width, spec.head_first, spec.geometry.l_f,
+          spec.geometry.l_r};
+}
+
 void SeedOmpl(std::uint32_t seed) { ompl::RNG::setSeed(seed); }
 
 const char* ToString(RouteStatus status) {

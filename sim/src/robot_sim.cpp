@@ -32,14 +32,6 @@ const Command& Newest(std::span<const Command> batch) {
 
 }  // namespace
 
-std::string_view ToString(RobotKind kind) { return kind == RobotKind::kBed ? "bed" : "cart"; }
-
-RobotKind ParseRobotKind(std::string_view text) {
-  if (text == "bed") return RobotKind::kBed;
-  if (text == "cart") return RobotKind::kCart;
-  throw std::invalid_argument("unknown robot kind '" + std::string(text) + "' (bed or cart)");
-}
-
 std::string_view ToString(Mode mode) {
   switch (mode) {
     case Mode::kIdle:
@@ -59,20 +51,14 @@ std::optional<Mode> ParseMode(std::string_view text) {
   return std::nullopt;
 }
 
-RobotParams RobotParams::Bed() { return RobotParams{}; }
-
-RobotParams RobotParams::Cart() {
+RobotParams RobotParams::Of(RobotKind kind) {
+  const controller::RobotSpec& spec = controller::Spec(kind);
   RobotParams p;
-  p.kind = RobotKind::kCart;
-  p.geometry.length = 1.2;
-  p.geometry.width = 0.7;
-  p.geometry.l_f = 0.45;
-  p.geometry.l_r = 0.45;
-  p.emergency_deceleration = 2.0;
+  p.kind = kind;
+  p.geometry = spec.geometry;
+  p.emergency_deceleration = spec.emergency_deceleration;
   return p;
 }
-
-RobotParams RobotParams::Of(RobotKind kind) { return kind == RobotKind::kBed ? Bed() : Cart(); }
 
 void RobotParams::Validate() const {
   constexpr const char* kOwner = "RobotParams";

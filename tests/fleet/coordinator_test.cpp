@@ -45,6 +45,21 @@ TEST(RobotModel, BedsAndCartsHaveTheDocumentedGeometry) {
   EXPECT_DOUBLE_EQ(cart.geometry.width, 0.7);
   EXPECT_DOUBLE_EQ(cart.geometry.l_r, 0.45);
   EXPECT_TRUE(cart.footprint().head_first);  // planned head first too (docs/fleet.md)
+  // Each the catalogue's, as the planner's footprint is.
+  for (const RobotKind kind : {RobotKind::kBed, RobotKind::kCart}) {
+    const RobotModel m = RobotModel::Of(kind);
+    const controller::RobotSpec& spec = controller::Spec(kind);
+    const planner::Footprint planned = planner::Footprint::Of(kind);
+    EXPECT_EQ(m.kind, kind);
+    EXPECT_DOUBLE_EQ(m.emergency_deceleration, spec.emergency_deceleration);
+    for (const planner::Footprint& f : {m.footprint(), planned}) {
+      EXPECT_DOUBLE_EQ(f.length, spec.geometry.length) << ToString(kind);
+      EXPECT_DOUBLE_EQ(f.width, spec.geometry.width) << ToString(kind);
+      EXPECT_DOUBLE_EQ(f.l_f, spec.geometry.l_f) << ToString(kind);
+      EXPECT_DOUBLE_EQ(f.l_r, spec.geometry.l_r) << ToString(kind);
+      EXPECT_EQ(f.head_first, spec.head_first) << ToString(kind);
+    }
+  }
   EXPECT_EQ(ParseRobotKind("cart"), RobotKind::kCart);
   try {
     ParseRobotKind("wheelchair");

@@ -34,6 +34,21 @@ double DriveUpTo(SimRobot& robot, double speed, std::uint64_t* seq, double* t) {
   return 0.5 * (robot.v_f() + robot.v_r());
 }
 
+// The simulated robot is the catalogue's (controller/robot_catalogue.hpp), with firmware defaults.
+TEST(RobotParamsTest, GeometryAndBrakingAreTheCatalogues) {
+  for (const RobotKind kind : {RobotKind::kBed, RobotKind::kCart}) {
+    const RobotParams p = RobotParams::Of(kind);
+    const controller::RobotSpec& spec = controller::Spec(kind);
+    EXPECT_EQ(p.kind, kind);
+    EXPECT_DOUBLE_EQ(p.geometry.length, spec.geometry.length) << ToString(kind);
+    EXPECT_DOUBLE_EQ(p.geometry.width, spec.geometry.width) << ToString(kind);
+    EXPECT_DOUBLE_EQ(p.geometry.l_f, spec.geometry.l_f) << ToString(kind);
+    EXPECT_DOUBLE_EQ(p.geometry.l_r, spec.geometry.l_r) << ToString(kind);
+    EXPECT_DOUBLE_EQ(p.emergency_deceleration, spec.emergency_deceleration) << ToString(kind);
+    EXPECT_NO_THROW(p.Validate());
+  }
+}
+
 TEST(Firmware, WatchdogBrakesWithin04SecondsAndStopsWithinTheEmergencyDistance) {
   for (const RobotParams& params : {Quiet(RobotParams::Bed()), Quiet(RobotParams::Cart())}) {
     SimRobot robot("robot_1", params, {0.0, 0.0, 0.0}, 12.5, 1);

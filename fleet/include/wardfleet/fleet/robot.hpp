@@ -5,16 +5,16 @@
 #include <string>
 #include <string_view>
 
+#include "wardfleet/controller/robot_catalogue.hpp"
 #include "wardfleet/controller/settings.hpp"
 #include "wardfleet/planner/planner.hpp"
 
 namespace wardfleet::fleet {
 
-enum class RobotKind { kBed, kCart };
-
-const char* ToString(RobotKind kind);
-/// Parses "bed" or "cart"; throws std::invalid_argument naming the text otherwise.
-RobotKind ParseRobotKind(std::string_view text);
+// The kinds are the catalogue's (controller/robot_catalogue.hpp).
+using controller::ParseRobotKind;
+using controller::RobotKind;
+using controller::ToString;
 
 /// A robot's geometry and the limits the fleet needs to know about it.
 struct RobotModel {
@@ -24,13 +24,13 @@ struct RobotModel {
   /// comfort limit u_max).
   double emergency_deceleration = 1.5;
 
-  /// The paper's bed: 2.6 m x 1.0 m, l_f = l_r = 1.2 m, emergency braking at 1.5 m/s^2.
-  static RobotModel Bed();
-  /// A material cart: 1.2 m x 0.7 m, l_f = l_r = 0.45 m, emergency braking at 2.0 m/s^2.
-  static RobotModel Cart();
-  static RobotModel Of(RobotKind kind) { return kind == RobotKind::kBed ? Bed() : Cart(); }
+  /// The catalogue's robot of `kind` (controller::Spec).
+  static RobotModel Of(RobotKind kind);
+  static RobotModel Bed() { return Of(RobotKind::kBed); }
+  static RobotModel Cart() { return Of(RobotKind::kCart); }
 
-  /// The planner's footprint: the same rectangle, head first for both kinds (docs/fleet.md).
+  /// The planner's footprint: the same rectangle, head first as the catalogue says (both kinds,
+  /// docs/fleet.md).
   planner::Footprint footprint() const;
   /// m; half the footprint's diagonal.
   double circumradius() const;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "wardfleet/controller/geometry.hpp"
+#include "wardfleet/controller/robot_catalogue.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/grid.hpp"
 
@@ -32,10 +33,11 @@ struct Footprint {
   double l_f = 1.2;
   double l_r = 1.2;
 
-  /// The paper's bed: 2.6 m x 1.0 m, l_f = l_r = 1.2 m, head first.
-  static Footprint Bed() { return {2.6, 1.0, true, 1.2, 1.2}; }
-  /// A material cart: 1.2 m x 0.7 m, l_f = l_r = 0.45 m; may crab sideways.
-  static Footprint Cart() { return {1.2, 0.7, false, 0.45, 0.45}; }
+  /// The catalogue's robot of `kind` (controller/robot_catalogue.hpp): its rectangle, its drive
+  /// modules and whether it plans head first.
+  static Footprint Of(controller::RobotKind kind);
+  static Footprint Bed() { return Of(controller::RobotKind::kBed); }
+  static Footprint Cart() { return Of(controller::RobotKind::kCart); }
 };
 
 struct PlannerSettings {

@@ -15,17 +15,17 @@
 #include <vector>
 
 #include "wardfleet/controller/geometry.hpp"
+#include "wardfleet/controller/robot_catalogue.hpp"
 #include "wardfleet/controller/settings.hpp"
 #include "wardfleet/controller/types.hpp"
 #include "wardfleet/map/facility.hpp"
 
 namespace wardfleet::sim {
 
-enum class RobotKind { kBed, kCart };
-/// "bed", "cart".
-std::string_view ToString(RobotKind kind);
-/// The inverse of ToString; throws std::invalid_argument naming the text otherwise.
-RobotKind ParseRobotKind(std::string_view text);
+// The kinds are the catalogue's (controller/robot_catalogue.hpp).
+using controller::ParseRobotKind;
+using controller::RobotKind;
+using controller::ToString;
 
 /// What the firmware is doing (a subset of the IDL's RobotMode).
 enum class Mode { kIdle, kDriving, kWatchdogBraking };
@@ -52,11 +52,11 @@ struct RobotParams {
   double watchdog_timeout = 0.3;           ///< s, > 0: brake this long after the last valid command
   std::uint32_t max_valid_for_ms = 10000;  ///< a command's valid_for_ms in [1, this], else rejected
 
-  /// A motorised bed: 2.6 x 1.0 m, l_f = l_r = 1.2 m, emergency deceleration 1.5 m/s^2.
-  static RobotParams Bed();
-  /// A material cart: 1.2 x 0.7 m, l_f = l_r = 0.45 m, emergency deceleration 2.0 m/s^2.
-  static RobotParams Cart();
+  /// The catalogue's robot of `kind` (controller::Spec: geometry and emergency braking) with
+  /// this struct's firmware defaults.
   static RobotParams Of(RobotKind kind);
+  static RobotParams Bed() { return Of(RobotKind::kBed); }
+  static RobotParams Cart() { return Of(RobotKind::kCart); }
   /// Throws std::invalid_argument naming the field and value.
   void Validate() const;
 };
