@@ -12,5 +12,6 @@ wardfleet_module(controller
     src/robot_catalogue.cpp
     src/qp_solver.cpp
     src/settings.cpp
+    src/speed_limit.cpp
     src/turn_in_place.cpp
   LIBRARIES Eigen3::Eigen)

@@ -24,6 +24,8 @@ wardfleet_module(map
     src/clearance.cpp
     src/facility.cpp
     src/grid.cpp
+    src/isn_health.cpp
+    src/localisation.cpp
     src/tracker.cpp
     src/world_map.cpp
     src/yaml_reader.cpp

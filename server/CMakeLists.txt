@@ -7,13 +7,8 @@ wardfleet_module(server
     src/sim_command.cpp
     src/simulate_command.cpp
     src/validation.cpp
-    src/localisation.cpp
-    src/heading_probe.cpp
     src/stuck_watch.cpp
-    src/delay.cpp
-    src/isn_health.cpp
     src/progress.cpp
-    src/speed_limit.cpp
     src/run_stats.cpp
     src/worker_pool.cpp
     src/fleet_cli.cpp

@@ -27,6 +27,7 @@ wardfleet_tests(controller
     controller/path_tracker_test.cpp
     controller/qp_solver_test.cpp
     controller/settings_test.cpp
+    controller/speed_limit_test.cpp
     controller/turn_in_place_test.cpp
   LIBRARIES wardfleet::controller PkgConfig::IPOPT)
 
@@ -35,6 +36,8 @@ wardfleet_tests(map
     map/assignment_test.cpp
     map/facility_test.cpp
     map/grid_test.cpp
+    map/isn_health_test.cpp
+    map/localisation_test.cpp
     map/tracker_test.cpp
     map/world_map_test.cpp
   LIBRARIES wardfleet::map wardfleet::sim)
@@ -49,7 +52,9 @@ wardfleet_tests(fleet
   SOURCES
     fleet/allocation_test.cpp
     fleet/coordinator_test.cpp
+    fleet/delay_test.cpp
     fleet/fleet_test.cpp
+    fleet/heading_probe_test.cpp
     fleet/job_manager_test.cpp
     fleet/job_store_test.cpp
     fleet/job_test.cpp
@@ -89,15 +94,11 @@ wardfleet_tests(server
   LIBRARIES wardfleet::server nlohmann_json::nlohmann_json)
 add_dependencies(tests_server wardfleet)
 
-# server/'s deterministic pieces (no DDS, no clock): validation, localisation, delay, ISN health.
+# server/'s deterministic pieces (no DDS, no clock): message validation, the stuck watch, progress.
 wardfleet_tests(server_units
   SOURCES
     server/validation_test.cpp
-    server/localisation_test.cpp
-    server/heading_probe_test.cpp
     server/stuck_watch_test.cpp
-    server/delay_test.cpp
-    server/isn_health_test.cpp
     server/progress_test.cpp
   LIBRARIES wardfleet::server)
 

@@ -47,18 +47,31 @@
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/proto/dds.hpp"
-#include "wardfleet/server/delay.hpp"
-#include "wardfleet/server/heading_probe.hpp"
-#include "wardfleet/server/isn_health.hpp"
-#include "wardfleet/server/localisation.hpp"
+#include "wardfleet/fleet/delay.hpp"
+#include "wardfleet/fleet/heading_probe.hpp"
+#include "wardfleet/map/isn_health.hpp"
+#include "wardfleet/map/localisation.hpp"
 #include "wardfleet/server/run_stats.hpp"
-#include "wardfleet/server/speed_limit.hpp"
+#include "wardfleet/controller/speed_limit.hpp"
 #include "wardfleet/server/stuck_watch.hpp"
 #include "wardfleet/server/validation.hpp"
 #include "wardfleet/sim/json_output.hpp"
 #include "worker_pool.hpp"
 
 namespace wardfleet::server {
+
+// The deterministic parts of serving, in the core (docs/server.md).
+using controller::LimitSpeed;
+using fleet::DelayEstimator;
+using fleet::HeadingProbe;
+using fleet::HeadingProbeSettings;
+using map::ClockOffset;
+using map::IsnChange;
+using map::IsnHealth;
+using map::PoseEstimate;
+using map::PredictForward;
+using map::RobotLocaliser;
+using map::WheelState;
 
 namespace {
 

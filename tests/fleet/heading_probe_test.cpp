@@ -1,8 +1,8 @@
-// The heading probe (server/src/heading_probe.cpp): a robot whose heading the localiser cannot
+// The heading probe (fleet/src/heading_probe.cpp): a robot whose heading the localiser cannot
 // tell from its opposite moves a few centimetres along its axis, and the localiser's detections
 // resolve it.
 
-#include "wardfleet/server/heading_probe.hpp"
+#include "wardfleet/fleet/heading_probe.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,8 +12,13 @@
 
 #include "wardfleet/controller/model.hpp"
 
-namespace wardfleet::server {
+namespace wardfleet::fleet {
 namespace {
+
+using controller::Vec2;
+using map::PoseEstimate;
+using map::RobotLocaliser;
+using map::WheelState;
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kPeriod = 0.1;
@@ -175,4 +180,4 @@ TEST(HeadingProbe, AHeadingFromThePlaceItStandsAtIsNotAmbiguous) {
 }
 
 }  // namespace
-}  // namespace wardfleet::server
+}  // namespace wardfleet::fleet

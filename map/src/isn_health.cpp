@@ -1,9 +1,9 @@
-#include "wardfleet/server/isn_health.hpp"
+#include "wardfleet/map/isn_health.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
-namespace wardfleet::server {
+namespace wardfleet::map {
 
 IsnHealth::IsnHealth(const map::Facility& facility, double start, double silence_timeout)
     : silence_timeout_(silence_timeout) {
@@ -86,4 +86,4 @@ double IsnHealth::SpeedLimit(const Vec2& position, std::span<const Vec2> route_w
   return std::numeric_limits<double>::infinity();
 }
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::map

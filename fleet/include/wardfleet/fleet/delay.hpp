@@ -21,7 +21,7 @@
 #include <map>
 #include <optional>
 
-namespace wardfleet::server {
+namespace wardfleet::fleet {
 
 class DelayEstimator {
  public:
@@ -50,4 +50,4 @@ class DelayEstimator {
   long total_ = 0;
 };
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::fleet

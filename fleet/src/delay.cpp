@@ -1,11 +1,11 @@
-#include "wardfleet/server/delay.hpp"
+#include "wardfleet/fleet/delay.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
 
-namespace wardfleet::server {
+namespace wardfleet::fleet {
 
 DelayEstimator::DelayEstimator(std::size_t window, std::size_t remembered)
     : window_(window), remembered_(remembered) {
@@ -43,4 +43,4 @@ std::optional<double> DelayEstimator::delay() const {
   return 0.5 * (lower + upper);
 }
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::fleet

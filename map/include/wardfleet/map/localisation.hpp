@@ -27,7 +27,7 @@
 #include "wardfleet/controller/settings.hpp"
 #include "wardfleet/controller/types.hpp"
 
-namespace wardfleet::server {
+namespace wardfleet::map {
 
 using controller::Pose2;
 using controller::Vec2;
@@ -180,4 +180,4 @@ controller::State PredictForward(const controller::VehicleGeometry& geometry,
                                  const controller::State& start, const controller::Input& in_force,
                                  double dt, double v_min, double v_max);
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::map

@@ -1,12 +1,12 @@
-// The command delay from odometry echoes (server/src/delay.cpp).
+// The command delay from odometry echoes (fleet/src/delay.cpp).
 
-#include "wardfleet/server/delay.hpp"
+#include "wardfleet/fleet/delay.hpp"
 
 #include <gtest/gtest.h>
 
 #include <random>
 
-namespace wardfleet::server {
+namespace wardfleet::fleet {
 namespace {
 
 TEST(Delay, RecoversASymmetricOneWayDelayWithUnsyncedClocks) {
@@ -61,4 +61,4 @@ TEST(Delay, UnknownOrForgottenOrOldSeqsGiveNoSample) {
 }
 
 }  // namespace
-}  // namespace wardfleet::server
+}  // namespace wardfleet::fleet

@@ -1,7 +1,7 @@
-// Per-robot localisation (server/src/localisation.cpp): detections (3 cm noise, pi-ambiguous box
+// Per-robot localisation (map/src/localisation.cpp): detections (3 cm noise, pi-ambiguous box
 // heading) fused with wheel odometry through the rigid-body model; and the prediction forward.
 
-#include "wardfleet/server/localisation.hpp"
+#include "wardfleet/map/localisation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 
 #include "wardfleet/controller/model.hpp"
 
-namespace wardfleet::server {
+namespace wardfleet::map {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
@@ -187,4 +187,4 @@ TEST(PredictForward, MatchesTheModelAndHoldsTheSpeedLimits) {
 }
 
 }  // namespace
-}  // namespace wardfleet::server
+}  // namespace wardfleet::map

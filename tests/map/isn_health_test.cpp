@@ -1,7 +1,6 @@
-// ISN silence and the blind area (server/src/isn_health.cpp), and the speed limit applied to a
-// command (server/src/speed_limit.cpp).
+// ISN silence and the blind area (map/src/isn_health.cpp).
 
-#include "wardfleet/server/isn_health.hpp"
+#include "wardfleet/map/isn_health.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,9 +8,8 @@
 #include <limits>
 
 #include "wardfleet/map/facility.hpp"
-#include "wardfleet/server/speed_limit.hpp"
 
-namespace wardfleet::server {
+namespace wardfleet::map {
 namespace {
 
 const map::Facility& Ward() { return map::DefaultFacility(); }
@@ -87,22 +85,5 @@ TEST(IsnHealth, BlindWhereOnlySilentIsnsSeeAndSlowThere) {
   EXPECT_THROW(IsnHealth(Ward(), 0.0, 0.0), std::invalid_argument);
 }
 
-TEST(SpeedLimit, BoundsTheWheelAccelerations) {
-  controller::State x;
-  x << 0, 0, 0, 1.0, 0.2;
-  controller::Input u;
-  u << 0.5, 0.5, 0.1, -0.1;
-  // v_f = 1.0 over a 0.3 limit: braking, but at most 1.5 m/s^2; v_r = 0.2 may reach 0.3 in 0.1 s.
-  const controller::Input out = LimitSpeed(u, x, 0.3, 0.1, 1.5);
-  EXPECT_DOUBLE_EQ(out(0), -1.5);
-  EXPECT_DOUBLE_EQ(out(1), 0.5);
-  x(4) = 0.28;  // now 0.5 m/s^2 would overshoot: (0.3 - 0.28) / 0.1 = 0.2 m/s^2
-  EXPECT_NEAR(LimitSpeed(u, x, 0.3, 0.1, 1.5)(1), 0.2, 1e-12);
-  EXPECT_DOUBLE_EQ(out(2), 0.1);
-  EXPECT_DOUBLE_EQ(out(3), -0.1);
-  const controller::Input same = LimitSpeed(u, x, std::numeric_limits<double>::infinity(), 0.1, 1.5);
-  EXPECT_EQ(same, u);
-}
-
 }  // namespace
-}  // namespace wardfleet::server
+}  // namespace wardfleet::map

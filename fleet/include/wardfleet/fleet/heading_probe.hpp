@@ -12,9 +12,9 @@
 
 #include "wardfleet/controller/geometry.hpp"
 #include "wardfleet/controller/types.hpp"
-#include "wardfleet/server/localisation.hpp"
+#include "wardfleet/map/localisation.hpp"
 
-namespace wardfleet::server {
+namespace wardfleet::fleet {
 
 struct HeadingProbeSettings {
   double distance = 0.15;       ///< m the robot moves along its axis; (0, 0.5]
@@ -49,7 +49,7 @@ class HeadingProbe {
   /// The command for the period [t, t + period): `wheels` the measured speeds now, `clear`
   /// whether ProbeSweep is clear now. Once moving it goes on (the sweep was clear for the whole
   /// move when it began) unless `clear` turns false, when it brakes and waits again.
-  controller::Input Command(double t, double period, const WheelState& wheels, bool clear);
+  controller::Input Command(double t, double period, const map::WheelState& wheels, bool clear);
 
   Phase phase() const { return phase_; }
   bool finished() const { return phase_ == Phase::kDone || phase_ == Phase::kGaveUp; }
@@ -65,4 +65,4 @@ class HeadingProbe {
 
 const char* ToString(HeadingProbe::Phase phase);
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::fleet

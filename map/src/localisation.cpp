@@ -1,4 +1,4 @@
-#include "wardfleet/server/localisation.hpp"
+#include "wardfleet/map/localisation.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -11,7 +11,7 @@
 #include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/model.hpp"
 
-namespace wardfleet::server {
+namespace wardfleet::map {
 
 using controller::Require;
 
@@ -311,4 +311,4 @@ controller::State PredictForward(const controller::VehicleGeometry& geometry,
   return x;
 }
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::map

@@ -9,7 +9,7 @@
 
 #include "wardfleet/controller/types.hpp"
 
-namespace wardfleet::server {
+namespace wardfleet::controller {
 
 /// `u` with a_f and a_r bounded so that |v_f|, |v_r| of `x` reach at most `v_limit` after `dt`
 /// seconds; unchanged when v_limit is +infinity. `max_deceleration` > 0 (m/s^2) bounds the
@@ -17,4 +17,4 @@ namespace wardfleet::server {
 controller::Input LimitSpeed(const controller::Input& u, const controller::State& x, double v_limit,
                              double dt, double max_deceleration);
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::controller

@@ -17,7 +17,7 @@
 
 #include "wardfleet/map/facility.hpp"
 
-namespace wardfleet::server {
+namespace wardfleet::map {
 
 using controller::Vec2;
 
@@ -67,4 +67,4 @@ class IsnHealth {
   std::map<std::string, Isn> isns_;
 };
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::map

@@ -1,9 +1,9 @@
-#include "wardfleet/server/speed_limit.hpp"
+#include "wardfleet/controller/speed_limit.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace wardfleet::server {
+namespace wardfleet::controller {
 
 controller::Input LimitSpeed(const controller::Input& u, const controller::State& x, double v_limit,
                              double dt, double max_deceleration) {
@@ -20,4 +20,4 @@ controller::Input LimitSpeed(const controller::Input& u, const controller::State
   return out;
 }
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::controller

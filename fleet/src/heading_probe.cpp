@@ -1,4 +1,4 @@
-#include "wardfleet/server/heading_probe.hpp"
+#include "wardfleet/fleet/heading_probe.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include "wardfleet/controller/checks.hpp"
 
-namespace wardfleet::server {
+namespace wardfleet::fleet {
 
 using controller::Require;
 namespace {
@@ -42,7 +42,7 @@ HeadingProbe::HeadingProbe(double t_start, HeadingProbeSettings settings)
   s_.Validate();
 }
 
-controller::Input HeadingProbe::Command(double t, double period, const WheelState& wheels,
+controller::Input HeadingProbe::Command(double t, double period, const map::WheelState& wheels,
                                         bool clear) {
   controller::Input u = controller::Input::Zero();  // wheels straight
   double target = 0.0;                              // m/s, both wheels
@@ -90,4 +90,4 @@ const char* ToString(HeadingProbe::Phase phase) {
   return "?";
 }
 
-}  // namespace wardfleet::server
+}  // namespace wardfleet::fleet
