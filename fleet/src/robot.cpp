@@ -19,6 +19,8 @@ planner::Footprint RobotModel::footprint() const {
                             geometry.l_f, geometry.l_r};
 }
 
-double RobotModel::circumradius() const { return 0.5 * std::hypot(geometry.length, geometry.width); }
+double RobotModel::circumradius() const {
+  return 0.5 * std::hypot(geometry.length, geometry.width);
+}
 
 }  // namespace wardfleet::fleet

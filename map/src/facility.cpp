@@ -414,23 +414,24 @@ void Parser::ParseDoors(const MapReader& top, Facility* f) const {
     const Wall& wall = f->walls[site->wall];
     const double half = 0.5 * wall.thickness;
     if (site->distance > half + 1e-6) {
-      Fail(position.line, where + " at " + FmtPoint(door.position) +
-                              " is on no wall: the nearest, " +
-                              WallSegmentName(wall, site->segment) + ", is " + FormatNumber(site->distance, 10) +
-                              " m from it (a door must lie within half the wall's thickness, " +
-                              FormatNumber(half, 10) + " m, of the wall's centre line)");
+      Fail(position.line,
+           where + " at " + FmtPoint(door.position) + " is on no wall: the nearest, " +
+               WallSegmentName(wall, site->segment) + ", is " + FormatNumber(site->distance, 10) +
+               " m from it (a door must lie within half the wall's thickness, " +
+               FormatNumber(half, 10) + " m, of the wall's centre line)");
     }
     if (door.width > site->length + 1e-6) {
-      Fail(position.line, where + " is " + FormatNumber(door.width, 10) + " m wide, wider than the " +
-                              FormatNumber(site->length, 10) + " m long " +
-                              WallSegmentName(wall, site->segment) + " it is in");
+      Fail(position.line, where + " is " + FormatNumber(door.width, 10) +
+                              " m wide, wider than the " + FormatNumber(site->length, 10) +
+                              " m long " + WallSegmentName(wall, site->segment) + " it is in");
     }
     const double from = site->along - 0.5 * door.width;
     const double to = site->along + 0.5 * door.width;
     if (from < -1e-6 || to > site->length + 1e-6) {
       Fail(position.line, where + " at " + FmtPoint(door.position) + " does not fit in " +
-                              WallSegmentName(wall, site->segment) + ": its " + FormatNumber(door.width, 10) +
-                              " m opening runs from " + FormatNumber(from, 10) + " to " + FormatNumber(to, 10) +
+                              WallSegmentName(wall, site->segment) + ": its " +
+                              FormatNumber(door.width, 10) + " m opening runs from " +
+                              FormatNumber(from, 10) + " to " + FormatNumber(to, 10) +
                               " m along the " + FormatNumber(site->length, 10) + " m segment");
     }
     for (const Gap& g : gaps) {
@@ -606,8 +607,10 @@ void Parser::ParsePlaces(const MapReader& top, Facility* f) const {
       }
       const double d = (q - p).norm();
       if (d < 0.1 || d > kMaxApproach) {
-        Fail(v->line, where + ": approach " + FmtPoint(q) + " is " + FormatNumber(std::round(d * 100.0) / 100.0, 10) +
-                          " m from the place (expected 0.1 to " + FormatNumber(kMaxApproach, 10) + " m)");
+        Fail(v->line, where + ": approach " + FmtPoint(q) + " is " +
+                          FormatNumber(std::round(d * 100.0) / 100.0, 10) +
+                          " m from the place (expected 0.1 to " + FormatNumber(kMaxApproach, 10) +
+                          " m)");
       }
       place.approach = q;
     }
@@ -639,8 +642,8 @@ void Parser::ParseIsns(const MapReader& top, Facility* f) const {
       Fail(position.line, where + " at " + FmtPoint(xy) + " is outside the floor outline");
     }
     if (!(isn.position.z() > 0.0)) {
-      Fail(position.line,
-           where + ": mounting height (position z) must be > 0, got " + FormatNumber(isn.position.z(), 10));
+      Fail(position.line, where + ": mounting height (position z) must be > 0, got " +
+                              FormatNumber(isn.position.z(), 10));
     }
     if (auto v = m.Get("yaw_deg")) isn.yaw = Number(*v) * kDegToRad;
     for (auto [key, field] :
@@ -674,10 +677,11 @@ Facility Parser::Parse(const YAML::Node& root) const {
   if (auto v = top.Get("band_min")) f.band_min = NonNegative(*v);
   if (auto v = top.Get("band_max")) {
     f.band_max = Number(*v);
-    Require(f.band_max > f.band_min, *v, f.band_max, "> band_min (" + FormatNumber(f.band_min, 10) + " m)");
+    Require(f.band_max > f.band_min, *v, f.band_max,
+            "> band_min (" + FormatNumber(f.band_min, 10) + " m)");
   } else if (!(f.band_max > f.band_min)) {
-    Fail(top.KeyLine("band_min"),
-         "band_min must be < band_max (" + FormatNumber(f.band_max, 10) + " m), got " + FormatNumber(f.band_min, 10));
+    Fail(top.KeyLine("band_min"), "band_min must be < band_max (" + FormatNumber(f.band_max, 10) +
+                                      " m), got " + FormatNumber(f.band_min, 10));
   }
   f.outline = Polygon(top.Require("outline"), "outline");
   ParseWalls(top, &f);
@@ -716,7 +720,6 @@ std::string LowerCase(std::string_view s) {
 std::size_t EditDistanceIgnoringCase(std::string_view a, std::string_view b) {
   return yaml::EditDistance(LowerCase(a), LowerCase(b));
 }
-
 
 }  // namespace
 
@@ -779,8 +782,9 @@ std::vector<Vec2> IsnMount::FloorCoverage(double z) const {
 }
 
 bool Facility::SeenByIsn(const Vec2& p) const {
-  return std::any_of(isns.begin(), isns.end(),
-                     [&](const IsnMount& isn) { return isn.Sees(Eigen::Vector3d(p.x(), p.y(), 0.0)); });
+  return std::any_of(isns.begin(), isns.end(), [&](const IsnMount& isn) {
+    return isn.Sees(Eigen::Vector3d(p.x(), p.y(), 0.0));
+  });
 }
 
 bool IsnMount::Sees(const Eigen::Vector3d& point) const {

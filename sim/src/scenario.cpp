@@ -204,10 +204,12 @@ void Parser::CheckFillets(const Item& fillet_item, const ReferenceSpec& ref) con
     const double leg = (p[k + 1] - p[k]).norm();
     const double needed = tangent[k] + tangent[k + 1];
     if (needed <= leg * (1.0 + 1e-9)) continue;
-    std::string what = "reference.fillet_radius = " + FormatNumber(ref.fillet_radius, 10) + " does not fit: ";
+    std::string what =
+        "reference.fillet_radius = " + FormatNumber(ref.fillet_radius, 10) + " does not fit: ";
     auto corner = [&](std::size_t i) {
       return "the fillet at point " + std::to_string(i) + " " + FmtPoint(p[i]) + " (turn " +
-             FormatNumber(turn[i] / kDegToRad, 10) + " deg) needs " + FormatNumber(tangent[i], 10) + " m";
+             FormatNumber(turn[i] / kDegToRad, 10) + " deg) needs " + FormatNumber(tangent[i], 10) +
+             " m";
     };
     if (tangent[k] > 0.0 && tangent[k + 1] > 0.0) {
       what += corner(k) + " and " + corner(k + 1) + " of the leg between them";
@@ -307,8 +309,10 @@ void Parser::ParseStart(const MapReader& top, Scenario* s) const {
         const double lo = c.u_min[index], hi = c.u_max[index];
         if (*angle < lo - 1e-12 || *angle > hi + 1e-12) {
           Fail(v->line, v->label + " = " + FormatNumber(deg, 10) +
-                            " is outside the controller's steering limits [" + FormatNumber(lo / kDegToRad, 10) +
-                            ", " + FormatNumber(hi / kDegToRad, 10) + "] deg (controller.u_min/u_max, radians)");
+                            " is outside the controller's steering limits [" +
+                            FormatNumber(lo / kDegToRad, 10) + ", " +
+                            FormatNumber(hi / kDegToRad, 10) +
+                            "] deg (controller.u_min/u_max, radians)");
         }
       }
     }
@@ -381,13 +385,13 @@ void Parser::ParseObstacles(const MapReader& top, Scenario* s) const {
       spec.disappear_time = Number(*v);
       if (!(spec.disappear_time > spec.appear_time)) {
         Fail(v->line, where + ": disappear (" + FormatNumber(spec.disappear_time, 10) +
-                          " s) must be after appear (" + FormatNumber(spec.appear_time, 10) + " s)");
+                          " s) must be after appear (" + FormatNumber(spec.appear_time, 10) +
+                          " s)");
       }
     }
     s->obstacles.push_back(std::move(spec));
   }
 }
-
 
 controller::Pose2 Parser::PlaceOrPose(const Item& item, const map::Facility& facility,
                                       std::string* place) const {
@@ -427,8 +431,8 @@ void Parser::ParseFleet(const MapReader& top, Scenario* s) const {
     }
   }
   try {
-    facility = s->facility_path.empty() ? map::DefaultFacility()
-                                        : map::LoadFacility(s->facility_path);
+    facility =
+        s->facility_path.empty() ? map::DefaultFacility() : map::LoadFacility(s->facility_path);
   } catch (const std::invalid_argument& e) {
     Fail(top.KeyLine("facility"), std::string("facility: ") + e.what());
   }

@@ -184,7 +184,7 @@ const char* ToString(Activity activity);
 /// and the first that takes the robot makes its command.
 enum class CommandSource {
   kDock,         ///< the straight moves out of and into a place's approach (controller::Dock)
-  kHold,         ///< not driving (idle, arrived, no route, yielding at a stop): brakes, steering held
+  kHold,         ///< not driving (idle, arrived, no route, stopped to yield): brakes, steering held
   kTurnInPlace,  ///< a turn in place on the route, or holding still until it may make it
   kTracker,      ///< a tight stretch: the route exactly (controller::PathTracker)
   kMpc,          ///< the APF-augmented linear MPC, the paper's controller

@@ -436,9 +436,9 @@ class JobManager {
   /// robots standing near it, as footprints.
   std::vector<controller::ConvexPolygon> WaitSweep(const ManagedRobot& r,
                                                    const SectionChain& chain) const;
-  /// A wait pose for its next chain that keeps section_use.wait_repick_gain farther from WaitSweep than where
-  /// it stands (clearances capped as WaitPose's) and is worth the move; nullopt: it waits where
-  /// it is.
+  /// A wait pose for its next chain that keeps section_use.wait_repick_gain farther from WaitSweep
+  /// than where it stands (clearances capped as WaitPose's) and is worth the move; nullopt: it
+  /// waits where it is.
   std::optional<controller::Pose2> BetterWaitPose(const ManagedRobot& r) const;
   /// WaitPose for the chain the robot asks for next (its keep-out areas and stop point).
   std::optional<controller::Pose2> ChainWaitPose(const ManagedRobot& r,
