@@ -263,10 +263,11 @@ void RunCrossing(const std::string& name, int domain, int people) {
   ward.StartServe(kCrossingGoals);
   ward.StartSim(kCrossingRobots, people);
   // 360 s (the e2e tests' ctest timeout is 420 s, tests/CMakeLists.txt): the robots give way to
-  // each other at the junction and slow down for people. With 2 people they took 49 to 148 s in
+  // each other at the junction and slow down for people. With 2 people they took 49 to 177 s in
   // session 15's and earlier runs on this machine, and once more than 240 s in CI (session 14: the
   // bed and the westbound cart stood near the junction for about 100 s, each waiting on the
-  // other and a person, until the stuck watch replanned the bed).
+  // other and a person, until the stuck watch replanned the bed; in the 177 s run the bed gave
+  // way backwards, replanned six times, until the stuck watch made the cart make way).
   const bool arrived = ward.WaitFor([&] { return ward.AllArrived(3); }, 360.0);
   const double stop_at = ward.SimTime();
   ward.StopServe();
