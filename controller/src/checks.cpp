@@ -47,7 +47,7 @@ void RequireAscendingLengths(std::string_view owner, std::string_view field,
     RequirePositive(owner, name, lengths[i]);
     if (i > 0) {
       Require(lengths[i] > lengths[i - 1], owner, name, lengths[i],
-              "expected more than " + name.substr(0, name.find('[')) + "[" + std::to_string(i - 1) +
+              "expected more than " + std::string(field) + "[" + std::to_string(i - 1) +
                   "] = " + FormatNumber(lengths[i - 1]));
     }
   }

@@ -4,9 +4,7 @@
 // resolution): the small helpers they share. Not installed.
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
-#include <stdexcept>
 #include <string>
 #include <vector>
 

@@ -302,6 +302,14 @@ struct FleetEvent {
   bool in_the_way = false;
 };
 
+/// JobManager::OthersOnFloor's view, over a robots map as const or not.
+template <typename Robots>
+auto OthersOnFloorOf(Robots& robots, const std::string& id) {
+  return robots | std::views::values | std::views::filter([&id](const ManagedRobot& o) {
+           return o.id != id && o.on_floor();
+         });
+}
+
 class JobManager {
  public:
   /// facility, coordinator, store and travel are referenced and must outlive the manager.
@@ -372,11 +380,7 @@ class JobManager {
   const SectionReservations& reservations() const { return reservations_; }
   /// The robots on the floor (ManagedRobot::on_floor) but `id`, in id order: the one view every
   /// "who else is there" question of the lifecycle, the sections and the deadlock resolution asks.
-  auto OthersOnFloor(const std::string& id) const {
-    return robots_ | std::views::values | std::views::filter([&id](const ManagedRobot& o) {
-             return o.id != id && o.on_floor();
-           });
-  }
+  auto OthersOnFloor(const std::string& id) const { return OthersOnFloorOf(robots_, id); }
 
  private:
   Job& Apply(const std::string& job_id, JobState to, double now, const std::string& cause,
@@ -399,11 +403,7 @@ class JobManager {
              bool alarm = false);
   std::optional<std::string> FreeCharger(const ManagedRobot& r) const;
   ManagedRobot& Find(const std::string& id);
-  auto OthersOnFloor(const std::string& id) {
-    return robots_ | std::views::values | std::views::filter([&id](const ManagedRobot& o) {
-             return o.id != id && o.on_floor();
-           });
-  }
+  auto OthersOnFloor(const std::string& id) { return OthersOnFloorOf(robots_, id); }
   /// Whether another robot on the floor than `id` goes to `place` or stands within 1 m of it
   /// (a charger or a refuge is free otherwise).
   bool ClaimedByOthers(const std::string& id, const map::Place& place) const;
