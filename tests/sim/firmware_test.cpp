@@ -189,7 +189,7 @@ TEST(PlanRobots, DefaultsAndSpecsAndBadInput) {
   const map::Facility& ward = map::DefaultFacility();
   const auto robots = PlanRobots(ward, 5, {});
   ASSERT_EQ(robots.size(), 5u);
-  const char* kinds[] = {"bed", "cart", "bed", "bed", "cart"};
+  const std::string kinds[] = {"bed", "cart", "bed", "bed", "cart"};
   for (std::size_t i = 0; i < robots.size(); ++i) {
     EXPECT_EQ(robots[i].id, "robot_" + std::to_string(i + 1));
     EXPECT_EQ(ToString(robots[i].params.kind), kinds[i]) << i;
