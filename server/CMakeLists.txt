@@ -7,7 +7,6 @@ wardfleet_module(server
     src/sim_command.cpp
     src/simulate_command.cpp
     src/validation.cpp
-    src/stuck_watch.cpp
     src/progress.cpp
     src/run_stats.cpp
     src/worker_pool.cpp

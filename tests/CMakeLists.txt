@@ -98,7 +98,6 @@ add_dependencies(tests_server wardfleet)
 wardfleet_tests(server_units
   SOURCES
     server/validation_test.cpp
-    server/stuck_watch_test.cpp
     server/progress_test.cpp
   LIBRARIES wardfleet::server)
 

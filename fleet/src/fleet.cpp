@@ -32,39 +32,43 @@ Fleet::Fleet(const map::Facility& facility, const map::WorldMap& world, JobStore
              FleetSettings settings)
     : facility_(facility),
       world_(world),
+      store_(store),
       s_((settings.Validate(), std::move(settings))),
       coordinator_(world_, s_.coordinator),
       travel_times_(world_, s_.coordinator.planner, s_.coordinator.speed),
       standstills_(s_.deadlock_time),
-      jobs_running_(!s_.recover_first) {
-  if (store != nullptr) {
-    TravelTimeFn travel = [this](const std::string& robot, const controller::Pose2& from,
-                                 const std::string& place) -> std::optional<double> {
-      const auto it = job_robot_kinds_.find(robot);
-      if (it == job_robot_kinds_.end()) return std::nullopt;
-      return travel_times_.Estimate(it->second, from, place);
-    };
-    manager_ = std::make_unique<JobManager>(facility_, coordinator_, *store, std::move(travel),
-                                            s_.jobs);
-  }
+      jobs_running_(!s_.recover_first || store == nullptr) {
+  TravelTimeFn travel = [this](const std::string& robot, const controller::Pose2& from,
+                               const std::string& place) -> std::optional<double> {
+    const auto it = job_robot_kinds_.find(robot);
+    if (it == job_robot_kinds_.end()) return std::nullopt;
+    return travel_times_.Estimate(it->second, from, place);
+  };
+  manager_ =
+      std::make_unique<JobManager>(facility_, coordinator_, store, std::move(travel), s_.jobs);
+  if (!jobs_running_) manager_->HoldJobsUntilRecover();
 }
 
 Fleet::~Fleet() = default;
 
 void Fleet::AddJobRobot(const std::string& id, const RobotModel& model, const std::string& home) {
-  if (!manager_) {
-    throw std::invalid_argument("robot '" + id + "': this fleet has no job store, so no job robots");
-  }
   manager_->AddRobot(id, model, home);
   job_robot_kinds_[id] = model.kind;
 }
 
+void Fleet::AddGoToRobot(const std::string& id, const RobotModel& model) {
+  manager_->AddGoToRobot(id, model);
+}
+
 void Fleet::AddRobot(const std::string& id, const RobotModel& model) {
+  if (manager_->robots().count(id) > 0) {
+    throw std::invalid_argument("robot '" + id + "' is added twice");
+  }
   coordinator_.AddRobot(id, model);
 }
 
 bool Fleet::RemoveRobot(const std::string& id) {
-  if (job_robot_kinds_.count(id) > 0) return false;  // the lifecycle keeps its robots
+  if (manager_->robots().count(id) > 0) return false;  // the lifecycle keeps its robots
   return coordinator_.RemoveRobot(id);
 }
 
@@ -75,35 +79,35 @@ void Fleet::Warm() {
     coordinator_.AddRobot(id, RobotModel::Of(kind));
     coordinator_.SendTo(id, facility_.places[0].pose, facility_.places[1].pose);
     coordinator_.RemoveRobot(id);
-    if (manager_) travel_times_.Estimate(kind, facility_.places[0].pose, facility_.places[1].name);
+    if (store_ != nullptr) {
+      travel_times_.Estimate(kind, facility_.places[0].pose, facility_.places[1].name);
+    }
   }
 }
 
 ActionResult Fleet::Apply(const FleetAction& action, Time now) {
   ActionResult result;
-  auto lifecycle = [&]() -> JobManager& {
-    if (!manager_) throw std::invalid_argument("this fleet has no job store");
-    return *manager_;
-  };
+  JobManager& lifecycle = *manager_;
   try {
     std::visit(
         Overloaded{
             [&](const SubmitJob& a) {
-              const JobStore::SubmitResult r = lifecycle().Submit(a.request, now);
+              const JobStore::SubmitResult r = lifecycle.Submit(a.request, now);
               result.job = r.job;
               result.created = r.created;
             },
-            [&](const CancelJob& a) { result.job = lifecycle().Cancel(a.job_id, a.actor, now); },
-            [&](const ConfirmJob& a) { result.job = lifecycle().Confirm(a.job_id, a.actor, now); },
-            [&](const PauseRobot& a) { lifecycle().Pause(a.robot_id, now); },
-            [&](const ResumeRobot& a) { lifecycle().Resume(a.robot_id, now); },
-            [&](const StopRobots& a) { result.robots = lifecycle().EmergencyStop(a.zone, now); },
-            [&](const ReleaseRobots&) { result.robots = lifecycle().ReleaseEmergency(now); },
-            [&](const RemovedFromFloor& a) { lifecycle().Removed(a.robot_id, a.actor, now); },
+            [&](const CancelJob& a) { result.job = lifecycle.Cancel(a.job_id, a.actor, now); },
+            [&](const ConfirmJob& a) { result.job = lifecycle.Confirm(a.job_id, a.actor, now); },
+            [&](const PauseRobot& a) { lifecycle.Pause(a.robot_id, now); },
+            [&](const ResumeRobot& a) { lifecycle.Resume(a.robot_id, now); },
+            [&](const StopRobots& a) { result.robots = lifecycle.EmergencyStop(a.zone, now); },
+            [&](const ReleaseRobots&) { result.robots = lifecycle.ReleaseEmergency(now); },
+            [&](const RemovedFromFloor& a) { lifecycle.Removed(a.robot_id, a.actor, now); },
+            [&](const GoToPlace& a) { lifecycle.GoTo(a.robot_id, a.place, now); },
             [&](const GoTo& a) {
-              if (job_robot_kinds_.count(a.robot_id) > 0) {
+              if (manager_->robots().count(a.robot_id) > 0) {
                 throw std::invalid_argument("robot '" + a.robot_id +
-                                            "' takes jobs: it is sent by the job lifecycle");
+                                            "' is the lifecycle's: send it to a place (GoToPlace)");
               }
               result.route = coordinator_.SendTo(a.robot_id, a.from, a.goal, a.ends);
             },
@@ -128,24 +132,23 @@ void Fleet::Begin(const StepInput& in) {
   reports_.clear();
   observations_.clear();
   for (const RobotInput& r : in.robots) {
-    if (job_robot_kinds_.count(r.id) > 0) {
+    if (manager_->robots().count(r.id) > 0) {
       reports_.push_back(RobotReport{r.id, r.pose, r.speed, r.state_of_charge, r.fault});
     }
     observations_.push_back(RobotObservation{r.id, r.state, r.previous_input});
   }
-  // The lifecycle's cycle, before the coordinator's: its sends and stops take effect now.
-  if (manager_ && (jobs_running_ || in.recover)) {
-    try {
-      manager_->Update(in.now, reports_);
-      if (!jobs_running_) {
-        out_.recovered = manager_->Recover(in.now);
-        jobs_running_ = true;
-      }
-    } catch (const std::exception& e) {
-      out_.jobs_error = e.what();
+  // The lifecycle's cycle, before the coordinator's: its sends and stops take effect now. Until
+  // the recovering step (recover_first) the robots that take jobs are held.
+  try {
+    manager_->Update(in.now, reports_);
+    if (!jobs_running_ && in.recover) {
+      out_.recovered = manager_->Recover(in.now);
+      jobs_running_ = true;
     }
-    out_.unknown = manager_->unknown_reports();
+  } catch (const std::exception& e) {
+    out_.jobs_error = e.what();
   }
+  out_.unknown = manager_->unknown_reports();
   coordinator_.BeginCycle(in.now, observations_, in.seen);
 }
 
@@ -156,19 +159,15 @@ void Fleet::SolveOne(std::size_t k) { coordinator_.SolveOne(k); }
 const StepOutput& Fleet::End() {
   out_.commands = coordinator_.EndCycle();
   for (const std::string& id : coordinator_.unknown_ids()) out_.unknown.push_back(id);
-  if (manager_) {
-    out_.events = manager_->TakeEvents();
-    if (jobs_running_) {
-      // The deadlock measure, on the poses the lifecycle was given.
-      std::map<std::string, controller::Pose2> poses;
-      std::set<std::string> offline;
-      for (const auto& [id, m] : manager_->robots()) {
-        poses[id] = m.pose;
-        if (m.mode == RobotMode::kOffline) offline.insert(id);
-      }
-      out_.standstills = standstills_.Update(now_, *manager_, coordinator_, poses, offline);
-    }
+  out_.events = manager_->TakeEvents();
+  // The deadlock measure, on the poses the lifecycle was given.
+  std::map<std::string, controller::Pose2> poses;
+  std::set<std::string> offline;
+  for (const auto& [id, m] : manager_->robots()) {
+    poses[id] = m.pose;
+    if (m.mode == RobotMode::kOffline) offline.insert(id);
   }
+  out_.standstills = standstills_.Update(now_, *manager_, coordinator_, poses, offline);
   return out_;
 }
 

@@ -166,6 +166,66 @@ void JobManager::MoveStraight(ManagedRobot& r, const controller::Pose2& to,
   FollowRoute(r, {from, to}, now);
 }
 
+bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id, double now) {
+  if (keeper.mode != RobotMode::kIdle || keeper.leg != Leg::kNone || keeper.pending ||
+      !keeper.on_floor()) {
+    return false;
+  }
+  const map::Place* at = StandingAt(keeper);
+  const bool aside = at != nullptr &&
+                     (at->kind == map::PlaceKind::kParking || at->kind == map::PlaceKind::kCharger);
+  if (keeper.takes_jobs()) {
+    // A job robot idle at a parking or charging place (its home, or where it stayed out of the
+    // way: 30 jobs, seed 4) stays: sent home from there it met the robot it stood aside for. So
+    // does one held until Recover.
+    if (aside || jobs_held_ ||
+        Distance(keeper.pose, map::RequirePlace(facility_, keeper.home).pose) < 0.5) {
+      return false;
+    }
+    ++deadlocks_resolved_;
+    Event(now, keeper.id, "", "in the way of " + for_id + ": goes home");
+    Free(keeper, now);
+    return true;
+  }
+  // A go-to robot parks at the nearest parking or charging place that nobody else takes and that
+  // lies in no narrow section (a floor may have parking places in a corridor: the e2e ward's goals
+  // are).
+  auto in_section = [&](const map::Place& p) {
+    for (const NarrowSection& n : reservations_.sections()) {
+      if (map::PolygonContains(n.polygon, {p.pose.x, p.pose.y})) return true;
+    }
+    return false;
+  };
+  const map::Place* park = nullptr;
+  for (const map::Place& p : facility_.places) {
+    if ((p.kind != map::PlaceKind::kParking && p.kind != map::PlaceKind::kCharger) || &p == at ||
+        ClaimedByOthers(keeper.id, p) || in_section(p)) {
+      continue;
+    }
+    if (park == nullptr || Distance(p.pose, keeper.pose) < Distance(park->pose, keeper.pose)) {
+      park = &p;
+    }
+  }
+  if (park == nullptr) return false;
+  ++deadlocks_resolved_;
+  Event(now, keeper.id, "", "in the way of " + for_id + ": parks at " + park->name);
+  SendRobot(keeper, Leg::kHome, park->name, now);
+  return true;
+}
+
+void JobManager::ParkIdleKeepers(double now) {
+  for (auto& [id, r] : robots_) {
+    if (!r.section_wait || !r.wait_since || now - Seconds(*r.wait_since) < s_.deadlock.stuck_time) {
+      continue;
+    }
+    // Standing idle where it was sent, in the way: nothing else moves it. A bed at its goal in
+    // the one-lane main corridor kept the cart coming the other way waiting for good (e2e
+    // crossing, the first run with go-to robots in the lifecycle).
+    const auto it = robots_.find(reservations_.BlockedBy(id));
+    if (it != robots_.end() && ParkOutOfTheWay(it->second, id, now)) r.wait_since = TimeAt(now);
+  }
+}
+
 void JobManager::BreakWaitCycles(double now) {
   // Waiting: for a chain of sections (kept out by BlockedBy) or for a place (kept out by the robot
   // that takes it, PlaceTakenBy). A cart waiting for clean_pickup_02 stood with its corner in the
@@ -369,11 +429,11 @@ void JobManager::WatchProgress(double now) {
       continue;
     }
     if (now - Seconds(r.progress_time) < s_.deadlock.stuck_time) continue;
-    // Stuck while it has no job, at a parking or charging place: it stays there, out of the way
-    // (an idle bed docking out of charger_01 to back off, and the bed with a patient in front of
-    // the alcove, held each other for an hour: 30 jobs, seed 4).
+    // Stuck while it has no job (nor a go-to), at a parking or charging place: it stays there, out
+    // of the way (an idle bed docking out of charger_01 to back off, and the bed with a patient in
+    // front of the alcove, held each other for an hour: 30 jobs, seed 4).
     if (const map::Place* at = StandingAt(r);
-        at != nullptr && r.job_id.empty() &&
+        at != nullptr && r.job_id.empty() && !r.go_to &&
         (at->kind == map::PlaceKind::kParking || at->kind == map::PlaceKind::kCharger)) {
       bool free = true;
       for (const auto& [oid, o] : robots_) {
@@ -407,6 +467,10 @@ void JobManager::WatchProgress(double now) {
     if (ahead != nullptr) blocker = ahead;
     r.progress_pose = r.pose;
     r.progress_time = TimeAt(now);
+    // A robot standing idle where it was sent, in the way, moves off (ParkOutOfTheWay): a standing
+    // robot cannot back off, and the stuck one found no place to back off to and replanned every
+    // 20 s behind a cart at its goal in the main corridor (e2e, invalid messages, session 16).
+    if (blocker != nullptr && ParkOutOfTheWay(*blocker, id, now)) continue;
     // Against a wall (the guard holds it) with no robot in its way: the wall holds it, not the
     // robot nearest, and a replan from there begins with the same squeeze (a bed leaving room_11
     // turned early and stood in the door for an hour, replanned every 20 s; a bed turning into

@@ -59,8 +59,16 @@ const char* ToString(Leg leg) {
       return "charge";
     case Leg::kBackOff:
       return "back_off";
+    case Leg::kGoTo:
+      return "go_to";
   }
   return "?";
+}
+
+bool Driving(Leg leg) {
+  return leg == Leg::kHome || leg == Leg::kToPickup || leg == Leg::kToDropoff ||
+         leg == Leg::kReturnLoad || leg == Leg::kToCharger || leg == Leg::kBackOff ||
+         leg == Leg::kGoTo;
 }
 
 void JobManagerSettings::Validate() const {
@@ -82,7 +90,7 @@ void JobManagerSettings::Validate() const {
   }
 }
 
-JobManager::JobManager(const map::Facility& facility, Coordinator& coordinator, JobStore& store,
+JobManager::JobManager(const map::Facility& facility, Coordinator& coordinator, JobStore* store,
                        TravelTimeFn travel, JobManagerSettings settings)
     : facility_(facility),
       solid_(facility),
@@ -97,15 +105,36 @@ JobManager::JobManager(const map::Facility& facility, Coordinator& coordinator, 
   if (!travel_) throw std::invalid_argument("job manager: no travel time function");
 }
 
+JobStore& JobManager::Store() const {
+  if (store_ == nullptr) {
+    throw std::invalid_argument("this fleet has no job store: it takes no jobs");
+  }
+  return *store_;
+}
+
 void JobManager::AddRobot(const std::string& id, const RobotModel& model, const std::string& home) {
+  if (store_ == nullptr) {
+    throw std::invalid_argument("robot '" + id +
+                                "': this fleet has no job store, so no job robots");
+  }
   if (robots_.count(id) > 0) throw std::invalid_argument("robot '" + id + "' is added twice");
-  const map::Place& place = map::RequirePlace(facility_, home);
+  map::RequirePlace(facility_, home);
   for (const auto& [other, r] : robots_) {
     if (r.home == home) {
       throw std::invalid_argument("robot '" + id + "': home '" + home + "' is robot '" + other +
                                   "''s home already");
     }
   }
+  AddManaged(id, model, home);
+}
+
+void JobManager::AddGoToRobot(const std::string& id, const RobotModel& model) {
+  if (robots_.count(id) > 0) throw std::invalid_argument("robot '" + id + "' is added twice");
+  AddManaged(id, model, "");
+}
+
+void JobManager::AddManaged(const std::string& id, const RobotModel& model,
+                            const std::string& home) {
   // Asked for section_use.lookahead before a chain, a robot refused it must still be able to stop
   // at its wait pose (half its length plus kSectionClearance before the entry) with a metre to
   // spare.
@@ -124,8 +153,34 @@ void JobManager::AddRobot(const std::string& id, const RobotModel& model, const 
   r.length = model.geometry.length;
   r.width = model.geometry.width;
   r.home = home;
-  r.pose = r.progress_pose = place.pose;
+  // Where it is until it reports: at its home (a robot that takes no jobs has none).
+  if (!home.empty()) r.pose = r.progress_pose = map::RequirePlace(facility_, home).pose;
   robots_.emplace(id, std::move(r));
+}
+
+void JobManager::GoTo(const std::string& robot_id, const std::string& place, Time at) {
+  const double now = Seconds(at);
+  ManagedRobot& r = Find(robot_id);
+  map::RequirePlace(facility_, place);
+  if (!r.job_id.empty()) {
+    throw std::invalid_argument("robot " + robot_id + " is doing job " + r.job_id +
+                                ": cancel the job before sending it elsewhere");
+  }
+  r.go_to = place;
+  if (r.mode == RobotMode::kPaused) {
+    // Resumed, it goes there.
+    r.resume_mode = RobotMode::kWorking;
+    r.resume_leg = Leg::kGoTo;
+    r.resume_destination = place;
+    return;
+  }
+  // It goes when it is back (BackInTheFleet), or when it first reports (until then its pose is
+  // not known).
+  if (r.out_of_service() || !r.last_report) return;
+  SetComfort(r, false);
+  SetMode(r, RobotMode::kWorking, now);
+  SendRobot(r, Leg::kGoTo, place, now);
+  allocation_due_ = true;
 }
 
 ManagedRobot& JobManager::Find(const std::string& id) {
@@ -157,7 +212,7 @@ void JobManager::Event(double now, const std::string& robot, const std::string& 
 Job& JobManager::Apply(const std::string& job_id, JobState to, double now, const std::string& cause,
                        const Actor& actor, const std::string& robot_id) {
   // The store first: only a committed change is acted on.
-  Job stored = store_.Apply(job_id, to, now, cause, actor, robot_id);
+  Job stored = Store().Apply(job_id, to, now, cause, actor, robot_id);
   Job& job = jobs_[job_id];
   job = std::move(stored);
   if (IsFinal(job.state)) open_.erase(job_id);
@@ -343,8 +398,21 @@ void JobManager::SetComfort(ManagedRobot& r, bool on) {
 void JobManager::Free(ManagedRobot& r, double now) {
   SetComfort(r, false);
   r.job_id.clear();
-  SetMode(r, RobotMode::kIdle, now);
   allocation_due_ = true;
+  if (r.go_to) {
+    // A go-to not yet done (it was offline, in error, or charging when sent): it goes there now.
+    SetMode(r, RobotMode::kWorking, now);
+    SendRobot(r, Leg::kGoTo, *r.go_to, now);
+    return;
+  }
+  SetMode(r, RobotMode::kIdle, now);
+  if (!r.takes_jobs()) {
+    // No home: it stays where it is.
+    r.leg = Leg::kNone;
+    coordinator_.Stop(r.id);
+    DropRoute(r);
+    return;
+  }
   const map::Place& home = map::RequirePlace(facility_, r.home);
   if (Distance(r.pose, home.pose) < 0.5) {
     r.leg = Leg::kNone;
@@ -443,7 +511,10 @@ void JobManager::Removed(const std::string& robot_id, const Actor& actor, Time a
 int JobManager::Recover(Time at) {
   const double now = Seconds(at);
   int resumed = 0;
-  for (Job& stored : store_.LoadUnfinished()) {
+  const bool held = std::exchange(jobs_held_, false);
+  const std::vector<Job> unfinished =
+      store_ != nullptr ? store_->LoadUnfinished() : std::vector<Job>{};
+  for (Job stored : unfinished) {
     const std::string id = stored.id();
     jobs_[id] = std::move(stored);
     open_.insert(id);
@@ -489,6 +560,17 @@ int JobManager::Recover(Time at) {
     }
     Event(now, r.id, id, std::string("resumed after a restart in ") + ToString(job.state));
   }
+  if (held) {
+    // What their first report would have done, had they not been held (Update): the robots with
+    // no job that joined away from their home go home. Sent home before, a bed whose job waited
+    // at the pickup drove home while its job said at_pickup.
+    for (auto& [id, r] : robots_) {
+      if (r.takes_jobs() && r.last_report && r.mode == RobotMode::kIdle && r.leg == Leg::kNone &&
+          r.job_id.empty()) {
+        Free(r, now);
+      }
+    }
+  }
   allocation_due_ = true;
   return resumed;
 }
@@ -496,15 +578,18 @@ int JobManager::Recover(Time at) {
 std::optional<Job> JobManager::FindJob(const std::string& id) const {
   if (id.empty()) return std::nullopt;
   if (const auto it = jobs_.find(id); it != jobs_.end()) return it->second;
-  return store_.Find(id);
+  return store_ != nullptr ? store_->Find(id) : std::nullopt;
 }
 
 JobStore::SubmitResult JobManager::Submit(const JobRequest& request, Time at) {
   const double now = Seconds(at);
+  JobStore& store = Store();
   std::vector<RobotKind> kinds;
-  for (const auto& [id, r] : robots_) kinds.push_back(r.kind);
+  for (const auto& [id, r] : robots_) {
+    if (r.takes_jobs()) kinds.push_back(r.kind);
+  }
   ValidateRequest(request, facility_, now, kinds);
-  JobStore::SubmitResult result = store_.Submit(request, now);
+  JobStore::SubmitResult result = store.Submit(request, now);
   if (result.created) {
     const std::string id = result.job.id();
     jobs_[id] = result.job;
@@ -681,6 +766,14 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
       r.leg = Leg::kNone;
       Event(now, r.id, "", "parked at " + r.destination);
       break;
+    case Leg::kGoTo:
+      // It stays there (its destination: the place is its own) until sent on.
+      r.leg = Leg::kNone;
+      r.go_to.reset();
+      SetMode(r, RobotMode::kIdle, now);
+      allocation_due_ = true;
+      Event(now, r.id, "", "arrived at " + r.destination);
+      break;
     case Leg::kToCharger:
       r.leg = Leg::kCharge;
       Event(now, r.id, "", "charging at " + r.destination);
@@ -739,6 +832,7 @@ std::optional<std::string> JobManager::FreeCharger(const ManagedRobot& r) const 
 }
 
 void JobManager::AllocateJobs(double now) {
+  if (jobs_held_) return;
   if (!allocation_due_ && now - last_allocation_ < s_.allocation_period) return;
   allocation_due_ = false;
   last_allocation_ = now;
@@ -772,7 +866,7 @@ void JobManager::AllocateJobs(double now) {
   }
   std::vector<IdleRobot> idle;
   for (const auto& [id, r] : robots_) {
-    if (r.mode != RobotMode::kIdle || r.pending) continue;
+    if (!r.takes_jobs() || r.mode != RobotMode::kIdle || r.pending) continue;
     if (r.leg != Leg::kNone && r.leg != Leg::kHome) continue;
     idle.push_back(IdleRobot{id, r.kind, r.pose, r.state_of_charge});
   }
@@ -810,10 +904,11 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
     r.state_of_charge = report.state_of_charge;
     r.last_report = TimeAt(now);
     if (first_report && r.mode == RobotMode::kIdle && r.leg == Leg::kNone && r.job_id.empty() &&
-        !report.fault) {
+        !report.fault && (r.go_to || (r.takes_jobs() && !jobs_held_))) {
       // A robot that joins where it stands, not at its home (the server found it in a corridor):
-      // it goes home, out of the others' way. Idle in a one-lane corridor, it kept a cart from its
-      // first job for good (`wardfleet demo --jobs 1 --seed 7`).
+      // it goes home, out of the others' way (a go-to robot sent before it reported goes there).
+      // Idle in a one-lane corridor, it kept a cart from its first job for good (`wardfleet demo
+      // --jobs 1 --seed 7`).
       Free(r, now);
     }
     if (r.mode == RobotMode::kOffline) {
@@ -859,7 +954,7 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
       Event(now, id, "", "charged (" + FormatFixed(100.0 * r.state_of_charge, 1) + " %)");
       Free(r, now);
     } else if (r.mode == RobotMode::kIdle && (r.leg == Leg::kNone || r.leg == Leg::kHome) &&
-               r.state_of_charge < s_.charge_threshold) {
+               r.state_of_charge < s_.charge_threshold && !(jobs_held_ && r.takes_jobs())) {
       const map::Place* home = facility_.FindPlace(r.home);
       if (home != nullptr && home->kind == map::PlaceKind::kCharger) {
         // Its home is a charger: it charges there.

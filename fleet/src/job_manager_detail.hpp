@@ -19,11 +19,6 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 inline const Actor kSystem{ActorKind::kSystem, "wardfleet"};
 
-inline bool Driving(Leg leg) {
-  return leg == Leg::kHome || leg == Leg::kToPickup || leg == Leg::kToDropoff ||
-         leg == Leg::kReturnLoad || leg == Leg::kToCharger || leg == Leg::kBackOff;
-}
-
 inline double Distance(const controller::Pose2& a, const controller::Pose2& b) {
   return std::hypot(a.x - b.x, a.y - b.y);
 }

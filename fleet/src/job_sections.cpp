@@ -421,6 +421,7 @@ void JobManager::WatchSections(double now) {
   // it had been granted).
   reservations_.GrantWaiting();
   BreakWaitCycles(now);
+  ParkIdleKeepers(now);
   for (auto& [id, r] : robots_) {
     if (!r.section_wait || reservations_.Claimed(id).empty() || !reservations_.Granted(id))
       continue;

@@ -20,15 +20,15 @@ std::string Seconds(double t) {
 
 StandstillWatch::StandstillWatch(double deadlock_time) : deadlock_time_(deadlock_time) {
   if (!(deadlock_time > 0.0) || !std::isfinite(deadlock_time)) {
-    throw std::invalid_argument("StandstillWatch: deadlock_time = " + std::to_string(deadlock_time) +
-                                " is not a positive number of seconds");
+    throw std::invalid_argument(
+        "StandstillWatch: deadlock_time = " + std::to_string(deadlock_time) +
+        " is not a positive number of seconds");
   }
 }
 
-std::vector<Standstill> StandstillWatch::Update(Time now, const JobManager& manager,
-                                                const Coordinator& coordinator,
-                                                const std::map<std::string, controller::Pose2>& poses,
-                                                const std::set<std::string>& offline) {
+std::vector<Standstill> StandstillWatch::Update(
+    Time now, const JobManager& manager, const Coordinator& coordinator,
+    const std::map<std::string, controller::Pose2>& poses, const std::set<std::string>& offline) {
   const double t = Seconds(now);
   const std::map<std::string, ManagedRobot>& robots = manager.robots();
   // Who each queued robot waits for: the robot it is refused a section for (a holder, a
@@ -78,8 +78,9 @@ std::vector<Standstill> StandstillWatch::Update(Time now, const JobManager& mana
     const std::optional<RobotView> view = coordinator.Robot(id);
     const bool queued =
         !off && !in_cycle(id) &&
-        (m.pending || (m.section_wait && view &&
-                       (view->activity == Activity::kArrived || view->activity == Activity::kIdle)));
+        (m.pending ||
+         (m.section_wait && view &&
+          (view->activity == Activity::kArrived || view->activity == Activity::kIdle)));
     if (!queued) {
       w.queued_since = -1.0;
       w.wait_counted = false;
@@ -89,10 +90,7 @@ std::vector<Standstill> StandstillWatch::Update(Time now, const JobManager& mana
       w.wait_counted = true;
       ++long_waits_;
     }
-    const bool should_move =
-        !queued && !off && m.mode != RobotMode::kPaused &&
-        (m.leg == Leg::kHome || m.leg == Leg::kToPickup || m.leg == Leg::kToDropoff ||
-         m.leg == Leg::kReturnLoad || m.leg == Leg::kToCharger || m.leg == Leg::kBackOff);
+    const bool should_move = !queued && !off && m.mode != RobotMode::kPaused && Driving(m.leg);
     if (!should_move || std::hypot(p.x - w.still_pose.x, p.y - w.still_pose.y) > kMoved) {
       w.still_pose = p;
       w.still_since = t;

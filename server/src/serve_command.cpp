@@ -37,23 +37,22 @@
 #include "job_desk.hpp"
 #include "map_commands.hpp"
 #include "wardfleet/controller/model.hpp"
+#include "wardfleet/controller/speed_limit.hpp"
+#include "wardfleet/fleet/delay.hpp"
 #include "wardfleet/fleet/fleet.hpp"
+#include "wardfleet/fleet/heading_probe.hpp"
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/fleet/time.hpp"
 #include "wardfleet/map/clearance.hpp"
 #include "wardfleet/map/facility.hpp"
+#include "wardfleet/map/isn_health.hpp"
+#include "wardfleet/map/localisation.hpp"
 #include "wardfleet/map/tracker.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/proto/dds.hpp"
-#include "wardfleet/fleet/delay.hpp"
-#include "wardfleet/fleet/heading_probe.hpp"
-#include "wardfleet/map/isn_health.hpp"
-#include "wardfleet/map/localisation.hpp"
 #include "wardfleet/server/run_stats.hpp"
-#include "wardfleet/controller/speed_limit.hpp"
-#include "wardfleet/server/stuck_watch.hpp"
 #include "wardfleet/server/validation.hpp"
 #include "wardfleet/sim/json_output.hpp"
 #include "worker_pool.hpp"
@@ -77,6 +76,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
+using controller::Pose2;
 using controller::Vec2;
 
 constexpr double kPeriod = 0.1;              // s, the control cycle (the MPC's T_s)
@@ -87,7 +87,6 @@ constexpr double kFleetStatePeriod = 1.0;    // s
 constexpr double kWarnInterval = 1.0;        // s between repeats of one rate-limited warning
 constexpr double kRouteWindow = 5.0;         // s of route checked against the blind area
 constexpr int kStopCycles = 20;              // braking commands at shutdown, at most (2 s)
-constexpr double kMakeWayWallClearance = 0.1;  // m, of the footprint a robot making way sweeps
 
 // The coordinator as the server runs it (docs/server.md, "Guard"): a command may be lost on its
 // way, and the robot then applies its last one for that one's validity before its watchdog brakes;
@@ -118,17 +117,17 @@ struct Robot {
   std::uint64_t max_echo = 0;  // highest last_command_seq echoed
   double echo_age = 0.0;       // s, of the latest echo (for the logs)
   // --- cycle thread ---
-  bool in_coordinator = false;
+  // In the fleet's lifecycle (fleet::JobManager): added once it is first localised with its
+  // heading known, and kept (the lifecycle takes it offline when its reports stop, and back).
+  bool in_fleet = false;
   bool online = false;
   double online_since = 0.0;  // server s
   wardfleet_msg_Localisation localisation = wardfleet_msg_LOCALISATION_OFFLINE;
   bool unlocalised_warned = false;  // this time online
-  std::uint64_t next_seq = 0;  // 0: not yet started (from the robot's echo)
+  std::uint64_t next_seq = 0;       // 0: not yet started (from the robot's echo)
   controller::Input last_input = controller::Input::Zero();
   CommandStream stream;
-  std::optional<std::string> goal;  // place name of the current goal
-  bool goal_pending = false;        // to send once the robot is localised
-  bool resend_goal = false;         // the current goal again (after the robot was lost)
+  std::optional<std::string> goal;  // place name of the latest --goal or tour place sent
   int goals_sent = 0;
   int goals_reached = 0;
   fleet::Activity activity = fleet::Activity::kIdle;
@@ -143,12 +142,11 @@ struct Robot {
   std::optional<HeadingProbe> probe;
   bool probe_gave_up = false;  // routed with the likelier heading
   double probe_started = 0.0;  // server s
-  int replans = 0;  // the coordinator's count, as last logged
+  int replans = 0;             // the coordinator's count, as last logged
   int heading_probes = 0;
-  // Jobs: a robot without a --goal, when there is no --tour, is the job manager's (which adds it
-  // to the coordinator when it is first localised and keeps it there; offline after 2 s).
-  bool managed = false;
-  bool in_manager = false;
+  // It takes jobs: it has no --goal, there is no --tour, and the store opened. Else it goes only
+  // where the server sends it (its --goal, the tour's places): a go-to robot of the lifecycle.
+  bool takes_jobs = false;
 
   Robot(std::string id_, const fleet::RobotModel& m, wardfleet_msg_RobotKind k)
       : id(std::move(id_)), model(m), kind(k), localiser(m.geometry) {}
@@ -174,7 +172,9 @@ double Seconds(Clock::time_point t, Clock::time_point start) {
   return std::chrono::duration<double>(t - start).count();
 }
 
-std::int64_t Nanoseconds(double seconds) { return static_cast<std::int64_t>(std::llround(seconds * 1e9)); }
+std::int64_t Nanoseconds(double seconds) {
+  return static_cast<std::int64_t>(std::llround(seconds * 1e9));
+}
 
 wardfleet_msg_PlanPoint PlanPoint(double t, const controller::State& x) {
   wardfleet_msg_PlanPoint p{};
@@ -264,17 +264,18 @@ class Server {
   void Probe(Robot& r, const PoseEstimate& estimate, std::span<const controller::Obstacle> others,
              double t);
   void Between(double deadline);
-  void SendGoals();
-  // The stuck watch (stuck_watch.hpp) for the robots with a --goal or on the tour, before
-  // SendGoals.
-  void WatchProgress(double t);
+  // The go-to robots: counts their arrivals (the lifecycle's go_to done) and sends each its
+  // --goal once, or on the tour its next place once it has arrived.
+  void SendGoals(double t);
+  // A random tour place that no robot (this one included) stands at and no other goes to.
+  std::optional<std::string> NextTourPlace(const Robot& r);
   // Whether the rectangle (length x width on `centre`) keeps wall_clearance from the walls and
   // fixtures (exact), touches nothing observed, and keeps others_clearance from `others`.
   bool AreaClear(const Pose2& centre, double length, double width, double wall_clearance,
                  std::span<const controller::Obstacle> others, double others_clearance) const;
   void PublishFleetState(double t);
-  void PublishCommand(Robot& r, const controller::Input& u, std::span<const controller::State> horizon,
-                      double t);
+  void PublishCommand(Robot& r, const controller::Input& u,
+                      std::span<const controller::State> horizon, double t);
   void BrakeAll();
   void WriteStats();
   // Jobs (cycle thread): open the store, recover, serve requests and commands, publish status.
@@ -297,7 +298,6 @@ class Server {
   std::map<std::string, std::string> homes_;  // --home: job robot -> place
   map::WorldMap world_;
   map::ExactClearance solid_;  // the facility's walls and fixtures, exact (the heading probe's)
-  StuckWatch stuck_watch_;
   // The fleet step (fleet/fleet.hpp): made once the store is open (or could not be).
   std::optional<fleet::Fleet> fleet_;
   double epoch_unix_ = 0.0;  // Unix s at start_
@@ -326,7 +326,7 @@ class Server {
   std::map<std::string, int> isn_index_;
   std::vector<Robot*> view_;  // every robot, as of the cycle's start (nodes of robots_ are stable)
   std::map<std::string, map::PointCloud> clouds_;  // waiting for integration
-  std::map<std::string, double> integrated_at_;   // isn -> when its last cloud was integrated
+  std::map<std::string, double> integrated_at_;    // isn -> when its last cloud was integrated
   std::mt19937 rng_;
   std::vector<double> work_ms_;
   double work_estimate_ = 0.005;  // s
@@ -369,8 +369,8 @@ class Server {
   bool recovered_ = false;
   std::set<std::string> recover_robots_;         // robots of the store's unfinished jobs, at start
   std::map<std::string, double> waiting_since_;  // job -> job time it began to wait (auto-confirm)
-  double last_step_s_ = 0.0;    // server s of the latest step
-  double first_jobs_s_ = -1.0;  // server s of the lifecycle's first cycle
+  double last_step_s_ = 0.0;                     // server s of the latest step
+  double first_jobs_s_ = -1.0;                   // server s of the lifecycle's first cycle
   double last_store_warning_ = -1e9;
 };
 
@@ -381,8 +381,8 @@ class Server {
 void Server::Warm() {
   const auto t0 = Clock::now();
   fleet_->Warm();
-  spdlog::info("event=ready planners_ms={:.0f} places={} isns={}",
-               1e3 * Seconds(Clock::now(), t0), facility_.places.size(), facility_.isns.size());
+  spdlog::info("event=ready planners_ms={:.0f} places={} isns={}", 1e3 * Seconds(Clock::now(), t0),
+               facility_.places.size(), facility_.isns.size());
 }
 
 int Server::Run() {
@@ -391,7 +391,7 @@ int Server::Run() {
   fs.coordinator = ServeCoordinatorSettings();
   fs.recover_first = true;
   fleet_.emplace(facility_, world_, store_ ? &*store_ : nullptr, fs);
-  jobs_enabled_ = fleet_->jobs() != nullptr;
+  jobs_enabled_ = store_.has_value();
   Warm();
   start_ = Clock::now();
   epoch_unix_ = UnixNow();
@@ -449,18 +449,16 @@ void Server::Receive(std::stop_token stop) {
 }
 
 void Server::TakeAll() {
-  info_reader_->Take([&](const wardfleet_msg_RobotInfo& m, const dds_sample_info_t&) {
-    OnInfo(m, Now());
-  });
+  info_reader_->Take(
+      [&](const wardfleet_msg_RobotInfo& m, const dds_sample_info_t&) { OnInfo(m, Now()); });
   odometry_reader_->Take([&](const wardfleet_msg_RobotOdometry& m, const dds_sample_info_t&) {
     OnOdometry(m, Now());
   });
   detections_reader_->Take([&](const wardfleet_msg_IsnDetections& m, const dds_sample_info_t&) {
     OnDetections(m, Now());
   });
-  cloud_reader_->Take([&](const wardfleet_msg_IsnCloud& m, const dds_sample_info_t&) {
-    OnCloud(m, Now());
-  });
+  cloud_reader_->Take(
+      [&](const wardfleet_msg_IsnCloud& m, const dds_sample_info_t&) { OnCloud(m, Now()); });
   // Job requests and commands: checked here, answered by the cycle thread.
   std::vector<JobMessage> in;
   std::vector<std::pair<std::string, std::string>> invalid;
@@ -555,7 +553,7 @@ void Server::OnInfo(const wardfleet_msg_RobotInfo& m, double /*t*/) {
                       .emplace(std::piecewise_construct, std::forward_as_tuple(id),
                                std::forward_as_tuple(id, model, m.kind))
                       .first;
-  it->second.managed = jobs_enabled_ && !options_.tour && goals_.count(id) == 0;
+  it->second.takes_jobs = jobs_enabled_ && !options_.tour && goals_.count(id) == 0;
   spdlog::info("event=discovered robot={} kind={} length={} width={} l_f={} l_r={}", id,
                fleet::ToString(model.kind), m.length, m.width, m.l_f, m.l_r);
 }
@@ -564,9 +562,10 @@ Robot* Server::KnownRobot(const std::string& id, const std::string& what) {
   auto it = robots_.find(id);
   if (it != robots_.end()) return &it->second;
   ++counters_.unknown_robot;
-  WarnLimited("unknown:" + what + ":" + id,
-              fmt::format("event=ignored {} robot={} reason=\"unknown robot: no RobotInfo from it\"",
-                          what, id));
+  WarnLimited(
+      "unknown:" + what + ":" + id,
+      fmt::format("event=ignored {} robot={} reason=\"unknown robot: no RobotInfo from it\"", what,
+                  id));
   return nullptr;
 }
 
@@ -650,8 +649,9 @@ void Server::OnDetections(const wardfleet_msg_IsnDetections& m, double t) {
   } catch (const std::invalid_argument& e) {
     std::lock_guard lc(counters_.mu);
     ++counters_.dropped["IsnDetections.tracker"];
-    WarnLimited("tracker:" + isn, fmt::format("event=dropped type=IsnDetections isn={} reason=\"{}\"",
-                                              isn, e.what()));
+    WarnLimited(
+        "tracker:" + isn,
+        fmt::format("event=dropped type=IsnDetections isn={} reason=\"{}\"", isn, e.what()));
   }
 }
 
@@ -675,7 +675,8 @@ void Server::OnCloud(const wardfleet_msg_IsnCloud& m, double t) {
 // --- The cycle -----------------------------------------------------------------------------------
 
 void Server::CycleLoop() {
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kPeriod));
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kPeriod));
   auto next = Clock::now();
   while (!g_stop.load()) {
     const double t0 = Now();
@@ -757,8 +758,8 @@ void Server::Cycle(double t0) {
       for (const Vec2& p : health_.Coverage(c.isn_id)) area.push_back({p.x(), p.y()});
       spdlog::warn("event=isn_silent isn={} last_heard_s={:.2f} blind_area={}", c.isn_id,
                    c.last_heard, area.dump());
-      silences_.push_back({{"isn", c.isn_id}, {"at", t0}, {"last_heard", c.last_heard},
-                           {"blind_area", area}});
+      silences_.push_back(
+          {{"isn", c.isn_id}, {"at", t0}, {"last_heard", c.last_heard}, {"blind_area", area}});
     } else {
       spdlog::info("event=isn_heard isn={}", c.isn_id);
     }
@@ -767,41 +768,27 @@ void Server::Cycle(double t0) {
   // Robots found or lost since the last cycle.
   std::map<Robot*, PoseEstimate> first_pose;
   for (const Snapshot& s : live) first_pose[s.robot] = s.estimate;
+  // Every robot joins the lifecycle once localised with its heading known, and stays: the
+  // lifecycle takes it offline when its reports stop, back when they come again, and sends a
+  // go-to robot on to its place then.
   for (Robot* rp : view_) {
     Robot& r = *rp;
-    if (r.managed) {
-      // The job manager's robot: added (to the manager and the coordinator) once localised, and
-      // kept; the manager takes it offline when its reports stop.
-      const auto it = first_pose.find(rp);
-      if (!r.in_manager && jobs_enabled_ && it != first_pose.end() &&
-          HeadingKnown(r, it->second, t0)) {
-        const std::string home = HomeFor(r.id, it->second.pose);
-        try {
-          fleet_->AddJobRobot(r.id, r.model, home);
-          r.in_manager = r.in_coordinator = true;
-          r.replans = 0;
-          spdlog::info("event=job_robot robot={} home={}", r.id, home);
-        } catch (const std::invalid_argument& e) {
-          WarnLimited(
-              "job_robot:" + r.id,
-              fmt::format("event=job_robot_refused robot={} reason=\"{}\"", r.id, e.what()));
-        }
-      }
-      continue;
-    }
     const auto it = first_pose.find(rp);
-    if (r.online && !r.in_coordinator && it != first_pose.end() &&
-        HeadingKnown(r, it->second, t0)) {
-      fleet_->AddRobot(r.id, r.model);
-      r.in_coordinator = true;
+    if (r.in_fleet || it == first_pose.end() || !HeadingKnown(r, it->second, t0)) continue;
+    try {
+      if (r.takes_jobs) {
+        const std::string home = HomeFor(r.id, it->second.pose);
+        fleet_->AddJobRobot(r.id, r.model, home);
+        spdlog::info("event=job_robot robot={} home={}", r.id, home);
+      } else {
+        fleet_->AddGoToRobot(r.id, r.model);
+        spdlog::info("event=go_to_robot robot={}", r.id);
+      }
+      r.in_fleet = true;
       r.replans = 0;
-      // Back after being lost with its goal not reached: the same goal again.
-      r.resend_goal = r.goal && r.goals_reached < r.goals_sent;
-      r.goal_pending = !r.resend_goal;
-    } else if (!r.online && r.in_coordinator) {
-      fleet_->RemoveRobot(r.id);
-      r.in_coordinator = false;
-      r.has_pose = false;
+    } catch (const std::invalid_argument& e) {
+      WarnLimited("job_robot:" + r.id,
+                  fmt::format("event=robot_refused robot={} reason=\"{}\"", r.id, e.what()));
     }
   }
 
@@ -815,7 +802,7 @@ void Server::Cycle(double t0) {
   const auto& mpc = fleet_->coordinator().settings().mpc;
   for (const Snapshot& s : live) {
     Robot& r = *s.robot;
-    if (!r.in_coordinator) continue;
+    if (!r.in_fleet) continue;
     controller::State x;
     x << s.estimate.pose.x, s.estimate.pose.y, s.estimate.pose.heading, s.estimate.wheels.v_f,
         s.estimate.wheels.v_r;
@@ -835,10 +822,11 @@ void Server::Cycle(double t0) {
     o.previous_input = in_force;
     observations.push_back(o);
     if (cycle_ % 10 == 0) {
-      spdlog::debug("event=state robot={} x={:.3f} y={:.3f} heading={:.3f} v_f={:.2f} v_r={:.2f} "
-                    "delay_ms={:.1f} resolved={} predicted_x={:.3f} predicted_y={:.3f}",
-                    r.id, x(0), x(1), x(2), x(3), x(4), 1e3 * s.delay, s.estimate.heading_resolved,
-                    o.state(0), o.state(1));
+      spdlog::debug(
+          "event=state robot={} x={:.3f} y={:.3f} heading={:.3f} v_f={:.2f} v_r={:.2f} "
+          "delay_ms={:.1f} resolved={} predicted_x={:.3f} predicted_y={:.3f}",
+          r.id, x(0), x(1), x(2), x(3), x(4), 1e3 * s.delay, s.estimate.heading_resolved,
+          o.state(0), o.state(1));
     }
     r.fused_pose = s.estimate.pose;
     r.fused_speed = 0.5 * (s.estimate.wheels.v_f + s.estimate.wheels.v_r);
@@ -850,9 +838,9 @@ void Server::Cycle(double t0) {
   }
   // Robots not yet routed because their heading is ambiguous probe it; the routed robots avoid
   // them as standing boxes (they move a few centimetres at walking pace).
-  const bool any_unrouted = std::any_of(live.begin(), live.end(),
-                                        [](const Snapshot& s) { return !s.robot->in_coordinator; });
-  if (any_unrouted) {  // (rare: not every cycle's work)
+  const bool any_unrouted =
+      std::any_of(live.begin(), live.end(), [](const Snapshot& s) { return !s.robot->in_fleet; });
+  if (any_unrouted) {                         // (rare: not every cycle's work)
     std::vector<controller::Obstacle> boxes;  // every localised robot
     for (const Snapshot& s : live) {
       const auto& g = s.robot->model.geometry;
@@ -862,7 +850,7 @@ void Server::Cycle(double t0) {
     std::vector<controller::Obstacle> probing;
     for (std::size_t k = 0; k < live.size(); ++k) {
       Robot& r = *live[k].robot;
-      if (r.in_coordinator) continue;
+      if (r.in_fleet) continue;
       std::vector<controller::Obstacle> others = people;
       for (std::size_t j = 0; j < boxes.size(); ++j) {
         if (j != k) others.push_back(boxes[j]);
@@ -910,21 +898,18 @@ void Server::Cycle(double t0) {
     spdlog::info("event=jobs_recovered resumed={} robots={} waited_s={:.1f}", *step.recovered,
                  fleet_->jobs()->robots().size(), t0);
   }
-  if (fleet_->jobs_running()) {
-    if (first_jobs_s_ < 0.0) first_jobs_s_ = t0;
-    for (const fleet::FleetEvent& e : step.events) {
-      if (e.alarm) {
-        spdlog::warn("event=alarm robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
-      } else {
-        spdlog::info("event=job robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
-      }
+  if (fleet_->jobs_running() && first_jobs_s_ < 0.0) first_jobs_s_ = t0;
+  for (const fleet::FleetEvent& e : step.events) {
+    if (e.alarm) {
+      spdlog::warn("event=alarm robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
+    } else {
+      spdlog::info("event=job robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
     }
-    desk_->PublishChanged();
-    desk_->PublishAlarms(step.events, in.now);
-    for (const fleet::Standstill& st : step.standstills) {
-      spdlog::warn("event=standstill robot={} job={} what=\"{}\"", st.robot_id, st.job_id,
-                   st.what);
-    }
+  }
+  desk_->PublishChanged();
+  desk_->PublishAlarms(step.events, in.now);
+  for (const fleet::Standstill& st : step.standstills) {
+    spdlog::warn("event=standstill robot={} job={} what=\"{}\"", st.robot_id, st.job_id, st.what);
   }
 
   std::map<std::string, std::pair<Robot*, const fleet::RobotInput*>> observed;
@@ -946,18 +931,18 @@ void Server::Cycle(double t0) {
     // The blind-area speed limit: the robot's position and its route over the next seconds.
     std::vector<Vec2> window;
     if (const planner::Trajectory* ref = fleet_->coordinator().Reference(c.id)) {
-      const std::size_t from = view ? static_cast<std::size_t>(view->route_progress *
-                                                              static_cast<double>(ref->points.size()))
-                                    : 0;
+      const std::size_t from =
+          view ? static_cast<std::size_t>(view->route_progress *
+                                          static_cast<double>(ref->points.size()))
+               : 0;
       const std::size_t n = static_cast<std::size_t>(kRouteWindow / ref->sample_time);
       for (std::size_t k = from; k < std::min(ref->points.size(), from + n); k += 5) {
         window.emplace_back(ref->points[k].x, ref->points[k].y);
       }
     }
     const controller::State& x0 = it->second.second->state;
-    const double limit =
-        health_.SpeedLimit(Vec2(x0(controller::kX), x0(controller::kY)), window,
-                           options_.blind_speed);
+    const double limit = health_.SpeedLimit(Vec2(x0(controller::kX), x0(controller::kY)), window,
+                                            options_.blind_speed);
     if (limit != r.speed_limit) {
       if (std::isfinite(limit)) {
         spdlog::warn("event=slowed robot={} limit={} reason=blind_area silent_isns=\"{}\"", r.id,
@@ -982,14 +967,6 @@ void Server::Cycle(double t0) {
       spdlog::debug("event=fallback robot={} status={}", r.id, controller::ToString(c.status));
     }
     if (c.activity != r.activity) {
-      if (c.activity == fleet::Activity::kArrived && stuck_watch_.making_way(r.id)) {
-        spdlog::info("event=made_way robot={}", r.id);
-      } else if (c.activity == fleet::Activity::kArrived && r.goal) {
-        // (Once per goal: a robot that made way at its goal drives back to it.)
-        if (r.goals_reached < r.goals_sent) ++r.goals_reached;
-        spdlog::info("event=arrived robot={} place={} t={:.1f}", r.id, *r.goal, t0);
-        if (options_.tour) r.goal_pending = true;
-      }
       if (c.activity == fleet::Activity::kNoRoute) {
         spdlog::warn("event=no_route robot={} place={}", r.id, r.goal.value_or("-"));
       }
@@ -1002,11 +979,12 @@ void Server::Cycle(double t0) {
   work_estimate_ = 0.8 * work_estimate_ + 0.2 * work;
   if (work > kPeriod) {
     ++counters_.overruns;
-    spdlog::warn("event=overrun cycle={} work_ms={:.1f} snapshot_ms={:.1f} begin_ms={:.1f} "
-                 "solve_ms={:.1f} end_ms={:.1f} publish_ms={:.1f} robots={}",
-                 cycle_, 1e3 * work, 1e3 * (t_begin - t0), 1e3 * (t_solve - t_begin),
-                 1e3 * (t_end - t_solve), 1e3 * (t_publish - t_end), 1e3 * (Now() - t_publish),
-                 observations.size());
+    spdlog::warn(
+        "event=overrun cycle={} work_ms={:.1f} snapshot_ms={:.1f} begin_ms={:.1f} "
+        "solve_ms={:.1f} end_ms={:.1f} publish_ms={:.1f} robots={}",
+        cycle_, 1e3 * work, 1e3 * (t_begin - t0), 1e3 * (t_solve - t_begin),
+        1e3 * (t_end - t_solve), 1e3 * (t_publish - t_end), 1e3 * (Now() - t_publish),
+        observations.size());
   }
   if (fleet_changed_ || t0 - last_fleet_state_ >= kFleetStatePeriod) PublishFleetState(t0);
 }
@@ -1089,7 +1067,8 @@ void Server::PublishFleetState(double t) {
 bool Server::AreaClear(const Pose2& centre, double length, double width, double wall_clearance,
                        std::span<const controller::Obstacle> others,
                        double others_clearance) const {
-  const controller::ConvexPolygon area = controller::ConvexPolygon::Rectangle(centre, length, width);
+  const controller::ConvexPolygon area =
+      controller::ConvexPolygon::Rectangle(centre, length, width);
   if (solid_.At(area) < wall_clearance) return false;
   const map::DistanceGrid& grid = world_.grid();
   int cx0, cy0, cx1, cy1;
@@ -1113,7 +1092,7 @@ void Server::NoteLocalisation(Robot& r, double t) {
     now = wardfleet_msg_LOCALISATION_OFFLINE;
   } else if (!r.localiser.initialised()) {
     now = wardfleet_msg_LOCALISATION_NOT_SEEN;
-  } else if (!r.in_coordinator && r.probe) {
+  } else if (!r.in_fleet && r.probe) {
     now = wardfleet_msg_LOCALISATION_HEADING_UNKNOWN;
   }
   if (now != r.localisation) fleet_changed_ = true;
@@ -1142,9 +1121,9 @@ bool Server::HeadingKnown(Robot& r, const PoseEstimate& estimate, double t) {
   if (estimate.heading_ambiguous && !r.probe_gave_up) return false;
   if (r.probe) {
     if (!r.probe_gave_up) {
-      spdlog::info("event=heading_found robot={} heading_deg={:.0f} travelled_m={:.3f} probe_s={:.1f}",
-                   r.id, estimate.pose.heading * 180.0 / M_PI, r.probe->travelled(),
-                   t - r.probe_started);
+      spdlog::info(
+          "event=heading_found robot={} heading_deg={:.0f} travelled_m={:.3f} probe_s={:.1f}", r.id,
+          estimate.pose.heading * 180.0 / M_PI, r.probe->travelled(), t - r.probe_started);
     }
     r.probe.reset();
   }
@@ -1158,9 +1137,10 @@ void Server::Probe(Robot& r, const PoseEstimate& estimate,
     r.probe.emplace(t);
     r.probe_started = t;
     ++r.heading_probes;
-    spdlog::info("event=heading_probe robot={} x={:.2f} y={:.2f} reason=\"it stands at no place: "
-                 "its heading is known only up to 180 degrees\"",
-                 r.id, estimate.pose.x, estimate.pose.y);
+    spdlog::info(
+        "event=heading_probe robot={} x={:.2f} y={:.2f} reason=\"it stands at no place: "
+        "its heading is known only up to 180 degrees\"",
+        r.id, estimate.pose.x, estimate.pose.y);
   }
   const controller::VehicleGeometry& g = r.model.geometry;
   const HeadingProbeSettings& ps = r.probe->settings();
@@ -1173,20 +1153,21 @@ void Server::Probe(Robot& r, const PoseEstimate& estimate,
   r.fused_pose = estimate.pose;
   r.fused_speed = 0.5 * (estimate.wheels.v_f + estimate.wheels.v_r);
   r.has_pose = true;  // its footprint is kept out of the clouds
-  if (r.probe->phase() == HeadingProbe::Phase::kWaiting && before != HeadingProbe::Phase::kWaiting) {
+  if (r.probe->phase() == HeadingProbe::Phase::kWaiting &&
+      before != HeadingProbe::Phase::kWaiting) {
     spdlog::info("event=heading_probe_waits robot={} reason=\"its axis is not clear\"", r.id);
   }
   if (r.probe->finished()) {
     r.probe_gave_up = true;
-    spdlog::warn("event=heading_unresolved robot={} probe={} travelled_m={:.3f} "
-                 "what=\"routed with the likelier heading\"",
-                 r.id, ToString(r.probe->phase()), r.probe->travelled());
+    spdlog::warn(
+        "event=heading_unresolved robot={} probe={} travelled_m={:.3f} "
+        "what=\"routed with the likelier heading\"",
+        r.id, ToString(r.probe->phase()), r.probe->travelled());
   }
 }
 
 void Server::Between(double deadline) {
-  WatchProgress(Now());
-  SendGoals();
+  SendGoals(Now());
   // ISN clouds into the world map, the least recently integrated ISN first, while time is left
   // (and within the budget): 48 ISNs at 2 Hz would cost more than a core.
   const double budget_end = std::min(deadline, Now() + options_.cloud_budget_ms * 1e-3);
@@ -1236,7 +1217,8 @@ void Server::Between(double deadline) {
       for (const Keepout& k : keepouts) {
         const double dx = p.x() - k.pose.x, dy = p.y() - k.pose.y;
         const double c = std::cos(k.pose.heading), s = std::sin(k.pose.heading);
-        if (std::abs(c * dx + s * dy) <= k.half_length && std::abs(-s * dx + c * dy) <= k.half_width) {
+        if (std::abs(c * dx + s * dy) <= k.half_length &&
+            std::abs(-s * dx + c * dy) <= k.half_width) {
           return true;
         }
       }
@@ -1255,113 +1237,58 @@ void Server::Between(double deadline) {
   }
 }
 
-void Server::WatchProgress(double t) {
-  std::vector<WatchedRobot> robots;
-  std::map<std::string, Robot*> by_id;
-  for (Robot* rp : view_) {
-    const Robot& r = *rp;
-    if (!r.online || !r.has_pose) {
-      stuck_watch_.Forget(r.id);
-      continue;
+std::optional<std::string> Server::NextTourPlace(const Robot& r) {
+  const fleet::JobManager& lifecycle = fleet_->lifecycle();
+  std::vector<const map::Place*> candidates;
+  for (const map::Place& p : facility_.places) {
+    if (!TourPlace(facility_, p) || (r.goal && *r.goal == p.name)) continue;
+    const auto near = [&](const Pose2& at) {
+      return std::hypot(at.x - p.pose.x, at.y - p.pose.y) < 3.0;
+    };
+    bool taken = false;
+    for (const auto& [id, m] : lifecycle.robots()) {  // itself too: not where it already is
+      taken = taken || (id != r.id && (m.destination == p.name || m.go_to == p.name));
     }
-    // Every robot the server localises is one the others may wait for; only its own (--goal, tour)
-    // are watched and moved.
-    const bool own = !r.managed && r.in_coordinator;
-    WatchedRobot w;
-    w.id = r.id;
-    w.kind = r.model.kind;
-    w.length = r.model.geometry.length;
-    w.width = r.model.geometry.width;
-    w.pose = r.fused_pose;
-    w.on_its_way = own && (r.activity == fleet::Activity::kDriving ||
-                           r.activity == fleet::Activity::kTurning ||
-                           r.activity == fleet::Activity::kDocking);
-    w.arrived = r.activity == fleet::Activity::kArrived;
-    w.movable = own && r.goal.has_value();
-    robots.push_back(w);
-    by_id[r.id] = rp;
+    for (const Robot* o : view_) taken = taken || (o->has_pose && near(o->fused_pose));
+    if (!taken) candidates.push_back(&p);
   }
-  const auto clear = [&](const Pose2& centre, double length, double width) {
-    return AreaClear(centre, length, width, kMakeWayWallClearance, {}, 0.0);
-  };
-  const double stuck_s = stuck_watch_.settings().stuck_time;
-  for (const StuckAction& a : stuck_watch_.Update(t, robots, clear)) {
-    Robot& r = *by_id.at(a.robot);
-    switch (a.kind) {
-      case StuckAction::Kind::kReplan:
-        spdlog::warn("event=stuck robot={} s={:.0f} action=replan{}", a.stuck, stuck_s,
-                     a.other.empty() ? std::string()
-                                     : fmt::format(" waiting_for={} reason=\"no straight move "
-                                                   "clear of the walls and robots\"",
-                                                   a.other));
-        r.resend_goal = r.goal.has_value();
-        break;
-      case StuckAction::Kind::kMakeWay:
-        fleet_->Apply(fleet::GoTo{r.id, r.fused_pose, a.to, fleet::RouteEnds{a.to, a.to}}, FleetNow());
-        r.activity = fleet::Activity::kDocking;
-        fleet_changed_ = true;
-        spdlog::warn("event=stuck robot={} s={:.0f} action=make_way by={} for={} to=[{:.2f}, {:.2f}]",
-                     a.stuck, stuck_s, a.robot, a.other, a.to.x, a.to.y);
-        break;
-      case StuckAction::Kind::kResume:
-        spdlog::info("event=resumes robot={} place={} after=\"made way for {}\"", r.id,
-                     r.goal.value_or("-"), a.other);
-        r.resend_goal = r.goal.has_value();
-        break;
-    }
-  }
+  if (candidates.empty()) return std::nullopt;
+  return candidates[std::uniform_int_distribution<std::size_t>(0, candidates.size() - 1)(rng_)]
+      ->name;
 }
 
-void Server::SendGoals() {
+void Server::SendGoals(double t) {
+  const fleet::JobManager& lifecycle = fleet_->lifecycle();
   for (Robot* rp : view_) {
     Robot& r = *rp;
-    const std::string& id = r.id;
-    if (r.managed) continue;
-    if (!(r.goal_pending || r.resend_goal) || !r.in_coordinator || !r.has_pose) continue;
-    std::optional<std::string> place;
-    if (r.resend_goal) {
-      place = r.goal;
-    } else if (auto g = goals_.find(id); g != goals_.end() && r.goals_sent == 0) {
-      place = g->second;
-    } else if (options_.tour) {
-      // A random tour place that no robot (this one included) stands at and no other is going to.
-      std::vector<const map::Place*> candidates;
-      for (const map::Place& p : facility_.places) {
-        if (!TourPlace(facility_, p) || (r.goal && *r.goal == p.name)) continue;
-        bool taken = false;
-        for (const Robot* o : view_) {  // itself too: not where it already is
-          if (o != rp && o->goal && *o->goal == p.name) taken = true;
-          if (o->has_pose &&
-              std::hypot(o->fused_pose.x - p.pose.x, o->fused_pose.y - p.pose.y) < 3.0) {
-            taken = true;
-          }
-        }
-        if (!taken) candidates.push_back(&p);
-      }
-      if (!candidates.empty()) {
-        place = candidates[std::uniform_int_distribution<std::size_t>(0, candidates.size() - 1)(rng_)]
-                    ->name;
-      }
+    if (r.takes_jobs || !r.in_fleet) continue;
+    const fleet::ManagedRobot& m = lifecycle.Robot(r.id);
+    if (r.goals_reached < r.goals_sent && !m.go_to) {
+      ++r.goals_reached;
+      spdlog::info("event=arrived robot={} place={} t={:.1f}", r.id, r.goal.value_or("-"), t);
     }
-    const bool again = r.resend_goal;
-    r.goal_pending = false;
-    r.resend_goal = false;
+    if (r.goals_reached < r.goals_sent) continue;  // on its way (or waiting to be back)
+    std::optional<std::string> place;
+    if (const auto g = goals_.find(r.id); g != goals_.end() && r.goals_sent == 0) {
+      place = g->second;
+    } else if (options_.tour && m.mode == fleet::RobotMode::kIdle && m.leg == fleet::Leg::kNone) {
+      place = NextTourPlace(r);
+    }
     if (!place) continue;
-    const map::Place* target = facility_.FindPlace(*place);
     const auto t0 = Clock::now();
-    const fleet::ActionResult sent = fleet_->Apply(fleet::GoTo{id, r.fused_pose, target->pose, {}}, FleetNow());
+    const fleet::ActionResult sent = fleet_->Apply(fleet::GoToPlace{r.id, *place}, FleetNow());
     if (!sent.ok()) {
-      spdlog::error("event=goal_failed robot={} place={} what=\"{}\"", id, *place, sent.error);
+      spdlog::error("event=goal_failed robot={} place={} what=\"{}\"", r.id, *place, sent.error);
       continue;
     }
-    const planner::Route& route = *sent.route;
     r.goal = *place;
-    if (!again) ++r.goals_sent;
+    ++r.goals_sent;
     fleet_changed_ = true;
-    spdlog::info("event=goal robot={} place={} route={} length_m={:.1f} plan_ms={:.0f}{}", id,
-                 *place, planner::ToString(route.status), route.length,
-                 1e3 * Seconds(Clock::now(), t0),
-                 route.ok() ? "" : fmt::format(" reason=\"{}\"", route.reason));
+    const fleet::ManagedRobot& after = lifecycle.Robot(r.id);
+    const std::optional<fleet::RobotView> view = fleet_->coordinator().Robot(r.id);
+    spdlog::info("event=goal robot={} place={} leg={} waits={} route_m={:.1f} plan_ms={:.0f}", r.id,
+                 *place, fleet::ToString(after.leg), after.pending || after.section_wait,
+                 view ? view->route_length : 0.0, 1e3 * Seconds(Clock::now(), t0));
   }
 }
 
@@ -1401,7 +1328,7 @@ bool Server::RecoveryDue() {
     std::lock_guard lk(mu_);  // the receiver inserts robots
     for (const std::string& id : recover_robots_) {
       const auto it = robots_.find(id);
-      all_back = all_back && it != robots_.end() && it->second.in_manager;
+      all_back = all_back && it != robots_.end() && it->second.in_fleet;
     }
   }
   return all_back || Now() >= options_.recover_wait;
@@ -1426,7 +1353,7 @@ void Server::ServeJobs() {
   if (!in.empty()) {
     std::vector<JobDesk::Unlocalised> unlocalised;
     for (const Robot* r : view_) {
-      if (!r->online || r->in_manager || r->localisation == wardfleet_msg_LOCALISATION_LOCALISED) {
+      if (!r->online || r->in_fleet || r->localisation == wardfleet_msg_LOCALISATION_LOCALISED) {
         continue;
       }
       unlocalised.push_back({r->id, r->model.kind,
@@ -1461,7 +1388,8 @@ std::vector<fleet::FleetAction> Server::AutoConfirm(double t) {
     const std::string key = id + "/" + fleet::ToString(job.state);
     if (!waiting) continue;
     const auto [it, fresh] = waiting_since_.emplace(key, t);
-    if (!fresh && t - it->second >= options_.auto_confirm) due.push_back(fleet::ConfirmJob{id, kAuto});
+    if (!fresh && t - it->second >= options_.auto_confirm)
+      due.push_back(fleet::ConfirmJob{id, kAuto});
   }
   return due;
 }
@@ -1568,7 +1496,6 @@ void Server::WriteStats() {
                                                 : nlohmann::json(nullptr)},
                       {"slowed_cycles", r.slowed_cycles},
                       {"heading_probes", r.heading_probes},
-                      {"stuck", stuck_watch_.times_stuck(r.id)},
                       {"replans", r.replans}});
   }
   nlohmann::json utilisation = nlohmann::json::object();
@@ -1588,7 +1515,7 @@ void Server::WriteStats() {
                {"known", jobs ? jobs->jobs().size() : 0},
                {"deadlocks", fleet_->standstills().standstills()},
                {"long_waits", fleet_->standstills().long_waits()},
-               {"deadlocks_resolved", jobs ? jobs->deadlocks_resolved() : 0},
+               {"deadlocks_resolved", fleet_->lifecycle().deadlocks_resolved()},
                {"utilisation", utilisation}};
   j["goals_reached"] = reached;
   j["goals_total"] = total;
@@ -1694,9 +1621,10 @@ int Serve(const ServeOptions& options) {
         facility.isns.size(), store.c_str(), fs::exists(store) ? "" : " (created at start)",
         goals->size(), homes->size(), options.log_level.c_str());
     if (!unseen.empty()) {
-      std::printf("serve: warning: no ISN sees the parking or charger places %s: a robot parked "
-                  "there is not localised until it is moved where an ISN sees it\n",
-                  Join(unseen).c_str());
+      std::printf(
+          "serve: warning: no ISN sees the parking or charger places %s: a robot parked "
+          "there is not localised until it is moved where an ISN sees it\n",
+          Join(unseen).c_str());
     }
     return kExitOk;
   }
@@ -1709,10 +1637,11 @@ int Serve(const ServeOptions& options) {
   std::signal(SIGTERM, OnSignal);
   planner::SeedOmpl(options.seed);
   if (!unseen.empty()) {
-    spdlog::warn("event=unseen_places places={} reason=\"no ISN sees these parking or charger "
-                 "places: a robot parked there is not localised until it is moved where an ISN "
-                 "sees it\"",
-                 Join(unseen));
+    spdlog::warn(
+        "event=unseen_places places={} reason=\"no ISN sees these parking or charger "
+        "places: a robot parked there is not localised until it is moved where an ISN "
+        "sees it\"",
+        Join(unseen));
   }
   try {
     Server server(options, std::move(facility), std::move(*goals), std::move(*homes));

@@ -106,8 +106,8 @@ TEST_F(FleetTest, GoToPlansARouteAndTheRobotDrivesIt) {
   StepInput in;
   in.now = TimeAt(0.0);
   in.robots = {AtRest("cart_1", "parking_03")};
-  in.actions = {GoTo{"cart_1", in.robots[0].pose,
-                     map::RequirePlace(*facility_, "lift_a").pose, {}}};
+  in.actions = {
+      GoTo{"cart_1", in.robots[0].pose, map::RequirePlace(*facility_, "lift_a").pose, {}}};
   const StepOutput& out = fleet.Step(in);
   ASSERT_EQ(out.results.size(), 1u);
   ASSERT_TRUE(out.results[0].ok()) << out.results[0].error;
@@ -133,6 +133,33 @@ TEST_F(FleetTest, ActionsWithoutAJobStoreAreRefusedByName) {
   const ActionResult go = fleet.Apply(GoTo{"cart_9", {}, {}, {}}, TimeAt(0.0));
   EXPECT_EQ(go.outcome, ActionResult::Outcome::kRefused);
   EXPECT_NE(go.error.find("cart_9"), std::string::npos) << go.error;
+}
+
+// A go-to robot (`serve --goal`, the tour) is the lifecycle's, with or without a job store:
+// GoToPlace sends it, it drives, and the lifecycle says where it goes; GoTo (a pose, for the
+// coordinator's own robots) does not reach it.
+TEST_F(FleetTest, AGoToRobotIsSentToAPlaceByTheLifecycleWithoutAStore) {
+  Fleet fleet(*facility_, *world_, nullptr);
+  fleet.AddGoToRobot("cart_1", RobotModel::Cart());
+  EXPECT_THROW(fleet.AddRobot("cart_1", RobotModel::Cart()), std::invalid_argument);
+  StepInput in;
+  in.now = TimeAt(0.0);
+  in.robots = {AtRest("cart_1", "parking_03")};
+  in.actions = {GoToPlace{"cart_1", "lift_a"}, GoToPlace{"cart_1", "lift_q"},
+                GoTo{"cart_1", {}, {}, {}}};
+  const StepOutput& out = fleet.Step(in);
+  ASSERT_EQ(out.results.size(), 3u);
+  EXPECT_TRUE(out.results[0].ok()) << out.results[0].error;
+  EXPECT_EQ(out.results[1].outcome, ActionResult::Outcome::kRefused);
+  EXPECT_NE(out.results[1].error.find("lift_q"), std::string::npos) << out.results[1].error;
+  EXPECT_EQ(out.results[2].outcome, ActionResult::Outcome::kRefused);
+  const ManagedRobot& r = fleet.lifecycle().Robot("cart_1");
+  EXPECT_EQ(r.leg, Leg::kGoTo);
+  EXPECT_EQ(r.go_to, "lift_a");
+  ASSERT_EQ(out.commands.size(), 1u);
+  EXPECT_NE(out.commands[0].activity, Activity::kIdle);
+  EXPECT_GT(fleet.coordinator().Robot("cart_1")->route_length, 10.0);
+  EXPECT_FALSE(fleet.RemoveRobot("cart_1"));  // the lifecycle keeps its robots
 }
 
 TEST_F(FleetTest, AJobRobotIsSentByItsLifecycleNotByGoTo) {

@@ -3,6 +3,8 @@
 // tests/sim/ward_sim_test.cpp), so that what is tested here is the bookkeeping: who does which job,
 // what the store holds after each step, and what staff are told.
 
+#include "wardfleet/fleet/job_manager.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,7 +15,6 @@
 #include <string>
 #include <vector>
 
-#include "wardfleet/fleet/job_manager.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
@@ -32,7 +33,8 @@ std::string TempPath(const std::string& name) {
 }
 
 // Straight-line travel at 0.8 m/s: fast and deterministic (allocation's own tests cover the cost).
-std::optional<double> StraightLine(const std::string&, const Pose2& from, const std::string& place) {
+std::optional<double> StraightLine(const std::string&, const Pose2& from,
+                                   const std::string& place) {
   const map::Place& p = map::RequirePlace(map::DefaultFacility(), place);
   return std::hypot(p.pose.x - from.x, p.pose.y - from.y) / 0.8;
 }
@@ -62,7 +64,7 @@ class JobManagerTest : public ::testing::Test {
     store_.reset();
     coordinator_ = std::make_unique<Coordinator>(*world_);
     store_ = std::make_unique<JobStore>(path_);
-    manager_ = std::make_unique<JobManager>(*facility_, *coordinator_, *store_, StraightLine,
+    manager_ = std::make_unique<JobManager>(*facility_, *coordinator_, store_.get(), StraightLine,
                                             settings);
     manager_->AddRobot("bed_1", RobotModel::Bed(), "parking_01");
     manager_->AddRobot("bed_2", RobotModel::Bed(), "parking_02");
@@ -187,6 +189,40 @@ class JobManagerTest : public ::testing::Test {
     return {out.begin(), out.end()};
   }
 
+  // A go-to robot standing idle where it was sent, in the main corridor 3.5 m ahead of a bed on
+  // its way east: the bed's wait for the one-lane corridor (ParkIdleKeepers), or its progress
+  // watch on a two-way one, has it park out of the way. Before, on the two-way corridor, the bed
+  // "found no place to back off to" and replanned every 20 s behind a cart at its goal (e2e,
+  // session 16).
+  void IdleInTheWayParks() {
+    manager_->AddGoToRobot("bot", RobotModel::Cart());
+    poses_["bot"] = {29.5, 17.45, 0.0};
+    double t = 0.0;
+    Cycle(t);
+    manager_->Submit(Transfer("t-95", "bay_08", "bay_09"), TimeAt(t));
+    Cycle(t += 0.1);
+    const std::string bed = JobOf("t-95").robot_id;
+    ASSERT_FALSE(bed.empty());
+    poses_[bed] = {26.0, 17.45, 0.0};
+    manager_->TakeEvents();
+    std::string parked;
+    for (int k = 0; k < 600 && parked.empty(); ++k) {
+      Cycle(t += 0.1);
+      for (const FleetEvent& e : manager_->TakeEvents()) {
+        if (e.robot_id == "bot" && e.what.find("in the way of " + bed + ": parks at") == 0) {
+          parked = e.what;
+        }
+      }
+    }
+    ASSERT_FALSE(parked.empty()) << "the go-to robot was not moved out of the way";
+    const ManagedRobot& bot = manager_->Robot("bot");
+    EXPECT_EQ(bot.leg, Leg::kHome) << parked;
+    const map::Place* park = map::DefaultFacility().FindPlace(bot.destination);
+    ASSERT_NE(park, nullptr);
+    EXPECT_TRUE(park->kind == map::PlaceKind::kParking || park->kind == map::PlaceKind::kCharger);
+    EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToPickup);  // its job goes on
+  }
+
   static map::WorldMap* world_;
   const map::Facility* facility_ = &map::DefaultFacility();  // the manager's
   std::string path_;
@@ -239,10 +275,10 @@ TEST_F(JobManagerTest, APatientTransferGoesThroughEveryStateWithWhoAndWhen) {
   const Job stored = *store_->Find("t-1");
   std::vector<JobState> states;
   for (const Transition& tr : stored.history) states.push_back(tr.to);
-  EXPECT_EQ(states, (std::vector<JobState>{JobState::kQueued, JobState::kAssigned,
-                                           JobState::kToPickup, JobState::kAtPickup,
-                                           JobState::kToDropoff, JobState::kAtDropoff,
-                                           JobState::kCompleted}));
+  EXPECT_EQ(states,
+            (std::vector<JobState>{JobState::kQueued, JobState::kAssigned, JobState::kToPickup,
+                                   JobState::kAtPickup, JobState::kToDropoff, JobState::kAtDropoff,
+                                   JobState::kCompleted}));
   const Transition& aboard = stored.history[4];
   EXPECT_EQ(aboard.actor, kNurse);
   EXPECT_EQ(aboard.robot_id, bed);
@@ -257,7 +293,8 @@ TEST_F(JobManagerTest, DriveLimitsAreCheckedNamingTheField) {
     coordinator_->SetDriveLimits("bed_1", bad);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("DriveLimits.acceleration"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("DriveLimits.acceleration"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(coordinator_->SetDriveLimits("bed_9", DriveLimits{}), std::invalid_argument);
 }
@@ -328,8 +365,8 @@ TEST_F(JobManagerTest, ARobotThatGoesOfflineHasItsJobReassigned) {
   const Job stored = *store_->Find("t-5");
   bool requeued = false;
   for (const Transition& tr : stored.history) {
-    requeued = requeued || (tr.to == JobState::kQueued && tr.cause.find(first + " offline") !=
-                                                              std::string::npos);
+    requeued = requeued || (tr.to == JobState::kQueued &&
+                            tr.cause.find(first + " offline") != std::string::npos);
   }
   EXPECT_TRUE(requeued);
   // Back online: idle, and home.
@@ -354,7 +391,8 @@ TEST_F(JobManagerTest, ARobotLostWithThePatientAboardRaisesAnAlarm) {
   EXPECT_NE(JobOf("t-6").failure_reason.find("with the patient aboard"), std::string::npos)
       << JobOf("t-6").failure_reason;
   bool alarm = false;
-  for (const FleetEvent& e : manager_->TakeEvents()) alarm = alarm || (e.alarm && e.job_id == "t-6");
+  for (const FleetEvent& e : manager_->TakeEvents())
+    alarm = alarm || (e.alarm && e.job_id == "t-6");
   EXPECT_TRUE(alarm);
 }
 
@@ -483,7 +521,8 @@ TEST_F(JobManagerTest, TheSectionLookaheadIsCheckedNamingTheField) {
     Open(s);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("SectionUseSettings.lookahead"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("SectionUseSettings.lookahead"), std::string::npos)
+        << e.what();
   }
   // Too short for a 2.6 m bed to stop at its wait pose (1.3 + 0.6 + 1 m = 2.9 m).
   s.section_use.lookahead = 2.5;
@@ -491,7 +530,8 @@ TEST_F(JobManagerTest, TheSectionLookaheadIsCheckedNamingTheField) {
     Open(s);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("SectionUseSettings.lookahead"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("SectionUseSettings.lookahead"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("bed_1"), std::string::npos) << e.what();
   }
 }
@@ -509,31 +549,42 @@ TEST(JobManagerSettingsTest, DeadlockAndSectionUseSettingsAreCheckedNamingTheFie
   EXPECT_EQ(message(JobManagerSettings{}), "valid");
   JobManagerSettings s;
   s.deadlock.stuck_time = 0.0;
-  EXPECT_EQ(message(s), "DeadlockSettings.stuck_time = 0 is out of range: expected a positive, finite value");
+  EXPECT_EQ(message(s),
+            "DeadlockSettings.stuck_time = 0 is out of range: expected a positive, finite value");
   s = {};
   s.deadlock.shunt_wait = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(message(s), "DeadlockSettings.shunt_wait = inf is out of range: expected a positive, finite value");
+  EXPECT_EQ(message(s),
+            "DeadlockSettings.shunt_wait = inf is out of range: expected a positive, finite value");
   s = {};
   s.deadlock.shunt_lengths = {1.0, 0.5};
-  EXPECT_EQ(message(s), "DeadlockSettings.shunt_lengths[1] = 0.5 is out of range: expected more than shunt_lengths[0] = 1");
+  EXPECT_EQ(message(s),
+            "DeadlockSettings.shunt_lengths[1] = 0.5 is out of range: expected more than "
+            "shunt_lengths[0] = 1");
   s = {};
   s.deadlock.back_out_lengths.clear();
   EXPECT_EQ(message(s), "DeadlockSettings.back_out_lengths is empty: expected one length or more");
   s = {};
   s.deadlock.sidestep_lengths = {-0.3, 0.5};
-  EXPECT_EQ(message(s), "DeadlockSettings.sidestep_lengths[0] = -0.3 is out of range: expected a positive, finite value");
+  EXPECT_EQ(message(s),
+            "DeadlockSettings.sidestep_lengths[0] = -0.3 is out of range: expected a positive, "
+            "finite value");
   s = {};
   s.section_use.mouth_depth = -1.0;
-  EXPECT_EQ(message(s), "SectionUseSettings.mouth_depth = -1 is out of range: expected a positive, finite value");
+  EXPECT_EQ(
+      message(s),
+      "SectionUseSettings.mouth_depth = -1 is out of range: expected a positive, finite value");
   s = {};
   s.section_use.wait_offsets = {0.0, std::nan("")};
-  EXPECT_EQ(message(s), "SectionUseSettings.wait_offsets[1] = nan is out of range: expected [-10, 10]");
+  EXPECT_EQ(message(s),
+            "SectionUseSettings.wait_offsets[1] = nan is out of range: expected [-10, 10]");
   s = {};
   s.section_use.wait_offsets.clear();
   EXPECT_EQ(message(s), "SectionUseSettings.wait_offsets is empty: expected one or more");
   s = {};
   s.standing_at = 0.0;
-  EXPECT_EQ(message(s), "JobManagerSettings.standing_at = 0 is out of range: expected a positive, finite value");
+  EXPECT_EQ(
+      message(s),
+      "JobManagerSettings.standing_at = 0 is out of range: expected a positive, finite value");
 }
 
 // The soiled utility room's door: a bed sent to a pickup inside the room from the main corridor
@@ -574,8 +625,8 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   Cycle(t += 0.1);
   EXPECT_EQ(Holders("soiled_utility_door"), std::vector<std::string>{"cart_1"});
   EXPECT_FALSE(manager_->Robot("cart_1").section_wait);
-  // The bed comes within section_use.lookahead of its chain: it asks, and waits for the cart, before
-  // the chain's entry and holding nothing.
+  // The bed comes within section_use.lookahead of its chain: it asks, and waits for the cart,
+  // before the chain's entry and holding nothing.
   const double entry = manager_->Robot(bed).chains[door_chain].entry_s;
   poses_[bed] = Along(manager_->Robot(bed), entry - 5.0);
   Cycle(t += 0.1);
@@ -682,8 +733,10 @@ TEST_F(JobManagerTest, ARobotRefusedACorridorWaitsClearOfItsMouth) {
   ASSERT_TRUE(manager_->Robot(bed).section_wait);
   const std::optional<RobotView> view = coordinator_->Robot(bed);
   ASSERT_TRUE(view && view->goal);
-  const controller::ConvexPolygon footprint = controller::ConvexPolygon::Rectangle(*view->goal, 2.6, 1.0);
-  const std::vector<controller::Vec2> mouth{{31.8, 8.45}, {34.2, 8.45}, {34.2, 17.45}, {31.8, 17.45}};
+  const controller::ConvexPolygon footprint =
+      controller::ConvexPolygon::Rectangle(*view->goal, 2.6, 1.0);
+  const std::vector<controller::Vec2> mouth{
+      {31.8, 8.45}, {34.2, 8.45}, {34.2, 17.45}, {31.8, 17.45}};
   const controller::DistanceResult d =
       controller::Distance(footprint, controller::ConvexPolygon::FromVertices(mouth));
   EXPECT_FALSE(d.overlap) << view->goal->x << ", " << view->goal->y;
@@ -804,7 +857,8 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
   ASSERT_EQ(alarms.size(), 1u) << ::testing::PrintToString(alarms);
   EXPECT_EQ(alarms[0],
             "bed_1: alarm: bed_1 offline at (18.2, 16.8) in junction_main_parking_01, "
-            "junction_main_parking_02, in the others' way: staff to move it off the floor, then confirm with `wardfleet removed "
+            "junction_main_parking_02, in the others' way: staff to move it off the floor, then "
+            "confirm with `wardfleet removed "
             "bed_1`");
   EXPECT_TRUE(manager_->Robot("bed_1").stranded_since.has_value());
   EXPECT_FALSE(manager_->Robot("cart_1").stranded_since.has_value());
@@ -836,8 +890,7 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
   EXPECT_EQ(message("bed_1"), "removed");  // a repeat does nothing
   std::vector<std::string> said;
   for (const FleetEvent& e : manager_->TakeEvents()) said.push_back(e.what);
-  EXPECT_EQ(said, std::vector<std::string>{
-                      "removed from the floor at (18.2, 16.8) by nurse.kim"});
+  EXPECT_EQ(said, std::vector<std::string>{"removed from the floor at (18.2, 16.8) by nurse.kim"});
   Cycle(t += 0.1, {"bed_1", "cart_1"});
   EXPECT_TRUE(manager_->Robot("bed_1").removed);
   EXPECT_TRUE(manager_->reservations().Occupied("bed_1").empty());
@@ -869,6 +922,174 @@ TEST_F(JobManagerTest, AnIdleRobotThatJoinsAwayFromItsHomeGoesHome) {
   // Later reports do not send it again: a job takes it from wherever it is.
   Cycle(t += 0.1);
   EXPECT_EQ(manager_->Robot("bed_2").leg, Leg::kNone);
+}
+
+// --- Go-to robots (`serve --goal`, the tour): the same lifecycle, without jobs ---------------
+
+// A go-to robot (AddGoToRobot) drives where GoTo sends it and stays there: it has no home to go
+// back to and is given no job.
+TEST_F(JobManagerTest, AGoToRobotDrivesToItsPlaceAndStaysThere) {
+  manager_->AddGoToRobot("bot", RobotModel::Cart());
+  poses_["bot"] = map::DefaultFacility().FindPlace("charger_02")->pose;
+  double t = 0.0;
+  Cycle(t);
+  EXPECT_FALSE(manager_->Robot("bot").takes_jobs());
+  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kNone);  // not sent anywhere on its first report
+  manager_->GoTo("bot", "lift_a", TimeAt(t += 0.1));
+  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kGoTo);
+  EXPECT_EQ(manager_->Robot("bot").mode, RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot("bot").go_to, "lift_a");
+  EXPECT_EQ(manager_->Robot("bot").destination, "lift_a");
+  // A material job goes to the job robot (cart_1), never to the go-to robot.
+  manager_->Submit(Material("m-90", "clean_pickup_01", "bay_02"), TimeAt(t));
+  Cycle(t += 0.1);
+  EXPECT_EQ(JobOf("m-90").robot_id, "cart_1");
+  manager_->TakeEvents();
+  Arrive("bot", t);
+  const ManagedRobot& bot = manager_->Robot("bot");
+  EXPECT_EQ(bot.leg, Leg::kNone);
+  EXPECT_EQ(bot.mode, RobotMode::kIdle);
+  EXPECT_FALSE(bot.go_to.has_value());
+  EXPECT_EQ(bot.destination, "lift_a");  // the place stays its own
+  bool arrived = false;
+  for (const FleetEvent& e : manager_->TakeEvents()) {
+    arrived = arrived || (e.robot_id == "bot" && e.what == "arrived at lift_a");
+  }
+  EXPECT_TRUE(arrived);
+  for (int k = 0; k < 20; ++k) Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kNone);
+  EXPECT_EQ(manager_->Robot("bot").destination, "lift_a");
+  EXPECT_TRUE(manager_->Robot("bot").job_id.empty());
+}
+
+TEST_F(JobManagerTest, GoToIsRefusedNamingTheUnknownRobotOrPlaceOrTheJobItDoes) {
+  double t = 0.0;
+  Cycle(t);
+  auto message = [&](const std::string& robot, const std::string& place) -> std::string {
+    try {
+      manager_->GoTo(robot, place, TimeAt(t));
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  };
+  EXPECT_NE(message("bed_9", "lift_a").find("bed_9"), std::string::npos);
+  EXPECT_NE(message("bed_1", "lift_q").find("lift_q"), std::string::npos);
+  manager_->Submit(Transfer("t-91", "bay_07", "lift_a"), TimeAt(t));
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-91").robot_id;
+  ASSERT_FALSE(bed.empty());
+  const std::string doing = message(bed, "lift_b");
+  EXPECT_NE(doing.find("job t-91"), std::string::npos) << doing;
+  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToPickup);  // its job goes on
+  // Without a store: no job robots, and every request is refused, naming why.
+  JobManager no_jobs(*facility_, *coordinator_, nullptr, StraightLine);
+  EXPECT_THROW(no_jobs.AddRobot("bed_5", RobotModel::Bed(), "parking_01"), std::invalid_argument);
+  EXPECT_NO_THROW(no_jobs.AddGoToRobot("bot_5", RobotModel::Bed()));
+  try {
+    no_jobs.Submit(Transfer("t-92", "bay_07", "lift_a"), TimeAt(t));
+    ADD_FAILURE() << "a request without a store was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no job store"), std::string::npos) << e.what();
+  }
+}
+
+// A go-to robot that goes offline on its way keeps its order and goes on when it reports again
+// (before, the server resent the goal itself, from flags of its own).
+TEST_F(JobManagerTest, AGoToRobotOfflineOnItsWayGoesOnWhenBack) {
+  JobManagerSettings s;
+  s.offline_timeout = 1.0;
+  Open(s);
+  manager_->AddGoToRobot("bot", RobotModel::Cart());
+  poses_["bot"] = map::DefaultFacility().FindPlace("charger_02")->pose;
+  double t = 0.0;
+  Cycle(t);
+  manager_->GoTo("bot", "lift_a", TimeAt(t += 0.1));
+  for (int k = 0; k < 15; ++k) Cycle(t += 0.1, {"bot"});
+  EXPECT_EQ(manager_->Robot("bot").mode, RobotMode::kOffline);
+  EXPECT_EQ(manager_->Robot("bot").go_to, "lift_a");
+  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kNone);
+  Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot("bot").mode, RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kGoTo);
+  EXPECT_EQ(manager_->Robot("bot").destination, "lift_a");
+  // Sent while paused: it goes once resumed.
+  manager_->Pause("bot", TimeAt(t += 0.1));
+  manager_->GoTo("bot", "lift_b", TimeAt(t += 0.1));
+  EXPECT_EQ(manager_->Robot("bot").mode, RobotMode::kPaused);
+  manager_->Resume("bot", TimeAt(t += 0.1));
+  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kGoTo);
+  EXPECT_EQ(manager_->Robot("bot").destination, "lift_b");
+}
+
+// Two go-to robots face to face are a deadlock like two job robots: the lifecycle's deadlock
+// resolution makes one of them make way (before, the server's own stuck watch did, after a
+// dance of replans: the e2e crossing run of session 15).
+TEST_F(JobManagerTest, TwoGoToRobotsFaceToFaceOneMakesWay) {
+  UseFreeMainCorridor();
+  manager_->AddGoToRobot("bot_bed", RobotModel::Bed());
+  manager_->AddGoToRobot("bot_cart", RobotModel::Cart());
+  poses_["bot_bed"] = {45.3, 17.45, 0.0};  // room_08's door 1.8 m ahead
+  poses_["bot_cart"] = {48.3, 17.45, M_PI};
+  double t = 0.0;
+  Cycle(t);
+  manager_->GoTo("bot_bed", "bay_08", TimeAt(t));
+  manager_->GoTo("bot_cart", "clean_pickup_01", TimeAt(t));
+  manager_->TakeEvents();
+  std::string yielder;
+  for (int k = 0; k < 300 && yielder.empty(); ++k) {
+    Cycle(t += 0.1);
+    for (const FleetEvent& e : manager_->TakeEvents()) {
+      if (e.what.find("makes way") != std::string::npos) yielder = e.robot_id;
+    }
+  }
+  ASSERT_FALSE(yielder.empty()) << "nobody made way";
+  EXPECT_TRUE(yielder == "bot_bed" || yielder == "bot_cart") << yielder;
+  EXPECT_EQ(manager_->Robot(yielder).leg, Leg::kBackOff);
+  EXPECT_EQ(manager_->Robot(yielder).resume_leg, Leg::kGoTo);
+  EXPECT_TRUE(manager_->Robot(yielder).go_to.has_value());
+}
+
+TEST_F(JobManagerTest, AnIdleGoToRobotInTheWayParksOnTheOneLaneCorridor) { IdleInTheWayParks(); }
+
+TEST_F(JobManagerTest, AnIdleGoToRobotInTheWayParksOnTheTwoWayCorridor) {
+  UseFreeMainCorridor();
+  IdleInTheWayParks();
+}
+
+// Held until Recover (the server waits for the robots of the stored jobs), a robot that takes
+// jobs stands where it reports: sent home at its first report, a bed whose stored job waited at
+// the pickup drove home while the job said at_pickup. Recover then sends home only the robots it
+// gave no job.
+TEST_F(JobManagerTest, HeldUntilRecoverARobotAtItsPickupIsNotSentHome) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Transfer("t-93", "bay_09", "lift_a"), TimeAt(t));
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-93").robot_id;
+  ASSERT_FALSE(bed.empty());
+  Arrive(bed, t);
+  ASSERT_EQ(JobOf("t-93").state, JobState::kAtPickup);
+  const Pose2 at_bay = poses_[bed];
+  const std::string other = bed == "bed_1" ? "bed_2" : "bed_1";
+
+  // A restart: the new manager holds its job robots until Recover.
+  Open();
+  manager_->HoldJobsUntilRecover();
+  poses_[bed] = at_bay;
+  poses_[other] = {30.0, 17.45, 0.0};  // joins in the main corridor, away from its home
+  for (int k = 0; k < 5; ++k) Cycle(t += 0.1);
+  EXPECT_TRUE(manager_->jobs_held());
+  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kNone);
+  EXPECT_EQ(manager_->Robot(other).leg, Leg::kNone);
+  EXPECT_FALSE(coordinator_->Robot(bed)->goal.has_value());
+  EXPECT_EQ(manager_->Recover(TimeAt(t += 0.1)), 1);
+  EXPECT_FALSE(manager_->jobs_held());
+  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kAtPickup);
+  EXPECT_FALSE(coordinator_->Robot(bed)->goal.has_value()) << "the bed drives away from its pickup";
+  EXPECT_EQ(manager_->Robot(other).leg, Leg::kHome);
+  manager_->Confirm("t-93", kNurse, TimeAt(t += 1.0));
+  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToDropoff);
 }
 
 }  // namespace

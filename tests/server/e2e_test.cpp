@@ -44,9 +44,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Start and goal places, on the main corridor's centre line (y 17.45) and in the cross corridor
 // (x 33), each under an ISN; goals face the way the robot arrives.
 std::vector<ExtraPlace> TestPlaces() {
-  return {{"e2e_w", "parking", 14.0, 17.45, 0.0},      {"e2e_e", "parking", 48.0, 17.45, 180.0},
-          {"e2e_s", "parking", 33.0, 11.0, 90.0},      {"e2e_w_goal", "parking", 44.0, 17.45, 0.0},
-          {"e2e_e_goal", "parking", 18.0, 17.45, 180.0}, {"e2e_s_goal", "parking", 52.0, 17.45, 0.0}};
+  return {
+      {"e2e_w", "parking", 14.0, 17.45, 0.0},        {"e2e_e", "parking", 48.0, 17.45, 180.0},
+      {"e2e_s", "parking", 33.0, 11.0, 90.0},        {"e2e_w_goal", "parking", 44.0, 17.45, 0.0},
+      {"e2e_e_goal", "parking", 18.0, 17.45, 180.0}, {"e2e_s_goal", "parking", 52.0, 17.45, 0.0}};
 }
 
 // Where the robots start and stop, people do not walk (rooms; see ExtraRoom): the simulator's
@@ -62,7 +63,6 @@ std::vector<ExtraRoom> TestAreas() {
           box("e2e_area_s", 31.8, 9.0, 34.2, 13.0)};
 }
 
-
 double Speed(const sim::TruthRobot& r) { return 0.5 * (r.v_f + r.v_r); }
 
 // A domain of the test's own: several runs of this suite (other build trees) may share the host.
@@ -70,18 +70,32 @@ std::uint32_t Domain(int test) {
   return 1 + static_cast<std::uint32_t>(getpid() % 32) * 7 + static_cast<std::uint32_t>(test);
 }
 
+// How the ward's main corridor is used: one lane (the default ward's rule: the lifecycle reserves
+// it for one direction at a time, so a robot meeting another head-on waits at its end), or two
+// ways (robots pass each other there, as the MPC's traffic rules let them).
+enum class MainCorridor { kOneLane, kTwoWay };
+
 // One ward: a facility file, the DDS configuration, a server and a simulator.
 class Ward {
  public:
-  Ward(const std::string& name, std::uint32_t domain, int loss_per_mille = 0)
-      : dir_(fs::temp_directory_path() / ("wardfleet_e2e_" + name + "_" + std::to_string(getpid()))),
+  Ward(const std::string& name, std::uint32_t domain, int loss_per_mille = 0,
+       MainCorridor corridor = MainCorridor::kOneLane)
+      : dir_(fs::temp_directory_path() /
+             ("wardfleet_e2e_" + name + "_" + std::to_string(getpid()))),
         domain_(domain) {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     facility_file_ = dir_ / "facility.yaml";
     const std::vector<ExtraPlace> places = TestPlaces();
     const std::vector<ExtraRoom> rooms = TestAreas();
-    std::ofstream(facility_file_) << WithPlaces(map::DefaultFacilityYaml(), places, rooms);
+    std::string yaml = WithPlaces(map::DefaultFacilityYaml(), places, rooms);
+    if (corridor == MainCorridor::kTwoWay) {
+      const std::string one_lane = ", one_lane: true}";
+      const std::size_t at = yaml.find(one_lane);
+      EXPECT_NE(at, std::string::npos) << "the default ward has no one-lane corridor";
+      if (at != std::string::npos) yaml.replace(at, one_lane.size(), "}");
+    }
+    std::ofstream(facility_file_) << yaml;
     facility_ = map::LoadFacility(facility_file_.string());
     // Children inherit it; this process's own participants (InjectingParticipant) read it too.
     setenv("CYCLONEDDS_URI", proto::LoopbackConfig(8, loss_per_mille).c_str(), 1);
@@ -98,8 +112,13 @@ class Ward {
   // Starts a server (the n-th of this ward) and waits until it serves.
   void StartServe(const std::vector<std::string>& goals) {
     ++serves_;
-    std::vector<std::string> args{"serve", "--domain", std::to_string(domain_), "--facility",
-                                  facility_file_.string(), "--stats", StatsPath().string()};
+    std::vector<std::string> args{"serve",
+                                  "--domain",
+                                  std::to_string(domain_),
+                                  "--facility",
+                                  facility_file_.string(),
+                                  "--stats",
+                                  StatsPath().string()};
     for (const auto& g : goals) args.insert(args.end(), {"--goal", g});
     serve_.emplace(WARDFLEET_BINARY, args, ServeLogPath());
     const auto end = Clock::now() + std::chrono::seconds(90);
@@ -111,9 +130,17 @@ class Ward {
   }
   void StartSim(const std::vector<std::string>& robots, int people,
                 const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> args{"sim", "--domain", std::to_string(domain_), "--facility",
-                                  facility_file_.string(), "--people", std::to_string(people),
-                                  "--seed", "3", "--truth", (dir_ / "truth.jsonl").string()};
+    std::vector<std::string> args{"sim",
+                                  "--domain",
+                                  std::to_string(domain_),
+                                  "--facility",
+                                  facility_file_.string(),
+                                  "--people",
+                                  std::to_string(people),
+                                  "--seed",
+                                  "3",
+                                  "--truth",
+                                  (dir_ / "truth.jsonl").string()};
     for (const auto& r : robots) args.insert(args.end(), {"--robot", r});
     args.insert(args.end(), extra.begin(), extra.end());
     sim_.emplace(WARDFLEET_BINARY, args, dir_ / "sim.log");
@@ -129,7 +156,9 @@ class Ward {
                                      std::chrono::duration<double>(Truth().back().t));
   }
   // Seconds on the truth's clock now.
-  double SimTime() const { return std::chrono::duration<double>(Clock::now() - sim_origin_).count(); }
+  double SimTime() const {
+    return std::chrono::duration<double>(Clock::now() - sim_origin_).count();
+  }
 
   // The truth so far (complete lines only).
   std::vector<sim::TruthSample> Truth() const {
@@ -202,7 +231,8 @@ class Ward {
 };
 
 // The firmware's longest command gap per robot up to truth time `until`.
-std::map<std::string, double> CommandGaps(const std::vector<sim::TruthSample>& truth, double until) {
+std::map<std::string, double> CommandGaps(const std::vector<sim::TruthSample>& truth,
+                                          double until) {
   std::map<std::string, double> gap;
   for (const auto& s : truth) {
     if (s.t > until) break;
@@ -238,8 +268,8 @@ std::vector<std::string> RobotCollisions(const std::vector<sim::TruthSample>& tr
                                    (rb.pose.y - a.robots[i].pose.y) / dt);
           const controller::DistanceResult d = controller::Distance(
               controller::ConvexPolygon::Rectangle(rb.pose, rb.length, rb.width),
-              controller::ConvexPolygon::Rectangle({b.people[person].x(), b.people[person].y(), 0.0},
-                                                   0.5, 0.5));
+              controller::ConvexPolygon::Rectangle(
+                  {b.people[person].x(), b.people[person].y(), 0.0}, 0.5, 0.5));
           towards = -v.dot(d.normal);  // normal: from the person towards the robot
         }
       }
@@ -317,8 +347,12 @@ TEST(E2E, ThreeRobotsOnCrossingRoutesWithPeople) { RunCrossing("crossing", 0, 2)
 // stops within its emergency braking distance; a new server takes over and the robots drive on.
 // (Disabled in session 5: after the restart the bed dodged the oncoming cart into the parking_02
 // alcove and stuck there. Passes since the docking and guard of session 6.)
+//
+// Both robots must drive when it is killed, head-on along the main corridor: two ways, so that
+// neither waits for the other at its end (since the --goal robots are the lifecycle's, session
+// 16, they would on the one-lane corridor).
 TEST(E2E, ServerKilledRobotsBrakeThenResumeWithANewServer) {
-  Ward ward("killed", Domain(1));
+  Ward ward("killed", Domain(1), 0, MainCorridor::kTwoWay);
   const std::vector<std::string> goals{"robot_1=e2e_w_goal", "robot_2=e2e_e_goal"};
   ward.StartServe(goals);
   ward.StartSim({"robot_1=bed@e2e_w", "robot_2=cart@e2e_e"}, 0);
@@ -422,7 +456,8 @@ TEST(E2E, ServerKilledRobotsBrakeThenResumeWithANewServer) {
 TEST(E2E, IsnSilentServerReportsTheBlindAreaAndSlowsRobotsThere) {
   Ward ward("isn_silent", Domain(2));
   ward.StartServe({"robot_1=e2e_w_goal"});
-  ward.StartSim({"robot_1=bed@e2e_w"}, 0, {"--silence-isn", "isn_05@1", "--silence-isn", "isn_06@1"});
+  ward.StartSim({"robot_1=bed@e2e_w"}, 0,
+                {"--silence-isn", "isn_05@1", "--silence-isn", "isn_06@1"});
   const bool arrived = ward.WaitFor([&] { return ward.AllArrived(1); }, 110.0);
   ward.StopServe();
   ward.StopSim();
@@ -455,10 +490,14 @@ TEST(E2E, IsnSilentServerReportsTheBlindAreaAndSlowsRobotsThere) {
 // Session 7's failures: person 1, walking west at 1.3 m/s, ran into the back of the westbound cart
 // braking for the oncoming bed (people give way since session 8); the cart from the cross corridor
 // never moved (its RobotInfo was lost, the ISN clouds put its own returns into the map: unannounced
-// robots' boxes are kept out of the clouds since); robot_2 touched a wall at 37 s with lost commands
-// (the guard rolls a command forward for its 0.3 s validity since session 8, and keeps 5 cm).
+// robots' boxes are kept out of the clouds since); robot_2 touched a wall at 37 s with lost
+// commands (the guard rolls a command forward for its 0.3 s validity since session 8, and keeps 5
+// cm).
+//
+// The main corridor two ways: the robots meet and pass each other under the loss (on the one-lane
+// corridor they would take it in turns, and two of them would stand for most of the minute).
 TEST(E2E, TwentyPercentPacketLossRobotsKeepMovingSafely) {
-  Ward ward("loss", Domain(3), 200);
+  Ward ward("loss", Domain(3), 200, MainCorridor::kTwoWay);
   ward.StartServe(kCrossingGoals);
   ward.StartSim(kCrossingRobots, 2);
   ward.WaitFor([&] { return ward.AllArrived(3); }, 60.0);
@@ -537,7 +576,8 @@ TEST(E2E, InvalidMessagesAreDroppedCountedAndLoggedNothingElseDisturbed) {
   ward.StartServe(goals);
   ward.StartSim({"robot_1=bed@e2e_w", "robot_2=cart@e2e_e"}, 1);
   Injector inject(ward.domain());
-  ASSERT_TRUE(ward.WaitFor([&] { return CountOccurrences(ward.ServeLog(), "event=goal ") >= 2; }, 30.0));
+  ASSERT_TRUE(
+      ward.WaitFor([&] { return CountOccurrences(ward.ServeLog(), "event=goal ") >= 2; }, 30.0));
   for (int i = 0; i < 30; ++i) {  // 3 s at 10 Hz, while the robots drive
     inject.Odometry("robot_1", std::numeric_limits<double>::quiet_NaN());
     inject.Odometry("robot_2", 0.5, 7.0);  // battery out of [0, 1]
@@ -580,7 +620,8 @@ TEST(E2E, UnknownRobotIsIgnoredWithAWarning) {
   ward.StartServe({"robot_1=e2e_w_goal"});
   ward.StartSim({"robot_1=bed@e2e_w"}, 0);
   Injector inject(ward.domain());
-  ASSERT_TRUE(ward.WaitFor([&] { return CountOccurrences(ward.ServeLog(), "event=goal ") >= 1; }, 30.0));
+  ASSERT_TRUE(
+      ward.WaitFor([&] { return CountOccurrences(ward.ServeLog(), "event=goal ") >= 1; }, 30.0));
   for (int i = 0; i < 20; ++i) {
     inject.Odometry("ghost_robot", 0.5);
     inject.Detection("isn_02", 15.0, "ghost_robot");

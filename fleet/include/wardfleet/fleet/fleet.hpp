@@ -93,13 +93,18 @@ struct ResumeRobot {
 struct StopRobots {  ///< emergency stop of every robot (zone empty) or of a room or zone's
   std::string zone;
 };
-struct ReleaseRobots {};  ///< release the emergency stop
+struct ReleaseRobots {};   ///< release the emergency stop
 struct RemovedFromFloor {  ///< staff moved a robot that is offline or in error off the floor
   std::string robot_id;
   Actor actor;
 };
-/// A robot that takes no jobs (AddRobot) sent to a pose (Coordinator::SendTo): a scenario's
-/// robots, `serve --goal` and the tour.
+/// A robot of the lifecycle sent to a place (JobManager::GoTo): `serve --goal`, the tour, staff.
+struct GoToPlace {
+  std::string robot_id;
+  std::string place;
+};
+/// A robot the coordinator drives directly (Fleet::AddRobot) sent to a pose (Coordinator::SendTo):
+/// a scenario's robots, which test the controller and the coordinator without the lifecycle.
 struct GoTo {
   std::string robot_id;
   controller::Pose2 from;
@@ -107,7 +112,7 @@ struct GoTo {
   RouteEnds ends;
 };
 using FleetAction = std::variant<SubmitJob, CancelJob, ConfirmJob, PauseRobot, ResumeRobot,
-                                 StopRobots, ReleaseRobots, RemovedFromFloor, GoTo>;
+                                 StopRobots, ReleaseRobots, RemovedFromFloor, GoToPlace, GoTo>;
 
 struct ActionResult {
   enum class Outcome {
@@ -163,8 +168,8 @@ struct StepOutput {
 class Fleet {
  public:
   /// The facility and world map are referenced and must outlive the fleet; the world map may
-  /// change only between steps. `store`: the durable job store (referenced); nullptr: no job
-  /// lifecycle, only robots driven by GoTo. Throws std::invalid_argument for invalid settings.
+  /// change only between steps. `store`: the durable job store (referenced); nullptr: no jobs,
+  /// only robots sent by GoToPlace and GoTo. Throws std::invalid_argument for invalid settings.
   Fleet(const map::Facility& facility, const map::WorldMap& world, JobStore* store,
         FleetSettings settings = {});
   ~Fleet();
@@ -174,7 +179,12 @@ class Fleet {
   /// A robot that takes jobs and parks at `home` (JobManager::AddRobot). Throws
   /// std::invalid_argument without a job lifecycle, for a repeated id or an unknown place.
   void AddJobRobot(const std::string& id, const RobotModel& model, const std::string& home);
-  /// A robot that takes no jobs and is driven by GoTo (Coordinator::AddRobot).
+  /// A robot of the lifecycle that takes no jobs and goes where GoToPlace sends it
+  /// (JobManager::AddGoToRobot): `serve --goal` and the tour. Throws std::invalid_argument for a
+  /// repeated id.
+  void AddGoToRobot(const std::string& id, const RobotModel& model);
+  /// A robot outside the lifecycle, driven directly by the coordinator with GoTo
+  /// (Coordinator::AddRobot): a scenario's robots.
   void AddRobot(const std::string& id, const RobotModel& model);
   /// Removes a robot added by AddRobot; false when there is none with that id.
   bool RemoveRobot(const std::string& id);
@@ -193,9 +203,12 @@ class Fleet {
   const StepOutput& Step(const StepInput& input);
 
   const Coordinator& coordinator() const { return coordinator_; }
-  /// The job lifecycle; nullptr without a store.
-  const JobManager* jobs() const { return manager_.get(); }
-  /// Whether the lifecycle runs (false until the recovering step with recover_first).
+  /// The robot lifecycle (every robot but those of AddRobot).
+  const JobManager& lifecycle() const { return *manager_; }
+  /// The lifecycle when it takes jobs (there is a store); nullptr without one.
+  const JobManager* jobs() const { return store_ != nullptr ? manager_.get() : nullptr; }
+  /// Whether the jobs run (false until the recovering step with recover_first: the robots that
+  /// take jobs are held until then, JobManager::HoldJobsUntilRecover).
   bool jobs_running() const { return jobs_running_; }
   const StandstillWatch& standstills() const { return standstills_; }
   const FleetSettings& settings() const { return s_; }
@@ -206,6 +219,7 @@ class Fleet {
  private:
   const map::Facility& facility_;
   const map::WorldMap& world_;
+  JobStore* store_;
   FleetSettings s_;
   Coordinator coordinator_;
   TravelTimes travel_times_;

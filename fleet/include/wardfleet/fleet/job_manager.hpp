@@ -38,7 +38,7 @@ namespace wardfleet::fleet {
 /// What a robot is doing, as the fleet sees it.
 enum class RobotMode {
   kIdle,      ///< no job (it may be driving home)
-  kWorking,   ///< doing a job, or returning a cancelled job's load
+  kWorking,   ///< doing a job, returning a cancelled job's load, or going where GoTo sent it
   kCharging,  ///< driving to a charger or charging there
   kPaused,    ///< paused by staff (or by an emergency stop): held still
   kError,     ///< the robot reports a fault: held still, its job taken back
@@ -49,21 +49,24 @@ const char* ToString(RobotMode mode);
 
 /// Where a robot is going, within its mode.
 enum class Leg {
-  kNone,          ///< standing where it is
-  kHome,          ///< to its home (parking) place
-  kToPickup,      ///< its job's pickup
-  kAtPickup,      ///< waiting at the pickup for "aboard" / "loaded"
-  kToDropoff,     ///< its job's drop-off
-  kAtDropoff,     ///< waiting at the drop-off for "handed over" / "unloaded"
-  kReturnLoad,    ///< a cancelled job's patient or load, back to the pickup
-  kAtReturn,      ///< waiting there for staff to take the patient or load off
-  kToCharger,     ///< to a free charger
-  kCharge,        ///< at a charger until charged
-  kBackOff,       ///< resolving a deadlock: to a place off the others' way, then its leg again
+  kNone,        ///< standing where it is
+  kHome,        ///< to its home (parking) place
+  kToPickup,    ///< its job's pickup
+  kAtPickup,    ///< waiting at the pickup for "aboard" / "loaded"
+  kToDropoff,   ///< its job's drop-off
+  kAtDropoff,   ///< waiting at the drop-off for "handed over" / "unloaded"
+  kReturnLoad,  ///< a cancelled job's patient or load, back to the pickup
+  kAtReturn,    ///< waiting there for staff to take the patient or load off
+  kToCharger,   ///< to a free charger
+  kCharge,      ///< at a charger until charged
+  kBackOff,     ///< resolving a deadlock: to a place off the others' way, then its leg again
+  kGoTo,        ///< to the place JobManager::GoTo sent it to (`serve --goal`, the tour, staff)
 };
 /// "none", "home", "to_pickup", "at_pickup", "to_dropoff", "at_dropoff", "return_load",
-/// "at_return", "to_charger", "charge", "back_off".
+/// "at_return", "to_charger", "charge", "back_off", "go_to".
 const char* ToString(Leg leg);
+/// Whether a robot on this leg drives (to a place or on a back-off) rather than stands or waits.
+bool Driving(Leg leg);
 
 /// How the job manager tells that robots are stuck and resolves it (docs/lifecycle.md,
 /// "Deadlocks"): the progress watch, who a stuck robot waits for, and the straight moves that make
@@ -197,11 +200,16 @@ struct ManagedRobot {
   RobotKind kind = RobotKind::kBed;
   double length = 0.0;  ///< m
   double width = 0.0;   ///< m
-  std::string home;  ///< its parking place
+  /// Its parking place; empty for a robot that takes no jobs (JobManager::AddGoToRobot), which
+  /// has none and stays where it was last sent.
+  std::string home;
   RobotMode mode = RobotMode::kIdle;
   Leg leg = Leg::kNone;
   std::string job_id;       ///< the job it does (or whose load it returns); empty when none
   std::string destination;  ///< the place it drives to or waits at; empty when none
+  /// The place JobManager::GoTo sent it to, until it arrives there: kept while it is offline,
+  /// in error or paused, and sent again when it is back.
+  std::optional<std::string> go_to;
   controller::Pose2 pose;
   double state_of_charge = 1.0;
   /// The destination is taken (another robot's destination, or a place another robot stands
@@ -278,6 +286,8 @@ struct ManagedRobot {
   double working_time = 0.0;
   std::optional<Time> working_since;
 
+  /// It takes jobs (it has a home); a robot added by AddGoToRobot does not.
+  bool takes_jobs() const { return !home.empty(); }
   /// On the floor: every robot but one staff have removed (JobManager::Removed) stands or drives
   /// where its pose says, and the others keep clear of it (JobManager::OthersOnFloor).
   bool on_floor() const { return !removed; }
@@ -296,7 +306,8 @@ struct FleetEvent {
   std::string robot_id;  ///< may be empty
   std::string job_id;    ///< may be empty
   std::string what;      ///< "arrived at bay_03", "stuck: backs off to parking_02", "alarm: ..."
-  bool alarm = false;    ///< staff must act (a patient aboard a robot that failed, a dead robot in the way)
+  bool alarm =
+      false;  ///< staff must act (a patient aboard a robot that failed, a dead robot in the way)
   /// The alarm is for a robot dead in the others' way (JobManager::AlarmIfInTheWay): it is over
   /// when the robot's stranded_since is empty again (removed from the floor, or reporting again).
   bool in_the_way = false;
@@ -305,25 +316,44 @@ struct FleetEvent {
 /// JobManager::OthersOnFloor's view, over a robots map as const or not.
 template <typename Robots>
 auto OthersOnFloorOf(Robots& robots, const std::string& id) {
-  return robots | std::views::values | std::views::filter([&id](const ManagedRobot& o) {
-           return o.id != id && o.on_floor();
-         });
+  return robots | std::views::values |
+         std::views::filter([&id](const ManagedRobot& o) { return o.id != id && o.on_floor(); });
 }
 
 class JobManager {
  public:
   /// facility, coordinator, store and travel are referenced and must outlive the manager.
-  JobManager(const map::Facility& facility, Coordinator& coordinator, JobStore& store,
+  /// `store` nullptr: no jobs (Submit refuses every request); robots are only sent by GoTo.
+  JobManager(const map::Facility& facility, Coordinator& coordinator, JobStore* store,
              TravelTimeFn travel, JobManagerSettings settings = {});
 
-  /// Adds a robot that parks at `home` (a place). Adds it to the coordinator too. Throws
-  /// std::invalid_argument for a repeated id or an unknown place.
+  /// Adds a robot that takes jobs and parks at `home` (a place). Adds it to the coordinator too.
+  /// Throws std::invalid_argument for a repeated id or an unknown place, and without a store.
   void AddRobot(const std::string& id, const RobotModel& model, const std::string& home);
+  /// Adds a robot that takes no jobs: it has no home and goes only where GoTo sends it (`serve
+  /// --goal`, the tour). Every other part of the lifecycle is the same as for a job robot: the
+  /// narrow sections' reservations, the progress watch and deadlock resolution, pause, offline.
+  /// Throws std::invalid_argument for a repeated id.
+  void AddGoToRobot(const std::string& id, const RobotModel& model);
+
+  /// Sends a robot to `place` (Leg::kGoTo): it drives there and stays (mode idle, leg none) until
+  /// sent on. A robot offline, in error, paused or that has not reported yet keeps the order and
+  /// goes when it is back, resumed, or first reports. Throws std::invalid_argument for an unknown
+  /// robot or place, and for a robot doing a job (cancel the job first).
+  void GoTo(const std::string& robot_id, const std::string& place, Time now);
+
+  /// Until Recover, the robots that take jobs are held where they stand: not sent home, charged
+  /// or given a job (the server waits for the robots of the store's unfinished jobs before it
+  /// resumes them). Robots added by AddGoToRobot are not held.
+  void HoldJobsUntilRecover() { jobs_held_ = true; }
+  bool jobs_held() const { return jobs_held_; }
 
   /// After a restart: every unfinished job of the store is taken up again at time `now`. A job
   /// with nothing aboard whose robot is not (yet) reporting goes back to the queue; a job whose
   /// robot is known continues with that robot from where it stands (to its pickup, or waiting
-  /// there; to the drop-off, or waiting there). Returns the number of jobs resumed.
+  /// there; to the drop-off, or waiting there). Ends HoldJobsUntilRecover: a held robot with no
+  /// job that reported away from its home goes home. Returns the number of jobs resumed (0
+  /// without a store).
   int Recover(Time now);
 
   /// Validates (ValidateRequest against the fleet's kinds), stores (JobStore::Submit: committed
@@ -398,6 +428,9 @@ class JobManager {
   void SetMode(ManagedRobot& r, RobotMode mode, double now);
   void OnArrival(ManagedRobot& r, double now);
   void AllocateJobs(double now);
+  void AddManaged(const std::string& id, const RobotModel& model, const std::string& home);
+  /// The job store, or std::invalid_argument saying there is none.
+  JobStore& Store() const;
   void WatchProgress(double now);
   void Event(double now, const std::string& robot, const std::string& job, std::string what,
              bool alarm = false);
@@ -457,6 +490,13 @@ class JobManager {
   /// Robots that wait for chains of sections in a cycle (each kept out by the next, holding or
   /// standing in what it needs) for stuck_time: the one whose job weighs most goes first.
   void BreakWaitCycles(double now);
+  /// A robot that has waited stuck_time for a chain that a robot standing idle keeps it out of
+  /// (standing in it: a go-to robot at its place there): ParkOutOfTheWay.
+  void ParkIdleKeepers(double now);
+  /// A robot standing idle (leg none) in the way of `for_id` moves off: a go-to robot to the
+  /// nearest free parking or charging place that lies in no narrow section, a job robot home
+  /// (unless it stands at a parking or charging place, or at home). Returns whether it was sent.
+  bool ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id, double now);
   /// The first other robot within wait_for_range in the way of the next metres of its route.
   ManagedRobot* FirstOnRoute(const ManagedRobot& r);
   /// Whether the robot's footprint at `at` keeps `clearance` m from every other robot.
@@ -489,7 +529,7 @@ class JobManager {
   const map::Facility& facility_;
   map::ExactClearance solid_;  ///< the facility's walls and fixtures, for shunts
   Coordinator& coordinator_;
-  JobStore& store_;
+  JobStore* store_;  ///< nullptr: no jobs
   TravelTimeFn travel_;
   JobManagerSettings s_;
   std::map<std::string, ManagedRobot> robots_;
@@ -501,6 +541,7 @@ class JobManager {
   std::vector<FleetEvent> events_;
   double first_update_ = -1.0;
   bool allocation_due_ = true;
+  bool jobs_held_ = false;  ///< HoldJobsUntilRecover, until Recover
   double last_allocation_ = -1e300;
   int deadlocks_resolved_ = 0;
 };
