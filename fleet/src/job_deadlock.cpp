@@ -187,12 +187,50 @@ bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id
     Free(keeper, now);
     return true;
   }
-  // A go-to robot parks at the nearest parking or charging place that nobody else takes and that
-  // lies in no narrow section (a floor may have parking places in a corridor: the e2e ward's goals
-  // are).
+  // A go-to robot first steps out of the other's way by a straight move (ShuntFor: outside the
+  // narrow sections) and goes back to its place once the other has passed.
+  // (Only a robot that has a place to go back to.)
+  if (const auto other = robots_.find(for_id);
+      other != robots_.end() && !keeper.destination.empty()) {
+    if (const std::optional<controller::Pose2> to = ShuntFor(keeper, other->second)) {
+      ++deadlocks_resolved_;
+      Event(now, keeper.id, "",
+            "in the way of " + for_id + ": makes way, then back to " + keeper.destination);
+      keeper.go_to = keeper.destination;
+      keeper.leg = Leg::kGoTo;
+      SetMode(keeper, RobotMode::kWorking, now);
+      MoveStraight(keeper, *to, for_id, other->second.pose, now);
+      return true;
+    }
+  }
+  // Else it parks at the nearest parking or charging place that nobody else takes, that lies in
+  // no narrow section (a floor may have parking places in a corridor: the e2e ward's goals are),
+  // and whose way in passes no section the other holds.
   auto in_section = [&](const map::Place& p) {
     for (const NarrowSection& n : reservations_.sections()) {
       if (map::PolygonContains(n.polygon, {p.pose.x, p.pose.y})) return true;
+    }
+    return false;
+  };
+  // Its way in (straight, by the approach) passes no section the other holds, but those it stands
+  // in already: a cart at its goal in the junction before parking_01, which the bed it stood in
+  // the way of held, is let into the alcove beside it.
+  const std::vector<std::string> standing_in = reservations_.Occupied(keeper.id);
+  auto stands_in = [&](const std::string& section) {
+    return std::find(standing_in.begin(), standing_in.end(), section) != standing_in.end();
+  };
+  auto way_in = [&](const map::Place& p) {
+    std::vector<controller::Pose2> line{keeper.pose};
+    if (p.approach) line.push_back({p.approach->x(), p.approach->y(), p.pose.heading});
+    line.push_back(p.pose);
+    return Passages(reservations_.sections(), line);
+  };
+  auto through_held = [&](const map::Place& p) {
+    for (const Passage& q : way_in(p)) {
+      if (stands_in(q.section)) continue;
+      for (const std::string& h : reservations_.Holders(q.section)) {
+        if (h == for_id) return true;
+      }
     }
     return false;
   };
@@ -202,6 +240,7 @@ bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id
         ClaimedByOthers(keeper.id, p) || in_section(p)) {
       continue;
     }
+    if (through_held(p)) continue;
     if (park == nullptr || Distance(p.pose, keeper.pose) < Distance(park->pose, keeper.pose)) {
       park = &p;
     }
@@ -210,6 +249,16 @@ bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id
   ++deadlocks_resolved_;
   Event(now, keeper.id, "", "in the way of " + for_id + ": parks at " + park->name);
   SendRobot(keeper, Leg::kHome, park->name, now);
+  // A way in through the sections it stands in only asks for none: it leaves them.
+  const std::vector<Passage> passages = way_in(*park);
+  if (!passages.empty() && std::all_of(passages.begin(), passages.end(),
+                                       [&](const Passage& q) { return stands_in(q.section); })) {
+    Drive(keeper, park->pose, park->name);
+    DropRoute(keeper, /*keep_inside=*/true);
+    if (const std::optional<RobotView> view = coordinator_.Robot(keeper.id)) {
+      keeper.routes_seen = view->routes_planned;
+    }
+  }
   return true;
 }
 

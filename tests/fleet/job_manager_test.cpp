@@ -194,11 +194,21 @@ class JobManagerTest : public ::testing::Test {
   // watch on a two-way one, has it park out of the way. Before, on the two-way corridor, the bed
   // "found no place to back off to" and replanned every 20 s behind a cart at its goal (e2e,
   // session 16).
-  void IdleInTheWayParks() {
+  void IdleInTheWayParks(bool go_to_first = false) {
     manager_->AddGoToRobot("bot", RobotModel::Cart());
     poses_["bot"] = {29.5, 17.45, 0.0};
     double t = 0.0;
     Cycle(t);
+    if (go_to_first) {
+      // Sent there first (to the place nearest, which the test moves the robot to): it has a place
+      // to go back to after making way.
+      manager_->GoTo("bot", "lift_a", TimeAt(t));
+      poses_["bot"] = map::DefaultFacility().FindPlace("lift_a")->pose;
+      Cycle(t += 0.1);
+      Cycle(t += 0.1);
+      ASSERT_EQ(manager_->Robot("bot").leg, Leg::kNone);
+      poses_["bot"] = {29.5, 17.45, 0.0};  // (pushed there by staff, say)
+    }
     manager_->Submit(Transfer("t-95", "bay_08", "bay_09"), TimeAt(t));
     Cycle(t += 0.1);
     const std::string bed = JobOf("t-95").robot_id;
@@ -209,17 +219,21 @@ class JobManagerTest : public ::testing::Test {
     for (int k = 0; k < 600 && parked.empty(); ++k) {
       Cycle(t += 0.1);
       for (const FleetEvent& e : manager_->TakeEvents()) {
-        if (e.robot_id == "bot" && e.what.find("in the way of " + bed + ": parks at") == 0) {
-          parked = e.what;
-        }
+        if (e.robot_id == "bot" && e.what.find("in the way of " + bed + ": ") == 0) parked = e.what;
       }
     }
     ASSERT_FALSE(parked.empty()) << "the go-to robot was not moved out of the way";
     const ManagedRobot& bot = manager_->Robot("bot");
-    EXPECT_EQ(bot.leg, Leg::kHome) << parked;
-    const map::Place* park = map::DefaultFacility().FindPlace(bot.destination);
-    ASSERT_NE(park, nullptr);
-    EXPECT_TRUE(park->kind == map::PlaceKind::kParking || park->kind == map::PlaceKind::kCharger);
+    if (parked.find("makes way") != std::string::npos) {
+      // Straight off the bed's way (the two-way corridor has room to pull over), then back.
+      EXPECT_EQ(bot.leg, Leg::kBackOff) << parked;
+      EXPECT_TRUE(bot.shunt.has_value()) << parked;
+    } else {
+      EXPECT_EQ(bot.leg, Leg::kHome) << parked;
+      const map::Place* park = map::DefaultFacility().FindPlace(bot.destination);
+      ASSERT_NE(park, nullptr);
+      EXPECT_TRUE(park->kind == map::PlaceKind::kParking || park->kind == map::PlaceKind::kCharger);
+    }
     EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToPickup);  // its job goes on
   }
 
@@ -1055,6 +1069,17 @@ TEST_F(JobManagerTest, AnIdleGoToRobotInTheWayParksOnTheOneLaneCorridor) { IdleI
 TEST_F(JobManagerTest, AnIdleGoToRobotInTheWayParksOnTheTwoWayCorridor) {
   UseFreeMainCorridor();
   IdleInTheWayParks();
+}
+
+TEST_F(JobManagerTest, AnIdleGoToRobotInTheWayMakesWayAndGoesBackToItsPlace) {
+  UseFreeMainCorridor();
+  IdleInTheWayParks(/*go_to_first=*/true);
+  const ManagedRobot& bot = manager_->Robot("bot");
+  ASSERT_EQ(bot.leg, Leg::kBackOff);  // the two-way corridor has room to pull over
+  EXPECT_EQ(bot.resume_leg, Leg::kGoTo);
+  EXPECT_EQ(bot.resume_destination, "lift_a");
+  EXPECT_EQ(bot.go_to, "lift_a");
+  EXPECT_EQ(bot.mode, RobotMode::kWorking);
 }
 
 // Held until Recover (the server waits for the robots of the stored jobs), a robot that takes

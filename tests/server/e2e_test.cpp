@@ -570,8 +570,12 @@ class Injector {
 // NaN, infinity and out-of-range fields, for a robot and an ISN the server knows and in a robot's
 // announcement: each message is dropped, counted by type and field, and logged; the robots still
 // reach their goals without collision.
+//
+// The main corridor two ways, as in the tests above whose subject is not the traffic: on the
+// one-lane corridor the cart reached its goal in the junction before parking_01 first, and the bed
+// coming the other way could not get past it (docs/lifecycle.md, "Limits").
 TEST(E2E, InvalidMessagesAreDroppedCountedAndLoggedNothingElseDisturbed) {
-  Ward ward("invalid", Domain(4));
+  Ward ward("invalid", Domain(4), 0, MainCorridor::kTwoWay);
   const std::vector<std::string> goals{"robot_1=e2e_w_goal", "robot_2=e2e_e_goal"};
   ward.StartServe(goals);
   ward.StartSim({"robot_1=bed@e2e_w", "robot_2=cart@e2e_e"}, 1);

@@ -493,9 +493,11 @@ class JobManager {
   /// A robot that has waited stuck_time for a chain that a robot standing idle keeps it out of
   /// (standing in it: a go-to robot at its place there): ParkOutOfTheWay.
   void ParkIdleKeepers(double now);
-  /// A robot standing idle (leg none) in the way of `for_id` moves off: a go-to robot to the
-  /// nearest free parking or charging place that lies in no narrow section, a job robot home
-  /// (unless it stands at a parking or charging place, or at home). Returns whether it was sent.
+  /// A robot standing idle (leg none) in the way of `for_id` moves off. A go-to robot makes way by
+  /// a straight move and goes back to its place, else parks at the nearest free parking or
+  /// charging place that lies in no narrow section and whose way in passes no section `for_id`
+  /// holds but those it stands in (it leaves those without asking). A job robot goes home (unless
+  /// it stands at a parking or charging place, or at home). Returns whether it was sent.
   bool ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id, double now);
   /// The first other robot within wait_for_range in the way of the next metres of its route.
   ManagedRobot* FirstOnRoute(const ManagedRobot& r);
