@@ -206,8 +206,15 @@ std::optional<double> PlaceHeading(const map::Facility& facility, const Vec2& p)
 // what the ISNs see) outside the rooms, and the lift lobbies. Not yet the rooms' places (bed bays,
 // pickups, drop-offs): a bed drives into a room but cannot yet turn in place to leave it, nor a
 // cart reliably (docs/controller.md, change 8), and a robot stuck in a room ends a tour for good.
-bool TourPlace(const map::Facility& facility, const map::Place& place) {
+// Nor a place in a narrow section (`sections`, the lifecycle's reservations): a robot standing
+// there holds it, and every robot whose way passes it waits (the demo's tour to the corridor
+// places of the one-lane main corridor reached none of its goals in a minute in two runs of three).
+bool TourPlace(const map::Facility& facility, std::span<const fleet::NarrowSection> sections,
+               const map::Place& place) {
   if (!place.room.empty() && place.kind != map::PlaceKind::kElevatorLobby) return false;
+  for (const fleet::NarrowSection& n : sections) {
+    if (map::PolygonContains(n.polygon, {place.pose.x, place.pose.y})) return false;
+  }
   return facility.SeenByIsn(Vec2(place.pose.x, place.pose.y));
 }
 
@@ -1241,7 +1248,10 @@ std::optional<std::string> Server::NextTourPlace(const Robot& r) {
   const fleet::JobManager& lifecycle = fleet_->lifecycle();
   std::vector<const map::Place*> candidates;
   for (const map::Place& p : facility_.places) {
-    if (!TourPlace(facility_, p) || (r.goal && *r.goal == p.name)) continue;
+    if (!TourPlace(facility_, lifecycle.reservations().sections(), p) ||
+        (r.goal && *r.goal == p.name)) {
+      continue;
+    }
     const auto near = [&](const Pose2& at) {
       return std::hypot(at.x - p.pose.x, at.y - p.pose.y) < 3.0;
     };
