@@ -206,12 +206,6 @@ bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id
   // Else it parks at the nearest parking or charging place that nobody else takes, that lies in
   // no narrow section (a floor may have parking places in a corridor: the e2e ward's goals are),
   // and whose way in passes no section the other holds.
-  auto in_section = [&](const map::Place& p) {
-    for (const NarrowSection& n : reservations_.sections()) {
-      if (map::PolygonContains(n.polygon, {p.pose.x, p.pose.y})) return true;
-    }
-    return false;
-  };
   // Its way in (straight, by the approach) passes no section the other holds, but those it stands
   // in already: a cart at its goal in the junction before parking_01, which the bed it stood in
   // the way of held, is let into the alcove beside it.
@@ -237,7 +231,8 @@ bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id
   const map::Place* park = nullptr;
   for (const map::Place& p : facility_.places) {
     if ((p.kind != map::PlaceKind::kParking && p.kind != map::PlaceKind::kCharger) || &p == at ||
-        ClaimedByOthers(keeper.id, p) || in_section(p)) {
+        ClaimedByOthers(keeper.id, p) ||
+        InAnySection(reservations_.sections(), {p.pose.x, p.pose.y})) {
       continue;
     }
     if (through_held(p)) continue;

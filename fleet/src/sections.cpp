@@ -50,13 +50,6 @@ NarrowSection Section(std::string name, std::vector<Vec2> polygon, const Vec2& a
   return n;
 }
 
-bool InsideAny(const std::vector<NarrowSection>& sections, const Vec2& p) {
-  for (const NarrowSection& n : sections) {
-    if (map::PolygonContains(n.polygon, p)) return true;
-  }
-  return false;
-}
-
 // Whether the route between points first and last turns more than kTurnInside away from the
 // section's axis while inside it (the way it moves, over 0.5 m steps).
 bool TurnsInside(const NarrowSection& section, const std::vector<Vec2>& points, int first,
@@ -78,8 +71,7 @@ bool TurnsInside(const NarrowSection& section, const std::vector<Vec2>& points, 
 
 }  // namespace
 
-std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
-                                          const SectionSettings& s) {
+std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const SectionSettings& s) {
   const double passing = s.widest_pair + 3.0 * s.margin;
   std::vector<NarrowSection> out;
   for (const map::Area& zone : facility.zones) {
@@ -153,6 +145,11 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
   return out;
 }
 
+bool InAnySection(const std::vector<NarrowSection>& sections, const controller::Vec2& p) {
+  return std::any_of(sections.begin(), sections.end(),
+                     [&](const NarrowSection& n) { return map::PolygonContains(n.polygon, p); });
+}
+
 std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
                               const std::vector<Pose2>& route) {
   const DensePath dense = Densified(route);
@@ -214,7 +211,7 @@ std::vector<SectionChain> Chains(const std::vector<NarrowSection>& sections,
     if (to - from < length + 2.0 * kSectionClearance) return false;
     for (std::size_t i = 0; i < dense.points.size(); ++i) {
       if (dense.arc[i] < from + reach || dense.arc[i] > to - reach) continue;
-      if (!InsideAny(sections, dense.points[i])) return true;
+      if (!InAnySection(sections, dense.points[i])) return true;
     }
     return false;
   };
@@ -307,9 +304,9 @@ void SectionReservations::Release(const std::string& robot, const std::string& s
   auto it = claims_.find(robot);
   if (it == claims_.end()) return;
   auto& p = it->second.passages;
-  p.erase(std::remove_if(p.begin(), p.end(),
-                         [&](const Passage& x) { return x.section == section; }),
-          p.end());
+  p.erase(
+      std::remove_if(p.begin(), p.end(), [&](const Passage& x) { return x.section == section; }),
+      p.end());
   if (p.empty()) claims_.erase(it);
 }
 

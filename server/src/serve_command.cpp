@@ -209,13 +209,11 @@ std::optional<double> PlaceHeading(const map::Facility& facility, const Vec2& p)
 // Nor a place in a narrow section (`sections`, the lifecycle's reservations): a robot standing
 // there holds it, and every robot whose way passes it waits (the demo's tour to the corridor
 // places of the one-lane main corridor reached none of its goals in a minute in two runs of three).
-bool TourPlace(const map::Facility& facility, std::span<const fleet::NarrowSection> sections,
+bool TourPlace(const map::Facility& facility, const std::vector<fleet::NarrowSection>& sections,
                const map::Place& place) {
   if (!place.room.empty() && place.kind != map::PlaceKind::kElevatorLobby) return false;
-  for (const fleet::NarrowSection& n : sections) {
-    if (map::PolygonContains(n.polygon, {place.pose.x, place.pose.y})) return false;
-  }
-  return facility.SeenByIsn(Vec2(place.pose.x, place.pose.y));
+  const Vec2 at(place.pose.x, place.pose.y);
+  return !fleet::InAnySection(sections, at) && facility.SeenByIsn(at);
 }
 
 class Server {

@@ -21,10 +21,10 @@
 namespace wardfleet::fleet {
 
 struct NarrowSection {
-  std::string name;                         ///< the zone's or door's name
-  std::vector<controller::Vec2> polygon;    ///< the floor area (counter-clockwise)
+  std::string name;                                   ///< the zone's or door's name
+  std::vector<controller::Vec2> polygon;              ///< the floor area (counter-clockwise)
   controller::Vec2 axis = controller::Vec2::UnitX();  ///< unit, along the way through it
-  double width = 0.0;                       ///< m, clear width across the axis
+  double width = 0.0;                                 ///< m, clear width across the axis
   /// A door's section: a route passes it only when it goes through the opening (points on both
   /// sides of the wall inside the polygon), not when it drives along the corridor past it.
   bool door = false;
@@ -78,6 +78,10 @@ struct Passage {
   double exit_s = 0.0;   ///< m along the route where it leaves for good
 };
 
+/// Whether `p` lies inside one of the sections (their polygons): a place there is in the way of
+/// whoever passes it (the tour, a robot parking out of another's way).
+bool InAnySection(const std::vector<NarrowSection>& sections, const controller::Vec2& p);
+
 /// The sections a route (densified to 0.25 m) crosses, in the order it enters them.
 std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
                               const std::vector<controller::Pose2>& route);
@@ -112,8 +116,8 @@ class SectionReservations {
   /// Asks for every passage of `robot` (width m, rank: lower goes first among waiting robots,
   /// e.g. -priority weight then request time). Granted when none conflicts with a holder or with
   /// a better-ranked request still waiting: two robots conflict in a section when they go opposite
-  /// ways (or either turns inside) and their widths plus three passing margins exceed its width. A robot's
-  /// earlier request is replaced. Returns whether it is granted now.
+  /// ways (or either turns inside) and their widths plus three passing margins exceed its width. A
+  /// robot's earlier request is replaced. Returns whether it is granted now.
   bool Request(const std::string& robot, double width, double rank,
                const std::vector<Passage>& passages);
   /// Whether the robot holds all it asked for (true when it asked for nothing).
