@@ -9,7 +9,7 @@ function(wardfleet_bench name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endfunction()
 
-wardfleet_bench(bench_controller SOURCES bench_controller.cpp LIBRARIES wardfleet::sim)
+wardfleet_bench(bench_controller SOURCES bench_controller.cpp LIBRARIES wardfleet::runs)
 wardfleet_bench(bench_map SOURCES bench_map.cpp LIBRARIES wardfleet::sim)
 # bench_planner has its own main(): OMPL's global seed is set before anything else.
 add_executable(bench_planner bench_planner.cpp)
@@ -26,5 +26,4 @@ set_target_properties(bench_server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT
 # JobDesk around the real job manager and store.
 add_executable(bench_jobs bench_jobs.cpp)
 target_link_libraries(bench_jobs PRIVATE wardfleet::server benchmark::benchmark)
-target_include_directories(bench_jobs PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 set_target_properties(bench_jobs PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "wardfleet/controller/mpc.hpp"
-#include "wardfleet/sim/runner.hpp"
-#include "wardfleet/sim/scenario.hpp"
+#include "wardfleet/runs/runner.hpp"
+#include "wardfleet/runs/scenario.hpp"
 
 namespace {
 
@@ -33,10 +33,10 @@ struct RecordedInput {
 
 // Every controller input of a closed-loop run of the scenario (proposed variant).
 std::vector<RecordedInput> Record(const std::string& file) {
-  const sim::Scenario sc =
-      sim::LoadScenario(std::string(WARDFLEET_SOURCE_DIR) + "/scenarios/" + file);
+  const runs::Scenario sc =
+      runs::LoadScenario(std::string(WARDFLEET_SOURCE_DIR) + "/scenarios/" + file);
   std::vector<RecordedInput> out;
-  sim::RunOptions options;
+  runs::RunOptions options;
   options.on_controller_input = [&out](const controller::MpcInput& in) {
     out.push_back({in.state,
                    in.previous_input,
@@ -44,7 +44,7 @@ std::vector<RecordedInput> Record(const std::string& file) {
                    {in.obstacles.begin(), in.obstacles.end()},
                    {in.walls.begin(), in.walls.end()}});
   };
-  sim::RunScenario(sc, options);
+  runs::RunScenario(sc, options);
   return out;
 }
 

@@ -33,13 +33,13 @@
 #include <vector>
 
 #include "bench_timing.hpp"
-#include "job_desk.hpp"
 #include "wardfleet/fleet/fleet.hpp"
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/proto/dds.hpp"
+#include "wardfleet/server/job_desk.hpp"
 #include "wardfleet/server/validation.hpp"
 
 namespace {

@@ -8,9 +8,15 @@ set(WARDFLEET_ALLOWED_map controller)
 set(WARDFLEET_ALLOWED_planner map controller)
 set(WARDFLEET_ALLOWED_fleet controller planner map)
 set(WARDFLEET_ALLOWED_proto "")
-# sim/ drives the same core as the server in its in-process fleet simulation (docs/fleet.md).
-set(WARDFLEET_ALLOWED_sim controller map planner fleet proto)
-set(WARDFLEET_ALLOWED_server controller map planner fleet proto sim)
+set(WARDFLEET_ALLOWED_server controller map planner fleet proto)
+# sim/: the simulated world (robots, ISNs, people, truth) and its DDS process; never fleet/.
+set(WARDFLEET_ALLOWED_sim controller map proto)
+# runs/: the in-process runs, the fleet step driven against a simulated plant on a simulated clock.
+set(WARDFLEET_ALLOWED_runs controller map planner fleet sim)
+# figures/: plots, figures and replays from the runs' results.
+set(WARDFLEET_ALLOWED_figures controller map runs)
+# cli/: the wardfleet binary, the only code that knows every module.
+set(WARDFLEET_ALLOWED_cli controller map planner fleet proto server sim runs figures)
 
 # wardfleet_module(NAME SOURCES ... MODULES <wardfleet modules> LIBRARIES <third-party targets>)
 function(wardfleet_module name)

@@ -73,40 +73,49 @@ add_dependencies(tests_ward_long wardfleet)
 gtest_discover_tests(tests_ward_long DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS long)
 
 wardfleet_tests(proto
-  SOURCES proto/dds_test.cpp proto/topics_test.cpp
+  SOURCES proto/dds_test.cpp proto/json_output_test.cpp proto/topics_test.cpp
   LIBRARIES wardfleet::proto)
 
+# The simulated world.
 wardfleet_tests(sim
   SOURCES
-    sim/closed_loop_test.cpp
     sim/dds_sim_test.cpp
     sim/firmware_test.cpp
-    sim/json_output_test.cpp
     sim/people_test.cpp
-    sim/plot_test.cpp
-    sim/reference_path_test.cpp
-    sim/scenario_test.cpp
     sim/truth_test.cpp
-  LIBRARIES wardfleet::sim PkgConfig::CAIRO)
+  LIBRARIES wardfleet::sim)
 
-wardfleet_tests(server
-  SOURCES server/cli_test.cpp
-  LIBRARIES wardfleet::server nlohmann_json::nlohmann_json)
-add_dependencies(tests_server wardfleet)
-
-# server/'s deterministic pieces (no DDS, no clock): message validation, the stuck watch, progress.
-wardfleet_tests(server_units
+# The in-process runs.
+wardfleet_tests(runs
   SOURCES
-    server/validation_test.cpp
-    server/progress_test.cpp
+    runs/closed_loop_test.cpp
+    runs/reference_path_test.cpp
+    runs/scenario_test.cpp
+  LIBRARIES wardfleet::runs)
+
+wardfleet_tests(figures
+  SOURCES figures/plot_test.cpp
+  LIBRARIES wardfleet::figures PkgConfig::CAIRO)
+
+# server/'s deterministic pieces (no DDS, no clock): message validation.
+wardfleet_tests(server
+  SOURCES server/validation_test.cpp
   LIBRARIES wardfleet::server)
+
+# The command line: cli_test runs the built binary (a process each); progress_test is a unit.
+wardfleet_tests(cli
+  SOURCES
+    cli/cli_test.cpp
+    cli/progress_test.cpp
+  LIBRARIES wardfleet::cli nlohmann_json::nlohmann_json)
+add_dependencies(tests_cli wardfleet)
 
 # End to end: serve and sim as separate processes over loopback, in real time (docs/server.md).
 # LABELS e2e: leave them out where the cycle cannot keep its period (ctest -LE e2e, e.g. under the
 # sanitizers); RUN_SERIAL: each one is two busy processes on a 2-core machine.
-add_executable(tests_server_e2e server/e2e_test.cpp server/jobs_e2e_test.cpp)
-target_link_libraries(tests_server_e2e PRIVATE wardfleet::server GTest::gtest_main)
-target_compile_definitions(tests_server_e2e PRIVATE WARDFLEET_BINARY="$<TARGET_FILE:wardfleet>")
-add_dependencies(tests_server_e2e wardfleet)
-gtest_discover_tests(tests_server_e2e DISCOVERY_TIMEOUT 60
+add_executable(tests_e2e e2e/e2e_test.cpp e2e/jobs_e2e_test.cpp)
+target_link_libraries(tests_e2e PRIVATE wardfleet::cli wardfleet::sim GTest::gtest_main)
+target_compile_definitions(tests_e2e PRIVATE WARDFLEET_BINARY="$<TARGET_FILE:wardfleet>")
+add_dependencies(tests_e2e wardfleet)
+gtest_discover_tests(tests_e2e DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 420 LABELS e2e RUN_SERIAL TRUE)

@@ -1,9 +1,8 @@
-#include "job_desk.hpp"
-
-#include <algorithm>
+#include "wardfleet/server/job_desk.hpp"
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -270,13 +269,27 @@ void JobDesk::OnCommand(const wardfleet_msg_JobCommand& m, fleet::Time at) {
   }
   fleet::FleetAction action;
   switch (m.kind) {
-    case wardfleet_msg_COMMAND_CANCEL: action = fleet::CancelJob{target, actor}; break;
-    case wardfleet_msg_COMMAND_CONFIRM: action = fleet::ConfirmJob{target, actor}; break;
-    case wardfleet_msg_COMMAND_PAUSE: action = fleet::PauseRobot{target}; break;
-    case wardfleet_msg_COMMAND_RESUME: action = fleet::ResumeRobot{target}; break;
-    case wardfleet_msg_COMMAND_REMOVED: action = fleet::RemovedFromFloor{target, actor}; break;
-    case wardfleet_msg_COMMAND_EMERGENCY_STOP: action = fleet::StopRobots{target}; break;
-    case wardfleet_msg_COMMAND_RELEASE_EMERGENCY: action = fleet::ReleaseRobots{}; break;
+    case wardfleet_msg_COMMAND_CANCEL:
+      action = fleet::CancelJob{target, actor};
+      break;
+    case wardfleet_msg_COMMAND_CONFIRM:
+      action = fleet::ConfirmJob{target, actor};
+      break;
+    case wardfleet_msg_COMMAND_PAUSE:
+      action = fleet::PauseRobot{target};
+      break;
+    case wardfleet_msg_COMMAND_RESUME:
+      action = fleet::ResumeRobot{target};
+      break;
+    case wardfleet_msg_COMMAND_REMOVED:
+      action = fleet::RemovedFromFloor{target, actor};
+      break;
+    case wardfleet_msg_COMMAND_EMERGENCY_STOP:
+      action = fleet::StopRobots{target};
+      break;
+    case wardfleet_msg_COMMAND_RELEASE_EMERGENCY:
+      action = fleet::ReleaseRobots{};
+      break;
     default:  // (Check refuses it before: an IDL value this server does not know)
       SetText(reply.reason, "unknown command kind " + std::to_string(static_cast<int>(m.kind)));
       Answer(reply);
@@ -292,13 +305,20 @@ void JobDesk::OnCommand(const wardfleet_msg_JobCommand& m, fleet::Time at) {
         reply.state = ToWire(r.job->state);
         what = r.job->history.empty() ? fleet::ToString(r.job->state) : r.job->history.back().cause;
         break;
-      case wardfleet_msg_COMMAND_PAUSE: what = "robot " + target + " paused"; break;
-      case wardfleet_msg_COMMAND_RESUME: what = "robot " + target + " resumed"; break;
-      case wardfleet_msg_COMMAND_REMOVED: what = "robot " + target + " removed from the floor"; break;
+      case wardfleet_msg_COMMAND_PAUSE:
+        what = "robot " + target + " paused";
+        break;
+      case wardfleet_msg_COMMAND_RESUME:
+        what = "robot " + target + " resumed";
+        break;
+      case wardfleet_msg_COMMAND_REMOVED:
+        what = "robot " + target + " removed from the floor";
+        break;
       case wardfleet_msg_COMMAND_EMERGENCY_STOP:
       case wardfleet_msg_COMMAND_RELEASE_EMERGENCY:
-        what = std::string(m.kind == wardfleet_msg_COMMAND_EMERGENCY_STOP ? "stopped" : "released") +
-               ":";
+        what =
+            std::string(m.kind == wardfleet_msg_COMMAND_EMERGENCY_STOP ? "stopped" : "released") +
+            ":";
         for (const auto& robot : r.robots) what += " " + robot;
         if (r.robots.empty()) what += " no robot";
         break;

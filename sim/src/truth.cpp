@@ -6,7 +6,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "wardfleet/sim/json_output.hpp"
+#include "wardfleet/proto/json_output.hpp"
 #include "wardfleet/sim/people.hpp"
 
 namespace wardfleet::sim {
@@ -78,7 +78,7 @@ std::string TruthLine(const TruthSample& s) {
   }
   json people = json::array();
   for (const controller::Vec2& p : s.people) people.push_back({{"x", p.x()}, {"y", p.y()}});
-  return DumpJson(json{{"t", s.t}, {"robots", robots}, {"people", people}});
+  return proto::DumpJson(json{{"t", s.t}, {"robots", robots}, {"people", people}});
 }
 
 TruthSample ParseTruthLine(const std::string& line, const std::string& where) {

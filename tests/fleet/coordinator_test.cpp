@@ -1,7 +1,9 @@
 // The fleet coordinator: its API's contract (robots, routes, unknown ids, holding still), and the
-// multi-robot scenarios of issue 4 run closed loop (sim::RunFleetScenario, through the command
+// multi-robot scenarios of issue 4 run closed loop (runs::RunFleetScenario, through the command
 // line): two beds head-on in the 3 m main corridor, a bed overtaking a slow person, four robots at
 // a junction.
+
+#include "wardfleet/fleet/coordinator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,12 +13,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <span>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 
 #include "wardfleet/controller/model.hpp"
-#include "wardfleet/fleet/coordinator.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/planner/planner.hpp"
@@ -355,7 +356,7 @@ struct OutOfTheRoom {
   int turning_cycles = 0;
   double turn_translation = 0.0;  // m, the C.G.'s largest distance from where the turn began
   int replans = 0;
-  double max_offset = 0.0;  // m, of the C.G. from the bay in the first 10 s
+  double max_offset = 0.0;             // m, of the C.G. from the bay in the first 10 s
   std::vector<CommandSource> sources;  // the part that made the commands, each change once
 };
 
@@ -430,7 +431,8 @@ TEST_F(CoordinatorApi, ABedTurnsInPlaceInItsBayAndLeavesTheRoom) {
   const auto at = [&](const char* name) {
     return std::find(names.begin(), names.end(), name) - names.begin();
   };
-  ASSERT_LT(at("turn_in_place"), static_cast<long>(names.size())) << ::testing::PrintToString(names);
+  ASSERT_LT(at("turn_in_place"), static_cast<long>(names.size()))
+      << ::testing::PrintToString(names);
   ASSERT_LT(at("tracker"), static_cast<long>(names.size())) << ::testing::PrintToString(names);
   ASSERT_LT(at("mpc"), static_cast<long>(names.size())) << ::testing::PrintToString(names);
   EXPECT_LT(at("turn_in_place"), at("tracker")) << ::testing::PrintToString(names);

@@ -1,7 +1,7 @@
 // The robot lifecycle that carries out jobs (fleet::JobManager): each job's legs with the real
 // coordinator, with robots "teleported" by their reports (the physics is the simulation's,
-// tests/sim/ward_sim_test.cpp), so that what is tested here is the bookkeeping: who does which job,
-// what the store holds after each step, and what staff are told.
+// tests/fleet/ward_simulation_test.cpp), so that what is tested here is the bookkeeping: who does
+// which job, what the store holds after each step, and what staff are told.
 
 #include "wardfleet/fleet/job_manager.hpp"
 

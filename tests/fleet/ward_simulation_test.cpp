@@ -1,4 +1,4 @@
-// `wardfleet simulate` (sim/ward_sim.hpp) through the command line, a process per run (OMPL's seed
+// `wardfleet simulate` (runs/ward_sim.hpp) through the command line, a process per run (OMPL's seed
 // is per process): the JSON that outside checks read, determinism for a seed, a robot taken offline
 // mid-job, and the options' errors. The 30-job wards of the must-show are in
 // ward_long_test.cpp (label long: left out of the sanitizer suite).

@@ -4,9 +4,10 @@
 // Time/Duration, with a double count so that a simulated clock of k * 0.1 s is exact as before).
 //
 // The core has no clock: the caller says what time it is. The serve process counts its steady
-// clock from the Unix time of its start (server/src/fleet_clock.hpp), so that job histories stay in
-// Unix time across restarts while a cycle's time never jumps with the wall clock; the in-process
-// runs start their simulated clock at 0 (the job histories of a simulation begin at the epoch).
+// clock from the Unix time of its start (`Server::FleetTime`, server/src/serve.cpp), so that job
+// histories stay in Unix time across restarts while a cycle's time never jumps with the wall
+// clock; the in-process runs start their simulated clock at 0 (the job histories of a simulation
+// begin at the epoch).
 // Durations are seconds: `Duration` where a type helps, `double` seconds (SI) inside a module.
 #include <chrono>
 #include <ratio>

@@ -3,7 +3,7 @@
 // its line, and every error is a std::invalid_argument "FILE:LINE: what". Unknown and repeated
 // keys are errors (with a "did you mean" hint for typos), numbers must be plain finite scalars, and
 // a quoted "1.5" is a string, never a number. Nothing here knows a particular format; the formats
-// build on it (sim/src/scenario.cpp, map/src/facility.cpp).
+// build on it (runs/src/scenario.cpp, map/src/facility.cpp).
 
 #include <yaml-cpp/yaml.h>
 
