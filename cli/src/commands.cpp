@@ -15,6 +15,7 @@
 #include "sim_command.hpp"
 #include "simulate_command.hpp"
 #include "wardfleet/figures/figures.hpp"
+#include "wardfleet/figures/ward_picture.hpp"
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/planner/planner.hpp"
 #include "wardfleet/proto/json_output.hpp"
@@ -140,7 +141,7 @@ int FleetScenarioRun(const runs::Scenario& scenario, const std::string& out, boo
     }
     try {
       runs::WriteFleetCsv(run, (fs::path(out) / (scenario.name + "_fleet.csv")).string());
-      WriteFleetFigure(run, (fs::path(out) / (scenario.name + "_fleet.png")).string());
+      figures::WriteFleetFigure(run, (fs::path(out) / (scenario.name + "_fleet.png")).string());
     } catch (const std::runtime_error& e) {
       std::fprintf(stderr, "wardfleet: error: %s\n", e.what());
       return kExitOutputFailed;

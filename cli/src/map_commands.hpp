@@ -9,10 +9,6 @@
 
 #include "wardfleet/server/exit_status.hpp"
 
-namespace wardfleet::runs {
-struct FleetRunResult;
-}
-
 namespace wardfleet::cli {
 
 /// `wardfleet map places`: the places of the facility (`facility_file` empty: the built-in ward),
@@ -46,9 +42,5 @@ int MapRender(const RenderOptions& options);
 /// v printed with `format` (a printf format for one double), or "-" when v is not finite (a
 /// clearance with nothing to measure).
 std::string FormatFinite(double v, const char* format);
-
-/// A PNG of a fleet scenario's run on its facility: every robot's track and footprints, the people.
-/// Throws std::runtime_error when the file cannot be written.
-void WriteFleetFigure(const runs::FleetRunResult& run, const std::string& path);
 
 }  // namespace wardfleet::cli
