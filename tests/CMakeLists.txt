@@ -53,6 +53,7 @@ wardfleet_tests(fleet
     fleet/allocation_test.cpp
     fleet/coordinator_test.cpp
     fleet/delay_test.cpp
+    fleet/event_test.cpp
     fleet/fleet_test.cpp
     fleet/heading_probe_test.cpp
     fleet/job_manager_test.cpp

@@ -123,7 +123,7 @@ int RunSimulate(SimulateArguments& a) {
       char t[32];
       std::snprintf(t, sizeof t, "%9.1f", fleet::Seconds(e.t));
       out << t << (e.alarm ? " ALARM " : " ") << (e.robot_id.empty() ? "-" : e.robot_id) << ' '
-          << (e.job_id.empty() ? "-" : e.job_id) << ' ' << e.what << '\n';
+          << (e.job_id.empty() ? "-" : e.job_id) << ' ' << fleet::Describe(e) << '\n';
     }
     if (!out) {
       std::cerr << "wardfleet: error: cannot write " << a.events_path << '\n';

@@ -137,10 +137,7 @@ void JobManager::Shunt(ManagedRobot& r, const ManagedRobot& other, const control
   const double left = -(to.x - r.pose.x) * s + (to.y - r.pose.y) * c;
   const bool sideways = std::abs(left) > std::abs(along);
   const double by = sideways ? left : along;
-  Event(now, r.id, r.job_id,
-        "deadlock with " + other.id + ": makes way, " + FormatFixed(std::abs(by), 1) + " m " +
-            (sideways ? (by >= 0.0 ? "to its left" : "to its right")
-                      : (by >= 0.0 ? "ahead" : "back")));
+  Event(now, r.id, r.job_id, event::MakesWay{other.id, by, sideways});
   MoveStraight(r, to, other.id, other.pose, now);
 }
 
@@ -183,7 +180,7 @@ bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id
       return false;
     }
     ++deadlocks_resolved_;
-    Event(now, keeper.id, "", "in the way of " + for_id + ": goes home");
+    Event(now, keeper.id, "", event::InTheWay{for_id, event::InTheWay::Then::kGoesHome, ""});
     Free(keeper, now);
     return true;
   }
@@ -195,7 +192,8 @@ bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id
     if (const std::optional<controller::Pose2> to = ShuntFor(keeper, other->second)) {
       ++deadlocks_resolved_;
       Event(now, keeper.id, "",
-            "in the way of " + for_id + ": makes way, then back to " + keeper.destination);
+            event::InTheWay{for_id, event::InTheWay::Then::kMakesWayAndComesBack,
+                            keeper.destination});
       keeper.go_to = keeper.destination;
       keeper.leg = Leg::kGoTo;
       SetMode(keeper, RobotMode::kWorking, now);
@@ -242,7 +240,7 @@ bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id
   }
   if (park == nullptr) return false;
   ++deadlocks_resolved_;
-  Event(now, keeper.id, "", "in the way of " + for_id + ": parks at " + park->name);
+  Event(now, keeper.id, "", event::InTheWay{for_id, event::InTheWay::Then::kParks, park->name});
   SendRobot(keeper, Leg::kHome, park->name, now);
   // A way in through the sections it stands in only asks for none: it leaves them.
   const std::vector<Passage> passages = way_in(*park);
@@ -328,9 +326,9 @@ void JobManager::BreakWaitCycles(double now) {
         first = m;
       }
     }
-    std::string others;
+    std::vector<std::string> others;
     for (ManagedRobot* m : cycle) {
-      if (m != first) others += (others.empty() ? "" : ", ") + m->id;
+      if (m != first) others.push_back(m->id);
       m->wait_since = TimeAt(now);
     }
     // A robot of the cycle waiting for a place keeps the section it stands in (SendRobot): that
@@ -342,7 +340,7 @@ void JobManager::BreakWaitCycles(double now) {
     }
     if (first == nullptr || !reservations_.GrantFirst(first->id)) continue;
     ++deadlocks_resolved_;
-    Event(now, first->id, first->job_id, "waits in a cycle with " + others + ": goes first");
+    Event(now, first->id, first->job_id, event::GoesFirstInCycle{others});
   }
 }
 
@@ -399,9 +397,7 @@ std::optional<controller::Pose2> JobManager::BackOut(const ManagedRobot& r) cons
 }
 
 void JobManager::Unstick(ManagedRobot& r, const controller::Pose2& to, double now) {
-  Event(now, r.id, r.job_id,
-        "stuck for " + FormatFixed(s_.deadlock.stuck_time, 1) + " s against a wall: backs out " +
-            FormatFixed(Distance(r.pose, to), 1) + " m straight, then replans");
+  Event(now, r.id, r.job_id, event::BacksOut{s_.deadlock.stuck_time, Distance(r.pose, to)});
   MoveStraight(r, to, "", r.shunt_other_pose, now);
 }
 
@@ -442,9 +438,7 @@ void JobManager::WatchProgress(double now) {
       r.progress_pose = r.pose;
       r.progress_time = TimeAt(now);
       if (const std::optional<controller::Pose2> wait = BetterWaitPose(r)) {
-        Event(now, id, r.job_id,
-              "does not get to its wait pose: waits for " +
-                  r.chains[r.chain].passages.front().section + " elsewhere");
+        Event(now, id, r.job_id, event::WaitsElsewhere{r.chains[r.chain].passages.front().section});
         Drive(r, *wait, "");
       } else {
         coordinator_.Stop(id);  // waits where it stands
@@ -484,7 +478,7 @@ void JobManager::WatchProgress(double now) {
         free = free && (oid == id || (o.destination != at->name && StandingAt(o) != at));
       }
       if (free) {
-        Event(now, id, "", "stuck: stays at " + at->name + ", out of the way");
+        Event(now, id, "", event::StaysOutOfTheWay{at->name});
         coordinator_.Stop(id);
         DropRoute(r);
         r.shunt.reset();
@@ -528,9 +522,7 @@ void JobManager::WatchProgress(double now) {
       }
     }
     if (blocker == nullptr) {
-      Event(
-          now, id, r.job_id,
-          "stuck for " + FormatFixed(s_.deadlock.stuck_time, 1) + " s with no robot near: replans");
+      Event(now, id, r.job_id, event::StuckAlone{s_.deadlock.stuck_time});
       Replan(r, now);
       continue;
     }
@@ -585,8 +577,7 @@ void JobManager::WatchProgress(double now) {
         r.let_first = blocker->id;
         ++deadlocks_resolved_;
         Event(now, id, r.job_id,
-              "stuck behind " + blocker->id + ", which waits for " +
-                  Names(r.chains[r.chain].passages) + ": lets it go first");
+              event::LetsGoFirst{blocker->id, SectionsOf(r.chains[r.chain].passages)});
         continue;
       }
     }
@@ -613,8 +604,7 @@ void JobManager::WatchProgress(double now) {
       if (wait) {
         ++deadlocks_resolved_;
         Event(now, w.id, w.job_id,
-              "deadlock with " + r.id + ": waits for " +
-                  w.chains[w.chain].passages.front().section + " off its way");
+              event::WaitsOffItsWay{r.id, w.chains[w.chain].passages.front().section});
         Drive(w, *wait, "");
         continue;
       }
@@ -622,8 +612,8 @@ void JobManager::WatchProgress(double now) {
     if (yielder == &r && blocker_back_off_failed) {
       // r takes its turn: the blocker goes back to what it was doing.
       Event(now, blocker->id, blocker->job_id,
-            "resumes " + std::string(ToString(blocker->resume_leg)) + " " +
-                blocker->resume_destination + " while " + r.id + " yields");
+            event::ResumesWhile{blocker->resume_leg, blocker->resume_destination, r.id,
+                                event::ResumesWhile::Other::kYields});
       SendRobot(*blocker, blocker->resume_leg, blocker->resume_destination, now);
     }
     const ManagedRobot& other = yielder == &r ? *blocker : r;
@@ -636,8 +626,8 @@ void JobManager::WatchProgress(double now) {
       Shunt(*yielder, other, *to, now);
       if (yielder != &r && r.leg == Leg::kBackOff) {
         Event(now, r.id, r.job_id,
-              "resumes " + std::string(ToString(r.resume_leg)) + " " + r.resume_destination +
-                  " while " + yielder->id + " makes way");
+              event::ResumesWhile{r.resume_leg, r.resume_destination, yielder->id,
+                                  event::ResumesWhile::Other::kMakesWay});
         r.shunt.reset();
         SendRobot(r, r.resume_leg, r.resume_destination, now);
       }
@@ -685,13 +675,11 @@ void JobManager::WatchProgress(double now) {
           continue;
         }
       }
-      Event(now, yielder->id, yielder->job_id,
-            "deadlock with " + other.id + ": no free place to back off to, replans");
+      Event(now, yielder->id, yielder->job_id, event::NoPlaceToBackOff{other.id});
       Replan(*yielder, now);
       continue;
     }
-    Event(now, yielder->id, yielder->job_id,
-          "deadlock with " + other.id + ": backs off to " + *refuge);
+    Event(now, yielder->id, yielder->job_id, event::BacksOffTo{other.id, *refuge});
     if (yielder->leg != Leg::kBackOff) {
       yielder->resume_leg = yielder->leg;
       yielder->resume_destination = yielder->destination;
@@ -703,8 +691,8 @@ void JobManager::WatchProgress(double now) {
     if (yielder != &r && r.leg == Leg::kBackOff) {
       // The other backs off now: r goes back to what it was doing.
       Event(now, r.id, r.job_id,
-            "resumes " + std::string(ToString(r.resume_leg)) + " " + r.resume_destination +
-                " while " + yielder->id + " backs off");
+            event::ResumesWhile{r.resume_leg, r.resume_destination, yielder->id,
+                                event::ResumesWhile::Other::kBacksOff});
       r.shunt.reset();
       SendRobot(r, r.resume_leg, r.resume_destination, now);
     }

@@ -17,60 +17,6 @@ namespace wardfleet::fleet {
 
 using namespace job_detail;
 
-const char* ToString(RobotMode mode) {
-  switch (mode) {
-    case RobotMode::kIdle:
-      return "idle";
-    case RobotMode::kWorking:
-      return "working";
-    case RobotMode::kCharging:
-      return "charging";
-    case RobotMode::kPaused:
-      return "paused";
-    case RobotMode::kError:
-      return "error";
-    case RobotMode::kOffline:
-      return "offline";
-  }
-  return "?";
-}
-
-const char* ToString(Leg leg) {
-  switch (leg) {
-    case Leg::kNone:
-      return "none";
-    case Leg::kHome:
-      return "home";
-    case Leg::kToPickup:
-      return "to_pickup";
-    case Leg::kAtPickup:
-      return "at_pickup";
-    case Leg::kToDropoff:
-      return "to_dropoff";
-    case Leg::kAtDropoff:
-      return "at_dropoff";
-    case Leg::kReturnLoad:
-      return "return_load";
-    case Leg::kAtReturn:
-      return "at_return";
-    case Leg::kToCharger:
-      return "to_charger";
-    case Leg::kCharge:
-      return "charge";
-    case Leg::kBackOff:
-      return "back_off";
-    case Leg::kGoTo:
-      return "go_to";
-  }
-  return "?";
-}
-
-bool Driving(Leg leg) {
-  return leg == Leg::kHome || leg == Leg::kToPickup || leg == Leg::kToDropoff ||
-         leg == Leg::kReturnLoad || leg == Leg::kToCharger || leg == Leg::kBackOff ||
-         leg == Leg::kGoTo;
-}
-
 void JobManagerSettings::Validate() const {
   allocation.Validate();
   constexpr const char* kOwner = "JobManagerSettings";
@@ -204,8 +150,8 @@ const ManagedRobot& JobManager::Robot(const std::string& id) const {
 
 std::vector<FleetEvent> JobManager::TakeEvents() { return std::exchange(events_, {}); }
 
-void JobManager::Event(double now, const std::string& robot, const std::string& job,
-                       std::string what, bool alarm) {
+void JobManager::Event(double now, const std::string& robot, const std::string& job, EventWhat what,
+                       bool alarm) {
   events_.push_back(FleetEvent{TimeAt(now), robot, job, std::move(what), alarm});
 }
 
@@ -216,8 +162,7 @@ Job& JobManager::Apply(const std::string& job_id, JobState to, double now, const
   Job& job = jobs_[job_id];
   job = std::move(stored);
   if (IsFinal(job.state)) open_.erase(job_id);
-  Event(now, job.robot_id.empty() ? robot_id : job.robot_id, job_id,
-        std::string("job ") + ToString(to) + ": " + cause);
+  Event(now, job.robot_id.empty() ? robot_id : job.robot_id, job_id, event::JobChanged{to, cause});
   return job;
 }
 
@@ -247,7 +192,7 @@ void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
     r.working_since.reset();
   }
   if (mode == RobotMode::kWorking) r.working_since = TimeAt(now);
-  Event(now, r.id, r.job_id, std::string("mode ") + ToString(r.mode) + " -> " + ToString(mode));
+  Event(now, r.id, r.job_id, event::ModeChanged{r.mode, mode});
   r.mode = mode;
 }
 
@@ -280,14 +225,13 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
       }
     }
     if (nearest != nullptr) {
-      Event(now, r.id, r.job_id,
-            "home " + place + " is taken by " + other->id + ": parks at " + nearest->name);
+      Event(now, r.id, r.job_id, event::HomeTaken{place, other->id, nearest->name});
       SendRobot(r, Leg::kHome, nearest->name, now);
       return;
     }
   }
   if (const ManagedRobot* other = PlaceTakenBy(r, place)) {
-    if (!r.pending) Event(now, r.id, r.job_id, "waits: " + place + " is taken by " + other->id);
+    if (!r.pending) Event(now, r.id, r.job_id, event::PlaceTaken{place, other->id});
     r.pending = true;
     coordinator_.Stop(r.id);
     DropRoute(r, /*keep_inside=*/true);  // it holds still: only a section it stands in is its own
@@ -300,18 +244,16 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
   // seed 6).
   if (leg != Leg::kBackOff && Distance(r.pose, p.pose) < s_.already_there &&
       std::abs(controller::WrapAngle(r.pose.heading - p.pose.heading)) < s_.already_there_turn) {
-    Event(now, r.id, r.job_id, std::string(ToString(leg)) + " " + place + " (there already)");
+    Event(now, r.id, r.job_id, event::Sent{leg, place, 0.0, /*there_already=*/true, std::nullopt});
     coordinator_.Stop(r.id);
     DropRoute(r);
     r.there_already = true;  // arrives in the next Update (the caller may still move its job on)
     return;
   }
   const planner::Route route = Drive(r, p.pose, place);
-  Event(now, r.id, r.job_id,
-        std::string(ToString(leg)) + " " + place +
-            (route.ok() ? " (" + FormatFixed(route.length, 1) + " m)"
-                        : std::string(": no route yet (") + planner::ToString(route.status) +
-                              "), retrying"));
+  event::Sent sent{leg, place, route.length, false, std::nullopt};
+  if (!route.ok()) sent.no_route = route.status;
+  Event(now, r.id, r.job_id, std::move(sent));
   FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
 }
 
@@ -430,22 +372,16 @@ void JobManager::TakeBack(ManagedRobot& r, const std::string& why, double now) {
     if (it != jobs_.end() && !IsFinal(it->second.state)) {
       const Job& job = it->second;
       if (LoadAboard(job)) {
+        const bool patient = job.request.kind == JobKind::kPatientTransfer;
         const std::string what =
-            why + (job.request.kind == JobKind::kPatientTransfer ? " with the patient aboard"
-                                                                 : " with the load aboard");
+            why + (patient ? " with the patient aboard" : " with the load aboard");
         Apply(job.id(), JobState::kFailed, now, what, kSystem);
-        Event(now, r.id, job.id(),
-              "alarm: " + what + " at (" + FormatFixed(r.pose.x, 1) + ", " +
-                  FormatFixed(r.pose.y, 1) + "): staff must take over",
-              true);
+        Event(now, r.id, job.id(), event::LoadAboardAlarm{why, patient, r.pose}, true);
       } else {
         Apply(job.id(), JobState::kQueued, now, why, kSystem);
       }
     } else if (r.leg == Leg::kReturnLoad || r.leg == Leg::kAtReturn) {
-      Event(now, r.id, r.job_id,
-            "alarm: " + why + " returning cancelled job " + r.job_id +
-                "'s load: staff must take over",
-            true);
+      Event(now, r.id, r.job_id, event::ReturningLoadAlarm{why}, true);
     }
   }
   if (robots_.count(r.id) > 0) SetComfort(r, false);
@@ -463,25 +399,16 @@ void JobManager::AlarmIfInTheWay(ManagedRobot& r, const std::string& what, doubl
     if (aside && Distance(r.pose, p.pose) < s_.standing_at) return;
   }
   // Where: the narrow sections it stands in (as the last cycle found them), else its zone or room.
-  std::string where;
-  for (const std::string& section : reservations_.Occupied(r.id)) {
-    where += (where.empty() ? " in " : ", ") + section;
-  }
+  std::vector<std::string> where = reservations_.Occupied(r.id);
   const map::Area* zone = facility_.ZoneAt({r.pose.x, r.pose.y});
-  if (where.empty() && zone != nullptr) where = " in " + zone->name;
+  if (where.empty() && zone != nullptr) where = {zone->name};
   for (const map::Area& room : facility_.rooms) {
     if (where.empty() && map::PolygonContains(room.polygon, {r.pose.x, r.pose.y})) {
-      where = " in " + room.name;
+      where = {room.name};
     }
   }
   r.stranded_since = TimeAt(now);
-  Event(now, r.id, "",
-        "alarm: " + what + " at (" + FormatFixed(r.pose.x, 1) + ", " + FormatFixed(r.pose.y, 1) +
-            ")" + where +
-            ", in the others' way: staff to move it off the floor, then confirm with "
-            "`wardfleet removed " +
-            r.id + "`",
-        true);
+  Event(now, r.id, "", event::InTheWayAlarm{what, r.pose, std::move(where)}, true);
   events_.back().in_the_way = true;
 }
 
@@ -502,9 +429,7 @@ void JobManager::Removed(const std::string& robot_id, const Actor& actor, Time a
   if (r.removed) return;
   r.removed = true;
   r.stranded_since.reset();
-  Event(now, r.id, "",
-        "removed from the floor at (" + FormatFixed(r.pose.x, 1) + ", " + FormatFixed(r.pose.y, 1) +
-            ") by " + actor.name);
+  Event(now, r.id, "", event::Removed{r.pose, actor.name});
   allocation_due_ = true;
 }
 
@@ -558,7 +483,7 @@ int JobManager::Recover(Time at) {
       default:
         break;
     }
-    Event(now, r.id, id, std::string("resumed after a restart in ") + ToString(job.state));
+    Event(now, r.id, id, event::JobResumed{job.state});
   }
   if (held) {
     // What their first report would have done, had they not been held (Update): the robots with
@@ -596,8 +521,8 @@ JobStore::SubmitResult JobManager::Submit(const JobRequest& request, Time at) {
     open_.insert(id);
     allocation_due_ = true;
     Event(now, "", id,
-          std::string("submitted: ") + ToString(request.kind) + " " + request.pickup + " -> " +
-              request.dropoff + " (" + ToString(request.priority) + ", " + request.requester + ")");
+          event::Submitted{request.kind, request.pickup, request.dropoff, request.priority,
+                           request.requester});
   } else if (jobs_.count(result.job.id()) == 0) {
     // A repeat of a job stored before this manager started (and not recovered: finished).
     jobs_[result.job.id()] = result.job;
@@ -653,9 +578,7 @@ Job JobManager::Confirm(const std::string& job_id, const Actor& actor, Time at) 
     return done;
   }
   if (job.state == JobState::kCancelled && r != nullptr && r->leg == Leg::kAtReturn) {
-    Event(now, r->id, job_id,
-          std::string(transfer ? "patient" : "load") + " back at " + r->destination +
-              ", taken off (confirmed by " + actor.name + ")");
+    Event(now, r->id, job_id, event::LoadTakenOff{transfer, r->destination, actor.name});
     Free(*r, now);
     return job;
   }
@@ -725,10 +648,7 @@ std::vector<std::string> JobManager::EmergencyStop(const std::string& zone, Time
     r.paused_by_emergency = true;
     stopped.push_back(id);
   }
-  Event(now, "", "",
-        "emergency stop" + (zone.empty() ? std::string(" of the fleet") : " in " + zone) + ": " +
-            std::to_string(stopped.size()) + " robots",
-        true);
+  Event(now, "", "", event::EmergencyStop{zone, static_cast<int>(stopped.size())}, true);
   return stopped;
 }
 
@@ -758,13 +678,11 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
       break;
     case Leg::kReturnLoad:
       r.leg = Leg::kAtReturn;
-      Event(now, r.id, r.job_id,
-            "back at " + r.destination + " with cancelled job " + r.job_id +
-                "'s load: waiting for staff to take it off");
+      Event(now, r.id, r.job_id, event::BackWithLoad{r.destination});
       break;
     case Leg::kHome:
       r.leg = Leg::kNone;
-      Event(now, r.id, "", "parked at " + r.destination);
+      Event(now, r.id, "", event::Parked{r.destination});
       break;
     case Leg::kGoTo:
       // It stays there (its destination: the place is its own) until sent on.
@@ -772,11 +690,11 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
       r.go_to.reset();
       SetMode(r, RobotMode::kIdle, now);
       allocation_due_ = true;
-      Event(now, r.id, "", "arrived at " + r.destination);
+      Event(now, r.id, "", event::Arrived{r.destination});
       break;
     case Leg::kToCharger:
       r.leg = Leg::kCharge;
-      Event(now, r.id, "", "charging at " + r.destination);
+      Event(now, r.id, "", event::ChargingAt{r.destination});
       break;
     case Leg::kBackOff: {
       if (r.shunt) {
@@ -792,8 +710,8 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
           return;
         }
         Event(now, r.id, r.job_id,
-              (r.shunt_for.empty() ? std::string("backed out") : "made way for " + r.shunt_for) +
-                  ": resumes " + ToString(r.resume_leg) + " " + r.resume_destination);
+              event::BackOffDone{r.shunt_for, /*backed_off_to=*/"", r.resume_leg,
+                                 r.resume_destination});
         r.shunt.reset();
         r.shunt_for.clear();
         r.shunt_until.reset();
@@ -801,8 +719,8 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
         break;
       }
       Event(now, r.id, r.job_id,
-            "backed off to " + r.destination + ": resumes " + ToString(r.resume_leg) + " " +
-                r.resume_destination);
+            event::BackOffDone{/*made_way_for=*/"", r.destination, r.resume_leg,
+                               r.resume_destination});
       const Leg leg = r.resume_leg;
       const std::string place = r.resume_destination;
       r.destination.clear();  // the back-off place is free again
@@ -912,7 +830,7 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
       Free(r, now);
     }
     if (r.mode == RobotMode::kOffline) {
-      Event(now, r.id, "", "back online");
+      Event(now, r.id, "", event::BackOnline{});
       BackInTheFleet(r, /*on_floor=*/!report.fault, now);
     }
     if (report.fault && r.mode != RobotMode::kError) {
@@ -921,7 +839,7 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
       SetMode(r, RobotMode::kError, now);
       if (!r.removed) AlarmIfInTheWay(r, r.id + " reports a fault", now);
     } else if (!report.fault && r.mode == RobotMode::kError) {
-      Event(now, r.id, "", "fault cleared");
+      Event(now, r.id, "", event::FaultCleared{});
       BackInTheFleet(r, /*on_floor=*/true, now);
     }
   }
@@ -951,7 +869,7 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
   // Charging: leave when charged; idle robots low on battery go to a charger.
   for (auto& [id, r] : robots_) {
     if (r.leg == Leg::kCharge && r.state_of_charge >= s_.charge_target) {
-      Event(now, id, "", "charged (" + FormatFixed(100.0 * r.state_of_charge, 1) + " %)");
+      Event(now, id, "", event::Charged{r.state_of_charge});
       Free(r, now);
     } else if (r.mode == RobotMode::kIdle && (r.leg == Leg::kNone || r.leg == Leg::kHome) &&
                r.state_of_charge < s_.charge_threshold && !(jobs_held_ && r.takes_jobs())) {

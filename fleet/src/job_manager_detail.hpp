@@ -40,24 +40,11 @@ inline controller::Pose2 PoseAlong(const std::vector<controller::Pose2>& route,
   return route.back();
 }
 
-// Section names for events; a run of one corridor's segments as one: corridor_side/3-9.
-inline std::string Names(const std::vector<Passage>& passages) {
-  std::string out;
-  for (std::size_t i = 0; i < passages.size();) {
-    const std::string& name = passages[i].section;
-    const std::size_t slash = name.rfind('/');
-    std::size_t j = i + 1;
-    if (slash != std::string::npos) {
-      const std::string stem = name.substr(0, slash + 1);
-      while (j < passages.size() && passages[j].section.rfind(stem, 0) == 0 &&
-             passages[j].section.find('/', stem.size()) == std::string::npos) {
-        ++j;
-      }
-    }
-    out += (out.empty() ? "" : ", ") + name;
-    if (j > i + 1) out += "-" + passages[j - 1].section.substr(slash + 1);
-    i = j;
-  }
+// The sections' names of passages, in order (an event's `sections`).
+inline std::vector<std::string> SectionsOf(const std::vector<Passage>& passages) {
+  std::vector<std::string> out;
+  out.reserve(passages.size());
+  for (const Passage& p : passages) out.push_back(p.section);
   return out;
 }
 

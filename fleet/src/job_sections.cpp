@@ -128,8 +128,7 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
   r.chain_asked = true;
   if (reservations_.Request(r.id, r.width, r.chain_rank, c.passages)) {
     Event(now, r.id, r.job_id,
-          "reserves " + Names(c.passages) + " (" + FormatFixed(c.entry_s - r.route_progress, 1) +
-              " m ahead)");
+          event::Reserves{SectionsOf(c.passages), c.entry_s - r.route_progress});
     return;
   }
   // Not granted: it waits on or beside its route before the chain's entry, its half length and
@@ -140,8 +139,7 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
   r.section_wait = true;
   const std::string by = reservations_.BlockedBy(r.id);
   Event(now, r.id, r.job_id,
-        "waits for " + c.passages.front().section + (by.empty() ? "" : " (held by " + by + ")") +
-            (wait ? " before its entry" : " where it is"));
+        event::WaitsForSection{c.passages.front().section, by, wait.has_value()});
   if (wait) {
     Drive(r, *wait, "");
   } else {
@@ -407,8 +405,7 @@ void JobManager::WatchSections(double now) {
             }
           }
         }
-        Event(now, id, r.job_id,
-              "replanned by the coordinator: narrow sections follow the new route");
+        Event(now, id, r.job_id, event::FollowsNewRoute{});
         FollowRoute(r, poses, now);
       }
     }
@@ -427,10 +424,10 @@ void JobManager::WatchSections(double now) {
       continue;
     r.section_wait = false;
     if (r.mode == RobotMode::kPaused || r.out_of_service() || r.destination.empty()) continue;
-    const std::string names = Names(reservations_.Claimed(id));
+    std::vector<std::string> names = SectionsOf(reservations_.Claimed(id));
     const planner::Route route =
         Drive(r, map::RequirePlace(facility_, r.destination).pose, r.destination);
-    Event(now, id, r.job_id, "granted " + names + ": on to " + r.destination);
+    Event(now, id, r.job_id, event::Granted{std::move(names), r.destination});
     FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
     r.progress_pose = r.pose;
     r.progress_time = TimeAt(now);

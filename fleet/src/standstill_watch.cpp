@@ -10,13 +10,11 @@ namespace {
 
 constexpr double kMoved = 0.3;  // m
 
-std::string Seconds(double t) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g s", t);
-  return text;
-}
-
 }  // namespace
+
+FleetEvent AsEvent(const Standstill& s) {
+  return FleetEvent{s.t, s.robot_id, s.job_id, s.what, /*alarm=*/true};
+}
 
 StandstillWatch::StandstillWatch(double deadlock_time) : deadlock_time_(deadlock_time) {
   if (!(deadlock_time > 0.0) || !std::isfinite(deadlock_time)) {
@@ -98,9 +96,7 @@ std::vector<Standstill> StandstillWatch::Update(
     } else if (!w.counted && t - w.still_since > deadlock_time_) {
       w.counted = true;
       ++standstills_;
-      out.push_back({now, id, m.job_id,
-                     "deadlock: not moved for " + Seconds(deadlock_time_) + " while " +
-                         ToString(m.leg) + " " + m.destination});
+      out.push_back({now, id, m.job_id, event::Standstill{deadlock_time_, m.leg, m.destination}});
     }
   }
   return out;

@@ -362,7 +362,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
         accepted.insert(r.job->id());
       } else {
         ++out.jobs_rejected;
-        out.events.push_back({in.now, "", submitted[a], "rejected: " + r.error, false});
+        out.events.push_back({in.now, "", submitted[a], fleet::event::Rejected{r.error}});
       }
     }
     for (std::size_t a = submitted.size(); a < step.results.size(); ++a) {
@@ -457,7 +457,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       last_leg[r.id] = m.leg;
     }
     for (const fleet::Standstill& st : step.standstills) {
-      out.events.push_back({st.t, st.robot_id, st.job_id, st.what, true});
+      out.events.push_back(fleet::AsEvent(st));
     }
     out.events.insert(out.events.end(), step.events.begin(), step.events.end());
     if (progress && (cycle + 1) % kCyclesPerSecond == 0) {

@@ -367,7 +367,7 @@ int JobDesk::PublishAlarms(const std::vector<fleet::FleetEvent>& events, fleet::
     m.raised_at = now;
     SetText(m.robot_id, e.robot_id);
     SetText(m.job_id, e.job_id);
-    SetText(m.what, e.what);
+    SetText(m.what, fleet::Describe(e));
     m.open = true;
     write(m);
     if (e.in_the_way) in_the_way_[e.robot_id] = m;

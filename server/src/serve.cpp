@@ -907,15 +907,18 @@ void Server::Cycle(double t0) {
   if (fleet_->jobs_running() && first_jobs_s_ < 0.0) first_jobs_s_ = t0;
   for (const fleet::FleetEvent& e : step.events) {
     if (e.alarm) {
-      spdlog::warn("event=alarm robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
+      spdlog::warn("event=alarm robot={} job={} what=\"{}\"", e.robot_id, e.job_id,
+                   fleet::Describe(e));
     } else {
-      spdlog::info("event=job robot={} job={} what=\"{}\"", e.robot_id, e.job_id, e.what);
+      spdlog::info("event=job robot={} job={} what=\"{}\"", e.robot_id, e.job_id,
+                   fleet::Describe(e));
     }
   }
   desk_->PublishChanged();
   desk_->PublishAlarms(step.events, in.now);
   for (const fleet::Standstill& st : step.standstills) {
-    spdlog::warn("event=standstill robot={} job={} what=\"{}\"", st.robot_id, st.job_id, st.what);
+    spdlog::warn("event=standstill robot={} job={} what=\"{}\"", st.robot_id, st.job_id,
+                 fleet::Describe(fleet::AsEvent(st)));
   }
 
   std::map<std::string, std::pair<Robot*, const fleet::RobotInput*>> observed;

@@ -219,7 +219,10 @@ class JobManagerTest : public ::testing::Test {
     for (int k = 0; k < 600 && parked.empty(); ++k) {
       Cycle(t += 0.1);
       for (const FleetEvent& e : manager_->TakeEvents()) {
-        if (e.robot_id == "bot" && e.what.find("in the way of " + bed + ": ") == 0) parked = e.what;
+        const auto* in_the_way = std::get_if<event::InTheWay>(&e.what);
+        if (e.robot_id == "bot" && in_the_way != nullptr && in_the_way->other == bed) {
+          parked = Describe(e);
+        }
       }
     }
     ASSERT_FALSE(parked.empty()) << "the go-to robot was not moved out of the way";
@@ -772,10 +775,11 @@ TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
   for (int k = 0; k < 300 && yielder.empty(); ++k) {
     Cycle(t += 0.1);
     for (const FleetEvent& e : manager_->TakeEvents()) {
-      if (e.what.find("makes way") == std::string::npos) continue;
+      const auto* makes_way = std::get_if<event::MakesWay>(&e.what);
+      if (makes_way == nullptr) continue;
       yielder = e.robot_id;
       other = yielder == bed ? "cart_1" : bed;
-      EXPECT_NE(e.what.find("deadlock with " + other), std::string::npos) << e.what;
+      EXPECT_EQ(makes_way->other, other) << Describe(e);
     }
   }
   ASSERT_FALSE(yielder.empty()) << "nobody made way";
@@ -865,7 +869,7 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
   ASSERT_EQ(manager_->Robot("cart_1").mode, RobotMode::kOffline);
   std::vector<std::string> alarms;
   for (const FleetEvent& e : manager_->TakeEvents()) {
-    if (e.alarm) alarms.push_back(e.robot_id + ": " + e.what);
+    if (e.alarm) alarms.push_back(e.robot_id + ": " + Describe(e));
   }
   // One alarm, for bed_1: cart_1 is offline where it parks, out of the way.
   ASSERT_EQ(alarms.size(), 1u) << ::testing::PrintToString(alarms);
@@ -903,7 +907,7 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
   EXPECT_EQ(message("bed_1"), "removed");
   EXPECT_EQ(message("bed_1"), "removed");  // a repeat does nothing
   std::vector<std::string> said;
-  for (const FleetEvent& e : manager_->TakeEvents()) said.push_back(e.what);
+  for (const FleetEvent& e : manager_->TakeEvents()) said.push_back(Describe(e));
   EXPECT_EQ(said, std::vector<std::string>{"removed from the floor at (18.2, 16.8) by nurse.kim"});
   Cycle(t += 0.1, {"bed_1", "cart_1"});
   EXPECT_TRUE(manager_->Robot("bed_1").removed);
@@ -967,7 +971,8 @@ TEST_F(JobManagerTest, AGoToRobotDrivesToItsPlaceAndStaysThere) {
   EXPECT_EQ(bot.destination, "lift_a");  // the place stays its own
   bool arrived = false;
   for (const FleetEvent& e : manager_->TakeEvents()) {
-    arrived = arrived || (e.robot_id == "bot" && e.what == "arrived at lift_a");
+    const auto* at = std::get_if<event::Arrived>(&e.what);
+    arrived = arrived || (e.robot_id == "bot" && at != nullptr && at->place == "lift_a");
   }
   EXPECT_TRUE(arrived);
   for (int k = 0; k < 20; ++k) Cycle(t += 0.1);
@@ -1054,7 +1059,7 @@ TEST_F(JobManagerTest, TwoGoToRobotsFaceToFaceOneMakesWay) {
   for (int k = 0; k < 300 && yielder.empty(); ++k) {
     Cycle(t += 0.1);
     for (const FleetEvent& e : manager_->TakeEvents()) {
-      if (e.what.find("makes way") != std::string::npos) yielder = e.robot_id;
+      if (std::holds_alternative<event::MakesWay>(e.what)) yielder = e.robot_id;
     }
   }
   ASSERT_FALSE(yielder.empty()) << "nobody made way";

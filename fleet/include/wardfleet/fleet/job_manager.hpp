@@ -25,6 +25,7 @@
 
 #include "wardfleet/fleet/allocation.hpp"
 #include "wardfleet/fleet/coordinator.hpp"
+#include "wardfleet/fleet/event.hpp"
 #include "wardfleet/fleet/job.hpp"
 #include "wardfleet/fleet/job_store.hpp"
 #include "wardfleet/fleet/robot.hpp"
@@ -34,39 +35,6 @@
 #include "wardfleet/map/facility.hpp"
 
 namespace wardfleet::fleet {
-
-/// What a robot is doing, as the fleet sees it.
-enum class RobotMode {
-  kIdle,      ///< no job (it may be driving home)
-  kWorking,   ///< doing a job, returning a cancelled job's load, or going where GoTo sent it
-  kCharging,  ///< driving to a charger or charging there
-  kPaused,    ///< paused by staff (or by an emergency stop): held still
-  kError,     ///< the robot reports a fault: held still, its job taken back
-  kOffline,   ///< no report for longer than offline_timeout
-};
-/// "idle", "working", "charging", "paused", "error", "offline".
-const char* ToString(RobotMode mode);
-
-/// Where a robot is going, within its mode.
-enum class Leg {
-  kNone,        ///< standing where it is
-  kHome,        ///< to its home (parking) place
-  kToPickup,    ///< its job's pickup
-  kAtPickup,    ///< waiting at the pickup for "aboard" / "loaded"
-  kToDropoff,   ///< its job's drop-off
-  kAtDropoff,   ///< waiting at the drop-off for "handed over" / "unloaded"
-  kReturnLoad,  ///< a cancelled job's patient or load, back to the pickup
-  kAtReturn,    ///< waiting there for staff to take the patient or load off
-  kToCharger,   ///< to a free charger
-  kCharge,      ///< at a charger until charged
-  kBackOff,     ///< resolving a deadlock: to a place off the others' way, then its leg again
-  kGoTo,        ///< to the place JobManager::GoTo sent it to (`serve --goal`, the tour, staff)
-};
-/// "none", "home", "to_pickup", "at_pickup", "to_dropoff", "at_dropoff", "return_load",
-/// "at_return", "to_charger", "charge", "back_off", "go_to".
-const char* ToString(Leg leg);
-/// Whether a robot on this leg drives (to a place or on a back-off) rather than stands or waits.
-bool Driving(Leg leg);
 
 /// How the job manager tells that robots are stuck and resolves it (docs/lifecycle.md,
 /// "Deadlocks"): the progress watch, who a stuck robot waits for, and the straight moves that make
@@ -300,19 +268,6 @@ struct ManagedRobot {
   }
 };
 
-/// Something that happened, for logs, status topics and summaries.
-struct FleetEvent {
-  Time t;
-  std::string robot_id;  ///< may be empty
-  std::string job_id;    ///< may be empty
-  std::string what;      ///< "arrived at bay_03", "stuck: backs off to parking_02", "alarm: ..."
-  bool alarm =
-      false;  ///< staff must act (a patient aboard a robot that failed, a dead robot in the way)
-  /// The alarm is for a robot dead in the others' way (JobManager::AlarmIfInTheWay): it is over
-  /// when the robot's stranded_since is empty again (removed from the floor, or reporting again).
-  bool in_the_way = false;
-};
-
 /// JobManager::OthersOnFloor's view, over a robots map as const or not.
 template <typename Robots>
 auto OthersOnFloorOf(Robots& robots, const std::string& id) {
@@ -432,7 +387,7 @@ class JobManager {
   /// The job store, or std::invalid_argument saying there is none.
   JobStore& Store() const;
   void WatchProgress(double now);
-  void Event(double now, const std::string& robot, const std::string& job, std::string what,
+  void Event(double now, const std::string& robot, const std::string& job, EventWhat what,
              bool alarm = false);
   std::optional<std::string> FreeCharger(const ManagedRobot& r) const;
   ManagedRobot& Find(const std::string& id);

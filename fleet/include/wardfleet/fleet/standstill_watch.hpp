@@ -21,17 +21,20 @@ struct Standstill {
   Time t;
   std::string robot_id;
   std::string job_id;  ///< may be empty
-  std::string what;    ///< "deadlock: not moved for 60 s while to_pickup bay_10"
+  /// Describe(AsEvent(s)): "deadlock: not moved for 60 s while to_pickup bay_10".
+  event::Standstill what;
 };
+/// The standstill as a fleet event (an alarm: staff should look).
+FleetEvent AsEvent(const Standstill& s);
 
 class StandstillWatch {
  public:
   /// Throws std::invalid_argument unless deadlock_time (s) is positive and finite.
   explicit StandstillWatch(double deadlock_time = 60.0);
 
-  /// At time `now`, after a cycle of the manager and the coordinator: every robot of the manager that
-  /// has a pose in `poses` (its true or its reported pose) and is not in `offline`. Returns the
-  /// standstills counted now.
+  /// At time `now`, after a cycle of the manager and the coordinator: every robot of the manager
+  /// that has a pose in `poses` (its true or its reported pose) and is not in `offline`. Returns
+  /// the standstills counted now.
   std::vector<Standstill> Update(Time now, const JobManager& manager,
                                  const Coordinator& coordinator,
                                  const std::map<std::string, controller::Pose2>& poses,
@@ -44,9 +47,9 @@ class StandstillWatch {
   struct Watched {
     controller::Pose2 still_pose;  ///< where it was when it last moved 0.3 m
     double still_since = 0.0;
-    bool counted = false;          ///< this standstill is counted already
-    double queued_since = -1.0;    ///< s; waiting for a place or a section since (-1: not)
-    bool wait_counted = false;     ///< this wait is counted as a long wait already
+    bool counted = false;        ///< this standstill is counted already
+    double queued_since = -1.0;  ///< s; waiting for a place or a section since (-1: not)
+    bool wait_counted = false;   ///< this wait is counted as a long wait already
   };
   double deadlock_time_;
   std::map<std::string, Watched> watched_;

@@ -1,0 +1,59 @@
+#include "wardfleet/fleet/task.hpp"
+
+namespace wardfleet::fleet {
+
+const char* ToString(RobotMode mode) {
+  switch (mode) {
+    case RobotMode::kIdle:
+      return "idle";
+    case RobotMode::kWorking:
+      return "working";
+    case RobotMode::kCharging:
+      return "charging";
+    case RobotMode::kPaused:
+      return "paused";
+    case RobotMode::kError:
+      return "error";
+    case RobotMode::kOffline:
+      return "offline";
+  }
+  return "?";
+}
+
+const char* ToString(Leg leg) {
+  switch (leg) {
+    case Leg::kNone:
+      return "none";
+    case Leg::kHome:
+      return "home";
+    case Leg::kToPickup:
+      return "to_pickup";
+    case Leg::kAtPickup:
+      return "at_pickup";
+    case Leg::kToDropoff:
+      return "to_dropoff";
+    case Leg::kAtDropoff:
+      return "at_dropoff";
+    case Leg::kReturnLoad:
+      return "return_load";
+    case Leg::kAtReturn:
+      return "at_return";
+    case Leg::kToCharger:
+      return "to_charger";
+    case Leg::kCharge:
+      return "charge";
+    case Leg::kBackOff:
+      return "back_off";
+    case Leg::kGoTo:
+      return "go_to";
+  }
+  return "?";
+}
+
+bool Driving(Leg leg) {
+  return leg == Leg::kHome || leg == Leg::kToPickup || leg == Leg::kToDropoff ||
+         leg == Leg::kReturnLoad || leg == Leg::kToCharger || leg == Leg::kBackOff ||
+         leg == Leg::kGoTo;
+}
+
+}  // namespace wardfleet::fleet
