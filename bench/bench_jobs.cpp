@@ -176,7 +176,7 @@ void BM_JobRequestToAckServe(benchmark::State& state) {
     r.requester = "bench";
     r.pickup = "bay_01";
     r.dropoff = "bay_02";
-    r.earliest_start = server::UnixNow() + 86400.0;
+    r.earliest_start = fleet::TimeAt(server::UnixNow() + 86400.0);
     const std::string request_id = "req-" + run + "-" + std::to_string(n);
     proto::Sample<wardfleet_msg_JobRequest> msg(proto::Topic::kJobRequest);
     server::FillRequest(r, request_id, *msg);

@@ -114,7 +114,7 @@ nlohmann::json SummariseJobs(const std::string& store_path, const DemoJobs& jobs
     }
     const std::vector<fleet::Transition>& h = job->history;
     if (job->state == fleet::JobState::kCompleted) {
-      completion.push_back(h.back().t - job->submitted_at);
+      completion.push_back(fleet::Seconds(h.back().t - job->submitted_at));
     }
     double moving = 0.0;
     bool started = false;
@@ -123,9 +123,9 @@ nlohmann::json SummariseJobs(const std::string& store_path, const DemoJobs& jobs
           h[k].to == fleet::JobState::kToPickup || h[k].to == fleet::JobState::kToDropoff;
       if (h[k].to == fleet::JobState::kToPickup && !started) {
         started = true;
-        waiting.push_back(h[k].t - job->submitted_at);
+        waiting.push_back(fleet::Seconds(h[k].t - job->submitted_at));
       }
-      if (driving && k + 1 < h.size()) moving += h[k + 1].t - h[k].t;
+      if (driving && k + 1 < h.size()) moving += fleet::Seconds(h[k + 1].t - h[k].t);
     }
     if (job->state == fleet::JobState::kCompleted) travel.push_back(moving);
   }

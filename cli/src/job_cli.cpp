@@ -273,7 +273,8 @@ int Dispatch(const DispatchOptions& o) {
     if (!o.earliest.empty()) {
       try {
         relative.earliest_start = is_relative(o.earliest);
-        request.earliest_start = ParseTime(o.earliest, relative.earliest_start ? 0.0 : now);
+        request.earliest_start =
+            fleet::TimeAt(ParseTime(o.earliest, relative.earliest_start ? 0.0 : now));
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(std::string("--earliest ") + e.what());
       }
@@ -281,7 +282,7 @@ int Dispatch(const DispatchOptions& o) {
     if (!o.deadline.empty()) {
       try {
         relative.deadline = is_relative(o.deadline);
-        request.deadline = ParseTime(o.deadline, relative.deadline ? 0.0 : now);
+        request.deadline = fleet::TimeAt(ParseTime(o.deadline, relative.deadline ? 0.0 : now));
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(std::string("--deadline ") + e.what());
       }

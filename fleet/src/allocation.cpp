@@ -90,9 +90,9 @@ Problem Prepare(double now, std::span<const Job> jobs, std::span<const IdleRobot
   for (const Job* job : p.jobs) {
     auto& row = p.fit.emplace_back();
     for (const IdleRobot* robot : p.robots) {
-      row.push_back(Assess(now, *job, *robot, facility, travel, settings));
+      row.push_back(Assess(TimeAt(now), *job, *robot, facility, travel, settings));
       if (row.back().unfit == Unfit::kNone) {
-        longest = std::max(longest, row.back().estimate.completion - now);
+        longest = std::max(longest, Seconds(row.back().estimate.completion) - now);
       }
     }
   }
@@ -112,7 +112,7 @@ AllocationResult Finish(const Problem& p, const std::vector<int>& robot_of, doub
       const auto r = static_cast<std::size_t>(robot_of[i]);
       const JobEstimate& e = p.fit[i][r].estimate;
       result.assignments.push_back({job.id(), p.robots[r]->id, e});
-      result.weighted_completion += w * (e.completion - now);
+      result.weighted_completion += w * (Seconds(e.completion) - now);
       continue;
     }
     Unfit reason = Unfit::kWrongKind;
@@ -182,8 +182,9 @@ void AllocationSettings::Validate() const {
   energy.Validate();
 }
 
-Fitness Assess(double now, const Job& job, const IdleRobot& robot, const map::Facility& facility,
+Fitness Assess(Time at, const Job& job, const IdleRobot& robot, const map::Facility& facility,
                const TravelTimeFn& travel, const AllocationSettings& settings) {
+  const double now = Seconds(at);
   const map::Place& pickup = map::RequirePlace(facility, job.request.pickup);
   map::RequirePlace(facility, job.request.dropoff);
   Fitness f;
@@ -201,10 +202,10 @@ Fitness Assess(double now, const Job& job, const IdleRobot& robot, const map::Fa
   }
   JobEstimate& e = f.estimate;
   e.to_pickup = t1;
-  e.wait_for_start = std::max(0.0, job.request.earliest_start.value_or(now) - (now + t1));
+  e.wait_for_start = std::max(0.0, Seconds(job.request.earliest_start.value_or(at)) - (now + t1));
   e.pickup_to_dropoff = t2;
   const double dwell = settings.pickup_dwell + settings.dropoff_dwell;
-  e.completion = now + t1 + e.wait_for_start + t2 + dwell;
+  e.completion = TimeAt(now + t1 + e.wait_for_start + t2 + dwell);
   e.energy = settings.energy.Consumption(t1 + t2, e.wait_for_start + dwell);
   if (robot.state_of_charge - e.energy < settings.energy.reserve) {
     f.unfit = Unfit::kBattery;
@@ -214,9 +215,10 @@ Fitness Assess(double now, const Job& job, const IdleRobot& robot, const map::Fa
   return f;
 }
 
-AllocationResult Allocate(double now, std::span<const Job> jobs, std::span<const IdleRobot> robots,
+AllocationResult Allocate(Time at, std::span<const Job> jobs, std::span<const IdleRobot> robots,
                           const map::Facility& facility, const TravelTimeFn& travel,
                           const AllocationSettings& settings) {
+  const double now = Seconds(at);
   const Problem p = Prepare(now, jobs, robots, facility, travel, settings, /*by_priority=*/true);
   const auto n = static_cast<Eigen::Index>(p.jobs.size());
   const auto m = static_cast<Eigen::Index>(p.robots.size());
@@ -231,7 +233,7 @@ AllocationResult Allocate(double now, std::span<const Job> jobs, std::span<const
     for (Eigen::Index r = 0; r < m; ++r) {
       const Fitness& f = p.fit[static_cast<std::size_t>(i)][static_cast<std::size_t>(r)];
       if (f.unfit != Unfit::kNone) continue;
-      cost(i, r) = std::round(w * (f.estimate.completion - now) * 1000.0) +
+      cost(i, r) = std::round(w * (Seconds(f.estimate.completion) - now) * 1000.0) +
                    epsilon * static_cast<double>(r * (n - i));
     }
     cost(i, m + i) = std::round(w * p.deferred_completion * 1000.0);
@@ -245,9 +247,10 @@ AllocationResult Allocate(double now, std::span<const Job> jobs, std::span<const
   return Finish(p, robot_of, now, settings);
 }
 
-AllocationResult AllocateGreedy(double now, std::span<const Job> jobs,
+AllocationResult AllocateGreedy(Time at, std::span<const Job> jobs,
                                 std::span<const IdleRobot> robots, const map::Facility& facility,
                                 const TravelTimeFn& travel, const AllocationSettings& settings) {
+  const double now = Seconds(at);
   const Problem p = Prepare(now, jobs, robots, facility, travel, settings, /*by_priority=*/false);
   std::vector<int> robot_of(p.jobs.size(), -1);
   std::vector<bool> taken(p.robots.size(), false);

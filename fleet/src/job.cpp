@@ -114,11 +114,11 @@ bool IsLegalTransition(JobState from, JobState to) {
   }
 }
 
-Job NewJob(JobRequest request, double t) {
+Job NewJob(JobRequest request, Time t) {
   if (request.id.empty()) throw std::invalid_argument("NewJob: the request has no id");
-  if (!std::isfinite(t)) {
-    throw std::invalid_argument("job '" + request.id + "': submission time " + std::to_string(t) +
-                                " is not finite");
+  if (!std::isfinite(Seconds(t))) {
+    throw std::invalid_argument("job '" + request.id + "': submission time " +
+                                std::to_string(Seconds(t)) + " is not finite");
   }
   Job job;
   job.request = std::move(request);
@@ -128,20 +128,20 @@ Job NewJob(JobRequest request, double t) {
   return job;
 }
 
-const Transition& ApplyTransition(Job& job, JobState to, double t, std::string cause, Actor actor,
+const Transition& ApplyTransition(Job& job, JobState to, Time t, std::string cause, Actor actor,
                                   std::string robot_id) {
   if (!IsLegalTransition(job.state, to)) {
     throw std::invalid_argument(JobName(job) + " is " + ToString(job.state) + ": it cannot go to " +
                                 ToString(to) + (IsFinal(job.state) ? " (it is finished)" : ""));
   }
-  if (!std::isfinite(t)) {
-    throw std::invalid_argument(JobName(job) + ": transition time " + std::to_string(t) +
+  if (!std::isfinite(Seconds(t))) {
+    throw std::invalid_argument(JobName(job) + ": transition time " + std::to_string(Seconds(t)) +
                                 " is not finite");
   }
   if (!job.history.empty() && t < job.history.back().t) {
     throw std::invalid_argument(
-        JobName(job) + ": transition to " + ToString(to) + " at t = " + std::to_string(t) +
-        " s is before its last one at t = " + std::to_string(job.history.back().t) + " s");
+        JobName(job) + ": transition to " + ToString(to) + " at t = " + std::to_string(Seconds(t)) +
+        " s is before its last one at t = " + std::to_string(Seconds(job.history.back().t)) + " s");
   }
   if (cause.empty()) {
     throw std::invalid_argument(JobName(job) + ": transition to " + std::string(ToString(to)) +
@@ -184,7 +184,7 @@ std::optional<std::string> ReturnPlaceAfterCancel(const Job& job) {
   return job.request.pickup;
 }
 
-void ValidateRequest(const JobRequest& request, const map::Facility& facility, double now,
+void ValidateRequest(const JobRequest& request, const map::Facility& facility, Time now,
                      std::span<const RobotKind> fleet_kinds) {
   const std::string name = request.id.empty() ? "job request" : "job '" + request.id + "'";
   if (request.id.size() > 64) {
@@ -217,19 +217,20 @@ void ValidateRequest(const JobRequest& request, const map::Facility& facility, d
   }
   for (const auto& [what, time] : {std::pair{"earliest start", &request.earliest_start},
                                    std::pair{"deadline", &request.deadline}}) {
-    if (time->has_value() && !std::isfinite(**time)) {
-      throw std::invalid_argument(name + ": " + what + " " + std::to_string(**time) +
+    if (time->has_value() && !std::isfinite(Seconds(**time))) {
+      throw std::invalid_argument(name + ": " + what + " " + std::to_string(Seconds(**time)) +
                                   " is not finite");
     }
   }
   if (request.deadline && *request.deadline <= now) {
-    throw std::invalid_argument(name + ": the deadline t = " + std::to_string(*request.deadline) +
-                                " s has already passed (now t = " + std::to_string(now) + " s)");
+    throw std::invalid_argument(
+        name + ": the deadline t = " + std::to_string(Seconds(*request.deadline)) +
+        " s has already passed (now t = " + std::to_string(Seconds(now)) + " s)");
   }
   if (request.earliest_start && request.deadline && *request.earliest_start > *request.deadline) {
     throw std::invalid_argument(
-        name + ": the earliest start t = " + std::to_string(*request.earliest_start) +
-        " s is after the deadline t = " + std::to_string(*request.deadline) + " s");
+        name + ": the earliest start t = " + std::to_string(Seconds(*request.earliest_start)) +
+        " s is after the deadline t = " + std::to_string(Seconds(*request.deadline)) + " s");
   }
   const RobotKind needed = ServingRobotKind(request.kind);
   if (std::find(fleet_kinds.begin(), fleet_kinds.end(), needed) == fleet_kinds.end()) {

@@ -158,7 +158,7 @@ void JobManager::Event(double now, const std::string& robot, const std::string& 
 Job& JobManager::Apply(const std::string& job_id, JobState to, double now, const std::string& cause,
                        const Actor& actor, const std::string& robot_id) {
   // The store first: only a committed change is acted on.
-  Job stored = Store().Apply(job_id, to, now, cause, actor, robot_id);
+  Job stored = Store().Apply(job_id, to, TimeAt(now), cause, actor, robot_id);
   Job& job = jobs_[job_id];
   job = std::move(stored);
   if (IsFinal(job.state)) open_.erase(job_id);
@@ -513,8 +513,8 @@ JobStore::SubmitResult JobManager::Submit(const JobRequest& request, Time at) {
   for (const auto& [id, r] : robots_) {
     if (r.takes_jobs()) kinds.push_back(r.kind);
   }
-  ValidateRequest(request, facility_, now, kinds);
-  JobStore::SubmitResult result = store.Submit(request, now);
+  ValidateRequest(request, facility_, at, kinds);
+  JobStore::SubmitResult result = store.Submit(request, at);
   if (result.created) {
     const std::string id = result.job.id();
     jobs_[id] = result.job;
@@ -790,14 +790,14 @@ void JobManager::AllocateJobs(double now) {
   }
   if (queued.empty() || idle.empty()) return;
   const AllocationResult result =
-      s_.greedy ? AllocateGreedy(now, queued, idle, facility_, travel_, s_.allocation)
-                : Allocate(now, queued, idle, facility_, travel_, s_.allocation);
+      s_.greedy ? AllocateGreedy(TimeAt(now), queued, idle, facility_, travel_, s_.allocation)
+                : Allocate(TimeAt(now), queued, idle, facility_, travel_, s_.allocation);
   for (const Assignment& a : result.assignments) {
     ManagedRobot& r = robots_.at(a.robot_id);
     const Job& job = jobs_.at(a.job_id);
     Apply(a.job_id, JobState::kAssigned, now,
           "allocated (pickup in " + FormatFixed(a.estimate.to_pickup, 1) + " s, done in " +
-              FormatFixed(a.estimate.completion - now, 1) + " s)",
+              FormatFixed(Seconds(a.estimate.completion) - now, 1) + " s)",
           Actor{ActorKind::kSystem, "allocator"}, a.robot_id);
     r.job_id = a.job_id;
     SetMode(r, RobotMode::kWorking, now);

@@ -55,10 +55,10 @@ struct StmtFinalizer {
 };
 using DbHandle = std::unique_ptr<sqlite3, DbCloser>;
 
-std::string FormatTime(const std::optional<double>& t) {
+std::string FormatTime(const std::optional<Time>& t) {
   if (!t) return "none";
   std::ostringstream out;
-  out << *t;
+  out << Seconds(*t);
   return out.str();
 }
 
@@ -134,9 +134,11 @@ class JobStore::Impl {
       Check(sqlite3_bind_double(stmt_.get(), i, value));
       return *this;
     }
-    Stmt& Bind(int i, const std::optional<double>& value) {
-      Check(value ? sqlite3_bind_double(stmt_.get(), i, *value)
-                  : sqlite3_bind_null(stmt_.get(), i));
+    /// A time as Unix seconds (REAL): the store's column type.
+    Stmt& Bind(int i, Time t) { return Bind(i, Seconds(t)); }
+    Stmt& Bind(int i, const std::optional<Time>& t) {
+      Check(t ? sqlite3_bind_double(stmt_.get(), i, Seconds(*t))
+              : sqlite3_bind_null(stmt_.get(), i));
       return *this;
     }
     /// True while there is a row.
@@ -154,9 +156,10 @@ class JobStore::Impl {
     }
     std::int64_t Int(int col) const { return sqlite3_column_int64(stmt_.get(), col); }
     double Real(int col) const { return sqlite3_column_double(stmt_.get(), col); }
-    std::optional<double> OptionalReal(int col) const {
+    Time TimeOf(int col) const { return TimeAt(Real(col)); }
+    std::optional<Time> OptionalTime(int col) const {
       if (sqlite3_column_type(stmt_.get(), col) == SQLITE_NULL) return std::nullopt;
-      return Real(col);
+      return TimeOf(col);
     }
     bool IsNull(int col) const { return sqlite3_column_type(stmt_.get(), col) == SQLITE_NULL; }
 
@@ -226,9 +229,9 @@ class JobStore::Impl {
       job.request.requester = s.Text(4);
       job.request.pickup = s.Text(5);
       job.request.dropoff = s.Text(6);
-      job.request.earliest_start = s.OptionalReal(7);
-      job.request.deadline = s.OptionalReal(8);
-      job.submitted_at = s.Real(9);
+      job.request.earliest_start = s.OptionalTime(7);
+      job.request.deadline = s.OptionalTime(8);
+      job.submitted_at = s.TimeOf(9);
       job.state = ParseJobState(s.Text(10));
       job.robot_id = s.Text(11);
       job.failure_reason = s.Text(12);
@@ -238,7 +241,7 @@ class JobStore::Impl {
       h.Bind(1, seq);
       while (h.Step("reading the history of job '" + job.id() + "'")) {
         Transition tr;
-        tr.t = h.Real(0);
+        tr.t = h.TimeOf(0);
         if (!h.IsNull(1)) tr.from = ParseJobState(h.Text(1));
         tr.to = ParseJobState(h.Text(2));
         tr.cause = h.Text(3);
@@ -303,9 +306,9 @@ JobStore& JobStore::operator=(JobStore&&) noexcept = default;
 
 const std::string& JobStore::path() const { return impl_->path_; }
 
-JobStore::SubmitResult JobStore::Submit(const JobRequest& request, double t) {
-  if (!std::isfinite(t)) {
-    throw std::invalid_argument("JobStore::Submit: submission time " + std::to_string(t) +
+JobStore::SubmitResult JobStore::Submit(const JobRequest& request, Time t) {
+  if (!std::isfinite(Seconds(t))) {
+    throw std::invalid_argument("JobStore::Submit: submission time " + std::to_string(Seconds(t)) +
                                 " is not finite");
   }
   Impl& s = *impl_;
@@ -351,7 +354,7 @@ JobStore::SubmitResult JobStore::Submit(const JobRequest& request, double t) {
   return {std::move(job), true};
 }
 
-Job JobStore::Apply(const std::string& job_id, JobState to, double t, const std::string& cause,
+Job JobStore::Apply(const std::string& job_id, JobState to, Time t, const std::string& cause,
                     const Actor& actor, const std::string& robot_id) {
   Impl& s = *impl_;
   Impl::Tx tx(s);

@@ -501,11 +501,11 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     j.pickup = job.request.pickup;
     j.dropoff = job.request.dropoff;
     j.state = job.state;
-    j.submitted = job.submitted_at;
+    j.submitted = fleet::Seconds(job.submitted_at);
     for (const fleet::Transition& tr : job.history) {
       if (!tr.robot_id.empty()) j.robot = tr.robot_id;
     }
-    if (fleet::IsFinal(job.state)) j.finished = job.history.back().t;
+    if (fleet::IsFinal(job.state)) j.finished = fleet::Seconds(job.history.back().t);
     switch (job.state) {
       case fleet::JobState::kCompleted:
         ++out.jobs_completed;

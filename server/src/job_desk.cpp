@@ -81,9 +81,12 @@ fleet::JobRequest RequestOf(const wardfleet_msg_JobRequest& m, double submitted_
   r.pickup = TextOf(m.pickup);
   r.dropoff = TextOf(m.dropoff);
   if (m.has_earliest_start) {
-    r.earliest_start = m.earliest_start + (m.earliest_start_relative ? submitted_at : 0.0);
+    r.earliest_start =
+        fleet::TimeAt(m.earliest_start + (m.earliest_start_relative ? submitted_at : 0.0));
   }
-  if (m.has_deadline) r.deadline = m.deadline + (m.deadline_relative ? submitted_at : 0.0);
+  if (m.has_deadline) {
+    r.deadline = fleet::TimeAt(m.deadline + (m.deadline_relative ? submitted_at : 0.0));
+  }
   return r;
 }
 
@@ -114,9 +117,9 @@ void FillRequest(const fleet::JobRequest& r, const std::string& request_id,
   SetField(m.pickup, r.pickup, "--from");
   SetField(m.dropoff, r.dropoff, "--to");
   m.has_earliest_start = r.earliest_start.has_value();
-  m.earliest_start = r.earliest_start.value_or(0.0);
+  m.earliest_start = r.earliest_start ? fleet::Seconds(*r.earliest_start) : 0.0;
   m.has_deadline = r.deadline.has_value();
-  m.deadline = r.deadline.value_or(0.0);
+  m.deadline = r.deadline ? fleet::Seconds(*r.deadline) : 0.0;
   m.earliest_start_relative = relative.earliest_start && r.earliest_start.has_value();
   m.deadline_relative = relative.deadline && r.deadline.has_value();
 }
@@ -133,18 +136,18 @@ void FillStatus(const fleet::Job& job, const std::string& server_id, wardfleet_m
   SetText(m.dropoff, job.request.dropoff);
   SetText(m.requester, job.request.requester);
   SetText(m.failure_reason, job.failure_reason);
-  m.submitted_at = job.submitted_at;
+  m.submitted_at = fleet::Seconds(job.submitted_at);
   m.has_earliest_start = job.request.earliest_start.has_value();
-  m.earliest_start = job.request.earliest_start.value_or(0.0);
+  m.earliest_start = job.request.earliest_start ? fleet::Seconds(*job.request.earliest_start) : 0.0;
   m.has_deadline = job.request.deadline.has_value();
-  m.deadline = job.request.deadline.value_or(0.0);
+  m.deadline = job.request.deadline ? fleet::Seconds(*job.request.deadline) : 0.0;
   if (!job.history.empty()) {
     const fleet::Transition& last = job.history.back();
-    m.last_transition_at = last.t;
+    m.last_transition_at = fleet::Seconds(last.t);
     SetText(m.last_cause, last.cause);
     SetText(m.last_actor, ActorText(last.actor));
   } else {
-    m.last_transition_at = job.submitted_at;
+    m.last_transition_at = fleet::Seconds(job.submitted_at);
   }
   m.transitions = static_cast<uint32_t>(job.history.size());
 }
@@ -197,7 +200,7 @@ void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, fleet::Time at) {
   double submitted_at = now;
   if (fleet_ != nullptr && (m.earliest_start_relative || m.deadline_relative)) {
     if (const std::optional<fleet::Job> stored = fleet_->jobs()->FindJob(TextOf(m.job_id))) {
-      submitted_at = stored->submitted_at;
+      submitted_at = fleet::Seconds(stored->submitted_at);
     }
   }
   const fleet::JobRequest request = RequestOf(m, submitted_at);
@@ -219,10 +222,10 @@ void JobDesk::OnRequest(const wardfleet_msg_JobRequest& m, fleet::Time at) {
     } else if (r.outcome == fleet::ActionResult::Outcome::kRefused) {
       std::string why = r.error;
       // The job clock is Unix seconds: say the times of a passed deadline as people read them.
-      if (request.deadline && *request.deadline <= now &&
+      if (request.deadline && fleet::Seconds(*request.deadline) <= now &&
           why.find("has already passed") != std::string::npos) {
-        why +=
-            " [deadline " + FormatTimeUtc(*request.deadline) + ", now " + FormatTimeUtc(now) + "]";
+        why += " [deadline " + FormatTimeUtc(fleet::Seconds(*request.deadline)) + ", now " +
+               FormatTimeUtc(now) + "]";
       }
       // No robot of the kind in the fleet, but some online that are not yet localised: say so.
       const fleet::RobotKind needed = fleet::ServingRobotKind(request.kind);

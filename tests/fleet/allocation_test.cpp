@@ -52,7 +52,7 @@ Job Queued(const std::string& id, JobKind kind, const std::string& pickup,
   r.requester = "nurse.kim";
   r.pickup = pickup;
   r.dropoff = dropoff;
-  return NewJob(r, submitted_at);
+  return NewJob(r, TimeAt(submitted_at));
 }
 
 IdleRobot Robot(const std::string& id, RobotKind kind, double x, double soc = 1.0) {
@@ -87,23 +87,24 @@ class AllocationTest : public ::testing::Test {
 
 TEST_F(AllocationTest, EstimateFollowsTheDocumentedModel) {
   const Job job = Queued("j", kTransfer, "p3", "p5");
-  const Fitness f = Assess(100.0, job, Robot("b", kBed, 0.0), line_, travel_, settings_);
+  const Fitness f = Assess(TimeAt(100.0), job, Robot("b", kBed, 0.0), line_, travel_, settings_);
   ASSERT_EQ(f.unfit, Unfit::kNone);
   EXPECT_DOUBLE_EQ(f.estimate.to_pickup, 30.0);          // 0 -> 30 m at 1 m/s
   EXPECT_DOUBLE_EQ(f.estimate.pickup_to_dropoff, 20.0);  // 30 -> 50 m
   EXPECT_DOUBLE_EQ(f.estimate.wait_for_start, 0.0);
-  EXPECT_DOUBLE_EQ(f.estimate.completion, 100.0 + 30.0 + 60.0 + 20.0 + 60.0);  // with both dwells
+  EXPECT_DOUBLE_EQ(Seconds(f.estimate.completion),
+                   100.0 + 30.0 + 60.0 + 20.0 + 60.0);  // with both dwells
   // 50 s driving at 0.8 m/s = 40 m at 0.0004 per m, and 170 s at 0.00002 per s.
   EXPECT_NEAR(f.estimate.energy, 40.0 * 0.0004 + 170.0 * 0.00002, 1e-12);
 
   Job later = job;
-  later.request.earliest_start = 200.0;  // the robot is there at 130 s: it waits 70 s
-  const Fitness w = Assess(100.0, later, Robot("b", kBed, 0.0), line_, travel_, settings_);
+  later.request.earliest_start = TimeAt(200.0);  // the robot is there at 130 s: it waits 70 s
+  const Fitness w = Assess(TimeAt(100.0), later, Robot("b", kBed, 0.0), line_, travel_, settings_);
   EXPECT_DOUBLE_EQ(w.estimate.wait_for_start, 70.0);
-  EXPECT_DOUBLE_EQ(w.estimate.completion, 200.0 + 60.0 + 20.0 + 60.0);
-  EXPECT_EQ(w.unfit, Unfit::kNone);      // 70 s <= max_early_wait 120 s
-  later.request.earliest_start = 260.0;  // 130 s of waiting
-  EXPECT_EQ(Assess(100.0, later, Robot("b", kBed, 0.0), line_, travel_, settings_).unfit,
+  EXPECT_DOUBLE_EQ(Seconds(w.estimate.completion), 200.0 + 60.0 + 20.0 + 60.0);
+  EXPECT_EQ(w.unfit, Unfit::kNone);              // 70 s <= max_early_wait 120 s
+  later.request.earliest_start = TimeAt(260.0);  // 130 s of waiting
+  EXPECT_EQ(Assess(TimeAt(100.0), later, Robot("b", kBed, 0.0), line_, travel_, settings_).unfit,
             Unfit::kNotYet);
 }
 
@@ -134,13 +135,13 @@ TEST_F(AllocationTest, MatchesBruteForceOnSmallCases) {
                              10.0 * place(rng) + 3.0, charge(rng)));
     }
     const double now = 50.0;
-    const AllocationResult got = Allocate(now, jobs, robots, line_, travel_, settings_);
+    const AllocationResult got = Allocate(TimeAt(now), jobs, robots, line_, travel_, settings_);
 
     // The objective: weighted completion of the assigned, deferred_completion for the others.
     std::vector<std::vector<Fitness>> fit(n);
     for (int i = 0; i < n; ++i) {
       for (int r = 0; r < m; ++r) {
-        fit[i].push_back(Assess(now, jobs[i], robots[r], line_, travel_, settings_));
+        fit[i].push_back(Assess(TimeAt(now), jobs[i], robots[r], line_, travel_, settings_));
       }
     }
     const auto weight = [&](int i) { return settings_.Weight(jobs[i].request.priority); };
@@ -158,7 +159,7 @@ TEST_F(AllocationTest, MatchesBruteForceOnSmallCases) {
       for (int r = 0; r < m; ++r) {
         if (used[r] || fit[i][r].unfit != Unfit::kNone) continue;
         used[r] = true;
-        search(i + 1, cost + weight(i) * (fit[i][r].estimate.completion - now));
+        search(i + 1, cost + weight(i) * (Seconds(fit[i][r].estimate.completion) - now));
         used[r] = false;
       }
     };
@@ -187,14 +188,15 @@ TEST_F(AllocationTest, BedsNeverGetMaterialAndCartsNeverGetTransfers) {
   const std::vector<Job> jobs = {Queued("transfer", kTransfer, "p2", "p4"),
                                  Queued("material", kMaterial, "p8", "p6")};
   const std::vector<IdleRobot> robots = {Robot("cart", kCart, 20.0), Robot("bed", kBed, 80.0)};
-  for (const auto& result : {Allocate(0.0, jobs, robots, line_, travel_, settings_),
-                             AllocateGreedy(0.0, jobs, robots, line_, travel_, settings_)}) {
+  for (const auto& result :
+       {Allocate(TimeAt(0.0), jobs, robots, line_, travel_, settings_),
+        AllocateGreedy(TimeAt(0.0), jobs, robots, line_, travel_, settings_)}) {
     EXPECT_EQ(RobotOf(result, "transfer"), "bed");
     EXPECT_EQ(RobotOf(result, "material"), "cart");
   }
   // With beds only, material waits, and says why.
   const std::vector<IdleRobot> beds = {Robot("bed", kBed, 80.0)};
-  const AllocationResult r = Allocate(0.0, jobs, beds, line_, travel_, settings_);
+  const AllocationResult r = Allocate(TimeAt(0.0), jobs, beds, line_, travel_, settings_);
   EXPECT_EQ(RobotOf(r, "transfer"), "bed");
   EXPECT_EQ(DeferralOf(r, "material"), Unfit::kWrongKind);
 }
@@ -204,32 +206,34 @@ TEST_F(AllocationTest, ARobotIsNeverGivenAJobItsBatteryCannotFinish) {
   // 160 * 0.0004 + 320 * 0.00002 = 0.0704 of a charge, so it needs 0.2204 with the 0.15 reserve.
   const std::vector<Job> jobs = {Queued("j", kTransfer, "p10", "p0")};
   const std::vector<IdleRobot> low = {Robot("near", kBed, 0.0, 0.22)};
-  const AllocationResult refused = Allocate(0.0, jobs, low, line_, travel_, settings_);
+  const AllocationResult refused = Allocate(TimeAt(0.0), jobs, low, line_, travel_, settings_);
   EXPECT_TRUE(refused.assignments.empty());
   EXPECT_EQ(DeferralOf(refused, "j"), Unfit::kBattery);
-  EXPECT_TRUE(AllocateGreedy(0.0, jobs, low, line_, travel_, settings_).assignments.empty());
+  EXPECT_TRUE(
+      AllocateGreedy(TimeAt(0.0), jobs, low, line_, travel_, settings_).assignments.empty());
 
   const std::vector<IdleRobot> enough = {Robot("near", kBed, 0.0, 0.2205)};
-  EXPECT_EQ(RobotOf(Allocate(0.0, jobs, enough, line_, travel_, settings_), "j"), "near");
+  EXPECT_EQ(RobotOf(Allocate(TimeAt(0.0), jobs, enough, line_, travel_, settings_), "j"), "near");
 
   // A farther robot with charge gets it instead of the nearer one without.
   const std::vector<IdleRobot> two = {Robot("low", kBed, 100.0, 0.16), Robot("full", kBed, 0.0)};
-  EXPECT_EQ(RobotOf(Allocate(0.0, jobs, two, line_, travel_, settings_), "j"), "full");
-  EXPECT_EQ(RobotOf(AllocateGreedy(0.0, jobs, two, line_, travel_, settings_), "j"), "full");
+  EXPECT_EQ(RobotOf(Allocate(TimeAt(0.0), jobs, two, line_, travel_, settings_), "j"), "full");
+  EXPECT_EQ(RobotOf(AllocateGreedy(TimeAt(0.0), jobs, two, line_, travel_, settings_), "j"),
+            "full");
 }
 
 TEST_F(AllocationTest, UnreachableRobotsAreSkippedAndJobsTooEarlyWait) {
   const TravelTimeFn blocked = Manhattan(line_, {"stuck"});
   const std::vector<Job> jobs = {Queued("j", kMaterial, "p1", "p2")};
   const std::vector<IdleRobot> robots = {Robot("stuck", kCart, 10.0), Robot("free", kCart, 90.0)};
-  EXPECT_EQ(RobotOf(Allocate(0.0, jobs, robots, line_, blocked, settings_), "j"), "free");
+  EXPECT_EQ(RobotOf(Allocate(TimeAt(0.0), jobs, robots, line_, blocked, settings_), "j"), "free");
   const std::vector<IdleRobot> only_stuck = {Robot("stuck", kCart, 10.0)};
-  EXPECT_EQ(DeferralOf(Allocate(0.0, jobs, only_stuck, line_, blocked, settings_), "j"),
+  EXPECT_EQ(DeferralOf(Allocate(TimeAt(0.0), jobs, only_stuck, line_, blocked, settings_), "j"),
             Unfit::kUnreachable);
 
   std::vector<Job> early = jobs;
-  early[0].request.earliest_start = 1000.0;  // the cart would stand 990 s at p1
-  EXPECT_EQ(DeferralOf(Allocate(0.0, early, robots, line_, travel_, settings_), "j"),
+  early[0].request.earliest_start = TimeAt(1000.0);  // the cart would stand 990 s at p1
+  EXPECT_EQ(DeferralOf(Allocate(TimeAt(0.0), early, robots, line_, travel_, settings_), "j"),
             Unfit::kNotYet);
 }
 
@@ -238,13 +242,14 @@ TEST_F(AllocationTest, StatComesFirstWhereFirstComeFirstServedWouldNot) {
   const std::vector<Job> jobs = {Queued("routine", kTransfer, "p1", "p2", Priority::kRoutine, 0.0),
                                  Queued("stat", kTransfer, "p5", "p6", Priority::kStat, 1.0)};
   const std::vector<IdleRobot> robots = {Robot("bed", kBed, 0.0)};
-  const AllocationResult best = Allocate(10.0, jobs, robots, line_, travel_, settings_);
+  const AllocationResult best = Allocate(TimeAt(10.0), jobs, robots, line_, travel_, settings_);
   EXPECT_EQ(RobotOf(best, "stat"), "bed");
   EXPECT_EQ(DeferralOf(best, "routine"), Unfit::kRobotsTaken);
   // stat: 50 + 60 + 10 + 60 = 180 s, weighted 9.
   EXPECT_DOUBLE_EQ(best.weighted_completion, 9.0 * 180.0);
-  EXPECT_EQ(RobotOf(AllocateGreedy(10.0, jobs, robots, line_, travel_, settings_), "routine"),
-            "bed");
+  EXPECT_EQ(
+      RobotOf(AllocateGreedy(TimeAt(10.0), jobs, robots, line_, travel_, settings_), "routine"),
+      "bed");
 }
 
 TEST_F(AllocationTest, EveryIdleCapableRobotIsUsedAndBeatsTheGreedyBaseline) {
@@ -255,8 +260,8 @@ TEST_F(AllocationTest, EveryIdleCapableRobotIsUsedAndBeatsTheGreedyBaseline) {
   const std::vector<Job> myopic = {
       Queued("first", kTransfer, "p1", "p2", Priority::kRoutine, 0.0),
       Queued("second", kTransfer, "p0", "p2", Priority::kRoutine, 1.0)};
-  const AllocationResult g2 = AllocateGreedy(0.0, myopic, apart, line_, travel_, settings_);
-  const AllocationResult b2 = Allocate(0.0, myopic, apart, line_, travel_, settings_);
+  const AllocationResult g2 = AllocateGreedy(TimeAt(0.0), myopic, apart, line_, travel_, settings_);
+  const AllocationResult b2 = Allocate(TimeAt(0.0), myopic, apart, line_, travel_, settings_);
   EXPECT_EQ(RobotOf(g2, "first"), "b0");
   EXPECT_EQ(RobotOf(b2, "first"), "b60");
   EXPECT_EQ(RobotOf(b2, "second"), "b0");
@@ -271,7 +276,7 @@ TEST_F(AllocationTest, EveryIdleCapableRobotIsUsedAndBeatsTheGreedyBaseline) {
                                   Queued("c", kMaterial, "p5", "p8")};
   const std::vector<IdleRobot> carts = {Robot("c1", kCart, 50.0), Robot("c2", kCart, 0.0),
                                         Robot("c3", kCart, 100.0)};
-  EXPECT_EQ(Allocate(0.0, three, carts, line_, travel_, settings_).assignments.size(), 3u);
+  EXPECT_EQ(Allocate(TimeAt(0.0), three, carts, line_, travel_, settings_).assignments.size(), 3u);
 }
 
 TEST_F(AllocationTest, TiesAreBrokenTheSameWayWhateverTheInputOrder) {
@@ -283,12 +288,12 @@ TEST_F(AllocationTest, TiesAreBrokenTheSameWayWhateverTheInputOrder) {
   for (int order = 0; order < 4; ++order) {
     if (order == 1 || order == 3) std::swap(jobs[0], jobs[1]);
     if (order == 2) std::swap(robots[0], robots[1]);
-    const AllocationResult r = Allocate(0.0, jobs, robots, line_, travel_, settings_);
+    const AllocationResult r = Allocate(TimeAt(0.0), jobs, robots, line_, travel_, settings_);
     ASSERT_EQ(r.assignments.size(), 2u);
     EXPECT_EQ(r.assignments[0].job_id, "j1");  // canonical order
     EXPECT_EQ(RobotOf(r, "j1"), "bed_a") << "order " << order;
     EXPECT_EQ(RobotOf(r, "j2"), "bed_b") << "order " << order;
-    const AllocationResult g = AllocateGreedy(0.0, jobs, robots, line_, travel_, settings_);
+    const AllocationResult g = AllocateGreedy(TimeAt(0.0), jobs, robots, line_, travel_, settings_);
     EXPECT_EQ(RobotOf(g, "j1"), "bed_a") << "order " << order;
   }
   // Three beds, three jobs, all alike: the same rule, earlier jobs to earlier ids.
@@ -297,7 +302,7 @@ TEST_F(AllocationTest, TiesAreBrokenTheSameWayWhateverTheInputOrder) {
                                   Queued("z", kTransfer, "p3", "p4")};
   const std::vector<IdleRobot> beds = {Robot("b3", kBed, 0.0), Robot("b1", kBed, 0.0),
                                        Robot("b2", kBed, 0.0)};
-  const AllocationResult r = Allocate(0.0, three, beds, line_, travel_, settings_);
+  const AllocationResult r = Allocate(TimeAt(0.0), three, beds, line_, travel_, settings_);
   EXPECT_EQ(RobotOf(r, "x"), "b1");
   EXPECT_EQ(RobotOf(r, "y"), "b2");
   EXPECT_EQ(RobotOf(r, "z"), "b3");
@@ -306,9 +311,9 @@ TEST_F(AllocationTest, TiesAreBrokenTheSameWayWhateverTheInputOrder) {
 TEST_F(AllocationTest, NoJobsOrNoRobotsIsNotAnError) {
   const std::vector<Job> jobs = {Queued("j", kTransfer, "p1", "p2", Priority::kStat)};
   const std::vector<IdleRobot> robots = {Robot("b", kBed, 0.0)};
-  const AllocationResult no_jobs = Allocate(0.0, {}, robots, line_, travel_, settings_);
+  const AllocationResult no_jobs = Allocate(TimeAt(0.0), {}, robots, line_, travel_, settings_);
   EXPECT_TRUE(no_jobs.assignments.empty() && no_jobs.deferred.empty());
-  const AllocationResult no_robots = Allocate(0.0, jobs, {}, line_, travel_, settings_);
+  const AllocationResult no_robots = Allocate(TimeAt(0.0), jobs, {}, line_, travel_, settings_);
   EXPECT_TRUE(no_robots.assignments.empty());
   ASSERT_EQ(no_robots.deferred.size(), 1u);
   EXPECT_EQ(no_robots.deferred[0].reason, Unfit::kWrongKind);  // no robot of its kind is idle
@@ -327,16 +332,18 @@ TEST_F(AllocationTest, BadInputIsNamed) {
   std::vector<Job> jobs = {Queued("j", kTransfer, "p1", "p2")};
   const std::vector<IdleRobot> robots = {Robot("b", kBed, 0.0)};
   const std::vector<IdleRobot> twice = {Robot("b", kBed, 0.0), Robot("b", kBed, 5.0)};
-  expect([&] { Allocate(0.0, jobs, twice, line_, travel_); }, "robot 'b' is given twice");
+  expect([&] { Allocate(TimeAt(0.0), jobs, twice, line_, travel_); }, "robot 'b' is given twice");
   const std::vector<IdleRobot> overcharged = {Robot("b", kBed, 0.0, 1.5)};
-  expect([&] { Allocate(0.0, jobs, overcharged, line_, travel_); }, "robot 'b': state of charge");
+  expect([&] { Allocate(TimeAt(0.0), jobs, overcharged, line_, travel_); },
+         "robot 'b': state of charge");
   const TravelTimeFn negative = [](const std::string&, const controller::Pose2&,
                                    const std::string&) -> std::optional<double> { return -3.0; };
-  expect([&] { Allocate(0.0, jobs, robots, line_, negative); }, "travel time -3");
+  expect([&] { Allocate(TimeAt(0.0), jobs, robots, line_, negative); }, "travel time -3");
   std::vector<Job> unknown = {Queued("j", kTransfer, "p1", "p99")};
-  expect([&] { Allocate(0.0, unknown, robots, line_, travel_); }, "unknown place 'p99'");
-  ApplyTransition(jobs[0], JobState::kAssigned, 1.0, "allocated", {ActorKind::kSystem, "a"}, "b");
-  expect([&] { AllocateGreedy(0.0, jobs, robots, line_, travel_); },
+  expect([&] { Allocate(TimeAt(0.0), unknown, robots, line_, travel_); }, "unknown place 'p99'");
+  ApplyTransition(jobs[0], JobState::kAssigned, TimeAt(1.0), "allocated", {ActorKind::kSystem, "a"},
+                  "b");
+  expect([&] { AllocateGreedy(TimeAt(0.0), jobs, robots, line_, travel_); },
          "job 'j' is assigned, not queued");
   AllocationSettings s;
   s.weight_stat = 2.0;  // below urgent's 3

@@ -194,13 +194,13 @@ TEST_F(FleetTest, ASubmittedJobIsStoredBeforeItsResultAndABadOneNamesTheFault) {
   EXPECT_FALSE(store.Find("t-2").has_value());
   // The lifecycle ran in the same step: the job went to the cart.
   EXPECT_EQ(fleet.jobs()->Robot("cart_1").job_id, "t-1");
-  EXPECT_EQ(fleet.jobs()->jobs().at("t-1").submitted_at, 10.0);
+  EXPECT_EQ(fleet.jobs()->jobs().at("t-1").submitted_at, TimeAt(10.0));
 }
 
 TEST_F(FleetTest, WithRecoverFirstTheLifecycleWaitsForTheRecoveringStep) {
   {
     JobStore store(path_);
-    store.Submit(Material("t-1"), 1.0);
+    store.Submit(Material("t-1"), TimeAt(1.0));
   }
   JobStore store(path_);
   FleetSettings s;

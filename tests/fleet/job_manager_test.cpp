@@ -427,7 +427,7 @@ TEST_F(JobManagerTest, ARestartResumesEveryAcknowledgedJobWithoutDuplicates) {
   material.requester = "supply desk";
   material.pickup = "clean_pickup_01";
   material.dropoff = "bay_02";
-  material.earliest_start = t + 3600.0;  // stays queued
+  material.earliest_start = TimeAt(t + 3600.0);  // stays queued
   manager_->Submit(material, TimeAt(t));
   const Pose2 where = poses_[bed];
 
@@ -464,7 +464,7 @@ TEST_F(JobManagerTest, BadRequestsAreRefusedWithWhatIsWrong) {
   EXPECT_NE(message(Transfer("b-1", "bay_99", "lift_a")).find("unknown place 'bay_99'"),
             std::string::npos);
   JobRequest late = Transfer("b-2", "bay_01", "lift_a");
-  late.deadline = 50.0;
+  late.deadline = TimeAt(50.0);
   EXPECT_NE(message(late).find("has already passed"), std::string::npos) << message(late);
   manager_->Submit(Transfer("b-3", "bay_01", "lift_a"), TimeAt(t));
   EXPECT_NE(message(Transfer("b-3", "bay_02", "lift_a")).find("different content"),

@@ -30,7 +30,7 @@ JobRequest Request(const std::string& id, const std::string& pickup = "bay_03") 
   r.requester = "nurse.kim";
   r.pickup = pickup;
   r.dropoff = "radiology";
-  r.deadline = 900.0;
+  r.deadline = TimeAt(900.0);
   return r;
 }
 
@@ -79,11 +79,11 @@ TEST_F(JobStoreTest, OpensInWalModeWithFullSync) {
 
 TEST_F(JobStoreTest, SubmitStoresTheJobWithItsSubmission) {
   JobStore store(path_);
-  const auto result = store.Submit(Request("t-1"), 42.0);
+  const auto result = store.Submit(Request("t-1"), TimeAt(42.0));
   EXPECT_TRUE(result.created);
   EXPECT_EQ(result.job.id(), "t-1");
   EXPECT_EQ(result.job.state, JobState::kQueued);
-  EXPECT_DOUBLE_EQ(result.job.submitted_at, 42.0);
+  EXPECT_DOUBLE_EQ(Seconds(result.job.submitted_at), 42.0);
   ASSERT_EQ(result.job.history.size(), 1u);
   EXPECT_EQ(store.Find("t-1"), result.job);  // what was returned is what is stored
   EXPECT_EQ(store.Find("t-2"), std::nullopt);
@@ -93,23 +93,24 @@ TEST_F(JobStoreTest, SubmitStoresTheJobWithItsSubmission) {
 TEST_F(JobStoreTest, AssignsIdsThatNoClientIdCollidesWith) {
   JobStore store(path_);
   JobRequest anonymous = Request("");
-  EXPECT_EQ(store.Submit(anonymous, 1.0).job.id(), "job-1");
-  EXPECT_EQ(store.Submit(Request("job-3"), 2.0).job.id(), "job-3");  // a client took job-3
-  EXPECT_EQ(store.Submit(anonymous, 3.0).job.id(), "job-4");         // the 3rd row skips it
-  EXPECT_EQ(store.Submit(anonymous, 4.0).job.id(), "job-5");
+  EXPECT_EQ(store.Submit(anonymous, TimeAt(1.0)).job.id(), "job-1");
+  EXPECT_EQ(store.Submit(Request("job-3"), TimeAt(2.0)).job.id(), "job-3");  // a client took job-3
+  EXPECT_EQ(store.Submit(anonymous, TimeAt(3.0)).job.id(), "job-4");         // the 3rd row skips it
+  EXPECT_EQ(store.Submit(anonymous, TimeAt(4.0)).job.id(), "job-5");
   EXPECT_EQ(store.Count(), 4);
 }
 
 TEST_F(JobStoreTest, RepeatedRequestReturnsTheOriginalAnswer) {
   JobStore store(path_);
-  const Job original = store.Submit(Request("t-1"), 10.0).job;
-  const auto again = store.Submit(Request("t-1"), 25.0);  // a client retrying after a timeout
+  const Job original = store.Submit(Request("t-1"), TimeAt(10.0)).job;
+  const auto again =
+      store.Submit(Request("t-1"), TimeAt(25.0));  // a client retrying after a timeout
   EXPECT_FALSE(again.created);
   EXPECT_EQ(again.job, original);  // the first submission time, not 25
   EXPECT_EQ(store.Count(), 1);
   // After progress the repeat still answers with the one job, as it is now.
-  store.Apply("t-1", JobState::kAssigned, 30.0, "allocated", kSystem, "bed_1");
-  const auto later = store.Submit(Request("t-1"), 35.0);
+  store.Apply("t-1", JobState::kAssigned, TimeAt(30.0), "allocated", kSystem, "bed_1");
+  const auto later = store.Submit(Request("t-1"), TimeAt(35.0));
   EXPECT_FALSE(later.created);
   EXPECT_EQ(later.job.state, JobState::kAssigned);
   EXPECT_EQ(store.Count(), 1);
@@ -117,13 +118,13 @@ TEST_F(JobStoreTest, RepeatedRequestReturnsTheOriginalAnswer) {
 
 TEST_F(JobStoreTest, SameIdWithDifferentContentIsRejectedNamingTheFields) {
   JobStore store(path_);
-  store.Submit(Request("t-1"), 10.0);
+  store.Submit(Request("t-1"), TimeAt(10.0));
   ExpectError<std::invalid_argument>(
-      [&] { store.Submit(Request("t-1", "bay_04"), 11.0); },
+      [&] { store.Submit(Request("t-1", "bay_04"), TimeAt(11.0)); },
       {"job 't-1' already exists with different content", "pickup 'bay_03' (stored) vs 'bay_04'"});
   JobRequest later_deadline = Request("t-1");
-  later_deadline.deadline = 1200.0;
-  ExpectError<std::invalid_argument>([&] { store.Submit(later_deadline, 11.0); },
+  later_deadline.deadline = TimeAt(1200.0);
+  ExpectError<std::invalid_argument>([&] { store.Submit(later_deadline, TimeAt(11.0)); },
                                      {"deadline '900' (stored) vs '1200'"});
   EXPECT_EQ(store.Count(), 1);
   EXPECT_EQ(store.Find("t-1")->request.pickup, "bay_03");
@@ -131,16 +132,17 @@ TEST_F(JobStoreTest, SameIdWithDifferentContentIsRejectedNamingTheFields) {
 
 TEST_F(JobStoreTest, ApplyAppendsTheTransitionAndRejectsIllegalOnes) {
   JobStore store(path_);
-  store.Submit(Request("t-1"), 0.0);
-  const Job assigned = store.Apply("t-1", JobState::kAssigned, 5.0, "allocated", kSystem, "bed_1");
+  store.Submit(Request("t-1"), TimeAt(0.0));
+  const Job assigned =
+      store.Apply("t-1", JobState::kAssigned, TimeAt(5.0), "allocated", kSystem, "bed_1");
   EXPECT_EQ(assigned.history.size(), 2u);
   EXPECT_EQ(store.Find("t-1"), assigned);
   ExpectError<std::invalid_argument>(
-      [&] { store.Apply("t-1", JobState::kCompleted, 6.0, "done", kStaff); },
+      [&] { store.Apply("t-1", JobState::kCompleted, TimeAt(6.0), "done", kStaff); },
       {"job 't-1' is assigned: it cannot go to completed"});
   EXPECT_EQ(store.Find("t-1"), assigned);  // unchanged, no history row
   ExpectError<std::invalid_argument>(
-      [&] { store.Apply("t-9", JobState::kAssigned, 6.0, "allocated", kSystem, "bed_1"); },
+      [&] { store.Apply("t-9", JobState::kAssigned, TimeAt(6.0), "allocated", kSystem, "bed_1"); },
       {"unknown job 't-9'", path_});
 }
 
@@ -149,21 +151,22 @@ TEST_F(JobStoreTest, ReopenReloadsUnfinishedJobsWithTheirHistory) {
   Job queued;
   {
     JobStore store(path_);
-    store.Submit(Request("done"), 0.0);
-    store.Submit(Request("moving"), 1.0);
-    queued = store.Submit(Request("waiting"), 2.0).job;
-    store.Submit(Request("dropped"), 3.0);
-    store.Apply("done", JobState::kAssigned, 4.0, "allocated", kSystem, "bed_1");
-    store.Apply("done", JobState::kToPickup, 5.0, "route planned", kSystem);
-    store.Apply("done", JobState::kAtPickup, 6.0, "arrived", kSystem);
-    store.Apply("done", JobState::kToDropoff, 7.0, "patient aboard", kStaff);
-    store.Apply("done", JobState::kAtDropoff, 8.0, "arrived", kSystem);
-    store.Apply("done", JobState::kCompleted, 9.0, "handed over", kStaff);
-    store.Apply("moving", JobState::kAssigned, 4.0, "allocated", kSystem, "bed_2");
-    store.Apply("moving", JobState::kToPickup, 5.0, "route planned", kSystem);
-    store.Apply("moving", JobState::kAtPickup, 6.0, "arrived", kSystem);
-    in_progress = store.Apply("moving", JobState::kToDropoff, 7.0, "patient aboard", kStaff);
-    store.Apply("dropped", JobState::kCancelled, 8.0, "not needed",
+    store.Submit(Request("done"), TimeAt(0.0));
+    store.Submit(Request("moving"), TimeAt(1.0));
+    queued = store.Submit(Request("waiting"), TimeAt(2.0)).job;
+    store.Submit(Request("dropped"), TimeAt(3.0));
+    store.Apply("done", JobState::kAssigned, TimeAt(4.0), "allocated", kSystem, "bed_1");
+    store.Apply("done", JobState::kToPickup, TimeAt(5.0), "route planned", kSystem);
+    store.Apply("done", JobState::kAtPickup, TimeAt(6.0), "arrived", kSystem);
+    store.Apply("done", JobState::kToDropoff, TimeAt(7.0), "patient aboard", kStaff);
+    store.Apply("done", JobState::kAtDropoff, TimeAt(8.0), "arrived", kSystem);
+    store.Apply("done", JobState::kCompleted, TimeAt(9.0), "handed over", kStaff);
+    store.Apply("moving", JobState::kAssigned, TimeAt(4.0), "allocated", kSystem, "bed_2");
+    store.Apply("moving", JobState::kToPickup, TimeAt(5.0), "route planned", kSystem);
+    store.Apply("moving", JobState::kAtPickup, TimeAt(6.0), "arrived", kSystem);
+    in_progress =
+        store.Apply("moving", JobState::kToDropoff, TimeAt(7.0), "patient aboard", kStaff);
+    store.Apply("dropped", JobState::kCancelled, TimeAt(8.0), "not needed",
                 Actor{ActorKind::kRequester, "nurse.kim"});
   }
   JobStore reopened(path_);
@@ -193,7 +196,7 @@ TEST_F(JobStoreTest, FullDiskRefusesNewJobsAndKeepsEarlierOnesReadable) {
       JobRequest r = id[0] == 'j' ? Request(id) : big;
       r.id = id;
       try {
-        store.Submit(r, i);
+        store.Submit(r, TimeAt(i));
         ++stored;
       } catch (const JobStoreError& e) {
         message = e.what();
@@ -210,7 +213,7 @@ TEST_F(JobStoreTest, FullDiskRefusesNewJobsAndKeepsEarlierOnesReadable) {
   // Nothing half-written: the failed job is not there, and every job has its submission row.
   EXPECT_EQ(store.Find(failed_id), std::nullopt);
   big.id = "refused";
-  ExpectError<JobStoreError>([&] { store.Submit(big, 500.0); }, {"is full"});
+  ExpectError<JobStoreError>([&] { store.Submit(big, TimeAt(500.0)); }, {"is full"});
   EXPECT_EQ(store.Find("refused"), std::nullopt);
   EXPECT_EQ(store.Count(), count);
   const std::vector<Job> jobs = store.LoadUnfinished();
@@ -218,7 +221,7 @@ TEST_F(JobStoreTest, FullDiskRefusesNewJobsAndKeepsEarlierOnesReadable) {
   for (const Job& job : jobs) EXPECT_EQ(job.history.size(), 1u) << job.id();
   EXPECT_EQ(store.Find("j-0")->request.pickup, "bay_03");
   // A client retrying an accepted request still gets its answer: a repeat writes nothing.
-  EXPECT_FALSE(store.Submit(Request("j-0"), 600.0).created);
+  EXPECT_FALSE(store.Submit(Request("j-0"), TimeAt(600.0)).created);
   // And the file reopens whole.
   JobStore reopened(path_);
   EXPECT_EQ(reopened.Count(), count);
@@ -259,14 +262,14 @@ TEST_F(JobStoreTest, MissingFolderAndForeignFileFailNamingThePath) {
 TEST_F(JobStoreTest, SecondHandleSeesWhatTheFirstCommitted) {
   JobStore a(path_);
   JobStore b(path_);
-  a.Submit(Request("t-1"), 1.0);
+  a.Submit(Request("t-1"), TimeAt(1.0));
   ASSERT_TRUE(b.Find("t-1").has_value());
-  b.Apply("t-1", JobState::kAssigned, 2.0, "allocated", kSystem, "bed_1");
+  b.Apply("t-1", JobState::kAssigned, TimeAt(2.0), "allocated", kSystem, "bed_1");
   EXPECT_EQ(a.Find("t-1")->state, JobState::kAssigned);
-  EXPECT_FALSE(b.Submit(Request("t-1"), 3.0).created);  // idempotent across handles
-  ExpectError<std::invalid_argument>([&] { a.Submit(Request("t-1", "bay_09"), 3.0); },
+  EXPECT_FALSE(b.Submit(Request("t-1"), TimeAt(3.0)).created);  // idempotent across handles
+  ExpectError<std::invalid_argument>([&] { a.Submit(Request("t-1", "bay_09"), TimeAt(3.0)); },
                                      {"already exists with different content"});
-  EXPECT_EQ(b.Submit(Request(""), 4.0).job.id(), "job-2");
+  EXPECT_EQ(b.Submit(Request(""), TimeAt(4.0)).job.id(), "job-2");
   EXPECT_EQ(a.LoadUnfinished().size(), 2u);
 }
 

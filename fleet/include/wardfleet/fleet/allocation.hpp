@@ -84,7 +84,7 @@ struct JobEstimate {
   double to_pickup = 0.0;          ///< s, travel from the robot's pose to the pickup
   double wait_for_start = 0.0;     ///< s at the pickup before the job's earliest start
   double pickup_to_dropoff = 0.0;  ///< s, travel
-  double completion = 0.0;         ///< s on the caller's clock: delivered and handed over
+  Time completion;                 ///< delivered and handed over
   double energy = 0.0;             ///< fraction of a full charge
 };
 
@@ -108,7 +108,7 @@ struct Fitness {
 /// its charge, the job's earliest start; and the estimate. Throws std::invalid_argument for an
 /// unknown place (map::RequirePlace) or a travel time that is negative or not finite (naming the
 /// robot and the place).
-Fitness Assess(double now, const Job& job, const IdleRobot& robot, const map::Facility& facility,
+Fitness Assess(Time now, const Job& job, const IdleRobot& robot, const map::Facility& facility,
                const TravelTimeFn& travel, const AllocationSettings& settings = {});
 
 struct Assignment {
@@ -147,13 +147,13 @@ struct AllocationResult {
 /// earlier jobs get robots earlier in id order.
 /// Throws std::invalid_argument for a job that is not queued, repeated job or robot ids, a state
 /// of charge outside [0, 1], invalid settings, and what Assess throws.
-AllocationResult Allocate(double now, std::span<const Job> jobs, std::span<const IdleRobot> robots,
+AllocationResult Allocate(Time now, std::span<const Job> jobs, std::span<const IdleRobot> robots,
                           const map::Facility& facility, const TravelTimeFn& travel,
                           const AllocationSettings& settings = {});
 
 /// The baseline: jobs in submission order (submission time, then id), each to the fit idle robot
 /// that reaches its pickup soonest (ties: smaller id). The same checks and result fields.
-AllocationResult AllocateGreedy(double now, std::span<const Job> jobs,
+AllocationResult AllocateGreedy(Time now, std::span<const Job> jobs,
                                 std::span<const IdleRobot> robots, const map::Facility& facility,
                                 const TravelTimeFn& travel,
                                 const AllocationSettings& settings = {});

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "wardfleet/fleet/robot.hpp"
+#include "wardfleet/fleet/time.hpp"
 #include "wardfleet/map/facility.hpp"
 
 namespace wardfleet::fleet {
@@ -84,17 +85,17 @@ struct JobRequest {
   std::string requester;  ///< who asks; never empty
   std::string pickup;     ///< a place of the facility (a transfer: the patient's bed bay)
   std::string dropoff;    ///< a place of the facility, not the pickup
-  /// s on the caller's clock: not to be picked up before this.
-  std::optional<double> earliest_start;
-  /// s on the caller's clock: to be delivered by then.
-  std::optional<double> deadline;
+  /// Not to be picked up before this.
+  std::optional<Time> earliest_start;
+  /// To be delivered by then.
+  std::optional<Time> deadline;
 
   bool operator==(const JobRequest&) const = default;
 };
 
 /// One entry of a job's history.
 struct Transition {
-  double t = 0.0;  ///< s on the caller's clock
+  Time t;
   /// The state left; std::nullopt for the first entry, the submission (to = kQueued).
   std::optional<JobState> from;
   JobState to = JobState::kQueued;
@@ -111,9 +112,9 @@ struct Transition {
 struct Job {
   JobRequest request;  ///< request.id is always set
   JobState state = JobState::kQueued;
-  std::string robot_id;             ///< the robot doing it; empty when none
-  std::string failure_reason;       ///< set when state is kFailed
-  double submitted_at = 0.0;        ///< s on the caller's clock
+  std::string robot_id;        ///< the robot doing it; empty when none
+  std::string failure_reason;  ///< set when state is kFailed
+  Time submitted_at;
   std::vector<Transition> history;  ///< oldest first; the first entry is the submission
 
   const std::string& id() const { return request.id; }
@@ -122,7 +123,7 @@ struct Job {
 
 /// A new job in state queued, its history the submission by the requester at time t. The
 /// request's id must be set. Throws std::invalid_argument for an empty id or a non-finite t.
-Job NewJob(JobRequest request, double t);
+Job NewJob(JobRequest request, Time t);
 
 /// Moves the job to `to` at time t and appends the transition to its history. `robot_id` is the
 /// robot doing the job from then on: required for kAssigned, kept from the job when empty for
@@ -130,7 +131,7 @@ Job NewJob(JobRequest request, double t);
 /// std::invalid_argument naming the job, its state and `to` for a transition the state machine
 /// does not have, and for an empty cause or actor name, a non-finite t, a t earlier than the last
 /// transition's, or kAssigned without a robot.
-const Transition& ApplyTransition(Job& job, JobState to, double t, std::string cause, Actor actor,
+const Transition& ApplyTransition(Job& job, JobState to, Time t, std::string cause, Actor actor,
                                   std::string robot_id = {});
 
 /// Whether the patient or the load is on the robot: the job is in to_dropoff or at_dropoff, or it
@@ -151,7 +152,7 @@ std::optional<std::string> ReturnPlaceAfterCancel(const Job& job);
 /// - a non-finite earliest start or deadline, a deadline at or before `now` (already passed), an
 ///   earliest start after the deadline;
 /// - a kind no robot in the fleet serves (`fleet_kinds`: the kinds of the fleet's robots).
-void ValidateRequest(const JobRequest& request, const map::Facility& facility, double now,
+void ValidateRequest(const JobRequest& request, const map::Facility& facility, Time now,
                      std::span<const RobotKind> fleet_kinds);
 
 }  // namespace wardfleet::fleet

@@ -66,13 +66,13 @@ class JobStore {
   /// std::invalid_argument "job 'ID' already exists with different content: FIELD ..." when the
   /// id is stored with other content; JobStoreError naming the path and SQLite's message when the
   /// store cannot be written (nothing of the job is stored then).
-  SubmitResult Submit(const JobRequest& request, double t);
+  SubmitResult Submit(const JobRequest& request, Time t);
 
   /// Applies one transition (fleet::ApplyTransition) to the stored job and stores the new state
   /// and the history entry in one transaction; returns the job after the commit. Throws
   /// std::invalid_argument for an unknown job or an illegal transition (naming the job, its state
   /// and `to`); JobStoreError when the store cannot be written (the stored job is unchanged).
-  Job Apply(const std::string& job_id, JobState to, double t, const std::string& cause,
+  Job Apply(const std::string& job_id, JobState to, Time t, const std::string& cause,
             const Actor& actor, const std::string& robot_id = {});
 
   /// The stored job with its history, std::nullopt when there is none with that id.
