@@ -1,5 +1,7 @@
 # The in-process runs: the paper's scenario runs, the fleet scenarios and the ward simulations,
-# the core's fleet step driven against a simulated plant on a simulated clock (docs/fleet.md).
+# the core's fleet step driven against a simulated plant on a simulated clock (docs/fleet.md). The
+# plant is the controller's vehicle model integrated here (RK4); architecture.md allows sim/ too,
+# which these runs do not need.
 wardfleet_module(runs
   SOURCES
     src/fleet_runner.cpp
@@ -8,5 +10,5 @@ wardfleet_module(runs
     src/runner.cpp
     src/scenario.cpp
     src/ward_sim.cpp
-  MODULES controller map planner fleet sim
+  MODULES controller map planner fleet
   LIBRARIES yaml-cpp nlohmann_json::nlohmann_json)

@@ -165,7 +165,7 @@ const StepOutput& Fleet::End() {
   std::set<std::string> offline;
   for (const auto& [id, m] : manager_->robots()) {
     poses[id] = m.pose;
-    if (m.mode == RobotMode::kOffline) offline.insert(id);
+    if (m.mode() == RobotMode::kOffline) offline.insert(id);
   }
   out_.standstills = standstills_.Update(now_, *manager_, coordinator_, poses, offline);
   return out_;

@@ -144,18 +144,12 @@ void JobManager::Shunt(ManagedRobot& r, const ManagedRobot& other, const control
 void JobManager::MoveStraight(ManagedRobot& r, const controller::Pose2& to,
                               const std::string& for_id, const controller::Pose2& for_pose,
                               double now) {
-  if (r.leg != Leg::kBackOff) {
-    r.resume_leg = r.leg;
-    r.resume_destination = r.destination;
-    r.resume_pending = r.pending;
-  }
-  r.leg = Leg::kBackOff;
-  r.destination.clear();
-  r.pending = false;
-  r.shunt = to;
-  r.shunt_for = for_id;  // empty: nobody to wait for at its end, it resumes at once
-  r.shunt_other_pose = for_pose;
-  r.shunt_until.reset();
+  // A back-off already goes back to what it was doing before it; else to what it does now.
+  const task::BackingOff* b = r.back_off();
+  Errand then = b != nullptr ? b->then : Errand{r.leg(), r.destination(), r.pending()};
+  // for_id empty: nobody to wait for at its end, it resumes at once.
+  r.task = task::BackingOff{"", false, StraightMove{to, for_id, for_pose, std::nullopt},
+                            std::move(then)};
   r.progress_pose = r.pose;
   r.progress_time = TimeAt(now);
   const controller::Pose2 from = r.pose;
@@ -164,7 +158,7 @@ void JobManager::MoveStraight(ManagedRobot& r, const controller::Pose2& to,
 }
 
 bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id, double now) {
-  if (keeper.mode != RobotMode::kIdle || keeper.leg != Leg::kNone || keeper.pending ||
+  if (keeper.mode() != RobotMode::kIdle || keeper.leg() != Leg::kNone || keeper.pending() ||
       !keeper.on_floor()) {
     return false;
   }
@@ -188,14 +182,14 @@ bool JobManager::ParkOutOfTheWay(ManagedRobot& keeper, const std::string& for_id
   // narrow sections) and goes back to its place once the other has passed.
   // (Only a robot that has a place to go back to.)
   if (const auto other = robots_.find(for_id);
-      other != robots_.end() && !keeper.destination.empty()) {
+      other != robots_.end() && !keeper.destination().empty()) {
     if (const std::optional<controller::Pose2> to = ShuntFor(keeper, other->second)) {
       ++deadlocks_resolved_;
       Event(now, keeper.id, "",
             event::InTheWay{for_id, event::InTheWay::Then::kMakesWayAndComesBack,
-                            keeper.destination});
-      keeper.go_to = keeper.destination;
-      keeper.leg = Leg::kGoTo;
+                            keeper.destination()});
+      keeper.go_to = keeper.destination();
+      keeper.task = task::Going{Leg::kGoTo, keeper.destination()};
       SetMode(keeper, RobotMode::kWorking, now);
       MoveStraight(keeper, *to, for_id, other->second.pose, now);
       return true;
@@ -274,13 +268,13 @@ void JobManager::BreakWaitCycles(double now) {
   // junction that the cart going there waited for (30 jobs, seed 9, with the main corridor's
   // parking junctions): a cycle through a place.
   auto waiting = [&](const ManagedRobot& x) {
-    return x.section_wait || (x.pending && Driving(x.leg));
+    return x.section_wait || (x.pending() && Driving(x.leg()));
   };
   auto keeper = [&](const ManagedRobot& x) -> ManagedRobot* {
     std::string id;
     if (x.section_wait) {
       id = reservations_.BlockedBy(x.id);
-    } else if (const ManagedRobot* o = PlaceTakenBy(x, x.destination)) {
+    } else if (const ManagedRobot* o = PlaceTakenBy(x, x.destination())) {
       id = o->id;
     }
     auto it = robots_.find(id);
@@ -336,7 +330,7 @@ void JobManager::BreakWaitCycles(double now) {
     // it if it is in the way). A bed at lift_a in the lift lobby junction waited for bay_12, where
     // the cart waiting for the lobby stood, for an hour (greedy, one-lane main corridor, seed 13).
     for (ManagedRobot* m : cycle) {
-      if (m->pending && m != first) reservations_.ReleaseAll(m->id);
+      if (m->pending() && m != first) reservations_.ReleaseAll(m->id);
     }
     if (first == nullptr || !reservations_.GrantFirst(first->id)) continue;
     ++deadlocks_resolved_;
@@ -368,7 +362,7 @@ bool JobManager::ClearOfRobots(const ManagedRobot& r, const controller::Pose2& a
 }
 
 std::optional<controller::Pose2> JobManager::BackOut(const ManagedRobot& r) const {
-  if (r.pending || r.section_wait || r.shunt) return std::nullopt;
+  if (r.pending() || r.section_wait || r.shunt()) return std::nullopt;
   const double here_clear = solid_.At(r.pose, r.length, r.width);
   if (here_clear >= s_.deadlock.back_out_near_wall) return std::nullopt;
   const controller::Vec2 axis(std::cos(r.pose.heading), std::sin(r.pose.heading));
@@ -398,7 +392,7 @@ std::optional<controller::Pose2> JobManager::BackOut(const ManagedRobot& r) cons
 
 void JobManager::Unstick(ManagedRobot& r, const controller::Pose2& to, double now) {
   Event(now, r.id, r.job_id, event::BacksOut{s_.deadlock.stuck_time, Distance(r.pose, to)});
-  MoveStraight(r, to, "", r.shunt_other_pose, now);
+  MoveStraight(r, to, "", r.pose, now);
 }
 
 ManagedRobot* JobManager::FirstOnRoute(const ManagedRobot& r) {
@@ -423,7 +417,7 @@ void JobManager::WatchProgress(double now) {
     // stands wherever it stopped: in the 3 m corridor's middle, a cart stood where the bed it
     // waited for had to come out (30 jobs, seed 8). It picks its wait pose again, off the robots
     // standing now.
-    if (r.section_wait && !r.pending && Driving(r.leg) && r.mode != RobotMode::kPaused &&
+    if (r.section_wait && !r.pending() && Driving(r.leg()) && r.mode() != RobotMode::kPaused &&
         !r.out_of_service()) {
       const std::optional<RobotView> view = coordinator_.Robot(id);
       const bool on_way =
@@ -445,7 +439,7 @@ void JobManager::WatchProgress(double now) {
       }
       continue;
     }
-    if (!Driving(r.leg) || r.pending || r.section_wait || r.mode == RobotMode::kPaused ||
+    if (!Driving(r.leg()) || r.pending() || r.section_wait || r.mode() == RobotMode::kPaused ||
         r.out_of_service()) {
       r.progress_pose = r.moved_pose = r.pose;
       r.progress_time = r.moved_time = TimeAt(now);
@@ -475,15 +469,13 @@ void JobManager::WatchProgress(double now) {
         (at->kind == map::PlaceKind::kParking || at->kind == map::PlaceKind::kCharger)) {
       bool free = true;
       for (const auto& [oid, o] : robots_) {
-        free = free && (oid == id || (o.destination != at->name && StandingAt(o) != at));
+        free = free && (oid == id || (o.destination() != at->name && StandingAt(o) != at));
       }
       if (free) {
         Event(now, id, "", event::StaysOutOfTheWay{at->name});
         coordinator_.Stop(id);
         DropRoute(r);
-        r.shunt.reset();
-        r.leg = Leg::kNone;
-        r.destination = at->name;
+        r.task = task::Standing{at->name};
         r.progress_pose = r.pose;
         r.progress_time = TimeAt(now);
         continue;
@@ -541,11 +533,11 @@ void JobManager::WatchProgress(double now) {
     // stood in its way (30 jobs, seed 1). So does a blocker still standing where it was sent
     // back from for r: r's own watch, firing first, sent a bed back again every 20 s for an hour
     // (seed 1, the lobby door), and the bed's own watch never came.
-    const bool can_yield = Driving(blocker->leg) && !blocker->pending && !blocker->section_wait &&
-                           blocker->mode != RobotMode::kPaused;
-    const bool r_back_off_failed = r.leg == Leg::kBackOff && blocker->leg != Leg::kBackOff;
+    const bool can_yield = Driving(blocker->leg()) && !blocker->pending() &&
+                           !blocker->section_wait && blocker->mode() != RobotMode::kPaused;
+    const bool r_back_off_failed = r.leg() == Leg::kBackOff && blocker->leg() != Leg::kBackOff;
     const bool blocker_back_off_failed =
-        blocker->leg == Leg::kBackOff && blocker->yield_for == r.id &&
+        blocker->leg() == Leg::kBackOff && blocker->yield_for == r.id &&
         Distance(blocker->pose, blocker->yield_pose) < s_.deadlock.stuck_distance;
     if (!blocker_back_off_failed && can_yield &&
         (weight(*blocker) < weight(r) || r_back_off_failed)) {
@@ -555,8 +547,8 @@ void JobManager::WatchProgress(double now) {
     // for: it makes way, whatever its job (it holds nothing to give up; r yielding would still
     // stand in the section). A cart waiting at the cross corridor's mouth held a bed coming up it
     // for ten minutes, the bed backing off to the same charger behind the cart every 20 s.
-    if (blocker->section_wait && !blocker->pending && Driving(blocker->leg) &&
-        blocker->mode != RobotMode::kPaused && WaitsFor(*blocker, r.id)) {
+    if (blocker->section_wait && !blocker->pending() && Driving(blocker->leg()) &&
+        blocker->mode() != RobotMode::kPaused && WaitsFor(*blocker, r.id)) {
       yielder = blocker;
     }
     // r holds a chain it has not entered, and a robot waiting for that chain stands between r and
@@ -569,7 +561,7 @@ void JobManager::WatchProgress(double now) {
     // instead (below).
     if (r.chain_asked && r.chain < r.chains.size() && reservations_.Granted(r.id) &&
         !reservations_.Claimed(r.id).empty() && r.sections_entered.empty() &&
-        !InsideChain(r, r.chain) && blocker->section_wait && !blocker->pending &&
+        !InsideChain(r, r.chain) && blocker->section_wait && !blocker->pending() &&
         WaitsFor(*blocker, r.id) && blocker->let_first != r.id) {
       reservations_.ReleaseAll(r.id);
       r.chain_asked = false;
@@ -585,8 +577,8 @@ void JobManager::WatchProgress(double now) {
     // straight move takes it off r's way: it makes no progress where it stands anyway. A cart
     // waiting for the junction before parking_01 held the bed docking out of it for an hour, the
     // bed "backing off" every 20 s from inside the alcove (30 jobs, seed 5).
-    const bool blocker_waits = (blocker->section_wait || blocker->pending) &&
-                               Driving(blocker->leg) && blocker->mode != RobotMode::kPaused;
+    const bool blocker_waits = (blocker->section_wait || blocker->pending()) &&
+                               Driving(blocker->leg()) && blocker->mode() != RobotMode::kPaused;
     if (yielder == &r && blocker_waits && !blocker_back_off_failed) {
       ManagedRobot& w = *blocker;
       const std::optional<controller::Pose2> to = ShuntFor(w, r);
@@ -600,7 +592,7 @@ void JobManager::WatchProgress(double now) {
       // No straight move does: a robot waiting for a chain picks its wait pose again, now off r's
       // way too (its pose was picked before r drove here), and goes there when one is clear.
       const std::optional<controller::Pose2> wait =
-          w.section_wait && !w.pending ? BetterWaitPose(w) : std::nullopt;
+          w.section_wait && !w.pending() ? BetterWaitPose(w) : std::nullopt;
       if (wait) {
         ++deadlocks_resolved_;
         Event(now, w.id, w.job_id,
@@ -611,10 +603,10 @@ void JobManager::WatchProgress(double now) {
     }
     if (yielder == &r && blocker_back_off_failed) {
       // r takes its turn: the blocker goes back to what it was doing.
+      const Errand then = blocker->back_off()->then;
       Event(now, blocker->id, blocker->job_id,
-            event::ResumesWhile{blocker->resume_leg, blocker->resume_destination, r.id,
-                                event::ResumesWhile::Other::kYields});
-      SendRobot(*blocker, blocker->resume_leg, blocker->resume_destination, now);
+            event::ResumesWhile{then.leg, then.place, r.id, event::ResumesWhile::Other::kYields});
+      SendRobot(*blocker, then.leg, then.place, now);
     }
     const ManagedRobot& other = yielder == &r ? *blocker : r;
     yielder->yield_for = other.id;
@@ -624,12 +616,12 @@ void JobManager::WatchProgress(double now) {
     if (const std::optional<controller::Pose2> to = ShuntFor(*yielder, other)) {
       ++deadlocks_resolved_;
       Shunt(*yielder, other, *to, now);
-      if (yielder != &r && r.leg == Leg::kBackOff) {
+      if (yielder != &r && r.leg() == Leg::kBackOff) {
+        const Errand then = r.back_off()->then;
         Event(now, r.id, r.job_id,
-              event::ResumesWhile{r.resume_leg, r.resume_destination, yielder->id,
+              event::ResumesWhile{then.leg, then.place, yielder->id,
                                   event::ResumesWhile::Other::kMakesWay});
-        r.shunt.reset();
-        SendRobot(r, r.resume_leg, r.resume_destination, now);
+        SendRobot(r, then.leg, then.place, now);
       }
       continue;
     }
@@ -650,7 +642,7 @@ void JobManager::WatchProgress(double now) {
       // it faced in the lobby door was sent there every 20 s for an hour, and a bed sent to a
       // charger past the bed it faced tried again every 20 s for 80 minutes (30 jobs, seed 6).
       // None on the other's side of it, nor the one it is stuck backing off to already.
-      if (yielder->leg == Leg::kBackOff && yielder->destination == p.name) continue;
+      if (yielder->leg() == Leg::kBackOff && yielder->destination() == p.name) continue;
       const double toward = (p.pose.x - yielder->pose.x) * (other.pose.x - yielder->pose.x) +
                             (p.pose.y - yielder->pose.y) * (other.pose.y - yielder->pose.y);
       if (toward > 0.0) continue;
@@ -667,7 +659,7 @@ void JobManager::WatchProgress(double now) {
       // every 20 s for the rest of the run while the other could have pulled over: greedy,
       // one-lane main corridor, seed 12).
       ManagedRobot& o = yielder == &r ? *blocker : r;
-      if (Driving(o.leg) && !o.pending && o.mode != RobotMode::kPaused) {
+      if (Driving(o.leg()) && !o.pending() && o.mode() != RobotMode::kPaused) {
         if (const std::optional<controller::Pose2> to = ShuntFor(o, *yielder)) {
           o.yield_for = yielder->id;
           o.yield_pose = o.pose;
@@ -680,21 +672,17 @@ void JobManager::WatchProgress(double now) {
       continue;
     }
     Event(now, yielder->id, yielder->job_id, event::BacksOffTo{other.id, *refuge});
-    if (yielder->leg != Leg::kBackOff) {
-      yielder->resume_leg = yielder->leg;
-      yielder->resume_destination = yielder->destination;
-      yielder->resume_pending = yielder->pending;
-    }
-    yielder->shunt.reset();
+    // A back-off to the refuge goes back to what the yielder does now (or to what it did before
+    // a back-off it is on already).
     SendRobot(*yielder, Leg::kBackOff, *refuge, now);
     yielder->progress_time = TimeAt(now);
-    if (yielder != &r && r.leg == Leg::kBackOff) {
+    if (yielder != &r && r.leg() == Leg::kBackOff) {
       // The other backs off now: r goes back to what it was doing.
+      const Errand then = r.back_off()->then;
       Event(now, r.id, r.job_id,
-            event::ResumesWhile{r.resume_leg, r.resume_destination, yielder->id,
+            event::ResumesWhile{then.leg, then.place, yielder->id,
                                 event::ResumesWhile::Other::kBacksOff});
-      r.shunt.reset();
-      SendRobot(r, r.resume_leg, r.resume_destination, now);
+      SendRobot(r, then.leg, then.place, now);
     }
   }
 }

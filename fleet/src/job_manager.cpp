@@ -113,11 +113,10 @@ void JobManager::GoTo(const std::string& robot_id, const std::string& place, Tim
                                 ": cancel the job before sending it elsewhere");
   }
   r.go_to = place;
-  if (r.mode == RobotMode::kPaused) {
+  if (auto* paused = std::get_if<mode::Paused>(&r.state)) {
     // Resumed, it goes there.
-    r.resume_mode = RobotMode::kWorking;
-    r.resume_leg = Leg::kGoTo;
-    r.resume_destination = place;
+    paused->was = RobotMode::kWorking;
+    paused->resume = Errand{Leg::kGoTo, place};
     return;
   }
   // It goes when it is back (BackInTheFleet), or when it first reports (until then its pose is
@@ -137,7 +136,7 @@ ManagedRobot& JobManager::Find(const std::string& id) {
 
 bool JobManager::ClaimedByOthers(const std::string& id, const map::Place& place) const {
   for (const ManagedRobot& o : OthersOnFloor(id)) {
-    if (o.destination == place.name || Distance(o.pose, place.pose) < 1.0) return true;
+    if (o.destination() == place.name || Distance(o.pose, place.pose) < 1.0) return true;
   }
   return false;
 }
@@ -186,24 +185,33 @@ bool JobManager::InRoomOf(const ManagedRobot& r, const std::string& place) const
 }
 
 void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
-  if (r.mode == mode) return;
-  if (r.mode == RobotMode::kWorking && r.working_since) {
+  if (r.mode() == mode) return;
+  if (r.mode() == RobotMode::kWorking && r.working_since) {
     r.working_time += now - Seconds(*r.working_since);
     r.working_since.reset();
   }
   if (mode == RobotMode::kWorking) r.working_since = TimeAt(now);
-  Event(now, r.id, r.job_id, event::ModeChanged{r.mode, mode});
-  r.mode = mode;
+  Event(now, r.id, r.job_id, event::ModeChanged{r.mode(), mode});
+  r.state = ModeOf(mode);
 }
 
-void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, double now) {
-  r.there_already = false;
-  r.shunt.reset();  // a leg to a place ends any straight back-off
-  r.shunt_until.reset();
+void JobManager::SendRobot(ManagedRobot& r, Leg leg, std::string place, double now) {
   if (leg != Leg::kBackOff) r.yield_for.clear();
-  if (leg != Leg::kBackOff && (leg != r.leg || place != r.destination)) r.let_first.clear();
-  r.leg = leg;
-  r.destination = place;
+  if (leg != Leg::kBackOff && (leg != r.leg() || place != r.destination())) r.let_first.clear();
+  const bool was_waiting = r.pending();
+  // The new task, not yet waiting: a leg to a place ends any straight move; a back-off goes back
+  // to what it was doing before it (a back-off already), else to what it is doing now.
+  if (leg == Leg::kBackOff) {
+    const task::BackingOff* b = r.back_off();
+    Errand then = b != nullptr ? b->then : Errand{r.leg(), r.destination(), r.pending()};
+    r.task = task::BackingOff{place, false, std::nullopt, std::move(then)};
+  } else if (leg == Leg::kNone) {
+    r.task = task::Standing{place};
+  } else if (!Driving(leg)) {
+    r.task = task::Staying{leg, place};
+  } else {
+    r.task = task::Going{leg, place};
+  }
   r.progress_pose = r.pose;
   r.progress_time = TimeAt(now);
   // A destination another robot is going to or standing at waits (a bay holds one bed; a bed
@@ -231,13 +239,13 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
     }
   }
   if (const ManagedRobot* other = PlaceTakenBy(r, place)) {
-    if (!r.pending) Event(now, r.id, r.job_id, event::PlaceTaken{place, other->id});
-    r.pending = true;
+    if (!was_waiting) Event(now, r.id, r.job_id, event::PlaceTaken{place, other->id});
+    if (auto* g = std::get_if<task::Going>(&r.task)) g->waiting = true;
+    if (auto* b = std::get_if<task::BackingOff>(&r.task)) b->waiting = true;
     coordinator_.Stop(r.id);
     DropRoute(r, /*keep_inside=*/true);  // it holds still: only a section it stands in is its own
     return;
   }
-  r.pending = false;
   const map::Place& p = map::RequirePlace(facility_, place);
   // Already there (a cart given a job whose pickup is the bay it has just unloaded at): arrived.
   // A route of 0 m was never seen arrived, and the cart stood "driving" for 90 minutes (30 jobs,
@@ -247,7 +255,8 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, const std::string& place, d
     Event(now, r.id, r.job_id, event::Sent{leg, place, 0.0, /*there_already=*/true, std::nullopt});
     coordinator_.Stop(r.id);
     DropRoute(r);
-    r.there_already = true;  // arrives in the next Update (the caller may still move its job on)
+    // It arrives in the next Update (the caller may still move its job on).
+    if (auto* g = std::get_if<task::Going>(&r.task)) g->there = true;
     return;
   }
   const planner::Route route = Drive(r, p.pose, place);
@@ -265,9 +274,10 @@ const ManagedRobot* JobManager::PlaceTakenBy(const ManagedRobot& r,
     // A robot backing off (to a refuge, or by a straight move) keeps the place it goes back to: a
     // bed backing out of a squeeze on its way to radiology came back to find it given to a bed
     // in room 17, and the two stood (one-lane main corridor, seed 2).
+    const task::BackingOff* back_off = other.back_off();
     const bool returning =
-        other.leg == Leg::kBackOff && other.resume_destination == place && !other.resume_pending;
-    const bool going = (other.destination == place && !other.pending) || returning;
+        back_off != nullptr && back_off->then.place == place && !back_off->then.waiting;
+    const bool going = (other.destination() == place && !other.pending()) || returning;
     if (id == r.id || (!going && (at == nullptr || at->name != place) && !InRoomOf(other, place))) {
       continue;
     }
@@ -279,12 +289,12 @@ const ManagedRobot* JobManager::PlaceTakenBy(const ManagedRobot& r,
 
 void JobManager::Replan(ManagedRobot& r, double now) {
   // A straight move (a shunt, a back-out) has no place to plan to again: the leg it came from.
-  if (r.leg == Leg::kBackOff && r.destination.empty()) {
-    r.shunt.reset();
-    SendRobot(r, r.resume_leg, r.resume_destination, now);
+  if (const task::BackingOff* b = r.back_off(); b != nullptr && b->refuge.empty()) {
+    const Errand then = b->then;
+    SendRobot(r, then.leg, then.place, now);
     return;
   }
-  SendRobot(r, r.leg, r.destination, now);
+  SendRobot(r, r.leg(), r.destination(), now);
 }
 
 RouteEnds JobManager::EndsFor(const ManagedRobot& r, const std::string& place) const {
@@ -350,15 +360,14 @@ void JobManager::Free(ManagedRobot& r, double now) {
   SetMode(r, RobotMode::kIdle, now);
   if (!r.takes_jobs()) {
     // No home: it stays where it is.
-    r.leg = Leg::kNone;
+    r.task = task::Standing{r.destination()};
     coordinator_.Stop(r.id);
     DropRoute(r);
     return;
   }
   const map::Place& home = map::RequirePlace(facility_, r.home);
   if (Distance(r.pose, home.pose) < 0.5) {
-    r.leg = Leg::kNone;
-    r.destination = r.home;
+    r.task = task::Standing{r.home};
     coordinator_.Stop(r.id);
     DropRoute(r);
     return;
@@ -380,15 +389,13 @@ void JobManager::TakeBack(ManagedRobot& r, const std::string& why, double now) {
       } else {
         Apply(job.id(), JobState::kQueued, now, why, kSystem);
       }
-    } else if (r.leg == Leg::kReturnLoad || r.leg == Leg::kAtReturn) {
+    } else if (r.leg() == Leg::kReturnLoad || r.leg() == Leg::kAtReturn) {
       Event(now, r.id, r.job_id, event::ReturningLoadAlarm{why}, true);
     }
   }
   if (robots_.count(r.id) > 0) SetComfort(r, false);
   r.job_id.clear();
-  r.leg = Leg::kNone;
-  r.destination.clear();
-  r.pending = false;
+  r.task = task::Standing{};
   DropRoute(r);
   allocation_due_ = true;
 }
@@ -423,7 +430,7 @@ void JobManager::Removed(const std::string& robot_id, const Actor& actor, Time a
   const double now = Seconds(at);
   ManagedRobot& r = Find(robot_id);
   if (!r.out_of_service()) {
-    throw std::invalid_argument("robot " + robot_id + " is " + ToString(r.mode) +
+    throw std::invalid_argument("robot " + robot_id + " is " + ToString(r.mode()) +
                                 ": only a robot offline or in error is removed from the floor");
   }
   if (r.removed) return;
@@ -468,8 +475,7 @@ int JobManager::Recover(Time at) {
         SendRobot(r, Leg::kToPickup, job.request.pickup, now);
         break;
       case JobState::kAtPickup:
-        r.leg = Leg::kAtPickup;
-        r.destination = job.request.pickup;
+        r.task = task::Staying{Leg::kAtPickup, job.request.pickup};
         break;
       case JobState::kToDropoff:
         SetComfort(r, job.request.kind == JobKind::kPatientTransfer);
@@ -477,8 +483,7 @@ int JobManager::Recover(Time at) {
         break;
       case JobState::kAtDropoff:
         SetComfort(r, job.request.kind == JobKind::kPatientTransfer);
-        r.leg = Leg::kAtDropoff;
-        r.destination = job.request.dropoff;
+        r.task = task::Staying{Leg::kAtDropoff, job.request.dropoff};
         break;
       default:
         break;
@@ -490,8 +495,8 @@ int JobManager::Recover(Time at) {
     // no job that joined away from their home go home. Sent home before, a bed whose job waited
     // at the pickup drove home while its job said at_pickup.
     for (auto& [id, r] : robots_) {
-      if (r.takes_jobs() && r.last_report && r.mode == RobotMode::kIdle && r.leg == Leg::kNone &&
-          r.job_id.empty()) {
+      if (r.takes_jobs() && r.last_report && r.mode() == RobotMode::kIdle &&
+          r.leg() == Leg::kNone && r.job_id.empty()) {
         Free(r, now);
       }
     }
@@ -577,14 +582,14 @@ Job JobManager::Confirm(const std::string& job_id, const Actor& actor, Time at) 
     Free(*r, now);
     return done;
   }
-  if (job.state == JobState::kCancelled && r != nullptr && r->leg == Leg::kAtReturn) {
-    Event(now, r->id, job_id, event::LoadTakenOff{transfer, r->destination, actor.name});
+  if (job.state == JobState::kCancelled && r != nullptr && r->leg() == Leg::kAtReturn) {
+    Event(now, r->id, job_id, event::LoadTakenOff{transfer, r->destination(), actor.name});
     Free(*r, now);
     return job;
   }
   std::string waiting = "it is not waiting for a confirmation";
-  if (job.state == JobState::kCancelled && r != nullptr && r->leg == Leg::kReturnLoad) {
-    waiting = "its robot is still taking the load back to " + r->destination;
+  if (job.state == JobState::kCancelled && r != nullptr && r->leg() == Leg::kReturnLoad) {
+    waiting = "its robot is still taking the load back to " + r->destination();
   } else if (job.state == JobState::kToPickup || job.state == JobState::kAssigned) {
     waiting = "the robot is not at the pickup yet";
   } else if (job.state == JobState::kToDropoff) {
@@ -596,31 +601,37 @@ Job JobManager::Confirm(const std::string& job_id, const Actor& actor, Time at) 
 void JobManager::Pause(const std::string& robot_id, Time at) {
   const double now = Seconds(at);
   ManagedRobot& r = Find(robot_id);
-  if (r.mode == RobotMode::kPaused) return;
-  r.resume_mode = r.mode;
-  if (r.leg == Leg::kBackOff) {
+  if (r.mode() == RobotMode::kPaused) return;
+  mode::Paused paused{r.mode(), std::nullopt, false};
+  if (task::BackingOff* b = r.back_off()) {
     // A back-off keeps the leg it returns to: resumed, the robot goes back to that leg (before,
     // the pause overwrote it with the back-off, and a shunt's has no place to resume to).
-    r.shunt.reset();
+    b->move.reset();
   } else {
-    r.resume_leg = r.leg;
-    r.resume_destination = r.destination;
+    paused.resume = Errand{r.leg(), r.destination()};
   }
   SetMode(r, RobotMode::kPaused, now);
+  r.state = std::move(paused);
   coordinator_.Stop(r.id);
 }
 
 void JobManager::Resume(const std::string& robot_id, Time at) {
   const double now = Seconds(at);
   ManagedRobot& r = Find(robot_id);
-  if (r.mode != RobotMode::kPaused) return;
-  r.paused_by_emergency = false;
-  SetMode(r, r.resume_mode, now);
-  if (Driving(r.resume_leg)) {
-    SendRobot(r, r.resume_leg, r.resume_destination, now);
+  const mode::Paused* paused = r.paused();
+  if (paused == nullptr) return;
+  // What it goes back to: the errand it was on, or its back-off's.
+  const task::BackingOff* b = r.back_off();
+  const Errand resume = paused->resume ? *paused->resume
+                        : b != nullptr ? b->then
+                                       : Errand{r.leg(), r.destination()};
+  SetMode(r, paused->was, now);
+  if (Driving(resume.leg)) {
+    SendRobot(r, resume.leg, resume.place, now);
+  } else if (resume.leg == Leg::kNone) {
+    r.task = task::Standing{resume.place};
   } else {
-    r.leg = r.resume_leg;
-    r.destination = r.resume_destination;
+    r.task = task::Staying{resume.leg, resume.place};
   }
   allocation_due_ = true;
 }
@@ -643,9 +654,9 @@ std::vector<std::string> JobManager::EmergencyStop(const std::string& zone, Time
   std::vector<std::string> stopped;
   for (auto& [id, r] : robots_) {
     if (area != nullptr && !map::PolygonContains(area->polygon, {r.pose.x, r.pose.y})) continue;
-    if (r.mode == RobotMode::kPaused || r.mode == RobotMode::kOffline) continue;
+    if (r.mode() == RobotMode::kPaused || r.mode() == RobotMode::kOffline) continue;
     Pause(id, at);
-    r.paused_by_emergency = true;
+    std::get<mode::Paused>(r.state).by_emergency = true;
     stopped.push_back(id);
   }
   Event(now, "", "", event::EmergencyStop{zone, static_cast<int>(stopped.size())}, true);
@@ -655,7 +666,7 @@ std::vector<std::string> JobManager::EmergencyStop(const std::string& zone, Time
 std::vector<std::string> JobManager::ReleaseEmergency(Time at) {
   std::vector<std::string> released;
   for (auto& [id, r] : robots_) {
-    if (r.mode == RobotMode::kPaused && r.paused_by_emergency) {
+    if (const mode::Paused* p = r.paused(); p != nullptr && p->by_emergency) {
       Resume(id, at);
       released.push_back(id);
     }
@@ -665,66 +676,61 @@ std::vector<std::string> JobManager::ReleaseEmergency(Time at) {
 
 void JobManager::OnArrival(ManagedRobot& r, double now) {
   if (r.section_wait) return;  // at its waiting pose, not at its destination
-  r.there_already = false;
+  if (auto* g = std::get_if<task::Going>(&r.task)) g->there = false;
   DropRoute(r);
-  switch (r.leg) {
+  switch (r.leg()) {
     case Leg::kToPickup:
-      r.leg = Leg::kAtPickup;
-      Apply(r.job_id, JobState::kAtPickup, now, "arrived at " + r.destination, kSystem);
+      r.task = task::Staying{Leg::kAtPickup, r.destination()};
+      Apply(r.job_id, JobState::kAtPickup, now, "arrived at " + r.destination(), kSystem);
       break;
     case Leg::kToDropoff:
-      r.leg = Leg::kAtDropoff;
-      Apply(r.job_id, JobState::kAtDropoff, now, "arrived at " + r.destination, kSystem);
+      r.task = task::Staying{Leg::kAtDropoff, r.destination()};
+      Apply(r.job_id, JobState::kAtDropoff, now, "arrived at " + r.destination(), kSystem);
       break;
     case Leg::kReturnLoad:
-      r.leg = Leg::kAtReturn;
-      Event(now, r.id, r.job_id, event::BackWithLoad{r.destination});
+      r.task = task::Staying{Leg::kAtReturn, r.destination()};
+      Event(now, r.id, r.job_id, event::BackWithLoad{r.destination()});
       break;
     case Leg::kHome:
-      r.leg = Leg::kNone;
-      Event(now, r.id, "", event::Parked{r.destination});
+      r.task = task::Standing{r.destination()};
+      Event(now, r.id, "", event::Parked{r.destination()});
       break;
     case Leg::kGoTo:
       // It stays there (its destination: the place is its own) until sent on.
-      r.leg = Leg::kNone;
+      r.task = task::Standing{r.destination()};
       r.go_to.reset();
       SetMode(r, RobotMode::kIdle, now);
       allocation_due_ = true;
-      Event(now, r.id, "", event::Arrived{r.destination});
+      Event(now, r.id, "", event::Arrived{r.destination()});
       break;
     case Leg::kToCharger:
-      r.leg = Leg::kCharge;
-      Event(now, r.id, "", event::ChargingAt{r.destination});
+      r.task = task::Staying{Leg::kCharge, r.destination()};
+      Event(now, r.id, "", event::ChargingAt{r.destination()});
       break;
     case Leg::kBackOff: {
-      if (r.shunt) {
+      task::BackingOff& b = *r.back_off();
+      const Errand then = b.then;
+      if (b.move) {
         // At the shunt's end: it waits until the robot it made way for has moved on (1 m), at
         // most deadlock.shunt_wait, then resumes.
-        auto it = robots_.find(r.shunt_for);
-        const bool moved =
-            it == robots_.end() || Distance(it->second.pose, r.shunt_other_pose) > 1.0;
-        if (!r.shunt_until) r.shunt_until = TimeAt(now + s_.deadlock.shunt_wait);
-        if (!moved && now < Seconds(*r.shunt_until)) {
+        StraightMove& move = *b.move;
+        auto it = robots_.find(move.made_way_for);
+        const bool moved = it == robots_.end() || Distance(it->second.pose, move.other_pose) > 1.0;
+        if (!move.wait_until) move.wait_until = TimeAt(now + s_.deadlock.shunt_wait);
+        if (!moved && now < Seconds(*move.wait_until)) {
           r.progress_pose = r.pose;  // waiting, not stuck
           r.progress_time = TimeAt(now);
           return;
         }
         Event(now, r.id, r.job_id,
-              event::BackOffDone{r.shunt_for, /*backed_off_to=*/"", r.resume_leg,
-                                 r.resume_destination});
-        r.shunt.reset();
-        r.shunt_for.clear();
-        r.shunt_until.reset();
-        SendRobot(r, r.resume_leg, r.resume_destination, now);
+              event::BackOffDone{move.made_way_for, /*backed_off_to=*/"", then.leg, then.place});
+        SendRobot(r, then.leg, then.place, now);
         break;
       }
+      // At the refuge: the refuge is free again, and it goes back to its errand.
       Event(now, r.id, r.job_id,
-            event::BackOffDone{/*made_way_for=*/"", r.destination, r.resume_leg,
-                               r.resume_destination});
-      const Leg leg = r.resume_leg;
-      const std::string place = r.resume_destination;
-      r.destination.clear();  // the back-off place is free again
-      SendRobot(r, leg, place, now);
+            event::BackOffDone{/*made_way_for=*/"", b.refuge, then.leg, then.place});
+      SendRobot(r, then.leg, then.place, now);
       break;
     }
     default:
@@ -769,10 +775,10 @@ void JobManager::AllocateJobs(double now) {
   });
   std::set<std::string> pickups;
   for (const auto& [rid, r] : robots_) {
-    pickups.insert(r.destination);
+    pickups.insert(r.destination());
     // Where a working robot stands (an idle one may take the job there itself, and is sent away
     // otherwise: the robot sent there waits for it in SendRobot).
-    if (r.mode == RobotMode::kIdle) continue;
+    if (r.mode() == RobotMode::kIdle) continue;
     if (const map::Place* at = StandingAt(r)) pickups.insert(at->name);
     for (const map::Place& p : facility_.places) {
       if (InRoomOf(r, p.name)) pickups.insert(p.name);
@@ -784,8 +790,8 @@ void JobManager::AllocateJobs(double now) {
   }
   std::vector<IdleRobot> idle;
   for (const auto& [id, r] : robots_) {
-    if (!r.takes_jobs() || r.mode != RobotMode::kIdle || r.pending) continue;
-    if (r.leg != Leg::kNone && r.leg != Leg::kHome) continue;
+    if (!r.takes_jobs() || r.mode() != RobotMode::kIdle || r.pending()) continue;
+    if (r.leg() != Leg::kNone && r.leg() != Leg::kHome) continue;
     idle.push_back(IdleRobot{id, r.kind, r.pose, r.state_of_charge});
   }
   if (queued.empty() || idle.empty()) return;
@@ -821,7 +827,7 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
     r.pose = report.pose;
     r.state_of_charge = report.state_of_charge;
     r.last_report = TimeAt(now);
-    if (first_report && r.mode == RobotMode::kIdle && r.leg == Leg::kNone && r.job_id.empty() &&
+    if (first_report && r.mode() == RobotMode::kIdle && r.leg() == Leg::kNone && r.job_id.empty() &&
         !report.fault && (r.go_to || (r.takes_jobs() && !jobs_held_))) {
       // A robot that joins where it stands, not at its home (the server found it in a corridor):
       // it goes home, out of the others' way (a go-to robot sent before it reported goes there).
@@ -829,16 +835,16 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
       // --jobs 1 --seed 7`).
       Free(r, now);
     }
-    if (r.mode == RobotMode::kOffline) {
+    if (r.mode() == RobotMode::kOffline) {
       Event(now, r.id, "", event::BackOnline{});
       BackInTheFleet(r, /*on_floor=*/!report.fault, now);
     }
-    if (report.fault && r.mode != RobotMode::kError) {
+    if (report.fault && r.mode() != RobotMode::kError) {
       coordinator_.Stop(r.id);
       TakeBack(r, "robot " + r.id + " reports a fault", now);
       SetMode(r, RobotMode::kError, now);
       if (!r.removed) AlarmIfInTheWay(r, r.id + " reports a fault", now);
-    } else if (!report.fault && r.mode == RobotMode::kError) {
+    } else if (!report.fault && r.mode() == RobotMode::kError) {
       Event(now, r.id, "", event::FaultCleared{});
       BackInTheFleet(r, /*on_floor=*/true, now);
     }
@@ -846,37 +852,39 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
   if (first_update_ < 0.0) first_update_ = now;
   for (auto& [id, r] : robots_) {
     const double since = r.last_report ? Seconds(*r.last_report) : first_update_;
-    if (r.mode != RobotMode::kOffline && now - since > s_.offline_timeout) {
+    if (r.mode() != RobotMode::kOffline && now - since > s_.offline_timeout) {
       coordinator_.Stop(id);
       TakeBack(r, "robot " + id + " offline (no report for " + FormatFixed(now - since, 1) + " s)",
                now);
-      const bool was_error = r.mode == RobotMode::kError;
+      const bool was_error = r.mode() == RobotMode::kError;
       SetMode(r, RobotMode::kOffline, now);
       if (!was_error && !r.removed) AlarmIfInTheWay(r, id + " offline", now);
     }
   }
   // Arrivals, and sends that waited for their place.
   for (auto& [id, r] : robots_) {
-    if (r.out_of_service() || r.mode == RobotMode::kPaused) continue;
-    if (r.pending) {
+    if (r.out_of_service() || r.mode() == RobotMode::kPaused) continue;
+    if (r.pending()) {
       Replan(r, now);
       continue;
     }
-    if (!Driving(r.leg)) continue;
+    if (!Driving(r.leg())) continue;
     const std::optional<RobotView> view = coordinator_.Robot(id);
-    if (r.there_already || (view && view->activity == Activity::kArrived)) OnArrival(r, now);
+    if (r.there_already() || (view && view->activity == Activity::kArrived)) OnArrival(r, now);
   }
   // Charging: leave when charged; idle robots low on battery go to a charger.
   for (auto& [id, r] : robots_) {
-    if (r.leg == Leg::kCharge && r.state_of_charge >= s_.charge_target) {
+    if (r.leg() == Leg::kCharge && r.state_of_charge >= s_.charge_target) {
       Event(now, id, "", event::Charged{r.state_of_charge});
       Free(r, now);
-    } else if (r.mode == RobotMode::kIdle && (r.leg == Leg::kNone || r.leg == Leg::kHome) &&
+    } else if (r.mode() == RobotMode::kIdle && (r.leg() == Leg::kNone || r.leg() == Leg::kHome) &&
                r.state_of_charge < s_.charge_threshold && !(jobs_held_ && r.takes_jobs())) {
       const map::Place* home = facility_.FindPlace(r.home);
       if (home != nullptr && home->kind == map::PlaceKind::kCharger) {
         // Its home is a charger: it charges there.
-        if (r.leg == Leg::kNone) r.leg = Leg::kCharge;
+        if (std::holds_alternative<task::Standing>(r.task)) {
+          r.task = task::Staying{Leg::kCharge, r.destination()};
+        }
         SetMode(r, RobotMode::kCharging, now);
         continue;
       }

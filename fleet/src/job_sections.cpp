@@ -188,7 +188,7 @@ std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot&
   std::vector<controller::ConvexPolygon> sweep;
   for (const ManagedRobot& o : OthersOnFloor(r.id)) {
     const bool near = Distance(o.pose, r.pose) <= s_.section_use.wait_sweep_range;
-    const bool stands = !Driving(o.leg) || o.pending || o.section_wait || o.route.size() < 2;
+    const bool stands = !Driving(o.leg()) || o.pending() || o.section_wait || o.route.size() < 2;
     if (stands) {
       if (near) sweep.push_back(controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
       continue;
@@ -390,7 +390,7 @@ void JobManager::WatchSections(double now) {
   }
   for (auto& [id, r] : robots_) {
     if (r.out_of_service()) continue;
-    const bool on_leg = Driving(r.leg) && !r.pending && r.mode != RobotMode::kPaused;
+    const bool on_leg = Driving(r.leg()) && !r.pending() && r.mode() != RobotMode::kPaused;
     if (on_leg && !r.section_wait) {
       // A route the coordinator planned on its own (the robot strayed from its route, or a
       // failed plan came through on a retry): the chains follow the new route.
@@ -423,11 +423,11 @@ void JobManager::WatchSections(double now) {
     if (!r.section_wait || reservations_.Claimed(id).empty() || !reservations_.Granted(id))
       continue;
     r.section_wait = false;
-    if (r.mode == RobotMode::kPaused || r.out_of_service() || r.destination.empty()) continue;
+    if (r.mode() == RobotMode::kPaused || r.out_of_service() || r.destination().empty()) continue;
     std::vector<std::string> names = SectionsOf(reservations_.Claimed(id));
     const planner::Route route =
-        Drive(r, map::RequirePlace(facility_, r.destination).pose, r.destination);
-    Event(now, id, r.job_id, event::Granted{std::move(names), r.destination});
+        Drive(r, map::RequirePlace(facility_, r.destination()).pose, r.destination());
+    Event(now, id, r.job_id, event::Granted{std::move(names), r.destination()});
     FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
     r.progress_pose = r.pose;
     r.progress_time = TimeAt(now);

@@ -35,12 +35,12 @@ std::vector<Standstill> StandstillWatch::Update(
   for (const auto& [id, m] : robots) {
     if (m.section_wait) {
       waits_for[id] = manager.reservations().BlockedBy(id);
-    } else if (m.pending) {
+    } else if (m.pending()) {
       for (const auto& [oid, om] : robots) {
         if (oid == id) continue;
         const map::Place* at = manager.StandingAt(om);
-        if ((om.destination == m.destination && !om.pending) ||
-            (at != nullptr && at->name == m.destination)) {
+        if ((om.destination() == m.destination() && !om.pending()) ||
+            (at != nullptr && at->name == m.destination())) {
           waits_for[id] = oid;
           break;
         }
@@ -76,7 +76,7 @@ std::vector<Standstill> StandstillWatch::Update(
     const std::optional<RobotView> view = coordinator.Robot(id);
     const bool queued =
         !off && !in_cycle(id) &&
-        (m.pending ||
+        (m.pending() ||
          (m.section_wait && view &&
           (view->activity == Activity::kArrived || view->activity == Activity::kIdle)));
     if (!queued) {
@@ -88,7 +88,7 @@ std::vector<Standstill> StandstillWatch::Update(
       w.wait_counted = true;
       ++long_waits_;
     }
-    const bool should_move = !queued && !off && m.mode != RobotMode::kPaused && Driving(m.leg);
+    const bool should_move = !queued && !off && m.mode() != RobotMode::kPaused && Driving(m.leg());
     if (!should_move || std::hypot(p.x - w.still_pose.x, p.y - w.still_pose.y) > kMoved) {
       w.still_pose = p;
       w.still_since = t;
@@ -96,7 +96,8 @@ std::vector<Standstill> StandstillWatch::Update(
     } else if (!w.counted && t - w.still_since > deadlock_time_) {
       w.counted = true;
       ++standstills_;
-      out.push_back({now, id, m.job_id, event::Standstill{deadlock_time_, m.leg, m.destination}});
+      out.push_back(
+          {now, id, m.job_id, event::Standstill{deadlock_time_, m.leg(), m.destination()}});
     }
   }
   return out;

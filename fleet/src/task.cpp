@@ -56,4 +56,42 @@ bool Driving(Leg leg) {
          leg == Leg::kGoTo;
 }
 
+Mode ModeOf(RobotMode m) {
+  switch (m) {
+    case RobotMode::kIdle:
+      return mode::Idle{};
+    case RobotMode::kWorking:
+      return mode::Working{};
+    case RobotMode::kCharging:
+      return mode::Charging{};
+    case RobotMode::kPaused:
+      return mode::Paused{};
+    case RobotMode::kError:
+      return mode::Error{};
+    case RobotMode::kOffline:
+      return mode::Offline{};
+  }
+  return mode::Idle{};
+}
+
+Leg LegOf(const Task& t) {
+  if (const auto* g = std::get_if<task::Going>(&t)) return g->leg;
+  if (const auto* s = std::get_if<task::Staying>(&t)) return s->leg;
+  if (std::holds_alternative<task::BackingOff>(t)) return Leg::kBackOff;
+  return Leg::kNone;
+}
+
+const std::string& PlaceOf(const Task& t) {
+  if (const auto* s = std::get_if<task::Standing>(&t)) return s->at;
+  if (const auto* g = std::get_if<task::Going>(&t)) return g->place;
+  if (const auto* s = std::get_if<task::Staying>(&t)) return s->place;
+  return std::get<task::BackingOff>(t).refuge;
+}
+
+bool WaitingFor(const Task& t) {
+  if (const auto* g = std::get_if<task::Going>(&t)) return g->waiting;
+  if (const auto* b = std::get_if<task::BackingOff>(&t)) return b->waiting;
+  return false;
+}
+
 }  // namespace wardfleet::fleet

@@ -380,11 +380,11 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
         std::fprintf(
             trace, "%.1f,%s,%.3f,%.3f,%.1f,%.3f,%s,%s,%s,%s,%s,%d,%s,%s\n", t, r.id.c_str(), r.x[0],
             r.x[1], r.x[2] * 180.0 / 3.14159265358979, std::max(std::abs(r.x[3]), std::abs(r.x[4])),
-            fleet::ToString(m.mode), fleet::ToString(m.leg), m.destination.c_str(),
+            fleet::ToString(m.mode()), fleet::ToString(m.leg()), m.destination().c_str(),
             commanded ? fleet::ToString(commands[c].activity) : "-",
             commanded ? controller::ToString(commands[c].status) : "-",
             commanded && commands[c].guarded ? 1 : 0,
-            m.pending        ? "place"
+            m.pending()      ? "place"
             : m.section_wait ? "section"
                              : "-",
             commanded && !commands[c].yielding_to.empty() ? commands[c].yielding_to.c_str() : "-");
@@ -450,11 +450,11 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
     // Charging.
     for (SimRobot& r : robots) {
       const fleet::ManagedRobot& m = manager.Robot(r.id);
-      if (m.leg == fleet::Leg::kCharge) {
+      if (m.leg() == fleet::Leg::kCharge) {
         r.soc = std::min(1.0, r.soc + kTs / s.charge_time);
       }
-      if (m.leg == fleet::Leg::kCharge && last_leg[r.id] != fleet::Leg::kCharge) ++out.charges;
-      last_leg[r.id] = m.leg;
+      if (m.leg() == fleet::Leg::kCharge && last_leg[r.id] != fleet::Leg::kCharge) ++out.charges;
+      last_leg[r.id] = m.leg();
     }
     for (const fleet::Standstill& st : step.standstills) {
       out.events.push_back(fleet::AsEvent(st));

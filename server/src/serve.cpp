@@ -1259,7 +1259,7 @@ std::optional<std::string> Server::NextTourPlace(const Robot& r) {
     };
     bool taken = false;
     for (const auto& [id, m] : lifecycle.robots()) {  // itself too: not where it already is
-      taken = taken || (id != r.id && (m.destination == p.name || m.go_to == p.name));
+      taken = taken || (id != r.id && (m.destination() == p.name || m.go_to == p.name));
     }
     for (const Robot* o : view_) taken = taken || (o->has_pose && near(o->fused_pose));
     if (!taken) candidates.push_back(&p);
@@ -1283,7 +1283,8 @@ void Server::SendGoals(double t) {
     std::optional<std::string> place;
     if (const auto g = goals_.find(r.id); g != goals_.end() && r.goals_sent == 0) {
       place = g->second;
-    } else if (options_.tour && m.mode == fleet::RobotMode::kIdle && m.leg == fleet::Leg::kNone) {
+    } else if (options_.tour && m.mode() == fleet::RobotMode::kIdle &&
+               m.leg() == fleet::Leg::kNone) {
       place = NextTourPlace(r);
     }
     if (!place) continue;
@@ -1299,7 +1300,7 @@ void Server::SendGoals(double t) {
     const fleet::ManagedRobot& after = lifecycle.Robot(r.id);
     const std::optional<fleet::RobotView> view = fleet_->coordinator().Robot(r.id);
     spdlog::info("event=goal robot={} place={} leg={} waits={} route_m={:.1f} plan_ms={:.0f}", r.id,
-                 *place, fleet::ToString(after.leg), after.pending || after.section_wait,
+                 *place, fleet::ToString(after.leg()), after.pending() || after.section_wait,
                  view ? view->route_length : 0.0, 1e3 * Seconds(Clock::now(), t0));
   }
 }

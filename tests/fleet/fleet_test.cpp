@@ -154,7 +154,7 @@ TEST_F(FleetTest, AGoToRobotIsSentToAPlaceByTheLifecycleWithoutAStore) {
   EXPECT_NE(out.results[1].error.find("lift_q"), std::string::npos) << out.results[1].error;
   EXPECT_EQ(out.results[2].outcome, ActionResult::Outcome::kRefused);
   const ManagedRobot& r = fleet.lifecycle().Robot("cart_1");
-  EXPECT_EQ(r.leg, Leg::kGoTo);
+  EXPECT_EQ(r.leg(), Leg::kGoTo);
   EXPECT_EQ(r.go_to, "lift_a");
   ASSERT_EQ(out.commands.size(), 1u);
   EXPECT_NE(out.commands[0].activity, Activity::kIdle);

@@ -114,8 +114,8 @@ class JobManagerTest : public ::testing::Test {
   // manager act on it.
   void Arrive(const std::string& robot, double& t) {
     const ManagedRobot& r = manager_->Robot(robot);
-    ASSERT_FALSE(r.destination.empty()) << robot << " has no destination";
-    poses_[robot] = map::DefaultFacility().FindPlace(r.destination)->pose;
+    ASSERT_FALSE(r.destination().empty()) << robot << " has no destination";
+    poses_[robot] = map::DefaultFacility().FindPlace(r.destination())->pose;
     Cycle(t += 0.1);
     Cycle(t += 0.1);
   }
@@ -206,7 +206,7 @@ class JobManagerTest : public ::testing::Test {
       poses_["bot"] = map::DefaultFacility().FindPlace("lift_a")->pose;
       Cycle(t += 0.1);
       Cycle(t += 0.1);
-      ASSERT_EQ(manager_->Robot("bot").leg, Leg::kNone);
+      ASSERT_EQ(manager_->Robot("bot").leg(), Leg::kNone);
       poses_["bot"] = {29.5, 17.45, 0.0};  // (pushed there by staff, say)
     }
     manager_->Submit(Transfer("t-95", "bay_08", "bay_09"), TimeAt(t));
@@ -229,15 +229,15 @@ class JobManagerTest : public ::testing::Test {
     const ManagedRobot& bot = manager_->Robot("bot");
     if (parked.find("makes way") != std::string::npos) {
       // Straight off the bed's way (the two-way corridor has room to pull over), then back.
-      EXPECT_EQ(bot.leg, Leg::kBackOff) << parked;
-      EXPECT_TRUE(bot.shunt.has_value()) << parked;
+      EXPECT_EQ(bot.leg(), Leg::kBackOff) << parked;
+      EXPECT_TRUE(bot.shunt() != nullptr) << parked;
     } else {
-      EXPECT_EQ(bot.leg, Leg::kHome) << parked;
-      const map::Place* park = map::DefaultFacility().FindPlace(bot.destination);
+      EXPECT_EQ(bot.leg(), Leg::kHome) << parked;
+      const map::Place* park = map::DefaultFacility().FindPlace(bot.destination());
       ASSERT_NE(park, nullptr);
       EXPECT_TRUE(park->kind == map::PlaceKind::kParking || park->kind == map::PlaceKind::kCharger);
     }
-    EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToPickup);  // its job goes on
+    EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kToPickup);  // its job goes on
   }
 
   static map::WorldMap* world_;
@@ -260,15 +260,15 @@ TEST_F(JobManagerTest, APatientTransferGoesThroughEveryStateWithWhoAndWhen) {
   ASSERT_EQ(JobOf("t-1").state, JobState::kToPickup);
   const std::string bed = JobOf("t-1").robot_id;
   EXPECT_TRUE(bed == "bed_1" || bed == "bed_2") << bed;  // never the cart
-  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
-  EXPECT_EQ(manager_->Robot(bed).destination, "bay_03");
+  EXPECT_EQ(manager_->Robot(bed).mode(), RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot(bed).destination(), "bay_03");
   EXPECT_THROW(manager_->Confirm("t-1", kNurse, TimeAt(t)), std::invalid_argument);
 
   Arrive(bed, t);
   ASSERT_EQ(JobOf("t-1").state, JobState::kAtPickup);
   manager_->Confirm("t-1", kNurse, TimeAt(t += 30.0));
   EXPECT_EQ(JobOf("t-1").state, JobState::kToDropoff);
-  EXPECT_EQ(manager_->Robot(bed).destination, "radiology");
+  EXPECT_EQ(manager_->Robot(bed).destination(), "radiology");
   // With the patient aboard the bed drives with the comfort limits: its reference never exceeds
   // their speed (0.6 m/s; empty it cruises at 1.39 m/s).
   EXPECT_TRUE(manager_->Robot(bed).comfort);
@@ -284,9 +284,9 @@ TEST_F(JobManagerTest, APatientTransferGoesThroughEveryStateWithWhoAndWhen) {
   EXPECT_EQ(JobOf("t-1").state, JobState::kCompleted);
   EXPECT_FALSE(manager_->Robot(bed).comfort);
   // The robot is free and goes home.
-  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kIdle);
-  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kHome);
-  EXPECT_EQ(manager_->Robot(bed).destination, manager_->Robot(bed).home);
+  EXPECT_EQ(manager_->Robot(bed).mode(), RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kHome);
+  EXPECT_EQ(manager_->Robot(bed).destination(), manager_->Robot(bed).home);
 
   // The stored history answers "who moved this patient when".
   const Job stored = *store_->Find("t-1");
@@ -346,13 +346,13 @@ TEST_F(JobManagerTest, CancelledWithThePatientAboardTheBedTakesThemBack) {
   Cycle(t += 0.1);
   manager_->Cancel("t-3", kRequester, TimeAt(t += 5.0));
   EXPECT_EQ(JobOf("t-3").state, JobState::kCancelled);
-  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kReturnLoad);
-  EXPECT_EQ(manager_->Robot(bed).destination, "bay_05");
-  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kReturnLoad);
+  EXPECT_EQ(manager_->Robot(bed).destination(), "bay_05");
+  EXPECT_EQ(manager_->Robot(bed).mode(), RobotMode::kWorking);
   Arrive(bed, t);
-  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kAtReturn);
+  EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kAtReturn);
   manager_->Confirm("t-3", kNurse, TimeAt(t += 10.0));  // the patient is back in the bay
-  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot(bed).mode(), RobotMode::kIdle);
   EXPECT_THROW(manager_->Cancel("t-3", kRequester, TimeAt(t)), std::invalid_argument);
 
   // Cancelled before anything is aboard: the robot is free at once.
@@ -361,7 +361,7 @@ TEST_F(JobManagerTest, CancelledWithThePatientAboardTheBedTakesThemBack) {
   const std::string other = JobOf("t-4").robot_id;
   ASSERT_FALSE(other.empty());
   manager_->Cancel("t-4", kRequester, TimeAt(t += 1.0));
-  EXPECT_EQ(manager_->Robot(other).mode, RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot(other).mode(), RobotMode::kIdle);
   EXPECT_TRUE(manager_->Robot(other).job_id.empty());
 }
 
@@ -376,7 +376,7 @@ TEST_F(JobManagerTest, ARobotThatGoesOfflineHasItsJobReassigned) {
   const std::string first = JobOf("t-5").robot_id;
   const std::string second = first == "bed_1" ? "bed_2" : "bed_1";
   for (int k = 0; k < 15; ++k) Cycle(t += 0.1, {first});
-  EXPECT_EQ(manager_->Robot(first).mode, RobotMode::kOffline);
+  EXPECT_EQ(manager_->Robot(first).mode(), RobotMode::kOffline);
   EXPECT_EQ(JobOf("t-5").state, JobState::kToPickup);
   EXPECT_EQ(JobOf("t-5").robot_id, second);
   const Job stored = *store_->Find("t-5");
@@ -388,7 +388,7 @@ TEST_F(JobManagerTest, ARobotThatGoesOfflineHasItsJobReassigned) {
   EXPECT_TRUE(requeued);
   // Back online: idle, and home.
   Cycle(t += 0.1);
-  EXPECT_EQ(manager_->Robot(first).mode, RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot(first).mode(), RobotMode::kIdle);
 }
 
 TEST_F(JobManagerTest, ARobotLostWithThePatientAboardRaisesAnAlarm) {
@@ -437,8 +437,8 @@ TEST_F(JobManagerTest, ARestartResumesEveryAcknowledgedJobWithoutDuplicates) {
   EXPECT_EQ(manager_->Recover(TimeAt(t += 10.0)), 2);
   EXPECT_EQ(JobOf("t-7").state, JobState::kToDropoff);
   EXPECT_EQ(JobOf("t-7").robot_id, bed);
-  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToDropoff);
-  EXPECT_EQ(manager_->Robot(bed).destination, "lift_a");
+  EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kToDropoff);
+  EXPECT_EQ(manager_->Robot(bed).destination(), "lift_a");
   EXPECT_EQ(JobOf("m-1").state, JobState::kQueued);
   // A client retrying its request gets the original answer, not a second job.
   const JobStore::SubmitResult again = manager_->Submit(material, TimeAt(t));
@@ -477,17 +477,17 @@ TEST_F(JobManagerTest, ALowBatteryRobotChargesAndIsNotGivenAJobItCannotFinish) {
   soc_["bed_1"] = 0.16;  // above the reserve, below the charge threshold
   soc_["bed_2"] = 1.0;
   Cycle(t);
-  EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kCharging);
-  EXPECT_EQ(manager_->Robot("bed_1").leg, Leg::kToCharger);
+  EXPECT_EQ(manager_->Robot("bed_1").mode(), RobotMode::kCharging);
+  EXPECT_EQ(manager_->Robot("bed_1").leg(), Leg::kToCharger);
   manager_->Submit(Transfer("t-8", "bay_01", "radiology"), TimeAt(t));
   Cycle(t += 0.1);
   EXPECT_EQ(JobOf("t-8").robot_id, "bed_2");
   Arrive("bed_1", t);
-  EXPECT_EQ(manager_->Robot("bed_1").leg, Leg::kCharge);
+  EXPECT_EQ(manager_->Robot("bed_1").leg(), Leg::kCharge);
   soc_["bed_1"] = 0.95;
   Cycle(t += 0.1);
-  EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kIdle);
-  EXPECT_EQ(manager_->Robot("bed_1").leg, Leg::kHome);
+  EXPECT_EQ(manager_->Robot("bed_1").mode(), RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot("bed_1").leg(), Leg::kHome);
 }
 
 TEST_F(JobManagerTest, PauseResumeAndEmergencyStop) {
@@ -497,18 +497,18 @@ TEST_F(JobManagerTest, PauseResumeAndEmergencyStop) {
   Cycle(t += 0.1);
   const std::string bed = JobOf("t-9").robot_id;
   manager_->Pause(bed, TimeAt(t));
-  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kPaused);
+  EXPECT_EQ(manager_->Robot(bed).mode(), RobotMode::kPaused);
   EXPECT_EQ(coordinator_->Robot(bed)->activity, Activity::kIdle);
   manager_->Resume(bed, TimeAt(t += 1.0));
-  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
-  EXPECT_EQ(manager_->Robot(bed).destination, "bay_10");
+  EXPECT_EQ(manager_->Robot(bed).mode(), RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot(bed).destination(), "bay_10");
   EXPECT_NE(coordinator_->Robot(bed)->activity, Activity::kIdle);  // driving (or turning) again
 
   const std::vector<std::string> stopped = manager_->EmergencyStop("", TimeAt(t));
   EXPECT_EQ(stopped.size(), 3u);
-  for (const auto& [id, r] : manager_->robots()) EXPECT_EQ(r.mode, RobotMode::kPaused) << id;
+  for (const auto& [id, r] : manager_->robots()) EXPECT_EQ(r.mode(), RobotMode::kPaused) << id;
   EXPECT_EQ(manager_->ReleaseEmergency(TimeAt(t += 1.0)).size(), 3u);
-  EXPECT_EQ(manager_->Robot(bed).mode, RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot(bed).mode(), RobotMode::kWorking);
   try {
     manager_->EmergencyStop("room_99", TimeAt(t));
     FAIL() << "expected an error";
@@ -526,7 +526,7 @@ TEST_F(JobManagerTest, TwoJobsForOneBayDoNotSendTwoRobotsThere) {
   manager_->Submit(Transfer("t-11", "bay_11", "lift_b"), TimeAt(t));
   Cycle(t += 0.1);
   int going = 0;
-  for (const auto& [id, r] : manager_->robots()) going += r.destination == "bay_11" ? 1 : 0;
+  for (const auto& [id, r] : manager_->robots()) going += r.destination() == "bay_11" ? 1 : 0;
   EXPECT_EQ(going, 1);
   EXPECT_EQ(JobOf("t-11").state, JobState::kQueued);
 }
@@ -784,8 +784,8 @@ TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
   }
   ASSERT_FALSE(yielder.empty()) << "nobody made way";
   const ManagedRobot& y = manager_->Robot(yielder);
-  EXPECT_EQ(y.leg, Leg::kBackOff);
-  ASSERT_TRUE(y.shunt.has_value());
+  EXPECT_EQ(y.leg(), Leg::kBackOff);
+  ASSERT_TRUE(y.shunt() != nullptr);
   const Pose2 from = poses_[yielder];
   const std::optional<RobotView> view = coordinator_->Robot(yielder);
   ASSERT_TRUE(view && view->goal);
@@ -821,12 +821,12 @@ TEST_F(JobManagerTest, AStuckRobotMakesWayByAStraightMoveThenResumes) {
   poses_[yielder] = *view->goal;
   for (int k = 0; k < 50; ++k) Cycle(t += 0.1);
   EXPECT_EQ(coordinator_->Robot(yielder)->activity, Activity::kArrived);
-  EXPECT_EQ(manager_->Robot(yielder).leg, Leg::kBackOff);
+  EXPECT_EQ(manager_->Robot(yielder).leg(), Leg::kBackOff);
   poses_[other] = {o.x + 1.5 * std::cos(o.heading), o.y + 1.5 * std::sin(o.heading), o.heading};
   Cycle(t += 0.1);
   Cycle(t += 0.1);
-  EXPECT_NE(manager_->Robot(yielder).leg, Leg::kBackOff);
-  EXPECT_FALSE(manager_->Robot(yielder).shunt.has_value());
+  EXPECT_NE(manager_->Robot(yielder).leg(), Leg::kBackOff);
+  EXPECT_FALSE(manager_->Robot(yielder).shunt() != nullptr);
 }
 
 // Paused while it makes way, a robot resumes the leg it made way from (not the shunt, which has
@@ -840,16 +840,16 @@ TEST_F(JobManagerTest, ARobotPausedWhileMakingWayResumesItsLeg) {
   for (int k = 0; k < 300 && yielder.empty(); ++k) {
     Cycle(t += 0.1);
     for (const auto& [id, r] : manager_->robots()) {
-      if (r.shunt) yielder = id;
+      if (r.shunt() != nullptr) yielder = id;
     }
   }
   ASSERT_FALSE(yielder.empty()) << "nobody made way";
-  const Leg before = manager_->Robot(yielder).resume_leg;
+  const Leg before = manager_->Robot(yielder).back_off()->then.leg;
   EXPECT_NE(before, Leg::kBackOff);
   manager_->Pause(yielder, TimeAt(t));
   EXPECT_NO_THROW(manager_->Resume(yielder, TimeAt(t += 0.1)));
-  EXPECT_EQ(manager_->Robot(yielder).leg, before);
-  EXPECT_FALSE(manager_->Robot(yielder).shunt.has_value());
+  EXPECT_EQ(manager_->Robot(yielder).leg(), before);
+  EXPECT_FALSE(manager_->Robot(yielder).shunt() != nullptr);
 }
 
 TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle) {
@@ -865,8 +865,8 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
   ASSERT_EQ(manager_->reservations().Occupied("bed_1"), junctions);
   manager_->TakeEvents();
   for (int k = 0; k < 15; ++k) Cycle(t += 0.1, {"bed_1", "cart_1"});
-  ASSERT_EQ(manager_->Robot("bed_1").mode, RobotMode::kOffline);
-  ASSERT_EQ(manager_->Robot("cart_1").mode, RobotMode::kOffline);
+  ASSERT_EQ(manager_->Robot("bed_1").mode(), RobotMode::kOffline);
+  ASSERT_EQ(manager_->Robot("cart_1").mode(), RobotMode::kOffline);
   std::vector<std::string> alarms;
   for (const FleetEvent& e : manager_->TakeEvents()) {
     if (e.alarm) alarms.push_back(e.robot_id + ": " + Describe(e));
@@ -921,7 +921,7 @@ TEST_F(JobManagerTest, ARobotDeadInTheWayRaisesAnAlarmAndOnceRemovedIsNoObstacle
   // Staff brought it back to parking_01 and it reports again: in the fleet, where it reports.
   poses_["bed_1"] = map::DefaultFacility().FindPlace("parking_01")->pose;
   Cycle(t += 0.1, {"cart_1"});
-  EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot("bed_1").mode(), RobotMode::kIdle);
   EXPECT_FALSE(manager_->Robot("bed_1").removed);
   EXPECT_FALSE(manager_->Robot("bed_1").stranded_since.has_value());
   EXPECT_EQ(manager_->StandingAt(manager_->Robot("bed_1"))->name, "parking_01");
@@ -933,13 +933,13 @@ TEST_F(JobManagerTest, AnIdleRobotThatJoinsAwayFromItsHomeGoesHome) {
   poses_["bed_1"] = {30.0, 17.45, 0.0};
   double t = 0.0;
   Cycle(t);
-  EXPECT_EQ(manager_->Robot("bed_1").leg, Leg::kHome);
-  EXPECT_EQ(manager_->Robot("bed_1").destination, "parking_01");
-  EXPECT_EQ(manager_->Robot("bed_1").mode, RobotMode::kIdle);
-  EXPECT_EQ(manager_->Robot("bed_2").leg, Leg::kNone);
+  EXPECT_EQ(manager_->Robot("bed_1").leg(), Leg::kHome);
+  EXPECT_EQ(manager_->Robot("bed_1").destination(), "parking_01");
+  EXPECT_EQ(manager_->Robot("bed_1").mode(), RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot("bed_2").leg(), Leg::kNone);
   // Later reports do not send it again: a job takes it from wherever it is.
   Cycle(t += 0.1);
-  EXPECT_EQ(manager_->Robot("bed_2").leg, Leg::kNone);
+  EXPECT_EQ(manager_->Robot("bed_2").leg(), Leg::kNone);
 }
 
 // --- Go-to robots (`serve --goal`, the tour): the same lifecycle, without jobs ---------------
@@ -952,12 +952,12 @@ TEST_F(JobManagerTest, AGoToRobotDrivesToItsPlaceAndStaysThere) {
   double t = 0.0;
   Cycle(t);
   EXPECT_FALSE(manager_->Robot("bot").takes_jobs());
-  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kNone);  // not sent anywhere on its first report
+  EXPECT_EQ(manager_->Robot("bot").leg(), Leg::kNone);  // not sent anywhere on its first report
   manager_->GoTo("bot", "lift_a", TimeAt(t += 0.1));
-  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kGoTo);
-  EXPECT_EQ(manager_->Robot("bot").mode, RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot("bot").leg(), Leg::kGoTo);
+  EXPECT_EQ(manager_->Robot("bot").mode(), RobotMode::kWorking);
   EXPECT_EQ(manager_->Robot("bot").go_to, "lift_a");
-  EXPECT_EQ(manager_->Robot("bot").destination, "lift_a");
+  EXPECT_EQ(manager_->Robot("bot").destination(), "lift_a");
   // A material job goes to the job robot (cart_1), never to the go-to robot.
   manager_->Submit(Material("m-90", "clean_pickup_01", "bay_02"), TimeAt(t));
   Cycle(t += 0.1);
@@ -965,10 +965,10 @@ TEST_F(JobManagerTest, AGoToRobotDrivesToItsPlaceAndStaysThere) {
   manager_->TakeEvents();
   Arrive("bot", t);
   const ManagedRobot& bot = manager_->Robot("bot");
-  EXPECT_EQ(bot.leg, Leg::kNone);
-  EXPECT_EQ(bot.mode, RobotMode::kIdle);
+  EXPECT_EQ(bot.leg(), Leg::kNone);
+  EXPECT_EQ(bot.mode(), RobotMode::kIdle);
   EXPECT_FALSE(bot.go_to.has_value());
-  EXPECT_EQ(bot.destination, "lift_a");  // the place stays its own
+  EXPECT_EQ(bot.destination(), "lift_a");  // the place stays its own
   bool arrived = false;
   for (const FleetEvent& e : manager_->TakeEvents()) {
     const auto* at = std::get_if<event::Arrived>(&e.what);
@@ -976,8 +976,8 @@ TEST_F(JobManagerTest, AGoToRobotDrivesToItsPlaceAndStaysThere) {
   }
   EXPECT_TRUE(arrived);
   for (int k = 0; k < 20; ++k) Cycle(t += 0.1);
-  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kNone);
-  EXPECT_EQ(manager_->Robot("bot").destination, "lift_a");
+  EXPECT_EQ(manager_->Robot("bot").leg(), Leg::kNone);
+  EXPECT_EQ(manager_->Robot("bot").destination(), "lift_a");
   EXPECT_TRUE(manager_->Robot("bot").job_id.empty());
 }
 
@@ -1000,7 +1000,7 @@ TEST_F(JobManagerTest, GoToIsRefusedNamingTheUnknownRobotOrPlaceOrTheJobItDoes) 
   ASSERT_FALSE(bed.empty());
   const std::string doing = message(bed, "lift_b");
   EXPECT_NE(doing.find("job t-91"), std::string::npos) << doing;
-  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToPickup);  // its job goes on
+  EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kToPickup);  // its job goes on
   // Without a store: no job robots, and every request is refused, naming why.
   JobManager no_jobs(*facility_, *coordinator_, nullptr, StraightLine);
   EXPECT_THROW(no_jobs.AddRobot("bed_5", RobotModel::Bed(), "parking_01"), std::invalid_argument);
@@ -1025,20 +1025,20 @@ TEST_F(JobManagerTest, AGoToRobotOfflineOnItsWayGoesOnWhenBack) {
   Cycle(t);
   manager_->GoTo("bot", "lift_a", TimeAt(t += 0.1));
   for (int k = 0; k < 15; ++k) Cycle(t += 0.1, {"bot"});
-  EXPECT_EQ(manager_->Robot("bot").mode, RobotMode::kOffline);
+  EXPECT_EQ(manager_->Robot("bot").mode(), RobotMode::kOffline);
   EXPECT_EQ(manager_->Robot("bot").go_to, "lift_a");
-  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kNone);
+  EXPECT_EQ(manager_->Robot("bot").leg(), Leg::kNone);
   Cycle(t += 0.1);
-  EXPECT_EQ(manager_->Robot("bot").mode, RobotMode::kWorking);
-  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kGoTo);
-  EXPECT_EQ(manager_->Robot("bot").destination, "lift_a");
+  EXPECT_EQ(manager_->Robot("bot").mode(), RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot("bot").leg(), Leg::kGoTo);
+  EXPECT_EQ(manager_->Robot("bot").destination(), "lift_a");
   // Sent while paused: it goes once resumed.
   manager_->Pause("bot", TimeAt(t += 0.1));
   manager_->GoTo("bot", "lift_b", TimeAt(t += 0.1));
-  EXPECT_EQ(manager_->Robot("bot").mode, RobotMode::kPaused);
+  EXPECT_EQ(manager_->Robot("bot").mode(), RobotMode::kPaused);
   manager_->Resume("bot", TimeAt(t += 0.1));
-  EXPECT_EQ(manager_->Robot("bot").leg, Leg::kGoTo);
-  EXPECT_EQ(manager_->Robot("bot").destination, "lift_b");
+  EXPECT_EQ(manager_->Robot("bot").leg(), Leg::kGoTo);
+  EXPECT_EQ(manager_->Robot("bot").destination(), "lift_b");
 }
 
 // Two go-to robots face to face are a deadlock like two job robots: the lifecycle's deadlock
@@ -1064,8 +1064,8 @@ TEST_F(JobManagerTest, TwoGoToRobotsFaceToFaceOneMakesWay) {
   }
   ASSERT_FALSE(yielder.empty()) << "nobody made way";
   EXPECT_TRUE(yielder == "bot_bed" || yielder == "bot_cart") << yielder;
-  EXPECT_EQ(manager_->Robot(yielder).leg, Leg::kBackOff);
-  EXPECT_EQ(manager_->Robot(yielder).resume_leg, Leg::kGoTo);
+  EXPECT_EQ(manager_->Robot(yielder).leg(), Leg::kBackOff);
+  EXPECT_EQ(manager_->Robot(yielder).back_off()->then.leg, Leg::kGoTo);
   EXPECT_TRUE(manager_->Robot(yielder).go_to.has_value());
 }
 
@@ -1080,11 +1080,11 @@ TEST_F(JobManagerTest, AnIdleGoToRobotInTheWayMakesWayAndGoesBackToItsPlace) {
   UseFreeMainCorridor();
   IdleInTheWayParks(/*go_to_first=*/true);
   const ManagedRobot& bot = manager_->Robot("bot");
-  ASSERT_EQ(bot.leg, Leg::kBackOff);  // the two-way corridor has room to pull over
-  EXPECT_EQ(bot.resume_leg, Leg::kGoTo);
-  EXPECT_EQ(bot.resume_destination, "lift_a");
+  ASSERT_EQ(bot.leg(), Leg::kBackOff);  // the two-way corridor has room to pull over
+  EXPECT_EQ(bot.back_off()->then.leg, Leg::kGoTo);
+  EXPECT_EQ(bot.back_off()->then.place, "lift_a");
   EXPECT_EQ(bot.go_to, "lift_a");
-  EXPECT_EQ(bot.mode, RobotMode::kWorking);
+  EXPECT_EQ(bot.mode(), RobotMode::kWorking);
 }
 
 // Held until Recover (the server waits for the robots of the stored jobs), a robot that takes
@@ -1110,16 +1110,16 @@ TEST_F(JobManagerTest, HeldUntilRecoverARobotAtItsPickupIsNotSentHome) {
   poses_[other] = {30.0, 17.45, 0.0};  // joins in the main corridor, away from its home
   for (int k = 0; k < 5; ++k) Cycle(t += 0.1);
   EXPECT_TRUE(manager_->jobs_held());
-  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kNone);
-  EXPECT_EQ(manager_->Robot(other).leg, Leg::kNone);
+  EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kNone);
+  EXPECT_EQ(manager_->Robot(other).leg(), Leg::kNone);
   EXPECT_FALSE(coordinator_->Robot(bed)->goal.has_value());
   EXPECT_EQ(manager_->Recover(TimeAt(t += 0.1)), 1);
   EXPECT_FALSE(manager_->jobs_held());
-  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kAtPickup);
+  EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kAtPickup);
   EXPECT_FALSE(coordinator_->Robot(bed)->goal.has_value()) << "the bed drives away from its pickup";
-  EXPECT_EQ(manager_->Robot(other).leg, Leg::kHome);
+  EXPECT_EQ(manager_->Robot(other).leg(), Leg::kHome);
   manager_->Confirm("t-93", kNurse, TimeAt(t += 1.0));
-  EXPECT_EQ(manager_->Robot(bed).leg, Leg::kToDropoff);
+  EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kToDropoff);
 }
 
 }  // namespace

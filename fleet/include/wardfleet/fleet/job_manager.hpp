@@ -171,18 +171,16 @@ struct ManagedRobot {
   /// Its parking place; empty for a robot that takes no jobs (JobManager::AddGoToRobot), which
   /// has none and stays where it was last sent.
   std::string home;
-  RobotMode mode = RobotMode::kIdle;
-  Leg leg = Leg::kNone;
-  std::string job_id;       ///< the job it does (or whose load it returns); empty when none
-  std::string destination;  ///< the place it drives to or waits at; empty when none
+  /// Its mode and its task (task.hpp): each one explicit state. Read them through mode(),
+  /// leg(), destination(), pending(); they change only by JobManager's transitions.
+  Mode state = mode::Idle{};
+  Task task = task::Standing{};
+  std::string job_id;  ///< the job it does (or whose load it returns); empty when none
   /// The place JobManager::GoTo sent it to, until it arrives there: kept while it is offline,
   /// in error or paused, and sent again when it is back.
   std::optional<std::string> go_to;
   controller::Pose2 pose;
   double state_of_charge = 1.0;
-  /// The destination is taken (another robot's destination, or a place another robot stands
-  /// at): the robot holds still and is sent as soon as it is free.
-  bool pending = false;
   /// It asked for the next chain of narrow sections on its route and has not been granted it: it
   /// waits before the chain's entry (or where it stands), holding no section.
   bool section_wait = false;
@@ -210,31 +208,13 @@ struct ManagedRobot {
   /// larger count is a route the coordinator planned on its own (the robot strayed, or a failed
   /// plan came through on a retry).
   int routes_seen = 0;
-  /// A back-off by a straight move (a shunt: ahead or back along its own axis, no turn) rather
-  /// than to a place: where it ends, the robot it makes way for, where that robot stood when it
-  /// began, and until when it waits at its end (-1: not there yet).
-  std::optional<controller::Pose2> shunt;
   /// The robot it last yielded to (made way or backed off for) and where it stood then.
   std::string yield_for;
   controller::Pose2 yield_pose;
   /// The robot it last let go first through a chain it held (stuck behind that robot, which
   /// waited for the chain); cleared with a new leg. That robot does not hand the chain back.
   std::string let_first;
-  std::string shunt_for;
-  controller::Pose2 shunt_other_pose;
-  /// Until when it waits at a shunt's end; none until it is there.
-  std::optional<Time> shunt_until;
-  /// Where a pause or a back-off returns to.
-  RobotMode resume_mode = RobotMode::kIdle;
-  Leg resume_leg = Leg::kNone;
-  std::string resume_destination;
-  /// A back-off's: whether it was waiting for resume_destination when it began (if not, the
-  /// place stays its own meanwhile).
-  bool resume_pending = false;
-  bool paused_by_emergency = false;
-  bool comfort = false;  ///< driving with the comfort limits (a patient aboard)
-  /// Sent to the place it stands at: it arrives in the next Update, with no route.
-  bool there_already = false;
+  bool comfort = false;             ///< driving with the comfort limits (a patient aboard)
   std::optional<Time> last_report;  ///< none: it never reported
   /// Since when it has stood offline or in error in the others' way (anywhere but a parking place
   /// or a charger): staff were alarmed to move it off the floor. None: not so.
@@ -254,17 +234,43 @@ struct ManagedRobot {
   double working_time = 0.0;
   std::optional<Time> working_since;
 
+  RobotMode mode() const { return static_cast<RobotMode>(state.index()); }
+  Leg leg() const { return LegOf(task); }
+  /// The place it drives to, waits at or keeps; empty when none (a straight move).
+  const std::string& destination() const { return PlaceOf(task); }
+  /// Its destination is taken (another robot's destination, or a place another robot stands
+  /// at): it holds still and is sent again as soon as it is free.
+  bool pending() const { return WaitingFor(task); }
+  /// Sent to the place it stands at: it arrives in the next Update, with no route.
+  bool there_already() const {
+    const auto* g = std::get_if<task::Going>(&task);
+    return g != nullptr && g->there;
+  }
+  /// Its back-off, if it is backing off.
+  const task::BackingOff* back_off() const { return std::get_if<task::BackingOff>(&task); }
+  task::BackingOff* back_off() { return std::get_if<task::BackingOff>(&task); }
+  /// Its back-off's straight move, if it is on one.
+  const StraightMove* shunt() const {
+    const task::BackingOff* b = back_off();
+    return b != nullptr && b->move ? &*b->move : nullptr;
+  }
+  const mode::Paused* paused() const { return std::get_if<mode::Paused>(&state); }
+
   /// It takes jobs (it has a home); a robot added by AddGoToRobot does not.
   bool takes_jobs() const { return !home.empty(); }
   /// On the floor: every robot but one staff have removed (JobManager::Removed) stands or drives
   /// where its pose says, and the others keep clear of it (JobManager::OthersOnFloor).
   bool on_floor() const { return !removed; }
   /// Offline or in error: it does not drive, has no job and asks for no section.
-  bool out_of_service() const { return mode == RobotMode::kOffline || mode == RobotMode::kError; }
+  bool out_of_service() const {
+    return std::holds_alternative<mode::Offline>(state) ||
+           std::holds_alternative<mode::Error>(state);
+  }
   /// It takes no place from the others (StandingAt, PlaceTakenBy): removed from the floor, or
   /// offline with no leg (its pose is its last report).
   bool takes_no_place() const {
-    return removed || (mode == RobotMode::kOffline && leg == Leg::kNone);
+    return removed || (std::holds_alternative<mode::Offline>(state) &&
+                       std::holds_alternative<task::Standing>(task));
   }
 };
 
@@ -370,7 +376,11 @@ class JobManager {
  private:
   Job& Apply(const std::string& job_id, JobState to, double now, const std::string& cause,
              const Actor& actor, const std::string& robot_id = {});
-  void SendRobot(ManagedRobot& r, Leg leg, const std::string& place, double now);
+  /// The transition to a new leg: the robot's task becomes `leg` to `place` (Going; a back-off
+  /// keeps the errand it goes back to, or takes the current one), and it is sent, or waits for
+  /// the place when another robot takes it, or arrives next when it is there already. `place` by
+  /// value: it may be the robot's own destination.
+  void SendRobot(ManagedRobot& r, Leg leg, std::string place, double now);
   void Free(ManagedRobot& r, double now);
   void TakeBack(ManagedRobot& r, const std::string& why, double now);
   /// A robot just gone offline or into error: when it stands in the others' way (not at a parking
@@ -380,6 +390,7 @@ class JobManager {
   /// (no stranded_since), on the floor again unless `on_floor` is false (it still reports a fault),
   /// idle and sent home.
   void BackInTheFleet(ManagedRobot& r, bool on_floor, double now);
+  /// The transition to another mode (the mode's state without data; Pause fills its own).
   void SetMode(ManagedRobot& r, RobotMode mode, double now);
   void OnArrival(ManagedRobot& r, double now);
   void AllocateJobs(double now);

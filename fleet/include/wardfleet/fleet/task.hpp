@@ -1,5 +1,20 @@
 #pragma once
-// A robot's task as the lifecycle tracks it (JobManager): its mode and, within it, its leg.
+// A robot's state as the lifecycle tracks it (JobManager, docs/lifecycle.md "States"), in two
+// explicit parts, each a std::variant of state structs that hold only what that state needs:
+// - its mode (Mode): what the fleet sees it doing (idle, working, charging) or why it does
+//   nothing (paused, in error, offline); a pause holds what it resumes;
+// - its task (Task): where it stands, goes or waits, on which leg; a back-off holds the move or
+//   the refuge and the errand it goes back to.
+// The transitions are JobManager's, named after what happens (SendRobot, OnArrival, Pause,
+// Resume, TakeBack, BackOffTo, MoveStraight, ...), each with its test in
+// tests/fleet/job_manager_test.cpp.
+
+#include <optional>
+#include <string>
+#include <variant>
+
+#include "wardfleet/controller/geometry.hpp"
+#include "wardfleet/fleet/time.hpp"
 
 namespace wardfleet::fleet {
 
@@ -36,5 +51,83 @@ const char* ToString(Leg leg);
 
 /// Whether a robot on this leg drives (to a place or on a back-off) rather than stands or waits.
 bool Driving(Leg leg);
+
+/// A leg and its place: what a back-off or a pause goes back to.
+struct Errand {
+  Leg leg = Leg::kNone;
+  std::string place;
+  /// It was waiting for the place (taken by another robot) when it left it for the back-off; if
+  /// not, the place stays its own meanwhile (JobManager::PlaceTakenBy).
+  bool waiting = false;
+};
+
+/// A straight move along or across the robot's axis, no turn: off another robot's way (a shunt)
+/// or out of a squeeze (a back-out).
+struct StraightMove {
+  controller::Pose2 end;
+  std::string made_way_for;      ///< the robot it makes way for; empty: a back-out
+  controller::Pose2 other_pose;  ///< where that robot stood when the move began
+  /// At its end, it waits for that robot to move on until then; none until it is there.
+  std::optional<Time> wait_until;
+};
+
+/// The task's states.
+namespace task {
+/// Standing where it is (Leg::kNone). `at`: the place it keeps (its home, a go-to's place, where
+/// it stayed out of the way); empty when none.
+struct Standing {
+  std::string at;
+};
+/// Driving to `place` on `leg` (kHome, kToPickup, kToDropoff, kReturnLoad, kToCharger, kGoTo).
+struct Going {
+  Leg leg = Leg::kHome;
+  std::string place;
+  /// The place is taken by another robot: it holds still until it is free (then sent again).
+  bool waiting = false;
+  /// It stands at the place already: it arrives in the next Update, with no route.
+  bool there = false;
+};
+/// At `place` on `leg` (kAtPickup, kAtDropoff, kAtReturn: waiting for staff; kCharge: charging).
+struct Staying {
+  Leg leg = Leg::kAtPickup;
+  std::string place;
+};
+/// Off another robot's way (Leg::kBackOff): to the refuge `refuge`, or by the straight move
+/// `move` (refuge empty); then `then` again.
+struct BackingOff {
+  std::string refuge;
+  bool waiting = false;  ///< the refuge is taken: it holds still until it is free
+  std::optional<StraightMove> move;
+  Errand then;
+};
+}  // namespace task
+using Task = std::variant<task::Standing, task::Going, task::Staying, task::BackingOff>;
+
+/// The mode's states, in RobotMode's order (Mode::index() is the RobotMode).
+namespace mode {
+struct Idle {};
+struct Working {};
+struct Charging {};
+/// Held still by staff or an emergency stop. `was`: the mode it resumes; `resume`: the errand it
+/// resumes (none: the back-off's `then`, whose move the pause ended).
+struct Paused {
+  RobotMode was = RobotMode::kIdle;
+  std::optional<Errand> resume;
+  bool by_emergency = false;
+};
+struct Error {};
+struct Offline {};
+}  // namespace mode
+using Mode = std::variant<mode::Idle, mode::Working, mode::Charging, mode::Paused, mode::Error,
+                          mode::Offline>;
+
+/// The mode state of `mode` (its data empty).
+Mode ModeOf(RobotMode mode);
+/// The leg a task is on: kNone standing, kBackOff backing off, else its own.
+Leg LegOf(const Task& task);
+/// The place a task goes to, waits at or keeps (a straight move's: none).
+const std::string& PlaceOf(const Task& task);
+/// Whether the task waits for its place, taken by another robot.
+bool WaitingFor(const Task& task);
 
 }  // namespace wardfleet::fleet
