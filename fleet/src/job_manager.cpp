@@ -881,12 +881,22 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
                r.state_of_charge < s_.charge_threshold && !(jobs_held_ && r.takes_jobs())) {
       const map::Place* home = facility_.FindPlace(r.home);
       if (home != nullptr && home->kind == map::PlaceKind::kCharger) {
-        // Its home is a charger: it charges there.
-        if (std::holds_alternative<task::Standing>(r.task)) {
-          r.task = task::Staying{Leg::kCharge, r.destination()};
+        // Its home is a charger: it charges there. Standing at it, at once; on its way to it, when
+        // it arrives (it goes on as to a charger: before, it arrived "parked" in mode charging
+        // and stood there for good, charging never, given no job again: 30 jobs, seed 5, cart_2
+        // at 3065 s). Anywhere else (its home taken, or standing elsewhere), at a free charger.
+        auto* going = std::get_if<task::Going>(&r.task);
+        if (std::holds_alternative<task::Standing>(r.task) &&
+            Distance(r.pose, home->pose) < s_.standing_at) {
+          r.task = task::Staying{Leg::kCharge, home->name};
+          SetMode(r, RobotMode::kCharging, now);
+          continue;
         }
-        SetMode(r, RobotMode::kCharging, now);
-        continue;
+        if (going != nullptr && going->leg == Leg::kHome && going->place == home->name) {
+          going->leg = Leg::kToCharger;
+          SetMode(r, RobotMode::kCharging, now);
+          continue;
+        }
       }
       if (const std::optional<std::string> charger = FreeCharger(r)) {
         SetMode(r, RobotMode::kCharging, now);

@@ -92,7 +92,7 @@ class JobManagerTest : public ::testing::Test {
     std::vector<RobotObservation> observations;
     for (const auto& [id, pose] : poses_) {
       if (std::find(silent.begin(), silent.end(), id) != silent.end()) continue;
-      reports.push_back({id, pose, 0.0, soc_.count(id) ? soc_[id] : 1.0, false});
+      reports.push_back({id, pose, 0.0, soc_.count(id) ? soc_[id] : 1.0, faulty_.count(id) > 0});
       controller::State x;
       x << pose.x, pose.y, pose.heading, 0.0, 0.0;
       // The steering angles are inputs of the model (u = (a_f, a_r, delta_f, delta_r)): they
@@ -249,6 +249,7 @@ class JobManagerTest : public ::testing::Test {
   std::map<std::string, Pose2> poses_;
   std::map<std::string, controller::Input> inputs_;  // each robot's last command
   std::map<std::string, double> soc_;
+  std::set<std::string> faulty_;  // robots that report a fault
 };
 map::WorldMap* JobManagerTest::world_ = nullptr;
 
@@ -1120,6 +1121,186 @@ TEST_F(JobManagerTest, HeldUntilRecoverARobotAtItsPickupIsNotSentHome) {
   EXPECT_EQ(manager_->Robot(other).leg(), Leg::kHome);
   manager_->Confirm("t-93", kNurse, TimeAt(t += 1.0));
   EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kToDropoff);
+}
+
+// --- The transitions of a robot's state (fleet/task.hpp; docs/lifecycle.md, "States") ----------
+
+TEST_F(JobManagerTest, ARobotLowOnBatteryOnItsWayToItsHomeChargerChargesThere) {
+  manager_->AddRobot("cart_2", RobotModel::Cart(), "charger_02");
+  poses_["cart_2"] = map::DefaultFacility().FindPlace("charger_03")->pose;  // away from home
+  double t = 0.0;
+  Cycle(t);
+  ASSERT_EQ(manager_->Robot("cart_2").leg(), Leg::kHome);
+  ASSERT_EQ(manager_->Robot("cart_2").destination(), "charger_02");
+  soc_["cart_2"] = 0.2;  // below the charge threshold on the way
+  Cycle(t += 0.1);
+  // It goes on to its home charger as to a charger: before, it arrived "parked" in mode charging
+  // and stood there for good, never charging and never given a job (30 jobs, seed 7).
+  EXPECT_EQ(manager_->Robot("cart_2").mode(), RobotMode::kCharging);
+  EXPECT_EQ(manager_->Robot("cart_2").leg(), Leg::kToCharger);
+  EXPECT_EQ(manager_->Robot("cart_2").destination(), "charger_02");
+  Arrive("cart_2", t);
+  EXPECT_EQ(manager_->Robot("cart_2").leg(), Leg::kCharge);
+  soc_["cart_2"] = 0.95;
+  Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot("cart_2").mode(), RobotMode::kIdle);
+  EXPECT_EQ(manager_->Robot("cart_2").leg(), Leg::kNone);  // at home already
+  // Standing at its home charger when it runs low: it charges there at once.
+  soc_["cart_2"] = 0.2;
+  Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot("cart_2").mode(), RobotMode::kCharging);
+  EXPECT_EQ(manager_->Robot("cart_2").leg(), Leg::kCharge);
+}
+
+TEST_F(JobManagerTest, ARobotSentWhereItStandsArrivesInTheNextUpdate) {
+  // cart_1 stands at the pickup of the job it is given: no route, it arrives in the next Update.
+  poses_["cart_1"] = map::DefaultFacility().FindPlace("clean_pickup_01")->pose;
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Material("m-1", "clean_pickup_01", "bay_02"), TimeAt(t));
+  Cycle(t += 0.1);
+  ASSERT_EQ(JobOf("m-1").robot_id, "cart_1");
+  EXPECT_EQ(manager_->Robot("cart_1").leg(), Leg::kToPickup);
+  EXPECT_TRUE(manager_->Robot("cart_1").there_already());
+  Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot("cart_1").leg(), Leg::kAtPickup);
+  EXPECT_FALSE(manager_->Robot("cart_1").there_already());
+  EXPECT_EQ(JobOf("m-1").state, JobState::kAtPickup);
+}
+
+TEST_F(JobManagerTest, ARobotWhoseHomeIsTakenParksAtTheNearestFreePlace) {
+  // bed_2 stands at bed_1's home; bed_1 joins away from its home and is sent home.
+  poses_["bed_2"] = map::DefaultFacility().FindPlace("parking_01")->pose;
+  poses_["bed_1"] = map::DefaultFacility().FindPlace("bay_05")->pose;
+  double t = 0.0;
+  Cycle(t, {"bed_1"});
+  manager_->TakeEvents();
+  Cycle(t += 0.1);
+  const ManagedRobot& bed = manager_->Robot("bed_1");
+  EXPECT_EQ(bed.leg(), Leg::kHome);
+  EXPECT_NE(bed.destination(), "parking_01");
+  const map::Place* park = map::DefaultFacility().FindPlace(bed.destination());
+  ASSERT_NE(park, nullptr);
+  EXPECT_TRUE(park->kind == map::PlaceKind::kParking || park->kind == map::PlaceKind::kCharger);
+  EXPECT_FALSE(bed.pending());
+  bool said = false;
+  for (const FleetEvent& e : manager_->TakeEvents()) {
+    if (const auto* h = std::get_if<event::HomeTaken>(&e.what)) {
+      said = e.robot_id == "bed_1" && h->home == "parking_01" && h->other == "bed_2" &&
+             h->parks_at == bed.destination();
+    }
+  }
+  EXPECT_TRUE(said);
+}
+
+TEST_F(JobManagerTest, AGoToSentWhilePausedIsWhereItGoesWhenResumed) {
+  manager_->AddGoToRobot("bot", RobotModel::Cart());
+  poses_["bot"] = map::DefaultFacility().FindPlace("charger_02")->pose;
+  double t = 0.0;
+  Cycle(t);
+  manager_->Pause("bot", TimeAt(t));
+  ASSERT_NE(manager_->Robot("bot").paused(), nullptr);
+  EXPECT_EQ(manager_->Robot("bot").paused()->was, RobotMode::kIdle);
+  manager_->GoTo("bot", "lift_a", TimeAt(t += 0.1));
+  // Paused, it stays: the order waits in its pause.
+  EXPECT_EQ(manager_->Robot("bot").mode(), RobotMode::kPaused);
+  EXPECT_EQ(manager_->Robot("bot").leg(), Leg::kNone);
+  ASSERT_TRUE(manager_->Robot("bot").paused()->resume.has_value());
+  EXPECT_EQ(manager_->Robot("bot").paused()->resume->leg, Leg::kGoTo);
+  manager_->Resume("bot", TimeAt(t += 0.1));
+  EXPECT_EQ(manager_->Robot("bot").mode(), RobotMode::kWorking);
+  EXPECT_EQ(manager_->Robot("bot").leg(), Leg::kGoTo);
+  EXPECT_EQ(manager_->Robot("bot").destination(), "lift_a");
+}
+
+TEST_F(JobManagerTest, ARobotThatReportsAFaultIsInErrorUntilItClears) {
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Material("m-2", "clean_pickup_01", "bay_02"), TimeAt(t));
+  Cycle(t += 0.1);
+  ASSERT_EQ(JobOf("m-2").robot_id, "cart_1");
+  faulty_.insert("cart_1");
+  Cycle(t += 0.1);
+  // In error: held, its job (nothing aboard yet) back in the queue, and no task.
+  EXPECT_EQ(manager_->Robot("cart_1").mode(), RobotMode::kError);
+  EXPECT_TRUE(manager_->Robot("cart_1").out_of_service());
+  EXPECT_EQ(manager_->Robot("cart_1").leg(), Leg::kNone);
+  EXPECT_TRUE(manager_->Robot("cart_1").job_id.empty());
+  EXPECT_EQ(JobOf("m-2").state, JobState::kQueued);
+  faulty_.clear();
+  Cycle(t += 0.1);
+  // Cleared: back in the fleet, idle, and given the job again.
+  EXPECT_EQ(manager_->Robot("cart_1").mode(), RobotMode::kWorking);
+  EXPECT_EQ(JobOf("m-2").robot_id, "cart_1");
+}
+
+TEST_F(JobManagerTest, ARobotBackingOffToARefugeGoesBackToItsLegWhenThere) {
+  UseFreeMainCorridor();
+  // No straight move fits (every length is longer than the corridor is wide or long): the robot
+  // that yields backs off to a refuge instead.
+  JobManagerSettings settings;
+  settings.deadlock.shunt_lengths = {30.0};
+  settings.deadlock.sidestep_lengths = {30.0};
+  Open(settings);
+  double t = 0.0;
+  const std::string bed = FaceOff("42", t);
+  ASSERT_FALSE(bed.empty());
+  manager_->TakeEvents();
+  std::string yielder, refuge;
+  for (int k = 0; k < 300 && yielder.empty(); ++k) {
+    Cycle(t += 0.1);
+    for (const FleetEvent& e : manager_->TakeEvents()) {
+      if (const auto* b = std::get_if<event::BacksOffTo>(&e.what)) {
+        yielder = e.robot_id;
+        refuge = b->place;
+      }
+    }
+  }
+  ASSERT_FALSE(yielder.empty()) << "nobody backed off";
+  const ManagedRobot& y = manager_->Robot(yielder);
+  ASSERT_NE(y.back_off(), nullptr);
+  EXPECT_EQ(y.back_off()->refuge, refuge);
+  EXPECT_FALSE(y.back_off()->move.has_value());
+  EXPECT_EQ(y.destination(), refuge);
+  const Errand then = y.back_off()->then;
+  EXPECT_EQ(then.leg, Leg::kToPickup);
+  EXPECT_EQ(then.place, yielder == bed ? "bay_08" : "clean_pickup_01");
+  // The place it goes back to stays its own meanwhile.
+  EXPECT_EQ(manager_->Robot(yielder == bed ? "cart_1" : bed).destination(),
+            yielder == bed ? "clean_pickup_01" : "bay_08");
+  // There: where the coordinator sends it (its goal pose at the refuge).
+  const std::optional<RobotView> view = coordinator_->Robot(yielder);
+  ASSERT_TRUE(view && view->goal);
+  poses_[yielder] = *view->goal;
+  // (The coordinator first has it turn towards its route, which the test's robots, standing
+  // where they are put, never do: it calls it arrived after some seconds.)
+  inputs_.erase(yielder);
+  for (int k = 0; k < 300 && manager_->Robot(yielder).back_off() != nullptr; ++k) Cycle(t += 0.1);
+  EXPECT_EQ(manager_->Robot(yielder).leg(), Leg::kToPickup);
+  EXPECT_EQ(manager_->Robot(yielder).destination(), then.place);
+  EXPECT_EQ(manager_->Robot(yielder).back_off(), nullptr);
+}
+
+TEST_F(JobManagerTest, AJoblessRobotStuckAtAParkingPlaceStaysThereOutOfTheWay) {
+  // cart_1 joins at charger_01, is sent home to parking_03 and does not move (the test's robots
+  // stand where they are put): stuck there, at a charger with no job, it stays.
+  poses_["cart_1"] = map::DefaultFacility().FindPlace("charger_01")->pose;
+  double t = 0.0;
+  Cycle(t);
+  ASSERT_EQ(manager_->Robot("cart_1").leg(), Leg::kHome);
+  manager_->TakeEvents();
+  bool stayed = false;
+  for (int k = 0; k < 300 && !stayed; ++k) {
+    Cycle(t += 0.1);
+    for (const FleetEvent& e : manager_->TakeEvents()) {
+      const auto* s = std::get_if<event::StaysOutOfTheWay>(&e.what);
+      stayed = stayed || (e.robot_id == "cart_1" && s != nullptr && s->place == "charger_01");
+    }
+  }
+  ASSERT_TRUE(stayed);
+  EXPECT_EQ(manager_->Robot("cart_1").leg(), Leg::kNone);
+  EXPECT_EQ(manager_->Robot("cart_1").destination(), "charger_01");
+  EXPECT_EQ(manager_->Robot("cart_1").mode(), RobotMode::kIdle);
 }
 
 }  // namespace
