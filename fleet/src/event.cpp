@@ -5,6 +5,7 @@
 #include <string>
 #include <type_traits>
 
+#include "overloaded.hpp"
 #include "wardfleet/controller/checks.hpp"
 
 namespace wardfleet::fleet {
@@ -12,13 +13,6 @@ namespace wardfleet::fleet {
 namespace {
 
 using controller::FormatFixed;
-
-template <class... Fs>
-struct Overloaded : Fs... {
-  using Fs::operator()...;
-};
-template <class... Fs>
-Overloaded(Fs...) -> Overloaded<Fs...>;
 
 std::string At(const controller::Pose2& p) {
   return "(" + FormatFixed(p.x, 1) + ", " + FormatFixed(p.y, 1) + ")";

@@ -6,18 +6,9 @@
 #include <stdexcept>
 #include <utility>
 
+#include "overloaded.hpp"
+
 namespace wardfleet::fleet {
-
-namespace {
-
-template <class... F>
-struct Overloaded : F... {
-  using F::operator()...;
-};
-template <class... F>
-Overloaded(F...) -> Overloaded<F...>;
-
-}  // namespace
 
 void FleetSettings::Validate() const {
   coordinator.Validate();
