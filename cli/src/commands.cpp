@@ -14,6 +14,7 @@
 #include "serve_config.hpp"
 #include "sim_command.hpp"
 #include "simulate_command.hpp"
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/figures/figures.hpp"
 #include "wardfleet/figures/ward_picture.hpp"
 #include "wardfleet/fleet/job_store.hpp"
@@ -94,7 +95,7 @@ void PrintTableRow(const runs::RunSummary& s) {
 }
 
 void PrintFleetTable(const runs::FleetRunSummary& s) {
-  auto clearance = [](double v) { return FormatFinite(v, "%.3f"); };
+  auto clearance = [](double v) { return controller::FormatFixedOrDash(v, 3); };
   std::printf("%-14s %-5s %-8s %8s %7s %9s %8s %8s %8s %9s %7s\n", "robot", "kind", "route",
               "route_m", "reached", "time_s", "clr_rob", "clr_ppl", "clr_wall", "fallbacks",
               "replans");

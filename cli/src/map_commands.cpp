@@ -460,11 +460,4 @@ int MapRender(const RenderOptions& options) {
   return 0;
 }
 
-std::string FormatFinite(double v, const char* format) {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
-
 }  // namespace wardfleet::cli

@@ -39,8 +39,4 @@ struct RenderOptions {
 /// `wardfleet map render`: a PNG of the floor, optionally with a planned route.
 int MapRender(const RenderOptions& options);
 
-/// v printed with `format` (a printf format for one double), or "-" when v is not finite (a
-/// clearance with nothing to measure).
-std::string FormatFinite(double v, const char* format);
-
 }  // namespace wardfleet::cli

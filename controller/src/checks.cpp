@@ -65,4 +65,9 @@ std::string FormatFixed(double value, int decimals) {
   return buffer;
 }
 
+std::string FormatFixedOrDash(double value, int decimals, std::string_view unit) {
+  if (!std::isfinite(value)) return "-";
+  return FormatFixed(value, decimals) + std::string(unit);
+}
+
 }  // namespace wardfleet::controller

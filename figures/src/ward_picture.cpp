@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/robot_catalogue.hpp"
 #include "wardfleet/figures/plot.hpp"
 #include "wardfleet/map/facility.hpp"
@@ -707,18 +708,6 @@ void WardPicture::DrawLabels(const std::vector<std::string>& emphasised) {
 }
 void WardPicture::Save(const std::string& path) { impl_->Save(path); }
 
-namespace {
-
-// A clearance in metres for a title, or "-" when there was nothing to measure.
-std::string Metres(double v) {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.2f m", v);
-  return buf;
-}
-
-}  // namespace
-
 void WriteFleetFigure(const runs::FleetRunResult& run, const std::string& path) {
   const runs::Scenario& sc = run.scenario;
   const map::Facility facility =
@@ -765,8 +754,10 @@ void WriteFleetFigure(const runs::FleetRunResult& run, const std::string& path) 
                 "%d of %d arrived in %.1f s, %d collisions, least clearance robots %s, people %s, "
                 "walls %s; footprints every %.0f s (thick: at the end), people and objects grey",
                 s.goals_reached, s.goals_total, s.time, s.collisions,
-                Metres(s.min_clearance_robots).c_str(), Metres(s.min_clearance_people).c_str(),
-                Metres(s.min_clearance_walls).c_str(), kTrackFootprintEvery);
+                controller::FormatFixedOrDash(s.min_clearance_robots, 2, " m").c_str(),
+                controller::FormatFixedOrDash(s.min_clearance_people, 2, " m").c_str(),
+                controller::FormatFixedOrDash(s.min_clearance_walls, 2, " m").c_str(),
+                kTrackFootprintEvery);
   picture.SetTitles("fleet scenario " + sc.name + " on " + facility.name, axes_title);
   picture.DrawLabels({});
   picture.Save(path);

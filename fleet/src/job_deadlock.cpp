@@ -144,12 +144,9 @@ void JobManager::Shunt(ManagedRobot& r, const ManagedRobot& other, const control
 void JobManager::MoveStraight(ManagedRobot& r, const controller::Pose2& to,
                               const std::string& for_id, const controller::Pose2& for_pose,
                               double now) {
-  // A back-off already goes back to what it was doing before it; else to what it does now.
-  const task::BackingOff* b = r.back_off();
-  Errand then = b != nullptr ? b->then : Errand{r.leg(), r.destination(), r.pending()};
   // for_id empty: nobody to wait for at its end, it resumes at once.
   r.task = task::BackingOff{"", false, StraightMove{to, for_id, for_pose, std::nullopt},
-                            std::move(then)};
+                            r.errand_after_back_off()};
   r.progress_pose = r.pose;
   r.progress_time = TimeAt(now);
   const controller::Pose2 from = r.pose;

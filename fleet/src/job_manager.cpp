@@ -201,17 +201,9 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, std::string place, double n
   const bool was_waiting = r.pending();
   // The new task, not yet waiting: a leg to a place ends any straight move; a back-off goes back
   // to what it was doing before it (a back-off already), else to what it is doing now.
-  if (leg == Leg::kBackOff) {
-    const task::BackingOff* b = r.back_off();
-    Errand then = b != nullptr ? b->then : Errand{r.leg(), r.destination(), r.pending()};
-    r.task = task::BackingOff{place, false, std::nullopt, std::move(then)};
-  } else if (leg == Leg::kNone) {
-    r.task = task::Standing{place};
-  } else if (!Driving(leg)) {
-    r.task = task::Staying{leg, place};
-  } else {
-    r.task = task::Going{leg, place};
-  }
+  r.task = leg == Leg::kBackOff
+               ? Task{task::BackingOff{place, false, std::nullopt, r.errand_after_back_off()}}
+               : TaskOn(leg, place);
   r.progress_pose = r.pose;
   r.progress_time = TimeAt(now);
   // A destination another robot is going to or standing at waits (a bay holds one bed; a bed
@@ -621,17 +613,12 @@ void JobManager::Resume(const std::string& robot_id, Time at) {
   const mode::Paused* paused = r.paused();
   if (paused == nullptr) return;
   // What it goes back to: the errand it was on, or its back-off's.
-  const task::BackingOff* b = r.back_off();
-  const Errand resume = paused->resume ? *paused->resume
-                        : b != nullptr ? b->then
-                                       : Errand{r.leg(), r.destination()};
+  const Errand resume = paused->resume ? *paused->resume : r.errand_after_back_off();
   SetMode(r, paused->was, now);
   if (Driving(resume.leg)) {
     SendRobot(r, resume.leg, resume.place, now);
-  } else if (resume.leg == Leg::kNone) {
-    r.task = task::Standing{resume.place};
   } else {
-    r.task = task::Staying{resume.leg, resume.place};
+    r.task = TaskOn(resume.leg, resume.place);
   }
   allocation_due_ = true;
 }

@@ -88,6 +88,12 @@ const std::string& PlaceOf(const Task& t) {
   return std::get<task::BackingOff>(t).refuge;
 }
 
+Task TaskOn(Leg leg, std::string place) {
+  if (leg == Leg::kNone) return task::Standing{std::move(place)};
+  if (!Driving(leg)) return task::Staying{leg, std::move(place)};
+  return task::Going{leg, std::move(place)};
+}
+
 bool WaitingFor(const Task& t) {
   if (const auto* g = std::get_if<task::Going>(&t)) return g->waiting;
   if (const auto* b = std::get_if<task::BackingOff>(&t)) return b->waiting;

@@ -1,5 +1,7 @@
 // The one settings check and number formatter (controller/checks.hpp) and the robot catalogue
 // (controller/robot_catalogue.hpp).
+#include "wardfleet/controller/checks.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/robot_catalogue.hpp"
 
 namespace wardfleet::controller {
@@ -53,8 +54,11 @@ TEST(Checks, NumbersAreWrittenAsTheMessagesWriteThem) {
   EXPECT_EQ(FormatNumber(1.0 / 3.0), "0.333333");
   EXPECT_EQ(FormatNumber(1.0 / 3.0, 10), "0.3333333333");
   EXPECT_EQ(FormatFixed(12.0, 1), "12.0");
-  EXPECT_EQ(FormatFixed(0.345, 2), "0.34");  // 0.345 is 0.34499... in binary
+  EXPECT_EQ(FormatFixed(0.345, 2), "0.34");        // 0.345 is 0.34499... in binary
   EXPECT_EQ(FormatFixed(-1e300, 0).size(), 302u);  // the largest magnitudes fit
+  EXPECT_EQ(FormatFixedOrDash(0.345, 2, " m"), "0.34 m");
+  EXPECT_EQ(FormatFixedOrDash(std::numeric_limits<double>::infinity(), 2, " m"), "-");
+  EXPECT_EQ(FormatFixedOrDash(std::nan(""), 3), "-");
 }
 
 TEST(RobotCatalogue, BedsAndCartsAreWrittenOnce) {

@@ -38,5 +38,8 @@ std::string FormatNumber(double value, int significant = 6);
 
 /// A number with `decimals` digits after the point ("%.*f"): 12.0, 0.35.
 std::string FormatFixed(double value, int decimals);
+/// FormatFixed with `unit` appended ("0.35 m"), or "-" when the value is not finite (a clearance
+/// with nothing to measure).
+std::string FormatFixedOrDash(double value, int decimals, std::string_view unit = "");
 
 }  // namespace wardfleet::controller

@@ -255,6 +255,12 @@ struct ManagedRobot {
     return b != nullptr && b->move ? &*b->move : nullptr;
   }
   const mode::Paused* paused() const { return std::get_if<mode::Paused>(&state); }
+  /// What a back-off that begins now goes back to: the errand of the back-off it is on already,
+  /// else what it does now.
+  Errand errand_after_back_off() const {
+    const task::BackingOff* b = back_off();
+    return b != nullptr ? b->then : Errand{leg(), destination(), pending()};
+  }
 
   /// It takes jobs (it has a home); a robot added by AddGoToRobot does not.
   bool takes_jobs() const { return !home.empty(); }

@@ -129,5 +129,8 @@ Leg LegOf(const Task& task);
 const std::string& PlaceOf(const Task& task);
 /// Whether the task waits for its place, taken by another robot.
 bool WaitingFor(const Task& task);
+/// The task of a robot on `leg` at or to `place`, not waiting: Standing for kNone, Staying for a
+/// leg that waits at its place, else Going. Not for kBackOff (a back-off needs its errand).
+Task TaskOn(Leg leg, std::string place);
 
 }  // namespace wardfleet::fleet
