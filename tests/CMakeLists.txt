@@ -60,6 +60,7 @@ wardfleet_tests(fleet
     fleet/job_store_test.cpp
     fleet/job_test.cpp
     fleet/sections_test.cpp
+    fleet/traffic_test.cpp
     fleet/ward_simulation_test.cpp
   LIBRARIES wardfleet::fleet nlohmann_json::nlohmann_json)
 # The fleet scenarios run through the built binary (a process each: coordinator_test.cpp).

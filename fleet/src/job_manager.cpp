@@ -1,8 +1,8 @@
 #include "wardfleet/fleet/job_manager.hpp"
 
 // The robot lifecycle (job_manager.hpp): robots, jobs and their legs, staff actions, allocation,
-// charging and the cycle. The section reservations' client is in job_sections.cpp, deadlock
-// resolution in job_deadlock.cpp.
+// charging and the cycle, and the transitions the traffic rules (section_traffic.cpp) and the
+// deadlock resolution (pairwise_deadlock.cpp) act through (FleetOps).
 
 #include <algorithm>
 #include <cmath>
@@ -43,12 +43,15 @@ JobManager::JobManager(const map::Facility& facility, Coordinator& coordinator, 
       coordinator_(coordinator),
       store_(store),
       travel_(std::move(travel)),
-      s_(std::move(settings)),
-      reservations_(s_.reserve_sections ? NarrowSections(facility, s_.sections)
-                                        : std::vector<NarrowSection>{},
-                    s_.sections) {
+      s_(std::move(settings)) {
   s_.Validate();
   if (!travel_) throw std::invalid_argument("job manager: no travel time function");
+  FleetOps& ops = *this;
+  traffic_ = std::make_unique<SectionTraffic>(
+      ops,
+      s_.reserve_sections ? NarrowSections(facility, s_.sections) : std::vector<NarrowSection>{},
+      s_.sections, s_.section_use);
+  deadlock_ = MakePairwiseResolution(ops, *traffic_, s_.deadlock);
 }
 
 JobStore& JobManager::Store() const {
@@ -100,8 +103,10 @@ void JobManager::AddManaged(const std::string& id, const RobotModel& model,
   r.width = model.geometry.width;
   r.home = home;
   // Where it is until it reports: at its home (a robot that takes no jobs has none).
-  if (!home.empty()) r.pose = r.progress_pose = map::RequirePlace(facility_, home).pose;
-  robots_.emplace(id, std::move(r));
+  if (!home.empty()) r.pose = map::RequirePlace(facility_, home).pose;
+  const ManagedRobot& added = robots_.emplace(id, std::move(r)).first->second;
+  traffic_->Add(added);
+  deadlock_->Add(added);
 }
 
 void JobManager::GoTo(const std::string& robot_id, const std::string& place, Time at) {
@@ -196,16 +201,16 @@ void JobManager::SetMode(ManagedRobot& r, RobotMode mode, double now) {
 }
 
 void JobManager::SendRobot(ManagedRobot& r, Leg leg, std::string place, double now) {
-  if (leg != Leg::kBackOff) r.yield_for.clear();
-  if (leg != Leg::kBackOff && (leg != r.leg() || place != r.destination())) r.let_first.clear();
+  if (leg != Leg::kBackOff && (leg != r.leg() || place != r.destination())) {
+    traffic_->NewLeg(r.id);
+  }
+  deadlock_->NewLeg(r, leg, TimeAt(now));
   const bool was_waiting = r.pending();
   // The new task, not yet waiting: a leg to a place ends any straight move; a back-off goes back
   // to what it was doing before it (a back-off already), else to what it is doing now.
   r.task = leg == Leg::kBackOff
                ? Task{task::BackingOff{place, false, std::nullopt, r.errand_after_back_off()}}
                : TaskOn(leg, place);
-  r.progress_pose = r.pose;
-  r.progress_time = TimeAt(now);
   // A destination another robot is going to or standing at waits (a bay holds one bed; a bed
   // sent to the bay a bed with its patient was leaving stood in the door, neither getting by).
   // One that waits for it too is not going there: two robots waiting for bay_01, each for the
@@ -398,7 +403,7 @@ void JobManager::AlarmIfInTheWay(ManagedRobot& r, const std::string& what, doubl
     if (aside && Distance(r.pose, p.pose) < s_.standing_at) return;
   }
   // Where: the narrow sections it stands in (as the last cycle found them), else its zone or room.
-  std::vector<std::string> where = reservations_.Occupied(r.id);
+  std::vector<std::string> where = traffic_->reservations().Occupied(r.id);
   const map::Area* zone = facility_.ZoneAt({r.pose.x, r.pose.y});
   if (where.empty() && zone != nullptr) where = {zone->name};
   for (const map::Area& room : facility_.rooms) {
@@ -662,7 +667,7 @@ std::vector<std::string> JobManager::ReleaseEmergency(Time at) {
 }
 
 void JobManager::OnArrival(ManagedRobot& r, double now) {
-  if (r.section_wait) return;  // at its waiting pose, not at its destination
+  if (traffic_->Waiting(r.id)) return;  // at its waiting pose, not at its destination
   if (auto* g = std::get_if<task::Going>(&r.task)) g->there = false;
   DropRoute(r);
   switch (r.leg()) {
@@ -705,8 +710,7 @@ void JobManager::OnArrival(ManagedRobot& r, double now) {
         const bool moved = it == robots_.end() || Distance(it->second.pose, move.other_pose) > 1.0;
         if (!move.wait_until) move.wait_until = TimeAt(now + s_.deadlock.shunt_wait);
         if (!moved && now < Seconds(*move.wait_until)) {
-          r.progress_pose = r.pose;  // waiting, not stuck
-          r.progress_time = TimeAt(now);
+          deadlock_->ProgressFrom(r, TimeAt(now));  // waiting, not stuck
           return;
         }
         Event(now, r.id, r.job_id,
@@ -891,9 +895,198 @@ void JobManager::Update(Time at, std::span<const RobotReport> reports) {
       }
     }
   }
-  WatchSections(now);
+  WatchTraffic(now);
   AllocateJobs(now);
-  WatchProgress(now);
+  deadlock_->WatchProgress(at);
+}
+
+void JobManager::WatchTraffic(double now) {
+  const Time at = TimeAt(now);
+  traffic_->Observe(at);
+  for (auto& [id, r] : robots_) {
+    if (r.out_of_service()) continue;
+    const bool on_leg = Driving(r.leg()) && !r.pending() && r.mode() != RobotMode::kPaused;
+    if (on_leg && !traffic_->Waiting(id)) {
+      // A route the coordinator planned on its own (the robot strayed from its route, or a
+      // failed plan came through on a retry): the robot follows the new route.
+      const std::optional<RobotView> view = coordinator_.Robot(id);
+      if (view && view->routes_planned != r.routes_seen) {
+        std::vector<controller::Pose2> poses;
+        if (const planner::Trajectory* ref = coordinator_.Reference(id)) {
+          for (const controller::ReferencePoint& q : ref->points) {
+            if (poses.empty() || std::hypot(q.x - poses.back().x, q.y - poses.back().y) > 0.05 ||
+                std::abs(controller::WrapAngle(q.heading - poses.back().heading)) > 0.05) {
+              poses.push_back({q.x, q.y, q.heading});
+            }
+          }
+        }
+        Event(now, id, r.job_id, event::FollowsNewRoute{});
+        FollowRoute(r, poses, now);
+      }
+    }
+    TrackProgress(r);
+    traffic_->Advance(r, on_leg, at);
+  }
+  traffic_->Grant(at);
+  deadlock_->ResolveWaits(at);
+  traffic_->SendGranted(at);
+}
+
+void JobManager::FollowRoute(ManagedRobot& r, const std::vector<controller::Pose2>& poses,
+                             double now) {
+  if (const std::optional<RobotView> view = coordinator_.Robot(r.id)) {
+    r.routes_seen = view->routes_planned;
+  }
+  if (poses.empty()) {
+    // No route (yet): it holds still, keeping only a section it stands in.
+    DropRoute(r, /*keep_inside=*/true);
+    return;
+  }
+  r.route = poses;
+  r.route_s.assign(poses.size(), 0.0);
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    r.route_s[i] = r.route_s[i - 1] + Distance(poses[i], poses[i - 1]);
+  }
+  r.route_index = 0;
+  r.route_progress = 0.0;
+  r.route_pose = r.pose;
+  traffic_->Follow(r, TimeAt(now));
+}
+
+void JobManager::DropRoute(ManagedRobot& r, bool keep_inside) {
+  r.route.clear();
+  r.route_s.clear();
+  r.route_index = 0;
+  r.route_progress = 0.0;
+  traffic_->Drop(r, keep_inside);
+}
+
+void JobManager::TrackProgress(ManagedRobot& r) {
+  if (r.route.size() < 2) return;
+  // Searched forward from the last progress only, over a window a little longer than the robot
+  // moved since (so a route that passes the same spot twice is followed the right way round);
+  // the whole rest of the route when that finds nothing near. A robot farther than 2 m from its
+  // route keeps its progress: the coordinator replans it (replan_offset), and the new route is
+  // taken up then.
+  const double moved = Distance(r.pose, r.route_pose);
+  r.route_pose = r.pose;
+  auto nearest = [&](double window, std::size_t& index, double& s) {
+    double best = kInf;
+    for (std::size_t i = r.route_index; i + 1 < r.route.size(); ++i) {
+      if (r.route_s[i] > r.route_progress + window) break;
+      const controller::Pose2& a = r.route[i];
+      const controller::Pose2& b = r.route[i + 1];
+      const double len = r.route_s[i + 1] - r.route_s[i];
+      double t = 0.0;
+      if (len > 1e-9) {
+        t = ((r.pose.x - a.x) * (b.x - a.x) + (r.pose.y - a.y) * (b.y - a.y)) / (len * len);
+        t = std::clamp(t, 0.0, 1.0);
+      }
+      double at = r.route_s[i] + t * len;
+      if (at < r.route_progress) {  // never back along the route
+        at = r.route_progress;
+        t = len > 1e-9 ? (at - r.route_s[i]) / len : 0.0;
+      }
+      const double d =
+          std::hypot(a.x + t * (b.x - a.x) - r.pose.x, a.y + t * (b.y - a.y) - r.pose.y);
+      if (d < best) {
+        best = d;
+        index = i;
+        s = at;
+      }
+    }
+    return best;
+  };
+  std::size_t index = r.route_index;
+  double s = r.route_progress;
+  if (nearest(2.0 * moved + 1.0, index, s) > 2.0 && nearest(kInf, index, s) > 2.0) return;
+  r.route_index = index;
+  r.route_progress = s;
+}
+
+void JobManager::MoveStraight(ManagedRobot& r, const controller::Pose2& to,
+                              const std::string& for_id, const controller::Pose2& for_pose,
+                              double now) {
+  // for_id empty: nobody to wait for at its end, it resumes at once.
+  r.task = task::BackingOff{"", false, StraightMove{to, for_id, for_pose, std::nullopt},
+                            r.errand_after_back_off()};
+  deadlock_->ProgressFrom(r, TimeAt(now));
+  const controller::Pose2 from = r.pose;
+  coordinator_.SendTo(r.id, from, to, RouteEnds{to, to});
+  FollowRoute(r, {from, to}, now);
+}
+
+// FleetOps: the lifecycle's facts and transitions, for the traffic rules and the deadlock
+// resolution.
+
+std::optional<RobotView> JobManager::View(const std::string& id) const {
+  return coordinator_.Robot(id);
+}
+
+std::optional<double> JobManager::OpenJobWeight(const std::string& job_id) const {
+  const auto it = jobs_.find(job_id);
+  if (it == jobs_.end() || IsFinal(it->second.state)) return std::nullopt;
+  return Weight(it->second);
+}
+
+void JobManager::Send(const std::string& id, Leg leg, const std::string& place, Time now) {
+  SendRobot(Find(id), leg, place, Seconds(now));
+}
+
+void JobManager::Free(const std::string& id, Time now) { Free(Find(id), Seconds(now)); }
+
+void JobManager::Replan(const std::string& id, Time now) { Replan(Find(id), Seconds(now)); }
+
+void JobManager::MoveStraight(const std::string& id, const controller::Pose2& to,
+                              const std::string& for_id, const controller::Pose2& for_pose,
+                              Time now) {
+  MoveStraight(Find(id), to, for_id, for_pose, Seconds(now));
+}
+
+void JobManager::StepAsideAndComeBack(const std::string& id, const controller::Pose2& to,
+                                      const std::string& for_id, const controller::Pose2& for_pose,
+                                      Time now) {
+  ManagedRobot& r = Find(id);
+  r.go_to = r.destination();
+  r.task = task::Going{Leg::kGoTo, r.destination()};
+  SetMode(r, RobotMode::kWorking, Seconds(now));
+  MoveStraight(r, to, for_id, for_pose, Seconds(now));
+}
+
+void JobManager::StayAt(const std::string& id, const std::string& place, Time /*now*/) {
+  ManagedRobot& r = Find(id);
+  coordinator_.Stop(id);
+  DropRoute(r);
+  r.task = task::Standing{place};
+}
+
+planner::Route JobManager::Drive(const std::string& id, const controller::Pose2& goal,
+                                 const std::string& place) {
+  return Drive(Find(id), goal, place);
+}
+
+void JobManager::DriveOut(const std::string& id, const std::string& place) {
+  ManagedRobot& r = Find(id);
+  Drive(r, map::RequirePlace(facility_, place).pose, place);
+  DropRoute(r, /*keep_inside=*/true);
+  if (const std::optional<RobotView> view = coordinator_.Robot(id)) {
+    r.routes_seen = view->routes_planned;
+  }
+}
+
+void JobManager::Stop(const std::string& id) { coordinator_.Stop(id); }
+
+void JobManager::FollowRoute(const std::string& id, const std::vector<controller::Pose2>& poses,
+                             Time now) {
+  FollowRoute(Find(id), poses, Seconds(now));
+}
+
+void JobManager::ProgressFrom(const std::string& id, Time now) {
+  deadlock_->ProgressFrom(Find(id), now);
+}
+
+void JobManager::Event(Time now, const std::string& robot, const std::string& job, EventWhat what) {
+  Event(Seconds(now), robot, job, std::move(what));
 }
 
 }  // namespace wardfleet::fleet

@@ -1,6 +1,6 @@
 #pragma once
 // Internal to the job manager's three sources (job_manager.cpp: the robot lifecycle;
-// job_sections.cpp: the client of the section reservations; job_deadlock.cpp: deadlock
+// section_traffic.cpp: the traffic rules, SectionTraffic; pairwise_deadlock.cpp: the deadlock
 // resolution): the small helpers they share. Not installed.
 #include <algorithm>
 #include <cmath>

@@ -33,8 +33,8 @@ std::vector<Standstill> StandstillWatch::Update(
   // better-ranked waiter, or one standing in it), or the one going to or standing at its place.
   std::map<std::string, std::string> waits_for;
   for (const auto& [id, m] : robots) {
-    if (m.section_wait) {
-      waits_for[id] = manager.reservations().BlockedBy(id);
+    if (manager.traffic().Waiting(id)) {
+      waits_for[id] = manager.traffic().KeptOutBy(id);
     } else if (m.pending()) {
       for (const auto& [oid, om] : robots) {
         if (oid == id) continue;
@@ -77,7 +77,7 @@ std::vector<Standstill> StandstillWatch::Update(
     const bool queued =
         !off && !in_cycle(id) &&
         (m.pending() ||
-         (m.section_wait && view &&
+         (manager.traffic().Waiting(id) && view &&
           (view->activity == Activity::kArrived || view->activity == Activity::kIdle)));
     if (!queued) {
       w.queued_since = -1.0;

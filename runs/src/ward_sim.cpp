@@ -384,9 +384,9 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
             commanded ? fleet::ToString(commands[c].activity) : "-",
             commanded ? controller::ToString(commands[c].status) : "-",
             commanded && commands[c].guarded ? 1 : 0,
-            m.pending()      ? "place"
-            : m.section_wait ? "section"
-                             : "-",
+            m.pending()                       ? "place"
+            : manager.traffic().Waiting(r.id) ? "section"
+                                              : "-",
             commanded && !commands[c].yielding_to.empty() ? commands[c].yielding_to.c_str() : "-");
       }
       if (r.offline) {

@@ -1300,7 +1300,8 @@ void Server::SendGoals(double t) {
     const fleet::ManagedRobot& after = lifecycle.Robot(r.id);
     const std::optional<fleet::RobotView> view = fleet_->coordinator().Robot(r.id);
     spdlog::info("event=goal robot={} place={} leg={} waits={} route_m={:.1f} plan_ms={:.0f}", r.id,
-                 *place, fleet::ToString(after.leg()), after.pending() || after.section_wait,
+                 *place, fleet::ToString(after.leg()),
+                 after.pending() || lifecycle.traffic().Waiting(r.id),
                  view ? view->route_length : 0.0, 1e3 * Seconds(Clock::now(), t0));
   }
 }

@@ -168,15 +168,21 @@ class JobManagerTest : public ::testing::Test {
     return bed;
   }
 
+  // The robot's use of the narrow sections (the manager's traffic rules are SectionTraffic).
+  const SectionTraffic::Use& Uses(const std::string& id) const {
+    return dynamic_cast<const SectionTraffic&>(manager_->traffic()).use(id);
+  }
+
   // The index of the robot's first chain that passes `section` (or a segment of it), or
   // chains.size() when none does.
-  static std::size_t ChainWith(const ManagedRobot& r, const std::string& section) {
-    for (std::size_t k = 0; k < r.chains.size(); ++k) {
-      for (const Passage& p : r.chains[k].passages) {
+  std::size_t ChainWith(const ManagedRobot& r, const std::string& section) const {
+    const std::vector<SectionChain>& chains = Uses(r.id).chains;
+    for (std::size_t k = 0; k < chains.size(); ++k) {
+      for (const Passage& p : chains[k].passages) {
         if (p.section == section || p.section.rfind(section + "/", 0) == 0) return k;
       }
     }
-    return r.chains.size();
+    return chains.size();
   }
 
   // The holders of a section, or of any segment of a corridor cut into segments (NAME/k).
@@ -624,12 +630,12 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   const std::size_t door_chain = ChainWith(manager_->Robot(bed), "soiled_utility_door");
   {
     const ManagedRobot& b = manager_->Robot(bed);
-    ASSERT_LT(door_chain, b.chains.size());
-    EXPECT_GT(b.chains[door_chain].entry_s, manager_->settings().section_use.lookahead);
+    ASSERT_LT(door_chain, Uses(b.id).chains.size());
+    EXPECT_GT(Uses(b.id).chains[door_chain].entry_s, manager_->settings().section_use.lookahead);
     for (const Passage& p : manager_->reservations().Claimed(bed)) {
       EXPECT_NE(p.section, "soiled_utility_door");  // not the door's chain yet
     }
-    EXPECT_FALSE(b.section_wait);
+    EXPECT_FALSE(Uses(b.id).waiting);
   }
   // The cart is loaded where it stands and leaves through the door: granted at once.
   manager_->Submit(Material("m-1", "soiled_dropoff_01", "bay_17"), TimeAt(t));
@@ -642,14 +648,14 @@ TEST_F(JobManagerTest, ARobotFarFromADoorDoesNotHoldItSoOneBesideTheDoorGoesFirs
   manager_->Confirm("m-1", kNurse, TimeAt(t));
   Cycle(t += 0.1);
   EXPECT_EQ(Holders("soiled_utility_door"), std::vector<std::string>{"cart_1"});
-  EXPECT_FALSE(manager_->Robot("cart_1").section_wait);
+  EXPECT_FALSE(Uses("cart_1").waiting);
   // The bed comes within section_use.lookahead of its chain: it asks, and waits for the cart,
   // before the chain's entry and holding nothing.
-  const double entry = manager_->Robot(bed).chains[door_chain].entry_s;
+  const double entry = Uses(bed).chains[door_chain].entry_s;
   poses_[bed] = Along(manager_->Robot(bed), entry - 5.0);
   Cycle(t += 0.1);
   Cycle(t += 0.1);
-  EXPECT_TRUE(manager_->Robot(bed).section_wait);
+  EXPECT_TRUE(Uses(bed).waiting);
   EXPECT_EQ(manager_->reservations().BlockedBy(bed), "cart_1");
   EXPECT_FALSE(manager_->reservations().Granted(bed));
   EXPECT_EQ(Holders("soiled_utility_door"), std::vector<std::string>{"cart_1"});
@@ -669,15 +675,15 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   Arrive(bed, t);
   manager_->Confirm("t-21", kNurse, TimeAt(t));
   const ManagedRobot& b = manager_->Robot(bed);
-  ASSERT_EQ(b.chains.size(), 2u);
-  ASSERT_EQ(b.chains[0].passages.size(), 1u);
-  ASSERT_EQ(b.chains[1].passages.size(), 1u);
-  EXPECT_EQ(b.chains[0].passages[0].section, "room_06_door");
-  EXPECT_EQ(b.chains[1].passages[0].section, "room_10_door");
+  ASSERT_EQ(Uses(b.id).chains.size(), 2u);
+  ASSERT_EQ(Uses(b.id).chains[0].passages.size(), 1u);
+  ASSERT_EQ(Uses(b.id).chains[1].passages.size(), 1u);
+  EXPECT_EQ(Uses(b.id).chains[0].passages[0].section, "room_06_door");
+  EXPECT_EQ(Uses(b.id).chains[1].passages[0].section, "room_10_door");
   EXPECT_EQ(Holders("room_06_door"), std::vector<std::string>{bed});
   EXPECT_TRUE(Holders("room_10_door").empty());
-  const Passage first = b.chains[0].passages[0];
-  const double second_entry = b.chains[1].entry_s;
+  const Passage first = Uses(b.id).chains[0].passages[0];
+  const double second_entry = Uses(b.id).chains[1].entry_s;
   // Through the door, then out along the corridor: the first door is released, and the second,
   // still far ahead, is not asked for yet.
   poses_[bed] = Along(b, 0.5 * (first.entry_s + first.exit_s));
@@ -690,14 +696,14 @@ TEST_F(JobManagerTest, TwoChainsOnOneRouteAreReservedOneAfterTheOther) {
   EXPECT_TRUE(Holders("room_06_door").empty());
   EXPECT_TRUE(Holders("room_10_door").empty());
   EXPECT_TRUE(manager_->reservations().Claimed(bed).empty());
-  EXPECT_FALSE(manager_->Robot(bed).section_wait);
+  EXPECT_FALSE(Uses(bed).waiting);
   // Within section_use.lookahead of the second door: it holds that one alone.
   poses_[bed] = {map::DefaultFacility().FindPlace("bay_10")->pose.x - 5.0, 17.45, 0.0};
   Cycle(t += 0.1);
   Cycle(t += 0.1);
   EXPECT_EQ(Holders("room_10_door"), std::vector<std::string>{bed});
   EXPECT_TRUE(Holders("room_06_door").empty());
-  EXPECT_FALSE(manager_->Robot(bed).section_wait);
+  EXPECT_FALSE(Uses(bed).waiting);
   EXPECT_GT(second_entry, first.exit_s + 15.0);
 }
 
@@ -715,13 +721,13 @@ TEST_F(JobManagerTest, ARobotInsideASectionWhenItsLegStartsGetsItsChainAtOnce) {
   Cycle(t += 0.1);
   ASSERT_EQ(JobOf("t-22").robot_id, "bed_1");
   const ManagedRobot& b = manager_->Robot("bed_1");
-  ASSERT_FALSE(b.chains.empty());
-  EXPECT_NEAR(b.chains[0].entry_s, 0.0, 1e-9);
-  EXPECT_FALSE(b.section_wait);
+  ASSERT_FALSE(Uses(b.id).chains.empty());
+  EXPECT_NEAR(Uses(b.id).chains[0].entry_s, 0.0, 1e-9);
+  EXPECT_FALSE(Uses(b.id).waiting);
   EXPECT_TRUE(manager_->reservations().Granted("bed_1"));
   EXPECT_EQ(Holders("corridor_side"), std::vector<std::string>{"bed_1"});
   EXPECT_EQ(Holders("room_14_door"), std::vector<std::string>{"bed_1"});
-  EXPECT_LT(b.chain_rank, -1e100);  // inside: ahead of every waiting robot
+  EXPECT_LT(Uses(b.id).rank, -1e100);  // inside: ahead of every waiting robot
 }
 
 // A bed coming along the main corridor for the middle cross corridor, which a cart coming up it
@@ -743,12 +749,13 @@ TEST_F(JobManagerTest, ARobotRefusedACorridorWaitsClearOfItsMouth) {
   const ManagedRobot& b = manager_->Robot(bed);
   // (Its route from its alcove begins with the main corridor's parking junctions.)
   const std::size_t cross = ChainWith(b, "corridor_cross_middle");
-  ASSERT_LT(cross, b.chains.size());
-  ASSERT_EQ(b.chains[cross].passages.front().section, "corridor_cross_middle/3");  // north end
-  poses_[bed] = Along(b, b.chains[cross].entry_s - 6.0);
+  ASSERT_LT(cross, Uses(b.id).chains.size());
+  ASSERT_EQ(Uses(b.id).chains[cross].passages.front().section,
+            "corridor_cross_middle/3");  // north end
+  poses_[bed] = Along(b, Uses(b.id).chains[cross].entry_s - 6.0);
   Cycle(t += 0.1);
   Cycle(t += 0.1);
-  ASSERT_TRUE(manager_->Robot(bed).section_wait);
+  ASSERT_TRUE(Uses(bed).waiting);
   const std::optional<RobotView> view = coordinator_->Robot(bed);
   ASSERT_TRUE(view && view->goal);
   const controller::ConvexPolygon footprint =

@@ -1,8 +1,8 @@
-#include "wardfleet/fleet/job_manager.hpp"
+#include "wardfleet/fleet/traffic.hpp"
 
-// The job manager as a client of the narrow sections' reservations (sections.hpp;
-// docs/lifecycle.md, "Narrow sections"): a robot's route as chains of sections, asking for the
-// next chain, where it waits when refused, and giving up what it has left.
+// SectionTraffic (traffic.hpp): the narrow sections' reservations (sections.hpp) with each robot
+// as their client (docs/lifecycle.md, "Narrow sections"): a robot's route as chains of sections,
+// asking for the next chain, where it waits when refused, and giving up what it has left.
 
 #include <algorithm>
 #include <cmath>
@@ -32,15 +32,83 @@ void SectionUseSettings::Validate() const {
   controller::RequirePositive(kOwner, "opening_depth", opening_depth);
 }
 
-void JobManager::DropRoute(ManagedRobot& r, bool keep_inside) {
-  r.route.clear();
-  r.route_s.clear();
-  r.chains.clear();
-  r.chain = 0;
-  r.chain_asked = false;
-  r.route_index = 0;
-  r.route_progress = 0.0;
-  r.section_wait = false;
+SectionTraffic::SectionTraffic(FleetOps& ops, std::vector<NarrowSection> sections,
+                               const SectionSettings& section_settings,
+                               const SectionUseSettings& settings)
+    : ops_(ops), reservations_(std::move(sections), section_settings), s_(settings) {}
+
+const SectionTraffic::Use& SectionTraffic::use(const std::string& id) const {
+  static const Use kNone;
+  const auto it = uses_.find(id);
+  return it == uses_.end() ? kNone : it->second;
+}
+
+SectionTraffic::Use& SectionTraffic::UseOf(const std::string& id) { return uses_[id]; }
+
+void SectionTraffic::Add(const ManagedRobot& r) { uses_.emplace(r.id, Use{}); }
+
+void SectionTraffic::NewLeg(const std::string& id) { UseOf(id).let_first.clear(); }
+
+bool SectionTraffic::Waiting(const std::string& id) const { return use(id).waiting; }
+
+std::string SectionTraffic::KeptOutBy(const std::string& id) const {
+  return reservations_.BlockedBy(id);
+}
+
+double SectionTraffic::WaitRank(const std::string& id) const { return use(id).rank; }
+
+std::string SectionTraffic::NextArea(const std::string& id) const {
+  const Use& u = use(id);
+  return u.chain < u.chains.size() ? u.chains[u.chain].passages.front().section : std::string{};
+}
+
+bool SectionTraffic::MayLeaveRoute(const std::string& id) const {
+  // Not while it is inside a narrow section it holds (a move would leave it unannounced), nor
+  // while it holds a chain granted while it waited. A chain it holds but has not entered it gives
+  // up (Follow) and asks for again when it resumes; a robot waiting for a chain holds nothing of
+  // it.
+  const Use& u = use(id);
+  if (!u.entered.empty()) return false;
+  return !(u.waiting && reservations_.Granted(id) && !reservations_.Claimed(id).empty());
+}
+
+bool SectionTraffic::GoFirst(const std::string& id) { return reservations_.GrantFirst(id); }
+
+void SectionTraffic::GiveUp(const std::string& id) { reservations_.ReleaseAll(id); }
+
+std::optional<std::vector<std::string>> SectionTraffic::LetGoFirst(const ManagedRobot& holder,
+                                                                   const ManagedRobot& waiter) {
+  Use& h = UseOf(holder.id);
+  if (!(h.asked && h.chain < h.chains.size() && reservations_.Granted(holder.id) &&
+        !reservations_.Claimed(holder.id).empty() && h.entered.empty() &&
+        !InsideChain(holder, h.chain) && use(waiter.id).waiting && WaitsFor(waiter.id, holder.id) &&
+        use(waiter.id).let_first != holder.id)) {
+    return std::nullopt;
+  }
+  reservations_.ReleaseAll(holder.id);
+  h.asked = false;
+  if (!reservations_.GrantFirst(waiter.id)) return std::nullopt;
+  h.let_first = waiter.id;
+  return SectionsOf(h.chains[h.chain].passages);
+}
+
+bool SectionTraffic::WaitsFor(const std::string& waiter, const std::string& holder) const {
+  if (!use(waiter).waiting || reservations_.Granted(waiter)) return false;
+  if (reservations_.BlockedBy(waiter) == holder) return true;
+  for (const Passage& p : reservations_.Claimed(waiter)) {
+    for (const std::string& h : reservations_.Holders(p.section)) {
+      if (h == holder) return true;
+    }
+  }
+  return false;
+}
+
+void SectionTraffic::Drop(const ManagedRobot& r, bool keep_inside) {
+  Use& u = UseOf(r.id);
+  u.chains.clear();
+  u.chain = 0;
+  u.asked = false;
+  u.waiting = false;
   std::vector<Passage> keep;
   if (keep_inside && reservations_.Granted(r.id)) {
     for (const Passage& p : reservations_.Claimed(r.id)) {
@@ -50,59 +118,43 @@ void JobManager::DropRoute(ManagedRobot& r, bool keep_inside) {
   }
   if (keep.empty() || !reservations_.Retain(r.id, keep)) {
     reservations_.ReleaseAll(r.id);
-    r.sections_entered.clear();
+    u.entered.clear();
   }
 }
 
-void JobManager::FollowRoute(ManagedRobot& r, const std::vector<controller::Pose2>& poses,
-                             double now) {
-  if (const std::optional<RobotView> view = coordinator_.Robot(r.id)) {
-    r.routes_seen = view->routes_planned;
-  }
-  if (poses.empty()) {
-    // No route (yet): it holds still, keeping only a section it stands in.
-    DropRoute(r, /*keep_inside=*/true);
-    return;
-  }
-  r.section_wait = false;
-  r.route = poses;
-  r.route_s.assign(poses.size(), 0.0);
-  for (std::size_t i = 1; i < poses.size(); ++i) {
-    r.route_s[i] = r.route_s[i - 1] + Distance(poses[i], poses[i - 1]);
-  }
-  r.route_index = 0;
-  r.route_progress = 0.0;
-  r.route_pose = r.pose;
-  r.chains = reservations_.sections().empty()
+void SectionTraffic::Follow(const ManagedRobot& r, Time now) {
+  Use& u = UseOf(r.id);
+  u.waiting = false;
+  u.chains = reservations_.sections().empty()
                  ? std::vector<SectionChain>{}
-                 : Chains(reservations_.sections(), poses,
-                          Passages(reservations_.sections(), poses), r.length);
-  r.chain = 0;
-  r.chain_asked = false;
+                 : Chains(reservations_.sections(), r.route,
+                          Passages(reservations_.sections(), r.route), r.length);
+  u.chain = 0;
+  u.asked = false;
   // What it held or waited for on its last route: a grant is kept when the new route's first chain
   // is due and needs nothing more (a replan, or the send after the grant came), else given up; a
   // request still waiting is asked again with the rank it had, so it keeps its place in the queue.
   std::optional<double> rank;
   if (!reservations_.Claimed(r.id).empty()) {
-    if (reservations_.Granted(r.id) && !r.chains.empty() && ChainDue(r, 0) &&
-        reservations_.Retain(r.id, r.chains.front().passages)) {
-      r.chain_asked = true;
+    if (reservations_.Granted(r.id) && !u.chains.empty() && ChainDue(r, 0) &&
+        reservations_.Retain(r.id, u.chains.front().passages)) {
+      u.asked = true;
       std::set<std::string> entered;
-      for (const Passage& p : r.chains.front().passages) {
-        if (r.sections_entered.count(p.section) > 0) entered.insert(p.section);
+      for (const Passage& p : u.chains.front().passages) {
+        if (u.entered.count(p.section) > 0) entered.insert(p.section);
       }
-      r.sections_entered = std::move(entered);
+      u.entered = std::move(entered);
       return;
     }
-    if (!reservations_.Granted(r.id)) rank = r.chain_rank;
+    if (!reservations_.Granted(r.id)) rank = u.rank;
     reservations_.ReleaseAll(r.id);
   }
-  r.sections_entered.clear();
+  u.entered.clear();
   AskForChain(r, now, rank);
 }
 
-bool JobManager::InsideChain(const ManagedRobot& r, std::size_t chain) const {
-  const SectionChain& c = r.chains[chain];
+bool SectionTraffic::InsideChain(const ManagedRobot& r, std::size_t chain) const {
+  const SectionChain& c = use(r.id).chains[chain];
   if (r.route_progress > c.entry_s - 0.5) return true;  // at or past its entry
   for (const Passage& p : c.passages) {
     const NarrowSection* n = reservations_.Find(p.section);
@@ -111,24 +163,25 @@ bool JobManager::InsideChain(const ManagedRobot& r, std::size_t chain) const {
   return false;
 }
 
-bool JobManager::ChainDue(const ManagedRobot& r, std::size_t chain) const {
-  return r.route_progress >= r.chains[chain].entry_s - s_.section_use.lookahead ||
+bool SectionTraffic::ChainDue(const ManagedRobot& r, std::size_t chain) const {
+  return r.route_progress >= use(r.id).chains[chain].entry_s - s_.lookahead ||
          InsideChain(r, chain);
 }
 
-void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> rank) {
-  if (r.chain_asked || r.chain >= r.chains.size() || !ChainDue(r, r.chain)) return;
+void SectionTraffic::AskForChain(const ManagedRobot& r, Time now, std::optional<double> rank) {
+  Use& u = UseOf(r.id);
+  if (u.asked || u.chain >= u.chains.size() || !ChainDue(r, u.chain)) return;
   // One chain at a time: the next only once every section of the last is released.
   if (!reservations_.Claimed(r.id).empty()) return;
-  const SectionChain& c = r.chains[r.chain];
+  const SectionChain& c = u.chains[u.chain];
   // A robot already inside a section of the chain cannot wait outside it: it goes first.
-  r.chain_rank = InsideChain(r, r.chain)       ? kInsideRank
-                 : rank && *rank > kInsideRank ? *rank
-                                               : Rank(r, now);
-  r.chain_asked = true;
-  if (reservations_.Request(r.id, r.width, r.chain_rank, c.passages)) {
-    Event(now, r.id, r.job_id,
-          event::Reserves{SectionsOf(c.passages), c.entry_s - r.route_progress});
+  u.rank = InsideChain(r, u.chain)       ? kInsideRank
+           : rank && *rank > kInsideRank ? *rank
+                                         : ops_.Rank(r, now);
+  u.asked = true;
+  if (reservations_.Request(r.id, r.width, u.rank, c.passages)) {
+    ops_.Event(now, r.id, r.job_id,
+               event::Reserves{SectionsOf(c.passages), c.entry_s - r.route_progress});
     return;
   }
   // Not granted: it waits on or beside its route before the chain's entry, its half length and
@@ -136,25 +189,26 @@ void JobManager::AskForChain(ManagedRobot& r, double now, std::optional<double> 
   // chain's sections and their mouths (KeepOutArea) and off the way of the robots it waits for
   // (WaitPose); or where it stands.
   const std::optional<controller::Pose2> wait = ChainWaitPose(r);
-  r.section_wait = true;
+  u.waiting = true;
   const std::string by = reservations_.BlockedBy(r.id);
-  Event(now, r.id, r.job_id,
-        event::WaitsForSection{c.passages.front().section, by, wait.has_value()});
+  ops_.Event(now, r.id, r.job_id,
+             event::WaitsForSection{c.passages.front().section, by, wait.has_value()});
   if (wait) {
-    Drive(r, *wait, "");
+    ops_.Drive(r.id, *wait, "");
   } else {
-    coordinator_.Stop(r.id);
+    ops_.Stop(r.id);
   }
 }
 
-std::optional<controller::Pose2> JobManager::ChainWaitPose(const ManagedRobot& r,
-                                                           double* sweep_clearance) const {
-  if (r.chain >= r.chains.size()) return std::nullopt;
-  const SectionChain& c = r.chains[r.chain];
+std::optional<controller::Pose2> SectionTraffic::ChainWaitPose(const ManagedRobot& r,
+                                                               double* sweep_clearance) const {
+  const Use& u = use(r.id);
+  if (u.chain >= u.chains.size()) return std::nullopt;
+  const SectionChain& c = u.chains[u.chain];
   std::vector<controller::ConvexPolygon> keep_out;
   for (const Passage& p : c.passages) {
     if (const NarrowSection* n = reservations_.Find(p.section))
-      keep_out.push_back(KeepOutArea(*n, s_.section_use.mouth_depth));
+      keep_out.push_back(KeepOutArea(*n, s_.mouth_depth));
   }
   // And every corridor's mouth and junction near it, not only the chain's: a bed that had just
   // come out of the middle cross corridor waited mid-turn in its mouth, across the main corridor,
@@ -163,17 +217,16 @@ std::optional<controller::Pose2> JobManager::ChainWaitPose(const ManagedRobot& r
     if (n.door) continue;
     bool near = false;
     for (const controller::Vec2& v : n.polygon) {
-      near =
-          near || std::hypot(v.x() - r.pose.x, v.y() - r.pose.y) < s_.section_use.wait_sweep_range;
+      near = near || std::hypot(v.x() - r.pose.x, v.y() - r.pose.y) < s_.wait_sweep_range;
     }
-    if (near) keep_out.push_back(KeepOutArea(n, s_.section_use.mouth_depth));
+    if (near) keep_out.push_back(KeepOutArea(n, s_.mouth_depth));
   }
   const double stop_s = c.entry_s - (0.5 * r.length + kSectionClearance);
   return WaitPose(r, c, keep_out, stop_s, sweep_clearance);
 }
 
-std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot& r,
-                                                             const SectionChain& chain) const {
+std::vector<controller::ConvexPolygon> SectionTraffic::WaitSweep(const ManagedRobot& r,
+                                                                 const SectionChain& chain) const {
   // What it must keep off: the rest of the route, where it comes within
   // section_use.wait_sweep_range, of every other robot that holds or asks for a section of the
   // chain, however far it is now (a cart waiting in clean supply for its door stood right where the
@@ -186,9 +239,9 @@ std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot&
   // in the 3 m corridor closed it to the bed coming out of the junction they waited for (30 jobs,
   // seed 5).
   std::vector<controller::ConvexPolygon> sweep;
-  for (const ManagedRobot& o : OthersOnFloor(r.id)) {
-    const bool near = Distance(o.pose, r.pose) <= s_.section_use.wait_sweep_range;
-    const bool stands = !Driving(o.leg()) || o.pending() || o.section_wait || o.route.size() < 2;
+  for (const ManagedRobot& o : OthersOnFloorOf(ops_.robots(), r.id)) {
+    const bool near = Distance(o.pose, r.pose) <= s_.wait_sweep_range;
+    const bool stands = !Driving(o.leg()) || o.pending() || use(o.id).waiting || o.route.size() < 2;
     if (stands) {
       if (near) sweep.push_back(controller::ConvexPolygon::Rectangle(o.pose, o.length, o.width));
       continue;
@@ -202,27 +255,27 @@ std::vector<controller::ConvexPolygon> JobManager::WaitSweep(const ManagedRobot&
     if (!near && !claims) continue;
     for (double s = o.route_progress; s <= o.route_s.back(); s += 0.5) {
       const controller::Pose2 q = PoseAlong(o.route, o.route_s, s);
-      if (Distance(q, r.pose) > s_.section_use.wait_sweep_range)
-        continue;  // where it could meet the waiter
+      if (Distance(q, r.pose) > s_.wait_sweep_range) continue;  // where it could meet the waiter
       sweep.push_back(controller::ConvexPolygon::Rectangle(q, o.length, o.width));
     }
   }
   return sweep;
 }
 
-std::optional<controller::Pose2> JobManager::BetterWaitPose(const ManagedRobot& r) const {
-  if (r.chain >= r.chains.size()) return std::nullopt;
+std::optional<controller::Pose2> SectionTraffic::BetterWaitPose(const ManagedRobot& r,
+                                                                double min_move) const {
+  const Use& u = use(r.id);
+  if (u.chain >= u.chains.size()) return std::nullopt;
   double clearance = 0.0;
   const std::optional<controller::Pose2> wait = ChainWaitPose(r, &clearance);
-  if (!wait || Distance(*wait, r.pose) <= s_.deadlock.stuck_distance) return std::nullopt;
-  const double here =
-      ClearanceTo(controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width),
-                  WaitSweep(r, r.chains[r.chain]), s_.section_use.wait_sweep_clearance);
-  if (clearance < here + s_.section_use.wait_repick_gain) return std::nullopt;
+  if (!wait || Distance(*wait, r.pose) <= min_move) return std::nullopt;
+  const double here = ClearanceTo(controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width),
+                                  WaitSweep(r, u.chains[u.chain]), s_.wait_sweep_clearance);
+  if (clearance < here + s_.wait_repick_gain) return std::nullopt;
   return wait;
 }
 
-std::optional<controller::Pose2> JobManager::WaitPose(
+std::optional<controller::Pose2> SectionTraffic::WaitPose(
     const ManagedRobot& r, const SectionChain& chain,
     const std::vector<controller::ConvexPolygon>& keep_out, double stop_s,
     double* sweep_clearance) const {
@@ -235,12 +288,11 @@ std::optional<controller::Pose2> JobManager::WaitPose(
   // keeps a lane free beside it); when none is clear, the one farthest from the above.
   std::optional<controller::Pose2> best;
   double best_cost = kInf, best_clearance = 0.0;
-  const double rightmost =
-      *std::min_element(s_.section_use.wait_offsets.begin(), s_.section_use.wait_offsets.end());
+  const double rightmost = *std::min_element(s_.wait_offsets.begin(), s_.wait_offsets.end());
   for (double s = stop_s; s > r.route_progress + 0.5; s -= 0.25) {
     if (stop_s - s > best_cost) break;  // farther back cannot beat what was found
     const controller::Pose2 q = PoseAlong(r.route, r.route_s, s);
-    for (const double offset : s_.section_use.wait_offsets) {
+    for (const double offset : s_.wait_offsets) {
       const controller::Pose2 p{q.x - offset * std::sin(q.heading),
                                 q.y + offset * std::cos(q.heading), q.heading};
       bool ok = true;
@@ -252,12 +304,12 @@ std::optional<controller::Pose2> JobManager::WaitPose(
           controller::ConvexPolygon::Rectangle(p, r.length, r.width);
       for (const controller::ConvexPolygon& area : keep_out) {
         const controller::DistanceResult d = controller::Distance(footprint, area);
-        ok = ok && !d.overlap && d.distance >= s_.section_use.wait_clearance;
+        ok = ok && !d.overlap && d.distance >= s_.wait_clearance;
       }
-      if (!ok || (offset != 0.0 && solid_.At(p, r.length, r.width) < s_.section_use.wait_clearance))
+      if (!ok || (offset != 0.0 && ops_.solid().At(p, r.length, r.width) < s_.wait_clearance))
         continue;
-      const double clearance = ClearanceTo(footprint, sweep, s_.section_use.wait_sweep_clearance);
-      const double cost = clearance >= s_.section_use.wait_sweep_clearance
+      const double clearance = ClearanceTo(footprint, sweep, s_.wait_sweep_clearance);
+      const double cost = clearance >= s_.wait_sweep_clearance
                               ? (stop_s - s) + (offset - rightmost)
                               : 1000.0 - 100.0 * clearance + (stop_s - s) + (offset - rightmost);
       if (cost < best_cost) {
@@ -271,59 +323,17 @@ std::optional<controller::Pose2> JobManager::WaitPose(
   return best;
 }
 
-void JobManager::TrackProgress(ManagedRobot& r) {
-  if (r.route.size() < 2) return;
-  // Searched forward from the last progress only, over a window a little longer than the robot
-  // moved since (so a route that passes the same spot twice is followed the right way round);
-  // the whole rest of the route when that finds nothing near. A robot farther than 2 m from its
-  // route keeps its progress: the coordinator replans it (replan_offset), and the new route is
-  // taken up then.
-  const double moved = Distance(r.pose, r.route_pose);
-  r.route_pose = r.pose;
-  auto nearest = [&](double window, std::size_t& index, double& s) {
-    double best = kInf;
-    for (std::size_t i = r.route_index; i + 1 < r.route.size(); ++i) {
-      if (r.route_s[i] > r.route_progress + window) break;
-      const controller::Pose2& a = r.route[i];
-      const controller::Pose2& b = r.route[i + 1];
-      const double len = r.route_s[i + 1] - r.route_s[i];
-      double t = 0.0;
-      if (len > 1e-9) {
-        t = ((r.pose.x - a.x) * (b.x - a.x) + (r.pose.y - a.y) * (b.y - a.y)) / (len * len);
-        t = std::clamp(t, 0.0, 1.0);
-      }
-      double at = r.route_s[i] + t * len;
-      if (at < r.route_progress) {  // never back along the route
-        at = r.route_progress;
-        t = len > 1e-9 ? (at - r.route_s[i]) / len : 0.0;
-      }
-      const double d =
-          std::hypot(a.x + t * (b.x - a.x) - r.pose.x, a.y + t * (b.y - a.y) - r.pose.y);
-      if (d < best) {
-        best = d;
-        index = i;
-        s = at;
-      }
-    }
-    return best;
-  };
-  std::size_t index = r.route_index;
-  double s = r.route_progress;
-  if (nearest(2.0 * moved + 1.0, index, s) > 2.0 && nearest(kInf, index, s) > 2.0) return;
-  r.route_index = index;
-  r.route_progress = s;
-}
-
-void JobManager::ReleaseLeft(ManagedRobot& r) {
+void SectionTraffic::ReleaseLeft(const ManagedRobot& r) {
+  Use& u = UseOf(r.id);
   const std::vector<Passage> held = reservations_.Claimed(r.id);
   if (held.empty() || !reservations_.Granted(r.id)) return;
   for (const Passage& p : held) {
     const NarrowSection* n = reservations_.Find(p.section);
     if (n != nullptr && map::PolygonContains(n->polygon, {r.pose.x, r.pose.y})) {
-      r.sections_entered.insert(p.section);
+      u.entered.insert(p.section);
       continue;
     }
-    const bool entered = r.sections_entered.count(p.section) > 0;
+    const bool entered = u.entered.count(p.section) > 0;
     // Left for good: out of it after being inside, near the end of its passage (a route that
     // leaves a section and comes back into it keeps it), or well past its end along the route
     // even if its centre never was inside (its rear is out too). A corridor's segment is given up
@@ -336,46 +346,46 @@ void JobManager::ReleaseLeft(ManagedRobot& r) {
       const controller::DistanceResult d =
           controller::Distance(controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width),
                                controller::ConvexPolygon::FromVertices(n->polygon));
-      left = !d.overlap && d.distance >= s_.section_use.wait_clearance;
+      left = !d.overlap && d.distance >= s_.wait_clearance;
     }
     if (left) {
       reservations_.Release(r.id, p.section);
-      r.sections_entered.erase(p.section);
+      u.entered.erase(p.section);
     }
   }
-  if (reservations_.Claimed(r.id).empty() && r.chain_asked) {
-    r.chain_asked = false;  // the chain is done: the next is asked for when it is due
-    ++r.chain;
+  if (reservations_.Claimed(r.id).empty() && u.asked) {
+    u.asked = false;  // the chain is done: the next is asked for when it is due
+    ++u.chain;
   }
 }
 
-void JobManager::WatchSections(double now) {
+void SectionTraffic::Observe(Time /*now*/) {
   // Where every robot stands, whatever its mode: a section is granted to nobody else while a robot
   // that does not hold it stands in it (a bed sent back down the side corridor was granted the
   // segment the bed behind it stood in, and both stood for the rest of the run).
-  if (section_shapes_.size() != reservations_.sections().size()) {
+  if (shapes_.size() != reservations_.sections().size()) {
     // A door's section reaches 1.5 m either side, across half the 3 m main corridor: a robot
     // driving or waiting along the corridor in front of a door is not in it. Only its opening
     // counts (0.3 m either side of the wall).
-    section_shapes_.clear();
+    shapes_.clear();
     for (const NarrowSection& n : reservations_.sections()) {
       if (!n.door) {
-        section_shapes_.push_back(controller::ConvexPolygon::FromVertices(n.polygon));
+        shapes_.push_back(controller::ConvexPolygon::FromVertices(n.polygon));
         continue;
       }
       const controller::Vec2 along(-n.axis.y(), n.axis.x());
-      const controller::Vec2 a = 0.5 * n.width * along, d = s_.section_use.opening_depth * n.axis;
+      const controller::Vec2 a = 0.5 * n.width * along, d = s_.opening_depth * n.axis;
       const std::vector<controller::Vec2> opening{n.center - a - d, n.center + a - d,
                                                   n.center + a + d, n.center - a + d};
-      section_shapes_.push_back(controller::ConvexPolygon::FromVertices(opening));
+      shapes_.push_back(controller::ConvexPolygon::FromVertices(opening));
     }
   }
-  for (const auto& [id, r] : robots_) {
+  for (const auto& [id, r] : ops_.robots()) {
     std::vector<std::string> in;
     const controller::ConvexPolygon footprint =
         controller::ConvexPolygon::Rectangle(r.pose, r.length, r.width);
     const double reach = 0.5 * std::hypot(r.length, r.width);
-    for (std::size_t i = 0; i < section_shapes_.size() && r.on_floor(); ++i) {
+    for (std::size_t i = 0; i < shapes_.size() && r.on_floor(); ++i) {
       const NarrowSection& n = reservations_.sections()[i];
       bool near = false;
       for (std::size_t k = 0; k < n.polygon.size() && !near; ++k) {
@@ -384,53 +394,37 @@ void JobManager::WatchSections(double now) {
         near = controller::PointSegmentDistance({r.pose.x, r.pose.y}, {a, b}) < reach;
       }
       near = near || map::PolygonContains(n.polygon, {r.pose.x, r.pose.y});
-      if (near && controller::Distance(footprint, section_shapes_[i]).overlap) in.push_back(n.name);
+      if (near && controller::Distance(footprint, shapes_[i]).overlap) in.push_back(n.name);
     }
     reservations_.SetOccupied(id, r.width, std::move(in), r.out_of_service());
   }
-  for (auto& [id, r] : robots_) {
-    if (r.out_of_service()) continue;
-    const bool on_leg = Driving(r.leg()) && !r.pending() && r.mode() != RobotMode::kPaused;
-    if (on_leg && !r.section_wait) {
-      // A route the coordinator planned on its own (the robot strayed from its route, or a
-      // failed plan came through on a retry): the chains follow the new route.
-      const std::optional<RobotView> view = coordinator_.Robot(id);
-      if (view && view->routes_planned != r.routes_seen) {
-        std::vector<controller::Pose2> poses;
-        if (const planner::Trajectory* ref = coordinator_.Reference(id)) {
-          for (const controller::ReferencePoint& q : ref->points) {
-            if (poses.empty() || std::hypot(q.x - poses.back().x, q.y - poses.back().y) > 0.05 ||
-                std::abs(controller::WrapAngle(q.heading - poses.back().heading)) > 0.05) {
-              poses.push_back({q.x, q.y, q.heading});
-            }
-          }
-        }
-        Event(now, id, r.job_id, event::FollowsNewRoute{});
-        FollowRoute(r, poses, now);
-      }
-    }
-    TrackProgress(r);
-    ReleaseLeft(r);
-    if (on_leg) AskForChain(r, now);
-  }
+}
+
+void SectionTraffic::Advance(const ManagedRobot& r, bool on_leg, Time now) {
+  ReleaseLeft(r);
+  if (on_leg) AskForChain(r, now);
+}
+
+void SectionTraffic::Grant(Time /*now*/) {
   // Every waiting robot granted since it asked: here, or in another robot's Request (which grants
   // what it can too: a cart granted that way stood waiting for the rest of the run, holding what
   // it had been granted).
   reservations_.GrantWaiting();
-  BreakWaitCycles(now);
-  ParkIdleKeepers(now);
-  for (auto& [id, r] : robots_) {
-    if (!r.section_wait || reservations_.Claimed(id).empty() || !reservations_.Granted(id))
-      continue;
-    r.section_wait = false;
+}
+
+void SectionTraffic::SendGranted(Time now) {
+  for (const auto& [id, r] : ops_.robots()) {
+    Use& u = UseOf(id);
+    if (!u.waiting || reservations_.Claimed(id).empty() || !reservations_.Granted(id)) continue;
+    u.waiting = false;
     if (r.mode() == RobotMode::kPaused || r.out_of_service() || r.destination().empty()) continue;
     std::vector<std::string> names = SectionsOf(reservations_.Claimed(id));
+    const std::string place = r.destination();
     const planner::Route route =
-        Drive(r, map::RequirePlace(facility_, r.destination()).pose, r.destination());
-    Event(now, id, r.job_id, event::Granted{std::move(names), r.destination()});
-    FollowRoute(r, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
-    r.progress_pose = r.pose;
-    r.progress_time = TimeAt(now);
+        ops_.Drive(id, map::RequirePlace(ops_.facility(), place).pose, place);
+    ops_.Event(now, id, r.job_id, event::Granted{std::move(names), place});
+    ops_.FollowRoute(id, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
+    ops_.ProgressFrom(id, now);
   }
 }
 

@@ -1,0 +1,305 @@
+// The traffic rules (fleet/traffic.hpp) and the deadlock resolution (fleet/deadlock.hpp) through
+// their interfaces alone, with a fleet of their own (FleetOps) instead of the job manager: what
+// they ask of the lifecycle and what they do to it is all in these calls, so a replacement behind
+// either interface can be tested the same way.
+
+#include "wardfleet/fleet/traffic.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "wardfleet/fleet/deadlock.hpp"
+#include "wardfleet/fleet/fleet_ops.hpp"
+#include "wardfleet/map/facility.hpp"
+
+namespace wardfleet::fleet {
+namespace {
+
+using controller::Pose2;
+
+// Two halls joined by a lane 2 m wide (x 10 to 20): two beds cannot pass in it.
+constexpr const char* kLane = R"(name: lane
+outline: [[0, 0], [40, 0], [40, 12], [0, 12]]
+walls:
+  - {points: [[10, 0], [10, 5], [20, 5], [20, 0]]}
+  - {points: [[10, 12], [10, 7], [20, 7], [20, 12]]}
+zones:
+  - {name: lane, polygon: [[10, 5], [20, 5], [20, 7], [10, 7]]}
+places:
+  - {name: west, kind: parking, pose: {x: 3, y: 6, heading_deg: 180}}
+  - {name: east, kind: parking, pose: {x: 37, y: 6, heading_deg: 0}}
+)";
+
+// The lifecycle's side, recorded: every call the parts make, and robots the test places.
+class RecordingFleet : public FleetOps {
+ public:
+  RecordingFleet() : facility_(map::ParseFacility(kLane, "lane.yaml")), solid_(facility_) {}
+
+  ManagedRobot& AddBed(const std::string& id, const Pose2& pose) {
+    ManagedRobot r;
+    r.id = id;
+    r.length = 2.0;
+    r.width = 1.0;
+    r.pose = pose;
+    return robots_.emplace(id, std::move(r)).first->second;
+  }
+  // Sends a robot to `place` along a straight route from where it stands, as the lifecycle's
+  // SendRobot does: a new task, then the route taken up by the traffic rules.
+  void SendAlong(const std::string& id, const std::string& place, Time now) {
+    ManagedRobot& r = robots_.at(id);
+    r.state = mode::Working{};
+    r.task = task::Going{Leg::kGoTo, place};
+    FollowRoute(id, {r.pose, map::RequirePlace(facility_, place).pose}, now);
+  }
+  ManagedRobot& robot(const std::string& id) { return robots_.at(id); }
+
+  Traffic* traffic = nullptr;
+  std::vector<std::pair<std::string, Pose2>> drives;
+  std::vector<std::string> stops, replans;
+  std::vector<FleetEvent> events;
+
+  const map::Facility& facility() const override { return facility_; }
+  const map::ExactClearance& solid() const override { return solid_; }
+  const std::map<std::string, ManagedRobot>& robots() const override { return robots_; }
+  std::optional<RobotView> View(const std::string&) const override { return std::nullopt; }
+  std::optional<double> OpenJobWeight(const std::string&) const override { return std::nullopt; }
+  double Rank(const ManagedRobot&, Time now) const override { return Seconds(now); }
+  const map::Place* StandingAt(const ManagedRobot&) const override { return nullptr; }
+  const ManagedRobot* PlaceTakenBy(const ManagedRobot&, const std::string&) const override {
+    return nullptr;
+  }
+  bool ClaimedByOthers(const std::string&, const map::Place&) const override { return false; }
+  bool jobs_held() const override { return false; }
+  void Send(const std::string& id, Leg, const std::string& place, Time now) override {
+    SendAlong(id, place, now);
+  }
+  void Free(const std::string&, Time) override {}
+  void Replan(const std::string& id, Time) override { replans.push_back(id); }
+  void MoveStraight(const std::string&, const Pose2&, const std::string&, const Pose2&,
+                    Time) override {}
+  void StepAsideAndComeBack(const std::string&, const Pose2&, const std::string&, const Pose2&,
+                            Time) override {}
+  void StayAt(const std::string&, const std::string&, Time) override {}
+  planner::Route Drive(const std::string& id, const Pose2& goal, const std::string&) override {
+    drives.emplace_back(id, goal);
+    planner::Route route;
+    route.status = planner::RouteStatus::kOk;
+    route.poses = {robots_.at(id).pose, goal};
+    return route;
+  }
+  void DriveOut(const std::string&, const std::string&) override {}
+  void Stop(const std::string& id) override { stops.push_back(id); }
+  void FollowRoute(const std::string& id, const std::vector<Pose2>& poses, Time now) override {
+    ManagedRobot& r = robots_.at(id);
+    r.route = poses;
+    r.route_s.assign(poses.size(), 0.0);
+    for (std::size_t i = 1; i < poses.size(); ++i) {
+      r.route_s[i] =
+          r.route_s[i - 1] + std::hypot(poses[i].x - poses[i - 1].x, poses[i].y - poses[i - 1].y);
+    }
+    r.route_index = 0;
+    r.route_progress = 0.0;
+    traffic->Follow(r, now);
+  }
+  void ProgressFrom(const std::string&, Time) override {}
+  void Event(Time now, const std::string& robot, const std::string& job, EventWhat what) override {
+    events.push_back(FleetEvent{now, robot, job, std::move(what)});
+  }
+
+  template <typename Kind>
+  int Count(const std::string& robot) const {
+    int n = 0;
+    for (const FleetEvent& e : events) {
+      n += e.robot_id == robot && std::holds_alternative<Kind>(e.what) ? 1 : 0;
+    }
+    return n;
+  }
+
+ private:
+  map::Facility facility_;
+  map::ExactClearance solid_;
+  std::map<std::string, ManagedRobot> robots_;
+};
+
+class SectionTrafficTest : public ::testing::Test {
+ protected:
+  SectionTrafficTest() {
+    SectionSettings whole;
+    whole.segment_length = 0.0;
+    traffic_ = std::make_unique<SectionTraffic>(fleet_, NarrowSections(fleet_.facility(), whole),
+                                                whole, SectionUseSettings{});
+    fleet_.traffic = traffic_.get();
+  }
+  void Add(const std::string& id, const Pose2& pose) { traffic_->Add(fleet_.AddBed(id, pose)); }
+  std::vector<std::string> Holders() const { return traffic_->reservations().Holders("lane"); }
+
+  RecordingFleet fleet_;
+  std::unique_ptr<SectionTraffic> traffic_;
+};
+
+TEST_F(SectionTrafficTest, TheLaneIsANarrowSection) {
+  ASSERT_EQ(traffic_->reservations().sections().size(), 1u);
+  EXPECT_EQ(traffic_->reservations().sections()[0].name, "lane");
+}
+
+TEST_F(SectionTrafficTest, ARobotRefusedTheLaneWaitsBeforeItAndIsSentOnOnceTheHolderHasLeft) {
+  Add("a", {12.0, 6.0, 0.0});   // inside the lane, going east
+  Add("b", {27.0, 6.0, M_PI});  // east of it, 7 m from its mouth, going west
+  fleet_.SendAlong("a", "east", TimeAt(0.0));
+  EXPECT_EQ(Holders(), std::vector<std::string>{"a"});
+  EXPECT_EQ(fleet_.Count<event::Reserves>("a"), 1);
+  EXPECT_LT(traffic_->WaitRank("a"), -1e100) << "inside: ahead of every waiting robot";
+
+  fleet_.SendAlong("b", "west", TimeAt(0.0));
+  EXPECT_TRUE(traffic_->Waiting("b"));
+  EXPECT_EQ(traffic_->KeptOutBy("b"), "a");
+  EXPECT_TRUE(traffic_->WaitsFor("b", "a"));
+  EXPECT_EQ(traffic_->NextArea("b"), "lane");
+  EXPECT_EQ(fleet_.Count<event::WaitsForSection>("b"), 1);
+  // Its wait pose: on its route, its front clear of the lane's mouth (1.5 m longer than the lane)
+  // by 0.1 m, half its length (1 m) behind that.
+  ASSERT_EQ(fleet_.drives.size(), 1u);
+  EXPECT_EQ(fleet_.drives[0].first, "b");
+  EXPECT_GE(fleet_.drives[0].second.x, 20.0 + 1.5 + 0.1 + 1.0 - 1e-9);
+  EXPECT_LT(fleet_.drives[0].second.x, 27.0);
+  EXPECT_TRUE(traffic_->MayLeaveRoute("a")) << "not seen inside yet";
+  traffic_->Advance(fleet_.robot("a"), /*on_leg=*/true, TimeAt(0.5));
+  EXPECT_FALSE(traffic_->MayLeaveRoute("a")) << "inside the lane it holds";
+
+  // a drives through and out of the lane; b has come to its wait pose.
+  ManagedRobot& a = fleet_.robot("a");
+  a.pose = {23.0, 4.0, 0.0};  // beside b's way, out of the lane
+  a.route_progress = 11.0;
+  fleet_.robot("b").pose = {fleet_.drives[0].second.x, 6.0, M_PI};
+  traffic_->Observe(TimeAt(1.0));
+  for (const std::string id : {"a", "b"}) {
+    traffic_->Advance(fleet_.robot(id), /*on_leg=*/true, TimeAt(1.0));
+  }
+  EXPECT_TRUE(Holders().empty()) << "a left the lane for good";
+  traffic_->Grant(TimeAt(1.0));
+  EXPECT_EQ(Holders(), std::vector<std::string>{"b"});
+  EXPECT_TRUE(traffic_->Waiting("b")) << "granted, not yet sent on";
+  EXPECT_FALSE(traffic_->MayLeaveRoute("b"));
+  traffic_->SendGranted(TimeAt(1.0));
+  EXPECT_FALSE(traffic_->Waiting("b"));
+  EXPECT_EQ(fleet_.Count<event::Granted>("b"), 1);
+  ASSERT_EQ(fleet_.drives.size(), 2u);
+  EXPECT_NEAR(fleet_.drives[1].second.x, 3.0, 1e-9) << "on to its place";
+  EXPECT_EQ(Holders(), std::vector<std::string>{"b"}) << "its grant kept across the new route";
+}
+
+TEST_F(SectionTrafficTest, AHolderNotYetInTheLaneLetsTheRobotWaitingForItGoFirstOnce) {
+  Add("a", {4.0, 6.0, 0.0});    // 6 m west of the lane, going east: granted, not inside
+  Add("b", {25.0, 6.0, M_PI});  // 5 m east of it, going west: refused
+  fleet_.SendAlong("a", "east", TimeAt(0.0));
+  fleet_.SendAlong("b", "west", TimeAt(1.0));
+  ASSERT_EQ(Holders(), std::vector<std::string>{"a"});
+  ASSERT_TRUE(traffic_->Waiting("b"));
+  EXPECT_TRUE(traffic_->MayLeaveRoute("a")) << "granted but not entered";
+
+  EXPECT_FALSE(traffic_->LetGoFirst(fleet_.robot("b"), fleet_.robot("a")).has_value())
+      << "b holds nothing a waits for";
+  const std::optional<std::vector<std::string>> handed =
+      traffic_->LetGoFirst(fleet_.robot("a"), fleet_.robot("b"));
+  ASSERT_TRUE(handed.has_value());
+  EXPECT_EQ(*handed, std::vector<std::string>{"lane"});
+  EXPECT_EQ(Holders(), std::vector<std::string>{"b"});
+  EXPECT_EQ(traffic_->use("a").let_first, "b");
+
+  // a asks again and waits for b; b is sent on.
+  traffic_->SendGranted(TimeAt(2.0));
+  EXPECT_FALSE(traffic_->Waiting("b"));
+  traffic_->Advance(fleet_.robot("a"), /*on_leg=*/true, TimeAt(2.0));
+  EXPECT_TRUE(traffic_->Waiting("a"));
+  EXPECT_EQ(traffic_->KeptOutBy("a"), "b");
+  // b never hands it back to a, which let it go first: a waits until b has passed.
+  EXPECT_FALSE(traffic_->LetGoFirst(fleet_.robot("b"), fleet_.robot("a")).has_value());
+  // A new leg of a's forgets whom it let go first.
+  traffic_->NewLeg("a");
+  EXPECT_TRUE(traffic_->use("a").let_first.empty());
+}
+
+TEST_F(SectionTrafficTest, GivingUpAndGoingFirstBreakAWait) {
+  Add("a", {4.0, 6.0, 0.0});
+  Add("b", {25.0, 6.0, M_PI});
+  fleet_.SendAlong("a", "east", TimeAt(0.0));
+  fleet_.SendAlong("b", "west", TimeAt(1.0));
+  ASSERT_TRUE(traffic_->Waiting("b"));
+  EXPECT_FALSE(traffic_->GoFirst("b")) << "a holds the lane, going the other way";
+  traffic_->GiveUp("a");
+  EXPECT_TRUE(Holders().empty());
+  EXPECT_TRUE(traffic_->GoFirst("b"));
+  EXPECT_EQ(Holders(), std::vector<std::string>{"b"});
+}
+
+TEST_F(SectionTrafficTest, DroppingTheRouteKeepsOnlyAGrantedLaneItStandsIn) {
+  Add("a", {12.0, 6.0, 0.0});
+  fleet_.SendAlong("a", "east", TimeAt(0.0));
+  ASSERT_EQ(Holders(), std::vector<std::string>{"a"});
+  traffic_->Drop(fleet_.robot("a"), /*keep_inside=*/true);
+  EXPECT_EQ(Holders(), std::vector<std::string>{"a"}) << "it holds still inside";
+  traffic_->Drop(fleet_.robot("a"), /*keep_inside=*/false);
+  EXPECT_TRUE(Holders().empty());
+}
+
+// The deadlock resolution through its interface: a robot meant to drive that does not move.
+class PairwiseResolutionTest : public ::testing::Test {
+ protected:
+  PairwiseResolutionTest() {
+    traffic_ = std::make_unique<SectionTraffic>(fleet_, std::vector<NarrowSection>{},
+                                                SectionSettings{}, SectionUseSettings{});
+    fleet_.traffic = traffic_.get();
+    deadlock_ = MakePairwiseResolution(fleet_, *traffic_, settings_);
+  }
+  ManagedRobot& Driving(const std::string& id, const Pose2& pose) {
+    ManagedRobot& r = fleet_.AddBed(id, pose);
+    traffic_->Add(r);
+    deadlock_->Add(r);
+    deadlock_->NewLeg(r, Leg::kGoTo, TimeAt(0.0));
+    fleet_.SendAlong(id, "east", TimeAt(0.0));
+    return r;
+  }
+
+  RecordingFleet fleet_;
+  DeadlockSettings settings_;
+  std::unique_ptr<SectionTraffic> traffic_;
+  std::unique_ptr<DeadlockResolution> deadlock_;
+};
+
+TEST_F(PairwiseResolutionTest, ARobotStuckWithNobodyNearIsReplannedEveryStuckTime) {
+  Driving("a", {30.0, 6.0, 0.0});  // the east hall's middle: far from walls and robots
+  for (int k = 0; k <= 450; ++k) deadlock_->WatchProgress(TimeAt(0.1 * k));
+  EXPECT_EQ(fleet_.replans, (std::vector<std::string>{"a", "a"})) << "at 20 s and at 40 s";
+  EXPECT_EQ(fleet_.Count<event::StuckAlone>("a"), 2);
+  EXPECT_EQ(deadlock_->resolved(), 0) << "a replan resolves no deadlock";
+}
+
+TEST_F(PairwiseResolutionTest, ARobotThatKeepsMovingIsNotStuck) {
+  ManagedRobot& a = Driving("a", {25.0, 6.0, 0.0});
+  for (int k = 0; k <= 450; ++k) {
+    if (k % 100 == 0) a.pose.x += 0.5;  // 0.5 m every 10 s
+    deadlock_->WatchProgress(TimeAt(0.1 * k));
+  }
+  EXPECT_TRUE(fleet_.replans.empty());
+}
+
+TEST_F(PairwiseResolutionTest, ARobotSentOnAfreshCountsItsProgressFromThen) {
+  ManagedRobot& a = Driving("a", {30.0, 6.0, 0.0});
+  for (int k = 0; k < 350; ++k) {
+    if (k == 150) deadlock_->ProgressFrom(a, TimeAt(15.0));  // granted and sent on at 15 s
+    deadlock_->WatchProgress(TimeAt(0.1 * k));
+  }
+  EXPECT_TRUE(fleet_.replans.empty()) << "not stuck before 35 s";
+  deadlock_->WatchProgress(TimeAt(35.0));
+  EXPECT_EQ(fleet_.replans, std::vector<std::string>{"a"});
+}
+
+}  // namespace
+}  // namespace wardfleet::fleet
