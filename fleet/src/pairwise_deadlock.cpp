@@ -90,6 +90,43 @@ class PairwiseResolution final : public DeadlockResolution {
   /// Makes that move (as a shunt with nobody to wait for), then resumes its leg.
   void Unstick(const ManagedRobot& r, const controller::Pose2& to, Time now);
 
+  // The progress watch's rules, in the order WatchProgress tries them (docs/lifecycle.md,
+  // "Deadlocks", has each with its test).
+  /// A robot driving to its wait pose that stands for stuck_time picks its wait pose again.
+  void WatchWayToWaitPose(const ManagedRobot& r, Watch& watch, Time now);
+  /// Whether a robot meant to drive has made no progress for stuck_time (moving stuck_distance,
+  /// or turning by stuck_turn for at most 2 stuck_time, counts).
+  bool Stuck(const ManagedRobot& r, Watch& watch, Time now);
+  /// A stuck robot: stays at its parking place, makes an idle robot in its way move off, backs
+  /// out of a squeeze, is replanned alone, or resolves the pair it makes with what it waits for.
+  void ResolveStuck(const ManagedRobot& r, Watch& watch, Time now);
+  /// A jobless robot stuck at a free parking or charging place stays there (task Standing).
+  bool StaysAtItsParkingPlace(const ManagedRobot& r, Time now);
+  /// The pair stuck robot r -> blocker: who yields, and how.
+  void ResolvePair(const ManagedRobot& r, const ManagedRobot& blocker, Time now);
+  /// Whether `robot` backs off for `yielded_to` and stands where it began to (it got nowhere).
+  bool BackOffFailed(const ManagedRobot& robot, const std::string& yielded_to) const;
+  /// Which of the pair yields: the one whose job weighs less, among those that can.
+  const ManagedRobot& Yielder(const ManagedRobot& r, const ManagedRobot& blocker,
+                              bool blocker_back_off_failed) const;
+  /// r holds the chain the blocker waits for and has not entered it: it lets the blocker go first.
+  bool LetsTheWaiterGoFirst(const ManagedRobot& r, const ManagedRobot& blocker, Time now);
+  /// A waiting robot in r's way makes way by a straight move, or waits off r's way.
+  bool TheWaiterMakesWay(const ManagedRobot& waiter, const ManagedRobot& r, Time now);
+  /// A robot backing off goes back to its errand while `other` yields (`how`).
+  void ResumesItsErrand(const ManagedRobot& robot, const std::string& other,
+                        event::ResumesWhile::Other how, Time now);
+  /// `mover` makes way for `for_robot` by a straight move to `to`, and remembers it yielded.
+  void MakeWay(const ManagedRobot& mover, const ManagedRobot& for_robot,
+               const controller::Pose2& to, Time now);
+  /// The yielder makes way by a straight move, or backs off to a refuge; with no refuge the other
+  /// makes way, or the yielder is replanned. `stuck`: the robot whose watch fired.
+  void Yields(const ManagedRobot& yielder, const ManagedRobot& other, const ManagedRobot& stuck,
+              Time now);
+  /// The nearest free parking or charging place at least 4 m from `other`, away from it and not
+  /// beyond a narrow section; std::nullopt when none.
+  std::optional<std::string> Refuge(const ManagedRobot& yielder, const ManagedRobot& other) const;
+
   FleetOps& ops_;
   Traffic& traffic_;
   DeadlockSettings s_;
@@ -459,275 +496,323 @@ const ManagedRobot* PairwiseResolution::FirstOnRoute(const ManagedRobot& r) cons
 }
 
 void PairwiseResolution::WatchProgress(Time at) {
-  const double now = Seconds(at);
   for (const auto& [id, r] : ops_.robots()) {
     Watch& watch = watch_[id];
-    // A robot on its way to its wait pose that does not get there (a robot stands in its way)
-    // stands wherever it stopped: in the 3 m corridor's middle, a cart stood where the bed it
-    // waited for had to come out (30 jobs, seed 8). It picks its wait pose again, off the robots
-    // standing now.
-    if (traffic_.Waiting(id) && !r.pending() && Driving(r.leg()) &&
-        r.mode() != RobotMode::kPaused && !r.out_of_service()) {
-      const std::optional<RobotView> view = ops_.View(id);
-      const bool on_way =
-          view && (view->activity == Activity::kDriving || view->activity == Activity::kTurning ||
-                   view->activity == Activity::kNoRoute);
-      if (!on_way || Distance(r.pose, watch.progress_pose) > s_.stuck_distance) {
-        watch.progress_pose = r.pose;
-        watch.progress_time = at;
-        continue;
-      }
-      if (now - Seconds(watch.progress_time) < s_.stuck_time) continue;
-      watch.progress_pose = r.pose;
-      watch.progress_time = at;
-      if (const std::optional<controller::Pose2> wait =
-              traffic_.BetterWaitPose(r, s_.stuck_distance)) {
-        ops_.Event(at, id, r.job_id, event::WaitsElsewhere{traffic_.NextArea(id)});
-        ops_.Drive(id, *wait, "");
-      } else {
-        ops_.Stop(id);  // waits where it stands
-      }
-      continue;
-    }
-    if (!Driving(r.leg()) || r.pending() || traffic_.Waiting(id) ||
-        r.mode() == RobotMode::kPaused || r.out_of_service()) {
+    const bool on_leg =
+        Driving(r.leg()) && !r.pending() && r.mode() != RobotMode::kPaused && !r.out_of_service();
+    if (on_leg && traffic_.Waiting(id)) {
+      WatchWayToWaitPose(r, watch, at);
+    } else if (!on_leg) {
+      // Not meant to drive (waiting for its place, standing, paused, out of service): its progress
+      // counts from where it is.
       watch.progress_pose = watch.moved_pose = r.pose;
       watch.progress_time = watch.moved_time = at;
-      continue;
-    }
-    if (Distance(r.pose, watch.moved_pose) > s_.stuck_distance) {
-      watch.moved_pose = r.pose;
-      watch.moved_time = at;
-    }
-    // Progress: it moved, or turned (a turn in place moves the C.G. by millimetres), but turning
-    // alone only for 2 stuck_time: a cart in clean supply swung +-35 degrees in place for the rest
-    // of the run, never stuck (greedy, 30 jobs, seed 17).
-    const bool turned =
-        std::abs(controller::WrapAngle(r.pose.heading - watch.progress_pose.heading)) >
-            s_.stuck_turn &&
-        now - Seconds(watch.moved_time) < 2.0 * s_.stuck_time;
-    if (Distance(r.pose, watch.progress_pose) > s_.stuck_distance || turned) {
-      watch.progress_pose = r.pose;
-      watch.progress_time = at;
-      continue;
-    }
-    if (now - Seconds(watch.progress_time) < s_.stuck_time) continue;
-    // Stuck while it has no job (nor a go-to), at a parking or charging place: it stays there, out
-    // of the way (an idle bed docking out of charger_01 to back off, and the bed with a patient in
-    // front of the alcove, held each other for an hour: 30 jobs, seed 4).
-    if (const map::Place* place = ops_.StandingAt(r);
-        place != nullptr && r.job_id.empty() && !r.go_to &&
-        (place->kind == map::PlaceKind::kParking || place->kind == map::PlaceKind::kCharger)) {
-      bool free = true;
-      for (const auto& [oid, o] : ops_.robots()) {
-        free =
-            free && (oid == id || (o.destination() != place->name && ops_.StandingAt(o) != place));
-      }
-      if (free) {
-        ops_.Event(at, id, "", event::StaysOutOfTheWay{place->name});
-        ops_.StayAt(id, place->name, at);
-        watch.progress_pose = r.pose;
-        watch.progress_time = at;
-        continue;
-      }
-    }
-    // Stuck. What does it wait for? The first robot within wait_for_range on the next metres of
-    // its route (a bed granted the lobby door stood before the bed in it, and backed off for a
-    // cart beside it, the nearest, every 20 s); else the nearest.
-    const ManagedRobot* blocker = nullptr;
-    double nearest = s_.wait_for_range;
-    for (const ManagedRobot& o : OthersOnFloorOf(ops_.robots(), id)) {
-      const double d = Distance(r.pose, o.pose);
-      if (d < nearest) {
-        nearest = d;
-        blocker = &o;
-      }
-    }
-    const ManagedRobot* ahead = FirstOnRoute(r);
-    if (ahead != nullptr) blocker = ahead;
-    watch.progress_pose = r.pose;
-    watch.progress_time = at;
-    // A robot standing idle where it was sent, in the way, moves off (ParkOutOfTheWay): a standing
-    // robot cannot back off, and the stuck one found no place to back off to and replanned every
-    // 20 s behind a cart at its goal in the main corridor (e2e, invalid messages, session 16).
-    if (blocker != nullptr && ParkOutOfTheWay(*blocker, id, at)) continue;
-    // Against a wall (the guard holds it) with no robot in its way: the wall holds it, not the
-    // robot nearest, and a replan from there begins with the same squeeze (a bed leaving room_11
-    // turned early and stood in the door for an hour, replanned every 20 s; a bed turning into
-    // room_08 stood on the door's jamb for an hour, a cart waiting in the charger alcove behind
-    // it "the robot it waited for"). It first backs straight out, away from the way it was
-    // going, then replans.
-    if (ahead == nullptr) {
-      if (const std::optional<controller::Pose2> out = BackOut(r)) {
-        Unstick(r, *out, at);
-        continue;
-      }
-    }
-    if (blocker == nullptr) {
-      ops_.Event(at, id, r.job_id, event::StuckAlone{s_.stuck_time});
-      ops_.Replan(id, at);
-      continue;
-    }
-    // A wait-for edge r -> blocker. The one of the two whose job matters less backs off; a
-    // blocker that is standing (waiting at a place, idle, charging) cannot back off itself.
-    auto weight = [&](const ManagedRobot& x) {
-      return x.job_id.empty() ? 0.0 : ops_.OpenJobWeight(x.job_id).value_or(0.5);
-    };
-    const ManagedRobot* yielder = &r;
-    // A blocker waiting for a place, or for a section r does not hold, is waiting already: r
-    // yields. A robot whose back-off got it nowhere (stuck again in it) hands the yield to the
-    // other: the same robot was sent to the same refuge every 20 s for an hour while the other
-    // stood in its way (30 jobs, seed 1). So does a blocker still standing where it was sent
-    // back from for r: r's own watch, firing first, sent a bed back again every 20 s for an hour
-    // (seed 1, the lobby door), and the bed's own watch never came.
-    const bool blocker_waits_for_area = traffic_.Waiting(blocker->id);
-    const bool can_yield = Driving(blocker->leg()) && !blocker->pending() &&
-                           !blocker_waits_for_area && blocker->mode() != RobotMode::kPaused;
-    const bool r_back_off_failed = r.leg() == Leg::kBackOff && blocker->leg() != Leg::kBackOff;
-    const Watch& blocker_watch = watch_[blocker->id];
-    const bool blocker_back_off_failed =
-        blocker->leg() == Leg::kBackOff && blocker_watch.yield_for == r.id &&
-        Distance(blocker->pose, blocker_watch.yield_pose) < s_.stuck_distance;
-    if (!blocker_back_off_failed && can_yield &&
-        (weight(*blocker) < weight(r) || r_back_off_failed)) {
-      yielder = blocker;
-    }
-    // A blocker waiting for a section that r holds or stands in is in the way of the robot it waits
-    // for: it makes way, whatever its job (it holds nothing to give up; r yielding would still
-    // stand in the section). A cart waiting at the cross corridor's mouth held a bed coming up it
-    // for ten minutes, the bed backing off to the same charger behind the cart every 20 s.
-    if (blocker_waits_for_area && !blocker->pending() && Driving(blocker->leg()) &&
-        blocker->mode() != RobotMode::kPaused && traffic_.WaitsFor(blocker->id, r.id)) {
-      yielder = blocker;
-    }
-    // r holds a chain it has not entered, and a robot waiting for that chain stands between r and
-    // its entry: r lets it go first (it gives up its grant and asks again; the other is granted
-    // its chain whoever waits ahead). A bed with its patient, granted the main corridor's parking
-    // junctions, stood behind two carts waiting for them, the carts backing off every 20 s for
-    // an hour to a parking place beyond the junctions (30 jobs, seed 8). Not back to a robot that
-    // let r go first: two carts in soiled utility, each in the other's way out, handed the chain
-    // to and fro every 20 s for an hour (one-lane main corridor, seed 8); the waiter makes way
-    // instead (below).
-    if (!blocker->pending()) {
-      if (std::optional<std::vector<std::string>> handed = traffic_.LetGoFirst(r, *blocker)) {
-        ++resolved_;
-        ops_.Event(at, id, r.job_id, event::LetsGoFirst{blocker->id, std::move(*handed)});
-        continue;
-      }
-    }
-    // A blocker that waits (for a section or a place) and stands in r's way makes way where a
-    // straight move takes it off r's way: it makes no progress where it stands anyway. A cart
-    // waiting for the junction before parking_01 held the bed docking out of it for an hour, the
-    // bed "backing off" every 20 s from inside the alcove (30 jobs, seed 5).
-    const bool blocker_waits = (blocker_waits_for_area || blocker->pending()) &&
-                               Driving(blocker->leg()) && blocker->mode() != RobotMode::kPaused;
-    if (yielder == &r && blocker_waits && !blocker_back_off_failed) {
-      const ManagedRobot& w = *blocker;
-      const std::optional<controller::Pose2> to = ShuntFor(w, r);
-      if (to) {
-        ++resolved_;
-        watch_[w.id].yield_for = r.id;
-        watch_[w.id].yield_pose = w.pose;
-        Shunt(w, r, *to, at);
-        continue;
-      }
-      // No straight move does: a robot waiting for a chain picks its wait pose again, now off r's
-      // way too (its pose was picked before r drove here), and goes there when one is clear.
-      const std::optional<controller::Pose2> wait =
-          traffic_.Waiting(w.id) && !w.pending() ? traffic_.BetterWaitPose(w, s_.stuck_distance)
-                                                 : std::nullopt;
-      if (wait) {
-        ++resolved_;
-        ops_.Event(at, w.id, w.job_id, event::WaitsOffItsWay{r.id, traffic_.NextArea(w.id)});
-        ops_.Drive(w.id, *wait, "");
-        continue;
-      }
-    }
-    if (yielder == &r && blocker_back_off_failed) {
-      // r takes its turn: the blocker goes back to what it was doing.
-      const Errand then = blocker->back_off()->then;
-      ops_.Event(
-          at, blocker->id, blocker->job_id,
-          event::ResumesWhile{then.leg, then.place, r.id, event::ResumesWhile::Other::kYields});
-      ops_.Send(blocker->id, then.leg, then.place, at);
-    }
-    const ManagedRobot& other = yielder == &r ? *blocker : r;
-    watch_[yielder->id].yield_for = other.id;
-    watch_[yielder->id].yield_pose = yielder->pose;
-    // Make way by a straight move where one does (no turn, which the other may stand in the way
-    // of: beds sent to a parking place behind them stood for an hour, each in the other's sweep).
-    if (const std::optional<controller::Pose2> to = ShuntFor(*yielder, other)) {
-      ++resolved_;
-      Shunt(*yielder, other, *to, at);
-      if (yielder != &r && r.leg() == Leg::kBackOff) {
-        const Errand then = r.back_off()->then;
-        ops_.Event(at, r.id, r.job_id,
-                   event::ResumesWhile{then.leg, then.place, yielder->id,
-                                       event::ResumesWhile::Other::kMakesWay});
-        ops_.Send(r.id, then.leg, then.place, at);
-      }
-      continue;
-    }
-    // Back off to the nearest free parking-like place at least 4 m from the other robot.
-    std::optional<std::string> refuge;
-    double best = kInf;
-    for (const map::Place& p : ops_.facility().places) {
-      if (p.kind != map::PlaceKind::kParking && p.kind != map::PlaceKind::kCharger) continue;
-      if (ops_.ClaimedByOthers(yielder->id, p) || Distance(p.pose, other.pose) < 4.0) continue;
-      // Nor one that lies beyond a narrow section (its approach in one: parking_02 off the main
-      // corridor's parking junction): the robot would wait for that section on its way there,
-      // where it stands (30 jobs, seed 8, with those junctions).
-      std::vector<controller::Pose2> line{yielder->pose};
-      if (p.approach) line.push_back({p.approach->x(), p.approach->y(), p.pose.heading});
-      line.push_back(p.pose);
-      if (!Passages(traffic_.reservations().sections(), line).empty()) continue;
-      // Away from the other, not past it: a bed backing off to the parking place behind the bed
-      // it faced in the lobby door was sent there every 20 s for an hour, and a bed sent to a
-      // charger past the bed it faced tried again every 20 s for 80 minutes (30 jobs, seed 6).
-      // None on the other's side of it, nor the one it is stuck backing off to already.
-      if (yielder->leg() == Leg::kBackOff && yielder->destination() == p.name) continue;
-      const double toward = (p.pose.x - yielder->pose.x) * (other.pose.x - yielder->pose.x) +
-                            (p.pose.y - yielder->pose.y) * (other.pose.y - yielder->pose.y);
-      if (toward > 0.0) continue;
-      const double d = Distance(p.pose, yielder->pose);
-      if (d < best) {
-        best = d;
-        refuge = p.name;
-      }
-    }
-    ++resolved_;
-    if (!refuge) {
-      // The yielder can go nowhere: the other makes way instead where a straight move does (two
-      // carts met in soiled utility, the one to yield hemmed in by the walls; it "replanned"
-      // every 20 s for the rest of the run while the other could have pulled over: greedy,
-      // one-lane main corridor, seed 12).
-      const ManagedRobot& o = yielder == &r ? *blocker : r;
-      if (Driving(o.leg()) && !o.pending() && o.mode() != RobotMode::kPaused) {
-        if (const std::optional<controller::Pose2> to = ShuntFor(o, *yielder)) {
-          watch_[o.id].yield_for = yielder->id;
-          watch_[o.id].yield_pose = o.pose;
-          Shunt(o, *yielder, *to, at);
-          continue;
-        }
-      }
-      ops_.Event(at, yielder->id, yielder->job_id, event::NoPlaceToBackOff{other.id});
-      ops_.Replan(yielder->id, at);
-      continue;
-    }
-    ops_.Event(at, yielder->id, yielder->job_id, event::BacksOffTo{other.id, *refuge});
-    // A back-off to the refuge goes back to what the yielder does now (or to what it did before
-    // a back-off it is on already).
-    ops_.Send(yielder->id, Leg::kBackOff, *refuge, at);
-    watch_[yielder->id].progress_time = at;
-    if (yielder != &r && r.leg() == Leg::kBackOff) {
-      // The other backs off now: r goes back to what it was doing.
-      const Errand then = r.back_off()->then;
-      ops_.Event(at, r.id, r.job_id,
-                 event::ResumesWhile{then.leg, then.place, yielder->id,
-                                     event::ResumesWhile::Other::kBacksOff});
-      ops_.Send(r.id, then.leg, then.place, at);
+    } else if (Stuck(r, watch, at)) {
+      ResolveStuck(r, watch, at);
     }
   }
+}
+
+void PairwiseResolution::WatchWayToWaitPose(const ManagedRobot& r, Watch& watch, Time at) {
+  // A robot on its way to its wait pose that does not get there (a robot stands in its way)
+  // stands wherever it stopped: in the 3 m corridor's middle, a cart stood where the bed it
+  // waited for had to come out (30 jobs, seed 8). It picks its wait pose again, off the robots
+  // standing now.
+  const std::optional<RobotView> view = ops_.View(r.id);
+  const bool on_way =
+      view && (view->activity == Activity::kDriving || view->activity == Activity::kTurning ||
+               view->activity == Activity::kNoRoute);
+  if (!on_way || Distance(r.pose, watch.progress_pose) > s_.stuck_distance) {
+    watch.progress_pose = r.pose;
+    watch.progress_time = at;
+    return;
+  }
+  if (Seconds(at) - Seconds(watch.progress_time) < s_.stuck_time) return;
+  watch.progress_pose = r.pose;
+  watch.progress_time = at;
+  if (const std::optional<controller::Pose2> wait = traffic_.BetterWaitPose(r, s_.stuck_distance)) {
+    ops_.Event(at, r.id, r.job_id, event::WaitsElsewhere{traffic_.NextArea(r.id)});
+    ops_.Drive(r.id, *wait, "");
+  } else {
+    ops_.Stop(r.id);  // waits where it stands
+  }
+}
+
+bool PairwiseResolution::Stuck(const ManagedRobot& r, Watch& watch, Time at) {
+  const double now = Seconds(at);
+  if (Distance(r.pose, watch.moved_pose) > s_.stuck_distance) {
+    watch.moved_pose = r.pose;
+    watch.moved_time = at;
+  }
+  // Progress: it moved, or turned (a turn in place moves the C.G. by millimetres), but turning
+  // alone only for 2 stuck_time: a cart in clean supply swung +-35 degrees in place for the rest
+  // of the run, never stuck (greedy, 30 jobs, seed 17).
+  const bool turned =
+      std::abs(controller::WrapAngle(r.pose.heading - watch.progress_pose.heading)) >
+          s_.stuck_turn &&
+      now - Seconds(watch.moved_time) < 2.0 * s_.stuck_time;
+  if (Distance(r.pose, watch.progress_pose) > s_.stuck_distance || turned) {
+    watch.progress_pose = r.pose;
+    watch.progress_time = at;
+    return false;
+  }
+  return now - Seconds(watch.progress_time) >= s_.stuck_time;
+}
+
+void PairwiseResolution::ResolveStuck(const ManagedRobot& r, Watch& watch, Time at) {
+  if (StaysAtItsParkingPlace(r, at)) {
+    watch.progress_pose = r.pose;
+    watch.progress_time = at;
+    return;
+  }
+  // Stuck. What does it wait for? The first robot within wait_for_range on the next metres of
+  // its route (a bed granted the lobby door stood before the bed in it, and backed off for a
+  // cart beside it, the nearest, every 20 s); else the nearest.
+  const ManagedRobot* blocker = nullptr;
+  double nearest = s_.wait_for_range;
+  for (const ManagedRobot& o : OthersOnFloorOf(ops_.robots(), r.id)) {
+    const double d = Distance(r.pose, o.pose);
+    if (d < nearest) {
+      nearest = d;
+      blocker = &o;
+    }
+  }
+  const ManagedRobot* ahead = FirstOnRoute(r);
+  if (ahead != nullptr) blocker = ahead;
+  watch.progress_pose = r.pose;
+  watch.progress_time = at;
+  // A robot standing idle where it was sent, in the way, moves off (ParkOutOfTheWay): a standing
+  // robot cannot back off, and the stuck one found no place to back off to and replanned every
+  // 20 s behind a cart at its goal in the main corridor (e2e, invalid messages, session 16).
+  if (blocker != nullptr && ParkOutOfTheWay(*blocker, r.id, at)) return;
+  // Against a wall (the guard holds it) with no robot in its way: the wall holds it, not the
+  // robot nearest, and a replan from there begins with the same squeeze (a bed leaving room_11
+  // turned early and stood in the door for an hour, replanned every 20 s; a bed turning into
+  // room_08 stood on the door's jamb for an hour, a cart waiting in the charger alcove behind
+  // it "the robot it waited for"). It first backs straight out, away from the way it was
+  // going, then replans.
+  if (ahead == nullptr) {
+    if (const std::optional<controller::Pose2> out = BackOut(r)) {
+      Unstick(r, *out, at);
+      return;
+    }
+  }
+  if (blocker == nullptr) {
+    ops_.Event(at, r.id, r.job_id, event::StuckAlone{s_.stuck_time});
+    ops_.Replan(r.id, at);
+    return;
+  }
+  ResolvePair(r, *blocker, at);
+}
+
+bool PairwiseResolution::StaysAtItsParkingPlace(const ManagedRobot& r, Time at) {
+  // Stuck while it has no job (nor a go-to), at a parking or charging place: it stays there, out
+  // of the way (an idle bed docking out of charger_01 to back off, and the bed with a patient in
+  // front of the alcove, held each other for an hour: 30 jobs, seed 4).
+  const map::Place* place = ops_.StandingAt(r);
+  if (place == nullptr || !r.job_id.empty() || r.go_to ||
+      (place->kind != map::PlaceKind::kParking && place->kind != map::PlaceKind::kCharger)) {
+    return false;
+  }
+  for (const auto& [oid, o] : ops_.robots()) {
+    if (oid != r.id && (o.destination() == place->name || ops_.StandingAt(o) == place)) {
+      return false;
+    }
+  }
+  ops_.Event(at, r.id, "", event::StaysOutOfTheWay{place->name});
+  ops_.StayAt(r.id, place->name, at);
+  return true;
+}
+
+bool PairwiseResolution::BackOffFailed(const ManagedRobot& robot,
+                                       const std::string& yielded_to) const {
+  // Stuck again in the back-off it made for `yielded_to`, where it began it.
+  const auto it = watch_.find(robot.id);
+  return robot.leg() == Leg::kBackOff && it != watch_.end() && it->second.yield_for == yielded_to &&
+         Distance(robot.pose, it->second.yield_pose) < s_.stuck_distance;
+}
+
+const ManagedRobot& PairwiseResolution::Yielder(const ManagedRobot& r, const ManagedRobot& blocker,
+                                                bool blocker_back_off_failed) const {
+  // A wait-for edge r -> blocker. The one of the two whose job matters less backs off; a
+  // blocker that is standing (waiting at a place, idle, charging) cannot back off itself.
+  auto weight = [&](const ManagedRobot& x) {
+    return x.job_id.empty() ? 0.0 : ops_.OpenJobWeight(x.job_id).value_or(0.5);
+  };
+  // A blocker waiting for a place, or for a section r does not hold, is waiting already: r
+  // yields. A robot whose back-off got it nowhere (stuck again in it) hands the yield to the
+  // other: the same robot was sent to the same refuge every 20 s for an hour while the other
+  // stood in its way (30 jobs, seed 1). So does a blocker still standing where it was sent
+  // back from for r: r's own watch, firing first, sent a bed back again every 20 s for an hour
+  // (seed 1, the lobby door), and the bed's own watch never came.
+  const bool waits_for_area = traffic_.Waiting(blocker.id);
+  const bool can_yield = Driving(blocker.leg()) && !blocker.pending() && !waits_for_area &&
+                         blocker.mode() != RobotMode::kPaused;
+  const bool r_back_off_failed = r.leg() == Leg::kBackOff && blocker.leg() != Leg::kBackOff;
+  const ManagedRobot* yielder = &r;
+  if (!blocker_back_off_failed && can_yield && (weight(blocker) < weight(r) || r_back_off_failed)) {
+    yielder = &blocker;
+  }
+  // A blocker waiting for a section that r holds or stands in is in the way of the robot it waits
+  // for: it makes way, whatever its job (it holds nothing to give up; r yielding would still
+  // stand in the section). A cart waiting at the cross corridor's mouth held a bed coming up it
+  // for ten minutes, the bed backing off to the same charger behind the cart every 20 s.
+  if (waits_for_area && !blocker.pending() && Driving(blocker.leg()) &&
+      blocker.mode() != RobotMode::kPaused && traffic_.WaitsFor(blocker.id, r.id)) {
+    yielder = &blocker;
+  }
+  return *yielder;
+}
+
+bool PairwiseResolution::LetsTheWaiterGoFirst(const ManagedRobot& r, const ManagedRobot& blocker,
+                                              Time at) {
+  // r holds a chain it has not entered, and a robot waiting for that chain stands between r and
+  // its entry: r lets it go first (it gives up its grant and asks again; the other is granted
+  // its chain whoever waits ahead). A bed with its patient, granted the main corridor's parking
+  // junctions, stood behind two carts waiting for them, the carts backing off every 20 s for
+  // an hour to a parking place beyond the junctions (30 jobs, seed 8). Not back to a robot that
+  // let r go first: two carts in soiled utility, each in the other's way out, handed the chain
+  // to and fro every 20 s for an hour (one-lane main corridor, seed 8); the waiter makes way
+  // instead (TheWaiterMakesWay).
+  if (blocker.pending()) return false;
+  std::optional<std::vector<std::string>> handed = traffic_.LetGoFirst(r, blocker);
+  if (!handed) return false;
+  ++resolved_;
+  ops_.Event(at, r.id, r.job_id, event::LetsGoFirst{blocker.id, std::move(*handed)});
+  return true;
+}
+
+bool PairwiseResolution::TheWaiterMakesWay(const ManagedRobot& waiter, const ManagedRobot& r,
+                                           Time at) {
+  // A blocker that waits (for a section or a place) and stands in r's way makes way where a
+  // straight move takes it off r's way: it makes no progress where it stands anyway. A cart
+  // waiting for the junction before parking_01 held the bed docking out of it for an hour, the
+  // bed "backing off" every 20 s from inside the alcove (30 jobs, seed 5).
+  const bool waits = (traffic_.Waiting(waiter.id) || waiter.pending()) && Driving(waiter.leg()) &&
+                     waiter.mode() != RobotMode::kPaused;
+  if (!waits) return false;
+  if (const std::optional<controller::Pose2> to = ShuntFor(waiter, r)) {
+    ++resolved_;
+    MakeWay(waiter, r, *to, at);
+    return true;
+  }
+  // No straight move does: a robot waiting for a chain picks its wait pose again, now off r's
+  // way too (its pose was picked before r drove here), and goes there when one is clear.
+  const std::optional<controller::Pose2> wait =
+      traffic_.Waiting(waiter.id) && !waiter.pending()
+          ? traffic_.BetterWaitPose(waiter, s_.stuck_distance)
+          : std::nullopt;
+  if (!wait) return false;
+  ++resolved_;
+  ops_.Event(at, waiter.id, waiter.job_id,
+             event::WaitsOffItsWay{r.id, traffic_.NextArea(waiter.id)});
+  ops_.Drive(waiter.id, *wait, "");
+  return true;
+}
+
+void PairwiseResolution::ResumesItsErrand(const ManagedRobot& robot, const std::string& other,
+                                          event::ResumesWhile::Other how, Time at) {
+  const Errand then = robot.back_off()->then;
+  ops_.Event(at, robot.id, robot.job_id, event::ResumesWhile{then.leg, then.place, other, how});
+  ops_.Send(robot.id, then.leg, then.place, at);
+}
+
+void PairwiseResolution::MakeWay(const ManagedRobot& mover, const ManagedRobot& for_robot,
+                                 const controller::Pose2& to, Time at) {
+  Watch& w = watch_[mover.id];
+  w.yield_for = for_robot.id;
+  w.yield_pose = mover.pose;
+  Shunt(mover, for_robot, to, at);
+}
+
+void PairwiseResolution::ResolvePair(const ManagedRobot& r, const ManagedRobot& blocker, Time at) {
+  const bool blocker_back_off_failed = BackOffFailed(blocker, r.id);
+  const ManagedRobot& yielder = Yielder(r, blocker, blocker_back_off_failed);
+  if (LetsTheWaiterGoFirst(r, blocker, at)) return;
+  if (&yielder == &r && !blocker_back_off_failed && TheWaiterMakesWay(blocker, r, at)) return;
+  if (&yielder == &r && blocker_back_off_failed) {
+    // r takes its turn: the blocker goes back to what it was doing.
+    ResumesItsErrand(blocker, r.id, event::ResumesWhile::Other::kYields, at);
+  }
+  const ManagedRobot& other = &yielder == &r ? blocker : r;
+  Yields(yielder, other, r, at);
+}
+
+void PairwiseResolution::Yields(const ManagedRobot& yielder, const ManagedRobot& other,
+                                const ManagedRobot& stuck, Time at) {
+  // The stuck robot, when it is the other one and backing off itself, goes back to its errand
+  // once the yielder moves.
+  auto stuck_resumes = [&](event::ResumesWhile::Other how) {
+    if (&yielder != &stuck && stuck.leg() == Leg::kBackOff) {
+      ResumesItsErrand(stuck, yielder.id, how, at);
+    }
+  };
+  watch_[yielder.id].yield_for = other.id;
+  watch_[yielder.id].yield_pose = yielder.pose;
+  // Make way by a straight move where one does (no turn, which the other may stand in the way
+  // of: beds sent to a parking place behind them stood for an hour, each in the other's sweep).
+  if (const std::optional<controller::Pose2> to = ShuntFor(yielder, other)) {
+    ++resolved_;
+    Shunt(yielder, other, *to, at);
+    stuck_resumes(event::ResumesWhile::Other::kMakesWay);
+    return;
+  }
+  const std::optional<std::string> refuge = Refuge(yielder, other);
+  ++resolved_;
+  if (!refuge) {
+    // The yielder can go nowhere: the other makes way instead where a straight move does (two
+    // carts met in soiled utility, the one to yield hemmed in by the walls; it "replanned"
+    // every 20 s for the rest of the run while the other could have pulled over: greedy,
+    // one-lane main corridor, seed 12).
+    if (Driving(other.leg()) && !other.pending() && other.mode() != RobotMode::kPaused) {
+      if (const std::optional<controller::Pose2> to = ShuntFor(other, yielder)) {
+        MakeWay(other, yielder, *to, at);
+        return;
+      }
+    }
+    ops_.Event(at, yielder.id, yielder.job_id, event::NoPlaceToBackOff{other.id});
+    ops_.Replan(yielder.id, at);
+    return;
+  }
+  ops_.Event(at, yielder.id, yielder.job_id, event::BacksOffTo{other.id, *refuge});
+  // A back-off to the refuge goes back to what the yielder does now (or to what it did before
+  // a back-off it is on already).
+  ops_.Send(yielder.id, Leg::kBackOff, *refuge, at);
+  watch_[yielder.id].progress_time = at;
+  // The other backs off now: the stuck robot goes back to what it was doing.
+  stuck_resumes(event::ResumesWhile::Other::kBacksOff);
+}
+
+std::optional<std::string> PairwiseResolution::Refuge(const ManagedRobot& yielder,
+                                                      const ManagedRobot& other) const {
+  // The nearest free parking-like place at least 4 m from the other robot.
+  std::optional<std::string> refuge;
+  double best = kInf;
+  for (const map::Place& p : ops_.facility().places) {
+    if (p.kind != map::PlaceKind::kParking && p.kind != map::PlaceKind::kCharger) continue;
+    if (ops_.ClaimedByOthers(yielder.id, p) || Distance(p.pose, other.pose) < 4.0) continue;
+    // Nor one that lies beyond a narrow section (its approach in one: parking_02 off the main
+    // corridor's parking junction): the robot would wait for that section on its way there,
+    // where it stands (30 jobs, seed 8, with those junctions).
+    std::vector<controller::Pose2> line{yielder.pose};
+    if (p.approach) line.push_back({p.approach->x(), p.approach->y(), p.pose.heading});
+    line.push_back(p.pose);
+    if (!Passages(traffic_.reservations().sections(), line).empty()) continue;
+    // Away from the other, not past it: a bed backing off to the parking place behind the bed
+    // it faced in the lobby door was sent there every 20 s for an hour, and a bed sent to a
+    // charger past the bed it faced tried again every 20 s for 80 minutes (30 jobs, seed 6).
+    // None on the other's side of it, nor the one it is stuck backing off to already.
+    if (yielder.leg() == Leg::kBackOff && yielder.destination() == p.name) continue;
+    const double toward = (p.pose.x - yielder.pose.x) * (other.pose.x - yielder.pose.x) +
+                          (p.pose.y - yielder.pose.y) * (other.pose.y - yielder.pose.y);
+    if (toward > 0.0) continue;
+    const double d = Distance(p.pose, yielder.pose);
+    if (d < best) {
+      best = d;
+      refuge = p.name;
+    }
+  }
+  return refuge;
 }
 
 std::unique_ptr<DeadlockResolution> MakePairwiseResolution(FleetOps& ops, Traffic& traffic,

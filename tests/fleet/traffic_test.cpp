@@ -61,29 +61,52 @@ class RecordingFleet : public FleetOps {
   ManagedRobot& robot(const std::string& id) { return robots_.at(id); }
 
   Traffic* traffic = nullptr;
+  DeadlockResolution* deadlock = nullptr;          ///< told of new legs and fresh starts, when set
+  std::map<std::string, Activity> activity;        ///< what the coordinator says each robot does
+  std::map<std::string, std::string> place_taker;  ///< robot -> the robot that takes its place
   std::vector<std::pair<std::string, Pose2>> drives;
   std::vector<std::string> stops, replans;
+  std::vector<std::pair<std::string, Pose2>> straight_moves;
   std::vector<FleetEvent> events;
+  std::map<std::string, double> job_weights;  ///< the open jobs
 
   const map::Facility& facility() const override { return facility_; }
   const map::ExactClearance& solid() const override { return solid_; }
   const std::map<std::string, ManagedRobot>& robots() const override { return robots_; }
-  std::optional<RobotView> View(const std::string&) const override { return std::nullopt; }
-  std::optional<double> OpenJobWeight(const std::string&) const override { return std::nullopt; }
+  std::optional<RobotView> View(const std::string& id) const override {
+    const auto it = activity.find(id);
+    if (it == activity.end()) return std::nullopt;
+    RobotView view;
+    view.activity = it->second;
+    return view;
+  }
+  std::optional<double> OpenJobWeight(const std::string& job) const override {
+    const auto it = job_weights.find(job);
+    return it == job_weights.end() ? std::nullopt : std::optional<double>(it->second);
+  }
   double Rank(const ManagedRobot&, Time now) const override { return Seconds(now); }
   const map::Place* StandingAt(const ManagedRobot&) const override { return nullptr; }
-  const ManagedRobot* PlaceTakenBy(const ManagedRobot&, const std::string&) const override {
-    return nullptr;
+  const ManagedRobot* PlaceTakenBy(const ManagedRobot& r, const std::string&) const override {
+    const auto it = place_taker.find(r.id);
+    return it == place_taker.end() ? nullptr : &robots_.at(it->second);
   }
   bool ClaimedByOthers(const std::string&, const map::Place&) const override { return false; }
   bool jobs_held() const override { return false; }
-  void Send(const std::string& id, Leg, const std::string& place, Time now) override {
+  void Send(const std::string& id, Leg leg, const std::string& place, Time now) override {
+    if (deadlock != nullptr) deadlock->NewLeg(robots_.at(id), leg, now);
     SendAlong(id, place, now);
   }
   void Free(const std::string&, Time) override {}
   void Replan(const std::string& id, Time) override { replans.push_back(id); }
-  void MoveStraight(const std::string&, const Pose2&, const std::string&, const Pose2&,
-                    Time) override {}
+  // As the lifecycle's: a back-off by a straight move, then back to its errand.
+  void MoveStraight(const std::string& id, const Pose2& to, const std::string& for_id,
+                    const Pose2& for_pose, Time now) override {
+    ManagedRobot& r = robots_.at(id);
+    straight_moves.emplace_back(id, to);
+    r.task = task::BackingOff{"", false, StraightMove{to, for_id, for_pose, std::nullopt},
+                              r.errand_after_back_off()};
+    if (deadlock != nullptr) deadlock->ProgressFrom(r, now);
+  }
   void StepAsideAndComeBack(const std::string&, const Pose2&, const std::string&, const Pose2&,
                             Time) override {}
   void StayAt(const std::string&, const std::string&, Time) override {}
@@ -108,11 +131,20 @@ class RecordingFleet : public FleetOps {
     r.route_progress = 0.0;
     traffic->Follow(r, now);
   }
-  void ProgressFrom(const std::string&, Time) override {}
+  void ProgressFrom(const std::string& id, Time now) override {
+    if (deadlock != nullptr) deadlock->ProgressFrom(robots_.at(id), now);
+  }
   void Event(Time now, const std::string& robot, const std::string& job, EventWhat what) override {
     events.push_back(FleetEvent{now, robot, job, std::move(what)});
   }
 
+  template <typename Kind>
+  const FleetEvent* First(const std::string& robot) const {
+    for (const FleetEvent& e : events) {
+      if (e.robot_id == robot && std::holds_alternative<Kind>(e.what)) return &e;
+    }
+    return nullptr;
+  }
   template <typename Kind>
   int Count(const std::string& robot) const {
     int n = 0;
@@ -257,14 +289,20 @@ class PairwiseResolutionTest : public ::testing::Test {
                                                 SectionSettings{}, SectionUseSettings{});
     fleet_.traffic = traffic_.get();
     deadlock_ = MakePairwiseResolution(fleet_, *traffic_, settings_);
+    fleet_.deadlock = deadlock_.get();
   }
-  ManagedRobot& Driving(const std::string& id, const Pose2& pose) {
+  ManagedRobot& Driving(const std::string& id, const Pose2& pose, const std::string& to = "east",
+                        double since = 0.0) {
     ManagedRobot& r = fleet_.AddBed(id, pose);
     traffic_->Add(r);
     deadlock_->Add(r);
-    deadlock_->NewLeg(r, Leg::kGoTo, TimeAt(0.0));
-    fleet_.SendAlong(id, "east", TimeAt(0.0));
+    deadlock_->NewLeg(r, Leg::kGoTo, TimeAt(since));
+    fleet_.SendAlong(id, to, TimeAt(since));
     return r;
+  }
+  void WatchUntil(double from, double to) {
+    for (int k = 0; from + 0.1 * k <= to + 1e-9; ++k)
+      deadlock_->WatchProgress(TimeAt(from + 0.1 * k));
   }
 
   RecordingFleet fleet_;
@@ -299,6 +337,163 @@ TEST_F(PairwiseResolutionTest, ARobotSentOnAfreshCountsItsProgressFromThen) {
   EXPECT_TRUE(fleet_.replans.empty()) << "not stuck before 35 s";
   deadlock_->WatchProgress(TimeAt(35.0));
   EXPECT_EQ(fleet_.replans, std::vector<std::string>{"a"});
+}
+
+TEST_F(PairwiseResolutionTest, ATurnInPlaceCountsAsProgressForTwoStuckTimesOnly) {
+  // A cart in clean supply swung +-35 degrees in place for the rest of the run, never stuck
+  // (greedy, 30 jobs, seed 17).
+  ManagedRobot& a = Driving("a", {30.0, 6.0, 0.0});
+  for (int k = 0; k <= 600; ++k) {
+    if (k > 0 && k % 50 == 0) a.pose.heading = a.pose.heading == 0.0 ? 0.4 : 0.0;  // every 5 s
+    deadlock_->WatchProgress(TimeAt(0.1 * k));
+  }
+  // Its last move of stuck_distance was at 0 s: the turns count until 40 s (the last at 35 s),
+  // and it is stuck 20 s after that.
+  const FleetEvent* stuck = fleet_.First<event::StuckAlone>("a");
+  ASSERT_NE(stuck, nullptr);
+  EXPECT_NEAR(Seconds(stuck->t), 55.0, 0.15);
+}
+
+TEST_F(PairwiseResolutionTest, ARobotStuckAgainstAWallBacksOutAwayFromTheWayItWasGoing) {
+  // A bed leaving room_11 turned early and stood in the door for an hour, replanned every 20 s.
+  // Facing west, its front 0.1 m from the lane's east wall (x = 20, 0.15 m thick) north of it.
+  ManagedRobot& a = fleet_.AddBed("a", {20.075 + 0.1 + 1.0, 9.5, M_PI});
+  EXPECT_LT(fleet_.solid().At(a.pose, a.length, a.width), settings_.back_out_near_wall);
+  traffic_->Add(a);
+  deadlock_->Add(a);
+  deadlock_->NewLeg(a, Leg::kGoTo, TimeAt(0.0));
+  a.state = mode::Working{};
+  a.task = task::Going{Leg::kGoTo, "west"};
+  fleet_.FollowRoute("a", {a.pose, {20.5, 9.5, M_PI}}, TimeAt(0.0));  // into the wall
+  WatchUntil(0.0, 20.0);
+  EXPECT_EQ(fleet_.Count<event::BacksOut>("a"), 1);
+  EXPECT_TRUE(fleet_.replans.empty()) << "backed out instead";
+  ASSERT_EQ(fleet_.straight_moves.size(), 1u);
+  EXPECT_NEAR(fleet_.straight_moves[0].second.x, a.pose.x + 0.5, 1e-9)
+      << "away from the wall: the shortest move that gets it out";
+  EXPECT_NEAR(fleet_.straight_moves[0].second.y, 9.5, 1e-9);
+}
+
+// a (going east) and b (going west) face each other 3.5 m apart in the east hall, a stuck first.
+class FaceToFaceTest : public PairwiseResolutionTest, public ::testing::WithParamInterface<bool> {};
+
+TEST_P(FaceToFaceTest, TheOneWhoseJobWeighsLessMakesWay) {
+  const bool a_weighs_less = GetParam();
+  Driving("a", {25.0, 6.0, 0.0}).job_id = "job_a";
+  Driving("b", {28.5, 6.0, M_PI}, "west", 5.0).job_id = "job_b";
+  fleet_.job_weights = {{"job_a", a_weighs_less ? 1.0 : 2.0}, {"job_b", a_weighs_less ? 2.0 : 1.0}};
+  WatchUntil(0.0, 20.0);
+  const std::string yielder = a_weighs_less ? "a" : "b", other = a_weighs_less ? "b" : "a";
+  const FleetEvent* made_way = fleet_.First<event::MakesWay>(yielder);
+  ASSERT_NE(made_way, nullptr);
+  EXPECT_EQ(std::get<event::MakesWay>(made_way->what).other, other);
+  EXPECT_EQ(fleet_.Count<event::MakesWay>(other), 0);
+  // No move takes it off the other's next 6 m: the one that ends farthest from it, 3 m back.
+  ASSERT_EQ(fleet_.straight_moves.size(), 1u);
+  EXPECT_NEAR(fleet_.straight_moves[0].second.x, a_weighs_less ? 22.0 : 31.5, 1e-9);
+  EXPECT_EQ(deadlock_->resolved(), 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(PairwiseResolution, FaceToFaceTest, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return info.param ? std::string("TheStuckOneWeighsLess")
+                                             : std::string("TheOtherWeighsLess");
+                         });
+
+TEST_F(PairwiseResolutionTest, ARobotWaitingForItsPlaceInTheWayMakesWayWhateverItsJob) {
+  // A cart waiting for the junction before parking_01 held the bed docking out of it for an
+  // hour (30 jobs, seed 5).
+  Driving("a", {25.0, 6.0, 0.0}).job_id = "job_a";
+  ManagedRobot& b = Driving("b", {28.5, 6.0, M_PI}, "west", 5.0);
+  b.job_id = "job_b";
+  std::get<task::Going>(b.task).waiting = true;  // its place is taken: it holds still
+  fleet_.job_weights = {{"job_a", 1.0}, {"job_b", 2.0}};
+  WatchUntil(0.0, 20.0);
+  EXPECT_EQ(fleet_.Count<event::MakesWay>("b"), 1)
+      << "b waits: it makes way, though it weighs more";
+  EXPECT_EQ(fleet_.Count<event::MakesWay>("a"), 0);
+}
+
+TEST_F(PairwiseResolutionTest, AYielderStuckAgainWhereItsBackOffBeganHandsTheYieldBack) {
+  // The same robot was sent to the same refuge every 20 s for an hour while the other stood in
+  // its way (30 jobs, seed 1); the stuck robot's own watch sent a bed back again and again (seed
+  // 1, the lobby door).
+  Driving("a", {25.0, 6.0, 0.0}).job_id = "job_a";
+  Driving("b", {28.5, 6.0, M_PI}, "west", 5.0).job_id = "job_b";
+  fleet_.job_weights = {{"job_a", 2.0}, {"job_b", 1.0}};
+  WatchUntil(0.0, 20.0);
+  ASSERT_EQ(fleet_.Count<event::MakesWay>("b"), 1) << "b weighs less: it makes way";
+  ASSERT_EQ(fleet_.robot("b").leg(), Leg::kBackOff);
+  // b's move gets it nowhere (it stands where it began it), and a stands too.
+  WatchUntil(20.1, 40.0);
+  const FleetEvent* resumes = fleet_.First<event::ResumesWhile>("b");
+  ASSERT_NE(resumes, nullptr);
+  const auto& r = std::get<event::ResumesWhile>(resumes->what);
+  EXPECT_EQ(r.other, "a");
+  EXPECT_EQ(r.does, event::ResumesWhile::Other::kYields);
+  EXPECT_EQ(r.place, "west");
+  EXPECT_EQ(fleet_.robot("b").leg(), Leg::kGoTo) << "b goes back to its errand";
+  EXPECT_EQ(fleet_.Count<event::MakesWay>("a"), 1) << "a yields now";
+  EXPECT_EQ(fleet_.Count<event::MakesWay>("b"), 1);
+}
+
+// A wait cycle through a place: a waits for the lane, which b stands in; b waits for its place,
+// which a takes (a cart waiting for clean_pickup_02 stood with its corner in the junction that the
+// cart going there waited for: 30 jobs, seed 9).
+TEST_F(SectionTrafficTest, AWaitCycleThroughAPlaceLetsTheRobotWaitingForTheLaneGoFirst) {
+  std::unique_ptr<DeadlockResolution> deadlock =
+      MakePairwiseResolution(fleet_, *traffic_, DeadlockSettings{});
+  fleet_.deadlock = deadlock.get();
+  for (const auto& [id, pose] :
+       std::map<std::string, Pose2>{{"a", {25.0, 6.0, M_PI}}, {"b", {15.0, 6.0, M_PI}}}) {
+    Add(id, pose);
+    deadlock->Add(fleet_.robot(id));
+  }
+  ManagedRobot& b = fleet_.robot("b");
+  b.state = mode::Working{};
+  b.task = task::Going{Leg::kGoTo, "west", /*waiting=*/true};
+  fleet_.place_taker["b"] = "a";
+  traffic_->Observe(TimeAt(0.0));  // b stands in the lane, holding nothing
+  fleet_.SendAlong("a", "west", TimeAt(0.0));
+  ASSERT_TRUE(traffic_->Waiting("a"));
+  ASSERT_EQ(traffic_->KeptOutBy("a"), "b");
+  for (int k = 0; k <= 200; ++k) {
+    traffic_->Grant(TimeAt(0.1 * k));
+    deadlock->ResolveWaits(TimeAt(0.1 * k));
+    if (k < 200) {
+      ASSERT_EQ(fleet_.Count<event::GoesFirstInCycle>("a"), 0) << "before stuck_time";
+    }
+  }
+  const FleetEvent* first = fleet_.First<event::GoesFirstInCycle>("a");
+  ASSERT_NE(first, nullptr);
+  EXPECT_EQ(std::get<event::GoesFirstInCycle>(first->what).others, std::vector<std::string>{"b"});
+  EXPECT_EQ(Holders(), std::vector<std::string>{"a"});
+  EXPECT_EQ(deadlock->resolved(), 1);
+}
+
+TEST_F(SectionTrafficTest, ARobotThatDoesNotReachItsWaitPoseWaitsWhereItStandsWhenNoneIsClearer) {
+  // In the 3 m corridor's middle, a cart stood where the bed it waited for had to come out (30
+  // jobs, seed 8): it picks its wait pose again after stuck_time.
+  std::unique_ptr<DeadlockResolution> deadlock =
+      MakePairwiseResolution(fleet_, *traffic_, DeadlockSettings{});
+  fleet_.deadlock = deadlock.get();
+  for (const auto& [id, pose] :
+       std::map<std::string, Pose2>{{"a", {12.0, 6.0, 0.0}}, {"b", {27.0, 6.0, M_PI}}}) {
+    Add(id, pose);
+    deadlock->Add(fleet_.robot(id));
+  }
+  fleet_.SendAlong("a", "east", TimeAt(0.0));
+  fleet_.SendAlong("b", "west", TimeAt(0.0));
+  ASSERT_TRUE(traffic_->Waiting("b"));
+  fleet_.activity["b"] = Activity::kDriving;  // on its way to the wait pose, and standing
+  for (int k = 0; k < 200; ++k) deadlock->WatchProgress(TimeAt(0.1 * k));
+  EXPECT_TRUE(fleet_.stops.empty());
+  deadlock->WatchProgress(TimeAt(20.0));
+  // Every pose before the lane is on a's way east as much as where it stands: it waits there.
+  EXPECT_EQ(fleet_.stops, std::vector<std::string>{"b"});
+  EXPECT_EQ(fleet_.Count<event::WaitsElsewhere>("b"), 0);
+  EXPECT_EQ(std::count(fleet_.replans.begin(), fleet_.replans.end(), "b"), 0)
+      << "a waiting robot is not stuck";
 }
 
 }  // namespace
