@@ -23,6 +23,7 @@ wardfleet_module(map
     src/assignment.cpp
     src/clearance.cpp
     src/facility.cpp
+    src/floor_generator.cpp
     src/grid.cpp
     src/isn_health.cpp
     src/localisation.cpp

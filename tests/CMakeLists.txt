@@ -35,6 +35,7 @@ wardfleet_tests(map
   SOURCES
     map/assignment_test.cpp
     map/facility_test.cpp
+    map/floor_generator_test.cpp
     map/grid_test.cpp
     map/isn_health_test.cpp
     map/localisation_test.cpp

@@ -292,6 +292,26 @@ int RunCommandLine(int argc, char** argv) {
   places->add_option("--facility", places_facility, facility_help);
   places->add_flag("--json", places_json, "print {\"places\": [...]} (headings in radians)");
 
+  auto* generate = map_cmd->add_subcommand(
+      "generate", "draw a hospital-like floor plan from a seed, as a facility file");
+  GenerateOptions generate_options;
+  generate->add_option("--seed", generate_options.seed, "the floor's random seed")
+      ->capture_default_str();
+  generate
+      ->add_option("--layout", generate_options.layout,
+                   "the corridor network; default: drawn from the seed")
+      ->check(CLI::IsMember({"ring", "crossing", "spine", "grid"}));
+  generate->add_option("--min-width", generate_options.min_width, "m, the narrowest corridor")
+      ->capture_default_str();
+  generate->add_option("--max-width", generate_options.max_width, "m, the widest corridor")
+      ->capture_default_str();
+  generate
+      ->add_option("--homes", generate_options.homes,
+                   "parking places and chargers, in alcoves off the corridors")
+      ->capture_default_str();
+  generate->add_option("--out", generate_options.out,
+                       "the facility file to write; default: standard output");
+
   auto* render = map_cmd->add_subcommand(
       "render", "draw the floor (walls, rooms, zones, places, ISN coverage) as a PNG");
   RenderOptions render_options;
@@ -356,6 +376,7 @@ int RunCommandLine(int argc, char** argv) {
   if (paper->parsed()) return Paper(scenarios_dir, paper_out);
   if (places->parsed()) return MapPlaces(places_facility, places_json);
   if (render->parsed()) return MapRender(render_options);
+  if (generate->parsed()) return MapGenerate(generate_options);
   if (route->parsed()) return Route(route_options);
   return kExitBadInput;
 }

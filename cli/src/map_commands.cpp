@@ -27,11 +27,13 @@
 #include <utility>
 #include <vector>
 
+#include "wardfleet/controller/checks.hpp"
 #include "wardfleet/controller/settings.hpp"
 #include "wardfleet/figures/ward_picture.hpp"
 #include "wardfleet/fleet/coordinator.hpp"
 #include "wardfleet/fleet/robot.hpp"
 #include "wardfleet/map/facility.hpp"
+#include "wardfleet/map/floor_generator.hpp"
 #include "wardfleet/map/grid.hpp"
 #include "wardfleet/map/world_map.hpp"
 #include "wardfleet/map/yaml_reader.hpp"
@@ -246,6 +248,50 @@ void CheckWritable(const fs::path& path) {
 }  // namespace
 
 // --- map places ---------------------------------------------------------------------------------
+
+int MapGenerate(const GenerateOptions& options) {
+  map::FloorPlanSettings settings;
+  settings.seed = options.seed;
+  if (!options.layout.empty()) {
+    settings.layout = map::ParseFloorLayout(options.layout);
+    if (!settings.layout) {
+      PrintError("unknown layout '" + options.layout + "': expected ring, crossing, spine or grid");
+      return kExitBadInput;
+    }
+  }
+  settings.min_corridor_width = options.min_width;
+  settings.max_corridor_width = options.max_width;
+  settings.homes = options.homes;
+  map::FloorPlan plan;
+  try {
+    plan = map::GenerateFloorPlan(settings);
+  } catch (const std::invalid_argument& e) {
+    PrintError(e.what());
+    return kExitBadInput;
+  }
+  if (options.out.empty()) {
+    std::cout << plan.yaml;
+  } else {
+    std::ofstream file(options.out);
+    file << plan.yaml;
+    file.close();
+    if (!file) {
+      PrintError("cannot write " + options.out);
+      return kExitOutputFailed;
+    }
+  }
+  std::string widths;
+  for (const auto& [name, width] : plan.corridors) {
+    widths += (widths.empty() ? "" : ", ") + name + " " + controller::FormatFixed(width, 1);
+  }
+  std::string dead_ends;
+  for (const std::string& d : plan.dead_ends) dead_ends += (dead_ends.empty() ? "" : ", ") + d;
+  std::fprintf(stderr, "%s: %s floor, %.1f m x %.1f m; corridors (m): %s; dead ends: %s%s%s\n",
+               plan.name.c_str(), std::string(map::ToString(plan.layout)).c_str(), plan.width,
+               plan.height, widths.c_str(), dead_ends.empty() ? "none" : dead_ends.c_str(),
+               options.out.empty() ? "" : "; written to ", options.out.c_str());
+  return 0;
+}
 
 int MapPlaces(const std::string& facility_file, bool json) {
   map::Facility facility;

@@ -1,7 +1,7 @@
 #pragma once
 // The commands that look at the facility, the map and routes (docs/cli.md): `map places`,
-// `route` and `map render`. Internal to cli/: commands.cpp parses the command line and calls
-// these; each returns the process exit status and writes its own messages.
+// `route`, `map render` and `map generate`. Internal to cli/: commands.cpp parses the command line
+// and calls these; each returns the process exit status and writes its own messages.
 
 #include <cstdint>
 #include <string>
@@ -38,5 +38,18 @@ struct RenderOptions {
 
 /// `wardfleet map render`: a PNG of the floor, optionally with a planned route.
 int MapRender(const RenderOptions& options);
+
+struct GenerateOptions {
+  std::uint32_t seed = 1;
+  std::string layout;      ///< "ring", "crossing", "spine", "grid"; empty: drawn from the seed
+  double min_width = 2.2;  ///< m, the corridors' clear widths
+  double max_width = 3.5;
+  int homes = 8;    ///< parking places and chargers
+  std::string out;  ///< the facility file to write; empty: standard output
+};
+
+/// `wardfleet map generate`: a hospital-like floor plan drawn from a seed, as a facility file
+/// (map::GenerateFloorPlan); a summary on standard error.
+int MapGenerate(const GenerateOptions& options);
 
 }  // namespace wardfleet::cli
