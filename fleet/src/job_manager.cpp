@@ -101,6 +101,7 @@ void JobManager::AddManaged(const std::string& id, const RobotModel& model,
   r.kind = model.kind;
   r.length = model.geometry.length;
   r.width = model.geometry.width;
+  r.symmetric = std::abs(model.geometry.l_f - model.geometry.l_r) < 1e-9;
   r.home = home;
   // Where it is until it reports: at its home (a robot that takes no jobs has none).
   if (!home.empty()) r.pose = map::RequirePlace(facility_, home).pose;
@@ -247,8 +248,9 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, std::string place, double n
   // Already there (a cart given a job whose pickup is the bay it has just unloaded at): arrived.
   // A route of 0 m was never seen arrived, and the cart stood "driving" for 90 minutes (30 jobs,
   // seed 6).
-  if (leg != Leg::kBackOff && Distance(r.pose, p.pose) < s_.already_there &&
-      std::abs(controller::WrapAngle(r.pose.heading - p.pose.heading)) < s_.already_there_turn) {
+  const controller::Pose2 goal = GoalAt(r, p);
+  if (leg != Leg::kBackOff && Distance(r.pose, goal) < s_.already_there &&
+      std::abs(controller::WrapAngle(r.pose.heading - goal.heading)) < s_.already_there_turn) {
     Event(now, r.id, r.job_id, event::Sent{leg, place, 0.0, /*there_already=*/true, std::nullopt});
     coordinator_.Stop(r.id);
     DropRoute(r);
@@ -256,7 +258,7 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, std::string place, double n
     if (auto* g = std::get_if<task::Going>(&r.task)) g->there = true;
     return;
   }
-  const planner::Route route = Drive(r, p.pose, place);
+  const planner::Route route = Drive(r, goal, place);
   event::Sent sent{leg, place, route.length, false, std::nullopt};
   if (!route.ok()) sent.no_route = route.status;
   Event(now, r.id, r.job_id, std::move(sent));
@@ -294,12 +296,39 @@ void JobManager::Replan(ManagedRobot& r, double now) {
   SendRobot(r, r.leg(), r.destination(), now);
 }
 
+bool JobManager::AnyHeading(const ManagedRobot& r, const map::Place& p) const {
+  return p.kind == map::PlaceKind::kParking && r.symmetric;
+}
+
+controller::Pose2 JobManager::GoalAt(const ManagedRobot& r, const map::Place& p) const {
+  // A parking place asks no heading of a robot that drives the same either way round: it parks
+  // facing the way it comes (the direction from where it is to the place's approach, or to the
+  // place), or, from within 2 m, the way it faces. A cart told to park out of a bed's way in the
+  // alcove beside it first turned round in the one-lane corridor, into the junction the bed held,
+  // and the two stood for good (e2e crossing, session 18). A charger keeps its heading (its
+  // contacts are on one side), and so does every other kind of place.
+  controller::Pose2 goal = p.pose;
+  if (!AnyHeading(r, p)) return goal;
+  const controller::Vec2 to = (p.approach ? *p.approach : controller::Vec2(p.pose.x, p.pose.y)) -
+                              controller::Vec2(r.pose.x, r.pose.y);
+  const controller::Vec2 axis(std::cos(p.pose.heading), std::sin(p.pose.heading));
+  const double way = to.norm() > 2.0
+                         ? to.dot(axis)
+                         : std::cos(controller::WrapAngle(r.pose.heading - p.pose.heading));
+  if (way < 0.0) goal.heading = controller::WrapAngle(p.pose.heading + M_PI);
+  return goal;
+}
+
+controller::Pose2 JobManager::GoalAt(const ManagedRobot& r, const std::string& place) const {
+  return GoalAt(r, map::RequirePlace(facility_, place));
+}
+
 RouteEnds JobManager::EndsFor(const ManagedRobot& r, const std::string& place) const {
   RouteEnds ends;
   if (!place.empty()) {
     const map::Place& p = map::RequirePlace(facility_, place);
     if (p.approach)
-      ends.enter_via = controller::Pose2{p.approach->x(), p.approach->y(), p.pose.heading};
+      ends.enter_via = controller::Pose2{p.approach->x(), p.approach->y(), GoalAt(r, p).heading};
   }
   // Standing in a place with an approach: on the straight line between the two (within a few
   // decimetres and degrees), and not at the approach already.
@@ -309,11 +338,16 @@ RouteEnds JobManager::EndsFor(const ManagedRobot& r, const std::string& place) c
     const controller::Vec2 a(q.pose.x, q.pose.y), b = *q.approach, here(r.pose.x, r.pose.y);
     const controller::Vec2 ab = b - a;
     const double t = std::clamp((here - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    // Parked either way round at a place that asks no heading: out at the heading it has.
+    double heading = q.pose.heading;
+    if (AnyHeading(r, q) && std::abs(controller::WrapAngle(r.pose.heading - heading)) > M_PI / 2) {
+      heading = controller::WrapAngle(heading + M_PI);
+    }
     if ((a + t * ab - here).norm() > kOffLine || (b - here).norm() < kAtApproach ||
-        std::abs(controller::WrapAngle(r.pose.heading - q.pose.heading)) > kOffHeading) {
+        std::abs(controller::WrapAngle(r.pose.heading - heading)) > kOffHeading) {
       continue;
     }
-    ends.leave_via = controller::Pose2{b.x(), b.y(), q.pose.heading};
+    ends.leave_via = controller::Pose2{b.x(), b.y(), heading};
     break;
   }
   return ends;
@@ -1067,7 +1101,7 @@ planner::Route JobManager::Drive(const std::string& id, const controller::Pose2&
 
 void JobManager::DriveOut(const std::string& id, const std::string& place) {
   ManagedRobot& r = Find(id);
-  Drive(r, map::RequirePlace(facility_, place).pose, place);
+  Drive(r, GoalAt(r, place), place);
   DropRoute(r, /*keep_inside=*/true);
   if (const std::optional<RobotView> view = coordinator_.Robot(id)) {
     r.routes_seen = view->routes_planned;

@@ -420,8 +420,7 @@ void SectionTraffic::SendGranted(Time now) {
     if (r.mode() == RobotMode::kPaused || r.out_of_service() || r.destination().empty()) continue;
     std::vector<std::string> names = SectionsOf(reservations_.Claimed(id));
     const std::string place = r.destination();
-    const planner::Route route =
-        ops_.Drive(id, map::RequirePlace(ops_.facility(), place).pose, place);
+    const planner::Route route = ops_.Drive(id, ops_.GoalAt(r, place), place);
     ops_.Event(now, id, r.job_id, event::Granted{std::move(names), place});
     ops_.FollowRoute(id, route.ok() ? route.poses : std::vector<controller::Pose2>{}, now);
     ops_.ProgressFrom(id, now);

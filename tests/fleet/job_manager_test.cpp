@@ -950,6 +950,44 @@ TEST_F(JobManagerTest, AnIdleRobotThatJoinsAwayFromItsHomeGoesHome) {
   EXPECT_EQ(manager_->Robot("bed_2").leg(), Leg::kNone);
 }
 
+// A parking place asks no heading of a robot that drives the same either way round (beds and
+// carts): it parks facing the way it comes. A charger keeps its heading. A cart told to park out
+// of a bed's way in the alcove beside it first turned round in the one-lane corridor, into the
+// junction the bed held, and the two stood for good (e2e crossing, session 18).
+TEST_F(JobManagerTest, ARobotParksFacingTheWayItComes) {
+  const map::Place& parking_01 = *map::DefaultFacility().FindPlace("parking_01");
+  poses_["bed_1"] = {30.0, 17.45, 0.0};    // east of its home, facing east
+  poses_["cart_1"] = {40.0, 17.45, M_PI};  // west of its home, facing west
+  double t = 0.0;
+  Cycle(t);
+  ASSERT_EQ(manager_->Robot("bed_1").destination(), "parking_01");
+  std::optional<RobotView> view = coordinator_->Robot("bed_1");
+  ASSERT_TRUE(view && view->goal);
+  EXPECT_NEAR(view->goal->x, parking_01.pose.x, 1e-9);
+  EXPECT_NEAR(std::abs(controller::WrapAngle(view->goal->heading - parking_01.pose.heading)), M_PI,
+              1e-9)
+      << "it comes from the east: it parks facing west";
+  // From the west it parks as the place faces, whichever way it faces now.
+  ASSERT_EQ(manager_->Robot("cart_1").destination(), "parking_03");
+  view = coordinator_->Robot("cart_1");
+  ASSERT_TRUE(view && view->goal);
+  EXPECT_NEAR(view->goal->heading, map::DefaultFacility().FindPlace("parking_03")->pose.heading,
+              1e-9);
+}
+
+TEST_F(JobManagerTest, AChargerKeepsItsHeadingWhicheverWayTheRobotComes) {
+  double t = 0.0;
+  manager_->AddGoToRobot("bot", RobotModel::Cart());
+  poses_["bot"] = {58.0, 17.45, M_PI};  // east of the chargers, facing west
+  Cycle(t);
+  manager_->GoTo("bot", "charger_02", TimeAt(t += 0.1));
+  const std::optional<RobotView> view = coordinator_->Robot("bot");
+  ASSERT_TRUE(view && view->goal);
+  EXPECT_NEAR(view->goal->heading, map::DefaultFacility().FindPlace("charger_02")->pose.heading,
+              1e-9)
+      << "a charger's contacts are on one side";
+}
+
 // --- Go-to robots (`serve --goal`, the tour): the same lifecycle, without jobs ---------------
 
 // A go-to robot (AddGoToRobot) drives where GoTo sends it and stays there: it has no home to go

@@ -91,6 +91,9 @@ class RecordingFleet : public FleetOps {
     return it == place_taker.end() ? nullptr : &robots_.at(it->second);
   }
   bool ClaimedByOthers(const std::string&, const map::Place&) const override { return false; }
+  Pose2 GoalAt(const ManagedRobot&, const std::string& place) const override {
+    return map::RequirePlace(facility_, place).pose;
+  }
   bool jobs_held() const override { return false; }
   void Send(const std::string& id, Leg leg, const std::string& place, Time now) override {
     if (deadlock != nullptr) deadlock->NewLeg(robots_.at(id), leg, now);

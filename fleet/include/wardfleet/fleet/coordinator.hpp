@@ -138,9 +138,9 @@ struct CoordinatorSettings {
 /// MPC's inputs (u_max/u_min of Eq. 24 for the wheel accelerations, du_max/du_min of Eq. 23 for the
 /// steering angles, eta_max of Eq. 25 for the wheel speeds).
 struct DriveLimits {
-  double speed = 0.6;          ///< m/s: the reference's cruise speed and the wheel speeds; > 0
-  double acceleration = 0.2;   ///< m/s^2: along the reference and the wheel accelerations; > 0
-  double steering_rate = 0.35; ///< rad/s: the steering angles' rate and the turn rate; > 0
+  double speed = 0.6;           ///< m/s: the reference's cruise speed and the wheel speeds; > 0
+  double acceleration = 0.2;    ///< m/s^2: along the reference and the wheel accelerations; > 0
+  double steering_rate = 0.35;  ///< rad/s: the steering angles' rate and the turn rate; > 0
   /// Throws std::invalid_argument naming the field and value.
   void Validate() const;
 };
@@ -166,10 +166,10 @@ struct RobotObservation {
 };
 
 enum class Activity {
-  kIdle,      ///< no route: held at a standstill
-  kDriving,   ///< following its route
-  kArrived,   ///< reached its goal: held at a standstill
-  kNoRoute,   ///< its goal cannot be reached now: held still, planned again every replan_retry
+  kIdle,     ///< no route: held at a standstill
+  kDriving,  ///< following its route
+  kArrived,  ///< reached its goal: held at a standstill
+  kNoRoute,  ///< its goal cannot be reached now: held still, planned again every replan_retry
   /// following its route, in a turn in place: the command is controller::TurnInPlace's, not the
   /// MPC's (a robot's own state stays kDriving; commands and views report kTurning)
   kTurning,
@@ -200,8 +200,8 @@ struct RobotCommand {
   /// zeta(k+1..k+N_p) as the MPC predicts them (the plan other robots avoid, and what a command
   /// carries as its horizon).
   std::vector<controller::State> predicted;
-  int neighbours = 0;       ///< other robots given to its MPC this cycle
-  int obstacles = 0;        ///< obstacles in all (robots, people, observed regions)
+  int neighbours = 0;  ///< other robots given to its MPC this cycle
+  int obstacles = 0;   ///< obstacles in all (robots, people, observed regions)
   bool keeping_right = false;
   std::string yielding_to;  ///< the robot it gives way to this cycle, empty when none
   bool guarded = false;     ///< the wall guard replaced the command by braking
@@ -214,13 +214,13 @@ struct RobotView {
   RobotModel model;
   Activity activity = Activity::kIdle;
   std::optional<Pose2> goal;
-  double route_length = 0.0;  ///< m, of the current route (0: none)
+  double route_length = 0.0;    ///< m, of the current route (0: none)
   double route_progress = 0.0;  ///< [0, 1] along it
   int routes_planned = 0;
   int replans = 0;
   controller::MpcStatus last_status = controller::MpcStatus::kOptimal;
-  int fallbacks = 0;  ///< cycles whose MPC fell back
-  int guard_stops = 0;  ///< cycles whose command the wall guard replaced by braking
+  int fallbacks = 0;            ///< cycles whose MPC fell back
+  int guard_stops = 0;          ///< cycles whose command the wall guard replaced by braking
   double arrival_offset = 0.0;  ///< m, from the goal when it last arrived
   /// The part that made its last command (RobotCommand::source); kHold before its first.
   CommandSource source = CommandSource::kHold;

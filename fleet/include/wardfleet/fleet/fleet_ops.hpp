@@ -45,6 +45,9 @@ class FleetOps {
   /// or nullptr when it is free for r.
   virtual const ManagedRobot* PlaceTakenBy(const ManagedRobot& r,
                                            const std::string& place) const = 0;
+  /// The pose the robot is sent to at `place` (the place's pose, or turned half round at a place
+  /// that asks no heading of it).
+  virtual controller::Pose2 GoalAt(const ManagedRobot& r, const std::string& place) const = 0;
   /// Whether another robot on the floor than `id` goes to `place` or stands within 1 m of it.
   virtual bool ClaimedByOthers(const std::string& id, const map::Place& place) const = 0;
   /// JobManager::HoldJobsUntilRecover is in force.

@@ -17,12 +17,12 @@
 namespace wardfleet::fleet {
 
 struct HeadingProbeSettings {
-  double distance = 0.15;       ///< m the robot moves along its axis; (0, 0.5]
-  double speed = 0.1;           ///< m/s at most; (0, 0.3]
-  double acceleration = 0.2;    ///< m/s^2, speeding up and braking; (0, 1]
-  double wall_clearance = 0.05; ///< m the swept footprint (ProbeSweep) keeps from walls; >= 0
-  double others_clearance = 0.5; ///< m it keeps from other robots and people; >= 0
-  double max_wait = 20.0;       ///< s it waits for a clear axis before giving up; > 0
+  double distance = 0.15;         ///< m the robot moves along its axis; (0, 0.5]
+  double speed = 0.1;             ///< m/s at most; (0, 0.3]
+  double acceleration = 0.2;      ///< m/s^2, speeding up and braking; (0, 1]
+  double wall_clearance = 0.05;   ///< m the swept footprint (ProbeSweep) keeps from walls; >= 0
+  double others_clearance = 0.5;  ///< m it keeps from other robots and people; >= 0
+  double max_wait = 20.0;         ///< s it waits for a clear axis before giving up; > 0
   /// Throws std::invalid_argument naming the field and value.
   void Validate() const;
 };

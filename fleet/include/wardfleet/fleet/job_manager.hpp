@@ -212,6 +212,12 @@ class JobManager : private FleetOps {
   /// the robot where it stands: out to the approach of the place it stands in (a robot between a
   /// place with an approach and that approach), in from the approach of `place` (map::Place).
   RouteEnds EndsFor(const ManagedRobot& r, const std::string& place) const;
+  /// Whether place `p` asks no heading of the robot (a parking place, a robot that drives the same
+  /// either way round).
+  bool AnyHeading(const ManagedRobot& r, const map::Place& p) const;
+  /// The pose the robot is sent to at `p`: its pose, turned half round where it asks no heading
+  /// and the robot comes (or, near, faces) the other way.
+  controller::Pose2 GoalAt(const ManagedRobot& r, const map::Place& p) const;
   /// coordinator_.SendTo with EndsFor.
   planner::Route Drive(ManagedRobot& r, const controller::Pose2& goal, const std::string& place);
   /// Takes `poses` (empty: none) as the robot's route for its leg: its progress from the start,
@@ -242,6 +248,7 @@ class JobManager : private FleetOps {
   const map::Facility& facility() const override { return facility_; }
   const map::ExactClearance& solid() const override { return solid_; }
   std::optional<RobotView> View(const std::string& id) const override;
+  controller::Pose2 GoalAt(const ManagedRobot& r, const std::string& place) const override;
   std::optional<double> OpenJobWeight(const std::string& job_id) const override;
   double Rank(const ManagedRobot& r, Time now) const override { return Rank(r, Seconds(now)); }
   const ManagedRobot* PlaceTakenBy(const ManagedRobot& r, const std::string& place) const override;

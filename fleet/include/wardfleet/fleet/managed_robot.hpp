@@ -33,6 +33,9 @@ struct ManagedRobot {
   RobotKind kind = RobotKind::kBed;
   double length = 0.0;  ///< m
   double width = 0.0;   ///< m
+  /// It drives the same either way round (l_f = l_r, as the catalogue's beds and carts): a
+  /// parking place asks no heading of it (JobManager's GoalAt).
+  bool symmetric = false;
   /// Its parking place; empty for a robot that takes no jobs (JobManager::AddGoToRobot), which
   /// has none and stays where it was last sent.
   std::string home;
