@@ -151,42 +151,24 @@ double Along(const Slot& s) {
   return s.side == Side::kSouth || s.side == Side::kNorth ? s.rect.w() : s.rect.h();
 }
 
-// The part of `r` within `depth` of its `side`; and the rest.
-Rect Strip(const Rect& r, Side side, double depth) {
-  Rect s = r;
+// `r` cut across at `depth` from its `side`: the strip along that side, and the rest.
+std::pair<Rect, Rect> Cut(const Rect& r, Side side, double depth) {
+  Rect strip = r, rest = r;
   switch (side) {
     case Side::kSouth:
-      s.y1 = r.y0 + depth;
+      strip.y1 = rest.y0 = r.y0 + depth;
       break;
     case Side::kNorth:
-      s.y0 = r.y1 - depth;
+      strip.y0 = rest.y1 = r.y1 - depth;
       break;
     case Side::kWest:
-      s.x1 = r.x0 + depth;
+      strip.x1 = rest.x0 = r.x0 + depth;
       break;
     case Side::kEast:
-      s.x0 = r.x1 - depth;
+      strip.x0 = rest.x1 = r.x1 - depth;
       break;
   }
-  return s;
-}
-Rect Rest(const Rect& r, Side side, double depth) {
-  Rect s = r;
-  switch (side) {
-    case Side::kSouth:
-      s.y0 = r.y0 + depth;
-      break;
-    case Side::kNorth:
-      s.y1 = r.y1 - depth;
-      break;
-    case Side::kWest:
-      s.x0 = r.x0 + depth;
-      break;
-    case Side::kEast:
-      s.x1 = r.x1 - depth;
-      break;
-  }
-  return s;
+  return {strip, rest};
 }
 
 // A point `along` m along a slot's door side from its centre (to the left looking out), `depth` m
@@ -395,8 +377,8 @@ FloorPlan GenerateFloorPlan(const FloorPlanSettings& settings) {
           const double length = across_y ? rest.w() : rest.h();
           const int n = static_cast<int>(std::floor(length / kRoomMin + 1e-9));
           if (n < 1 || depth < 5.6) continue;
-          const Rect strip = Strip(rest, side, depth);
-          rest = Rest(rest, side, depth);
+          const auto [strip, remainder] = Cut(rest, side, depth);
+          rest = remainder;
           for (int k = 0; k < n; ++k) {
             Slot s;
             s.side = side;
@@ -484,8 +466,8 @@ FloorPlan GenerateFloorPlan(const FloorPlanSettings& settings) {
       const bool charger = homes % 2 == 0;
       std::snprintf(num, sizeof num, "%02d", homes);
       const std::string name = std::string("alcove_") + num;
-      const Rect alcove = Strip(s.rect, s.side, kAlcoveDepth);
-      fixture(Rest(s.rect, s.side, kAlcoveDepth));
+      const auto [alcove, behind] = Cut(s.rect, s.side, kAlcoveDepth);
+      fixture(behind);
       Slot a = s;
       a.rect = alcove;
       room(name, alcove, s.side, Along(s) - 0.6);
