@@ -67,6 +67,11 @@ wardfleet_tests(fleet
 # The fleet scenarios run through the built binary (a process each: coordinator_test.cpp).
 add_dependencies(tests_fleet wardfleet)
 
+# Routes from every place on generated floors (a bed's and a cart's): about a minute in Release.
+add_executable(tests_generated_floors planner/generated_floor_routes_test.cpp)
+target_link_libraries(tests_generated_floors PRIVATE wardfleet::planner GTest::gtest_main)
+gtest_discover_tests(tests_generated_floors DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS long)
+
 # The 30-job wards (6 robots, up to 2 simulated hours each). LABELS long: minutes in Release, past
 # the timeout under the sanitizers, so `make test-asan` leaves them out (ctest -LE "e2e|long").
 add_executable(tests_ward_long fleet/ward_long_test.cpp)

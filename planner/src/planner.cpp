@@ -525,11 +525,28 @@ class GuidedSampler : public ob::StateSampler {
   const std::vector<Pose2>* guide_;
 };
 
+// How far a ray from `from` along the unit vector `dir` runs before it meets one of `faces`;
+// infinity when it meets none. From a door's centre along its normal: the depth of the floor on
+// that side (the door's own jambs run along the ray and are not met).
+double FreeRun(const std::vector<controller::Segment>& faces, const Vec2& from, const Vec2& dir) {
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const controller::Segment& f : faces) {
+    const Vec2 e = f.b - f.a;
+    const double den = dir.x() * e.y() - dir.y() * e.x();
+    if (std::abs(den) < 1e-12) continue;  // parallel
+    const Vec2 w = f.a - from;
+    const double t = (w.x() * e.y() - w.y() * e.x()) / den;      // along the ray
+    const double u = (w.x() * dir.y() - w.y() * dir.x()) / den;  // along the face
+    if (t > 1e-9 && u >= 0.0 && u <= 1.0) nearest = std::min(nearest, t);
+  }
+  return nearest;
+}
+
 }  // namespace
 
 std::vector<Pose2> KeyPoses(const map::Facility& facility, const Footprint& footprint) {
-  (void)footprint;
   std::vector<Pose2> poses;
+  const std::vector<controller::Segment> faces = facility.SolidFaces();
   for (const map::Door& door : facility.doors) {
     if (!door.open) continue;
     const Vec2 axis = facility.DoorAxis(door);
@@ -540,19 +557,34 @@ std::vector<Pose2> KeyPoses(const map::Facility& facility, const Footprint& foot
       poses.push_back({p.x(), p.y(), heading});
       poses.push_back({p.x(), p.y(), Wrap(heading + kPi)});
     }
-    // Turning through the door: the footprint's axis passes through (or near) the door's centre
-    // at an angle to the wall, the footprint anywhere along that axis. A long bed crosses the
-    // wall line steeply and turns while its far end is still in the opening.
-    for (double offset : {0.0}) {
+    // Turning through the door: the footprint's axis passes through a pivot on the door's centre
+    // line at an angle to the wall, the footprint anywhere along that axis. A long bed crosses the
+    // wall line steeply and turns while its far end is still in the opening; with room to leave
+    // the door straight first (more than the footprint's length and half a metre before the far
+    // wall), it turns round the door's middle.
+    const auto turns = [&](double pivot, int nearest) {
       for (int k = -6; k <= 6; ++k) {
         const double tilt = heading + k * kPi / 24.0;  // 7.5 degree steps, up to 45 from normal
         const Vec2 dir(std::cos(tilt), std::sin(tilt));
         for (int j = -8; j <= 8; ++j) {
-          const Vec2 c = door.position + offset * axis + 0.25 * j * dir;
+          if (std::abs(j) < nearest) continue;
+          const Vec2 c = door.position + pivot * normal + 0.25 * j * dir;
           poses.push_back({c.x(), c.y(), Wrap(tilt)});
           poses.push_back({c.x(), c.y(), Wrap(tilt + kPi)});
         }
       }
+    };
+    turns(0.0, 0);
+    // Off a corridor too narrow for that (no more than the footprint's length and half a metre
+    // deep), the end swings round the jamb line, not round the middle of the wall: pivots a
+    // quarter metre either side of the middle (about the wall's two faces), each with the
+    // footprint's centre at least 0.75 m along the axis from it (its body in the corridor or
+    // the room, its end at the pivot; nearer, the middle pivot's poses cover it).
+    const double room = footprint.length + 0.5;
+    if (FreeRun(faces, door.position, normal) <= room ||
+        FreeRun(faces, door.position, -normal) <= room) {
+      turns(0.25, 3);
+      turns(-0.25, 3);
     }
   }
   for (const map::Place& place : facility.places) poses.push_back(place.pose);

@@ -181,7 +181,8 @@ TEST(Trajectory, AShortStepBetweenRestsTakesSecondsNotHours) {
   const controller::VehicleGeometry bed;
   const SpeedSettings speed;
   const double half = 0.5 * std::numbers::pi;
-  const Trajectory t = TimeParameterise({{11.6103, 22.7349, half}, {11.61, 22.7, half}}, bed, speed);
+  const Trajectory t =
+      TimeParameterise({{11.6103, 22.7349, half}, {11.61, 22.7, half}}, bed, speed);
   ASSERT_FALSE(t.points.empty());
   EXPECT_LT(t.duration(), speed.steering_stop_dwell + 5.0);
   EXPECT_NEAR(t.points.back().x, 11.61, 1e-9);
@@ -290,6 +291,44 @@ TEST(Planner, NoRouteWhenNothingWideEnoughConnects) {
   const Route route = planner.Plan({3, 3, 0}, {9, 3, 0});
   EXPECT_EQ(route.status, RouteStatus::kNoRoute);
   EXPECT_NE(route.reason.find("1.30 m wide"), std::string::npos) << route.reason;
+}
+
+// A bed room's 1.6 m door off a corridor just wide enough for a bed to turn into it: the bed turns
+// through the door with its end swinging round the jamb line. Before the roadmap held such poses
+// (KeyPoses: pivots a quarter metre either side of the door's middle, where the corridor is no
+// deeper than the bed's length and half a metre) the 2.4 m and 2.5 m corridors had no route in
+// from the corridor's west end, nor from its east end, nor out again.
+TEST(Planner, ABedTurnsThroughADoorOffACorridorJustWideEnoughFromEitherEnd) {
+  for (const double w : {2.4, 2.5, 2.6, 2.8}) {
+    char label[32];
+    std::snprintf(label, sizeof label, "corridor %.1f m", w);
+    SCOPED_TRACE(label);
+    const double h = w + 6.3;  // the room, 6 m deep, above the corridor
+    map::Facility f;
+    f.outline = {{-0.3, -0.3}, {20.3, -0.3}, {20.3, h + 0.3}, {-0.3, h + 0.3}};
+    f.walls.push_back(
+        {"outer",
+         {{-0.15, -0.15}, {20.15, -0.15}, {20.15, h + 0.15}, {-0.15, h + 0.15}, {-0.15, -0.15}},
+         0.3});
+    f.walls.push_back({"room",
+                       {{7.5, w + 0.075},
+                        {12.5, w + 0.075},
+                        {12.5, h - 0.075},
+                        {7.5, h - 0.075},
+                        {7.5, w + 0.075}},
+                       0.15});
+    f.doors.push_back({"room_door", {10.0, w + 0.075}, 1.6, true});
+    f.fixtures.push_back({"block_west", {{0, w}, {7.425, w}, {7.425, h}, {0, h}}});
+    f.fixtures.push_back({"block_east", {{12.575, w}, {20, w}, {20, h}, {12.575, h}}});
+    const map::WorldMap world(f);
+    RoutePlanner planner(world.grid(), Footprint::Bed(), PlannerSettings{},
+                         KeyPoses(f, Footprint::Bed()));
+    const Pose2 bay{10.0, w + 3.7, 90.0 * kDeg};
+    for (const Pose2& end : {Pose2{2.0, 0.5 * w, 0.0}, Pose2{18.0, 0.5 * w, 180.0 * kDeg}}) {
+      EXPECT_TRUE(planner.Plan(end, bay).ok()) << "in from x = " << end.x;
+      EXPECT_TRUE(planner.Plan(bay, end).ok()) << "out to x = " << end.x;
+    }
+  }
 }
 
 TEST(Planner, TimeoutWhenOnlyTheWidthFitsAndTheLengthCannotTurn) {

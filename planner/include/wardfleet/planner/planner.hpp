@@ -108,10 +108,11 @@ double PathLength(const std::vector<Pose2>& poses);
 
 /// Poses the roadmap should hold for this facility and footprint: straight through each open door
 /// (along its normal, both ways, every quarter metre from 2.5 m before to 2.5 m after it), turning
-/// through it (one drive module on the door's normal line, the other on a line along the wall
-/// 0.9 to 2.1 m from it, the first up to 0.3 m off the door centre line, as a bed is steered from a
-/// corridor into a room and back), and at each place. Narrow passages are where uniform sampling
-/// starves; these make them part of the roadmap.
+/// through it (the footprint's axis through a pivot on the door's centre line, at the door or a
+/// quarter metre either side of it, tilted up to 45 degrees from the normal in 7.5 degree steps,
+/// the footprint's centre every quarter metre along that axis up to 2 m from the pivot, as a bed
+/// is steered from a corridor into a room and back), and at each place. Narrow passages are where
+/// uniform sampling starves; these make them part of the roadmap.
 std::vector<Pose2> KeyPoses(const map::Facility& facility, const Footprint& footprint);
 
 class RoutePlanner {
