@@ -124,8 +124,11 @@ class PairwiseResolution final : public DeadlockResolution {
   void Yields(const ManagedRobot& yielder, const ManagedRobot& other, const ManagedRobot& stuck,
               Time now);
   /// The nearest free parking or charging place at least 4 m from `other`, away from it and not
-  /// beyond a narrow section; std::nullopt when none.
-  std::optional<std::string> Refuge(const ManagedRobot& yielder, const ManagedRobot& other) const;
+  /// beyond a narrow section; std::nullopt when none. `Beyond::kHeldByAnother`: only sections
+  /// another robot holds count (those it stands in or holds itself, or nobody holds, do not).
+  enum class Beyond { kAnySection, kHeldByAnother };
+  std::optional<std::string> Refuge(const ManagedRobot& yielder, const ManagedRobot& other,
+                                    Beyond beyond = Beyond::kAnySection) const;
 
   FleetOps& ops_;
   Traffic& traffic_;
@@ -769,6 +772,21 @@ void PairwiseResolution::Yields(const ManagedRobot& yielder, const ManagedRobot&
         MakeWay(other, yielder, *to, at);
         return;
       }
+      // Nor by a straight move: the other backs off to a refuge of its own, away from the
+      // yielder. A cart turned round by a new job in the one-lane main corridor, with no refuge
+      // beyond it, faced a bed on its way to charge; the cart "replanned" every 20 s for an hour
+      // while the bed could have backed off the way it came (30 jobs, seed 13).
+      if (other.leg() != Leg::kBackOff) {
+        if (const std::optional<std::string> theirs =
+                Refuge(other, yielder, Beyond::kHeldByAnother)) {
+          watch_[other.id].yield_for = yielder.id;
+          watch_[other.id].yield_pose = other.pose;
+          ops_.Event(at, other.id, other.job_id, event::BacksOffTo{yielder.id, *theirs});
+          ops_.Send(other.id, Leg::kBackOff, *theirs, at);
+          watch_[other.id].progress_time = at;
+          return;
+        }
+      }
     }
     ops_.Event(at, yielder.id, yielder.job_id, event::NoPlaceToBackOff{other.id});
     ops_.Replan(yielder.id, at);
@@ -784,7 +802,8 @@ void PairwiseResolution::Yields(const ManagedRobot& yielder, const ManagedRobot&
 }
 
 std::optional<std::string> PairwiseResolution::Refuge(const ManagedRobot& yielder,
-                                                      const ManagedRobot& other) const {
+                                                      const ManagedRobot& other,
+                                                      Beyond beyond) const {
   // The nearest free parking-like place at least 4 m from the other robot.
   std::optional<std::string> refuge;
   double best = kInf;
@@ -793,11 +812,25 @@ std::optional<std::string> PairwiseResolution::Refuge(const ManagedRobot& yielde
     if (ops_.ClaimedByOthers(yielder.id, p) || Distance(p.pose, other.pose) < 4.0) continue;
     // Nor one that lies beyond a narrow section (its approach in one: parking_02 off the main
     // corridor's parking junction): the robot would wait for that section on its way there,
-    // where it stands (30 jobs, seed 8, with those junctions).
+    // where it stands (30 jobs, seed 8, with those junctions). The straight line there is not
+    // its route, so the yielder's own refuge keeps off every section on it: with only held
+    // sections counted, a cart chose a parking place 36 m off whose route went through a door
+    // another held, and stood (30 jobs, seed 16). The other's last resort (Yields) counts only
+    // the sections another robot holds: the ones it stands in or holds are what backing off
+    // leaves, and inside a one-lane corridor every refuge lies beyond one (30 jobs, seed 13).
     std::vector<controller::Pose2> line{yielder.pose};
     if (p.approach) line.push_back({p.approach->x(), p.approach->y(), p.pose.heading});
     line.push_back(p.pose);
-    if (!Passages(traffic_.reservations().sections(), line).empty()) continue;
+    const std::vector<Passage> passes = Passages(traffic_.reservations().sections(), line);
+    const auto waits_for = [&](const Passage& q) {
+      if (beyond == Beyond::kAnySection) return true;
+      if (q.entry_s <= 0.0) return false;
+      for (const std::string& h : traffic_.reservations().Holders(q.section)) {
+        if (h != yielder.id) return true;
+      }
+      return false;
+    };
+    if (std::any_of(passes.begin(), passes.end(), waits_for)) continue;
     // Away from the other, not past it: a bed backing off to the parking place behind the bed
     // it faced in the lobby door was sent there every 20 s for an hour, and a bed sent to a
     // charger past the bed it faced tried again every 20 s for 80 minutes (30 jobs, seed 6).

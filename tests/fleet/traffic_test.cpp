@@ -440,6 +440,39 @@ TEST_F(PairwiseResolutionTest, AYielderStuckAgainWhereItsBackOffBeganHandsTheYie
   EXPECT_EQ(fleet_.Count<event::MakesWay>("b"), 1);
 }
 
+// Face to face deep inside the lane, where no straight move ends outside it: a holds the lane,
+// going east; b, turned round inside it, waits for it. The waiter yields, but its refuge ("east")
+// lies beyond the lane, and a yielder's refuge keeps off every narrow section; a holds the lane
+// and may not leave its route. The last resort: a backs off to a refuge of its own ("west"),
+// through the lane it holds (only sections another robot holds count there). Before, b was
+// replanned where it stood every 20 s (a cart turned round by a new job in the one-lane main
+// corridor, facing a bed on its way to charge, for an hour: 30 jobs, seed 13).
+TEST_F(SectionTrafficTest, AWaiterInTheLaneWithNoRefugeHasTheHolderBackOffThroughIt) {
+  std::unique_ptr<DeadlockResolution> deadlock =
+      MakePairwiseResolution(fleet_, *traffic_, DeadlockSettings{});
+  fleet_.deadlock = deadlock.get();
+  for (const auto& [id, pose] :
+       std::map<std::string, Pose2>{{"a", {13.5, 6.0, 0.0}}, {"b", {16.5, 6.0, M_PI}}}) {
+    Add(id, pose);
+    deadlock->Add(fleet_.robot(id));
+  }
+  fleet_.SendAlong("a", "east", TimeAt(0.0));
+  traffic_->Grant(TimeAt(0.0));
+  ASSERT_EQ(Holders(), std::vector<std::string>{"a"});
+  fleet_.SendAlong("b", "west", TimeAt(0.0));
+  ASSERT_TRUE(traffic_->WaitsFor("b", "a"));
+  fleet_.activity["a"] = Activity::kDriving;
+  for (int k = 0; k <= 200; ++k) deadlock->WatchProgress(TimeAt(0.1 * k));
+  EXPECT_TRUE(fleet_.straight_moves.empty()) << "no straight move ends outside the lane";
+  EXPECT_EQ(fleet_.Count<event::BacksOffTo>("b"), 0);
+  const FleetEvent* backs_off = fleet_.First<event::BacksOffTo>("a");
+  ASSERT_NE(backs_off, nullptr);
+  EXPECT_EQ(std::get<event::BacksOffTo>(backs_off->what).other, "b");
+  EXPECT_EQ(std::get<event::BacksOffTo>(backs_off->what).place, "west");
+  EXPECT_EQ(fleet_.Count<event::NoPlaceToBackOff>("b"), 0);
+  EXPECT_TRUE(fleet_.replans.empty());
+}
+
 // A wait cycle through a place: a waits for the lane, which b stands in; b waits for its place,
 // which a takes (a cart waiting for clean_pickup_02 stood with its corner in the junction that the
 // cart going there waited for: 30 jobs, seed 9).
