@@ -1,10 +1,13 @@
 // The must-show as tests: 6 robots and 30 jobs in the built-in ward (`wardfleet simulate`,
-// a process per run). Each run drives 6 robots for up to 2 simulated hours: about a minute in the Release build
-// and more than the 15 min test timeout under AddressSanitizer, so these tests carry the ctest
-// label `long` and `make test-asan` leaves them out (`-LE "e2e|long"`); the shorter wards of
-// ward_simulation_test.cpp run there. docs/lifecycle.md ("Limits") gives the figures of 20 seeds.
+// a process per run). Each run drives 6 robots for up to 2 simulated hours: about a minute in the
+// Release build and more than the 15 min test timeout under AddressSanitizer, so these tests carry
+// the ctest label `long` and `make test-asan` leaves them out (`-LE "e2e|long"`); the shorter wards
+// of ward_simulation_test.cpp run there. docs/lifecycle.md ("Limits") gives the figures of 20
+// seeds.
 
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "simulate_cli.hpp"
@@ -41,23 +44,51 @@ TEST(WardSimulation, SixRobotsThirtyJobsAllDoneNoRobotStandsStillOnSeedFive) {
   ExpectEveryJobDoneWithoutStandstill(Ward("5"));
 }
 
-// A robot taken offline mid-job, standing dead in the others' way: bed_1 goes offline at 900 s
-// while it docks out of parking_01, across the main corridor's parking junction, on its way to
-// bay_10 (job sim-1-008). Its job goes to another bed; the fleet raises an alarm; staff move
-// bed_1 off the floor 180 s later (--staff-response); every job completes. Before the alarm and
-// the removal, 9 of the 30 jobs were done and the junction stood blocked for the rest of the run.
+// A robot taken offline mid-job, standing dead in the others' way: bed_1 goes offline at 900 s.
+// The job it held goes back to the queue and to another robot; the fleet raises an alarm naming
+// where bed_1 stands; staff move it off the floor 180 s later (--staff-response), from where it
+// stood; every job completes. Where bed_1 is at 900 s, and which job it holds, depends on the
+// routes, so the test reads both from the events (in session 11: docking out of parking_01 across
+// the main corridor's parking junction, with sim-1-008; since session 19's door turns: in room_13
+// with sim-1-007). Before the alarm and the removal, 9 of the 30 jobs were done and the junction
+// stood blocked for the rest of the run.
 TEST(WardSimulation, ARobotDeadInTheWayIsRemovedByStaffAndEveryJobCompletesOnSeedOne) {
+  const std::string events = ::testing::TempDir() + "ward_offline_seed_1_events.txt";
   const nlohmann::json s = SimulateJson(
-      "--robots 6 --jobs 30 --seed 1 --duration 7200 --offline bed_1@900 --jobs-detail");
+      "--robots 6 --jobs 30 --seed 1 --duration 7200 --offline bed_1@900 "
+      "--jobs-detail --events " +
+      events);
   ExpectEveryJobDoneWithoutStandstill(s);
-  bool reassigned = false;
-  for (const auto& job : s["jobs"]) {
-    if (job["id"] == "sim-1-008") {
-      reassigned = job["robot"] != "bed_1" && job["state"] == "completed";
+  std::ifstream in(events);
+  ASSERT_TRUE(in) << events;
+  std::string line, held, alarm_at, removed_at;
+  const auto after = [&](const std::string& text, const std::string& key) {
+    const std::size_t k = text.find(key);
+    return k == std::string::npos ? std::string() : text.substr(k + key.size());
+  };
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string t, robot, job;
+    words >> t >> robot >> job;
+    if (line.find("job queued: robot bed_1 offline") != std::string::npos) held = job;
+    if (line.find("ALARM bed_1") != std::string::npos &&
+        line.find("in the others' way") != std::string::npos) {
+      const std::string rest = after(line, "offline at ");
+      alarm_at = rest.substr(0, rest.find(')') + 1);
+    }
+    if (robot == "bed_1" && line.find("removed from the floor at ") != std::string::npos) {
+      const std::string rest = after(line, "removed from the floor at ");
+      removed_at = rest.substr(0, rest.find(')') + 1);
     }
   }
-  EXPECT_TRUE(reassigned) << s["jobs"];
-  EXPECT_LT(s["distance_m"]["bed_1"].get<double>(), 2.0);  // it moved no more after 900 s
+  ASSERT_FALSE(held.empty()) << "bed_1 held a job when it went offline";
+  ASSERT_FALSE(alarm_at.empty()) << "an alarm: bed_1 offline in the others' way";
+  EXPECT_EQ(removed_at, alarm_at) << "staff removed it from where it stood: it moved no more";
+  bool reassigned = false;
+  for (const auto& job : s["jobs"]) {
+    if (job["id"] == held) reassigned = job["robot"] != "bed_1" && job["state"] == "completed";
+  }
+  EXPECT_TRUE(reassigned) << held << ": " << s["jobs"];
 }
 
 }  // namespace
