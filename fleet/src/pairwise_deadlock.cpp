@@ -123,6 +123,9 @@ class PairwiseResolution final : public DeadlockResolution {
   /// makes way, or the yielder is replanned. `stuck`: the robot whose watch fired.
   void Yields(const ManagedRobot& yielder, const ManagedRobot& other, const ManagedRobot& stuck,
               Time now);
+  /// `robot` backs off to `refuge` for `for_robot`: the event, the leg, its progress from now.
+  void BackOffTo(const ManagedRobot& robot, const ManagedRobot& for_robot,
+                 const std::string& refuge, Time now);
   /// The nearest free parking or charging place at least 4 m from `other`, away from it and not
   /// beyond a narrow section; std::nullopt when none. `Beyond::kHeldByAnother`: only sections
   /// another robot holds count (those it stands in or holds itself, or nobody holds, do not).
@@ -781,9 +784,7 @@ void PairwiseResolution::Yields(const ManagedRobot& yielder, const ManagedRobot&
                 Refuge(other, yielder, Beyond::kHeldByAnother)) {
           watch_[other.id].yield_for = yielder.id;
           watch_[other.id].yield_pose = other.pose;
-          ops_.Event(at, other.id, other.job_id, event::BacksOffTo{yielder.id, *theirs});
-          ops_.Send(other.id, Leg::kBackOff, *theirs, at);
-          watch_[other.id].progress_time = at;
+          BackOffTo(other, yielder, *theirs, at);
           return;
         }
       }
@@ -792,13 +793,18 @@ void PairwiseResolution::Yields(const ManagedRobot& yielder, const ManagedRobot&
     ops_.Replan(yielder.id, at);
     return;
   }
-  ops_.Event(at, yielder.id, yielder.job_id, event::BacksOffTo{other.id, *refuge});
-  // A back-off to the refuge goes back to what the yielder does now (or to what it did before
-  // a back-off it is on already).
-  ops_.Send(yielder.id, Leg::kBackOff, *refuge, at);
-  watch_[yielder.id].progress_time = at;
+  BackOffTo(yielder, other, *refuge, at);
   // The other backs off now: the stuck robot goes back to what it was doing.
   stuck_resumes(event::ResumesWhile::Other::kBacksOff);
+}
+
+void PairwiseResolution::BackOffTo(const ManagedRobot& robot, const ManagedRobot& for_robot,
+                                   const std::string& refuge, Time at) {
+  ops_.Event(at, robot.id, robot.job_id, event::BacksOffTo{for_robot.id, refuge});
+  // A back-off to the refuge goes back to what the robot does now (or to what it did before a
+  // back-off it is on already).
+  ops_.Send(robot.id, Leg::kBackOff, refuge, at);
+  watch_[robot.id].progress_time = at;
 }
 
 std::optional<std::string> PairwiseResolution::Refuge(const ManagedRobot& yielder,
