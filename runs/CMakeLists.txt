@@ -5,6 +5,7 @@
 wardfleet_module(runs
   SOURCES
     src/fleet_runner.cpp
+    src/free_run.cpp
     src/reference_path.cpp
     src/report.cpp
     src/runner.cpp

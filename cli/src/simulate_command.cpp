@@ -1,6 +1,7 @@
 #include "simulate_command.hpp"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -9,6 +10,8 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "wardfleet/cli/progress.hpp"
 #include "wardfleet/map/facility.hpp"
@@ -142,6 +145,23 @@ int RunSimulate(SimulateArguments& a) {
       r.jobs_lost);
   std::printf("  completion time: mean %.1f s, p95 %.1f s; %.2f jobs per hour\n", r.completion_mean,
               r.completion_p95, r.jobs_per_hour);
+  const runs::TimeSplit& ts = r.time_split;
+  std::printf(
+      "  time per completed job: robot wait %.1f s, driving %.1f s, queues %.1f s, dwell %.1f s\n",
+      ts.robot_wait, ts.driving, ts.queues, ts.dwell);
+  if (r.traffic_delay_ratio) {
+    std::printf(
+        "  driving alone %.1f s (routes %.1f s): traffic delay ratio %.2f, with queues %.2f\n",
+        ts.free_run, ts.route, *r.traffic_delay_ratio, *r.travel_delay_ratio);
+  }
+  int zones_shown = 0;
+  std::vector<std::pair<std::string, double>> zones(r.queue_by_zone.begin(), r.queue_by_zone.end());
+  std::stable_sort(zones.begin(), zones.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  for (const auto& [zone, d] : zones) {
+    if (zones_shown++ == 3) break;
+    std::printf("    queued %.0f s at %s\n", d, zone.c_str());
+  }
   std::printf("  deadlocks %d (resolved by the wait-for rule %d), collisions %d, charges %d\n",
               r.deadlocks, r.deadlocks_resolved, r.collisions, r.charges);
   for (const std::string& e : r.collision_events) std::printf("    contact: %s\n", e.c_str());
@@ -188,6 +208,10 @@ void AddSimulateCommand(CLI::App& app) {
                   "write every robot's state once per simulated second to this CSV file");
   cmd->add_flag("--json", args->json, "print the summary as one JSON object");
   cmd->add_flag("--jobs-detail", args->with_jobs, "with --json: every job's outcome too");
+  s.free_run = true;
+  cmd->add_flag("!--no-free-run", s.free_run,
+                "skip driving each completed job's legs again alone (free_run, route and "
+                "traffic_delay_ratio are then left out)");
   cmd->add_flag("--quiet", args->quiet,
                 "no progress on standard error (by default a line about every 5 s of wall time: "
                 "the simulated time reached and the jobs completed)");

@@ -12,7 +12,9 @@
 #include <random>
 #include <set>
 #include <stdexcept>
+#include <utility>
 
+#include "temp_store.hpp"
 #include "wardfleet/controller/model.hpp"
 #include "wardfleet/fleet/fleet.hpp"
 #include "wardfleet/fleet/job_store.hpp"
@@ -139,37 +141,6 @@ std::vector<std::string> Homes(const map::Facility& f, int n) {
   return out;
 }
 
-namespace {
-
-class TempStore {
- public:
-  explicit TempStore(std::string path) : path_(std::move(path)) {
-    if (path_.empty()) {
-      char name[96];
-      static int counter = 0;
-      std::snprintf(name, sizeof name, "wardfleet-sim-%d-%d.sqlite", static_cast<int>(getpid()),
-                    ++counter);
-      path_ = (std::filesystem::temp_directory_path() / name).string();
-      owned_ = true;
-      Remove();
-    }
-  }
-  ~TempStore() {
-    if (owned_) Remove();
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  void Remove() {
-    std::error_code ec;
-    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix, ec);
-  }
-  std::string path_;
-  bool owned_ = false;
-};
-
-}  // namespace
-
 void WardSimSettings::Validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument("simulate: " + what); };
   if (beds < 0 || carts < 0 || beds + carts < 1) {
@@ -265,6 +236,14 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       if (f != nullptr) std::fclose(f);
     }
   } closer{trace};
+
+  // Where the jobs' time goes (issue 17): each job's waits in queues by zone, and where its robot
+  // set off for the pickup (the free run's start).
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < robots.size(); ++i) index[robots[i].id] = i;
+  std::map<std::string, std::map<std::string, double>> queued;
+  std::map<std::string, Pose2> set_off;
+  std::map<std::string, fleet::JobState> last_state;
 
   double t = 0.0;
   const int max_cycles = static_cast<int>(std::ceil(s.duration / kTs));
@@ -369,6 +348,23 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       if (!step.results[a].ok()) {
         throw std::runtime_error("simulate: staff action refused: " + step.results[a].error);
       }
+    }
+    for (const auto& [id, job] : manager.jobs()) {
+      const fleet::JobState was = std::exchange(last_state[id], job.state);
+      if (job.state != fleet::JobState::kToPickup && job.state != fleet::JobState::kToDropoff) {
+        continue;
+      }
+      const SimRobot& r = robots[index.at(job.robot_id)];
+      if (job.state == fleet::JobState::kToPickup && was != job.state) set_off[id] = PoseOf(r.x);
+      const fleet::ManagedRobot& m = manager.Robot(r.id);
+      std::string zone;
+      if (m.pending()) {
+        zone = "place " + m.destination();
+      } else if (manager.traffic().Waiting(r.id)) {
+        zone = manager.traffic().NextArea(r.id);
+        if (zone.empty()) zone = "sections";
+      }
+      if (!zone.empty()) queued[id][zone] += kTs;
     }
     const std::span<const fleet::RobotCommand> commands = step.commands;
     std::size_t c = 0;
@@ -506,6 +502,29 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       if (!tr.robot_id.empty()) j.robot = tr.robot_id;
     }
     if (fleet::IsFinal(job.state)) j.finished = fleet::Seconds(job.history.back().t);
+    for (std::size_t k = 0; k + 1 < job.history.size(); ++k) {
+      const double d = fleet::Seconds(job.history[k + 1].t) - fleet::Seconds(job.history[k].t);
+      switch (job.history[k].to) {
+        case fleet::JobState::kQueued:
+        case fleet::JobState::kAssigned:
+          j.robot_wait += d;
+          break;
+        case fleet::JobState::kToPickup:
+        case fleet::JobState::kToDropoff:
+          j.driving += d;
+          break;
+        case fleet::JobState::kAtPickup:
+        case fleet::JobState::kAtDropoff:
+          j.dwell += d;
+          break;
+        default:
+          break;
+      }
+    }
+    if (auto q = queued.find(id); q != queued.end()) j.queue_by_zone = q->second;
+    for (const auto& [zone, d] : j.queue_by_zone) j.queues += d;
+    j.queues = std::min(j.queues, j.driving);
+    j.driving -= j.queues;
     switch (job.state) {
       case fleet::JobState::kCompleted:
         ++out.jobs_completed;
@@ -522,6 +541,50 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
         break;
     }
     out.jobs.push_back(std::move(j));
+  }
+  if (s.free_run) {
+    std::vector<FreeRunJob> again;
+    for (const WardSimJob& j : out.jobs) {
+      if (j.state != fleet::JobState::kCompleted || set_off.count(j.id) == 0) continue;
+      again.push_back(FreeRunJob{.request = store.Find(j.id)->request,
+                                 .kind = robots[index.at(j.robot)].model.kind,
+                                 .set_off = set_off.at(j.id)});
+    }
+    const std::map<std::string, FreeRunTime> alone = FreeRuns(facility, world, fs, again);
+    for (WardSimJob& j : out.jobs) {
+      if (auto a = alone.find(j.id); a != alone.end()) j.free_run = a->second;
+    }
+  }
+  double driving_alone = 0.0, driving_with = 0.0, queues_with = 0.0;
+  int done = 0, alone_done = 0;
+  for (const WardSimJob& j : out.jobs) {
+    if (j.state != fleet::JobState::kCompleted) continue;
+    ++done;
+    TimeSplit& ts = out.time_split;
+    ts.robot_wait += j.robot_wait;
+    ts.driving += j.driving;
+    ts.queues += j.queues;
+    ts.dwell += j.dwell;
+    for (const auto& [zone, d] : j.queue_by_zone) out.queue_by_zone[zone] += d;
+    if (!j.free_run) continue;
+    ++alone_done;
+    ts.free_run += j.free_run->driving;
+    ts.route += j.free_run->route;
+    driving_alone += j.free_run->driving;
+    driving_with += j.driving;
+    queues_with += j.queues;
+  }
+  if (done > 0) {
+    TimeSplit& ts = out.time_split;
+    for (double* v : {&ts.robot_wait, &ts.driving, &ts.queues, &ts.dwell}) *v /= done;
+  }
+  if (alone_done > 0) {
+    out.time_split.free_run /= alone_done;
+    out.time_split.route /= alone_done;
+    if (driving_alone > 0.0) {
+      out.traffic_delay_ratio = driving_with / driving_alone;
+      out.travel_delay_ratio = (driving_with + queues_with) / driving_alone;
+    }
   }
   out.jobs_total = static_cast<int>(accepted.size());
   if (!completion.empty()) {
@@ -549,8 +612,47 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
   return out;
 }
 
+namespace {
+
+double Round(double v, double unit) { return std::round(v / unit) * unit; }
+
+nlohmann::json TimeSplitJson(const TimeSplit& t, bool with_free_run) {
+  nlohmann::json j = {{"robot_wait", Round(t.robot_wait, 0.1)}, {"driving", Round(t.driving, 0.1)},
+                      {"free_run", nlohmann::json()},           {"route", nlohmann::json()},
+                      {"queues", Round(t.queues, 0.1)},         {"dwell", Round(t.dwell, 0.1)}};
+  if (with_free_run) {
+    j["free_run"] = Round(t.free_run, 0.1);
+    j["route"] = Round(t.route, 0.1);
+  }
+  return j;
+}
+
+nlohmann::json JobTimeSplitJson(const WardSimJob& job) {
+  TimeSplit t{.robot_wait = job.robot_wait,
+              .driving = job.driving,
+              .queues = job.queues,
+              .dwell = job.dwell};
+  if (job.free_run) {
+    t.free_run = job.free_run->driving;
+    t.route = job.free_run->route;
+  }
+  return TimeSplitJson(t, job.free_run.has_value());
+}
+
+// Longest first.
+nlohmann::json ByZoneJson(const std::map<std::string, double>& by_zone) {
+  std::vector<std::pair<std::string, double>> v(by_zone.begin(), by_zone.end());
+  std::stable_sort(v.begin(), v.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& [zone, d] : v) j.push_back({{"zone", zone}, {"s", Round(d, 0.1)}});
+  return j;
+}
+
+}  // namespace
+
 nlohmann::json WardSimJson(const WardSimResult& r, bool with_jobs) {
-  auto round = [](double v, double unit) { return std::round(v / unit) * unit; };
+  const auto round = Round;
   nlohmann::json utilisation = nlohmann::json::object();
   for (const auto& [id, u] : r.utilisation) utilisation[id] = round(u, 0.001);
   nlohmann::json distance = nlohmann::json::object();
@@ -584,6 +686,14 @@ nlohmann::json WardSimJson(const WardSimResult& r, bool with_jobs) {
       {"charges", r.charges},
       {"routes_planned", routes},
       {"jobs_per_hour", round(r.jobs_per_hour, 0.01)},
+      {"time_split_s", TimeSplitJson(r.time_split, r.traffic_delay_ratio.has_value())},
+      {"traffic_delay_ratio", r.traffic_delay_ratio
+                                  ? nlohmann::json(round(*r.traffic_delay_ratio, 0.001))
+                                  : nlohmann::json()},
+      {"travel_delay_ratio", r.travel_delay_ratio
+                                 ? nlohmann::json(round(*r.travel_delay_ratio, 0.001))
+                                 : nlohmann::json()},
+      {"queue_s_by_zone", ByZoneJson(r.queue_by_zone)},
       {"sim_time_s", round(r.sim_time, 0.1)},
       {"wall_time_s", round(r.wall_time, 0.01)},
   };
@@ -598,8 +708,10 @@ nlohmann::json WardSimJson(const WardSimResult& r, bool with_jobs) {
                       {"robot", job.robot},
                       {"state", fleet::ToString(job.state)},
                       {"submitted_s", round(job.submitted, 0.1)},
-                      {"finished_s", job.finished ? nlohmann::json(round(*job.finished, 0.1))
-                                                  : nlohmann::json()}});
+                      {"finished_s",
+                       job.finished ? nlohmann::json(round(*job.finished, 0.1)) : nlohmann::json()},
+                      {"time_split_s", JobTimeSplitJson(job)},
+                      {"queue_s_by_zone", ByZoneJson(job.queue_by_zone)}});
     }
     j["jobs"] = jobs;
   }

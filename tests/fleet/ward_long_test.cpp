@@ -20,7 +20,9 @@ using wardfleet::testing::SimulateJson;
 // drive stands still for 60 s of simulated time (`deadlocks` 0). 20 seeds hold it
 // (docs/lifecycle.md, "Limits"); three run here.
 nlohmann::json Ward(const char* seed) {
-  return SimulateJson(std::string("--robots 6 --jobs 30 --seed ") + seed + " --duration 7200");
+  // The free runs (the time split's) are not what these check: left out, they save a third.
+  return SimulateJson(std::string("--robots 6 --jobs 30 --seed ") + seed +
+                      " --duration 7200 --no-free-run");
 }
 
 void ExpectEveryJobDoneWithoutStandstill(const nlohmann::json& s) {
@@ -55,7 +57,7 @@ TEST(WardSimulation, SixRobotsThirtyJobsAllDoneNoRobotStandsStillOnSeedFive) {
 TEST(WardSimulation, ARobotDeadInTheWayIsRemovedByStaffAndEveryJobCompletesOnSeedOne) {
   const std::string events = ::testing::TempDir() + "ward_offline_seed_1_events.txt";
   const nlohmann::json s = SimulateJson(
-      "--robots 6 --jobs 30 --seed 1 --duration 7200 --offline bed_1@900 "
+      "--robots 6 --jobs 30 --seed 1 --duration 7200 --offline bed_1@900 --no-free-run "
       "--jobs-detail --events " +
       events);
   ExpectEveryJobDoneWithoutStandstill(s);

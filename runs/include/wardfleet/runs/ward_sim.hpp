@@ -17,6 +17,7 @@
 #include "wardfleet/fleet/job.hpp"
 #include "wardfleet/fleet/job_manager.hpp"
 #include "wardfleet/map/facility.hpp"
+#include "wardfleet/runs/free_run.hpp"
 
 namespace wardfleet::runs {
 
@@ -65,6 +66,10 @@ struct WardSimSettings {
   /// empty: none.
   std::string trace_path;
   fleet::JobManagerSettings manager;
+  /// After the run, drive every completed job's legs again alone (FreeRuns): its free-run and
+  /// route times, and the run's traffic_delay_ratio. Costs a roadmap per robot kind and the legs'
+  /// driving once more (one robot: about a third of the run's wall time on the built-in ward).
+  bool free_run = false;
   /// Throws std::invalid_argument naming the field and value.
   void Validate() const;
 };
@@ -98,6 +103,28 @@ struct WardSimJob {
   fleet::JobState state = fleet::JobState::kQueued;  ///< final (or last) state
   double submitted = 0.0;                            ///< s
   std::optional<double> finished;  ///< s, when it reached a final state; none: it did not
+  /// Where its time went, s, from its history (they add up to finished - submitted): queued or
+  /// assigned, the robot not yet set off (robot_wait); in to_pickup and to_dropoff less its waits
+  /// in queues (driving); waiting there for a destination another robot has or for a chain of
+  /// narrow sections (queues, and by zone: "place NAME" or the first section asked for); at the
+  /// pickup and the drop-off (dwell).
+  double robot_wait = 0.0;
+  double driving = 0.0;
+  double queues = 0.0;
+  double dwell = 0.0;
+  std::map<std::string, double> queue_by_zone;
+  /// Its legs alone (WardSimSettings::free_run; none when off or when they did not end alone).
+  std::optional<FreeRunTime> free_run;
+};
+
+/// Means over the completed jobs, s; free_run and route over those with a free run.
+struct TimeSplit {
+  double robot_wait = 0.0;
+  double driving = 0.0;
+  double free_run = 0.0;
+  double route = 0.0;
+  double queues = 0.0;
+  double dwell = 0.0;
 };
 
 struct WardSimResult {
@@ -131,6 +158,14 @@ struct WardSimResult {
   double sim_time = 0.0;
   double wall_time = 0.0;
   double jobs_per_hour = 0.0;  ///< completed per simulated hour
+  TimeSplit time_split;
+  /// Over the completed jobs with a free run: their driving time over their free-run time (what
+  /// the other robots cost, queues apart), and with their queue waits (travel_delay_ratio).
+  /// None without free runs.
+  std::optional<double> traffic_delay_ratio;
+  std::optional<double> travel_delay_ratio;
+  /// s waited in queues by the completed jobs, by zone.
+  std::map<std::string, double> queue_by_zone;
   std::vector<WardSimJob> jobs;
   std::vector<fleet::FleetEvent> events;
 };
