@@ -30,8 +30,16 @@ build: deps
 run: build
 	./build/wardfleet demo --duration 60 --out results
 
+# The suite in two runs: everything but the end-to-end tests, a test per core; then the end-to-end
+# tests (label e2e: serve and sim as processes in real time, about a quarter of a core each), three
+# at a time, alone, so that nothing busy takes the cycle's period from them. Both always run; the
+# target fails when either did.
+E2E_JOBS ?= 3
 test: build
-	ctest --test-dir build --output-on-failure -j $(JOBS)
+	@status=0; \
+	ctest --test-dir build --output-on-failure -j $(JOBS) -LE e2e || status=1; \
+	ctest --test-dir build --output-on-failure -j $(E2E_JOBS) -L e2e || status=1; \
+	exit $$status
 
 test-asan: deps
 	$(call configure,build-asan,-DCMAKE_BUILD_TYPE=RelWithDebInfo -DWARDFLEET_SANITIZE=ON \

@@ -118,12 +118,14 @@ wardfleet_tests(cli
   LIBRARIES wardfleet::cli nlohmann_json::nlohmann_json)
 add_dependencies(tests_cli wardfleet)
 
-# End to end: serve and sim as separate processes over loopback, in real time (docs/server.md).
-# LABELS e2e: leave them out where the cycle cannot keep its period (ctest -LE e2e, e.g. under the
-# sanitizers); RUN_SERIAL: each one is two busy processes on a 2-core machine.
+# End to end: serve and sim as separate processes over loopback, in real time (docs/server.md),
+# each test on a DDS domain of its own (e2e/test_domain.hpp). LABELS e2e: leave them out where the
+# cycle cannot keep its period (ctest -LE e2e, e.g. under the sanitizers). They take about a quarter
+# of a core each but must not share the machine with busy tests: `make test` runs them after the
+# rest, three at a time (Makefile, E2E_JOBS).
 add_executable(tests_e2e e2e/e2e_test.cpp e2e/jobs_e2e_test.cpp)
 target_link_libraries(tests_e2e PRIVATE wardfleet::cli wardfleet::sim GTest::gtest_main)
 target_compile_definitions(tests_e2e PRIVATE WARDFLEET_BINARY="$<TARGET_FILE:wardfleet>")
 add_dependencies(tests_e2e wardfleet)
 gtest_discover_tests(tests_e2e DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 420 LABELS e2e RUN_SERIAL TRUE)
+  PROPERTIES TIMEOUT 420 LABELS e2e)

@@ -25,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "test_domain.hpp"
 #include "wardfleet/cli/child_process.hpp"
 #include "wardfleet/cli/demo_facility.hpp"
 #include "wardfleet/controller/geometry.hpp"
@@ -65,10 +66,8 @@ std::vector<ExtraRoom> TestAreas() {
 
 double Speed(const sim::TruthRobot& r) { return 0.5 * (r.v_f + r.v_r); }
 
-// A domain of the test's own: several runs of this suite (other build trees) may share the host.
-std::uint32_t Domain(int test) {
-  return 1 + static_cast<std::uint32_t>(getpid() % 32) * 7 + static_cast<std::uint32_t>(test);
-}
+using wardfleet::testing::E2eSlot;
+using wardfleet::testing::TestDomain;
 
 // How the ward's main corridor is used: one lane (the default ward's rule: the lifecycle reserves
 // it for one direction at a time, so a robot meeting another head-on waits at its end), or two
@@ -288,8 +287,8 @@ const std::vector<std::string> kCrossingGoals{"robot_1=e2e_w_goal", "robot_2=e2e
 // 3 robots on crossing routes (a bed east and a cart west, head-on along the main corridor; a cart
 // coming up the cross corridor and turning east into it across the westbound cart's way, then
 // ahead of the bed), with `people` walking.
-void RunCrossing(const std::string& name, int domain, int people) {
-  Ward ward(name, Domain(domain));
+void RunCrossing(const std::string& name, E2eSlot slot, int people) {
+  Ward ward(name, TestDomain(slot));
   ward.StartServe(kCrossingGoals);
   ward.StartSim(kCrossingRobots, people);
   // 360 s (the e2e tests' ctest timeout is 420 s, tests/CMakeLists.txt): the robots give way to
@@ -332,7 +331,9 @@ void RunCrossing(const std::string& name, int domain, int people) {
 
 // Without people: all three arrive in about 75 s (session 7; they took 2 minutes, and sometimes
 // did not arrive, before the docking, exact tracking and guard of issue 5).
-TEST(E2E, ThreeRobotsOnCrossingRoutes) { RunCrossing("crossing_empty", 6, 0); }
+TEST(E2E, ThreeRobotsOnCrossingRoutes) {
+  RunCrossing("crossing_empty", E2eSlot::kCrossingEmpty, 0);
+}
 
 // With 2 people walking the corridors (they give way to robots, Person::WalkOn): 50 to 110 s. The
 // robots keep CoordinatorSettings::robot_clearance from each other (0.17 m before it). Enabled
@@ -341,7 +342,7 @@ TEST(E2E, ThreeRobotsOnCrossingRoutes) { RunCrossing("crossing_empty", 6, 0); }
 // failed with a person running into the back of a cart, a wall contact, a 0.42 s command gap
 // (several replans in one cycle: one per cycle since), and robots standing for minutes in each
 // other's way.
-TEST(E2E, ThreeRobotsOnCrossingRoutesWithPeople) { RunCrossing("crossing", 0, 2); }
+TEST(E2E, ThreeRobotsOnCrossingRoutesWithPeople) { RunCrossing("crossing", E2eSlot::kCrossing, 2); }
 
 // The server is killed (SIGKILL, no goodbye): each robot's watchdog brakes within 0.4 s and it
 // stops within its emergency braking distance; a new server takes over and the robots drive on.
@@ -352,7 +353,7 @@ TEST(E2E, ThreeRobotsOnCrossingRoutesWithPeople) { RunCrossing("crossing", 0, 2)
 // neither waits for the other at its end (since the --goal robots are the lifecycle's, session
 // 16, they would on the one-lane corridor).
 TEST(E2E, ServerKilledRobotsBrakeThenResumeWithANewServer) {
-  Ward ward("killed", Domain(1), 0, MainCorridor::kTwoWay);
+  Ward ward("killed", TestDomain(E2eSlot::kKilled), 0, MainCorridor::kTwoWay);
   const std::vector<std::string> goals{"robot_1=e2e_w_goal", "robot_2=e2e_e_goal"};
   ward.StartServe(goals);
   ward.StartSim({"robot_1=bed@e2e_w", "robot_2=cart@e2e_e"}, 0);
@@ -454,7 +455,7 @@ TEST(E2E, ServerKilledRobotsBrakeThenResumeWithANewServer) {
 // Two ISNs over the bed's route go silent: the server notices within about a second, reports the
 // blind area, and the bed crosses it at the blind-area speed (0.3 m/s), faster elsewhere.
 TEST(E2E, IsnSilentServerReportsTheBlindAreaAndSlowsRobotsThere) {
-  Ward ward("isn_silent", Domain(2));
+  Ward ward("isn_silent", TestDomain(E2eSlot::kIsnSilent));
   ward.StartServe({"robot_1=e2e_w_goal"});
   ward.StartSim({"robot_1=bed@e2e_w"}, 0,
                 {"--silence-isn", "isn_05@1", "--silence-isn", "isn_06@1"});
@@ -497,7 +498,7 @@ TEST(E2E, IsnSilentServerReportsTheBlindAreaAndSlowsRobotsThere) {
 // The main corridor two ways: the robots meet and pass each other under the loss (on the one-lane
 // corridor they would take it in turns, and two of them would stand for most of the minute).
 TEST(E2E, TwentyPercentPacketLossRobotsKeepMovingSafely) {
-  Ward ward("loss", Domain(3), 200, MainCorridor::kTwoWay);
+  Ward ward("loss", TestDomain(E2eSlot::kLoss), 200, MainCorridor::kTwoWay);
   ward.StartServe(kCrossingGoals);
   ward.StartSim(kCrossingRobots, 2);
   ward.WaitFor([&] { return ward.AllArrived(3); }, 60.0);
@@ -575,7 +576,7 @@ class Injector {
 // one-lane corridor the cart reached its goal in the junction before parking_01 first, and the bed
 // coming the other way could not get past it (docs/lifecycle.md, "Limits").
 TEST(E2E, InvalidMessagesAreDroppedCountedAndLoggedNothingElseDisturbed) {
-  Ward ward("invalid", Domain(4), 0, MainCorridor::kTwoWay);
+  Ward ward("invalid", TestDomain(E2eSlot::kInvalid), 0, MainCorridor::kTwoWay);
   const std::vector<std::string> goals{"robot_1=e2e_w_goal", "robot_2=e2e_e_goal"};
   ward.StartServe(goals);
   ward.StartSim({"robot_1=bed@e2e_w", "robot_2=cart@e2e_e"}, 1);
@@ -620,7 +621,7 @@ TEST(E2E, InvalidMessagesAreDroppedCountedAndLoggedNothingElseDisturbed) {
 // Odometry and a detection for a robot that never announced itself: ignored, counted, warned about
 // (rate-limited); the fleet is not disturbed.
 TEST(E2E, UnknownRobotIsIgnoredWithAWarning) {
-  Ward ward("unknown", Domain(5));
+  Ward ward("unknown", TestDomain(E2eSlot::kUnknown));
   ward.StartServe({"robot_1=e2e_w_goal"});
   ward.StartSim({"robot_1=bed@e2e_w"}, 0);
   Injector inject(ward.domain());

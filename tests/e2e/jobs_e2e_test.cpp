@@ -24,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "test_domain.hpp"
 #include "wardfleet/cli/child_process.hpp"
 #include "wardfleet/cli/demo_facility.hpp"
 #include "wardfleet/fleet/job_store.hpp"
@@ -47,11 +48,9 @@ std::vector<ExtraPlace> JobPlaces() {
           {"c_45", "pickup", 45.0, 17.45, 0.0},       {"c_51", "dropoff", 51.0, 17.45, 0.0}};
 }
 
-// A domain of the test's own, in e2e_test.cpp's scheme (1 + (pid % 32) * 7 + k): k = 6, which
-// e2e_test.cpp leaves free. The tests of this executable run one at a time (RUN_SERIAL), so the
-// three tests here can share it.
-std::uint32_t Domain() { return 1 + static_cast<std::uint32_t>(getpid() % 32) * 7 + 6; }
-// A domain no test uses (above e2e_test.cpp's 1 to 224; Cyclone's ports allow up to 232).
+using wardfleet::testing::E2eSlot;
+using wardfleet::testing::TestDomain;
+// A domain no test uses (above test_domain.hpp's 1 to 224; Cyclone's ports allow up to 232).
 constexpr std::uint32_t kEmptyDomain = 230;
 
 // What a command printed (standard output and error together) and its exit status.
@@ -221,7 +220,7 @@ bool Contains(const std::string& text, const std::string& what) {
 // Every bad request of issue 5 over DDS, with the message it must get, and the exit status 2; a
 // repeat gets the original answer; cancel and confirm round trips; `jobs` as a late joiner.
 TEST(JobsE2e, RequestsRepliesCancelConfirmAndALateJoiner) {
-  JobWard ward("requests", Domain());
+  JobWard ward("requests", TestDomain(E2eSlot::kJobRequests));
   ward.StartSim({"cart_1=cart@home_cart"});  // a cart only: no robot serves transfers
   ward.StartServe({}, 1);
   const std::string domain = std::to_string(ward.domain());
@@ -343,7 +342,7 @@ TEST(JobsE2e, RequestsRepliesCancelConfirmAndALateJoiner) {
 // The store when it cannot be written: new jobs are refused with the store's error, and the
 // server keeps running (the robots are commanded as without jobs).
 TEST(JobsE2e, AStoreThatCannotBeOpenedRefusesJobs) {
-  JobWard ward("nostore", Domain());
+  JobWard ward("nostore", TestDomain(E2eSlot::kJobNoStore));
   ward.StartSim({"cart_1=cart@home_cart"});
   const fs::path missing = ward.store().parent_path() / "no_such_folder" / "jobs.sqlite";
   ward.StartServe({}, 0, missing);
@@ -358,7 +357,7 @@ TEST(JobsE2e, AStoreThatCannotBeOpenedRefusesJobs) {
 // (FleetAlarm, transient local: `alarms` joins late and sees it), staff say they moved the robot
 // off the floor (`removed`), and the alarm is published again, closed, naming what ended it.
 TEST(JobsE2e, ARobotDeadInTheWayRaisesAnAlarmThatTheRemovalCloses) {
-  JobWard ward("alarm", Domain());
+  JobWard ward("alarm", TestDomain(E2eSlot::kJobAlarm));
   ward.StartSim({"cart_1=cart@home_cart"});
   ward.StartServe({}, 1);
   const std::string domain = std::to_string(ward.domain());
@@ -413,11 +412,11 @@ TEST(JobsE2e, DemoWithJobsCompletesThemAndSummarisesThem) {
       fs::temp_directory_path() / ("wardfleet_demo_jobs_" + std::to_string(getpid()));
   fs::remove_all(out);
   const fs::path log = out.string() + ".log";
-  ChildProcess demo(
-      WARDFLEET_BINARY,
-      {"demo", "--robots", "2", "--jobs", "1", "--seed", "7", "--dwell", "2", "--people", "0",
-       "--duration", "300", "--json", "--domain", std::to_string(Domain()), "--out", out.string()},
-      log);
+  ChildProcess demo(WARDFLEET_BINARY,
+                    {"demo", "--robots", "2", "--jobs", "1", "--seed", "7", "--dwell", "2",
+                     "--people", "0", "--duration", "300", "--json", "--domain",
+                     std::to_string(TestDomain(E2eSlot::kJobDemo)), "--out", out.string()},
+                    log);
   const std::optional<int> status = demo.Wait(380.0);
   const std::string output = ReadText(log);
   ASSERT_TRUE(status && WIFEXITED(*status) && WEXITSTATUS(*status) == 0) << output;
@@ -452,7 +451,7 @@ TEST(JobsE2e, DemoWithJobsCompletesThemAndSummarisesThem) {
 // issue 5's must-show: kill -9 of the server in the middle of a run and a restart on the same
 // store. Every acknowledged job is still there, once, and completes; none is duplicated.
 TEST(JobsE2e, KillNineMidRunAndRestartLosesNothing) {
-  JobWard ward("kill9", Domain());
+  JobWard ward("kill9", TestDomain(E2eSlot::kJobKill9));
   ward.StartSim({"cart_1=cart@home_cart", "bed_1=bed@home_bed"});
   const std::vector<std::string> serve_args{"--auto-confirm", "3", "--recover-wait", "15"};
   ward.StartServe(serve_args, 2);
@@ -548,7 +547,7 @@ TEST(JobsE2e, ServeAndSimByHandWithDefaultsCompleteADispatchedTransfer) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   setenv("CYCLONEDDS_URI", proto::LoopbackConfig(10).c_str(), 1);
-  const std::string domain = std::to_string(Domain());
+  const std::string domain = std::to_string(TestDomain(E2eSlot::kJobByHand));
   const fs::path store = dir / "jobs.sqlite";
   int commands = 0;
   const auto run = [&](const std::vector<std::string>& args) {
