@@ -186,10 +186,16 @@ std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
     // A route that turns inside a corridor (out of a door into it, or from it into a door or a
     // crossing corridor) sweeps it across: no robot can follow it through there. A bed turning
     // into room_18 from the side corridor stood with a bed granted the corridor right behind it.
-    if (!section.door && !section.junction && p.direction != 0 &&
-        TurnsInside(section, points, first, last)) {
+    // In a junction too: only a route straight through it (along its longer extent) has a
+    // direction there that another may follow.
+    if (!section.door && p.direction != 0 && TurnsInside(section, points, first, last)) {
       p.direction = 0;
     }
+    // Nor one that ends inside: it stops there (at its goal, or at the approach it docks from),
+    // and a robot let in behind it would stand behind it with no way on. In the end-to-end
+    // crossing test a cart was granted the one-lane corridor behind a bed whose goal lay in it;
+    // the bed, at its goal in the cart's way, could not get the segment back to make way.
+    if (static_cast<std::size_t>(last) + 1 == points.size()) p.direction = 0;
     p.entry_s = arc[static_cast<std::size_t>(first)];
     p.exit_s = arc[static_cast<std::size_t>(last)];
     out.push_back(p);
@@ -254,9 +260,11 @@ bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
     for (const Passage& pb : b.passages) {
       if (pa.section != pb.section) continue;
       const NarrowSection* section = Find(pa.section);
-      // A junction: one robot at a time (they turn inside and cannot keep out of each other's way).
-      if (section != nullptr && section->junction) return true;
+      // A junction: one robot at a time (they turn inside and cannot keep out of each other's
+      // way), but for robots going straight through it the same way, which follow each other as
+      // in a one-lane corridor.
       const bool follow = pa.direction != 0 && pa.direction == pb.direction;
+      if (section != nullptr && section->junction && !follow) return true;
       if (!CanPass(section, a.width, b.width, false) && !follow) return true;
     }
   }

@@ -1,13 +1,15 @@
 // Narrow sections and their reservations (fleet/sections.hpp): which parts of the default ward two
 // beds cannot pass each other in, which way a route goes through them, and who may enter when.
 
+#include "wardfleet/fleet/sections.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "wardfleet/fleet/sections.hpp"
 #include "wardfleet/map/facility.hpp"
 
 namespace wardfleet::fleet {
@@ -26,7 +28,9 @@ SectionSettings Whole() {
   return s;
 }
 
-std::vector<NarrowSection> WholeSections() { return NarrowSections(map::DefaultFacility(), Whole()); }
+std::vector<NarrowSection> WholeSections() {
+  return NarrowSections(map::DefaultFacility(), Whole());
+}
 
 // The default ward without its one-lane main corridor (corridor_main_east): the 3 m corridor as
 // free floor, for the rules on chains between sections.
@@ -208,7 +212,7 @@ TEST(SectionReservations, OppositeBedsWaitFollowersAndPassingCartsGo) {
   const Passage west{"corridor_side", -1, 2.0, 30.0};
   const Passage east{"corridor_side", +1, 2.0, 30.0};
   EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {west}));
-  EXPECT_TRUE(r.Request("bed_2", 1.0, 2.0, {west}));  // following
+  EXPECT_TRUE(r.Request("bed_2", 1.0, 2.0, {west}));   // following
   EXPECT_FALSE(r.Request("bed_3", 1.0, 3.0, {east}));  // head-on
   EXPECT_EQ(r.BlockedBy("bed_3"), "bed_1");
   EXPECT_TRUE(r.Request("cart_1", 0.7, 4.0, {east}));  // 1.0 + 0.7 + 0.45 <= 2.4: passes
@@ -259,8 +263,8 @@ TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsTh
   const std::vector<NarrowSection> s = NarrowSections(WardWithAFreeMainCorridor(), Whole());
   // From bay_06 out through room_06_door, along the 3 m main corridor (here not one lane) and in
   // through room_10_door: two chains, 20 m of free corridor between them.
-  const std::vector<Pose2> across{{36.96, 22.7, -1.57}, {36.96, 17.45, -1.57},
-                                  {57.24, 17.45, 0.0}, {57.24, 22.7, 1.57}};
+  const std::vector<Pose2> across{
+      {36.96, 22.7, -1.57}, {36.96, 17.45, -1.57}, {57.24, 17.45, 0.0}, {57.24, 22.7, 1.57}};
   const std::vector<SectionChain> c = Chains(s, across, Passages(s, across), 2.6);
   ASSERT_EQ(c.size(), 2u);
   ASSERT_EQ(c[0].passages.size(), 1u);
@@ -271,8 +275,8 @@ TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsTh
   // Out of room_05 into the main corridor and at once down the middle cross corridor: the gap
   // (about 2.7 m) is shorter than a bed plus 2 x 0.6 m, so a bed must hold both together; a
   // 1.2 m cart fits between them (1.2 + 1.2 = 2.4 m) and asks for them one after the other.
-  const std::vector<Pose2> down{{31.89, 22.7, -1.57}, {31.89, 17.45, -1.57},
-                                {33.0, 17.45, 0.0}, {33.0, 10.0, -1.57}};
+  const std::vector<Pose2> down{
+      {31.89, 22.7, -1.57}, {31.89, 17.45, -1.57}, {33.0, 17.45, 0.0}, {33.0, 10.0, -1.57}};
   const std::vector<Passage> p = Passages(s, down);
   ASSERT_EQ(p.size(), 2u);
   EXPECT_EQ(p[0].section, "room_05_door");
@@ -302,7 +306,8 @@ TEST(SectionReservations, AGrantIsRetainedAcrossAReplanThatNeedsNothingMore) {
   EXPECT_TRUE(r.Holders("corridor_cross_middle").empty());
   EXPECT_EQ(r.Holders("corridor_side"), std::vector<std::string>{"bed_1"});
   // Something it does not hold: refused, nothing changed.
-  EXPECT_FALSE(r.Retain("bed_1", {{"corridor_side", +1, 0.5, 12.0}, {"room_15_door", -1, 12.0, 15.0}}));
+  EXPECT_FALSE(
+      r.Retain("bed_1", {{"corridor_side", +1, 0.5, 12.0}, {"room_15_door", -1, 12.0, 15.0}}));
   EXPECT_EQ(r.Claimed("bed_1").size(), 1u);
   // A waiting request is not a grant to keep.
   EXPECT_FALSE(r.Retain("bed_2", {side_west}));
@@ -315,12 +320,11 @@ TEST(SectionReservations, AJunctionIsOneRobotsAtATimeHoweverWideItIs) {
   const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
   ASSERT_TRUE(Has(s, "junction_lift_lobby"));  // 5.95 m wide: two beds would fit side by side
   // From the main corridor's lobby door down to lift_b: through the junction and its door.
-  const std::vector<Pose2> to_lift{{12.0, 17.45, 3.14}, {6.0, 17.45, 3.14}, {6.0, 8.6, -1.57},
-                                   {4.85, 8.6, 3.14}};
+  const std::vector<Pose2> to_lift{
+      {12.0, 17.45, 3.14}, {6.0, 17.45, 3.14}, {6.0, 8.6, -1.57}, {4.85, 8.6, 3.14}};
   const std::vector<Passage> p = Passages(s, to_lift);
-  const auto junction = std::find_if(p.begin(), p.end(), [](const Passage& x) {
-    return x.section == "junction_lift_lobby";
-  });
+  const auto junction = std::find_if(
+      p.begin(), p.end(), [](const Passage& x) { return x.section == "junction_lift_lobby"; });
   ASSERT_NE(junction, p.end());
   // The door overlaps the junction: one chain.
   EXPECT_EQ(Chains(s, to_lift, p, 2.6).size(), 1u);
@@ -335,6 +339,38 @@ TEST(SectionReservations, AJunctionIsOneRobotsAtATimeHoweverWideItIs) {
   EXPECT_FALSE(r.Granted("cart_1"));
 }
 
+// Through a junction straight along its longer extent, robots going the same way follow each
+// other in, as in a one-lane corridor (issue 17: a cart waiting in the soiled utility room for a
+// chain through three junctions waited 25 minutes on the ward's seed 1); a robot that turns in it,
+// or comes the other way, still has it to itself.
+TEST(SectionReservations, RobotsStraightThroughAJunctionTheSameWayFollowEachOther) {
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
+  const std::vector<Pose2> east{{10.0, 17.45, 0.0}, {23.0, 17.45, 0.0}};
+  const std::vector<Pose2> west{{23.0, 17.45, 3.14}, {10.0, 17.45, 3.14}};
+  // Along the corridor, then down into parking_01's alcove (x 18.225) inside the junction.
+  const std::vector<Pose2> park{{10.0, 17.45, 0.0}, {18.225, 17.45, 0.0}, {18.225, 15.15, -1.57}};
+  auto in = [](const std::vector<Passage>& p, const std::string& section) {
+    const auto it =
+        std::find_if(p.begin(), p.end(), [&](const Passage& x) { return x.section == section; });
+    return it == p.end() ? std::optional<Passage>() : std::optional<Passage>(*it);
+  };
+  const std::optional<Passage> straight = in(Passages(s, east), "junction_main_parking_01");
+  const std::optional<Passage> back = in(Passages(s, west), "junction_main_parking_01");
+  const std::optional<Passage> turning = in(Passages(s, park), "junction_main_parking_01");
+  ASSERT_TRUE(straight && back && turning);
+  EXPECT_EQ(straight->direction, +1);
+  EXPECT_EQ(back->direction, -1);
+  EXPECT_EQ(turning->direction, 0);  // it turns inside: nobody follows it through
+  SectionReservations r(s);
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {*straight}));
+  EXPECT_TRUE(r.Request("cart_1", 0.7, 2.0, {*straight}));  // behind bed_1, the same way
+  EXPECT_FALSE(r.Request("cart_2", 0.7, 3.0, {*back}));     // head-on: waits
+  EXPECT_FALSE(r.Request("bed_2", 1.0, 4.0, {*turning}));   // turns where they drive through
+  SectionReservations q(s);
+  EXPECT_TRUE(q.Request("bed_2", 1.0, 1.0, {*turning}));
+  EXPECT_FALSE(q.Request("bed_1", 1.0, 2.0, {*straight}));  // not behind a robot turning in it
+}
+
 // The 3 m main corridor east of its junctions is one lane (map::Area::one_lane): cut into
 // segments like a narrow corridor, and a bed and a cart, which would pass each other by width
 // (1.0 + 0.7 + 3 x 0.4 = 2.9 m), do not meet in it going opposite ways; followers still go.
@@ -347,7 +383,7 @@ TEST(SectionReservations, NobodyPassesInAOneLaneCorridorHoweverWideItIs) {
     EXPECT_TRUE(n.one_lane) << n.name;
     EXPECT_NEAR(n.width, 3.0, 1e-9);
   }
-  EXPECT_EQ(segments, 12);  // 35.2 m in segments of about 3 m
+  EXPECT_EQ(segments, 12);                // 35.2 m in segments of about 3 m
   EXPECT_FALSE(Has(s, "corridor_main"));  // the corridor's own zone stays free floor
   const std::vector<Pose2> east{{28.0, 17.45, 0.0}, {41.5, 17.45, 0.0}};
   const std::vector<Pose2> west{{41.5, 17.45, 3.14}, {28.0, 17.45, 3.14}};
@@ -355,12 +391,19 @@ TEST(SectionReservations, NobodyPassesInAOneLaneCorridorHoweverWideItIs) {
   const std::vector<Passage> pw = Passages(s, west);
   ASSERT_FALSE(pe.empty());
   ASSERT_FALSE(pw.empty());
-  for (const Passage& p : pe) EXPECT_EQ(p.direction, +1) << p.section;
+  for (std::size_t k = 0; k + 1 < pe.size(); ++k) EXPECT_EQ(pe[k].direction, +1) << pe[k].section;
+  // The route ends in its last segment: it stops there, so nobody may follow it in there.
+  EXPECT_EQ(pe.back().direction, 0);
+  std::vector<Passage> through = pe;  // a route on along the corridor, the same way
+  through.back().direction = +1;
   SectionReservations r(s);
-  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, pe));
-  EXPECT_TRUE(r.Request("cart_2", 0.7, 2.0, pe));   // behind bed_1, the same way
-  EXPECT_FALSE(r.Request("cart_1", 0.7, 3.0, pw));  // head-on: waits
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, through));
+  EXPECT_TRUE(r.Request("cart_2", 0.7, 2.0, through));  // behind bed_1, the same way
+  EXPECT_FALSE(r.Request("cart_1", 0.7, 3.0, pw));      // head-on: waits
   EXPECT_EQ(r.BlockedBy("cart_1"), "bed_1");
+  SectionReservations ends(s);
+  EXPECT_TRUE(ends.Request("bed_1", 1.0, 1.0, pe));
+  EXPECT_FALSE(ends.Request("cart_2", 0.7, 2.0, through));  // bed_1 will stand in its way
   // A robot standing in it (waiting there) keeps a bed out; an offline one is an obstacle the bed
   // drives by (1.0 + 1.0 + 3 x 0.15 m fit 3 m), as it would by a trolley left there.
   SectionReservations q(s);

@@ -49,7 +49,8 @@ TEST(WardSimulation, ASeedGivesTheSameRunEveryTime) {
   a.erase("wall_time_s");
   b.erase("wall_time_s");
   EXPECT_EQ(a, b);
-  nlohmann::json g = SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --greedy");
+  nlohmann::json g =
+      SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --greedy --no-free-run");
   EXPECT_EQ(g["allocation"], "greedy");
 }
 
