@@ -1,6 +1,10 @@
 #include "wardfleet/runs/free_run.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <memory>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -107,7 +111,11 @@ std::map<std::string, FreeRunTime> FreeRuns(const map::Facility& facility,
   for (const FreeRunJob& job : jobs) {
     std::unique_ptr<Alone>& a = alone[job.kind];
     if (!a) a = std::make_unique<Alone>(facility, world, settings, job.kind);
-    if (std::optional<FreeRunTime> t = a->Drive(job, cap)) out[job.request.id] = *t;
+    if (std::optional<FreeRunTime> t = a->Drive(job, cap)) {
+      out[job.request.id] = *t;
+    } else {
+      a.reset();  // the job is still open there: the kind's next job gets a fleet of its own
+    }
   }
   return out;
 }

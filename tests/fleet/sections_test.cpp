@@ -68,9 +68,15 @@ TEST(NarrowSections, PassagesSayWhichWayARouteGoesThrough) {
   const std::vector<Passage> p = Passages(s, west);
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(p[0].section, "corridor_side");
-  EXPECT_EQ(p[0].direction, -1);
+  // It ends in the corridor: it will stand there, so nobody may follow it in (direction 0).
+  EXPECT_EQ(p[0].direction, 0);
   EXPECT_NEAR(p[0].entry_s, 0.0, 1e-9);
   EXPECT_NEAR(p[0].exit_s, 30.0, 0.3);
+  // On through the lobby's side door into the lobby: it goes west through the corridor.
+  const std::vector<Passage> on = Passages(s, {{50.0, 7.25, 3.14}, {6.0, 7.25, 3.14}});
+  ASSERT_FALSE(on.empty());
+  EXPECT_EQ(on[0].section, "corridor_side");
+  EXPECT_EQ(on[0].direction, -1);
   // From the one-lane main corridor down the middle cross corridor into the side corridor and
   // east: out of the main corridor where it turns (direction 0), into the cross corridor.
   const std::vector<Pose2> down{{33.0, 17.45, -1.57}, {33.0, 7.25, -1.57}, {45.0, 7.25, 0.0}};
@@ -123,12 +129,15 @@ TEST(NarrowSections, LongNarrowCorridorsAreCutIntoSegments) {
   ASSERT_EQ(up.size(), 3u);
   EXPECT_EQ(up[0].section, "corridor_cross_middle/1");
   EXPECT_EQ(up[2].section, "corridor_cross_middle/3");
-  for (const Passage& p : up) EXPECT_EQ(p.direction, +1) << p.section;
+  EXPECT_EQ(up[0].direction, +1);
+  EXPECT_EQ(up[1].direction, +1);
+  EXPECT_EQ(up[2].direction, 0);           // it ends there
   EXPECT_FALSE(Has(s, "room_05_door/1"));  // doors are never cut
 }
 
 // Out of room_15 through its door and west along the side corridor: in the segment where it turns
-// out of the door nobody can follow it (direction 0); the segments after go west (-1).
+// out of the door nobody can follow it (direction 0); the segments after go west (-1), but for the
+// one it ends in (0: it stops there).
 TEST(NarrowSections, ARouteThatTurnsInsideACorridorSegmentGoesNeitherWayThere) {
   const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility());
   const std::vector<Pose2> out{{31.89, 2.3, 1.57}, {31.89, 7.25, 1.57}, {25.0, 7.25, 3.14}};
@@ -140,11 +149,14 @@ TEST(NarrowSections, ARouteThatTurnsInsideACorridorSegmentGoesNeitherWayThere) {
   EXPECT_EQ(p[2].section, "corridor_side/7");
   EXPECT_EQ(p[2].direction, -1);
   EXPECT_EQ(p[3].section, "corridor_side/6");
-  EXPECT_EQ(p[3].direction, -1);
-  // Straight along it: no turn, the way it goes.
-  for (const Passage& q : Passages(s, {{50.0, 7.25, 3.14}, {19.5, 7.25, 3.14}})) {
-    EXPECT_EQ(q.direction, -1) << q.section;
+  EXPECT_EQ(p[3].direction, 0);
+  // Straight along it: no turn, the way it goes, but where it ends.
+  const std::vector<Passage> along = Passages(s, {{50.0, 7.25, 3.14}, {19.5, 7.25, 3.14}});
+  ASSERT_GT(along.size(), 2u);
+  for (std::size_t k = 0; k + 1 < along.size(); ++k) {
+    EXPECT_EQ(along[k].direction, -1) << along[k].section;
   }
+  EXPECT_EQ(along.back().direction, 0);
   // A route that turns into the corridor is one chain with the door, and a follower along the
   // corridor behind it is refused the segment it turns in.
   EXPECT_EQ(Chains(s, out, p, 2.6).size(), 1u);
