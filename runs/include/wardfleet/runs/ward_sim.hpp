@@ -68,7 +68,9 @@ struct WardSimSettings {
   fleet::JobManagerSettings manager;
   /// After the run, drive every completed job's legs again alone (FreeRuns): its free-run and
   /// route times, and the run's traffic_delay_ratio. Costs a roadmap per robot kind and the legs'
-  /// driving once more (one robot: about a third of the run's wall time on the built-in ward).
+  /// driving once more, one robot at a time: about half the run's wall time again on the built-in
+  /// ward (seed 1: 65.4 s against 42.6 s, peak 780 MiB against 420 MiB). The main run is the same
+  /// with it or without.
   bool free_run = false;
   /// Throws std::invalid_argument naming the field and value.
   void Validate() const;
