@@ -155,10 +155,7 @@ int RunSimulate(SimulateArguments& a) {
         ts.free_run, ts.route, *r.traffic_delay_ratio, *r.travel_delay_ratio);
   }
   int zones_shown = 0;
-  std::vector<std::pair<std::string, double>> zones(r.queue_by_zone.begin(), r.queue_by_zone.end());
-  std::stable_sort(zones.begin(), zones.end(),
-                   [](const auto& a, const auto& b) { return a.second > b.second; });
-  for (const auto& [zone, d] : zones) {
+  for (const auto& [zone, d] : runs::LongestFirst(r.queue_by_zone)) {
     if (zones_shown++ == 3) break;
     std::printf("    queued %.0f s at %s\n", d, zone.c_str());
   }

@@ -482,6 +482,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
 
   // The outcome.
   std::vector<double> completion;
+  std::vector<FreeRunJob> again;  // the completed jobs to drive again alone (s.free_run)
   for (const std::string& id : accepted) {
     const std::optional<fleet::Job> stored = store.Find(id);
     auto it = manager.jobs().find(id);
@@ -540,16 +541,14 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
         ++out.jobs_unfinished;
         break;
     }
+    if (s.free_run && j.state == fleet::JobState::kCompleted && set_off.count(id) > 0) {
+      again.push_back(FreeRunJob{.request = job.request,
+                                 .kind = robots[index.at(j.robot)].model.kind,
+                                 .set_off = set_off.at(id)});
+    }
     out.jobs.push_back(std::move(j));
   }
   if (s.free_run) {
-    std::vector<FreeRunJob> again;
-    for (const WardSimJob& j : out.jobs) {
-      if (j.state != fleet::JobState::kCompleted || set_off.count(j.id) == 0) continue;
-      again.push_back(FreeRunJob{.request = store.Find(j.id)->request,
-                                 .kind = robots[index.at(j.robot)].model.kind,
-                                 .set_off = set_off.at(j.id)});
-    }
     const std::map<std::string, FreeRunTime> alone = FreeRuns(facility, world, fs, again);
     for (WardSimJob& j : out.jobs) {
       if (auto a = alone.find(j.id); a != alone.end()) j.free_run = a->second;
@@ -641,15 +640,22 @@ nlohmann::json JobTimeSplitJson(const WardSimJob& job) {
 
 // Longest first.
 nlohmann::json ByZoneJson(const std::map<std::string, double>& by_zone) {
-  std::vector<std::pair<std::string, double>> v(by_zone.begin(), by_zone.end());
-  std::stable_sort(v.begin(), v.end(),
-                   [](const auto& a, const auto& b) { return a.second > b.second; });
   nlohmann::json j = nlohmann::json::array();
-  for (const auto& [zone, d] : v) j.push_back({{"zone", zone}, {"s", Round(d, 0.1)}});
+  for (const auto& [zone, d] : LongestFirst(by_zone)) {
+    j.push_back({{"zone", zone}, {"s", Round(d, 0.1)}});
+  }
   return j;
 }
 
 }  // namespace
+
+std::vector<std::pair<std::string, double>> LongestFirst(
+    const std::map<std::string, double>& by_zone) {
+  std::vector<std::pair<std::string, double>> v(by_zone.begin(), by_zone.end());
+  std::stable_sort(v.begin(), v.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  return v;
+}
 
 nlohmann::json WardSimJson(const WardSimResult& r, bool with_jobs) {
   const auto round = Round;

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "wardfleet/fleet/job.hpp"
@@ -171,6 +172,10 @@ struct WardSimResult {
   std::vector<WardSimJob> jobs;
   std::vector<fleet::FleetEvent> events;
 };
+
+/// A by-zone map (WardSimResult::queue_by_zone) as a list, longest first (ties in name order).
+std::vector<std::pair<std::string, double>> LongestFirst(
+    const std::map<std::string, double>& by_zone);
 
 /// Where a run has got to, for a progress report.
 struct WardSimProgress {
