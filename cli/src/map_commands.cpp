@@ -32,6 +32,7 @@
 #include "wardfleet/figures/ward_picture.hpp"
 #include "wardfleet/fleet/coordinator.hpp"
 #include "wardfleet/fleet/robot.hpp"
+#include "wardfleet/fleet/sections.hpp"
 #include "wardfleet/map/facility.hpp"
 #include "wardfleet/map/floor_generator.hpp"
 #include "wardfleet/map/grid.hpp"
@@ -445,9 +446,15 @@ int MapRender(const RenderOptions& options) {
 
     figures::WardPicture picture(world, {.length = footprint.length, .width = footprint.width},
                                  options.width_px);
-    picture.Legend(planned.has_value(), planned && planned->route.ok());
+    // The fleet's traffic sections, doors' left out (the doors are drawn).
+    std::vector<figures::WardPicture::Section> sections;
+    for (const fleet::NarrowSection& n : fleet::NarrowSections(facility)) {
+      if (!n.door) sections.push_back({n.polygon, n.junction});
+    }
+    picture.Legend(planned.has_value(), planned && planned->route.ok(), true);
     picture.DrawFloor();
     picture.DrawIsns();
+    picture.DrawSections(sections);
     picture.DrawZones();
     picture.DrawObserved();
     picture.DrawSolid();

@@ -122,6 +122,8 @@ constexpr Color kIsn = Color::Hex(0x2B83BA);
 constexpr Color kRoute = Color::Vermillion();
 constexpr Color kStart = Color::Green();
 constexpr Color kObserved = Color::Hex(0xE7298A);
+constexpr Color kLane = Color::Hex(0x1B9E77);
+constexpr Color kJunction = Color::Hex(0xD95F02);
 
 constexpr double kFootprintEvery = 2.0;       // m of route between drawn footprints
 constexpr double kTrackFootprintEvery = 4.0;  // s of a fleet run between drawn footprints
@@ -186,7 +188,7 @@ class WardPicture::Impl {
   // The legend, in reading order, before anything is drawn (entries of empty items: the drawn
   // items carry no labels, so the legend's order is not the drawing order).
   // `ends`: a route was asked for; `route`: and found.
-  void Legend(bool ends, bool route) {
+  void Legend(bool ends, bool route, bool sections) {
     if (route) {
       LegendLine("route (the robot's centre)", kRoute, 3.0);
       LegendPatch("footprint every 2 m (heavy edge: its front)", kRoute.WithAlpha(0.05), kRoute,
@@ -206,6 +208,12 @@ class WardPicture::Impl {
                 plot::Dash::kDashed);
     LegendPatch("zone, no limit of its own", Color::White().WithAlpha(0.0), kZone, 1.0,
                 plot::Dash::kDotted);
+    if (sections) {
+      LegendPatch("lane: robots may follow, pass only if wide enough", kLane.WithAlpha(0.12), kLane,
+                  0.8, plot::Dash::kDashed);
+      LegendPatch("junction: one robot at a time (but following)", kJunction.WithAlpha(0.25),
+                  kJunction, 1.2);
+    }
     LegendPatch("floor an ISN sees (overlaps darker)", Color::SkyBlue().WithAlpha(0.15),
                 kIsn.WithAlpha(0.35), 0.6);
     LegendMarker("ISN (ceiling sensor)", kIsn, plot::Marker::kCross);
@@ -249,6 +257,20 @@ class WardPicture::Impl {
                     .stroke = slow ? kSlow : kZone,
                     .stroke_width = slow ? 2.0 : 1.0,
                     .dash = slow ? plot::Dash::kDashed : plot::Dash::kDotted});
+    }
+  }
+
+  void DrawSections(const std::vector<WardPicture::Section>& sections) {
+    for (const WardPicture::Section& n : sections) {
+      if (n.junction) {
+        ax_->Polygon(ToPoints(n.polygon),
+                     {.fill = kJunction.WithAlpha(0.25), .stroke = kJunction, .stroke_width = 1.2});
+      } else {
+        ax_->Polygon(ToPoints(n.polygon), {.fill = kLane.WithAlpha(0.12),
+                                           .stroke = kLane,
+                                           .stroke_width = 0.8,
+                                           .dash = plot::Dash::kDashed});
+      }
     }
   }
 
@@ -678,10 +700,15 @@ WardPicture::WardPicture(const map::WorldMap& world, const controller::VehicleGe
     : impl_(std::make_unique<Impl>(world, footprint, width_px)) {}
 WardPicture::~WardPicture() = default;
 
-void WardPicture::Legend(bool ends, bool route) { impl_->Legend(ends, route); }
+void WardPicture::Legend(bool ends, bool route, bool sections) {
+  impl_->Legend(ends, route, sections);
+}
 void WardPicture::DrawFloor() { impl_->DrawFloor(); }
 void WardPicture::DrawIsns() { impl_->DrawIsns(); }
 void WardPicture::DrawZones() { impl_->DrawZones(); }
+void WardPicture::DrawSections(const std::vector<Section>& sections) {
+  impl_->DrawSections(sections);
+}
 void WardPicture::DrawObserved() { impl_->DrawObserved(); }
 void WardPicture::DrawSolid() { impl_->DrawSolid(); }
 void WardPicture::DrawPlaces() { impl_->DrawPlaces(); }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace wardfleet::fleet {
 
@@ -69,11 +70,111 @@ bool TurnsInside(const NarrowSection& section, const std::vector<Vec2>& points, 
   return false;
 }
 
+// A rectangle as its corner `origin`, the unit vector `along` its longer side (length m) and the
+// unit vector `across` it (width m), so that origin + along * length + across * width is the far
+// corner.
+struct Rectangle {
+  Vec2 origin = Vec2::Zero();
+  Vec2 along = Vec2::UnitX();
+  Vec2 across = Vec2::UnitY();
+  double length = 0.0;
+  double width = 0.0;
+};
+
+std::optional<Rectangle> AsRectangle(const std::vector<Vec2>& polygon) {
+  if (polygon.size() != 4) return std::nullopt;
+  const Vec2 e0 = polygon[1] - polygon[0];
+  const Vec2 e1 = polygon[2] - polygon[1];
+  const Vec2 e2 = polygon[3] - polygon[2];
+  // Adjacent edges perpendicular and opposite edges equal.
+  if (std::abs(e0.dot(e1)) > 1e-6 * e0.norm() * e1.norm() || (e0 + e2).norm() > 1e-6 * e0.norm()) {
+    return std::nullopt;
+  }
+  const bool first_long = e0.norm() >= e1.norm();
+  Rectangle r;
+  r.origin = first_long ? polygon[0] : polygon[1];
+  const Vec2 along = first_long ? e0 : e1;
+  const Vec2 across = first_long ? e1 : -e0;
+  r.length = along.norm();
+  r.width = across.norm();
+  r.along = along / r.length;
+  r.across = across / r.width;
+  return r;
+}
+
+std::vector<Vec2> CounterClockwise(std::vector<Vec2> polygon) {
+  const Vec2 e0 = polygon[1] - polygon[0];
+  const Vec2 e1 = polygon[2] - polygon[1];
+  if (e0.x() * e1.y() - e0.y() * e1.x() < 0.0) std::reverse(polygon.begin(), polygon.end());
+  return polygon;
+}
+
+std::vector<Vec2> Polygon(const Rectangle& r) {
+  const Vec2 a = r.along * r.length;
+  const Vec2 c = r.across * r.width;
+  return CounterClockwise({r.origin, r.origin + a, r.origin + a + c, r.origin + c});
+}
+
+// Whether at least 90 % of the rectangle (sampled every 0.25 m) lies in the zones.
+bool CoveredBy(const std::vector<const map::Area*>& zones, const Rectangle& r) {
+  if (zones.empty()) return false;
+  const int n = std::max(1, static_cast<int>(std::ceil(r.length / 0.25)));
+  const int m = std::max(1, static_cast<int>(std::ceil(r.width / 0.25)));
+  int inside = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < m; ++k) {
+      const Vec2 p =
+          r.origin + r.along * (r.length * (i + 0.5) / n) + r.across * (r.width * (k + 0.5) / m);
+      inside += std::any_of(zones.begin(), zones.end(), [&](const map::Area* z) {
+        return map::PolygonContains(z->polygon, p);
+      });
+    }
+  }
+  return inside >= 0.9 * n * m;
+}
+
+// Where corridor b meets corridor a's length: b runs across a (their axes within about 6 degrees
+// of perpendicular), its width lies along a's length within a's ends for at least half of it, and
+// it reaches a's sides (overlapping a, or touching within 5 cm). The square is a's width by the
+// part of b's width along a: where b crosses a, ends in a's side, or turns a corner at a's end.
+std::optional<Rectangle> Meeting(const Rectangle& a, const Rectangle& b) {
+  constexpr double kTouch = 0.05;
+  if (std::abs(a.along.dot(b.along)) > 0.1) return std::nullopt;
+  double s0 = kInf, s1 = -kInf, t0 = kInf, t1 = -kInf;
+  const Vec2 bl = b.along * b.length, bc = b.across * b.width;
+  for (const Vec2& p :
+       std::vector<Vec2>{b.origin, b.origin + bl, b.origin + bc, b.origin + bl + bc}) {
+    const Vec2 d = p - a.origin;
+    s0 = std::min(s0, a.along.dot(d));
+    s1 = std::max(s1, a.along.dot(d));
+    t0 = std::min(t0, a.across.dot(d));
+    t1 = std::max(t1, a.across.dot(d));
+  }
+  const double lo = std::max(s0, 0.0), hi = std::min(s1, a.length);
+  if (hi - lo < 0.5 * b.width || t0 > a.width + kTouch || t1 < -kTouch) return std::nullopt;
+  Rectangle r;
+  r.origin = a.origin + a.along * lo;
+  r.along = a.along;
+  r.across = a.across;
+  r.length = hi - lo;
+  r.width = a.width;
+  if (r.length < r.width) {  // along its longer side: a's width
+    std::swap(r.along, r.across);
+    std::swap(r.length, r.width);
+  }
+  return r;
+}
 }  // namespace
 
 std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const SectionSettings& s) {
-  const double passing = s.widest_pair + 3.0 * s.margin;
+  const double narrow = s.widest_pair + 3.0 * s.margin;
+  const double lane = s.widest_pair + 3.0 * s.lane_margin;
+  std::vector<const map::Area*> flagged;  // the hand's word: junction and one-lane zones
+  for (const map::Area& zone : facility.zones) {
+    if (zone.junction || zone.one_lane) flagged.push_back(&zone);
+  }
   std::vector<NarrowSection> out;
+  std::vector<const map::Area*> corridors;  // candidates for derived junctions
   for (const map::Area& zone : facility.zones) {
     if (zone.junction) {
       // Its axis along its longer extent (a direction through it means little where robots turn).
@@ -91,45 +192,70 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const S
       out.push_back(std::move(n));
       continue;
     }
-    if (zone.polygon.size() != 4) continue;  // corridors are rectangles
-    const Vec2 e0 = zone.polygon[1] - zone.polygon[0];
-    const Vec2 e1 = zone.polygon[2] - zone.polygon[1];
-    // A rectangle: adjacent edges perpendicular.
-    if (std::abs(e0.dot(e1)) > 1e-6 * e0.norm() * e1.norm()) continue;
-    const bool first_long = e0.norm() >= e1.norm();
-    const double width = first_long ? e1.norm() : e0.norm();
-    if (width >= passing && !zone.one_lane) continue;
-    // The corner the rectangle starts at, its axis along the long side and across the short.
-    const Vec2 origin = first_long ? zone.polygon[0] : zone.polygon[1];
-    const Vec2 along = first_long ? e0 : e1;
-    const Vec2 across = first_long ? e1 : -e0;
-    const double length = along.norm();
-    const int segments = s.segment_length > 0.0 && length > 1.5 * s.segment_length
-                             ? static_cast<int>(std::lround(length / s.segment_length))
+    const std::optional<Rectangle> rect = AsRectangle(zone.polygon);
+    if (!rect) continue;  // corridors are rectangles
+    // A corridor: a zone that sets no rule of its own (a speed limit) besides being floor.
+    const bool corridor = !zone.speed_limit.has_value();
+    if (corridor) corridors.push_back(&zone);
+    // Narrow: no two robots of the widest pair pass in it with the margins to anything (whatever
+    // the zone is); a lane: a corridor where they would not pass with the passing margins, so the
+    // passing rule (SectionReservations) must be asked. Where hand-flagged zones cover it, their
+    // word stands (a 3 m corridor cut by hand into junctions and a one-lane stretch).
+    const bool is_lane = zone.one_lane || rect->width < narrow || (corridor && rect->width < lane);
+    if (!is_lane || (!zone.one_lane && CoveredBy(flagged, *rect))) continue;
+    const Vec2 along = rect->along * rect->length;
+    const Vec2 across = rect->across * rect->width;
+    const int segments = s.segment_length > 0.0 && rect->length > 1.5 * s.segment_length
+                             ? static_cast<int>(std::lround(rect->length / s.segment_length))
                              : 1;
     if (segments == 1) {
-      NarrowSection n = Section(zone.name, zone.polygon, along.normalized(), width);
+      NarrowSection n = Section(zone.name, zone.polygon, rect->along, rect->width);
       n.one_lane = zone.one_lane;
       out.push_back(std::move(n));
       continue;
     }
     for (int k = 0; k < segments; ++k) {
-      const Vec2 a = origin + along * (static_cast<double>(k) / segments);
-      const Vec2 b = origin + along * (static_cast<double>(k + 1) / segments);
-      std::vector<Vec2> polygon{a, b, b + across, a + across};
-      if ((b - a).x() * across.y() - (b - a).y() * across.x() < 0.0) {
-        std::reverse(polygon.begin(), polygon.end());  // counter-clockwise
-      }
-      NarrowSection n = Section(zone.name + "/" + std::to_string(k + 1), std::move(polygon),
-                                along.normalized(), width);
+      const Vec2 a = rect->origin + along * (static_cast<double>(k) / segments);
+      const Vec2 b = rect->origin + along * (static_cast<double>(k + 1) / segments);
+      NarrowSection n =
+          Section(zone.name + "/" + std::to_string(k + 1),
+                  CounterClockwise({a, b, b + across, a + across}), rect->along, rect->width);
       n.corridor = zone.name;
       n.segment = k + 1;
       n.one_lane = zone.one_lane;
       out.push_back(std::move(n));
     }
   }
+  // Junctions from the geometry: where two corridors meet (cross, or one ends in the other's side,
+  // or they turn a corner), the square they share is a junction, unless the hand flagged it.
+  if (s.derive_junctions) {
+    std::vector<Rectangle> derived;
+    for (std::size_t i = 0; i < corridors.size(); ++i) {
+      for (std::size_t j = i + 1; j < corridors.size(); ++j) {
+        const Rectangle a = *AsRectangle(corridors[i]->polygon);
+        const Rectangle b = *AsRectangle(corridors[j]->polygon);
+        std::optional<Rectangle> square = Meeting(a, b);
+        if (!square) square = Meeting(b, a);
+        if (!square || CoveredBy(flagged, *square)) continue;
+        const bool seen = std::any_of(derived.begin(), derived.end(), [&](const Rectangle& d) {
+          return (d.origin - square->origin).norm() < 0.05 &&
+                 std::abs(d.length - square->length) < 0.05 &&
+                 std::abs(d.width - square->width) < 0.05;
+        });
+        if (seen) continue;
+        derived.push_back(*square);
+        // Straight through along the longer corridor is the way robots may follow each other.
+        const Vec2 axis = a.length >= b.length ? a.along : b.along;
+        const bool square_along = std::abs(square->along.dot(axis)) > 0.5;
+        NarrowSection n = Section(corridors[i]->name + " x " + corridors[j]->name, Polygon(*square),
+                                  axis, square_along ? square->width : square->length);
+        n.junction = true;
+        out.push_back(std::move(n));
+      }
+    }
+  }
   for (const map::Door& door : facility.doors) {
-    if (!door.open || door.width >= passing) continue;
+    if (!door.open || door.width >= narrow) continue;
     const Vec2 along = facility.DoorAxis(door);
     const Vec2 normal(-along.y(), along.x());
     const Vec2 a = 0.5 * door.width * along;
@@ -200,8 +326,9 @@ std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
     p.exit_s = arc[static_cast<std::size_t>(last)];
     out.push_back(p);
   }
-  std::sort(out.begin(), out.end(),
-            [](const Passage& a, const Passage& b) { return a.entry_s < b.entry_s; });
+  // Ties (a junction entered with the corridor it lies in) in the order of the sections.
+  std::stable_sort(out.begin(), out.end(),
+                   [](const Passage& a, const Passage& b) { return a.entry_s < b.entry_s; });
   return out;
 }
 

@@ -32,6 +32,20 @@ std::vector<NarrowSection> WholeSections() {
   return NarrowSections(map::DefaultFacility(), Whole());
 }
 
+// Sections as before session 21: corridors are lanes only where no pair passes at all (the margins
+// to anything, not the passing margins).
+SectionSettings NarrowOnly(SectionSettings s = {}) {
+  s.lane_margin = s.margin;
+  return s;
+}
+
+const NarrowSection* Named(const std::vector<NarrowSection>& v, const std::string& name) {
+  for (const NarrowSection& n : v) {
+    if (n.name == name) return &n;
+  }
+  return nullptr;
+}
+
 // The default ward without its one-lane main corridor (corridor_main_east): the 3 m corridor as
 // free floor, for the rules on chains between sections.
 map::Facility WardWithAFreeMainCorridor() {
@@ -56,9 +70,74 @@ TEST(NarrowSections, TheDefaultWardsNarrowCorridorsAndDoors) {
       EXPECT_NEAR(std::abs(n.axis.x()), 1.0, 1e-9);  // along x
     }
   }
+  // A fleet of carts only: two carts pass in 2.4 m with the margins to anything (1.85 m) but not
+  // with the passing margins (1.4 + 3 x 0.4 = 2.6 m), so the side corridor is still a lane; for a
+  // fleet of robots 0.5 m wide (1.0 + 1.2 = 2.2 m) it is free floor.
   SectionSettings carts = Whole();
-  carts.widest_pair = 1.4;  // a fleet of carts only: 1.85 m, the 2.4 m corridors are not narrow
-  EXPECT_FALSE(Has(NarrowSections(map::DefaultFacility(), carts), "corridor_side"));
+  carts.widest_pair = 1.4;
+  EXPECT_TRUE(Has(NarrowSections(map::DefaultFacility(), carts), "corridor_side"));
+  SectionSettings slim = Whole();
+  slim.widest_pair = 1.0;
+  EXPECT_FALSE(Has(NarrowSections(map::DefaultFacility(), slim), "corridor_side"));
+}
+
+// Corridors from 2.45 m to 3.2 m wide are lanes too: two beds do not pass there with the passing
+// margins (2 x 1.0 + 3 x 0.4 m), so whoever meets whom there is the passing rule's to say. Before
+// session 21 they were free floor, and beds met head-on in them on generated floors.
+TEST(NarrowSections, CorridorsTooNarrowForTheWidestPairToPassAreLanes) {
+  map::Facility f = map::DefaultFacility();
+  std::erase_if(f.zones, [](const map::Area& z) { return z.one_lane || z.junction; });
+  EXPECT_TRUE(Has(NarrowSections(f, Whole()), "corridor_main"));  // 3 m
+  EXPECT_FALSE(Has(NarrowSections(f, NarrowOnly(Whole())), "corridor_main"));
+  // The junction and one-lane zones cover it in the default ward: it is left to them.
+  EXPECT_FALSE(Has(WholeSections(), "corridor_main"));
+  // A speed zone is no corridor: a section only when nothing passes in it at all.
+  EXPECT_FALSE(Has(NarrowSections(f, Whole()), "slow_lobby_main_door"));  // 3 m
+  EXPECT_TRUE(Has(NarrowSections(f, Whole()), "slow_lobby_side_door"));   // 2.4 m
+}
+
+// Junctions from the geometry (SectionSettings::derive_junctions, off by default): the square
+// where two corridor zones meet, whether one ends in the other's side (the default ward's cross
+// corridors on its side corridor) or they cross (a generated floor's corridors overlap there).
+TEST(NarrowSections, JunctionsWhereCorridorsMeetWhenDerived) {
+  SectionSettings derive = Whole();
+  derive.derive_junctions = true;
+  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility(), derive);
+  const NarrowSection* t = Named(s, "corridor_side x corridor_cross_middle");
+  ASSERT_NE(t, nullptr);
+  EXPECT_TRUE(t->junction);
+  for (const controller::Vec2& p : t->polygon) {
+    EXPECT_TRUE(std::abs(p.x() - 31.8) < 1e-9 || std::abs(p.x() - 34.2) < 1e-9) << p.x();
+    EXPECT_TRUE(std::abs(p.y() - 6.05) < 1e-9 || std::abs(p.y() - 8.45) < 1e-9) << p.y();
+  }
+  EXPECT_NEAR(std::abs(t->axis.x()), 1.0, 1e-9);               // along the longer corridor
+  EXPECT_TRUE(Has(s, "corridor_side x corridor_cross_east"));  // a corner at the east wall
+  // Where the cross corridors meet the main corridor, its one-lane zone covers them: the hand's
+  // word stands.
+  EXPECT_FALSE(Has(s, "corridor_main x corridor_cross_middle"));
+  EXPECT_FALSE(Has(s, "corridor_main_east x corridor_cross_middle"));
+  EXPECT_FALSE(Has(WholeSections(), "corridor_side x corridor_cross_middle"));
+  // Two corridors crossing, overlapping in the square they share.
+  map::Facility f;
+  auto zone = [&](const std::string& name, std::vector<controller::Vec2> polygon) {
+    map::Area a;
+    a.name = name;
+    a.polygon = std::move(polygon);
+    f.zones.push_back(a);
+  };
+  zone("ew", {{0, 10}, {30, 10}, {30, 13}, {0, 13}});
+  zone("ns", {{14, 0}, {16.6, 0}, {16.6, 25}, {14, 25}});
+  zone("parallel", {{0, 20}, {10, 20}, {10, 22.5}, {0, 22.5}});
+  const std::vector<NarrowSection> c = NarrowSections(f, derive);
+  const NarrowSection* x = Named(c, "ew x ns");
+  ASSERT_NE(x, nullptr);
+  for (const controller::Vec2& p : x->polygon) {
+    EXPECT_TRUE(std::abs(p.x() - 14) < 1e-9 || std::abs(p.x() - 16.6) < 1e-9) << p.x();
+    EXPECT_TRUE(std::abs(p.y() - 10) < 1e-9 || std::abs(p.y() - 13) < 1e-9) << p.y();
+  }
+  EXPECT_NEAR(std::abs(x->axis.x()), 1.0, 1e-9);  // the 30 m corridor
+  EXPECT_FALSE(Has(c, "ew x parallel"));
+  EXPECT_FALSE(Has(c, "ns x parallel"));  // 4 m apart
 }
 
 TEST(NarrowSections, PassagesSayWhichWayARouteGoesThrough) {
@@ -272,8 +351,9 @@ TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
 }
 
 TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsThem) {
-  const std::vector<NarrowSection> s = NarrowSections(WardWithAFreeMainCorridor(), Whole());
-  // From bay_06 out through room_06_door, along the 3 m main corridor (here not one lane) and in
+  const std::vector<NarrowSection> s =
+      NarrowSections(WardWithAFreeMainCorridor(), NarrowOnly(Whole()));
+  // From bay_06 out through room_06_door, along the 3 m main corridor (here free floor) and in
   // through room_10_door: two chains, 20 m of free corridor between them.
   const std::vector<Pose2> across{
       {36.96, 22.7, -1.57}, {36.96, 17.45, -1.57}, {57.24, 17.45, 0.0}, {57.24, 22.7, 1.57}};
@@ -424,9 +504,18 @@ TEST(SectionReservations, NobodyPassesInAOneLaneCorridorHoweverWideItIs) {
   EXPECT_EQ(q.BlockedBy("bed_1"), "bed_9");
   q.SetOccupied("bed_9", 1.0, {pe[1].section}, /*obstacle=*/true);
   EXPECT_EQ(q.GrantWaiting(), std::vector<std::string>{"bed_1"});
-  // In a wide corridor not marked one lane the same two would pass.
-  const std::vector<NarrowSection> free = NarrowSections(WardWithAFreeMainCorridor());
-  EXPECT_TRUE(Passages(free, east).empty());
+  // Not marked one lane, the 3 m corridor is a lane by its width (under 3.2 m), where a bed and a
+  // cart pass each other (1.0 + 0.7 + 3 x 0.4 = 2.9 m) and two beds do not.
+  const std::vector<NarrowSection> lane = NarrowSections(WardWithAFreeMainCorridor());
+  const std::vector<Passage> le = Passages(lane, east);
+  const std::vector<Passage> lw = Passages(lane, west);
+  ASSERT_FALSE(le.empty());
+  SectionReservations byw(lane);
+  EXPECT_TRUE(byw.Request("bed_1", 1.0, 1.0, le));
+  EXPECT_TRUE(byw.Request("cart_1", 0.7, 2.0, lw));
+  EXPECT_FALSE(byw.Request("bed_2", 1.0, 3.0, lw));
+  // With the rule before session 21 it was free floor.
+  EXPECT_TRUE(Passages(NarrowSections(WardWithAFreeMainCorridor(), NarrowOnly()), east).empty());
 }
 
 }  // namespace

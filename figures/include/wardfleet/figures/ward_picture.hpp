@@ -29,11 +29,18 @@ class WardPicture {
   WardPicture& operator=(const WardPicture&) = delete;
 
   /// The legend's entries, before anything is drawn. `ends`: a route was asked for; `route`: and
-  /// found.
-  void Legend(bool ends, bool route);
+  /// found; `sections`: DrawSections will draw the traffic sections.
+  void Legend(bool ends, bool route, bool sections = false);
   void DrawFloor();
   void DrawIsns();
   void DrawZones();
+  /// The traffic sections the fleet reserves (fleet::NarrowSections, given by the caller): lanes
+  /// (narrow corridors, in their segments) and junctions.
+  struct Section {
+    std::vector<controller::Vec2> polygon;
+    bool junction = false;
+  };
+  void DrawSections(const std::vector<Section>& sections);
   /// The cells the ISNs have seen occupied (the world map's observed layer).
   void DrawObserved();
   void DrawSolid();

@@ -61,6 +61,17 @@ struct SectionSettings {
   /// corridor already passed need not wait for the far end. 0: whole corridors (before: a bed
   /// driving the 50 m side corridor held all of it for minutes, and the ward queued behind it).
   double segment_length = 3.0;
+  /// m; a corridor zone (a rectangle with no speed limit) narrower than widest_pair plus three of
+  /// these is a lane: a section, where the passing rule decides who may meet whom. Any
+  /// rectangular zone narrower than widest_pair plus three `margin`s is one too. `margin` (0.15):
+  /// only corridors that no pair can pass at all, as before session 21.
+  double lane_margin = 0.4;
+  /// Junctions from the geometry: where two corridor zones meet (a crossing, a T, a corner), the
+  /// square they share is a junction section, unless junction or one-lane zones cover it. Off:
+  /// measured on generated floors it gained nothing over the lanes alone, and on the built-in ward
+  /// (its side corridor's two T-junctions) it cost 10 of 600 jobs and a deadlock
+  /// (docs/lifecycle.md, "Narrow sections": "Lanes by width").
+  bool derive_junctions = false;
 };
 
 /// The narrow sections of a facility: every rectangular zone narrower than
