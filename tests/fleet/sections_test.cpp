@@ -70,30 +70,52 @@ TEST(NarrowSections, TheDefaultWardsNarrowCorridorsAndDoors) {
       EXPECT_NEAR(std::abs(n.axis.x()), 1.0, 1e-9);  // along x
     }
   }
-  // A fleet of carts only: two carts pass in 2.4 m with the margins to anything (1.85 m) but not
-  // with the passing margins (1.4 + 3 x 0.4 = 2.6 m), so the side corridor is still a lane; for a
-  // fleet of robots 0.5 m wide (1.0 + 1.2 = 2.2 m) it is free floor.
+  // A fleet of carts only: 1.4 + 3 x 0.15 = 1.85 m and 1.4 + 3 x 0.25 = 2.15 m (lane_margin): the
+  // 2.4 m corridors are free floor.
   SectionSettings carts = Whole();
   carts.widest_pair = 1.4;
-  EXPECT_TRUE(Has(NarrowSections(map::DefaultFacility(), carts), "corridor_side"));
-  SectionSettings slim = Whole();
-  slim.widest_pair = 1.0;
-  EXPECT_FALSE(Has(NarrowSections(map::DefaultFacility(), slim), "corridor_side"));
+  EXPECT_FALSE(Has(NarrowSections(map::DefaultFacility(), carts), "corridor_side"));
 }
 
-// Corridors from 2.45 m to 3.2 m wide are lanes too: two beds do not pass there with the passing
-// margins (2 x 1.0 + 3 x 0.4 m), so whoever meets whom there is the passing rule's to say. Before
-// session 21 they were free floor, and beds met head-on in them on generated floors.
-TEST(NarrowSections, CorridorsTooNarrowForTheWidestPairToPassAreLanes) {
-  map::Facility f = map::DefaultFacility();
-  std::erase_if(f.zones, [](const map::Area& z) { return z.one_lane || z.junction; });
-  EXPECT_TRUE(Has(NarrowSections(f, Whole()), "corridor_main"));  // 3 m
-  EXPECT_FALSE(Has(NarrowSections(f, NarrowOnly(Whole())), "corridor_main"));
-  // The junction and one-lane zones cover it in the default ward: it is left to them.
-  EXPECT_FALSE(Has(WholeSections(), "corridor_main"));
+// Corridors from 2.45 m to 2.75 m wide are lanes too (SectionSettings::lane_margin): two beds
+// meeting head-on there jam on the MPCs alone, so whoever meets whom is the passing rule's to say.
+// Before session 21 they were free floor.
+TEST(NarrowSections, CorridorsWhereBedsJamHeadOnAreLanes) {
+  map::Facility f;
+  auto zone = [&](const std::string& name, double width, std::optional<double> speed_limit) {
+    const double y = 10.0 * static_cast<double>(f.zones.size());
+    map::Area a;
+    a.name = name;
+    a.polygon = {{0, y}, {20, y}, {20, y + width}, {0, y + width}};
+    a.speed_limit = speed_limit;
+    f.zones.push_back(a);
+  };
+  zone("w2_4", 2.4, std::nullopt);
+  zone("w2_6", 2.6, std::nullopt);
+  zone("w2_8", 2.8, std::nullopt);
+  zone("slow2_4", 2.4, 0.5);
+  zone("slow2_6", 2.6, 0.5);
+  const std::vector<NarrowSection> s = NarrowSections(f, Whole());
+  EXPECT_TRUE(Has(s, "w2_4"));
+  EXPECT_TRUE(Has(s, "w2_6"));
+  EXPECT_FALSE(Has(s, "w2_8"));  // the MPCs pass there
   // A speed zone is no corridor: a section only when nothing passes in it at all.
-  EXPECT_FALSE(Has(NarrowSections(f, Whole()), "slow_lobby_main_door"));  // 3 m
-  EXPECT_TRUE(Has(NarrowSections(f, Whole()), "slow_lobby_side_door"));   // 2.4 m
+  EXPECT_TRUE(Has(s, "slow2_4"));
+  EXPECT_FALSE(Has(s, "slow2_6"));
+  const std::vector<NarrowSection> before = NarrowSections(f, NarrowOnly(Whole()));
+  EXPECT_TRUE(Has(before, "w2_4"));
+  EXPECT_FALSE(Has(before, "w2_6"));
+  // Where junction or one-lane zones cover a corridor, it is left to them: the default ward's
+  // 3 m main corridor with its junctions and one-lane east part.
+  map::Facility covered = map::DefaultFacility();
+  for (map::Area& z : covered.zones) {
+    if (z.name == "corridor_main") {  // made 2.6 m wide, still under its flagged zones
+      z.polygon = {{9.15, 15.95}, {59.7, 15.95}, {59.7, 18.55}, {9.15, 18.55}};
+    }
+  }
+  EXPECT_FALSE(Has(NarrowSections(covered, Whole()), "corridor_main"));
+  std::erase_if(covered.zones, [](const map::Area& z) { return z.one_lane || z.junction; });
+  EXPECT_TRUE(Has(NarrowSections(covered, Whole()), "corridor_main"));
 }
 
 // Junctions from the geometry (SectionSettings::derive_junctions, off by default): the square
@@ -351,9 +373,8 @@ TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
 }
 
 TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsThem) {
-  const std::vector<NarrowSection> s =
-      NarrowSections(WardWithAFreeMainCorridor(), NarrowOnly(Whole()));
-  // From bay_06 out through room_06_door, along the 3 m main corridor (here free floor) and in
+  const std::vector<NarrowSection> s = NarrowSections(WardWithAFreeMainCorridor(), Whole());
+  // From bay_06 out through room_06_door, along the 3 m main corridor (here not one lane) and in
   // through room_10_door: two chains, 20 m of free corridor between them.
   const std::vector<Pose2> across{
       {36.96, 22.7, -1.57}, {36.96, 17.45, -1.57}, {57.24, 17.45, 0.0}, {57.24, 22.7, 1.57}};
@@ -504,18 +525,9 @@ TEST(SectionReservations, NobodyPassesInAOneLaneCorridorHoweverWideItIs) {
   EXPECT_EQ(q.BlockedBy("bed_1"), "bed_9");
   q.SetOccupied("bed_9", 1.0, {pe[1].section}, /*obstacle=*/true);
   EXPECT_EQ(q.GrantWaiting(), std::vector<std::string>{"bed_1"});
-  // Not marked one lane, the 3 m corridor is a lane by its width (under 3.2 m), where a bed and a
-  // cart pass each other (1.0 + 0.7 + 3 x 0.4 = 2.9 m) and two beds do not.
-  const std::vector<NarrowSection> lane = NarrowSections(WardWithAFreeMainCorridor());
-  const std::vector<Passage> le = Passages(lane, east);
-  const std::vector<Passage> lw = Passages(lane, west);
-  ASSERT_FALSE(le.empty());
-  SectionReservations byw(lane);
-  EXPECT_TRUE(byw.Request("bed_1", 1.0, 1.0, le));
-  EXPECT_TRUE(byw.Request("cart_1", 0.7, 2.0, lw));
-  EXPECT_FALSE(byw.Request("bed_2", 1.0, 3.0, lw));
-  // With the rule before session 21 it was free floor.
-  EXPECT_TRUE(Passages(NarrowSections(WardWithAFreeMainCorridor(), NarrowOnly()), east).empty());
+  // In a wide corridor not marked one lane the same two would pass.
+  const std::vector<NarrowSection> free = NarrowSections(WardWithAFreeMainCorridor());
+  EXPECT_TRUE(Passages(free, east).empty());
 }
 
 }  // namespace

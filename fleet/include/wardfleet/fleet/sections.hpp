@@ -63,9 +63,11 @@ struct SectionSettings {
   double segment_length = 3.0;
   /// m; a corridor zone (a rectangle with no speed limit) narrower than widest_pair plus three of
   /// these is a lane: a section, where the passing rule decides who may meet whom. Any
-  /// rectangular zone narrower than widest_pair plus three `margin`s is one too. `margin` (0.15):
-  /// only corridors that no pair can pass at all, as before session 21.
-  double lane_margin = 0.4;
+  /// rectangular zone narrower than widest_pair plus three `margin`s is one too. 0.25 (2.75 m for
+  /// two beds): two beds meeting head-on on the MPCs alone jam in corridors of 2.6 m and less and
+  /// pass from 2.7 m on (docs/floor-plans.md, "Lanes by width"). `margin` (0.15): only corridors
+  /// that no pair can pass at all, as before session 21.
+  double lane_margin = 0.25;
   /// Junctions from the geometry: where two corridor zones meet (a crossing, a T, a corner), the
   /// square they share is a junction section, unless junction or one-lane zones cover it. Off:
   /// measured on generated floors it gained nothing over the lanes alone, and on the built-in ward
