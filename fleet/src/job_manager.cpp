@@ -22,8 +22,6 @@ void JobManagerSettings::Validate() const {
   constexpr const char* kOwner = "JobManagerSettings";
   controller::RequirePositive(kOwner, "allocation_period", allocation_period);
   controller::RequirePositive(kOwner, "offline_timeout", offline_timeout);
-  controller::RequirePositive(kOwner, "already_there", already_there);
-  controller::RequirePositive(kOwner, "already_there_turn", already_there_turn);
   controller::RequirePositive(kOwner, "standing_at", standing_at);
   section_use.Validate();
   deadlock.Validate();
@@ -247,10 +245,15 @@ void JobManager::SendRobot(ManagedRobot& r, Leg leg, std::string place, double n
   const map::Place& p = map::RequirePlace(facility_, place);
   // Already there (a cart given a job whose pickup is the bay it has just unloaded at): arrived.
   // A route of 0 m was never seen arrived, and the cart stood "driving" for 90 minutes (30 jobs,
-  // seed 6).
+  // seed 6). "There" is where the coordinator counts a robot arrived (its goal tolerances), not a
+  // tighter rule of its own: with 0.1 m and 0.1 rad here, a cart that had arrived at bay_04 0.1 m
+  // off its pose and was sent there again for its next pickup got a 0.1 m docking move, stood 20 s
+  // and was counted stuck (generated grid floor, 30 jobs, seed 3).
   const controller::Pose2 goal = GoalAt(r, p);
-  if (leg != Leg::kBackOff && Distance(r.pose, goal) < s_.already_there &&
-      std::abs(controller::WrapAngle(r.pose.heading - goal.heading)) < s_.already_there_turn) {
+  const CoordinatorSettings& arrival = coordinator_.settings();
+  if (leg != Leg::kBackOff && Distance(r.pose, goal) <= arrival.goal_position_tolerance &&
+      std::abs(controller::WrapAngle(r.pose.heading - goal.heading)) <=
+          arrival.goal_heading_tolerance) {
     Event(now, r.id, r.job_id, event::Sent{leg, place, 0.0, /*there_already=*/true, std::nullopt});
     coordinator_.Stop(r.id);
     DropRoute(r);

@@ -827,8 +827,19 @@ std::optional<std::string> PairwiseResolution::Refuge(const ManagedRobot& yielde
     std::vector<controller::Pose2> line{yielder.pose};
     if (p.approach) line.push_back({p.approach->x(), p.approach->y(), p.pose.heading});
     line.push_back(p.pose);
-    const std::vector<Passage> passes = Passages(traffic_.reservations().sections(), line);
+    const std::vector<NarrowSection>& sections = traffic_.reservations().sections();
+    const std::vector<Passage> passes = Passages(sections, line);
+    // The chain of sections it stands in (from where it is, with those too close to wait between)
+    // is what backing off leaves, not a section it would wait for on its way: inside a lane every
+    // refuge lies beyond the lane, and with lanes wherever two beds cannot pass (generated floors)
+    // a robot in a corridor had none ("no free place to back off to" for the rest of the run).
+    std::vector<std::string> leaves;
+    if (const std::vector<SectionChain> chains = Chains(sections, line, passes, yielder.length);
+        !chains.empty() && chains.front().entry_s <= 0.0) {
+      for (const Passage& q : chains.front().passages) leaves.push_back(q.section);
+    }
     const auto waits_for = [&](const Passage& q) {
+      if (std::find(leaves.begin(), leaves.end(), q.section) != leaves.end()) return false;
       if (beyond == Beyond::kAnySection) return true;
       if (q.entry_s <= 0.0) return false;
       for (const std::string& h : traffic_.reservations().Holders(q.section)) {

@@ -1213,6 +1213,38 @@ TEST_F(JobManagerTest, ARobotSentWhereItStandsArrivesInTheNextUpdate) {
   EXPECT_EQ(JobOf("m-1").state, JobState::kAtPickup);
 }
 
+// "There" is where the coordinator counts a robot arrived (its goal tolerances, 0.3 m and 0.2
+// rad), not a tighter rule of the job manager's own: a cart that had arrived at a bay 0.1 m off its
+// pose and was sent there again got a 0.1 m docking move, stood 20 s and was counted stuck
+// (generated grid floor, 30 jobs, seed 3).
+TEST_F(JobManagerTest, ARobotWithinTheArrivalTolerancesOfAPlaceIsThereAlready) {
+  controller::Pose2 near = map::DefaultFacility().FindPlace("clean_pickup_01")->pose;
+  near.x += 0.2;
+  near.heading += 0.15;
+  poses_["cart_1"] = near;
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Material("m-1", "clean_pickup_01", "bay_02"), TimeAt(t));
+  Cycle(t += 0.1);
+  ASSERT_EQ(JobOf("m-1").robot_id, "cart_1");
+  EXPECT_TRUE(manager_->Robot("cart_1").there_already());
+  Cycle(t += 0.1);
+  EXPECT_EQ(JobOf("m-1").state, JobState::kAtPickup);
+}
+
+TEST_F(JobManagerTest, ARobotBeyondTheArrivalTolerancesOfAPlaceIsGivenARoute) {
+  controller::Pose2 off = map::DefaultFacility().FindPlace("clean_pickup_01")->pose;
+  off.x += 0.4;
+  poses_["cart_1"] = off;
+  double t = 0.0;
+  Cycle(t);
+  manager_->Submit(Material("m-2", "clean_pickup_01", "bay_02"), TimeAt(t));
+  Cycle(t += 0.1);
+  ASSERT_EQ(JobOf("m-2").robot_id, "cart_1");
+  EXPECT_FALSE(manager_->Robot("cart_1").there_already());
+  EXPECT_EQ(JobOf("m-2").state, JobState::kToPickup);
+}
+
 TEST_F(JobManagerTest, ARobotWhoseHomeIsTakenParksAtTheNearestFreePlace) {
   // bed_2 stands at bed_1's home; bed_1 joins away from its home and is sent home.
   poses_["bed_2"] = map::DefaultFacility().FindPlace("parking_01")->pose;

@@ -40,7 +40,8 @@ places:
 // The lifecycle's side, recorded: every call the parts make, and robots the test places.
 class RecordingFleet : public FleetOps {
  public:
-  RecordingFleet() : facility_(map::ParseFacility(kLane, "lane.yaml")), solid_(facility_) {}
+  explicit RecordingFleet(const std::string& yaml = kLane)
+      : facility_(map::ParseFacility(yaml, "lane.yaml")), solid_(facility_) {}
 
   ManagedRobot& AddBed(const std::string& id, const Pose2& pose) {
     ManagedRobot r;
@@ -90,7 +91,17 @@ class RecordingFleet : public FleetOps {
     const auto it = place_taker.find(r.id);
     return it == place_taker.end() ? nullptr : &robots_.at(it->second);
   }
-  bool ClaimedByOthers(const std::string&, const map::Place&) const override { return false; }
+  // As JobManager::ClaimedByOthers: another robot's destination, or a place one stands at.
+  bool ClaimedByOthers(const std::string& id, const map::Place& place) const override {
+    for (const auto& [oid, o] : robots_) {
+      if (oid == id) continue;
+      if (o.destination() == place.name ||
+          std::hypot(o.pose.x - place.pose.x, o.pose.y - place.pose.y) < 1.0) {
+        return true;
+      }
+    }
+    return false;
+  }
   Pose2 GoalAt(const ManagedRobot&, const std::string& place) const override {
     return map::RequirePlace(facility_, place).pose;
   }
@@ -440,37 +451,80 @@ TEST_F(PairwiseResolutionTest, AYielderStuckAgainWhereItsBackOffBeganHandsTheYie
   EXPECT_EQ(fleet_.Count<event::MakesWay>("b"), 1);
 }
 
-// Face to face deep inside the lane, where no straight move ends outside it: a holds the lane,
-// going east; b, turned round inside it, waits for it. The waiter yields, but its refuge ("east")
-// lies beyond the lane, and a yielder's refuge keeps off every narrow section; a holds the lane
-// and may not leave its route. The last resort: a backs off to a refuge of its own ("west"),
-// through the lane it holds (only sections another robot holds count there). Before, b was
-// replanned where it stood every 20 s (a cart turned round by a new job in the one-lane main
-// corridor, facing a bed on its way to charge, for an hour: 30 jobs, seed 13).
-TEST_F(SectionTrafficTest, AWaiterInTheLaneWithNoRefugeHasTheHolderBackOffThroughIt) {
-  std::unique_ptr<DeadlockResolution> deadlock =
-      MakePairwiseResolution(fleet_, *traffic_, DeadlockSettings{});
-  fleet_.deadlock = deadlock.get();
-  for (const auto& [id, pose] :
-       std::map<std::string, Pose2>{{"a", {13.5, 6.0, 0.0}}, {"b", {16.5, 6.0, M_PI}}}) {
-    Add(id, pose);
-    deadlock->Add(fleet_.robot(id));
+// The lane facility with `extra` places, its traffic and the pairwise deadlock resolution; a and b
+// face each other inside the lane: a at its west end holds it, going east; b, turned round inside
+// it, waits for it, going west.
+struct FaceToFaceInTheLane {
+  explicit FaceToFaceInTheLane(const std::string& extra)
+      : fleet(std::string(kLane) + extra), traffic(fleet, Sections(fleet), Whole(), {}) {
+    fleet.traffic = &traffic;
+    deadlock = MakePairwiseResolution(fleet, traffic, DeadlockSettings{});
+    fleet.deadlock = deadlock.get();
+    for (const auto& [id, pose] :
+         std::map<std::string, Pose2>{{"a", {13.5, 6.0, 0.0}}, {"b", {16.5, 6.0, M_PI}}}) {
+      traffic.Add(fleet.AddBed(id, pose));
+      deadlock->Add(fleet.robot(id));
+    }
+    fleet.SendAlong("a", "east", TimeAt(0.0));
+    traffic.Grant(TimeAt(0.0));
+    fleet.SendAlong("b", "west", TimeAt(0.0));
+    fleet.activity["a"] = Activity::kDriving;
   }
-  fleet_.SendAlong("a", "east", TimeAt(0.0));
-  traffic_->Grant(TimeAt(0.0));
-  ASSERT_EQ(Holders(), std::vector<std::string>{"a"});
-  fleet_.SendAlong("b", "west", TimeAt(0.0));
-  ASSERT_TRUE(traffic_->WaitsFor("b", "a"));
-  fleet_.activity["a"] = Activity::kDriving;
-  for (int k = 0; k <= 200; ++k) deadlock->WatchProgress(TimeAt(0.1 * k));
-  EXPECT_TRUE(fleet_.straight_moves.empty()) << "no straight move ends outside the lane";
-  EXPECT_EQ(fleet_.Count<event::BacksOffTo>("b"), 0);
-  const FleetEvent* backs_off = fleet_.First<event::BacksOffTo>("a");
+  static SectionSettings Whole() {
+    SectionSettings whole;
+    whole.segment_length = 0.0;
+    return whole;
+  }
+  static std::vector<NarrowSection> Sections(const RecordingFleet& f) {
+    return NarrowSections(f.facility(), Whole());
+  }
+  void Watch() {
+    for (int k = 0; k <= 200; ++k) deadlock->WatchProgress(TimeAt(0.1 * k));
+  }
+  RecordingFleet fleet;
+  SectionTraffic traffic;
+  std::unique_ptr<DeadlockResolution> deadlock;
+};
+
+// Face to face deep inside the lane, where no straight move ends outside it. The waiter b yields,
+// but it has no refuge: "east" is a's destination, "west_2" lies past a; a holds the lane and may
+// not leave its route. The last resort: a backs off to a refuge of its own ("west_2"), through the
+// lane it holds (only sections another robot holds count there). Before, b was replanned where
+// it stood every 20 s (a cart turned round by a new job in the one-lane main corridor, facing a
+// bed on its way to charge, for an hour: 30 jobs, seed 13).
+TEST(SectionTrafficRefuge, AWaiterInTheLaneWithNoRefugeHasTheHolderBackOffThroughIt) {
+  // west_2 lies west of the lane, off the straight line of b's way (west is b's destination).
+  FaceToFaceInTheLane lane(
+      "  - {name: west_2, kind: parking, pose: {x: 3, y: 9, heading_deg: 180}}\n");
+  ASSERT_EQ(lane.traffic.reservations().Holders("lane"), std::vector<std::string>{"a"});
+  ASSERT_TRUE(lane.traffic.WaitsFor("b", "a"));
+  lane.Watch();
+  EXPECT_TRUE(lane.fleet.straight_moves.empty()) << "no straight move ends outside the lane";
+  EXPECT_EQ(lane.fleet.Count<event::BacksOffTo>("b"), 0) << "east is a's, west_2 is past a";
+  const FleetEvent* backs_off = lane.fleet.First<event::BacksOffTo>("a");
   ASSERT_NE(backs_off, nullptr);
   EXPECT_EQ(std::get<event::BacksOffTo>(backs_off->what).other, "b");
-  EXPECT_EQ(std::get<event::BacksOffTo>(backs_off->what).place, "west");
-  EXPECT_EQ(fleet_.Count<event::NoPlaceToBackOff>("b"), 0);
-  EXPECT_TRUE(fleet_.replans.empty());
+  EXPECT_EQ(std::get<event::BacksOffTo>(backs_off->what).place, "west_2");
+  EXPECT_EQ(lane.fleet.Count<event::NoPlaceToBackOff>("b"), 0);
+  EXPECT_TRUE(lane.fleet.replans.empty());
+}
+
+// As above, with a free parking place behind the waiter: the lane it stands in is what backing off
+// leaves, not a section on its way, so the waiter backs off to it through the lane, and the holder
+// drives on. Before, a robot inside a lane had no refuge at all (every place lay beyond the lane),
+// and on generated floors, with lanes wherever two beds cannot pass, a cart waiting in a corridor
+// found "no free place to back off to" for the rest of the run (crossing floor, 30 jobs, seed 2).
+TEST(SectionTrafficRefuge, AWaiterInsideALaneBacksOffThroughItToAFreePlaceBehindIt) {
+  FaceToFaceInTheLane lane(
+      "  - {name: east_2, kind: parking, pose: {x: 37, y: 9, heading_deg: 0}}\n");
+  ASSERT_TRUE(lane.traffic.WaitsFor("b", "a"));
+  lane.Watch();
+  const FleetEvent* backs_off = lane.fleet.First<event::BacksOffTo>("b");
+  ASSERT_NE(backs_off, nullptr);
+  EXPECT_EQ(std::get<event::BacksOffTo>(backs_off->what).other, "a");
+  EXPECT_EQ(std::get<event::BacksOffTo>(backs_off->what).place, "east_2");
+  EXPECT_EQ(lane.fleet.Count<event::BacksOffTo>("a"), 0);
+  EXPECT_EQ(lane.fleet.Count<event::NoPlaceToBackOff>("b"), 0);
 }
 
 // A wait cycle through a place: a waits for the lane, which b stands in; b waits for its place,

@@ -61,10 +61,6 @@ struct JobManagerSettings {
   double charge_target = 0.9;
   /// s without a report after which a robot is offline. > 0.
   double offline_timeout = 2.0;
-  /// m and rad: a robot sent to a place this close to its pose (and heading) is there already
-  /// (it arrives with no route). > 0 each.
-  double already_there = 0.1;
-  double already_there_turn = 0.1;
   /// m: a robot whose centre is this close to a place's pose stands at it. > 0.
   double standing_at = 1.0;
   /// The limits a bed drives with while a patient is aboard (to the drop-off, and back to the bay
