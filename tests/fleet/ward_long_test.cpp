@@ -5,6 +5,7 @@
 // of ward_simulation_test.cpp run there. docs/lifecycle.md ("Limits") gives the figures of 20
 // seeds.
 
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -91,6 +92,31 @@ TEST(WardSimulation, ARobotDeadInTheWayIsRemovedByStaffAndEveryJobCompletesOnSee
     if (job["id"] == held) reassigned = job["robot"] != "bed_1" && job["state"] == "completed";
   }
   EXPECT_TRUE(reassigned) << held << ": " << s["jobs"];
+}
+
+// Generated floors (issue 17; docs/floor-plans.md, "Lanes by width"): two runs that every job of
+// completes with lanes wherever two beds jam head-on and refuges from inside them, and did not
+// before. The ring floor of seed 1 (corridors 2.5 to 3.5 m, a 2.5 m dead-end link), simulate seed
+// 3: 3 of 30 jobs with 8 standstills before the lanes. The crossing floor of seed 1 (corridors 2.5
+// to 2.7 m), simulate seed 2: 5 of 30 with the lanes alone, a cart waiting in a corridor with "no
+// free place to back off to" for the rest of the run.
+nlohmann::json Generated(const std::string& layout, const char* seed) {
+  const std::string floor =
+      ::testing::TempDir() + "generated_" + layout + "_1_" + std::to_string(getpid()) + ".yaml";
+  const std::string generate = std::string(WARDFLEET_BINARY) + " map generate --layout " + layout +
+                               " --seed 1 --out " + floor + " > /dev/null";
+  EXPECT_EQ(std::system(generate.c_str()), 0) << generate;
+  nlohmann::json s = SimulateJson("--facility " + floor + " --robots 6 --jobs 30 --seed " + seed +
+                                  " --duration 3600 --no-free-run");
+  std::filesystem::remove(floor);
+  return s;
+}
+
+TEST(GeneratedFloors, TheRingFloorOfSeedOneCompletesEveryJobOnSeedThree) {
+  ExpectEveryJobDoneWithoutStandstill(Generated("ring", "3"));
+}
+TEST(GeneratedFloors, TheCrossingFloorOfSeedOneCompletesEveryJobOnSeedTwo) {
+  ExpectEveryJobDoneWithoutStandstill(Generated("crossing", "2"));
 }
 
 }  // namespace
