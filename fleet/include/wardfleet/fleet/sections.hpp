@@ -77,8 +77,11 @@ struct SectionSettings {
 };
 
 /// The narrow sections of a facility: every rectangular zone narrower than
-/// widest_pair + 3 * margin (cut into segments, SectionSettings::segment_length), every open door
-/// narrower than that, and every junction zone.
+/// widest_pair + 3 * margin and every corridor zone (no speed limit) narrower than
+/// widest_pair + 3 * lane_margin, unless junction or one-lane zones cover 90 % of it (each cut
+/// into segments, SectionSettings::segment_length); every open door narrower than
+/// widest_pair + 3 * margin; every junction zone, and with derive_junctions the squares where
+/// corridor zones meet.
 std::vector<NarrowSection> NarrowSections(const map::Facility& facility,
                                           const SectionSettings& settings = {});
 
