@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <utility>
 
 namespace wardfleet::fleet {
 
@@ -174,7 +175,7 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const S
     if (zone.junction || zone.one_lane) flagged.push_back(&zone);
   }
   std::vector<NarrowSection> out;
-  std::vector<const map::Area*> corridors;  // candidates for derived junctions
+  std::vector<std::pair<const map::Area*, Rectangle>> corridors;  // for derived junctions
   for (const map::Area& zone : facility.zones) {
     if (zone.junction) {
       // Its axis along its longer extent (a direction through it means little where robots turn).
@@ -196,7 +197,7 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const S
     if (!rect) continue;  // corridors are rectangles
     // A corridor: a zone that sets no rule of its own (a speed limit) besides being floor.
     const bool corridor = !zone.speed_limit.has_value();
-    if (corridor) corridors.push_back(&zone);
+    if (corridor) corridors.emplace_back(&zone, *rect);
     // Narrow: no two robots of the widest pair pass in it with the margins to anything (whatever
     // the zone is); a lane: a corridor where they would not pass with the passing margins, so the
     // passing rule (SectionReservations) must be asked. Where hand-flagged zones cover it, their
@@ -232,8 +233,8 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const S
     std::vector<Rectangle> derived;
     for (std::size_t i = 0; i < corridors.size(); ++i) {
       for (std::size_t j = i + 1; j < corridors.size(); ++j) {
-        const Rectangle a = *AsRectangle(corridors[i]->polygon);
-        const Rectangle b = *AsRectangle(corridors[j]->polygon);
+        const auto& [zone_a, a] = corridors[i];
+        const auto& [zone_b, b] = corridors[j];
         std::optional<Rectangle> square = Meeting(a, b);
         if (!square) square = Meeting(b, a);
         if (!square || CoveredBy(flagged, *square)) continue;
@@ -247,8 +248,8 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const S
         // Straight through along the longer corridor is the way robots may follow each other.
         const Vec2 axis = a.length >= b.length ? a.along : b.along;
         const bool square_along = std::abs(square->along.dot(axis)) > 0.5;
-        NarrowSection n = Section(corridors[i]->name + " x " + corridors[j]->name, Polygon(*square),
-                                  axis, square_along ? square->width : square->length);
+        NarrowSection n = Section(zone_a->name + " x " + zone_b->name, Polygon(*square), axis,
+                                  square_along ? square->width : square->length);
         n.junction = true;
         out.push_back(std::move(n));
       }

@@ -138,6 +138,20 @@ class JobManagerTest : public ::testing::Test {
 
   const Job& JobOf(const std::string& id) { return manager_->jobs().at(id); }
 
+  // cart_1 stands `dx` m east of clean_pickup_01, turned by `dheading` rad, and is given material
+  // job `id` from there to bay_02; returns the time of the cycle that allocated it.
+  double PickupForCart1Near(const std::string& id, double dx, double dheading) {
+    Pose2 near = map::DefaultFacility().FindPlace("clean_pickup_01")->pose;
+    near.x += dx;
+    near.heading += dheading;
+    poses_["cart_1"] = near;
+    double t = 0.0;
+    Cycle(t);
+    manager_->Submit(Material(id, "clean_pickup_01", "bay_02"), TimeAt(t));
+    Cycle(t += 0.1);
+    return t;
+  }
+
   // The pose `s` m along the robot's route as the manager follows it.
   static Pose2 Along(const ManagedRobot& r, double s) {
     for (std::size_t i = 0; i + 1 < r.route.size(); ++i) {
@@ -1218,14 +1232,7 @@ TEST_F(JobManagerTest, ARobotSentWhereItStandsArrivesInTheNextUpdate) {
 // pose and was sent there again got a 0.1 m docking move, stood 20 s and was counted stuck
 // (generated grid floor, 30 jobs, seed 3).
 TEST_F(JobManagerTest, ARobotWithinTheArrivalTolerancesOfAPlaceIsThereAlready) {
-  controller::Pose2 near = map::DefaultFacility().FindPlace("clean_pickup_01")->pose;
-  near.x += 0.2;
-  near.heading += 0.15;
-  poses_["cart_1"] = near;
-  double t = 0.0;
-  Cycle(t);
-  manager_->Submit(Material("m-1", "clean_pickup_01", "bay_02"), TimeAt(t));
-  Cycle(t += 0.1);
+  double t = PickupForCart1Near("m-1", 0.2, 0.15);
   ASSERT_EQ(JobOf("m-1").robot_id, "cart_1");
   EXPECT_TRUE(manager_->Robot("cart_1").there_already());
   Cycle(t += 0.1);
@@ -1233,13 +1240,7 @@ TEST_F(JobManagerTest, ARobotWithinTheArrivalTolerancesOfAPlaceIsThereAlready) {
 }
 
 TEST_F(JobManagerTest, ARobotBeyondTheArrivalTolerancesOfAPlaceIsGivenARoute) {
-  controller::Pose2 off = map::DefaultFacility().FindPlace("clean_pickup_01")->pose;
-  off.x += 0.4;
-  poses_["cart_1"] = off;
-  double t = 0.0;
-  Cycle(t);
-  manager_->Submit(Material("m-2", "clean_pickup_01", "bay_02"), TimeAt(t));
-  Cycle(t += 0.1);
+  PickupForCart1Near("m-2", 0.4, 0.0);
   ASSERT_EQ(JobOf("m-2").robot_id, "cart_1");
   EXPECT_FALSE(manager_->Robot("cart_1").there_already());
   EXPECT_EQ(JobOf("m-2").state, JobState::kToPickup);
