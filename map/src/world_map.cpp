@@ -495,31 +495,76 @@ struct WorldMap::Impl {
     for (const std::size_t idx : touched) {
       const bool hit = (mark[idx] & kMarkHit) != 0;
       mark[idx] = 0;
-      float& v = band[idx];
+      const float v = band[idx];
       if (std::isinf(v)) continue;  // static structure: held
       const bool known = !std::isnan(v);
       if (known && (hit ? v >= l_max : v <= l_min)) continue;  // clamped: nothing can change
       const float before = known ? v : 0.0f;
-      const float after = std::clamp(before + (hit ? l_hit : l_miss), l_min, l_max);
-      v = after;
-      changes.push_back({Morton(idx), idx, after});
-      ++stats.voxels_updated;
-      const std::size_t column = idx / region.nz;
-      if ((known && before <= l_min) != (after <= l_min)) UpdateUnsettled(column);
-      const bool was_occupied = known && before > l_occ;
-      const bool is_occupied = after > l_occ;
-      if (was_occupied == is_occupied) continue;
-      column_count[column] =
-          static_cast<std::uint8_t>(column_count[column] + (is_occupied ? 1 : -1));
-      if (!column_mark[column]) {
-        column_mark[column] = 1;
-        touched_columns.push_back(column);
-      }
+      Set(idx, std::clamp(before + (hit ? l_hit : l_miss), l_min, l_max), stats);
     }
     touched.clear();
-    SyncOctree();
+    return Finish(grid, stats);
+  }
 
-    // The 2D view: the grid cells under each column whose band occupancy flipped.
+  // Every band voxel whose column's centre lies in the box (pose's frame: |along| <= half_length,
+  // |across| <= half_width) to the lower clamp, the static structure held.
+  IntegrationStats ClearBox(const Pose2& pose, double half_length, double half_width,
+                            DistanceGrid& grid) {
+    IntegrationStats stats;
+    const double c = std::cos(pose.heading), s = std::sin(pose.heading);
+    const double reach = std::hypot(half_length, half_width);
+    const double res = 1.0 / inv_res;
+    const int x0 =
+        std::max(0, static_cast<int>(std::floor((pose.x - reach) * inv_res)) - region.ix0);
+    const int y0 =
+        std::max(0, static_cast<int>(std::floor((pose.y - reach) * inv_res)) - region.iy0);
+    const int x1 = std::min(region.nx - 1,
+                            static_cast<int>(std::floor((pose.x + reach) * inv_res)) - region.ix0);
+    const int y1 = std::min(region.ny - 1,
+                            static_cast<int>(std::floor((pose.y + reach) * inv_res)) - region.iy0);
+    for (int ly = y0; ly <= y1; ++ly) {
+      for (int lx = x0; lx <= x1; ++lx) {
+        const double dx = (lx + region.ix0 + 0.5) * res - pose.x;
+        const double dy = (ly + region.iy0 + 0.5) * res - pose.y;
+        if (std::abs(c * dx + s * dy) > half_length || std::abs(-s * dx + c * dy) > half_width) {
+          continue;
+        }
+        for (int lz = 0; lz < region.nz; ++lz) {
+          const std::size_t idx = Index(lx, ly, lz);
+          const float v = band[idx];
+          if (std::isinf(v) || v == l_min) continue;  // static (held), or free already
+          Set(idx, l_min, stats);
+        }
+      }
+    }
+    return Finish(grid, stats);
+  }
+
+  // One band voxel to a new log-odds: the octree change queued, the column's settledness and
+  // occupied count kept, the column queued for the grid when its occupancy may have flipped.
+  void Set(std::size_t idx, float after, IntegrationStats& stats) {
+    const float v = band[idx];
+    const bool known = !std::isnan(v);
+    const float before = known ? v : 0.0f;
+    band[idx] = after;
+    changes.push_back({Morton(idx), idx, after});
+    ++stats.voxels_updated;
+    const std::size_t column = idx / region.nz;
+    if ((known && before <= l_min) != (after <= l_min)) UpdateUnsettled(column);
+    const bool was_occupied = known && before > l_occ;
+    const bool is_occupied = after > l_occ;
+    if (was_occupied == is_occupied) return;
+    column_count[column] = static_cast<std::uint8_t>(column_count[column] + (is_occupied ? 1 : -1));
+    if (!column_mark[column]) {
+      column_mark[column] = 1;
+      touched_columns.push_back(column);
+    }
+  }
+
+  // The queued changes into the octree, and the 2D view: the grid cells under each column whose
+  // band occupancy flipped, and the grid's distances there.
+  IntegrationStats Finish(DistanceGrid& grid, IntegrationStats& stats) {
+    SyncOctree();
     for (const std::size_t column : touched_columns) {
       column_mark[column] = 0;
       const std::uint8_t occupied = column_count[column] > 0 ? 1 : 0;
@@ -611,6 +656,21 @@ IntegrationStats WorldMap::Integrate(const PointCloud& cloud) {
     }
   }
   return impl_->Integrate(cloud, grid_);
+}
+
+IntegrationStats WorldMap::ClearFootprint(const Pose2& pose, double half_length,
+                                          double half_width) {
+  if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.heading)) {
+    throw std::invalid_argument(
+        "WorldMap::ClearFootprint: non-finite pose (" + controller::FormatNumber(pose.x) + ", " +
+        controller::FormatNumber(pose.y) + ", " + controller::FormatNumber(pose.heading) + ")");
+  }
+  if (!(half_length >= 0.0) || !(half_width >= 0.0) || !std::isfinite(half_length + half_width)) {
+    throw std::invalid_argument("WorldMap::ClearFootprint: bad half size " +
+                                controller::FormatNumber(half_length) + " x " +
+                                controller::FormatNumber(half_width) + " m");
+  }
+  return impl_->ClearBox(pose, half_length, half_width, grid_);
 }
 
 int WorldMap::OccupancyAt(const Eigen::Vector3d& p) const {

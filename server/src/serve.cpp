@@ -88,6 +88,8 @@ constexpr double kFleetStatePeriod = 1.0;    // s
 constexpr double kWarnInterval = 1.0;        // s between repeats of one rate-limited warning
 constexpr double kRouteWindow = 5.0;         // s of route checked against the blind area
 constexpr int kStopCycles = 20;              // braking commands at shutdown, at most (2 s)
+// m around a robot's (or a person's) box: its returns there are its own, never the map's.
+constexpr double kKeepoutMargin = 0.25;
 
 // The coordinator as the server runs it (docs/server.md, "Guard"): a command may be lost on its
 // way, and the robot then applies its last one for that one's validity before its watchdog brakes;
@@ -136,6 +138,8 @@ struct Robot {
   double fused_speed = 0.0;
   Pose2 fused_pose;
   bool has_pose = false;
+  // The map under its keep-out cleared since it came online (WorldMap::ClearFootprint).
+  bool ground_cleared = false;
   int fallbacks = 0;
   long slowed_cycles = 0;  // cycles under the blind-area speed limit
   // Heading probe (heading_probe.hpp): while the localiser cannot tell which way the robot faces,
@@ -746,6 +750,7 @@ void Server::Cycle(double t0) {
           spdlog::warn("event=lost robot={} reason=\"no odometry for {:.1f} s\"", id,
                        kOdometryTimeout);
           r.probe.reset();
+          r.ground_cleared = false;
         }
       }
       if (online && r.localiser.initialised()) {
@@ -1188,14 +1193,30 @@ void Server::Between(double deadline) {
     Pose2 pose;
     double half_length, half_width;
   };
+  // A robot's own returns from before it was known (its RobotInfo or its first detections lost,
+  // or it moved while offline) are in the map where it stands, and it would stand inside an
+  // obstacle: the ground under its keep-out is cleared once it is online with a pose.
+  for (Robot* r : view_) {
+    if (!r->online || !r->has_pose || r->ground_cleared) continue;
+    const map::IntegrationStats cleared =
+        world_.ClearFootprint(r->fused_pose, 0.5 * r->model.geometry.length + kKeepoutMargin,
+                              0.5 * r->model.geometry.width + kKeepoutMargin);
+    r->ground_cleared = true;
+    if (cleared.columns_changed > 0) {
+      spdlog::info(
+          "event=ground_cleared robot={} columns={} what=\"its own returns, from before "
+          "it was known, taken out of the map\"",
+          r->id, cleared.columns_changed);
+    }
+  }
   std::vector<Keepout> keepouts;
   for (const Robot* r : view_) {
     // A robot not localised yet would leave its own returns in the map as a static obstacle (and
     // then stand inside it): no cloud is integrated until every robot online has a pose.
     if (r->online && !r->has_pose) return;
     if (r->has_pose) {
-      keepouts.push_back({r->fused_pose, 0.5 * r->model.geometry.length + 0.25,
-                          0.5 * r->model.geometry.width + 0.25});
+      keepouts.push_back({r->fused_pose, 0.5 * r->model.geometry.length + kKeepoutMargin,
+                          0.5 * r->model.geometry.width + kKeepoutMargin});
     }
   }
   {
@@ -1214,7 +1235,8 @@ void Server::Between(double deadline) {
       return (it != robots_.end() && it->second.has_pose) || now - e.second.t > 5.0;
     });
     for (const auto& [rid, box] : unannounced_) {
-      keepouts.push_back({box.pose, 0.5 * box.length + 0.25, 0.5 * box.width + 0.25});
+      keepouts.push_back(
+          {box.pose, 0.5 * box.length + kKeepoutMargin, 0.5 * box.width + kKeepoutMargin});
     }
   }
   for (const auto& [when, isn] : order) {

@@ -149,6 +149,54 @@ TEST(WorldMap, ParkedBedAppearsAndGoesAwayWhenMoved) {
   EXPECT_EQ(Differences(map.grid(), fresh.grid()), 0);
 }
 
+// A robot whose returns went into the map before anyone knew it was a robot (its announcement
+// lost): once it is known and localised, the ground it stands on is cleared, and the map is again
+// what the facility alone gives (under 20 % packet loss a cart stood inside its own returns and
+// never moved: no route from an invalid start).
+TEST(WorldMap, ClearingAFootprintTakesTheRobotsOwnReturnsOutOfTheMap) {
+  const Facility f = Corridor();
+  WorldMap map(f);
+  std::vector<sim::IsnSensor> sensors = Sensors(f, 5);
+  double t = 0.0;
+  const std::vector<BoxObject> bed{BoxObject::Bed(kBedPose)};
+  for (int i = 0; i < 4; ++i, t += 0.5) Cycle(map, sensors, t, bed);
+  ASSERT_FALSE(map.grid().FootprintFree(kBedPose, kCartLength, kCartWidth, kMargin));
+
+  // The bed's box with a margin of a quarter metre all round (the server's keep-out).
+  const IntegrationStats cleared = map.ClearFootprint(kBedPose, 1.3 + 0.25, 0.5 + 0.25);
+  EXPECT_GT(cleared.voxels_updated, 0u);
+  EXPECT_GT(cleared.columns_changed, 200u);
+  EXPECT_TRUE(map.grid().FootprintFree(kBedPose, kCartLength, kCartWidth, kMargin));
+  EXPECT_EQ(map.OccupancyAt({kBedPose.x, kBedPose.y, 0.85}), 0);
+  EXPECT_EQ(ObservedCells(map.grid()), 0);
+  EXPECT_EQ(Differences(map.grid(), FromScratch(map)), 0);
+  EXPECT_EQ(Differences(map.grid(), WorldMap(f).grid()), 0);
+  // Cleared once is cleared: nothing left to change.
+  EXPECT_EQ(map.ClearFootprint(kBedPose, 1.55, 0.75).voxels_updated, 0u);
+}
+
+// Only the box is cleared, and never the facility's walls: a box reaching over the corridor's
+// south wall leaves the wall and an object outside the box where they are.
+TEST(WorldMap, ClearingAFootprintKeepsWallsAndWhatLiesOutsideTheBox) {
+  const Facility f = Corridor();
+  WorldMap map(f);
+  std::vector<sim::IsnSensor> sensors = Sensors(f, 9);
+  const Pose2 other{2.5, 1.35, 0.0};
+  const std::vector<BoxObject> scene{BoxObject::Bed(kBedPose), BoxObject::Bed(other)};
+  double t = 0.0;
+  for (int i = 0; i < 4; ++i, t += 0.5) Cycle(map, sensors, t, scene);
+  const int both = ObservedCells(map.grid());
+  // Turned a quarter: 2.6 m across a corridor of 2.4 m, into both walls.
+  map.ClearFootprint({kBedPose.x, kBedPose.y, M_PI / 2}, 1.6, 0.8);
+  const int left = ObservedCells(map.grid());
+  EXPECT_GT(left, both / 3);
+  EXPECT_FALSE(map.grid().FootprintFree(other, kCartLength, kCartWidth, kMargin));
+  EXPECT_EQ(map.OccupancyAt({kBedPose.x, 0.075, 1.0}), 1);  // the south wall
+  EXPECT_EQ(Differences(map.grid(), FromScratch(map)), 0);
+  EXPECT_THROW(map.ClearFootprint({NAN, 1.0, 0.0}, 1.0, 1.0), std::invalid_argument);
+  EXPECT_THROW(map.ClearFootprint(kBedPose, -1.0, 1.0), std::invalid_argument);
+}
+
 TEST(WorldMap, IncrementalDistanceFieldEqualsFromScratch) {
   const Facility f = Corridor();
   WorldMap map(f);

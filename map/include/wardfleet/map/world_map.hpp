@@ -90,6 +90,14 @@ class WorldMap {
   /// the point's index) for a non-finite origin or point; the cloud is then not integrated at all.
   IntegrationStats Integrate(const PointCloud& cloud);
 
+  /// The ground a robot stands on: every band voxel of the columns whose centres lie in the box
+  /// (centred on pose, half_length along its heading, half_width across) is set free (the lower
+  /// clamp), the static structure held; the grid follows. A body in the band there is the robot
+  /// itself, so what the map holds there is its own returns from before anyone knew it was a robot
+  /// (Nav2's obstacle layer clears the footprint for the same reason). Throws
+  /// std::invalid_argument for a non-finite pose or a negative or non-finite half size.
+  IntegrationStats ClearFootprint(const Pose2& pose, double half_length, double half_width);
+
   /// The 2D view (static layer from the facility, observed layer from the octree).
   const DistanceGrid& grid() const { return grid_; }
 
