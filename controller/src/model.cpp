@@ -104,6 +104,22 @@ void DerivativeAndJacobians(ModelForm form, const VehicleGeometry& geometry, con
   (*dfdu)(kVr, kAr) = 1.0;
 }
 
+State OtherEndLeading(const State& x) {
+  State y;
+  y << x[kX], x[kY], WrapAngle(x[kTheta] + M_PI), -x[kVr], -x[kVf];
+  return y;
+}
+
+Input OtherEndLeading(const Input& u) {
+  Input v;
+  v << -u[kAr], -u[kAf], u[kDeltaR], u[kDeltaF];
+  return v;
+}
+
+bool EitherEndMayLead(const VehicleGeometry& geometry) {
+  return std::abs(geometry.l_f - geometry.l_r) <= 1e-3;
+}
+
 State IntegrateRk4(const VehicleGeometry& geometry, const State& x, const Input& u, double duration,
                    int substeps) {
   const double h = duration / substeps;

@@ -22,6 +22,18 @@ using controller::ReferencePoint;
 using controller::State;
 using controller::Vec2;
 
+const char* ToString(Lead lead) {
+  switch (lead) {
+    case Lead::kEither:
+      return "either";
+    case Lead::kFront:
+      return "front";
+    case Lead::kRear:
+      return "rear";
+  }
+  return "?";
+}
+
 const char* ToString(Activity activity) {
   switch (activity) {
     case Activity::kIdle:
@@ -145,6 +157,8 @@ void CoordinatorSettings::Validate() const {
           "(0, 10] m");
   Require(replan_retry > 0.0 && replan_retry <= 600.0, kOwner, "replan_retry", replan_retry,
           "(0, 600] s");
+  Require(lead_switch_gain >= 0.0 && lead_switch_gain <= 600.0, kOwner, "lead_switch_gain",
+          lead_switch_gain, "[0, 600] s");
   Require(keep_right_offset >= 0.0 && keep_right_offset <= 2.0, kOwner, "keep_right_offset",
           keep_right_offset, "[0, 2] m");
   Require(keep_right_range >= 0.0 && keep_right_range <= 100.0, kOwner, "keep_right_range",
@@ -209,6 +223,10 @@ class Coordinator::Impl {
     double settled_since = 0.0;                   // s: since when it has been at rest near its goal
     double arrival_offset = 0.0;                  // m: from the goal when it arrived
     CommandSource source = CommandSource::kHold;  // which part made its last command
+    // Its rear leads on this leg: inside the coordinator (routes, plans, manoeuvres, goals) it is
+    // described as the robot turned round (controller::OtherEndLeading); observations come in
+    // and commands go out in its own description.
+    bool rear_leads = false;
   };
 
   // A robot as the others see it this cycle.
@@ -284,23 +302,28 @@ class Coordinator::Impl {
     return it->second;
   }
 
-  planner::Route Plan(Entry& e, const Pose2& from) {
+  // A route's reference: the robot's speed settings within its drive limits.
+  planner::Trajectory ReferenceOf(const Entry& e, const planner::Route& route) const {
+    planner::SpeedSettings speed = s_.speed;
+    if (e.limits) {
+      speed.cruise_speed = std::min(speed.cruise_speed, e.limits->speed);
+      speed.door_speed = std::min(speed.door_speed, e.limits->speed);
+      speed.acceleration = std::min(speed.acceleration, e.limits->acceleration);
+      speed.turn_rate = std::min(speed.turn_rate, e.limits->steering_rate);
+    }
+    return planner::TimeParameterise(route.poses, e.model.geometry, speed,
+                                     planner::FacilitySpeedLimit(world_.facility(), speed));
+  }
+
+  // `planned`: the route from `from` to e.goal when it is planned already (ChooseLead's).
+  planner::Route Plan(Entry& e, const Pose2& from,
+                      std::optional<planner::Route> planned = std::nullopt) {
     e.replan_due = false;
-    planner::Route route = PlannerFor(e.model).Plan(from, *e.goal);
+    planner::Route route = planned ? std::move(*planned) : PlannerFor(e.model).Plan(from, *e.goal);
     ++e.routes_planned;
     e.settled_since = t_;
     if (route.ok()) {
-      planner::SpeedSettings speed = s_.speed;
-      if (e.limits) {
-        speed.cruise_speed = std::min(speed.cruise_speed, e.limits->speed);
-        speed.door_speed = std::min(speed.door_speed, e.limits->speed);
-        speed.acceleration = std::min(speed.acceleration, e.limits->acceleration);
-        speed.turn_rate = std::min(speed.turn_rate, e.limits->steering_rate);
-      }
-      planner::Trajectory trajectory =
-          planner::TimeParameterise(route.poses, e.model.geometry, speed,
-                                    planner::FacilitySpeedLimit(world_.facility(), speed));
-      e.follower.emplace(std::move(trajectory), e.model.circumradius());
+      e.follower.emplace(ReferenceOf(e, route), e.model.circumradius());
       e.route_length = route.length;
       MarkTight(e);
       e.activity = e.dock_stage == Entry::DockStage::kOut ? Activity::kDocking : Activity::kDriving;
@@ -312,6 +335,23 @@ class Coordinator::Impl {
     }
     return route;
   }
+
+  // Either end leading: a pose of the robot as the coordinator describes it on this leg, and
+  // back (the same map both ways: a half turn).
+  static Pose2 HalfTurned(const Pose2& p) {
+    return Pose2{p.x, p.y, controller::WrapAngle(p.heading + M_PI)};
+  }
+  static Pose2 Described(const Entry& e, const Pose2& p) {
+    return e.rear_leads ? HalfTurned(p) : p;
+  }
+  /// Whether the robot's rear leads from `a` to `b` (its own poses): the route rear first when
+  /// the lead allows it and it is quicker by lead_switch_gain. *chosen is then set to the chosen
+  /// route (described with the chosen end leading) when it was planned.
+  bool ChooseLead(Entry& e, const Pose2& a, const Pose2& b, Lead lead,
+                  std::optional<planner::Route>* chosen);
+  /// SendTo with the robot's poses described with its leading end as the front.
+  planner::Route SendDescribed(Entry& e, const Pose2& from, const Pose2& goal,
+                               const RouteEnds& ends, std::optional<planner::Route> planned);
 
   void BeginCycle(double t, std::span<const RobotObservation> observations,
                   std::span<const Obstacle> people);
@@ -335,6 +375,8 @@ class Coordinator::Impl {
     const bool turning = e.activity == Activity::kDriving && e.turn && e.turn->active();
     v.activity = turning ? Activity::kTurning : e.activity;
     v.goal = e.dock_goal ? e.dock_goal : e.goal;
+    if (v.goal) v.goal = Described(e, *v.goal);
+    v.rear_leads = e.rear_leads;
     v.route_length = e.route_length;
     if (e.follower && e.follower->trajectory().points.size() > 1) {
       v.route_progress = static_cast<double>(e.follower->progress()) /
@@ -456,7 +498,12 @@ void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> o
       continue;
     }
     Entry& e = it->second;
-    const Pose2 pose = PoseOf(obs.state);
+    RobotObservation described = obs;
+    if (e.rear_leads) {
+      described.state = controller::OtherEndLeading(obs.state);
+      described.previous_input = controller::OtherEndLeading(obs.previous_input);
+    }
+    const Pose2 pose = PoseOf(described.state);
     if (e.activity == Activity::kDriving && obs.state.allFinite()) {
       // (NeedsReplan looks at a changed map once: a deferred replan is remembered.)
       if (e.follower->NeedsReplan(pose, PlannerFor(e.model), world_.grid(), s_.replan_offset) !=
@@ -492,10 +539,11 @@ void Coordinator::Impl::BeginCycle(double t, std::span<const RobotObservation> o
     }
     Solve solve;
     solve.entry = &e;
-    solve.observation = obs;
+    solve.observation = described;
     solves_.push_back(std::move(solve));
     const double reach = e.model.circumradius() + s_.mpc.wheel_speed_max * horizon_time;
-    snapshots_.push_back({&e, obs.state, AsObstacle(e, obs.state, obs.previous_input), reach});
+    snapshots_.push_back(
+        {&e, described.state, AsObstacle(e, described.state, described.previous_input), reach});
   }
   PrepareReferences();
   ApplyRightOfWay();
@@ -1258,6 +1306,10 @@ const std::vector<RobotCommand>& Coordinator::Impl::EndCycle() {
     e.plan = solve.command.predicted;
     e.plan_time = t_;
     e.source = solve.command.source;
+    if (e.rear_leads) {  // back into the robot's own description
+      solve.command.input = controller::OtherEndLeading(solve.command.input);
+      for (State& x : solve.command.predicted) x = controller::OtherEndLeading(x);
+    }
     commands_.push_back(std::move(solve.command));
   }
   solves_.clear();
@@ -1298,8 +1350,36 @@ std::size_t Coordinator::num_robots() const { return impl_->robots_.size(); }
 
 planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, const Pose2& goal,
                                    const RouteEnds& ends) {
-  using Stage = Impl::Entry::DockStage;
   Impl::Entry& e = impl_->Find(id);
+  // Which end leads this leg, and the route when choosing planned it: from here on the robot, its
+  // poses and its goal are described with that end as the front.
+  const bool straight_in = e.dock && ends.leave_via && ends.enter_via &&
+                           std::hypot(ends.leave_via->x - ends.enter_via->x,
+                                      ends.leave_via->y - ends.enter_via->y) < 0.1;
+  std::optional<planner::Route> planned;
+  const bool rear =
+      straight_in
+          ? e.rear_leads
+          : impl_->ChooseLead(e, e.dock ? ends.leave_via.value_or(from) : from,
+                              e.dock ? ends.enter_via.value_or(goal) : goal, ends.lead, &planned);
+  if (rear != e.rear_leads) {
+    e.rear_leads = rear;
+    e.plan.clear();  // its last plan in the other description
+  }
+  const auto described = [&](const std::optional<Pose2>& p) -> std::optional<Pose2> {
+    if (!p) return std::nullopt;
+    return Impl::Described(e, *p);
+  };
+  return impl_->SendDescribed(
+      e, Impl::Described(e, from), Impl::Described(e, goal),
+      RouteEnds{described(ends.leave_via), described(ends.enter_via), ends.lead},
+      std::move(planned));
+}
+
+planner::Route Coordinator::Impl::SendDescribed(Entry& e, const Pose2& from, const Pose2& goal,
+                                                const RouteEnds& ends,
+                                                std::optional<planner::Route> planned) {
+  using Stage = Entry::DockStage;
   e.mpc->Reset();
   if (e.turn) e.turn->Reset();
   if (e.dock) e.dock->Reset();
@@ -1309,7 +1389,7 @@ planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, con
   e.dock_goal.reset();
   if (!e.dock) {
     e.goal = goal;
-    return impl_->Plan(e, from);
+    return Plan(e, from, std::move(planned));
   }
   e.dock_goal = ends.enter_via ? std::optional<Pose2>(goal) : std::nullopt;
   e.goal = ends.enter_via.value_or(goal);
@@ -1336,7 +1416,24 @@ planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, con
     e.leave_via = ends.leave_via;
     e.dock_stage = Stage::kOut;
   }
-  return impl_->Plan(e, ends.leave_via.value_or(from));
+  return Plan(e, ends.leave_via.value_or(from), std::move(planned));
+}
+
+bool Coordinator::Impl::ChooseLead(Entry& e, const Pose2& a, const Pose2& b, Lead lead,
+                                   std::optional<planner::Route>* chosen) {
+  if (!s_.either_end_leads || !e.model.either_end_leads || lead == Lead::kFront) return false;
+  if (lead == Lead::kRear) return true;
+  // Both ways; the quicker reference leads, the front unless the rear gains lead_switch_gain.
+  planner::RoutePlanner& planner = PlannerFor(e.model);
+  planner::Route front = planner.Plan(a, b);
+  planner::Route back = planner.Plan(HalfTurned(a), HalfTurned(b));
+  const double t_front =
+      front.ok() ? ReferenceOf(e, front).duration() : std::numeric_limits<double>::infinity();
+  const double t_back =
+      back.ok() ? ReferenceOf(e, back).duration() : std::numeric_limits<double>::infinity();
+  const bool rear = back.ok() && t_back + s_.lead_switch_gain < t_front;
+  *chosen = rear ? std::move(back) : std::move(front);
+  return rear;
 }
 
 void DriveLimits::Validate() const {

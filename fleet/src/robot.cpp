@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "wardfleet/controller/model.hpp"
+
 namespace wardfleet::fleet {
 
 RobotModel RobotModel::Of(RobotKind kind) {
@@ -11,6 +13,7 @@ RobotModel RobotModel::Of(RobotKind kind) {
   m.kind = kind;
   m.geometry = spec.geometry;
   m.emergency_deceleration = spec.emergency_deceleration;
+  m.either_end_leads = spec.either_end_leads && controller::EitherEndMayLead(spec.geometry);
   return m;
 }
 

@@ -546,6 +546,13 @@ void Server::OnInfo(const wardfleet_msg_RobotInfo& m, double /*t*/) {
   model.geometry.l_f = m.l_f;
   model.geometry.l_r = m.l_r;
   model.emergency_deceleration = m.emergency_deceleration;
+  model.either_end_leads = m.either_end_leads && controller::EitherEndMayLead(model.geometry);
+  if (m.either_end_leads && !model.either_end_leads) {
+    WarnLimited("info_lead:" + id,
+                fmt::format("event=ignored type=RobotInfo robot={} field=either_end_leads "
+                            "reason=\"l_f {} differs from l_r {}: its front leads\"",
+                            id, m.l_f, m.l_r));
+  }
   try {
     model.geometry.Validate();
   } catch (const std::invalid_argument& e) {
@@ -828,7 +835,9 @@ void Server::Cycle(double t0) {
       o.state_of_charge = r.battery;
       o.fault = r.mode == wardfleet_msg_MODE_ERROR;
     }
-    o.state = PredictForward(r.model.geometry, x, in_force, ahead, mpc.wheel_speed_min,
+    // Its own wheel speeds: a robot whose rear may lead rolls backwards as fast as forwards.
+    o.state = PredictForward(r.model.geometry, x, in_force, ahead,
+                             r.model.either_end_leads ? -mpc.wheel_speed_max : mpc.wheel_speed_min,
                              mpc.wheel_speed_max);
     o.previous_input = in_force;
     observations.push_back(o);

@@ -212,6 +212,7 @@ int RunWardSim(const WardSimOptions& o, const std::atomic<bool>& stop) {
     info.l_f = p.geometry.l_f;
     info.l_r = p.geometry.l_r;
     info.emergency_deceleration = p.emergency_deceleration;
+    info.either_end_leads = p.either_end_leads;
     if (!info_writer.Write(info)) r.log->error("RobotInfo not written");
   }
   log->info("{} robots, {} people, {} ISNs on domain {}, facility '{}'{}", robots.size(),

@@ -57,6 +57,8 @@ RobotParams RobotParams::Of(RobotKind kind) {
   p.kind = kind;
   p.geometry = spec.geometry;
   p.emergency_deceleration = spec.emergency_deceleration;
+  p.either_end_leads = spec.either_end_leads && controller::EitherEndMayLead(spec.geometry);
+  if (p.either_end_leads) p.min_wheel_speed = -p.max_wheel_speed;  // its drives are alike
   return p;
 }
 

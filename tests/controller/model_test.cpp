@@ -170,6 +170,42 @@ TEST(Model, Rk4FollowsTheExactCircle) {
   EXPECT_NEAR(end[kTheta], w * t, 1e-12);
 }
 
+// A symmetric robot described with its other end leading moves exactly as it does described with
+// its front leading: random states and inputs, integrated both ways for a second, agree in the
+// plane and in heading, and the wheel speeds come back swapped and negated.
+TEST(Model, TheOtherEndLeadingDescribesTheSameMotion) {
+  ASSERT_TRUE(EitherEndMayLead(kBed));
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> pos(-5.0, 5.0), ang(-M_PI, M_PI), speed(-1.0, 1.0),
+      acc(-0.5, 0.5), steer(-1.4, 1.4);
+  for (int i = 0; i < 200; ++i) {
+    State x;
+    x << pos(rng), pos(rng), ang(rng), speed(rng), speed(rng);
+    Input u;
+    u << acc(rng), acc(rng), steer(rng), steer(rng);
+    EXPECT_TRUE(OtherEndLeading(OtherEndLeading(x)).isApprox(x, 1e-12));
+    EXPECT_TRUE(OtherEndLeading(OtherEndLeading(u)).isApprox(u, 1e-12));
+    const State a = IntegrateRk4(kBed, x, u, 1.0, 20);
+    const State b =
+        OtherEndLeading(IntegrateRk4(kBed, OtherEndLeading(x), OtherEndLeading(u), 1.0, 20));
+    EXPECT_NEAR(a[kX], b[kX], 1e-9) << i;
+    EXPECT_NEAR(a[kY], b[kY], 1e-9) << i;
+    EXPECT_NEAR(WrapAngle(a[kTheta] - b[kTheta]), 0.0, 1e-9) << i;
+    EXPECT_NEAR(a[kVf], b[kVf], 1e-9) << i;
+    EXPECT_NEAR(a[kVr], b[kVr], 1e-9) << i;
+  }
+  // Driving rear first at 1 m/s is driving front first at 1 m/s in the other description.
+  State back;
+  back << 0.0, 0.0, 0.0, -1.0, -1.0;
+  const State turned = OtherEndLeading(back);
+  EXPECT_NEAR(turned[kTheta], M_PI, 1e-12);
+  EXPECT_EQ(turned[kVf], 1.0);
+  EXPECT_EQ(turned[kVr], 1.0);
+  VehicleGeometry lopsided = kBed;
+  lopsided.l_r = kBed.l_f - 0.2;
+  EXPECT_FALSE(EitherEndMayLead(lopsided));
+}
+
 TEST(Model, WrapAngle) {
   EXPECT_NEAR(WrapAngle(3 * M_PI / 2), -M_PI / 2, 1e-12);
   EXPECT_NEAR(WrapAngle(-3 * M_PI / 2), M_PI / 2, 1e-12);

@@ -40,6 +40,18 @@ BodyVelocity BodyVelocityOf(ModelForm form, const VehicleGeometry& geometry, con
 /// The wheel speed difference of Eq. (18): v_f cos(delta_f) - v_r cos(delta_r), m/s.
 double SpeedDifference(double v_f, double v_r, double delta_f, double delta_r);
 
+/// The same motion described with the robot's other end as its front: heading + pi, the rear
+/// module as the front one and the front as the rear, each wheel's speed negated (it rolls the
+/// other way in the turned body frame) and its steering angle kept (the wheel's line relative to
+/// the body axis is the same). For a robot with l_f == l_r (and its footprint centred on the
+/// C.G.) Eq. (1)-(7) hold unchanged in the new description; applied twice, the identity.
+/// zeta' = [X, Y, theta + pi, -v_r, -v_f].
+State OtherEndLeading(const State& x);
+/// u' = [-a_r, -a_f, delta_r, delta_f].
+Input OtherEndLeading(const Input& u);
+/// Whether the model is the same with either end leading: l_f == l_r (to 1 mm).
+bool EitherEndMayLead(const VehicleGeometry& geometry);
+
 /// Integrates the rigid-body model with classic RK4 over `duration` in `substeps` equal steps,
 /// inputs held (zero-order hold). The simulation plant of paper-scenarios.md.
 State IntegrateRk4(const VehicleGeometry& geometry, const State& x, const Input& u, double duration,

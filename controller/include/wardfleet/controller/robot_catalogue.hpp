@@ -34,6 +34,10 @@ struct RobotSpec {
   /// rate limit to turn through 90 degrees, and meanwhile it drives on in its heading), so its
   /// routes turn it instead (docs/fleet.md).
   bool head_first = true;
+  /// Its drive modules are the same at both ends (l_f == l_r) and its firmware drives them
+  /// backwards as fast as forwards: either end may lead (fleet::RobotModel::either_end_leads).
+  /// True for both kinds: a symmetric bed with two driven and steered wheels, a cart likewise.
+  bool either_end_leads = true;
 };
 
 /// The catalogue's entry for `kind`:

@@ -128,6 +128,15 @@ struct CoordinatorSettings {
   double interaction_margin = 1.5;
   /// m; walls and observed regions within this of a robot are its boundary terms.
   double geometry_radius = 6.0;
+  /// Either end leading (docs/fleet.md, "Either end leading"): a robot whose model allows it
+  /// (RobotModel::either_end_leads) is routed with its rear leading when that route is quicker by
+  /// more than lead_switch_gain seconds (its route's reference, front first against rear first)
+  /// and RouteEnds::lead allows. Its controller, planner and manoeuvres then see it as the robot
+  /// turned round (controller::OtherEndLeading): a bed that drove head first into a dead end
+  /// drives out foot first at full speed instead of creeping backwards at Eq. (25)'s eta_min.
+  /// false: the front always leads (the paper's robot).
+  bool either_end_leads = true;
+  double lead_switch_gain = 5.0;  ///< s, >= 0
 
   /// Throws std::invalid_argument naming the field and value.
   void Validate() const;
@@ -150,9 +159,19 @@ struct DriveLimits {
 /// (sideways first) before its route begins there; a robot sent into one follows its route to the
 /// approach pose and moves straight in from there (ahead first, after turning to the goal's
 /// heading where it stands). Neither move is the MPC's: controller::Dock commands them.
+/// Which end of a robot may lead on a route (CoordinatorSettings::either_end_leads). The front is
+/// the end at +x of the body frame: a bed's head end (its routes are planned head first).
+enum class Lead {
+  kEither,  ///< the quicker route's
+  kFront,   ///< head first (a patient aboard travelling head first)
+  kRear,    ///< foot first, where the robot allows it (else the front leads)
+};
+const char* ToString(Lead lead);
+
 struct RouteEnds {
   std::optional<Pose2> leave_via;  ///< the route starts here, after a straight move from `from`
   std::optional<Pose2> enter_via;  ///< the route ends here, then a straight move to the goal
+  Lead lead = Lead::kEither;       ///< which end may lead, from `from` to the goal
 };
 
 /// What the coordinator is told about a robot at the start of a cycle.
@@ -224,6 +243,8 @@ struct RobotView {
   double arrival_offset = 0.0;  ///< m, from the goal when it last arrived
   /// The part that made its last command (RobotCommand::source); kHold before its first.
   CommandSource source = CommandSource::kHold;
+  /// Its rear leads on the current leg (CoordinatorSettings::either_end_leads).
+  bool rear_leads = false;
 };
 
 class Coordinator {

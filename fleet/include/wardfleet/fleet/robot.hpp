@@ -23,6 +23,11 @@ struct RobotModel {
   /// m/s^2; what the robot's firmware watchdog brakes at when commands stop (may exceed the MPC's
   /// comfort limit u_max).
   double emergency_deceleration = 1.5;
+  /// It drives with either end leading alike: its drive modules are the same at both ends
+  /// (controller::EitherEndMayLead: l_f == l_r) and drive backwards as fast as forwards. Its
+  /// routes may then be planned rear first (CoordinatorSettings::either_end_leads). The
+  /// catalogue's bed and cart are such robots.
+  bool either_end_leads = false;
 
   /// The catalogue's robot of `kind` (controller::Spec).
   static RobotModel Of(RobotKind kind);

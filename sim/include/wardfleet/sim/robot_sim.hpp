@@ -46,9 +46,14 @@ struct RobotParams {
   double reject_acceleration = 10.0;
   double steering_rate = 2.6;                ///< rad/s, > 0: 0.26 rad per 0.1 s
   double max_steering = 1.5707963267948966;  ///< rad, (0, pi/2]: |delta| limit; above: rejected
-  double min_wheel_speed = -0.1;             ///< m/s, <= 0
-  double max_wheel_speed = 1.4;              ///< m/s, > 0
-  double encoder_noise = 0.01;               ///< m/s, >= 0: standard deviation of measured speeds
+  /// m/s, <= 0. The catalogue's robots (either_end_leads) drive backwards as fast as forwards:
+  /// -max_wheel_speed. The controller keeps its own bound (Eq. 25's eta_min, -0.1 m/s) for the
+  /// end that leads.
+  double min_wheel_speed = -0.1;
+  /// Its drive modules are alike at both ends: it says so in its RobotInfo (either_end_leads).
+  bool either_end_leads = false;
+  double max_wheel_speed = 1.4;            ///< m/s, > 0
+  double encoder_noise = 0.01;             ///< m/s, >= 0: standard deviation of measured speeds
   double watchdog_timeout = 0.3;           ///< s, > 0: brake this long after the last valid command
   std::uint32_t max_valid_for_ms = 10000;  ///< a command's valid_for_ms in [1, this], else rejected
 
@@ -247,8 +252,9 @@ struct RobotSetup {
 /// robot_1, robot_2, ... not already taken, kinds bed, cart, bed, bed, cart, bed, ... (cart at
 /// every third from the second), each at a distinct place not yet taken, chosen in this order:
 /// places an ISN sees before places none sees, then outside the rooms (or a lift lobby) before
-/// inside them, then parking and chargers before the rest, then file order. Throws std::invalid_argument naming an unknown place
-/// (with the closest names), a repeated id or place, or too few free places.
+/// inside them, then parking and chargers before the rest, then file order. Throws
+/// std::invalid_argument naming an unknown place (with the closest names), a repeated id or place,
+/// or too few free places.
 std::vector<RobotSetup> PlanRobots(const map::Facility& facility, int count,
                                    std::span<const RobotSpec> specs);
 
