@@ -89,6 +89,9 @@ constexpr double kSweepMargin = 0.3;
 // robot is not where the planner validated the turn).
 constexpr double kTurnWallClearance = 0.03;
 
+// m; a straight move (RouteEnds' place and approach the same) this far backwards along the
+// robot's axis is led by its rear, where it may lead.
+constexpr double kStraightAhead = 0.05;
 // rad; a route moving this far off its heading (either way) moves sideways: a tight stretch.
 constexpr double kSidewaysAngle = 0.35;
 
@@ -349,6 +352,9 @@ class Coordinator::Impl {
   /// route (described with the chosen end leading) when it was planned.
   bool ChooseLead(Entry& e, const Pose2& a, const Pose2& b, Lead lead,
                   std::optional<planner::Route>* chosen);
+  bool MayLeadRear(const Entry& e, Lead lead) const {
+    return s_.either_end_leads && e.model.either_end_leads && lead != Lead::kFront;
+  }
   /// SendTo with the robot's poses described with its leading end as the front.
   planner::Route SendDescribed(Entry& e, const Pose2& from, const Pose2& goal,
                                const RouteEnds& ends, std::optional<planner::Route> planned);
@@ -1357,11 +1363,17 @@ planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, con
                            std::hypot(ends.leave_via->x - ends.enter_via->x,
                                       ends.leave_via->y - ends.enter_via->y) < 0.1;
   std::optional<planner::Route> planned;
-  const bool rear =
-      straight_in
-          ? e.rear_leads
-          : impl_->ChooseLead(e, e.dock ? ends.leave_via.value_or(from) : from,
-                              e.dock ? ends.enter_via.value_or(goal) : goal, ends.lead, &planned);
+  bool rear = false;
+  if (straight_in) {
+    // A straight move: the end it moves towards leads (a move backwards would creep at eta_min).
+    const double ahead =
+        std::cos(from.heading) * (goal.x - from.x) + std::sin(from.heading) * (goal.y - from.y);
+    rear =
+        impl_->MayLeadRear(e, ends.lead) && (ends.lead == Lead::kRear || ahead < -kStraightAhead);
+  } else {
+    rear = impl_->ChooseLead(e, e.dock ? ends.leave_via.value_or(from) : from,
+                             e.dock ? ends.enter_via.value_or(goal) : goal, ends.lead, &planned);
+  }
   if (rear != e.rear_leads) {
     e.rear_leads = rear;
     e.plan.clear();  // its last plan in the other description
@@ -1421,7 +1433,7 @@ planner::Route Coordinator::Impl::SendDescribed(Entry& e, const Pose2& from, con
 
 bool Coordinator::Impl::ChooseLead(Entry& e, const Pose2& a, const Pose2& b, Lead lead,
                                    std::optional<planner::Route>* chosen) {
-  if (!s_.either_end_leads || !e.model.either_end_leads || lead == Lead::kFront) return false;
+  if (!MayLeadRear(e, lead)) return false;
   if (lead == Lead::kRear) return true;
   // Both ways; the quicker reference leads, the front unless the rear gains lead_switch_gain.
   planner::RoutePlanner& planner = PlannerFor(e.model);

@@ -328,6 +328,7 @@ controller::Pose2 JobManager::GoalAt(const ManagedRobot& r, const std::string& p
 
 RouteEnds JobManager::EndsFor(const ManagedRobot& r, const std::string& place) const {
   RouteEnds ends;
+  if (r.comfort) ends.lead = s_.patient_lead;  // a patient aboard
   if (!place.empty()) {
     const map::Place& p = map::RequirePlace(facility_, place);
     if (p.approach)

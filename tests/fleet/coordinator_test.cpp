@@ -461,6 +461,119 @@ TEST_F(CoordinatorApi, WithoutTheTurnInPlaceTheBedCrabsOffItsRoute) {
 // a process of its own: OMPL seeds every roadmap from one process-wide sequence, so a scenario's
 // routes (and with them its outcome) would otherwise depend on which tests ran before it.
 
+// A hall 8 m square and a dead-end link 2.2 m wide and 12 m long off its east side (the issue's
+// link: a bed cannot turn round in it).
+map::Facility HallWithADeadEnd() {
+  return map::ParseFacility(R"(name: hall_with_a_dead_end
+outline: [[-0.3, -0.3], [20.3, -0.3], [20.3, 8.3], [-0.3, 8.3]]
+walls:
+  - {name: outer, points: [[8.15, 5.25], [8.15, 8.15], [-0.15, 8.15], [-0.15, -0.15], [8.15, -0.15], [8.15, 2.75], [20.15, 2.75], [20.15, 5.25], [8.15, 5.25]], thickness: 0.3}
+zones:
+  - {name: link, polygon: [[8, 2.9], [20, 2.9], [20, 5.1], [8, 5.1]]}
+places:
+  - {name: hall, kind: parking, pose: {x: 4, y: 4, heading_deg: 180}}
+)",
+                            "dead end test");
+}
+
+struct OutOfTheDeadEnd {
+  bool arrived = false;
+  double time = 0.0;
+  bool rear_led = false;
+  double min_wheel_speed = 0.0;  // m/s, the robot's own (front first)
+};
+
+// The bed at the end of the link facing its end wall (it drove in head first), sent to the hall
+// facing west, driven with the robot's own description of its state (RK4) for at most 150 s.
+OutOfTheDeadEnd DriveOutOfTheDeadEnd(CoordinatorSettings settings, Lead lead) {
+  const map::WorldMap world(HallWithADeadEnd());
+  Coordinator c(world, settings);
+  c.AddRobot("bed", RobotModel::Bed());
+  const Pose2 end{18.0, 4.0, 0.0};
+  RouteEnds ends;
+  ends.lead = lead;
+  EXPECT_TRUE(c.SendTo("bed", end, world.facility().FindPlace("hall")->pose, ends).ok());
+  RobotObservation obs{"bed", controller::State::Zero(), controller::Input::Zero()};
+  obs.state << end.x, end.y, end.heading, 0.0, 0.0;
+  const RobotModel model = RobotModel::Bed();
+  OutOfTheDeadEnd out;
+  out.rear_led = c.Robot("bed")->rear_leads;
+  for (int cycle = 0; cycle < 1500; ++cycle) {
+    c.BeginCycle(TimeAt(0.1 * cycle), std::span(&obs, 1), {});
+    for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
+    const RobotCommand cmd = c.EndCycle().at(0);
+    obs.previous_input = cmd.input;
+    obs.state = controller::IntegrateRk4(model.geometry, obs.state, cmd.input, 0.1, 10);
+    out.min_wheel_speed =
+        std::min({out.min_wheel_speed, obs.state[controller::kVf], obs.state[controller::kVr]});
+    out.time = 0.1 * (cycle + 1);
+    if (c.Robot("bed")->activity == Activity::kArrived) {
+      out.arrived = true;
+      // At the hall in its own description: facing west, head first as the place says.
+      EXPECT_NEAR(controller::WrapAngle(obs.state[controller::kTheta] - M_PI), 0.0, 0.25);
+      break;
+    }
+  }
+  return out;
+}
+
+// A symmetric bed that drove head first into a dead end drives out foot first at full speed; with
+// its front made to lead it creeps backwards at Eq. (25)'s eta_min (-0.1 m/s) and does not get
+// out in 150 s (the issue's bed stood after 4.2 m).
+TEST(EitherEndLeading, ABedDrivesOutOfADeadEndFootFirst) {
+  const OutOfTheDeadEnd out = DriveOutOfTheDeadEnd({}, Lead::kEither);
+  std::printf("out of the dead end: arrived %d in %.1f s, rear led %d, least wheel speed %.2f\n",
+              out.arrived, out.time, out.rear_led, out.min_wheel_speed);
+  EXPECT_TRUE(out.rear_led);
+  EXPECT_TRUE(out.arrived);
+  EXPECT_LT(out.time, 60.0);
+  EXPECT_LT(out.min_wheel_speed, -0.5);  // its own wheels roll backwards, fast
+
+  const OutOfTheDeadEnd front = DriveOutOfTheDeadEnd({}, Lead::kFront);
+  EXPECT_FALSE(front.rear_led);
+  EXPECT_FALSE(front.arrived);
+  EXPECT_GE(front.min_wheel_speed, -0.1 - 0.02);
+  CoordinatorSettings paper;
+  paper.either_end_leads = false;
+  EXPECT_FALSE(DriveOutOfTheDeadEnd(paper, Lead::kEither).rear_led);
+}
+
+// Where the front leads as quickly (out of a bay, along a corridor), it leads: the rear leads only
+// when that is quicker by lead_switch_gain; and a robot whose modules differ never leads rear
+// first.
+TEST(EitherEndLeading, TheFrontLeadsUnlessTheRearIsQuicker) {
+  const map::WorldMap world(map::DefaultFacility());
+  Coordinator c(world);
+  c.AddRobot("bed", RobotModel::Bed());
+  RobotModel lopsided = RobotModel::Bed();
+  lopsided.geometry.l_r = lopsided.geometry.l_f - 0.3;
+  lopsided.either_end_leads = controller::EitherEndMayLead(lopsided.geometry);
+  EXPECT_FALSE(lopsided.either_end_leads);
+  c.AddRobot("odd", lopsided);
+  const Pose2 a{20.0, 17.45, 0.0}, b{40.0, 17.45, 0.0};
+  ASSERT_TRUE(c.SendTo("bed", a, b).ok());
+  EXPECT_FALSE(c.Robot("bed")->rear_leads);
+  // Facing west, sent 20 m east to stand facing west: its rear leads (head first it would turn
+  // round twice, or creep backwards 20 m).
+  const Pose2 west{20.0, 17.45, M_PI}, west_at_b{40.0, 17.45, M_PI};
+  ASSERT_TRUE(c.SendTo("bed", west, west_at_b).ok());
+  EXPECT_TRUE(c.Robot("bed")->rear_leads);
+  // Its view gives its goal in its own description.
+  ASSERT_TRUE(c.Robot("bed")->goal);
+  EXPECT_NEAR(controller::WrapAngle(c.Robot("bed")->goal->heading - M_PI), 0.0, 1e-9);
+  // Facing west, sent to face east: it turns round either way, and the front leads.
+  ASSERT_TRUE(c.SendTo("bed", west, b).ok());
+  EXPECT_FALSE(c.Robot("bed")->rear_leads);
+  // Rear first on demand, front first on demand.
+  ASSERT_TRUE(c.SendTo("bed", a, b, RouteEnds{{}, {}, Lead::kRear}).ok());
+  EXPECT_TRUE(c.Robot("bed")->rear_leads);
+  ASSERT_TRUE(c.SendTo("bed", west, west_at_b, RouteEnds{{}, {}, Lead::kFront}).ok());
+  EXPECT_FALSE(c.Robot("bed")->rear_leads);
+  c.SendTo("odd", west, west_at_b, RouteEnds{{}, {}, Lead::kRear});
+  EXPECT_FALSE(c.Robot("odd")->rear_leads);
+  EXPECT_STREQ(ToString(Lead::kRear), "rear");
+}
+
 struct FleetRun {
   nlohmann::json summary;
   std::string csv;  // NAME_fleet.csv

@@ -324,6 +324,29 @@ TEST_F(JobManagerTest, APatientTransferGoesThroughEveryStateWithWhoAndWhen) {
   EXPECT_EQ(stored.history[6].actor.name, "radiographer.li");
 }
 
+// Which end of the bed leads with the patient aboard is the fleet's rule (patient_lead): feet
+// first, the rear leads on the way to the drop-off; head first, the front.
+TEST_F(JobManagerTest, WithThePatientAboardTheRuleSaysWhichEndLeads) {
+  for (const Lead rule : {Lead::kRear, Lead::kFront}) {
+    JobManagerSettings settings;
+    settings.patient_lead = rule;
+    Open(settings);
+    double t = 0.0;
+    Cycle(t);
+    const std::string id = std::string("t-") + ToString(rule);
+    manager_->Submit(Transfer(id, "bay_03", "radiology"), TimeAt(t));
+    Cycle(t += 0.1);
+    const std::string bed = JobOf(id).robot_id;
+    Arrive(bed, t);
+    manager_->Confirm(id, kNurse, TimeAt(t += 30.0));
+    ASSERT_EQ(JobOf(id).state, JobState::kToDropoff);
+    EXPECT_EQ(coordinator_->Robot(bed)->rear_leads, rule == Lead::kRear) << ToString(rule);
+    Arrive(bed, t);
+    manager_->Confirm(id, kNurse, TimeAt(t += 20.0));
+    ASSERT_EQ(JobOf(id).state, JobState::kCompleted);
+  }
+}
+
 TEST_F(JobManagerTest, DriveLimitsAreCheckedNamingTheField) {
   DriveLimits bad;
   bad.acceleration = 0.0;

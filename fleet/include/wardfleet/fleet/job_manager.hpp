@@ -67,6 +67,10 @@ struct JobManagerSettings {
   /// after a cancel): lower speed, acceleration and steering rate than empty
   /// (Coordinator::SetDriveLimits; defaults 0.6 m/s, 0.2 m/s^2, 0.35 rad/s). std::nullopt: none.
   std::optional<DriveLimits> comfort = DriveLimits{};
+  /// Which end of a bed leads while a patient is aboard (RouteEnds::lead): Lead::kFront head
+  /// first, Lead::kRear feet first, Lead::kEither the quicker route's (docs/fleet.md, "Either end
+  /// leading").
+  Lead patient_lead = Lead::kEither;
   /// Narrow sections (sections.hpp): reserved for robots that can share them; false: robots are
   /// sent without reservations (the MPC and the traffic rules alone).
   bool reserve_sections = true;
