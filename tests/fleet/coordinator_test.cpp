@@ -521,7 +521,9 @@ OutOfTheDeadEnd DriveOutOfTheDeadEnd(CoordinatorSettings settings, Lead lead) {
 // its front made to lead it creeps backwards at Eq. (25)'s eta_min (-0.1 m/s) and does not get
 // out in 150 s (the bed stood after 4.2 m).
 TEST(EitherEndLeading, ABedDrivesOutOfADeadEndFootFirst) {
-  const OutOfTheDeadEnd out = DriveOutOfTheDeadEnd({}, Lead::kEither);
+  CoordinatorSettings either;
+  either.either_end_leads = true;
+  const OutOfTheDeadEnd out = DriveOutOfTheDeadEnd(either, Lead::kEither);
   std::printf("out of the dead end: arrived %d in %.1f s, rear led %d, least wheel speed %.2f\n",
               out.arrived, out.time, out.rear_led, out.min_wheel_speed);
   EXPECT_TRUE(out.rear_led);
@@ -529,7 +531,7 @@ TEST(EitherEndLeading, ABedDrivesOutOfADeadEndFootFirst) {
   EXPECT_LT(out.time, 60.0);
   EXPECT_LT(out.min_wheel_speed, -0.5);  // its own wheels roll backwards, fast
 
-  const OutOfTheDeadEnd front = DriveOutOfTheDeadEnd({}, Lead::kFront);
+  const OutOfTheDeadEnd front = DriveOutOfTheDeadEnd(either, Lead::kFront);
   EXPECT_FALSE(front.rear_led);
   EXPECT_FALSE(front.arrived);
   EXPECT_GE(front.min_wheel_speed, -0.1 - 0.02);
@@ -543,7 +545,9 @@ TEST(EitherEndLeading, ABedDrivesOutOfADeadEndFootFirst) {
 // first.
 TEST(EitherEndLeading, TheFrontLeadsUnlessTheRearIsQuicker) {
   const map::WorldMap world(map::DefaultFacility());
-  Coordinator c(world);
+  CoordinatorSettings either;
+  either.either_end_leads = true;
+  Coordinator c(world, either);
   c.AddRobot("bed", RobotModel::Bed());
   RobotModel lopsided = RobotModel::Bed();
   lopsided.geometry.l_r = lopsided.geometry.l_f - 0.3;

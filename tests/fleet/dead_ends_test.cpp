@@ -95,7 +95,9 @@ struct OutRun {
 constexpr double kOut = 10.0;  // m
 
 OutRun DriveOut(const map::WorldMap& world, const Pose2& from, const Pose2& to, Lead lead) {
-  Coordinator c(world);
+  CoordinatorSettings settings;
+  settings.either_end_leads = true;
+  Coordinator c(world, settings);
   c.AddRobot("bed", RobotModel::Bed());
   RouteEnds ends;
   ends.lead = lead;

@@ -50,12 +50,12 @@ TEST(Delay, UnknownOrForgottenOrOldSeqsGiveNoSample) {
   DelayEstimator est(20, 4);
   EXPECT_FALSE(est.delay().has_value());
   for (std::uint64_t seq = 1; seq <= 10; ++seq) est.Published(seq, seq * 0.1);
-  EXPECT_FALSE(est.OnEcho(0, 0.0, 2.0).has_value());    // no command applied yet
-  EXPECT_FALSE(est.OnEcho(3, 0.0, 2.0).has_value());    // forgotten (only 7..10 remembered)
-  EXPECT_FALSE(est.OnEcho(99, 0.0, 2.0).has_value());   // never published
-  EXPECT_FALSE(est.OnEcho(8, -0.1, 2.0).has_value());   // negative age
+  EXPECT_FALSE(est.OnEcho(0, 0.0, 2.0).has_value());   // no command applied yet
+  EXPECT_FALSE(est.OnEcho(3, 0.0, 2.0).has_value());   // forgotten (only 7..10 remembered)
+  EXPECT_FALSE(est.OnEcho(99, 0.0, 2.0).has_value());  // never published
+  EXPECT_FALSE(est.OnEcho(8, -0.1, 2.0).has_value());  // negative age
   EXPECT_TRUE(est.OnEcho(9, 0.0, 1.0).has_value());
-  EXPECT_FALSE(est.OnEcho(8, 0.0, 1.1).has_value());    // older than an echo already seen
+  EXPECT_FALSE(est.OnEcho(8, 0.0, 1.1).has_value());  // older than an echo already seen
   EXPECT_EQ(est.total_samples(), 1);
   EXPECT_THROW(DelayEstimator(0), std::invalid_argument);
 }

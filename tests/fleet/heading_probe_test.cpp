@@ -47,7 +47,8 @@ TEST(HeadingProbe, MovesItsDistanceAlongTheAxisAndStops) {
   controller::State x;
   x << 5.0, 5.0, 0.7, 0.0, 0.0;
   double vmax = 0.0;
-  const controller::State end = Drive(probe, x, 10.0, [](double) { return true; }, &vmax);
+  const controller::State end = Drive(
+      probe, x, 10.0, [](double) { return true; }, &vmax);
   EXPECT_EQ(probe.phase(), HeadingProbe::Phase::kDone);
   const double moved = std::hypot(end(0) - 5.0, end(1) - 5.0);
   EXPECT_NEAR(moved, 0.15, 0.02);
@@ -64,10 +65,12 @@ TEST(HeadingProbe, HoldsWhileItsAxisIsNotClearThenGivesUp) {
   controller::State x;
   x << 5.0, 5.0, 0.0, 0.0, 0.0;
   double vmax = 0.0;
-  Drive(probe, x, 19.5, [](double) { return false; }, &vmax);
+  Drive(
+      probe, x, 19.5, [](double) { return false; }, &vmax);
   EXPECT_EQ(probe.phase(), HeadingProbe::Phase::kWaiting);
   EXPECT_EQ(vmax, 0.0);
-  Drive(probe, x, 0.6, [](double) { return false; }, &vmax);  // its clock starts again at 0
+  Drive(
+      probe, x, 0.6, [](double) { return false; }, &vmax);  // its clock starts again at 0
   EXPECT_EQ(probe.phase(), HeadingProbe::Phase::kWaiting);
   EXPECT_EQ(probe.Command(20.0, kPeriod, WheelState{}, false), controller::Input::Zero());
   EXPECT_EQ(probe.phase(), HeadingProbe::Phase::kGaveUp);
@@ -80,15 +83,18 @@ TEST(HeadingProbe, BrakesWhenSomeoneComesIntoItsSweepAndGoesOnAfter) {
   x << 5.0, 5.0, 0.0, 0.0, 0.0;
   double vmax = 0.0;
   // Moving at 0.1 m/s after 1 s; blocked from 1.0 to 3.0 s.
-  const controller::State mid = Drive(probe, x, 1.0, [](double) { return true; }, &vmax);
+  const controller::State mid = Drive(
+      probe, x, 1.0, [](double) { return true; }, &vmax);
   EXPECT_GT(mid(3), 0.05);
   const controller::Input brake =
       probe.Command(1.0, kPeriod, WheelState{mid(3), mid(4), 0.0, 0.0}, false);
   EXPECT_LT(brake(controller::kAf), 0.0);
   EXPECT_EQ(probe.phase(), HeadingProbe::Phase::kWaiting);
-  const controller::State held = Drive(probe, mid, 2.0, [](double) { return false; }, &vmax);
+  const controller::State held = Drive(
+      probe, mid, 2.0, [](double) { return false; }, &vmax);
   EXPECT_LT(std::abs(held(3)), 1e-6);
-  const controller::State end = Drive(probe, held, 8.0, [](double) { return true; }, &vmax);
+  const controller::State end = Drive(
+      probe, held, 8.0, [](double) { return true; }, &vmax);
   EXPECT_EQ(probe.phase(), HeadingProbe::Phase::kDone);
   EXPECT_NEAR(end(0) - 5.0, 0.15, 0.02);
 }
@@ -109,7 +115,8 @@ TEST(HeadingProbe, InvalidSettingsAreNamed) {
     HeadingProbe probe(0.0, s);
     FAIL() << "accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "HeadingProbeSettings.distance = 0 is out of range: expected (0, 0.5] m");
+    EXPECT_STREQ(e.what(),
+                 "HeadingProbeSettings.distance = 0 is out of range: expected (0, 0.5] m");
   }
   s = {};
   s.max_wait = std::nan("");
@@ -170,8 +177,7 @@ TEST(HeadingProbe, ResolvesTheLocalisersAmbiguousHeading) {
 TEST(HeadingProbe, AHeadingFromThePlaceItStandsAtIsNotAmbiguous) {
   RobotLocaliser loc(Bed());
   loc.AddOdometry(0.0, WheelState{});
-  loc.AddDetection(0.0, Vec2(5.0, 5.0), Eigen::Matrix2d::Identity() * 0.03 * 0.03, 0.5 + kPi,
-                   0.5);
+  loc.AddDetection(0.0, Vec2(5.0, 5.0), Eigen::Matrix2d::Identity() * 0.03 * 0.03, 0.5 + kPi, 0.5);
   loc.AdvanceTo(1.0);
   const PoseEstimate e = loc.EstimateAt(1.0);
   EXPECT_FALSE(e.heading_resolved);

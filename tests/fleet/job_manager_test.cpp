@@ -59,10 +59,10 @@ class JobManagerTest : public ::testing::Test {
   }
 
   // A fresh coordinator and manager on the store file (a restart when called again).
-  void Open(JobManagerSettings settings = {}) {
+  void Open(JobManagerSettings settings = {}, CoordinatorSettings coordination = {}) {
     manager_.reset();
     store_.reset();
-    coordinator_ = std::make_unique<Coordinator>(*world_);
+    coordinator_ = std::make_unique<Coordinator>(*world_, coordination);
     store_ = std::make_unique<JobStore>(path_);
     manager_ = std::make_unique<JobManager>(*facility_, *coordinator_, store_.get(), StraightLine,
                                             settings);
@@ -330,7 +330,9 @@ TEST_F(JobManagerTest, WithThePatientAboardTheRuleSaysWhichEndLeads) {
   for (const Lead rule : {Lead::kRear, Lead::kFront}) {
     JobManagerSettings settings;
     settings.patient_lead = rule;
-    Open(settings);
+    CoordinatorSettings either;
+    either.either_end_leads = true;
+    Open(settings, either);
     double t = 0.0;
     Cycle(t);
     const std::string id = std::string("t-") + ToString(rule);
