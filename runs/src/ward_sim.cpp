@@ -173,6 +173,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
   fleet::FleetSettings fs;
   fs.jobs = s.manager;
   fs.jobs.greedy = s.greedy;
+  fs.coordinator.either_end_leads = s.either_end_leads;
   fs.deadlock_time = s.deadlock_time;
   fleet::Fleet fleet(facility, world, &store, fs);
   const fleet::JobManager& manager = *fleet.jobs();
