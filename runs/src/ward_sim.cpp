@@ -209,6 +209,7 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
   out.facility = facility.name;
   out.seed = s.seed;
   out.greedy = s.greedy;
+  out.either_end_leads = s.either_end_leads;
 
   // Staff confirmations: job id -> the time staff confirm the step it waits on.
   std::map<std::string, double> confirm_at;
@@ -672,6 +673,7 @@ nlohmann::json WardSimJson(const WardSimResult& r, bool with_jobs) {
       {"facility", r.facility},
       {"seed", r.seed},
       {"allocation", r.greedy ? "greedy" : "assignment"},
+      {"either_end_leads", r.either_end_leads},
       {"jobs_total", r.jobs_total},
       {"jobs_completed", r.jobs_completed},
       {"jobs_failed", r.jobs_failed},

@@ -52,6 +52,13 @@ TEST(WardSimulation, ASeedGivesTheSameRunEveryTime) {
   nlohmann::json g =
       SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --greedy --no-free-run");
   EXPECT_EQ(g["allocation"], "greedy");
+  EXPECT_FALSE(g["either_end_leads"].get<bool>());
+  // Either end leading, on request: reported, and the run still loses nothing.
+  nlohmann::json e =
+      SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --either-end-leads --no-free-run");
+  EXPECT_TRUE(e["either_end_leads"].get<bool>());
+  EXPECT_EQ(e["jobs_lost"], 0);
+  EXPECT_EQ(e["collisions"], 0);
 }
 
 // The first job of seed 1 goes to bed_3 at t = 5 s; bed_3 drops out at 30 s on its way to the

@@ -136,6 +136,7 @@ struct WardSimResult {
   std::string facility;
   std::uint32_t seed = 0;
   bool greedy = false;
+  bool either_end_leads = false;
   int jobs_total = 0;     ///< requests accepted
   int jobs_rejected = 0;  ///< requests the manager refused (should be none)
   int jobs_completed = 0;
