@@ -89,6 +89,14 @@ constexpr double kSweepMargin = 0.3;
 // robot is not where the planner validated the turn).
 constexpr double kTurnWallClearance = 0.03;
 
+// The robot stands between a place and its approach and is sent to that place: RouteEnds' two
+// poses (nearly) the same. It moves straight in, with no route.
+bool StraightIn(const RouteEnds& ends) {
+  return ends.leave_via && ends.enter_via &&
+         std::hypot(ends.leave_via->x - ends.enter_via->x, ends.leave_via->y - ends.enter_via->y) <
+             0.1;
+}
+
 // m; a straight move (RouteEnds' place and approach the same) this far backwards along the
 // robot's axis is led by its rear, where it may lead.
 constexpr double kStraightAhead = 0.05;
@@ -1359,9 +1367,7 @@ planner::Route Coordinator::SendTo(const std::string& id, const Pose2& from, con
   Impl::Entry& e = impl_->Find(id);
   // Which end leads this leg, and the route when choosing planned it: from here on the robot, its
   // poses and its goal are described with that end as the front.
-  const bool straight_in = e.dock && ends.leave_via && ends.enter_via &&
-                           std::hypot(ends.leave_via->x - ends.enter_via->x,
-                                      ends.leave_via->y - ends.enter_via->y) < 0.1;
+  const bool straight_in = e.dock && StraightIn(ends);
   std::optional<planner::Route> planned;
   bool rear = false;
   if (straight_in) {
@@ -1405,9 +1411,7 @@ planner::Route Coordinator::Impl::SendDescribed(Entry& e, const Pose2& from, con
   }
   e.dock_goal = ends.enter_via ? std::optional<Pose2>(goal) : std::nullopt;
   e.goal = ends.enter_via.value_or(goal);
-  if (ends.leave_via && ends.enter_via &&
-      std::hypot(ends.leave_via->x - ends.enter_via->x, ends.leave_via->y - ends.enter_via->y) <
-          0.1) {
+  if (StraightIn(ends)) {
     // Between the place and its approach, sent to that place: straight in, no route.
     e.leave_via.reset();
     e.goal = goal;

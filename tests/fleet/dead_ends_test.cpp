@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -29,8 +30,8 @@ const map::Area* ZoneOf(const map::Facility& f, const std::string& name) {
   return nullptr;
 }
 
-// The middle of a corridor's zone, facing along it.
-Pose2 MiddleOf(const map::Area& zone) {
+// A zone's bounding box: x0, y0, x1, y1.
+std::array<double, 4> BoundsOf(const map::Area& zone) {
   double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
   for (const controller::Vec2& p : zone.polygon) {
     x0 = std::min(x0, p.x());
@@ -38,6 +39,12 @@ Pose2 MiddleOf(const map::Area& zone) {
     x1 = std::max(x1, p.x());
     y1 = std::max(y1, p.y());
   }
+  return {x0, y0, x1, y1};
+}
+
+// The middle of a corridor's zone, facing along it.
+Pose2 MiddleOf(const map::Area& zone) {
+  const auto [x0, y0, x1, y1] = BoundsOf(zone);
   return {0.5 * (x0 + x1), 0.5 * (y0 + y1), x1 - x0 >= y1 - y0 ? 0.0 : M_PI / 2};
 }
 
@@ -60,13 +67,7 @@ std::vector<DeadEnd> DeadEndsOf(const map::FloorPlan& plan, const map::Facility&
       ADD_FAILURE() << plan.name << ": no zone " << zone;
       continue;
     }
-    double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
-    for (const controller::Vec2& p : z->polygon) {
-      x0 = std::min(x0, p.x());
-      y0 = std::min(y0, p.y());
-      x1 = std::max(x1, p.x());
-      y1 = std::max(y1, p.y());
-    }
+    const auto [x0, y0, x1, y1] = BoundsOf(*z);
     const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
     Pose2 at;
     if (d.find("south") != std::string::npos)
