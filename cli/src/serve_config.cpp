@@ -132,6 +132,11 @@ const std::vector<Setting>& Settings() {
       {"tour", "--tour",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) { o.tour = r.Bool(i); },
        &Take<&ServeOptions::tour>},
+      {"front_leads", "--front-leads",
+       [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
+         o.front_leads = r.Bool(i);
+       },
+       &Take<&ServeOptions::front_leads>},
   };
   return settings;
 }

@@ -192,9 +192,9 @@ void AddSimulateCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--greedy", s.greedy,
                 "the baseline allocation: first come first served, nearest idle robot");
-  cmd->add_flag("--either-end-leads", s.either_end_leads,
-                "beds and carts lead with their rear where that route is quicker (docs/fleet.md, "
-                "\"Either end leading\"; off by default)");
+  cmd->add_flag("--front-leads{false}", s.either_end_leads,
+                "the front always leads (the paper's robot); by default beds and carts lead with "
+                "their rear where that route is quicker (docs/fleet.md, \"Either end leading\")");
   cmd->add_option("--offline", args->offline,
                   "take a robot offline: ROBOT@SECONDS, or ROBOT@SECONDS+SECONDS to bring it back")
       ->type_name("ROBOT@T[+D]");

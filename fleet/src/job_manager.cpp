@@ -821,6 +821,11 @@ void JobManager::AllocateJobs(double now) {
   for (const auto& [id, r] : robots_) {
     if (!r.takes_jobs() || r.mode() != RobotMode::kIdle || r.pending()) continue;
     if (r.leg() != Leg::kNone && r.leg() != Leg::kHome) continue;
+    // On its way home inside an area it holds with another robot, it leaves that area the way it
+    // goes before it takes a job: sent elsewhere from there, a bed turned back inside the one-lane
+    // corridor against the cart granted behind it, waited there for the way back, and the two
+    // stood (ward, seed 8, either end leading).
+    if (r.leg() == Leg::kHome && !traffic_->MayTurnBack(id)) continue;
     idle.push_back(IdleRobot{id, r.kind, r.pose, r.state_of_charge});
   }
   if (queued.empty() || idle.empty()) return;

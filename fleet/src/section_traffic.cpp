@@ -72,6 +72,15 @@ bool SectionTraffic::MayLeaveRoute(const std::string& id) const {
   return !(u.waiting && reservations_.Granted(id) && !reservations_.Claimed(id).empty());
 }
 
+bool SectionTraffic::MayTurnBack(const std::string& id) const {
+  for (const std::string& section : use(id).entered) {
+    for (const std::string& h : reservations_.Holders(section)) {
+      if (h != id) return false;
+    }
+  }
+  return true;
+}
+
 bool SectionTraffic::GoFirst(const std::string& id) { return reservations_.GrantFirst(id); }
 
 void SectionTraffic::GiveUp(const std::string& id) { reservations_.ReleaseAll(id); }
@@ -204,6 +213,12 @@ std::optional<controller::Pose2> SectionTraffic::ChainWaitPose(const ManagedRobo
                                                                double* sweep_clearance) const {
   const Use& u = use(r.id);
   if (u.chain >= u.chains.size()) return std::nullopt;
+  // A robot at a place waits there: a place is where a robot stands out of the others' way, and
+  // the place stays its own (PlaceTakenBy) until it leaves. A cart loaded at clean_pickup_02
+  // drove to a wait pose by the door; the place counted free, another cart was sent to it and
+  // granted the door, and the two stood in the room for the rest of the run (ward, seed 3, either
+  // end leading).
+  if (ops_.StandingAt(r) != nullptr) return std::nullopt;
   const SectionChain& c = u.chains[u.chain];
   std::vector<controller::ConvexPolygon> keep_out;
   for (const Passage& p : c.passages) {

@@ -277,6 +277,32 @@ bool InAnySection(const std::vector<NarrowSection>& sections, const controller::
                      [&](const NarrowSection& n) { return map::PolygonContains(n.polygon, p); });
 }
 
+namespace {
+
+/// Unit chords to points[entry] from the points 1 to 4 m before it along the path.
+std::vector<Vec2> WayIn(const DensePath& dense, std::size_t entry) {
+  std::vector<Vec2> out;
+  std::size_t j = entry;
+  for (const double back : {1.0, 2.0, 3.0, 4.0}) {
+    while (j > 0 && dense.arc[entry] - dense.arc[j] < back) --j;
+    const Vec2 chord = dense.points[entry] - dense.points[j];
+    if (chord.norm() < 0.5) break;
+    out.push_back(chord.normalized());
+    if (dense.arc[entry] - dense.arc[j] < back) break;  // the route starts here
+  }
+  return out;
+}
+
+}  // namespace
+
+bool SameWayIn(const Passage& a, const Passage& b) {
+  const std::size_t n = std::min(a.way_in.size(), b.way_in.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (a.way_in[i].dot(b.way_in[i]) < 0.5) return false;  // more than 60 degrees apart
+  }
+  return true;
+}
+
 std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
                               const std::vector<Pose2>& route) {
   const DensePath dense = Densified(route);
@@ -325,6 +351,7 @@ std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
     if (static_cast<std::size_t>(last) + 1 == points.size()) p.direction = 0;
     p.entry_s = arc[static_cast<std::size_t>(first)];
     p.exit_s = arc[static_cast<std::size_t>(last)];
+    p.way_in = WayIn(dense, static_cast<std::size_t>(first));
     out.push_back(p);
   }
   // Ties (a junction entered with the corridor it lies in) in the order of the sections.
@@ -391,7 +418,11 @@ bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
       // A junction: one robot at a time (they turn inside and cannot keep out of each other's
       // way), but for robots going straight through it the same way, which follow each other as
       // in a one-lane corridor.
-      const bool follow = pa.direction != 0 && pa.direction == pb.direction;
+      // Following: the same way through it, and the same way in (SameWayIn): two robots granted
+      // the middle cross corridor from opposite ends of the one-lane main corridor met at its
+      // mouth, each turning in across the other's way (ward, seed 14, either end leading).
+      const bool follow =
+          pa.direction != 0 && pa.direction == pb.direction && SameWayIn(pa, pb);
       if (section != nullptr && section->junction && !follow) return true;
       if (!CanPass(section, a.width, b.width, false) && !follow) return true;
     }

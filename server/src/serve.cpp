@@ -94,8 +94,9 @@ constexpr double kKeepoutMargin = 0.25;
 // The coordinator as the server runs it (docs/server.md, "Guard"): a command may be lost on its
 // way, and the robot then applies its last one for that one's validity before its watchdog brakes;
 // the poses are fused estimates (1 to 2 cm from the truth), not the truth.
-fleet::CoordinatorSettings ServeCoordinatorSettings() {
+fleet::CoordinatorSettings ServeCoordinatorSettings(const ServeOptions& options) {
   fleet::CoordinatorSettings s;
+  s.either_end_leads = !options.front_leads;
   s.guard_hold = kValidForMs * 1e-3;
   s.wall_guard_clearance = 0.05;
   return s;
@@ -398,7 +399,7 @@ void Server::Warm() {
 int Server::Run() {
   OpenStore();
   fleet::FleetSettings fs;
-  fs.coordinator = ServeCoordinatorSettings();
+  fs.coordinator = ServeCoordinatorSettings(options_);
   fs.recover_first = true;
   fleet_.emplace(facility_, world_, store_ ? &*store_ : nullptr, fs);
   jobs_enabled_ = store_.has_value();

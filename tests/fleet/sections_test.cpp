@@ -298,7 +298,7 @@ TEST(SectionReservations, ASegmentGivenUpBehindARobotCanBeGrantedAgainstItsWay) 
 // inside it) keeps everyone it could not pass out of it: the grant would drive them into it.
 TEST(SectionReservations, NobodyIsGrantedASectionAnotherStandsInWithoutHoldingIt) {
   SectionReservations r(WholeSections());
-  const Passage side_west{"corridor_side", -1, 2.0, 30.0};
+  const Passage side_west{"corridor_side", -1, 2.0, 30.0, {}};
   r.SetOccupied("bed_2", 1.0, {"corridor_side"});
   EXPECT_FALSE(r.Request("bed_1", 1.0, 1.0, {side_west}));
   EXPECT_EQ(r.BlockedBy("bed_1"), "bed_2");
@@ -322,8 +322,8 @@ TEST(SectionReservations, OppositeBedsWaitFollowersAndPassingCartsGo) {
   SectionSettings thin = Whole();
   thin.passing_margin = 0.15;
   SectionReservations r(NarrowSections(map::DefaultFacility(), thin), thin);
-  const Passage west{"corridor_side", -1, 2.0, 30.0};
-  const Passage east{"corridor_side", +1, 2.0, 30.0};
+  const Passage west{"corridor_side", -1, 2.0, 30.0, {}};
+  const Passage east{"corridor_side", +1, 2.0, 30.0, {}};
   EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {west}));
   EXPECT_TRUE(r.Request("bed_2", 1.0, 2.0, {west}));   // following
   EXPECT_FALSE(r.Request("bed_3", 1.0, 3.0, {east}));  // head-on
@@ -339,8 +339,8 @@ TEST(SectionReservations, OppositeBedsWaitFollowersAndPassingCartsGo) {
 
 TEST(SectionReservations, ByDefaultABedAndACartDoNotMeetInATwoFourMetreCorridor) {
   SectionReservations r(WholeSections());
-  const Passage down{"corridor_cross_middle", -1, 2.0, 9.0};
-  const Passage up{"corridor_cross_middle", +1, 2.0, 9.0};
+  const Passage down{"corridor_cross_middle", -1, 2.0, 9.0, {}};
+  const Passage up{"corridor_cross_middle", +1, 2.0, 9.0, {}};
   EXPECT_TRUE(r.Request("cart_1", 0.7, 1.0, {up}));
   EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, {down}));  // 1.0 + 0.7 + 3 x 0.4 > 2.4
   EXPECT_EQ(r.BlockedBy("bed_2"), "cart_1");
@@ -355,10 +355,10 @@ TEST(SectionReservations, ByDefaultABedAndACartDoNotMeetInATwoFourMetreCorridor)
 
 TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
   SectionReservations r(WholeSections());
-  const Passage side_west{"corridor_side", -1, 2.0, 30.0};
-  const Passage side_east{"corridor_side", +1, 2.0, 30.0};
-  const Passage cross_down{"corridor_cross_middle", -1, 1.0, 8.0};
-  const Passage cross_up{"corridor_cross_middle", +1, 20.0, 28.0};
+  const Passage side_west{"corridor_side", -1, 2.0, 30.0, {}};
+  const Passage side_east{"corridor_side", +1, 2.0, 30.0, {}};
+  const Passage cross_down{"corridor_cross_middle", -1, 1.0, 8.0, {}};
+  const Passage cross_up{"corridor_cross_middle", +1, 20.0, 28.0, {}};
   EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {side_west}));
   // bed_2 needs the cross corridor and the side corridor the other way: granted neither, so it
   // holds nothing while it waits (no hold-and-wait, no deadlock).
@@ -408,19 +408,19 @@ TEST(SectionChains, SectionsTooCloseToWaitBetweenAreOneChainAndFreeSpaceSplitsTh
 
 TEST(SectionReservations, AGrantIsRetainedAcrossAReplanThatNeedsNothingMore) {
   SectionReservations r(WholeSections());
-  const Passage cross_down{"corridor_cross_middle", -1, 1.0, 8.0};
-  const Passage side_east{"corridor_side", +1, 8.0, 20.0};
-  const Passage side_west{"corridor_side", -1, 3.0, 30.0};
+  const Passage cross_down{"corridor_cross_middle", -1, 1.0, 8.0, {}};
+  const Passage side_east{"corridor_side", +1, 8.0, 20.0, {}};
+  const Passage side_west{"corridor_side", -1, 3.0, 30.0, {}};
   EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {cross_down, side_east}));
   EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, {side_west}));  // head-on in the side corridor
   // bed_1's new route crosses only the side corridor: it keeps it and gives up the cross corridor.
-  EXPECT_TRUE(r.Retain("bed_1", {{"corridor_side", +1, 0.5, 12.0}}));
+  EXPECT_TRUE(r.Retain("bed_1", {{"corridor_side", +1, 0.5, 12.0, {}}}));
   EXPECT_TRUE(r.Granted("bed_1"));
   EXPECT_TRUE(r.Holders("corridor_cross_middle").empty());
   EXPECT_EQ(r.Holders("corridor_side"), std::vector<std::string>{"bed_1"});
   // Something it does not hold: refused, nothing changed.
   EXPECT_FALSE(
-      r.Retain("bed_1", {{"corridor_side", +1, 0.5, 12.0}, {"room_15_door", -1, 12.0, 15.0}}));
+      r.Retain("bed_1", {{"corridor_side", +1, 0.5, 12.0, {}}, {"room_15_door", -1, 12.0, 15.0, {}}}));
   EXPECT_EQ(r.Claimed("bed_1").size(), 1u);
   // A waiting request is not a grant to keep.
   EXPECT_FALSE(r.Retain("bed_2", {side_west}));
@@ -445,7 +445,7 @@ TEST(SectionReservations, AJunctionIsOneRobotsAtATimeHoweverWideItIs) {
   EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {*junction}));
   // The same way, or a cart: still not while bed_1 turns in it.
   EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, {*junction}));
-  EXPECT_FALSE(r.Request("cart_1", 0.7, 3.0, {{"junction_lift_lobby", +1, 0.0, 5.0}}));
+  EXPECT_FALSE(r.Request("cart_1", 0.7, 3.0, {{"junction_lift_lobby", +1, 0.0, 5.0, {}}}));
   EXPECT_EQ(r.BlockedBy("bed_2"), "bed_1");
   r.Release("bed_1", "junction_lift_lobby");
   EXPECT_EQ(r.GrantWaiting(), std::vector<std::string>{"bed_2"});  // the better rank first
@@ -482,6 +482,48 @@ TEST(SectionReservations, RobotsStraightThroughAJunctionTheSameWayFollowEachOthe
   SectionReservations q(s);
   EXPECT_TRUE(q.Request("bed_2", 1.0, 1.0, {*turning}));
   EXPECT_FALSE(q.Request("bed_1", 1.0, 2.0, {*straight}));  // not behind a robot turning in it
+}
+
+// Two robots going down the middle cross corridor the same way follow each other only when they
+// come into it the same way: turning in from opposite ends of the main corridor they meet at its
+// mouth (ward, seed 14, either end leading: a bed and a cart, each granted the cross corridor,
+// stood nose to nose there for the rest of the run).
+TEST(SectionReservations, FollowersComeInTheSameWay) {
+  const std::vector<NarrowSection> s = NarrowSections(WardWithAFreeMainCorridor());
+  // The cross corridor: x 31.8 m to 34.2 m, from the main corridor (y 17.45 m) down to the side
+  // corridor (y 7.25 m).
+  const std::vector<Pose2> from_west{
+      {24.0, 17.45, 0.0}, {33.0, 17.45, 0.0}, {33.0, 7.25, -1.57}, {40.0, 7.25, 0.0}};
+  const std::vector<Pose2> from_east{
+      {42.0, 17.45, 3.14}, {33.0, 17.45, 3.14}, {33.0, 7.25, -1.57}, {40.0, 7.25, 0.0}};
+  const std::vector<Pose2> behind{
+      {20.0, 17.45, 0.0}, {33.0, 17.45, 0.0}, {33.0, 7.25, -1.57}, {40.0, 7.25, 0.0}};
+  auto cross = [&](const std::vector<Pose2>& route) {
+    std::vector<Passage> out;
+    for (const Passage& p : Passages(s, route)) {
+      if (p.section.rfind("corridor_cross_middle", 0) == 0) out.push_back(p);
+    }
+    return out;
+  };
+  const std::vector<Passage> a = cross(from_west), b = cross(from_east), c = cross(behind);
+  ASSERT_FALSE(a.empty());
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].direction, b[k].direction) << a[k].section;  // the same way through
+    EXPECT_NE(a[k].direction, 0) << a[k].section;
+  }
+  EXPECT_FALSE(SameWayIn(a.front(), b.front()));
+  EXPECT_TRUE(SameWayIn(a.front(), c.front()));
+  SectionReservations r(s);
+  EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, a));
+  EXPECT_TRUE(r.Request("bed_2", 1.0, 2.0, c));   // behind bed_1: follows it in
+  EXPECT_FALSE(r.Request("cart_1", 0.7, 3.0, b));  // the other way in: waits
+  EXPECT_EQ(r.BlockedBy("cart_1"), "bed_1");
+  // A route that starts inside has no way in: it agrees with any.
+  const std::vector<Passage> inside = cross({{33.0, 14.0, -1.57}, {33.0, 7.25, -1.57}});
+  ASSERT_FALSE(inside.empty());
+  EXPECT_TRUE(inside.front().way_in.empty());
+  EXPECT_TRUE(SameWayIn(inside.front(), b.front()));
 }
 
 // The 3 m main corridor east of its junctions is one lane (map::Area::one_lane): cut into

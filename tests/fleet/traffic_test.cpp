@@ -65,6 +65,7 @@ class RecordingFleet : public FleetOps {
   DeadlockResolution* deadlock = nullptr;          ///< told of new legs and fresh starts, when set
   std::map<std::string, Activity> activity;        ///< what the coordinator says each robot does
   std::map<std::string, std::string> place_taker;  ///< robot -> the robot that takes its place
+  std::map<std::string, std::string> standing_at;  ///< robot -> the place it stands at
   std::vector<std::pair<std::string, Pose2>> drives;
   std::vector<std::string> stops, replans;
   std::vector<std::pair<std::string, Pose2>> straight_moves;
@@ -86,7 +87,10 @@ class RecordingFleet : public FleetOps {
     return it == job_weights.end() ? std::nullopt : std::optional<double>(it->second);
   }
   double Rank(const ManagedRobot&, Time now) const override { return Seconds(now); }
-  const map::Place* StandingAt(const ManagedRobot&) const override { return nullptr; }
+  const map::Place* StandingAt(const ManagedRobot& r) const override {
+    const auto it = standing_at.find(r.id);
+    return it == standing_at.end() ? nullptr : facility_.FindPlace(it->second);
+  }
   const ManagedRobot* PlaceTakenBy(const ManagedRobot& r, const std::string&) const override {
     const auto it = place_taker.find(r.id);
     return it == place_taker.end() ? nullptr : &robots_.at(it->second);
@@ -239,6 +243,43 @@ TEST_F(SectionTrafficTest, ARobotRefusedTheLaneWaitsBeforeItAndIsSentOnOnceTheHo
   ASSERT_EQ(fleet_.drives.size(), 2u);
   EXPECT_NEAR(fleet_.drives[1].second.x, 3.0, 1e-9) << "on to its place";
   EXPECT_EQ(Holders(), std::vector<std::string>{"b"}) << "its grant kept across the new route";
+}
+
+// A robot at a place waits there for the lane: the place is where it stands out of the way, and
+// stays its own until it leaves (ward, seed 3: a cart loaded at clean_pickup_02 drove to a wait
+// pose by the door, another cart was sent to the place it had left and granted the door).
+TEST_F(SectionTrafficTest, ARobotAtAPlaceWaitsThereForTheLane) {
+  Add("a", {12.0, 6.0, 0.0});  // inside the lane, going east
+  Add("b", {27.0, 6.0, M_PI});  // 7 m from the lane's mouth, at a place, going west
+  fleet_.standing_at["b"] = "east";
+  fleet_.SendAlong("a", "east", TimeAt(0.0));
+  fleet_.SendAlong("b", "west", TimeAt(0.0));
+  EXPECT_TRUE(traffic_->Waiting("b"));
+  EXPECT_EQ(traffic_->KeptOutBy("b"), "a");
+  EXPECT_TRUE(fleet_.drives.empty()) << "no wait pose: it waits at its place";
+  EXPECT_EQ(fleet_.stops, std::vector<std::string>{"b"});
+  // Away from any place it drives up to the lane's mouth to wait, as before.
+  fleet_.standing_at.clear();
+  fleet_.SendAlong("b", "west", TimeAt(1.0));
+  ASSERT_EQ(fleet_.drives.size(), 1u);
+  EXPECT_LT(fleet_.drives[0].second.x, 30.0);
+}
+
+// A robot inside the lane it holds may be sent back from there only while no other robot holds
+// the lane too: a bed on its way home in the one-lane corridor, given a job that turned it back,
+// met the cart granted the corridor behind it (ward, seed 8, either end leading). The job manager
+// gives a robot going home no job while it may not turn back.
+TEST_F(SectionTrafficTest, ARobotInsideALaneItSharesMayNotTurnBack) {
+  Add("a", {15.0, 6.0, 0.0});  // inside the lane, going east
+  Add("c", {7.0, 6.0, 0.0});   // behind it, going east too
+  fleet_.SendAlong("a", "east", TimeAt(0.0));
+  traffic_->Advance(fleet_.robot("a"), /*on_leg=*/true, TimeAt(0.1));
+  EXPECT_TRUE(traffic_->MayTurnBack("a")) << "alone in the lane";
+  EXPECT_TRUE(traffic_->MayTurnBack("c")) << "in no lane";
+  fleet_.SendAlong("c", "east", TimeAt(0.2));
+  ASSERT_EQ(Holders().size(), 2u) << "c follows a";
+  EXPECT_FALSE(traffic_->MayTurnBack("a")) << "c holds the lane behind it";
+  EXPECT_TRUE(traffic_->MayTurnBack("c")) << "not inside yet";
 }
 
 TEST_F(SectionTrafficTest, AHolderNotYetInTheLaneLetsTheRobotWaitingForItGoFirstOnce) {

@@ -52,11 +52,11 @@ TEST(WardSimulation, ASeedGivesTheSameRunEveryTime) {
   nlohmann::json g =
       SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --greedy --no-free-run");
   EXPECT_EQ(g["allocation"], "greedy");
-  EXPECT_FALSE(g["either_end_leads"].get<bool>());
-  // Either end leading, on request: reported, and the run still loses nothing.
+  EXPECT_TRUE(g["either_end_leads"].get<bool>());  // the default
+  // The paper's robot, front first, on request: reported, and the run still loses nothing.
   nlohmann::json e =
-      SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --either-end-leads --no-free-run");
-  EXPECT_TRUE(e["either_end_leads"].get<bool>());
+      SimulateJson("--robots 3 --jobs 2 --seed 5 --duration 200 --front-leads --no-free-run");
+  EXPECT_FALSE(e["either_end_leads"].get<bool>());
   EXPECT_EQ(e["jobs_lost"], 0);
   EXPECT_EQ(e["collisions"], 0);
 }

@@ -134,10 +134,9 @@ struct CoordinatorSettings {
   /// and RouteEnds::lead allows. Its controller, planner and manoeuvres then see it as the robot
   /// turned round (controller::OtherEndLeading): a bed that drove head first into a dead end
   /// drives out foot first at full speed instead of creeping backwards at Eq. (25)'s eta_min.
-  /// false (the default for now): the front always leads (the paper's robot). On, it gains on
-  /// the generated floors (docs/floor-plans.md) but two of the long tests complete fewer jobs
-  /// (docs/fleet.md, "Either end leading"): off until those are understood.
-  bool either_end_leads = false;
+  /// On by default since session 23 (docs/fleet.md, "Either end leading": the ward's 20 seeds and
+  /// the generated floors gain with it); false: the front always leads (the paper's robot).
+  bool either_end_leads = true;
   double lead_switch_gain = 5.0;  ///< s, >= 0
 
   /// Throws std::invalid_argument naming the field and value.

@@ -69,7 +69,7 @@ struct JobManagerSettings {
   std::optional<DriveLimits> comfort = DriveLimits{};
   /// Which end of a bed leads while a patient is aboard (RouteEnds::lead): Lead::kFront head
   /// first, Lead::kRear feet first, Lead::kEither the quicker route's (docs/fleet.md, "Either end
-  /// leading"). With CoordinatorSettings::either_end_leads off (the default) the front leads.
+  /// leading"). With CoordinatorSettings::either_end_leads off the front leads.
   Lead patient_lead = Lead::kEither;
   /// Narrow sections (sections.hpp): reserved for robots that can share them; false: robots are
   /// sent without reservations (the MPC and the traffic rules alone).

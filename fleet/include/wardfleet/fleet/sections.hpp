@@ -92,7 +92,17 @@ struct Passage {
   int direction = 0;
   double entry_s = 0.0;  ///< m along the route where it enters
   double exit_s = 0.0;   ///< m along the route where it leaves for good
+  /// The way in: unit chords from the route's points 1, 2, 3 and 4 m before the entry to the
+  /// entry (fewer where the route starts nearer; none where it starts inside). Two robots follow
+  /// each other through a section only when they come in the same way (`SameWayIn`).
+  std::vector<controller::Vec2> way_in;
 };
+
+/// Whether two passages of one section come into it the same way: each chord of the one's way in
+/// within 60 degrees of the other's chord from as far back (a route starting inside has no way in
+/// and agrees with any). Two robots that turn into a cross corridor from opposite ends of the
+/// corridor it leaves go the same way through the cross corridor, but meet at its mouth.
+bool SameWayIn(const Passage& a, const Passage& b);
 
 /// Whether `p` lies inside one of the sections (their polygons): a place there is in the way of
 /// whoever passes it (the tour, a robot parking out of another's way).

@@ -71,6 +71,10 @@ class Traffic {
   /// It may leave its route by a straight move: it is inside no area it holds, and holds nothing
   /// granted while it waited that it has not been sent on to.
   virtual bool MayLeaveRoute(const std::string& id) const = 0;
+  /// It may be sent a new way from where it stands: it is inside no area it holds that another
+  /// robot holds too (one following it, or passing it). Sent back from there, it turns against
+  /// that robot.
+  virtual bool MayTurnBack(const std::string& id) const = 0;
   /// A wait pose for what it waits for that keeps clearly farther from the others' way than where
   /// it stands and is worth the move (farther than `min_move` m); std::nullopt: it waits where it
   /// is.
@@ -170,6 +174,7 @@ class SectionTraffic final : public Traffic {
   double WaitRank(const std::string& id) const override;
   std::string NextArea(const std::string& id) const override;
   bool MayLeaveRoute(const std::string& id) const override;
+  bool MayTurnBack(const std::string& id) const override;
   std::optional<controller::Pose2> BetterWaitPose(const ManagedRobot& r,
                                                   double min_move) const override;
   bool GoFirst(const std::string& id) override;

@@ -36,6 +36,9 @@ struct ServeOptions {
   /// Check the options (the facility loads, the places of --goal and --home exist, the store's
   /// folder exists), print what would be served and exit 0, or exit 2 naming what is wrong.
   bool check = false;
+  /// The front always leads (the paper's robot); by default a robot that may lead with either end
+  /// does where that route is quicker (fleet::CoordinatorSettings::either_end_leads).
+  bool front_leads = false;
 };
 int Serve(const ServeOptions& options);
 
