@@ -21,9 +21,11 @@ using wardfleet::testing::SimulateJson;
 // drive stands still for 60 s of simulated time (`deadlocks` 0). 20 seeds hold it
 // (docs/lifecycle.md, "Limits"); three run here.
 nlohmann::json Ward(const char* seed) {
-  // The free runs (the time split's) are not what these check: left out, they save a third.
+  // The free runs (the time split's) are not what these check: left out, they save a third. Two
+  // hours, as the 20-seed table: with either end leading (session 23) seed 2's 30th job ends at
+  // 3703 s, with no standstill (the first hour is the same run whatever the cap).
   return SimulateJson(std::string("--robots 6 --jobs 30 --seed ") + seed +
-                      " --duration 3600 --no-free-run");
+                      " --duration 7200 --no-free-run");
 }
 
 void ExpectEveryJobDoneWithoutStandstill(const nlohmann::json& s) {
