@@ -37,7 +37,7 @@ log_level: info
 # The run's figures, written as JSON when the server stops.
 # stats: /var/lib/wardfleet/stats.json
 
-# true: the front of every bed and cart always leads (the paper's robot). By default a robot with
-# alike modules at both ends leads with its rear where that route is quicker (a bed drives out of
-# a dead end foot first); docs: fleet.md, "Either end leading".
-# front_leads: false
+# true: a bed or cart with alike modules at both ends leads with its rear where that route is
+# quicker (a bed drives out of a dead end foot first). Off by default in serve: the front always
+# leads (the paper's robot); docs: fleet.md, "Either end leading".
+# either_end_leads: false

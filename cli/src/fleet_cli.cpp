@@ -22,9 +22,9 @@ FleetCli::FleetCli(CLI::App& app) : job_cli_(app) {
   serve_->add_option("--goal", s.goals, "ROBOT=PLACE: send the robot there when it is discovered")
       ->type_name("ROBOT=PLACE");
   serve_->add_flag("--tour", s.tour, "send every robot to random places, one after another");
-  serve_->add_flag("--front-leads", s.front_leads,
-                   "the front always leads (the paper's robot); by default beds and carts lead "
-                   "with their rear where that route is quicker");
+  serve_->add_flag("--either-end-leads", s.either_end_leads,
+                   "beds and carts lead with their rear where that route is quicker (off: the "
+                   "front always leads, the paper's robot)");
   serve_->add_option("--seed", s.seed, "the tour's and the planner's seed")->capture_default_str();
   serve_->add_option("--duration", s.duration, "seconds to run (0: until SIGINT/SIGTERM)")
       ->capture_default_str();

@@ -132,11 +132,11 @@ const std::vector<Setting>& Settings() {
       {"tour", "--tour",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) { o.tour = r.Bool(i); },
        &Take<&ServeOptions::tour>},
-      {"front_leads", "--front-leads",
+      {"either_end_leads", "--either-end-leads",
        [](const Reader& r, const Item& i, const fs::path&, ServeOptions& o) {
-         o.front_leads = r.Bool(i);
+         o.either_end_leads = r.Bool(i);
        },
-       &Take<&ServeOptions::front_leads>},
+       &Take<&ServeOptions::either_end_leads>},
   };
   return settings;
 }

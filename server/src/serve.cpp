@@ -96,7 +96,7 @@ constexpr double kKeepoutMargin = 0.25;
 // the poses are fused estimates (1 to 2 cm from the truth), not the truth.
 fleet::CoordinatorSettings ServeCoordinatorSettings(const ServeOptions& options) {
   fleet::CoordinatorSettings s;
-  s.either_end_leads = !options.front_leads;
+  s.either_end_leads = options.either_end_leads;
   s.guard_hold = kValidForMs * 1e-3;
   s.wall_guard_clearance = 0.05;
   return s;

@@ -36,9 +36,11 @@ struct ServeOptions {
   /// Check the options (the facility loads, the places of --goal and --home exist, the store's
   /// folder exists), print what would be served and exit 0, or exit 2 naming what is wrong.
   bool check = false;
-  /// The front always leads (the paper's robot); by default a robot that may lead with either end
-  /// does where that route is quicker (fleet::CoordinatorSettings::either_end_leads).
-  bool front_leads = false;
+  /// A robot that may lead with either end does where that route is quicker
+  /// (fleet::CoordinatorSettings::either_end_leads). Off in serve (the front leads, the paper's
+  /// robot) until the second plan it makes at each leg's start is measured within the cycle: in
+  /// the clean-clone check of 0e2794b the crossing e2e tests saw command gaps of 0.30 s with it on.
+  bool either_end_leads = false;
 };
 int Serve(const ServeOptions& options);
 
