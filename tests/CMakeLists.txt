@@ -77,6 +77,11 @@ add_executable(tests_dead_ends fleet/dead_ends_test.cpp)
 target_link_libraries(tests_dead_ends PRIVATE wardfleet::fleet GTest::gtest_main)
 gtest_discover_tests(tests_dead_ends DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS long)
 
+# Four robots at a four-way crossing in all 24 orders of arrival: about two minutes in Release.
+add_executable(tests_crossing_orders runs/crossing_orders_test.cpp)
+target_link_libraries(tests_crossing_orders PRIVATE wardfleet::runs GTest::gtest_main)
+gtest_discover_tests(tests_crossing_orders DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS long)
+
 # The 30-job wards (6 robots, up to 2 simulated hours each). LABELS long: minutes in Release, past
 # the timeout under the sanitizers, so `make test-asan` leaves them out (ctest -LE "e2e|long").
 add_executable(tests_ward_long fleet/ward_long_test.cpp)

@@ -1493,6 +1493,10 @@ void Coordinator::SetDriveLimits(const std::string& id, const std::optional<Driv
   }
 }
 
+bool Coordinator::CanStandAt(const std::string& id, const Pose2& pose) const {
+  return impl_->PlannerFor(impl_->Find(id).model).Valid(pose);
+}
+
 void Coordinator::Stop(const std::string& id) {
   Impl::Entry& e = impl_->Find(id);
   if (e.dock) e.dock->Reset();

@@ -321,7 +321,11 @@ std::optional<controller::Pose2> SectionTraffic::WaitPose(
         const controller::DistanceResult d = controller::Distance(footprint, area);
         ok = ok && !d.overlap && d.distance >= s_.wait_clearance;
       }
-      if (!ok || (offset != 0.0 && ops_.solid().At(p, r.length, r.width) < s_.wait_clearance))
+      // A pose its route may end at (the planner's margin to the walls): one only
+      // wait_clearance from a wall was picked 1.05 m to a cart's right in a 3 m corridor, the
+      // planner refused it as a goal, and the cart stood where it was (four-way crossing).
+      if (!ok || (offset != 0.0 && ops_.solid().At(p, r.length, r.width) < s_.wait_clearance) ||
+          !ops_.CanStandAt(r.id, p))
         continue;
       const double clearance = ClearanceTo(footprint, sweep, s_.wait_sweep_clearance);
       const double cost = clearance >= s_.wait_sweep_clearance

@@ -54,8 +54,8 @@ NarrowSection Section(std::string name, std::vector<Vec2> polygon, const Vec2& a
 
 // Whether the route between points first and last turns more than kTurnInside away from the
 // section's axis while inside it (the way it moves, over 0.5 m steps).
-bool TurnsInside(const NarrowSection& section, const std::vector<Vec2>& points, int first,
-                 int last) {
+bool TurnsInside(const NarrowSection& section, const Vec2& axis, const std::vector<Vec2>& points,
+                 int first, int last) {
   constexpr double kTurnInside = 0.6;  // rad, about 35 degrees
   const double cos_max = std::cos(kTurnInside);
   for (int i = first; i + 2 <= last; ++i) {
@@ -66,7 +66,7 @@ bool TurnsInside(const NarrowSection& section, const std::vector<Vec2>& points, 
     }
     const Vec2 d = b - a;
     if (d.norm() < 0.2) continue;  // a turn in place: no motion to judge by
-    if (std::abs(section.axis.dot(d)) < cos_max * d.norm()) return true;
+    if (std::abs(axis.dot(d)) < cos_max * d.norm()) return true;
   }
   return false;
 }
@@ -176,6 +176,7 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const S
   }
   std::vector<NarrowSection> out;
   std::vector<std::pair<const map::Area*, Rectangle>> corridors;  // for derived junctions
+  std::vector<const map::Area*> lanes;  // the corridors made sections here
   for (const map::Area& zone : facility.zones) {
     if (zone.junction) {
       // Its axis along its longer extent (a direction through it means little where robots turn).
@@ -204,6 +205,7 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const S
     // word stands (a 3 m corridor cut by hand into junctions and a one-lane stretch).
     const bool is_lane = zone.one_lane || rect->width < narrow || (corridor && rect->width < lane);
     if (!is_lane || (!zone.one_lane && CoveredBy(flagged, *rect))) continue;
+    lanes.push_back(&zone);
     const Vec2 along = rect->along * rect->length;
     const Vec2 across = rect->across * rect->width;
     const int segments = s.segment_length > 0.0 && rect->length > 1.5 * s.segment_length
@@ -228,7 +230,11 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const S
     }
   }
   // Junctions from the geometry: where two corridors meet (cross, or one ends in the other's side,
-  // or they turn a corner), the square they share is a junction, unless the hand flagged it.
+  // or they turn a corner), the square they share is a junction, unless the hand flagged it or a
+  // lane covers it. A route that enters a lane's segment anywhere asks for it, and one that turns
+  // or crosses inside has it to itself: the segment is the square's reservation already. (On the
+  // built-in ward every corridor meeting is a lane's: its side corridor's T-junctions, derived too,
+  // cost 10 of 600 jobs in session 21 and 23 long waits in session 24, for nothing.)
   if (s.derive_junctions) {
     std::vector<Rectangle> derived;
     for (std::size_t i = 0; i < corridors.size(); ++i) {
@@ -237,7 +243,7 @@ std::vector<NarrowSection> NarrowSections(const map::Facility& facility, const S
         const auto& [zone_b, b] = corridors[j];
         std::optional<Rectangle> square = Meeting(a, b);
         if (!square) square = Meeting(b, a);
-        if (!square || CoveredBy(flagged, *square)) continue;
+        if (!square || CoveredBy(flagged, *square) || CoveredBy(lanes, *square)) continue;
         const bool seen = std::any_of(derived.begin(), derived.end(), [&](const Rectangle& d) {
           return (d.origin - square->origin).norm() < 0.05 &&
                  std::abs(d.length - square->length) < 0.05 &&
@@ -339,10 +345,16 @@ std::vector<Passage> Passages(const std::vector<NarrowSection>& sections,
     // A route that turns inside a corridor (out of a door into it, or from it into a door or a
     // crossing corridor) sweeps it across: no robot can follow it through there. A bed turning
     // into room_18 from the side corridor stood with a bed granted the corridor right behind it.
-    // In a junction too: only a route straight through it (along its longer extent) has a
-    // direction there that another may follow.
-    if (!section.door && p.direction != 0 && TurnsInside(section, points, first, last)) {
+    if (!section.door && p.direction != 0 &&
+        TurnsInside(section, section.axis, points, first, last)) {
       p.direction = 0;
+    }
+    // Its own way straight through (a junction's rule: along either corridor of a crossing).
+    const Vec2 chord =
+        points[static_cast<std::size_t>(last)] - points[static_cast<std::size_t>(first)];
+    if (chord.norm() > 1.0 && static_cast<std::size_t>(last) + 1 < points.size() &&
+        !TurnsInside(section, chord.normalized(), points, first, last)) {
+      p.through = chord.normalized();
     }
     // Nor one that ends inside: it stops there (at its goal, or at the approach it docks from),
     // and a robot let in behind it would stand behind it with no way on. In the end-to-end
@@ -410,6 +422,22 @@ bool SectionReservations::CanPass(const NarrowSection* section, double a, double
          a + b + 3.0 * s_.passing_margin <= section->width;
 }
 
+namespace {
+// Two ways through a junction count as one (or as opposite) within 20 degrees.
+const double kStraightCos = std::cos(20.0 * 3.14159265358979323846 / 180.0);
+
+// m; the section's extent across the direction `way` (unit).
+double WidthAcross(const NarrowSection& section, const Vec2& way) {
+  const Vec2 normal(-way.y(), way.x());
+  double lo = kInf, hi = -kInf;
+  for (const Vec2& p : section.polygon) {
+    lo = std::min(lo, normal.dot(p));
+    hi = std::max(hi, normal.dot(p));
+  }
+  return hi - lo;
+}
+}  // namespace
+
 bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
   for (const Passage& pa : a.passages) {
     for (const Passage& pb : b.passages) {
@@ -423,7 +451,21 @@ bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
       // mouth, each turning in across the other's way (ward, seed 14, either end leading).
       const bool follow =
           pa.direction != 0 && pa.direction == pb.direction && SameWayIn(pa, pb);
-      if (section != nullptr && section->junction && !follow) return true;
+      if (section != nullptr && section->junction) {
+        // Straight through it: the same way (along either corridor of a crossing) follows;
+        // opposite ways pass as in a corridor as wide as the junction is across their way, with
+        // the passing margins (with the lane margins two beds shared a 3 m crossing head-on and
+        // gridlocked in 3 of 24 orders of arrival; carts one at a time there took 2.09 times their
+        // free run on average, sharing 1.97).
+        const bool straight = !pa.through.isZero() && !pb.through.isZero();
+        const double cos_way = straight ? pa.through.dot(pb.through) : 0.0;
+        if (straight && cos_way > kStraightCos && SameWayIn(pa, pb)) continue;
+        if (straight && cos_way < -kStraightCos &&
+            a.width + b.width + 3.0 * s_.passing_margin <= WidthAcross(*section, pa.through)) {
+          continue;
+        }
+        return true;
+      }
       if (!CanPass(section, a.width, b.width, false) && !follow) return true;
     }
   }

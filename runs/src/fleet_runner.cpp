@@ -111,7 +111,14 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
     r.summary.kind = spec.kind;
     r.summary.min_clearance_robots = r.summary.min_clearance_people = kInf;
     r.summary.min_clearance_walls = kInf;
-    fleet.AddRobot(spec.id, r.model);
+    // A robot sent to a place is the lifecycle's, as `serve --goal` robots are: the traffic rules
+    // and the deadlock resolution drive it with the coordinator. One sent to a pose is the
+    // coordinator's alone (docs/scenario-format.md, "Fleet scenarios").
+    if (spec.goal_place.empty()) {
+      fleet.AddRobot(spec.id, r.model);
+    } else {
+      fleet.AddGoToRobot(spec.id, r.model);
+    }
     robots.push_back(std::move(r));
   }
   sum.goals_total = static_cast<int>(robots.size());
@@ -174,7 +181,11 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
     for (Robot& r : robots) {
       if (r.departed || t + 1e-9 < r.spec->depart_time) continue;
       r.departed = true;
-      in.actions.push_back(fleet::GoTo{r.spec->id, PoseOf(r.x), r.spec->goal, {}});
+      if (r.spec->goal_place.empty()) {
+        in.actions.push_back(fleet::GoTo{r.spec->id, PoseOf(r.x), r.spec->goal, {}});
+      } else {
+        in.actions.push_back(fleet::GoToPlace{r.spec->id, r.spec->goal_place});
+      }
       departing.push_back(&r);
     }
     for (std::size_t i = 0; i < robots.size(); ++i) {
@@ -196,8 +207,15 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
       const fleet::ActionResult& sent = step.results[a];
       if (!sent.ok())
         throw std::invalid_argument("scenario '" + scenario.name + "': " + sent.error);
-      departing[a]->summary.route_status = planner::ToString(sent.route->status);
-      departing[a]->summary.route_length = sent.route->length;
+      FleetRobotSummary& summary = departing[a]->summary;
+      if (sent.route) {
+        summary.route_status = planner::ToString(sent.route->status);
+        summary.route_length = sent.route->length;
+      } else {  // the lifecycle's: its leg's route (not a wait pose's on the way)
+        const fleet::ManagedRobot& m = fleet.lifecycle().Robot(summary.id);
+        summary.route_status = m.route_s.empty() ? "none" : "ok";
+        summary.route_length = m.route_s.empty() ? 0.0 : m.route_s.back();
+      }
     }
     const std::span<const fleet::RobotCommand> commands = step.commands;
 
@@ -235,8 +253,20 @@ FleetRunResult RunFleetScenario(const Scenario& scenario) {
 
     bool all_arrived = true;
     for (Robot& r : robots) {
-      const std::optional<fleet::RobotView> view = fleet.coordinator().Robot(r.spec->id);
-      if (view->activity == fleet::Activity::kArrived && !r.summary.reached) {
+      if (!r.departed) {
+        all_arrived = false;
+        continue;
+      }
+      // The lifecycle's robot has arrived when its errand is done (a wait pose before a narrow
+      // section is the coordinator's arrival too, not the robot's); the coordinator's at its goal.
+      bool arrived = false;
+      if (r.spec->goal_place.empty()) {
+        arrived = fleet.coordinator().Robot(r.spec->id)->activity == fleet::Activity::kArrived;
+      } else {
+        const fleet::ManagedRobot& m = fleet.lifecycle().Robot(r.spec->id);
+        arrived = !m.go_to && m.mode() == fleet::RobotMode::kIdle;
+      }
+      if (arrived && !r.summary.reached) {
         r.summary.reached = true;
         r.summary.time_to_goal = t - r.spec->depart_time;
       }

@@ -39,6 +39,21 @@ SectionSettings NarrowOnly(SectionSettings s = {}) {
   return s;
 }
 
+// A corridor zone (no rule of its own) on `f`.
+void AddCorridor(map::Facility& f, const std::string& name, std::vector<controller::Vec2> polygon) {
+  map::Area a;
+  a.name = name;
+  a.polygon = std::move(polygon);
+  f.zones.push_back(std::move(a));
+}
+
+// With the junctions derived from the geometry (off by default).
+SectionSettings Derived() {
+  SectionSettings s;
+  s.derive_junctions = true;
+  return s;
+}
+
 const NarrowSection* Named(const std::vector<NarrowSection>& v, const std::string& name) {
   for (const NarrowSection& n : v) {
     if (n.name == name) return &n;
@@ -119,47 +134,44 @@ TEST(NarrowSections, CorridorsWhereBedsJamHeadOnAreLanes) {
 }
 
 // Junctions from the geometry (SectionSettings::derive_junctions, off by default): the square
-// where two corridor zones meet, whether one ends in the other's side (the default ward's cross
-// corridors on its side corridor) or they cross (a generated floor's corridors overlap there).
-TEST(NarrowSections, JunctionsWhereCorridorsMeetWhenDerived) {
-  SectionSettings derive = Whole();
-  derive.derive_junctions = true;
-  const std::vector<NarrowSection> s = NarrowSections(map::DefaultFacility(), derive);
-  const NarrowSection* t = Named(s, "corridor_side x corridor_cross_middle");
-  ASSERT_NE(t, nullptr);
-  EXPECT_TRUE(t->junction);
-  for (const controller::Vec2& p : t->polygon) {
-    EXPECT_TRUE(std::abs(p.x() - 31.8) < 1e-9 || std::abs(p.x() - 34.2) < 1e-9) << p.x();
-    EXPECT_TRUE(std::abs(p.y() - 6.05) < 1e-9 || std::abs(p.y() - 8.45) < 1e-9) << p.y();
-  }
-  EXPECT_NEAR(std::abs(t->axis.x()), 1.0, 1e-9);               // along the longer corridor
-  EXPECT_TRUE(Has(s, "corridor_side x corridor_cross_east"));  // a corner at the east wall
-  // Where the cross corridors meet the main corridor, its one-lane zone covers them: the hand's
-  // word stands.
-  EXPECT_FALSE(Has(s, "corridor_main x corridor_cross_middle"));
-  EXPECT_FALSE(Has(s, "corridor_main_east x corridor_cross_middle"));
-  EXPECT_FALSE(Has(WholeSections(), "corridor_side x corridor_cross_middle"));
-  // Two corridors crossing, overlapping in the square they share.
+// where two corridor zones meet, whether they cross (a generated floor's corridors overlap there)
+// or one ends in the other's side, unless the hand's zones or a lane cover it (a lane's segment
+// already reserves the square for every route that enters it).
+TEST(NarrowSections, JunctionsWhereCorridorsMeetUnlessALaneCoversTheSquare) {
   map::Facility f;
   auto zone = [&](const std::string& name, std::vector<controller::Vec2> polygon) {
-    map::Area a;
-    a.name = name;
-    a.polygon = std::move(polygon);
-    f.zones.push_back(a);
+    AddCorridor(f, name, std::move(polygon));
   };
-  zone("ew", {{0, 10}, {30, 10}, {30, 13}, {0, 13}});
-  zone("ns", {{14, 0}, {16.6, 0}, {16.6, 25}, {14, 25}});
+  zone("ew", {{0, 10}, {30, 10}, {30, 13}, {0, 13}});      // 3 m: two beds pass, no lane
+  zone("ns", {{14, 0}, {17, 0}, {17, 25}, {14, 25}});      // 3 m, crossing it
+  zone("stub", {{24, 13}, {27, 13}, {27, 20}, {24, 20}});  // 3 m, ending in ew's side
+  zone("lane", {{5, 0}, {7.5, 0}, {7.5, 25}, {5, 25}});    // 2.5 m, crossing ew
   zone("parallel", {{0, 20}, {10, 20}, {10, 22.5}, {0, 22.5}});
-  const std::vector<NarrowSection> c = NarrowSections(f, derive);
+  const std::vector<NarrowSection> c = NarrowSections(f, Derived());
   const NarrowSection* x = Named(c, "ew x ns");
   ASSERT_NE(x, nullptr);
+  EXPECT_TRUE(x->junction);
   for (const controller::Vec2& p : x->polygon) {
-    EXPECT_TRUE(std::abs(p.x() - 14) < 1e-9 || std::abs(p.x() - 16.6) < 1e-9) << p.x();
+    EXPECT_TRUE(std::abs(p.x() - 14) < 1e-9 || std::abs(p.x() - 17) < 1e-9) << p.x();
     EXPECT_TRUE(std::abs(p.y() - 10) < 1e-9 || std::abs(p.y() - 13) < 1e-9) << p.y();
   }
-  EXPECT_NEAR(std::abs(x->axis.x()), 1.0, 1e-9);  // the 30 m corridor
+  EXPECT_NEAR(std::abs(x->axis.x()), 1.0, 1e-9);  // along the longer corridor
+  const NarrowSection* t = Named(c, "ew x stub");
+  ASSERT_NE(t, nullptr);  // a T: ew's width by stub's
+  for (const controller::Vec2& p : t->polygon) {
+    EXPECT_TRUE(std::abs(p.x() - 24) < 1e-9 || std::abs(p.x() - 27) < 1e-9) << p.x();
+    EXPECT_TRUE(std::abs(p.y() - 10) < 1e-9 || std::abs(p.y() - 13) < 1e-9) << p.y();
+  }
+  EXPECT_FALSE(Has(c, "ew x lane"));  // the lane's segment there is the reservation
+  EXPECT_TRUE(Has(c, "lane/4"));      // y 9.375 m to 12.5 m, cut in 3.125 m segments
   EXPECT_FALSE(Has(c, "ew x parallel"));
-  EXPECT_FALSE(Has(c, "ns x parallel"));  // 4 m apart
+  EXPECT_FALSE(Has(c, "lane x parallel"));
+  EXPECT_FALSE(Has(NarrowSections(f), "ew x ns"));  // by default
+  // The built-in ward: every corridor meeting is a lane's (its 2.4 m side and cross corridors) or
+  // the hand's (the main corridor's junction and one-lane zones), so none is derived.
+  for (const NarrowSection& n : NarrowSections(map::DefaultFacility(), Derived())) {
+    EXPECT_EQ(n.name.find(" x "), std::string::npos) << n.name;
+  }
 }
 
 TEST(NarrowSections, PassagesSayWhichWayARouteGoesThrough) {
@@ -477,11 +489,56 @@ TEST(SectionReservations, RobotsStraightThroughAJunctionTheSameWayFollowEachOthe
   SectionReservations r(s);
   EXPECT_TRUE(r.Request("bed_1", 1.0, 1.0, {*straight}));
   EXPECT_TRUE(r.Request("cart_1", 0.7, 2.0, {*straight}));  // behind bed_1, the same way
-  EXPECT_FALSE(r.Request("cart_2", 0.7, 3.0, {*back}));     // head-on: waits
-  EXPECT_FALSE(r.Request("bed_2", 1.0, 4.0, {*turning}));   // turns where they drive through
+  // Head-on, straight through: two beds do not pass in its 3 m (1.0 + 1.0 + 3 x 0.4 = 3.2 m), a
+  // cart and a bed do (2.9 m), as in a corridor that wide.
+  EXPECT_FALSE(r.Request("bed_3", 1.0, 3.0, {*back}));
+  EXPECT_EQ(r.BlockedBy("bed_3"), "bed_1");
+  EXPECT_TRUE(r.Request("cart_2", 0.7, 3.5, {*back}));
+  EXPECT_FALSE(r.Request("bed_2", 1.0, 4.0, {*turning}));  // turns where they drive through
   SectionReservations q(s);
   EXPECT_TRUE(q.Request("bed_2", 1.0, 1.0, {*turning}));
   EXPECT_FALSE(q.Request("bed_1", 1.0, 2.0, {*straight}));  // not behind a robot turning in it
+}
+
+// A crossing of two 3 m corridors, its square a junction derived from the geometry: robots going
+// straight through it follow each other along either corridor, and two carts straight through it
+// opposite ways pass (0.7 + 0.7 + 3 x 0.4 = 2.6 m of its 3 m); robots across each other's way, or
+// turning in it, have it one at a time (issue 17: four robots at a crossing in 24 orders).
+TEST(SectionReservations, StraightThroughACrossingFollowOrPassByWidth) {
+  map::Facility f;
+  auto zone = [&](const std::string& name, std::vector<controller::Vec2> polygon) {
+    AddCorridor(f, name, std::move(polygon));
+  };
+  zone("ew", {{0, 10}, {40, 10}, {40, 13}, {0, 13}});
+  zone("ns", {{20, 0}, {23, 0}, {23, 25}, {20, 25}});
+  const std::vector<NarrowSection> s = NarrowSections(f, Derived());
+  ASSERT_TRUE(Has(s, "ew x ns"));
+  auto in_crossing = [&](const std::vector<Pose2>& route) {
+    for (const Passage& p : Passages(s, route)) {
+      if (p.section == "ew x ns") return p;
+    }
+    ADD_FAILURE() << "the route does not cross";
+    return Passage{};
+  };
+  const Passage south = in_crossing({{21.5, 20, -1.57}, {21.5, 3, -1.57}});
+  const Passage south_behind = in_crossing({{21.5, 23, -1.57}, {21.5, 3, -1.57}});
+  const Passage north = in_crossing({{21.5, 3, 1.57}, {21.5, 20, 1.57}});
+  const Passage east = in_crossing({{10, 11.5, 0}, {35, 11.5, 0}});
+  const Passage west = in_crossing({{35, 11.5, 3.14}, {10, 11.5, 3.14}});
+  const Passage turn = in_crossing({{10, 11.5, 0}, {21.5, 11.5, 0}, {21.5, 3, -1.57}});
+  EXPECT_FALSE(south.through.isZero());
+  EXPECT_TRUE(turn.through.isZero());  // it turns inside
+  SectionReservations r(s);
+  EXPECT_TRUE(r.Request("cart_1", 0.7, 1.0, {south}));
+  EXPECT_TRUE(r.Request("cart_2", 0.7, 2.0, {south_behind}));  // follows, across the axis
+  EXPECT_TRUE(r.Request("cart_3", 0.7, 3.0, {north}));         // carts pass head-on
+  EXPECT_FALSE(r.Request("bed_1", 1.0, 4.0, {east}));          // across their way
+  EXPECT_FALSE(r.Request("bed_2", 1.0, 5.0, {turn}));
+  SectionReservations beds(s);
+  EXPECT_TRUE(beds.Request("bed_1", 1.0, 1.0, {east}));
+  EXPECT_FALSE(beds.Request("bed_2", 1.0, 2.0, {west}));  // 3.2 m: two beds do not pass in 3 m
+  EXPECT_TRUE(beds.Request("cart_1", 0.7, 3.0, {east}));  // behind bed_1
+  EXPECT_FALSE(beds.Request("cart_2", 0.7, 4.0, {north}));
 }
 
 // Two robots going down the middle cross corridor the same way follow each other only when they

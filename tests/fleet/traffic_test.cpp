@@ -74,6 +74,11 @@ class RecordingFleet : public FleetOps {
 
   const map::Facility& facility() const override { return facility_; }
   const map::ExactClearance& solid() const override { return solid_; }
+  // The planner's margin (planner::PlannerSettings::margin), on the exact walls.
+  bool CanStandAt(const std::string& id, const Pose2& pose) const override {
+    const ManagedRobot& r = robots_.at(id);
+    return solid_.At(pose, r.length, r.width) >= planner::PlannerSettings{}.margin;
+  }
   const std::map<std::string, ManagedRobot>& robots() const override { return robots_; }
   std::optional<RobotView> View(const std::string& id) const override {
     const auto it = activity.find(id);

@@ -274,6 +274,9 @@ class Coordinator {
   /// goal itself.
   planner::Route SendTo(const std::string& id, const Pose2& from, const Pose2& goal,
                         const RouteEnds& ends = {});
+  /// Whether a route of the robot may end at `pose` (its planner's RoutePlanner::Valid: the
+  /// footprint keeps the margin to the walls). Throws std::invalid_argument for an unknown robot.
+  bool CanStandAt(const std::string& id, const Pose2& pose) const;
   /// Drops the robot's route: it comes to a standstill and stays idle.
   void Stop(const std::string& id);
   /// Sets (or with std::nullopt clears) the robot's own drive limits. They apply to routes planned

@@ -29,6 +29,9 @@ class FleetOps {
   virtual const map::Facility& facility() const = 0;
   /// The facility's walls and fixtures, exact: what a straight move or a wait pose keeps from.
   virtual const map::ExactClearance& solid() const = 0;
+  /// Whether a route of the robot may end at `pose`: its footprint there keeps the planner's
+  /// margin (planner::RoutePlanner::Valid).
+  virtual bool CanStandAt(const std::string& id, const controller::Pose2& pose) const = 0;
   /// Every robot, in id order.
   virtual const std::map<std::string, ManagedRobot>& robots() const = 0;
   /// The coordinator's view of a robot (what it does: driving, turning, arrived).

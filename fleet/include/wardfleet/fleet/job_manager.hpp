@@ -247,6 +247,9 @@ class JobManager : private FleetOps {
   // FleetOps: what the traffic rules and the deadlock resolution read and do.
   const map::Facility& facility() const override { return facility_; }
   const map::ExactClearance& solid() const override { return solid_; }
+  bool CanStandAt(const std::string& id, const controller::Pose2& pose) const override {
+    return coordinator_.CanStandAt(id, pose);
+  }
   std::optional<RobotView> View(const std::string& id) const override;
   controller::Pose2 GoalAt(const ManagedRobot& r, const std::string& place) const override;
   std::optional<double> OpenJobWeight(const std::string& job_id) const override;

@@ -69,10 +69,14 @@ struct SectionSettings {
   /// that no pair can pass at all, as before session 21.
   double lane_margin = 0.25;
   /// Junctions from the geometry: where two corridor zones meet (a crossing, a T, a corner), the
-  /// square they share is a junction section, unless junction or one-lane zones cover it. Off:
-  /// measured on generated floors it gained nothing over the lanes alone, and on the built-in ward
-  /// (its side corridor's two T-junctions) it cost 10 of 600 jobs and a deadlock
-  /// (docs/lifecycle.md, "Narrow sections": "Lanes by width").
+  /// square they share is a junction section, unless junction or one-lane zones or a lane cover
+  /// it (a lane's segment reserves the square already: a route that enters it asks for it). Off:
+  /// with it, four robots at a crossing of 3 m corridors gridlock in none of 24 orders of arrival
+  /// (2 without), and the built-in ward has none; but on the 12 generated-floor runs it cost 55 of
+  /// 345 jobs (290, 16 deadlocks: beds turning into doors opposite each other met in front of
+  /// them, where no section reserves a corridor's turning room; docs/floor-plans.md, "Four robots
+  /// at a crossing"). Before session 24 lanes did not keep it out, and it cost the ward 10 of 600
+  /// jobs.
   bool derive_junctions = false;
 };
 
@@ -96,6 +100,11 @@ struct Passage {
   /// entry (fewer where the route starts nearer; none where it starts inside). Two robots follow
   /// each other through a section only when they come in the same way (`SameWayIn`).
   std::vector<controller::Vec2> way_in;
+  /// The unit chord from its entry to its exit when the route goes straight through (no turn of
+  /// more than about 35 degrees inside, and it does not end there); zero otherwise. In a junction
+  /// two robots going straight through it opposite ways pass each other as in a corridor of its
+  /// width (SectionReservations).
+  controller::Vec2 through = controller::Vec2::Zero();
 };
 
 /// Whether two passages of one section come into it the same way: each chord of the one's way in
@@ -142,8 +151,11 @@ class SectionReservations {
   /// Asks for every passage of `robot` (width m, rank: lower goes first among waiting robots,
   /// e.g. -priority weight then request time). Granted when none conflicts with a holder or with
   /// a better-ranked request still waiting: two robots conflict in a section when they go opposite
-  /// ways (or either turns inside) and their widths plus three passing margins exceed its width. A
-  /// robot's earlier request is replaced. Returns whether it is granted now.
+  /// ways (or either turns inside) and their widths plus three passing margins exceed its width.
+  /// In a junction they conflict unless they follow each other straight through it, or go
+  /// straight through it opposite ways and their widths plus three passing margins fit its width
+  /// across their way (as they would in a corridor that wide). A robot's earlier request is
+  /// replaced. Returns whether it is granted now.
   bool Request(const std::string& robot, double width, double rank,
                const std::vector<Passage>& passages);
   /// Whether the robot holds all it asked for (true when it asked for nothing).
