@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -74,11 +75,14 @@ class RecordingFleet : public FleetOps {
 
   const map::Facility& facility() const override { return facility_; }
   const map::ExactClearance& solid() const override { return solid_; }
-  // The planner's margin (planner::PlannerSettings::margin), on the exact walls.
+  // The planner's margin (planner::PlannerSettings::margin), on the exact walls; and where set,
+  // what a test says the planner accepts.
   bool CanStandAt(const std::string& id, const Pose2& pose) const override {
     const ManagedRobot& r = robots_.at(id);
+    if (planner_accepts && !planner_accepts(pose)) return false;
     return solid_.At(pose, r.length, r.width) >= planner::PlannerSettings{}.margin;
   }
+  std::function<bool(const Pose2&)> planner_accepts;
   const std::map<std::string, ManagedRobot>& robots() const override { return robots_; }
   std::optional<RobotView> View(const std::string& id) const override {
     const auto it = activity.find(id);
@@ -248,6 +252,22 @@ TEST_F(SectionTrafficTest, ARobotRefusedTheLaneWaitsBeforeItAndIsSentOnOnceTheHo
   ASSERT_EQ(fleet_.drives.size(), 2u);
   EXPECT_NEAR(fleet_.drives[1].second.x, 3.0, 1e-9) << "on to its place";
   EXPECT_EQ(Holders(), std::vector<std::string>{"b"}) << "its grant kept across the new route";
+}
+
+// A wait pose is one the robot's route may end at (FleetOps::CanStandAt: the planner's goal
+// check). A cart refused a crossing was given one 0.1 m from the wall, its planner refused it as a
+// goal (invalid_goal), and the cart stood 6 m back, with no route, until its turn.
+TEST_F(SectionTrafficTest, ARefusedRobotWaitsOnlyWhereItsPlannerAcceptsAGoal) {
+  Add("a", {12.0, 6.0, 0.0});   // inside the lane, going east
+  Add("b", {27.0, 6.0, M_PI});  // 7 m from the lane's mouth, going west
+  fleet_.planner_accepts = [](const Pose2& p) { return p.x > 24.5; };
+  fleet_.SendAlong("a", "east", TimeAt(0.0));
+  fleet_.SendAlong("b", "west", TimeAt(0.0));
+  EXPECT_TRUE(traffic_->Waiting("b"));
+  ASSERT_EQ(fleet_.drives.size(), 1u);
+  // Without the check: 22.6 m, nearest the mouth (the test above).
+  EXPECT_GT(fleet_.drives[0].second.x, 24.5);
+  EXPECT_LT(fleet_.drives[0].second.x, 27.0);
 }
 
 // A robot at a place waits there for the lane: the place is where it stands out of the way, and
