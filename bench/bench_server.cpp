@@ -151,6 +151,40 @@ void BM_ServerCycle(benchmark::State& state) {
 // 300 cycles: 30 s of driving.
 BENCHMARK(BM_ServerCycle)->Arg(10)->Arg(50)->Arg(100)->Iterations(300)->Unit(benchmark::kMillisecond);
 
+// A leg's start, on the thread that runs the cycle in `wardfleet serve`: Coordinator::SendTo plans
+// the robot's route. With either end leading (CoordinatorSettings::either_end_leads, range 1) it
+// plans twice, front and rear first, and keeps the quicker; range 0 is the front always leading
+// (serve's default since session 23: docs/fleet.md, "Either end leading"). A bed from each of the
+// built-in ward's places to the place 7 further on in the file (40 legs, the roadmap built before
+// timing). Reported: the plan's median, p99 and longest wall time (ms), against the 100 ms period.
+void BM_LegStart(benchmark::State& state) {
+  wardfleet::fleet::CoordinatorSettings settings;
+  settings.either_end_leads = state.range(0) != 0;
+  Coordinator coordinator(World(), settings);
+  const std::vector<wardfleet::map::Place>& places = World().facility().places;
+  coordinator.AddRobot("bed", RobotModel::Bed());
+  coordinator.SendTo("bed", places[0].pose, places[1].pose);  // builds the roadmap
+  std::vector<double> plan_ms;
+  int ok = 0;
+  std::size_t leg = 0;
+  for (auto _ : state) {
+    const wardfleet::map::Place& from = places[leg % places.size()];
+    const wardfleet::map::Place& to = places[(leg + 7) % places.size()];
+    ++leg;
+    const auto start = std::chrono::steady_clock::now();
+    const wardfleet::planner::Route r = coordinator.SendTo("bed", from.pose, to.pose);
+    const auto stop = std::chrono::steady_clock::now();
+    plan_ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
+    ok += r.ok();
+  }
+  using wardfleet::bench::Percentile;
+  state.counters["plan_ms_median"] = Percentile(plan_ms, 0.5);
+  state.counters["plan_ms_p99"] = Percentile(plan_ms, 0.99);
+  state.counters["plan_ms_max"] = Percentile(plan_ms, 1.0);
+  state.counters["routes_ok"] = ok;
+}
+BENCHMARK(BM_LegStart)->Arg(0)->Arg(1)->Iterations(40)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 int main(int argc, char** argv) {
