@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <utility>
 
@@ -424,7 +425,7 @@ bool SectionReservations::CanPass(const NarrowSection* section, double a, double
 
 namespace {
 // Two ways through a junction count as one (or as opposite) within 20 degrees.
-const double kStraightCos = std::cos(20.0 * 3.14159265358979323846 / 180.0);
+const double kStraightCos = std::cos(20.0 * std::numbers::pi / 180.0);
 
 // m; the section's extent across the direction `way` (unit).
 double WidthAcross(const NarrowSection& section, const Vec2& way) {
@@ -446,11 +447,6 @@ bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
       // A junction: one robot at a time (they turn inside and cannot keep out of each other's
       // way), but for robots going straight through it the same way, which follow each other as
       // in a one-lane corridor.
-      // Following: the same way through it, and the same way in (SameWayIn): two robots granted
-      // the middle cross corridor from opposite ends of the one-lane main corridor met at its
-      // mouth, each turning in across the other's way (ward, seed 14, either end leading).
-      const bool follow =
-          pa.direction != 0 && pa.direction == pb.direction && SameWayIn(pa, pb);
       if (section != nullptr && section->junction) {
         // Straight through it: the same way (along either corridor of a crossing) follows;
         // opposite ways pass as in a corridor as wide as the junction is across their way, with
@@ -466,6 +462,11 @@ bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
         }
         return true;
       }
+      // Following: the same way through it, and the same way in (SameWayIn): two robots granted
+      // the middle cross corridor from opposite ends of the one-lane main corridor met at its
+      // mouth, each turning in across the other's way (ward, seed 14, either end leading).
+      const bool follow =
+          pa.direction != 0 && pa.direction == pb.direction && SameWayIn(pa, pb);
       if (!CanPass(section, a.width, b.width, false) && !follow) return true;
     }
   }

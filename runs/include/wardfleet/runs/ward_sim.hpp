@@ -44,7 +44,7 @@ struct WardSimSettings {
   bool greedy = false;
   /// Robots that may lead with either end do (fleet::CoordinatorSettings::either_end_leads);
   /// false: the front always leads (the paper's robot, `simulate --front-leads`).
-  bool either_end_leads = true;
+  bool either_end_leads = fleet::CoordinatorSettings{}.either_end_leads;
   /// Batteries: each robot starts with a state of charge drawn uniformly in [initial_soc_min, 1];
   /// drains as fleet::EnergyModel; charges at a charger to full in charge_time s.
   double initial_soc_min = 0.5;
