@@ -268,24 +268,14 @@ bool PairwiseResolution::ParkOutOfTheWay(const ManagedRobot& keeper, const std::
   const map::Place* at = ops_.StandingAt(keeper);
   const bool aside = at != nullptr &&
                      (at->kind == map::PlaceKind::kParking || at->kind == map::PlaceKind::kCharger);
-  if (keeper.takes_jobs()) {
-    // A job robot idle at a parking or charging place (its home, or where it stayed out of the
-    // way: 30 jobs, seed 4) stays: sent home from there it met the robot it stood aside for. So
-    // does one held until Recover.
-    if (aside || ops_.jobs_held() ||
-        Distance(keeper.pose, map::RequirePlace(ops_.facility(), keeper.home).pose) < 0.5) {
-      return false;
-    }
-    ++resolved_;
-    ops_.Event(now, keeper.id, "", event::InTheWay{for_id, event::InTheWay::Then::kGoesHome, ""});
-    ops_.Free(keeper.id, now);
-    return true;
-  }
-  // A go-to robot first steps out of the other's way by a straight move (ShuntFor: outside the
-  // narrow sections) and goes back to its place once the other has passed.
-  // (Only a robot that has a place to go back to.)
-  if (const auto other = ops_.robots().find(for_id);
-      other != ops_.robots().end() && !keeper.destination().empty()) {
+  // First, any idle robot steps out of the other's way by a straight move (ShuntFor: outside
+  // the narrow sections) and goes back to its place once the other has passed. A job robot at
+  // its home or a parking place too: a bed parked in an alcove facing radiology's door stood in
+  // the turning sweep of every bed going in or out, which stood for good (generated grid floor,
+  // seed 1).
+  const auto other = ops_.robots().find(for_id);
+  if (other != ops_.robots().end() && !keeper.destination().empty() &&
+      !(keeper.takes_jobs() && ops_.jobs_held())) {
     if (const std::optional<controller::Pose2> to = ShuntFor(keeper, other->second)) {
       ++resolved_;
       ops_.Event(now, keeper.id, "",
@@ -295,9 +285,23 @@ bool PairwiseResolution::ParkOutOfTheWay(const ManagedRobot& keeper, const std::
       return true;
     }
   }
-  // Else it parks at the nearest parking or charging place that nobody else takes, that lies in
-  // no narrow section (a floor may have parking places in a corridor: the e2e ward's goals are),
-  // and whose way in passes no section the other holds.
+  if (keeper.takes_jobs() && ops_.jobs_held()) return false;  // held until Recover: it stays
+  // Else a job robot idle away from its home and from the parking and charging places goes
+  // home.
+  if (keeper.takes_jobs() && !aside &&
+      Distance(keeper.pose, map::RequirePlace(ops_.facility(), keeper.home).pose) >= 0.5) {
+    ++resolved_;
+    ops_.Event(now, keeper.id, "", event::InTheWay{for_id, event::InTheWay::Then::kGoesHome, ""});
+    ops_.Free(keeper.id, now);
+    return true;
+  }
+  // Else it parks at the nearest other parking or charging place that nobody else takes, that
+  // lies in no narrow section (a floor may have parking places in a corridor: the e2e ward's
+  // goals are), and whose way in passes no section the other holds. So does a job robot at its
+  // home or at a parking place: sent home from a parking place it met the robot it stood aside
+  // for (30 jobs, seed 4), and kept where it stood, a cart at its charger in an alcove that faces
+  // a patient room's door across a 2.6 m dead-end corridor left a bed no room to turn in
+  // (generated crossing floor, seed 2: the bed backed off and came back for two minutes).
   // Its way in (straight, by the approach) passes no section the other holds, but those it stands
   // in already: a cart at its goal in the junction before parking_01, which the bed it stood in
   // the way of held, is let into the alcove beside it.

@@ -214,6 +214,22 @@ class JobManagerTest : public ::testing::Test {
   // watch on a two-way one, has it park out of the way. Before, on the two-way corridor, the bed
   // "found no place to back off to" and replanned every 20 s behind a cart at its goal (e2e,
   // session 16).
+  // Cycles (up to 60 s) until `robot` is found in the way of `other` and moves off: that event,
+  // described; empty when it never was.
+  std::string InTheWayOf(const std::string& robot, const std::string& other, double& t) {
+    manager_->TakeEvents();
+    for (int k = 0; k < 600; ++k) {
+      Cycle(t += 0.1);
+      for (const FleetEvent& e : manager_->TakeEvents()) {
+        const auto* in_the_way = std::get_if<event::InTheWay>(&e.what);
+        if (e.robot_id == robot && in_the_way != nullptr && in_the_way->other == other) {
+          return Describe(e);
+        }
+      }
+    }
+    return "";
+  }
+
   void IdleInTheWayParks(bool go_to_first = false) {
     manager_->AddGoToRobot("bot", RobotModel::Cart());
     poses_["bot"] = {29.5, 17.45, 0.0};
@@ -234,17 +250,7 @@ class JobManagerTest : public ::testing::Test {
     const std::string bed = JobOf("t-95").robot_id;
     ASSERT_FALSE(bed.empty());
     poses_[bed] = {26.0, 17.45, 0.0};
-    manager_->TakeEvents();
-    std::string parked;
-    for (int k = 0; k < 600 && parked.empty(); ++k) {
-      Cycle(t += 0.1);
-      for (const FleetEvent& e : manager_->TakeEvents()) {
-        const auto* in_the_way = std::get_if<event::InTheWay>(&e.what);
-        if (e.robot_id == "bot" && in_the_way != nullptr && in_the_way->other == bed) {
-          parked = Describe(e);
-        }
-      }
-    }
+    const std::string parked = InTheWayOf("bot", bed, t);
     ASSERT_FALSE(parked.empty()) << "the go-to robot was not moved out of the way";
     const ManagedRobot& bot = manager_->Robot("bot");
     if (parked.find("makes way") != std::string::npos) {
@@ -1170,6 +1176,46 @@ TEST_F(JobManagerTest, AnIdleGoToRobotInTheWayMakesWayAndGoesBackToItsPlace) {
   EXPECT_EQ(bot.back_off()->then.place, "lift_a");
   EXPECT_EQ(bot.go_to, "lift_a");
   EXPECT_EQ(bot.mode(), RobotMode::kWorking);
+}
+
+// A job robot idle at its own parking place is in the way too when that place lies in another's
+// way: it makes way by a straight move and goes back to its place. Before, a robot at a parking
+// place never moved for another, and a bed parked in an alcove facing radiology's door stood in
+// the turning sweep of every bed going in or out (generated grid floor, seed 1: the bed stood for
+// good, "no free place to back off to").
+TEST_F(JobManagerTest, AJobRobotIdleAtItsParkingPlaceInTheWayMakesWayAndGoesBack) {
+  static const map::Facility in_the_way = [] {
+    map::Facility f = map::DefaultFacility();
+    std::erase_if(f.zones, [](const map::Area& z) { return z.one_lane; });
+    for (map::Place& p : f.places) {
+      if (p.name == "parking_03") {
+        p.pose = {29.5, 17.45, 0.0};  // cart_1's home, in the main corridor
+        p.approach.reset();
+      }
+    }
+    return f;
+  }();
+  facility_ = &in_the_way;
+  Open();
+  poses_["cart_1"] = {29.5, 17.45, 0.0};
+  double t = 0.0;
+  Cycle(t);
+  Cycle(t += 0.1);
+  ASSERT_EQ(manager_->Robot("cart_1").leg(), Leg::kNone);
+  ASSERT_EQ(manager_->Robot("cart_1").destination(), "parking_03");
+  manager_->Submit(Transfer("t-96", "bay_08", "bay_09"), TimeAt(t));
+  Cycle(t += 0.1);
+  const std::string bed = JobOf("t-96").robot_id;
+  ASSERT_FALSE(bed.empty());
+  poses_[bed] = {26.0, 17.45, 0.0};  // behind the cart, on its way to bay_08
+  const std::string moved = InTheWayOf("cart_1", bed, t);
+  ASSERT_FALSE(moved.empty()) << "the cart at its parking place was not moved out of the way";
+  EXPECT_EQ(moved, "in the way of " + bed + ": makes way, then back to parking_03");
+  const ManagedRobot& cart = manager_->Robot("cart_1");
+  ASSERT_EQ(cart.leg(), Leg::kBackOff);
+  EXPECT_TRUE(cart.shunt() != nullptr);
+  EXPECT_EQ(cart.back_off()->then.place, "parking_03");
+  EXPECT_EQ(manager_->Robot(bed).leg(), Leg::kToPickup);  // its job goes on
 }
 
 // Held until Recover (the server waits for the robots of the stored jobs), a robot that takes

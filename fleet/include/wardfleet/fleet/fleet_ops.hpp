@@ -69,7 +69,7 @@ class FleetOps {
   virtual void MoveStraight(const std::string& id, const controller::Pose2& to,
                             const std::string& for_id, const controller::Pose2& for_pose,
                             Time now) = 0;
-  /// A go-to robot standing at its place steps aside by a straight move and goes back to it.
+  /// An idle robot standing at its place steps aside by a straight move and goes back to it.
   virtual void StepAsideAndComeBack(const std::string& id, const controller::Pose2& to,
                                     const std::string& for_id, const controller::Pose2& for_pose,
                                     Time now) = 0;
