@@ -55,6 +55,10 @@ std::string SectionTraffic::KeptOutBy(const std::string& id) const {
   return reservations_.BlockedBy(id);
 }
 
+std::string SectionTraffic::KeptOutAt(const std::string& id) const {
+  return reservations_.BlockedAt(id);
+}
+
 double SectionTraffic::WaitRank(const std::string& id) const { return use(id).rank; }
 
 std::string SectionTraffic::NextArea(const std::string& id) const {
@@ -199,9 +203,12 @@ void SectionTraffic::AskForChain(const ManagedRobot& r, Time now, std::optional<
   // (WaitPose); or where it stands.
   const std::optional<controller::Pose2> wait = ChainWaitPose(r);
   u.waiting = true;
-  const std::string by = reservations_.BlockedBy(r.id);
+  // The event names the section where it is kept out (a cart in soiled utility was said to wait
+  // for the door, held by a bed that held the side corridor beyond it), else the chain's first.
+  const std::string by = reservations_.BlockedBy(r.id), at = reservations_.BlockedAt(r.id);
   ops_.Event(now, r.id, r.job_id,
-             event::WaitsForSection{c.passages.front().section, by, wait.has_value()});
+             event::WaitsForSection{at.empty() ? c.passages.front().section : at, by,
+                                    wait.has_value()});
   if (wait) {
     ops_.Drive(r.id, *wait, "");
   } else {

@@ -439,7 +439,7 @@ double WidthAcross(const NarrowSection& section, const Vec2& way) {
 }
 }  // namespace
 
-bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
+const Passage* SectionReservations::ConflictAt(const Claim& a, const Claim& b) const {
   for (const Passage& pa : a.passages) {
     for (const Passage& pb : b.passages) {
       if (pa.section != pb.section) continue;
@@ -460,17 +460,17 @@ bool SectionReservations::Conflict(const Claim& a, const Claim& b) const {
             a.width + b.width + 3.0 * s_.passing_margin <= WidthAcross(*section, pa.through)) {
           continue;
         }
-        return true;
+        return &pa;
       }
       // Following: the same way through it, and the same way in (SameWayIn): two robots granted
       // the middle cross corridor from opposite ends of the one-lane main corridor met at its
       // mouth, each turning in across the other's way (ward, seed 14, either end leading).
       const bool follow =
           pa.direction != 0 && pa.direction == pb.direction && SameWayIn(pa, pb);
-      if (!CanPass(section, a.width, b.width, false) && !follow) return true;
+      if (!CanPass(section, a.width, b.width, false) && !follow) return &pa;
     }
   }
-  return false;
+  return nullptr;
 }
 
 bool SectionReservations::Request(const std::string& robot, double width, double rank,
@@ -547,7 +547,8 @@ std::vector<std::string> SectionReservations::Occupied(const std::string& robot)
   return it == occupied_.end() ? std::vector<std::string>{} : it->second.sections;
 }
 
-std::string SectionReservations::Occupant(const std::string& robot, const Claim& claim) const {
+std::string SectionReservations::Occupant(const std::string& robot, const Claim& claim,
+                                          std::string* at) const {
   const std::vector<std::string> mine = Occupied(robot);
   for (const auto& [id, occupancy] : occupied_) {
     if (id == robot) continue;
@@ -564,7 +565,10 @@ std::string SectionReservations::Occupant(const std::string& robot, const Claim&
       }
       for (const Passage& p : claim.passages) {
         if (p.section != name) continue;
-        if (!CanPass(Find(name), claim.width, width, occupancy.obstacle)) return id;
+        if (!CanPass(Find(name), claim.width, width, occupancy.obstacle)) {
+          if (at != nullptr) *at = name;
+          return id;
+        }
       }
     }
   }
@@ -572,14 +576,25 @@ std::string SectionReservations::Occupant(const std::string& robot, const Claim&
 }
 
 std::string SectionReservations::BlockedBy(const std::string& robot) const {
+  return Blocking(robot).first;
+}
+
+std::string SectionReservations::BlockedAt(const std::string& robot) const {
+  return Blocking(robot).second;
+}
+
+std::pair<std::string, std::string> SectionReservations::Blocking(const std::string& robot) const {
   auto it = claims_.find(robot);
   if (it == claims_.end() || it->second.granted) return {};
-  if (std::string o = Occupant(robot, it->second); !o.empty()) return o;
+  std::string at;
+  if (std::string o = Occupant(robot, it->second, &at); !o.empty()) return {o, at};
   for (const auto& [id, c] : claims_) {
-    if (id != robot && c.granted && Conflict(it->second, c)) return id;
+    if (id == robot || !c.granted) continue;
+    if (const Passage* p = ConflictAt(it->second, c)) return {id, p->section};
   }
   for (const auto& [id, c] : claims_) {
-    if (id != robot && !c.granted && c.rank < it->second.rank && Conflict(it->second, c)) return id;
+    if (id == robot || c.granted || c.rank >= it->second.rank) continue;
+    if (const Passage* p = ConflictAt(it->second, c)) return {id, p->section};
   }
   return {};
 }

@@ -363,7 +363,14 @@ WardSimResult SimulateWard(const map::Facility& facility, const WardSimSettings&
       if (m.pending()) {
         zone = "place " + m.destination();
       } else if (manager.traffic().Waiting(r.id)) {
-        zone = manager.traffic().NextArea(r.id);
+        // Where it is kept out (a corridor's segments count as the corridor), else what it asks
+        // for first.
+        zone = manager.traffic().KeptOutAt(r.id);
+        if (const fleet::NarrowSection* n = manager.reservations().Find(zone);
+            n != nullptr && !n->corridor.empty()) {
+          zone = n->corridor;
+        }
+        if (zone.empty()) zone = manager.traffic().NextArea(r.id);
         if (zone.empty()) zone = "sections";
       }
       if (!zone.empty()) queued[id][zone] += kTs;

@@ -314,6 +314,7 @@ TEST(SectionReservations, NobodyIsGrantedASectionAnotherStandsInWithoutHoldingIt
   r.SetOccupied("bed_2", 1.0, {"corridor_side"});
   EXPECT_FALSE(r.Request("bed_1", 1.0, 1.0, {side_west}));
   EXPECT_EQ(r.BlockedBy("bed_1"), "bed_2");
+  EXPECT_EQ(r.BlockedAt("bed_1"), "corridor_side");
   // A cart would pass it with thin margins.
   SectionSettings thin = Whole();
   thin.passing_margin = 0.15;
@@ -376,9 +377,14 @@ TEST(SectionReservations, AllOrNothingAndTheBetterRankedWaiterIsNotOvertaken) {
   // holds nothing while it waits (no hold-and-wait, no deadlock).
   EXPECT_FALSE(r.Request("bed_2", 1.0, 2.0, {cross_down, side_east}));
   EXPECT_TRUE(r.Holders("corridor_cross_middle").empty());
+  // Kept out by bed_1 in the side corridor, not at the first section it asks for (what the queue
+  // figures and the event name).
+  EXPECT_EQ(r.BlockedBy("bed_2"), "bed_1");
+  EXPECT_EQ(r.BlockedAt("bed_2"), "corridor_side");
   // bed_3, ranked after bed_2, may not slip into the cross corridor against it.
   EXPECT_FALSE(r.Request("bed_3", 1.0, 3.0, {cross_up}));
   EXPECT_EQ(r.BlockedBy("bed_3"), "bed_2");
+  EXPECT_EQ(r.BlockedAt("bed_3"), "corridor_cross_middle");
   r.ReleaseAll("bed_1");
   const std::vector<std::string> granted = r.GrantWaiting();
   EXPECT_EQ(granted, std::vector<std::string>{"bed_2"});

@@ -13,6 +13,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "wardfleet/controller/geometry.hpp"
@@ -190,6 +191,8 @@ class SectionReservations {
   /// The robots holding a section, and the robot a waiting robot waits for (empty when none).
   std::vector<std::string> Holders(const std::string& section) const;
   std::string BlockedBy(const std::string& robot) const;
+  /// The section of its waiting request where BlockedBy's robot keeps it out (empty when none).
+  std::string BlockedAt(const std::string& robot) const;
   const std::vector<NarrowSection>& sections() const { return sections_; }
   const NarrowSection* Find(const std::string& name) const;
 
@@ -200,10 +203,15 @@ class SectionReservations {
     std::vector<Passage> passages;
     bool granted = false;
   };
-  bool Conflict(const Claim& a, const Claim& b) const;
+  bool Conflict(const Claim& a, const Claim& b) const { return ConflictAt(a, b) != nullptr; }
+  /// The first passage of `a` where it conflicts with `b`; nullptr when none.
+  const Passage* ConflictAt(const Claim& a, const Claim& b) const;
   /// The first other robot standing in a section of `claim` without holding it, whom the claimant
-  /// could not pass there; empty when none.
-  std::string Occupant(const std::string& robot, const Claim& claim) const;
+  /// could not pass there (and that section, when `at`); empty when none.
+  std::string Occupant(const std::string& robot, const Claim& claim,
+                       std::string* at = nullptr) const;
+  /// BlockedBy's robot and the section where it keeps the robot out.
+  std::pair<std::string, std::string> Blocking(const std::string& robot) const;
 
   std::vector<NarrowSection> sections_;
   SectionSettings s_;

@@ -62,6 +62,8 @@ class Traffic {
   virtual bool Waiting(const std::string& id) const = 0;
   /// The robot that keeps a waiting robot out (empty when none).
   virtual std::string KeptOutBy(const std::string& id) const = 0;
+  /// The area where KeptOutBy's robot keeps it out (empty when none): what it queues at.
+  virtual std::string KeptOutAt(const std::string& id) const = 0;
   /// Whether `waiter` waits for an area that `holder` holds or is in the way of.
   virtual bool WaitsFor(const std::string& waiter, const std::string& holder) const = 0;
   /// The rank it asked with (lower goes first).
@@ -170,6 +172,7 @@ class SectionTraffic final : public Traffic {
   void SendGranted(Time now) override;
   bool Waiting(const std::string& id) const override;
   std::string KeptOutBy(const std::string& id) const override;
+  std::string KeptOutAt(const std::string& id) const override;
   bool WaitsFor(const std::string& waiter, const std::string& holder) const override;
   double WaitRank(const std::string& id) const override;
   std::string NextArea(const std::string& id) const override;
