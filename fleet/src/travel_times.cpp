@@ -59,6 +59,16 @@ std::optional<double> TravelTimes::Estimate(RobotKind kind, const controller::Po
     ++hits_;
     return it->second;
   }
+  // Unreachable for the kind: a bed's plan into room_11 of the generated ring floor 2 timed out
+  // after 4.5 s from every start (its door, at x 11.233, is 1.6 m wide, but the grid's cells
+  // narrow it: docs/floor-plans.md), and every re-solve with a bed between places planned it again
+  // (the run took more than 15 minutes of wall time).
+  int& failed = failed_starts_[{kind, place}];
+  if (failed >= unreachable_after) {
+    ++hits_;
+    cache_[key] = std::nullopt;
+    return std::nullopt;
+  }
   ++plans_;
   const RobotModel model = RobotModel::Of(kind);
   const planner::Route route = PlannerFor(kind).Plan(at ? at->pose : from, to.pose);
@@ -68,6 +78,8 @@ std::optional<double> TravelTimes::Estimate(RobotKind kind, const controller::Po
                                         planner::FacilitySpeedLimit(world_.facility(), speed_))
                   .duration();
   }
+  // (A start the footprint does not fit says nothing of the place.)
+  if (!route.ok() && route.status != planner::RouteStatus::kInvalidStart) ++failed;
   cache_[key] = seconds;
   return seconds;
 }

@@ -6,6 +6,8 @@
 // 1 m/s, so that every expected number can be worked out by hand.
 
 #include "wardfleet/fleet/allocation.hpp"
+#include "wardfleet/fleet/travel_times.hpp"
+#include "wardfleet/map/world_map.hpp"
 
 #include <gtest/gtest.h>
 
@@ -351,6 +353,31 @@ TEST_F(AllocationTest, BadInputIsNamed) {
   s = {};
   s.energy.reserve = 1.0;
   expect([&] { s.Validate(); }, "EnergyModel.reserve = 1");
+}
+
+// The travel times come from the planner. A place it finds no route to from two different starts
+// is unreachable for the kind: asked again from a third, it does not plan (a failed plan runs the
+// whole iteration budget: 4.5 s for a bed into a room of the generated ring floor 2, asked again
+// at every re-solve from wherever an idle bed stood; the run took more than 15 minutes of wall
+// time). A reachable place still plans, and the other kind is asked for its own.
+TEST(TravelTimesTest, APlaceTwoStartsFoundNoRouteToIsNotPlannedForAgain) {
+  map::Facility f = map::DefaultFacility();
+  for (map::Door& d : f.doors) {
+    if (d.name == "room_08_door") d.open = false;  // room_08 sealed
+  }
+  const map::WorldMap world(f);
+  TravelTimes travel(world);
+  auto at = [&](const std::string& place) { return map::RequirePlace(f, place).pose; };
+  EXPECT_FALSE(travel.Estimate(RobotKind::kBed, at("parking_01"), "bay_08").has_value());
+  EXPECT_FALSE(travel.Estimate(RobotKind::kBed, at("lift_a"), "bay_08").has_value());
+  EXPECT_EQ(travel.plans(), 2);
+  EXPECT_FALSE(travel.Estimate(RobotKind::kBed, at("bay_09"), "bay_08").has_value());
+  EXPECT_EQ(travel.plans(), 2);
+  EXPECT_EQ(travel.hits(), 1);
+  EXPECT_TRUE(travel.Estimate(RobotKind::kBed, at("bay_09"), "bay_10").has_value());
+  EXPECT_EQ(travel.plans(), 3);
+  EXPECT_FALSE(travel.Estimate(RobotKind::kCart, at("bay_09"), "bay_08").has_value());
+  EXPECT_EQ(travel.plans(), 4);
 }
 
 }  // namespace

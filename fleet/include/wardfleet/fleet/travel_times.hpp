@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 #include <tuple>
+#include <utility>
 
 #include "wardfleet/controller/geometry.hpp"
 #include "wardfleet/fleet/robot.hpp"
@@ -35,7 +36,9 @@ class TravelTimes {
   /// `from` within `snap_radius` of a place (position, and 0.5 rad of heading) is taken as that
   /// place, and the answer is cached for the pair of places; other poses are cached by their
   /// position rounded to snap_radius and heading rounded to 45 degrees (the first query of a cell
-  /// plans from its exact pose).
+  /// plans from its exact pose). A place that the planner found no route to from
+  /// `unreachable_after` different starts is unreachable for the kind: std::nullopt without
+  /// planning again (a failed plan runs the planner's whole iteration budget, seconds for a bed).
   std::optional<double> Estimate(RobotKind kind, const controller::Pose2& from,
                                  const std::string& place);
 
@@ -45,6 +48,8 @@ class TravelTimes {
 
   /// m; 0.6.
   double snap_radius = 0.6;
+  /// Starts that found no route to a place before it counts as unreachable for the kind; 2.
+  int unreachable_after = 2;
 
  private:
   planner::RoutePlanner& PlannerFor(RobotKind kind);
@@ -54,6 +59,8 @@ class TravelTimes {
   planner::SpeedSettings speed_;
   std::map<RobotKind, std::unique_ptr<planner::RoutePlanner>> planners_;
   std::map<std::tuple<RobotKind, std::string, std::string>, std::optional<double>> cache_;
+  /// Per kind and place, the starts (cache keys) that found no route to it.
+  std::map<std::pair<RobotKind, std::string>, int> failed_starts_;
   int hits_ = 0;
   int plans_ = 0;
 };
