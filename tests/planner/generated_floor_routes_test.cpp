@@ -8,7 +8,9 @@
 // on its ring and spine floors a bed still finds no route through a 1.6 m door off a 2.4 m
 // corridor (ring: bay_11; spine: soiled_dropoff_01), although the same two widths alone are
 // passable (route_test.cpp, ABedTurnsThroughADoorOffACorridorJustWideEnoughFromEitherEnd):
-// docs/floor-plans.md, "Routes". LABELS long: about a minute in Release.
+// the static grid's cells narrow the door, by where its jambs fall on them (ring: the door at
+// x 11.233 has no bed route, at 11.2 or 11.25 it has), docs/floor-plans.md, "Routes" and "Twenty
+// floors, three seeds each". LABELS long: about a minute in Release.
 
 #include <gtest/gtest.h>
 
