@@ -265,6 +265,7 @@ bool PairwiseResolution::ParkOutOfTheWay(const ManagedRobot& keeper, const std::
       !keeper.on_floor()) {
     return false;
   }
+  if (keeper.takes_jobs() && ops_.jobs_held()) return false;  // held until Recover: it stays
   const map::Place* at = ops_.StandingAt(keeper);
   const bool aside = at != nullptr &&
                      (at->kind == map::PlaceKind::kParking || at->kind == map::PlaceKind::kCharger);
@@ -274,8 +275,7 @@ bool PairwiseResolution::ParkOutOfTheWay(const ManagedRobot& keeper, const std::
   // the turning sweep of every bed going in or out, which stood for good (generated grid floor,
   // seed 1).
   const auto other = ops_.robots().find(for_id);
-  if (other != ops_.robots().end() && !keeper.destination().empty() &&
-      !(keeper.takes_jobs() && ops_.jobs_held())) {
+  if (other != ops_.robots().end() && !keeper.destination().empty()) {
     if (const std::optional<controller::Pose2> to = ShuntFor(keeper, other->second)) {
       ++resolved_;
       ops_.Event(now, keeper.id, "",
@@ -285,7 +285,6 @@ bool PairwiseResolution::ParkOutOfTheWay(const ManagedRobot& keeper, const std::
       return true;
     }
   }
-  if (keeper.takes_jobs() && ops_.jobs_held()) return false;  // held until Recover: it stays
   // Else a job robot idle away from its home and from the parking and charging places goes
   // home.
   if (keeper.takes_jobs() && !aside &&

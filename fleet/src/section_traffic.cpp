@@ -205,7 +205,7 @@ void SectionTraffic::AskForChain(const ManagedRobot& r, Time now, std::optional<
   u.waiting = true;
   // The event names the section where it is kept out (a cart in soiled utility was said to wait
   // for the door, held by a bed that held the side corridor beyond it), else the chain's first.
-  const std::string by = reservations_.BlockedBy(r.id), at = reservations_.BlockedAt(r.id);
+  const auto [by, at] = reservations_.Blocking(r.id);
   ops_.Event(now, r.id, r.job_id,
              event::WaitsForSection{at.empty() ? c.passages.front().section : at, by,
                                     wait.has_value()});

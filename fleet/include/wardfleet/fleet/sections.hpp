@@ -193,6 +193,8 @@ class SectionReservations {
   std::string BlockedBy(const std::string& robot) const;
   /// The section of its waiting request where BlockedBy's robot keeps it out (empty when none).
   std::string BlockedAt(const std::string& robot) const;
+  /// Both at once: BlockedBy's robot and BlockedAt's section.
+  std::pair<std::string, std::string> Blocking(const std::string& robot) const;
   const std::vector<NarrowSection>& sections() const { return sections_; }
   const NarrowSection* Find(const std::string& name) const;
 
@@ -210,8 +212,6 @@ class SectionReservations {
   /// could not pass there (and that section, when `at`); empty when none.
   std::string Occupant(const std::string& robot, const Claim& claim,
                        std::string* at = nullptr) const;
-  /// BlockedBy's robot and the section where it keeps the robot out.
-  std::pair<std::string, std::string> Blocking(const std::string& robot) const;
 
   std::vector<NarrowSection> sections_;
   SectionSettings s_;
