@@ -380,6 +380,12 @@ class Coordinator::Impl {
   void Perceive(Solve& solve);
   /// The wall guard (CoordinatorSettings::wall_guard).
   void GuardWalls(Solve& solve);
+  /// The robot guard (docs/fleet.md, "Wall guard"): in EndCycle, one robot after another, each
+  /// command checked against the others' braking envelopes.
+  void GuardRobots();
+  /// Where the robot is at each period (poses at (i + 1) sample_time) when it applies `u` for
+  /// `hold` periods from `x` and then brakes (SafeFallback) to a standstill.
+  std::vector<Pose2> BrakingEnvelope(const Entry& e, State x, Input u, int hold) const;
   const std::vector<RobotCommand>& EndCycle();
 
   RobotView View(const Entry& e) const {
@@ -1051,32 +1057,6 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
     return observed_limit > 0.0 &&
            !grid.FootprintFree(PoseOf(xs), g.length, g.width, observed_limit);
   };
-  // The other robots it does not overlap already, each along its own plan, with the clearance
-  // to keep from each: robot_guard_clearance, or what it has now when it is closer already.
-  std::vector<std::pair<const Snapshot*, double>> others;
-  const controller::ConvexPolygon here =
-      controller::ConvexPolygon::Rectangle(PoseOf(x0), g.length, g.width);
-  for (const Snapshot& other : snapshots_) {
-    if (other.entry == &e) continue;
-    const double d = std::hypot(other.obstacle.pose.x - x0[controller::kX],
-                                other.obstacle.pose.y - x0[controller::kY]);
-    if (d > other.reach + e.model.circumradius() + 2.0) continue;
-    const controller::DistanceResult now =
-        controller::Distance(here, other.obstacle.shape.Transformed(other.obstacle.pose));
-    if (now.overlap) continue;
-    others.emplace_back(&other, std::min(s_.robot_guard_clearance, now.distance - 1e-9));
-  }
-  const auto meets_robot = [&](const State& xs, double t) {
-    const controller::ConvexPolygon mine =
-        controller::ConvexPolygon::Rectangle(PoseOf(xs), g.length, g.width);
-    for (const auto& [other, keep] : others) {
-      const Pose2 p = controller::PredictPose(other->obstacle, t);
-      const controller::DistanceResult d =
-          controller::Distance(mine, other->obstacle.shape.Transformed(p));
-      if (d.overlap || d.distance < keep) return true;
-    }
-    return false;
-  };
   // The command for guard_hold (one period, or as long as a robot whose next commands are lost
   // applies it), then braking (SafeFallback) to a standstill.
   const int hold = std::max(1, static_cast<int>(std::lround(s_.guard_hold / ms.sample_time)));
@@ -1085,13 +1065,111 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
   for (int i = 0; i < 200 + hold; ++i) {
     if (i >= hold) u = controller::MpcController::SafeFallback(x, u, ms);
     x = controller::IntegrateRk4(g, x, u, ms.sample_time, 10);
-    if (hits_map(x) || meets_robot(x, (i + 1) * ms.sample_time)) {
+    if (hits_map(x)) {
       HoldStill(solve);  // brakes now, steering held
       solve.command.guarded = true;
       ++e.guard_stops;
       return;
     }
     if (i >= hold - 1 && Speed(x) < 1e-3) return;
+  }
+}
+
+std::vector<Pose2> Coordinator::Impl::BrakingEnvelope(const Entry& e, State x, Input u,
+                                                      int hold) const {
+  const controller::MpcSettings& ms = e.mpc->settings();
+  std::vector<Pose2> poses;
+  if (!x.allFinite() || !u.allFinite()) return poses;
+  for (int i = 0; i < 200 + hold; ++i) {
+    if (i >= hold) u = controller::MpcController::SafeFallback(x, u, ms);
+    x = controller::IntegrateRk4(e.model.geometry, x, u, ms.sample_time, 10);
+    poses.push_back(PoseOf(x));
+    if (i >= hold - 1 && Speed(x) < 1e-3) break;
+  }
+  return poses;
+}
+
+void Coordinator::Impl::GuardRobots() {
+  // Each robot's braking envelope: where it is, period by period, if it applies its command for
+  // guard_hold and then brakes to a standstill. Before a robot's turn it is that of the command
+  // it applies now (its previous one, for what is left of guard_hold: braking at once when that
+  // is one period); after its turn, that of the command it was given. A command whose envelope
+  // comes within robot_guard_clearance of another robot's, at the same time, is replaced by
+  // braking at once, which is what the others' envelopes were checked against: on an exact plant
+  // every robot can therefore always still stop clear of every other, whatever each is told next
+  // (by induction over the cycles). Checking against the others' plans alone did not give that:
+  // a plan is a wish, and a robot that changed its mind (slowed for a third) was driven into by
+  // one that had counted on it moving on (generated ring floor 5, seed 2: a cart at 1.4 m/s
+  // round a corner into a cart at 0.25 m/s).
+  const double ts = s_.mpc.sample_time;
+  const int hold = std::max(1, static_cast<int>(std::lround(s_.guard_hold / ts)));
+  std::vector<std::vector<Pose2>> envelope(solves_.size());
+  for (std::size_t k = 0; k < solves_.size(); ++k) {
+    const Solve& solve = solves_[k];
+    envelope[k] = BrakingEnvelope(*solve.entry, solve.observation.state,
+                                  solve.observation.previous_input, hold - 1);
+  }
+  const auto at = [](const std::vector<Pose2>& poses, std::size_t i, const Pose2& rest) {
+    return poses.empty() ? rest : poses[std::min(i, poses.size() - 1)];
+  };
+  for (std::size_t k = 0; k < solves_.size(); ++k) {
+    Solve& solve = solves_[k];
+    Entry& e = *solve.entry;
+    const State& x0 = solve.observation.state;
+    const Input& previous = solve.observation.previous_input;
+    if (!x0.allFinite() || !previous.allFinite() || !solve.command.input.allFinite()) continue;
+    const controller::MpcSettings& ms = e.mpc->settings();
+    const controller::VehicleGeometry& g = e.model.geometry;
+    const Input brake = controller::MpcController::SafeFallback(x0, previous, ms);
+    if ((solve.command.input - brake).norm() < 1e-12) continue;  // braking already
+    // The others it does not overlap already, with the clearance to keep from each:
+    // robot_guard_clearance, or what it has now when it is closer already.
+    const Pose2 here = PoseOf(x0);
+    const controller::ConvexPolygon now_shape =
+        controller::ConvexPolygon::Rectangle(here, g.length, g.width);
+    struct Other {
+      std::size_t index;
+      double keep;
+    };
+    std::vector<Other> others;
+    for (std::size_t j = 0; j < snapshots_.size(); ++j) {
+      const Snapshot& other = snapshots_[j];
+      if (j == k || !other.state.allFinite()) continue;
+      const double d = std::hypot(other.obstacle.pose.x - here.x, other.obstacle.pose.y - here.y);
+      if (d > other.reach + e.model.circumradius() + 2.0) continue;
+      const controller::DistanceResult now =
+          controller::Distance(now_shape, other.obstacle.shape.Transformed(other.obstacle.pose));
+      if (now.overlap) continue;
+      others.push_back({j, std::min(s_.robot_guard_clearance, now.distance - 1e-9)});
+    }
+    if (others.empty()) {
+      envelope[k] = BrakingEnvelope(e, x0, solve.command.input, hold);
+      continue;
+    }
+    std::vector<Pose2> mine = BrakingEnvelope(e, x0, solve.command.input, hold);
+    const auto meets = [&](const controller::ConvexPolygon& a, const Pose2& p, const Other& o) {
+      const controller::DistanceResult d =
+          controller::Distance(a, snapshots_[o.index].obstacle.shape.Transformed(p));
+      return d.overlap || d.distance < o.keep;
+    };
+    bool stop = false;
+    for (const Other& o : others) {
+      const Snapshot& other = snapshots_[o.index];
+      const std::size_t steps = std::max(mine.size(), envelope[o.index].size());
+      for (std::size_t i = 0; i < steps && !stop; ++i) {
+        const controller::ConvexPolygon shape =
+            controller::ConvexPolygon::Rectangle(at(mine, i, here), g.length, g.width);
+        stop = meets(shape, at(envelope[o.index], i, other.obstacle.pose), o);
+      }
+      if (stop) break;
+    }
+    if (stop) {
+      HoldStill(solve);  // brakes now, steering held
+      solve.command.guarded = true;
+      ++e.guard_stops;
+      mine = BrakingEnvelope(e, x0, previous, 0);
+    }
+    envelope[k] = std::move(mine);
   }
 }
 
@@ -1312,11 +1390,14 @@ void Coordinator::Impl::SolveCommand(std::size_t k) {
 const std::vector<RobotCommand>& Coordinator::Impl::EndCycle() {
   commands_.clear();
   for (Solve& solve : solves_) {
-    Entry& e = *solve.entry;
     if (solve.command.id.empty()) {  // never solved: hold still
-      solve.command.id = e.id;
+      solve.command.id = solve.entry->id;
       HoldStill(solve);
     }
+  }
+  if (s_.wall_guard) GuardRobots();
+  for (Solve& solve : solves_) {
+    Entry& e = *solve.entry;
     e.plan = solve.command.predicted;
     e.plan_time = t_;
     e.source = solve.command.source;

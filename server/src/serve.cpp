@@ -99,6 +99,9 @@ fleet::CoordinatorSettings ServeCoordinatorSettings(const ServeOptions& options)
   s.either_end_leads = options.either_end_leads;
   s.guard_hold = kValidForMs * 1e-3;
   s.wall_guard_clearance = 0.05;
+  // Two fused poses, each up to 2 cm off: the 0.2 m the fleet keeps between robots, in truth.
+  s.robot_clearance = 0.24;
+  s.robot_guard_clearance = 0.24;
   return s;
 }
 

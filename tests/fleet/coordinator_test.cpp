@@ -269,9 +269,39 @@ TEST_F(CoordinatorApi, TheGuardBrakesACommandThatCouldNotStopShortOfAnotherRobot
   c.BeginCycle(TimeAt(0.0), obs, {});
   for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
   const RobotCommand cmd = c.EndCycle().at(0);
-  EXPECT_TRUE(cmd.guarded);
+  // (Here the MPC brakes at its limit by itself; the guard marks only a command it replaces:
+  // TheGuardCountsOnTheRobotAheadBrakingNotOnItsPlan has one.)
   EXPECT_LT(cmd.input[controller::kAf], -0.5);
   EXPECT_LT(cmd.input[controller::kAr], -0.5);
+}
+
+// ... and it counts on the others braking, not on their plans: cart_1 follows cart_2 east along
+// the main corridor, at 1.2 m/s against cart_2's 1.0 m/s, `gap` m behind it. Along cart_2's plan
+// (it drives on) cart_1 could always stop; but were cart_2 to brake now (as its guard or its MPC
+// may make it next cycle), cart_1, braking after its command, would come to 0.06 m of it from
+// 0.4 m behind. So the command is braked now; from 1.0 m behind it is not.
+TEST_F(CoordinatorApi, TheGuardCountsOnTheRobotAheadBrakingNotOnItsPlan) {
+  auto guarded = [&](double gap) {
+    Coordinator c(*world_);
+    c.AddRobot("cart_1", RobotModel::Cart());
+    c.AddRobot("cart_2", RobotModel::Cart());
+    const double length = RobotModel::Cart().geometry.length;
+    const double x2 = 20.0 + length + gap;
+    EXPECT_TRUE(c.SendTo("cart_1", Pose2{20.0, 17.45, 0.0}, Pose2{40.0, 17.45, 0.0}).ok());
+    EXPECT_TRUE(c.SendTo("cart_2", Pose2{x2, 17.45, 0.0}, Pose2{42.0, 17.45, 0.0}).ok());
+    RobotObservation a{"cart_1", controller::State::Zero(), controller::Input::Zero()};
+    RobotObservation b{"cart_2", controller::State::Zero(), controller::Input::Zero()};
+    a.state << 20.0, 17.45, 0.0, 1.2, 1.2;
+    b.state << x2, 17.45, 0.0, 1.0, 1.0;
+    const RobotObservation obs[] = {a, b};
+    c.BeginCycle(TimeAt(0.0), obs, {});
+    for (std::size_t k = 0; k < c.num_solves(); ++k) c.SolveOne(k);
+    const std::vector<RobotCommand> cmds = c.EndCycle();
+    EXPECT_FALSE(cmds.at(1).guarded) << "the robot ahead may drive on";
+    return cmds.at(0).guarded;
+  };
+  EXPECT_TRUE(guarded(0.4));
+  EXPECT_FALSE(guarded(1.0));
 }
 
 TEST_F(CoordinatorApi, TheGuardKeepsTheRobotClearanceWhenPassingAStandingRobot) {

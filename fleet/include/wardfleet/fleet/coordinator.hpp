@@ -84,9 +84,10 @@ struct CoordinatorSettings {
   /// keep robot_clearance - mpc.obstacle_margin more from them than from other obstacles
   /// (controller::Obstacle::extra_margin). >= mpc.obstacle_margin.
   double robot_clearance = 0.2;
-  /// m; the guard (with wall_guard) also brakes a command after which the robot could not stop
-  /// without coming within robot_guard_clearance of another robot along that robot's plan (or
-  /// closer than it is now, when it is that close already). [0, robot_clearance].
+  /// m; the guard (with wall_guard) also brakes a command whose braking envelope (the command
+  /// for guard_hold, then braking) comes within robot_guard_clearance of another robot's (or
+  /// closer than the two are now, when they are that close already): docs/fleet.md, "The robot
+  /// guard". [0, robot_clearance].
   double robot_guard_clearance = 0.2;
   planner::PlannerSettings planner = FleetPlannerSettings();
   planner::SpeedSettings speed;
