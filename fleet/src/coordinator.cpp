@@ -386,6 +386,12 @@ class Coordinator::Impl {
   /// Where the robot is at each period (poses at (i + 1) sample_time) when it applies `u` for
   /// `hold` periods from `x` and then brakes (SafeFallback) to a standstill.
   std::vector<Pose2> BrakingEnvelope(const Entry& e, State x, Input u, int hold) const;
+  /// guard_hold in periods (at least one).
+  int GuardHoldPeriods() const {
+    return std::max(1, static_cast<int>(std::lround(s_.guard_hold / s_.mpc.sample_time)));
+  }
+  /// A command a guard replaces: braking now, marked guarded and counted.
+  void BrakeForTheGuard(Solve& solve);
   const std::vector<RobotCommand>& EndCycle();
 
   RobotView View(const Entry& e) const {
@@ -1023,7 +1029,6 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
   Entry& e = *solve.entry;
   const State& x0 = solve.observation.state;
   if (!x0.allFinite() || !solve.command.input.allFinite()) return;
-  const controller::MpcSettings& ms = e.mpc->settings();
   const controller::VehicleGeometry& g = e.model.geometry;
   const map::DistanceGrid& grid = world_.grid();
   // The clearance to keep from the walls and fixtures (exact geometry): the guard's, or, when it
@@ -1052,27 +1057,24 @@ void Coordinator::Impl::GuardWalls(Solve& solve) {
       observed_near ? std::min(s_.wall_guard_clearance,
                                grid.FootprintClearance(PoseOf(x0), g.length, g.width) - 1e-9)
                     : 0.0;
-  const auto hits_map = [&](const State& xs) {
-    if (solid_.At(PoseOf(xs), g.length, g.width) < limit) return true;
-    return observed_limit > 0.0 &&
-           !grid.FootprintFree(PoseOf(xs), g.length, g.width, observed_limit);
+  const auto hits_map = [&](const Pose2& p) {
+    if (solid_.At(p, g.length, g.width) < limit) return true;
+    return observed_limit > 0.0 && !grid.FootprintFree(p, g.length, g.width, observed_limit);
   };
   // The command for guard_hold (one period, or as long as a robot whose next commands are lost
   // applies it), then braking (SafeFallback) to a standstill.
-  const int hold = std::max(1, static_cast<int>(std::lround(s_.guard_hold / ms.sample_time)));
-  State x = x0;
-  Input u = solve.command.input;
-  for (int i = 0; i < 200 + hold; ++i) {
-    if (i >= hold) u = controller::MpcController::SafeFallback(x, u, ms);
-    x = controller::IntegrateRk4(g, x, u, ms.sample_time, 10);
-    if (hits_map(x)) {
-      HoldStill(solve);  // brakes now, steering held
-      solve.command.guarded = true;
-      ++e.guard_stops;
+  for (const Pose2& p : BrakingEnvelope(e, x0, solve.command.input, GuardHoldPeriods())) {
+    if (hits_map(p)) {
+      BrakeForTheGuard(solve);
       return;
     }
-    if (i >= hold - 1 && Speed(x) < 1e-3) return;
   }
+}
+
+void Coordinator::Impl::BrakeForTheGuard(Solve& solve) {
+  HoldStill(solve);  // brakes now, steering held
+  solve.command.guarded = true;
+  ++solve.entry->guard_stops;
 }
 
 std::vector<Pose2> Coordinator::Impl::BrakingEnvelope(const Entry& e, State x, Input u,
@@ -1101,8 +1103,7 @@ void Coordinator::Impl::GuardRobots() {
   // a plan is a wish, and a robot that changed its mind (slowed for a third) was driven into by
   // one that had counted on it moving on (generated ring floor 5, seed 2: a cart at 1.4 m/s
   // round a corner into a cart at 0.25 m/s).
-  const double ts = s_.mpc.sample_time;
-  const int hold = std::max(1, static_cast<int>(std::lround(s_.guard_hold / ts)));
+  const int hold = GuardHoldPeriods();
   std::vector<std::vector<Pose2>> envelope(solves_.size());
   for (std::size_t k = 0; k < solves_.size(); ++k) {
     const Solve& solve = solves_[k];
@@ -1114,7 +1115,7 @@ void Coordinator::Impl::GuardRobots() {
   };
   for (std::size_t k = 0; k < solves_.size(); ++k) {
     Solve& solve = solves_[k];
-    Entry& e = *solve.entry;
+    const Entry& e = *solve.entry;
     const State& x0 = solve.observation.state;
     const Input& previous = solve.observation.previous_input;
     if (!x0.allFinite() || !previous.allFinite() || !solve.command.input.allFinite()) continue;
@@ -1142,31 +1143,21 @@ void Coordinator::Impl::GuardRobots() {
       if (now.overlap) continue;
       others.push_back({j, std::min(s_.robot_guard_clearance, now.distance - 1e-9)});
     }
-    if (others.empty()) {
-      envelope[k] = BrakingEnvelope(e, x0, solve.command.input, hold);
-      continue;
-    }
     std::vector<Pose2> mine = BrakingEnvelope(e, x0, solve.command.input, hold);
-    const auto meets = [&](const controller::ConvexPolygon& a, const Pose2& p, const Other& o) {
-      const controller::DistanceResult d =
-          controller::Distance(a, snapshots_[o.index].obstacle.shape.Transformed(p));
-      return d.overlap || d.distance < o.keep;
-    };
-    bool stop = false;
-    for (const Other& o : others) {
+    const auto meets = [&](const Other& o) {
       const Snapshot& other = snapshots_[o.index];
       const std::size_t steps = std::max(mine.size(), envelope[o.index].size());
-      for (std::size_t i = 0; i < steps && !stop; ++i) {
-        const controller::ConvexPolygon shape =
-            controller::ConvexPolygon::Rectangle(at(mine, i, here), g.length, g.width);
-        stop = meets(shape, at(envelope[o.index], i, other.obstacle.pose), o);
+      for (std::size_t i = 0; i < steps; ++i) {
+        const controller::DistanceResult d = controller::Distance(
+            controller::ConvexPolygon::Rectangle(at(mine, i, here), g.length, g.width),
+            other.obstacle.shape.Transformed(at(envelope[o.index], i, other.obstacle.pose)));
+        if (d.overlap || d.distance < o.keep) return true;
       }
-      if (stop) break;
-    }
+      return false;
+    };
+    const bool stop = std::any_of(others.begin(), others.end(), meets);
     if (stop) {
-      HoldStill(solve);  // brakes now, steering held
-      solve.command.guarded = true;
-      ++e.guard_stops;
+      BrakeForTheGuard(solve);
       mine = BrakingEnvelope(e, x0, previous, 0);
     }
     envelope[k] = std::move(mine);

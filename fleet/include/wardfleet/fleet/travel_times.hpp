@@ -59,7 +59,7 @@ class TravelTimes {
   planner::SpeedSettings speed_;
   std::map<RobotKind, std::unique_ptr<planner::RoutePlanner>> planners_;
   std::map<std::tuple<RobotKind, std::string, std::string>, std::optional<double>> cache_;
-  /// Per kind and place, the starts (cache keys) that found no route to it.
+  /// Per kind and place, how many starts (each a cache key of its own) found no route to it.
   std::map<std::pair<RobotKind, std::string>, int> failed_starts_;
   int hits_ = 0;
   int plans_ = 0;
